@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.22)
+project(ngdf VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(NGDF_BUILD_TESTS "Build the gtest suite" ON)
+option(NGDF_BUILD_BENCHMARKS "Build the benchmarks under bench/" OFF)
+option(NGDF_NATIVE_ARCH "Compile with -march=native" OFF)
+set(NGDF_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address' (address+undefined) or 'thread'")
+set_property(CACHE NGDF_SANITIZE PROPERTY STRINGS "" address thread)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(NgdfOptions)
+include(Dependencies)
+include(NgdfHelpers)
+
+add_subdirectory(core)
+add_subdirectory(pipeline)
+add_subdirectory(models)
+add_subdirectory(trainer)
+add_subdirectory(stages)
+add_subdirectory(apps)
+
+if(NGDF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(NGDF_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,27 @@
+# Every third-party dependency is found here, once. scripts/install_deps.sh installs the
+# Debian packages that provide them. Heavy libraries are linked PRIVATE by the one module
+# that wraps each, so their headers never reach widely included headers.
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(assimp REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+find_library(XXHASH_LIBRARY xxhash REQUIRED)
+add_library(ngdf_xxhash INTERFACE)
+target_include_directories(ngdf_xxhash INTERFACE ${XXHASH_INCLUDE_DIR})
+target_link_libraries(ngdf_xxhash INTERFACE ${XXHASH_LIBRARY})
+
+add_library(ngdf_hdf5 INTERFACE)
+target_include_directories(ngdf_hdf5 INTERFACE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(ngdf_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
+target_compile_definitions(ngdf_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+
+if(NGDF_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(NGDF_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,16 @@
+# Compiler flags shared by every target: warnings, native arch, sanitizers.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+if(NGDF_NATIVE_ARCH)
+  add_compile_options(-march=native)
+endif()
+
+if(NGDF_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(NGDF_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT NGDF_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "NGDF_SANITIZE must be empty, 'address' or 'thread', not '${NGDF_SANITIZE}'")
+endif()

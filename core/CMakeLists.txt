@@ -1,0 +1,15 @@
+execute_process(COMMAND git describe --always --dirty
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE NGDF_GIT_DESCRIBE
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT NGDF_GIT_DESCRIBE)
+  set(NGDF_GIT_DESCRIBE "no git")
+endif()
+
+ngdf_add_library(ngdf_core
+  SOURCES
+    atomic_file.cc control_points.cc error.cc geometry.cc gripper.cc hash.cc hdf5_file.cc
+    log.cc mesh.cc mesh_io.cc object_file.cc progress.cc strings.cc thread_pool.cc version.cc
+  PUBLIC_DEPS Eigen3::Eigen Threads::Threads
+  PRIVATE_DEPS assimp::assimp ngdf_hdf5 ngdf_xxhash)
+set_source_files_properties(version.cc PROPERTIES COMPILE_DEFINITIONS
+  "NGDF_VERSION_STRING=\"${PROJECT_VERSION} (git ${NGDF_GIT_DESCRIBE})\"")

@@ -1,0 +1,99 @@
+#include "core/atomic_file.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace ngdf {
+namespace fs = std::filesystem;
+
+namespace {
+
+void FsyncPath(const fs::path& path, bool directory) {
+  const int fd = ::open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  if (fd < 0) throw Error("cannot open " + path.string() + " to sync it: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0 && !directory) throw Error("fsync of " + path.string() + " failed: " + std::strerror(errno));
+}
+
+}  // namespace
+
+fs::path TemporaryPathFor(const fs::path& target) {
+  static std::atomic<int> counter{0};
+  return fs::path(target.string() + ".tmp." + std::to_string(::getpid()) + "." +
+                  std::to_string(counter.fetch_add(1)));
+}
+
+void CommitFileAtomic(const fs::path& target, const std::function<void(const fs::path&)>& write) {
+  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  const fs::path temporary = TemporaryPathFor(target);
+  try {
+    write(temporary);
+    FsyncPath(temporary, false);
+    FaultPoint("before_rename");
+    fs::rename(temporary, target);
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw;
+  }
+  FsyncPath(target.has_parent_path() ? target.parent_path() : fs::path("."), true);
+}
+
+void WriteFileAtomic(const fs::path& target, const std::string& contents) {
+  CommitFileAtomic(target, [&](const fs::path& temporary) {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error("cannot create " + temporary.string() + ": " + std::strerror(errno));
+    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+    out.close();
+    if (!out) throw Error("cannot write " + temporary.string());
+  });
+}
+
+int RemoveStaleTemporaries(const fs::path& directory) {
+  int removed = 0;
+  std::error_code ec;
+  if (!fs::is_directory(directory, ec)) return 0;
+  for (const auto& entry : fs::directory_iterator(directory)) {
+    if (entry.path().filename().string().find(".tmp.") != std::string::npos) {
+      fs::remove_all(entry.path(), ec);
+      ++removed;
+    }
+  }
+  return removed;
+}
+
+std::string ReadFileToString(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open for reading");
+  std::ostringstream contents;
+  contents << in.rdbuf();
+  return contents.str();
+}
+
+void FaultPoint(const char* site) {
+  static const char* spec = std::getenv("NGDF_FAULT_KILL_AT");
+  if (spec == nullptr) return;
+  static std::mutex mutex;
+  static std::map<std::string, int> hits;
+  const std::string wanted(spec);
+  const size_t colon = wanted.find(':');
+  if (colon == std::string::npos || wanted.substr(0, colon) != site) return;
+  const int at = std::atoi(wanted.c_str() + colon + 1);
+  std::lock_guard<std::mutex> lock(mutex);
+  if (++hits[site] == at) ::kill(::getpid(), SIGKILL);
+}
+
+}  // namespace ngdf

@@ -1,0 +1,34 @@
+// Files that are either complete or absent: write to a temporary name beside the target, fsync,
+// rename over the target, fsync the directory. A killed process leaves only a *.tmp.* file,
+// which no reader trusts and RemoveStaleTemporaries deletes.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+namespace ngdf {
+
+// A unique temporary path next to `target` ("<target>.tmp.<pid>.<n>").
+std::filesystem::path TemporaryPathFor(const std::filesystem::path& target);
+
+// Writes `contents` to `target` atomically.
+void WriteFileAtomic(const std::filesystem::path& target, const std::string& contents);
+
+// Lets `write` create the file at the temporary path it is given (for libraries such as HDF5
+// that open files themselves), then fsyncs and renames it onto `target`. On an exception the
+// temporary is removed and the exception propagates; `target` is untouched.
+void CommitFileAtomic(const std::filesystem::path& target,
+                      const std::function<void(const std::filesystem::path& temporary)>& write);
+
+// Deletes leftovers of killed writers ("*.tmp.*") in `directory`; returns how many.
+int RemoveStaleTemporaries(const std::filesystem::path& directory);
+
+std::string ReadFileToString(const std::filesystem::path& path);
+
+// Test hook: NGDF_FAULT_KILL_AT="<site>:<n>" makes the process SIGKILL itself the n-th time
+// (1-based) the named site is reached. Sites: "before_rename" (a complete temporary exists,
+// not yet renamed), "item_done" (an item was committed, before the manifest records it).
+void FaultPoint(const char* site);
+
+}  // namespace ngdf

@@ -1,0 +1,456 @@
+#include "core/hdf5_file.h"
+
+#include <H5Cpp.h>
+
+#include <algorithm>
+#include <mutex>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace ngdf {
+namespace fs = std::filesystem;
+
+namespace {
+
+// One lock around every call: the C++ layer of HDF5 is not thread-safe even where the C
+// library is built thread-safe.
+std::recursive_mutex& HdfMutex() {
+  static std::recursive_mutex mutex;
+  return mutex;
+}
+
+template <typename T> const H5::PredType& MemType();
+template <> const H5::PredType& MemType<double>() { return H5::PredType::NATIVE_DOUBLE; }
+template <> const H5::PredType& MemType<float>() { return H5::PredType::NATIVE_FLOAT; }
+template <> const H5::PredType& MemType<int8_t>() { return H5::PredType::NATIVE_INT8; }
+template <> const H5::PredType& MemType<uint8_t>() { return H5::PredType::NATIVE_UINT8; }
+template <> const H5::PredType& MemType<int32_t>() { return H5::PredType::NATIVE_INT32; }
+template <> const H5::PredType& MemType<int64_t>() { return H5::PredType::NATIVE_INT64; }
+
+// Little-endian file types so files are the same on every machine.
+template <typename T> const H5::PredType& FileType();
+template <> const H5::PredType& FileType<double>() { return H5::PredType::IEEE_F64LE; }
+template <> const H5::PredType& FileType<float>() { return H5::PredType::IEEE_F32LE; }
+template <> const H5::PredType& FileType<int8_t>() { return H5::PredType::STD_I8LE; }
+template <> const H5::PredType& FileType<uint8_t>() { return H5::PredType::STD_U8LE; }
+template <> const H5::PredType& FileType<int32_t>() { return H5::PredType::STD_I32LE; }
+template <> const H5::PredType& FileType<int64_t>() { return H5::PredType::STD_I64LE; }
+
+std::string Normalize(const std::string& name) {
+  if (name.empty()) return "/";
+  return name[0] == '/' ? name : "/" + name;
+}
+
+std::vector<hsize_t> ToHsize(const Shape& shape) { return std::vector<hsize_t>(shape.begin(), shape.end()); }
+
+H5::DataSpace MakeSpace(const Shape& shape) {
+  if (shape.empty()) return H5::DataSpace(H5S_SCALAR);
+  const auto dims = ToHsize(shape);
+  return H5::DataSpace(static_cast<int>(dims.size()), dims.data());
+}
+
+Shape SpaceShape(const H5::DataSpace& space) {
+  const int rank = space.getSimpleExtentNdims();
+  std::vector<hsize_t> dims(static_cast<size_t>(rank));
+  if (rank > 0) space.getSimpleExtentDims(dims.data());
+  return Shape(dims.begin(), dims.end());
+}
+
+}  // namespace
+
+uint64_t ElementCount(const Shape& shape) {
+  uint64_t n = 1;
+  for (uint64_t d : shape) n *= d;
+  return n;
+}
+
+std::string ShapeToString(const Shape& shape) {
+  std::ostringstream out;
+  out << "(";
+  for (size_t i = 0; i < shape.size(); ++i) out << (i ? ", " : "") << shape[i];
+  if (shape.size() == 1) out << ",";
+  out << ")";
+  return out.str();
+}
+
+struct ObjectHolder {
+  std::unique_ptr<H5::Group> group;
+  std::unique_ptr<H5::DataSet> dataset;
+};
+
+struct H5File::Impl {
+  std::unique_ptr<H5::H5File> file;
+  bool open = false;
+
+  // Creates each missing group on the way to `name`'s parent, without timestamps.
+  void EnsureParents(const std::string& name) {
+    std::string path = Normalize(name);
+    size_t pos = 1;
+    while ((pos = path.find('/', pos)) != std::string::npos) {
+      const std::string group = path.substr(0, pos);
+      if (!H5Lexists(file->getId(), group.c_str(), H5P_DEFAULT)) {
+        const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+        H5Pset_obj_track_times(gcpl, false);
+        const hid_t created = H5Gcreate2(file->getId(), group.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+        H5Pclose(gcpl);
+        if (created < 0) throw H5::GroupIException("EnsureParents", "cannot create group " + group);
+        H5Gclose(created);
+      }
+      ++pos;
+    }
+  }
+
+  H5::H5Object* OpenObject(const std::string& object, ObjectHolder& holder) {
+    const std::string name = Normalize(object);
+    H5O_info_t info;
+    info.type = H5O_TYPE_GROUP;
+    if (name != "/") H5Oget_info_by_name(file->getId(), name.c_str(), &info, H5P_DEFAULT);
+    if (info.type == H5O_TYPE_DATASET) {
+      holder.dataset = std::make_unique<H5::DataSet>(file->openDataSet(name));
+      return holder.dataset.get();
+    }
+    holder.group = std::make_unique<H5::Group>(file->openGroup(name));
+    return holder.group.get();
+  }
+};
+
+#define NGDF_H5_GUARD std::lock_guard<std::recursive_mutex> h5_lock(HdfMutex())
+#define NGDF_H5_TRY try {
+#define NGDF_H5_CATCH(what)                                                               \
+  }                                                                                       \
+  catch (const H5::Exception& e) {                                                        \
+    std::ostringstream msg;                                                               \
+    msg << path_.string() << ": " << what << " (" << e.getDetailMsg() << ")";             \
+    throw InputError(msg.str());                                                          \
+  }
+
+H5File::H5File(const fs::path& path, Mode mode) : path_(path), impl_(std::make_unique<Impl>()) {
+  NGDF_H5_GUARD;
+  H5::Exception::dontPrint();
+  if (mode != Mode::kCreate && !fs::exists(path)) throw InputError(path.string() + ": file does not exist");
+  try {
+    if (mode == Mode::kCreate) {
+      H5::FileCreatPropList fcpl;
+      H5Pset_obj_track_times(fcpl.getId(), false);
+      impl_->file = std::make_unique<H5::H5File>(path.string(), H5F_ACC_TRUNC, fcpl);
+    } else {
+      if (H5Fis_hdf5(path.c_str()) <= 0) throw H5::FileIException("H5File", "not an HDF5 file");
+      impl_->file = std::make_unique<H5::H5File>(path.string(), mode == Mode::kRead ? H5F_ACC_RDONLY : H5F_ACC_RDWR);
+    }
+    impl_->open = true;
+  } catch (const H5::Exception& e) {
+    throw InputError(path.string() + ": not a readable HDF5 file (truncated or corrupt?)");
+  }
+}
+
+H5File::~H5File() {
+  try {
+    Close();
+  } catch (...) {
+  }
+}
+
+H5File::H5File(H5File&&) noexcept = default;
+H5File& H5File::operator=(H5File&&) noexcept = default;
+
+void H5File::Close() {
+  if (!impl_ || !impl_->open) return;
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  impl_->file->close();
+  impl_->open = false;
+  NGDF_H5_CATCH("cannot close")
+}
+
+void H5File::Flush() {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  impl_->file->flush(H5F_SCOPE_GLOBAL);
+  NGDF_H5_CATCH("cannot flush")
+}
+
+bool H5File::Exists(const std::string& name) const {
+  NGDF_H5_GUARD;
+  const std::string path = Normalize(name);
+  if (path == "/") return true;
+  // Check every prefix: H5Lexists fails when an intermediate group is missing.
+  size_t pos = 1;
+  for (;;) {
+    pos = path.find('/', pos);
+    const std::string prefix = path.substr(0, pos);
+    if (H5Lexists(impl_->file->getId(), prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+    if (pos == std::string::npos) return true;
+    ++pos;
+  }
+}
+
+bool H5File::IsDataset(const std::string& name) const {
+  NGDF_H5_GUARD;
+  if (!Exists(name)) return false;
+  H5O_info_t info;
+  H5Oget_info_by_name(impl_->file->getId(), Normalize(name).c_str(), &info, H5P_DEFAULT);
+  return info.type == H5O_TYPE_DATASET;
+}
+
+Shape H5File::DatasetShape(const std::string& name) const {
+  NGDF_H5_GUARD;
+  if (!IsDataset(name)) throw InputError(path_.string() + ": dataset '" + name + "' is missing");
+  NGDF_H5_TRY
+  return SpaceShape(impl_->file->openDataSet(Normalize(name)).getSpace());
+  NGDF_H5_CATCH("cannot read the shape of '" << name << "'")
+}
+
+std::vector<std::string> H5File::List(const std::string& group) const {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  H5::Group g = impl_->file->openGroup(Normalize(group));
+  std::vector<std::string> names;
+  for (hsize_t i = 0; i < g.getNumObjs(); ++i) names.push_back(g.getObjnameByIdx(i));
+  std::sort(names.begin(), names.end());
+  return names;
+  NGDF_H5_CATCH("cannot list group '" << group << "'")
+}
+
+template <typename T>
+void H5File::Write(const std::string& name, const T* data, const Shape& shape, const DatasetOptions& options) {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  impl_->EnsureParents(name);
+  H5::DSetCreatPropList dcpl;
+  H5Pset_obj_track_times(dcpl.getId(), false);
+  const uint64_t count = ElementCount(shape);
+  if (!shape.empty() && count > 0 && options.gzip_level > 0) {
+    auto chunk = ToHsize(shape);
+    const uint64_t row_elements = count / shape[0];
+    uint64_t rows = options.chunk_rows;
+    if (rows == 0) rows = std::max<uint64_t>(1, (1u << 20) / (sizeof(T) * std::max<uint64_t>(1, row_elements)));
+    chunk[0] = std::min<uint64_t>(rows, shape[0]);
+    dcpl.setChunk(static_cast<int>(chunk.size()), chunk.data());
+    dcpl.setShuffle();
+    dcpl.setDeflate(options.gzip_level);
+  }
+  H5::DataSet ds = impl_->file->createDataSet(Normalize(name), FileType<T>(), MakeSpace(shape), dcpl);
+  if (count > 0) ds.write(data, MemType<T>());
+  NGDF_H5_CATCH("cannot write dataset '" << name << "'")
+}
+
+template <typename T>
+void H5File::WriteScalar(const std::string& name, T value) {
+  Write<T>(name, &value, Shape{}, DatasetOptions{0, 0});
+}
+
+void H5File::WriteString(const std::string& name, const std::string& value) {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  impl_->EnsureParents(name);
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  type.setCset(H5T_CSET_UTF8);
+  H5::DSetCreatPropList dcpl;
+  H5Pset_obj_track_times(dcpl.getId(), false);
+  H5::DataSet ds = impl_->file->createDataSet(Normalize(name), type, H5::DataSpace(H5S_SCALAR), dcpl);
+  const char* text = value.c_str();
+  ds.write(&text, type);
+  NGDF_H5_CATCH("cannot write string '" << name << "'")
+}
+
+template <typename T>
+std::vector<T> H5File::Read(const std::string& name, Shape* shape) const {
+  NGDF_H5_GUARD;
+  if (!IsDataset(name)) throw InputError(path_.string() + ": dataset '" + name + "' is missing");
+  NGDF_H5_TRY
+  H5::DataSet ds = impl_->file->openDataSet(Normalize(name));
+  const H5T_class_t type_class = ds.getTypeClass();
+  if (type_class != H5T_INTEGER && type_class != H5T_FLOAT)
+    throw InputError(path_.string() + ": dataset '" + name + "' is not numeric");
+  const Shape dims = SpaceShape(ds.getSpace());
+  std::vector<T> values(ElementCount(dims));
+  if (!values.empty()) ds.read(values.data(), MemType<T>());
+  if (shape) *shape = dims;
+  return values;
+  NGDF_H5_CATCH("cannot read dataset '" << name << "'")
+}
+
+template <typename T>
+T H5File::ReadScalar(const std::string& name) const {
+  Shape shape;
+  const std::vector<T> values = Read<T>(name, &shape);
+  if (values.size() != 1)
+    throw InputError(path_.string() + ": dataset '" + name + "' has shape " + ShapeToString(shape) +
+                     ", expected a single value");
+  return values[0];
+}
+
+std::string H5File::ReadString(const std::string& name) const {
+  NGDF_H5_GUARD;
+  if (!IsDataset(name)) throw InputError(path_.string() + ": dataset '" + name + "' is missing");
+  NGDF_H5_TRY
+  H5::DataSet ds = impl_->file->openDataSet(Normalize(name));
+  if (ds.getTypeClass() != H5T_STRING)
+    throw InputError(path_.string() + ": dataset '" + name + "' is not a string");
+  H5::StrType type = ds.getStrType();
+  std::string value;
+  ds.read(value, type);
+  return value;
+  NGDF_H5_CATCH("cannot read string '" << name << "'")
+}
+
+template <typename T>
+void H5File::CreateAppendable(const std::string& name, const Shape& row_shape, const DatasetOptions& options) {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  impl_->EnsureParents(name);
+  std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk{0};
+  const uint64_t row_elements = std::max<uint64_t>(1, ElementCount(row_shape));
+  chunk[0] = options.chunk_rows > 0 ? options.chunk_rows
+                                    : std::max<uint64_t>(1, (1u << 20) / (sizeof(T) * row_elements));
+  for (uint64_t d : row_shape) {
+    dims.push_back(d);
+    max_dims.push_back(d);
+    chunk.push_back(d);
+  }
+  H5::DataSpace space(static_cast<int>(dims.size()), dims.data(), max_dims.data());
+  H5::DSetCreatPropList dcpl;
+  H5Pset_obj_track_times(dcpl.getId(), false);
+  dcpl.setChunk(static_cast<int>(chunk.size()), chunk.data());
+  if (options.gzip_level > 0) {
+    dcpl.setShuffle();
+    dcpl.setDeflate(options.gzip_level);
+  }
+  impl_->file->createDataSet(Normalize(name), FileType<T>(), space, dcpl);
+  NGDF_H5_CATCH("cannot create appendable dataset '" << name << "'")
+}
+
+template <typename T>
+void H5File::Append(const std::string& name, const T* rows, uint64_t count) {
+  NGDF_H5_GUARD;
+  if (count == 0) return;
+  NGDF_H5_TRY
+  H5::DataSet ds = impl_->file->openDataSet(Normalize(name));
+  std::vector<hsize_t> dims(ToHsize(SpaceShape(ds.getSpace())));
+  std::vector<hsize_t> offset(dims.size(), 0), extent = dims;
+  offset[0] = dims[0];
+  extent[0] = count;
+  dims[0] += count;
+  ds.extend(dims.data());
+  H5::DataSpace file_space = ds.getSpace();
+  file_space.selectHyperslab(H5S_SELECT_SET, extent.data(), offset.data());
+  H5::DataSpace mem_space(static_cast<int>(extent.size()), extent.data());
+  ds.write(rows, MemType<T>(), mem_space, file_space);
+  NGDF_H5_CATCH("cannot append to '" << name << "'")
+}
+
+void H5File::SetAttribute(const std::string& object, const std::string& key, const std::string& value) {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  H5::H5Object* target = impl_->OpenObject(object, holder);
+  if (target->attrExists(key)) target->removeAttr(key);
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  type.setCset(H5T_CSET_UTF8);
+  H5::Attribute attr = target->createAttribute(key, type, H5::DataSpace(H5S_SCALAR));
+  attr.write(type, value);
+  NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
+}
+
+void H5File::SetAttribute(const std::string& object, const std::string& key, int64_t value) {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  H5::H5Object* target = impl_->OpenObject(object, holder);
+  if (target->attrExists(key)) target->removeAttr(key);
+  H5::Attribute attr = target->createAttribute(key, H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR));
+  attr.write(H5::PredType::NATIVE_INT64, &value);
+  NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
+}
+
+void H5File::SetAttribute(const std::string& object, const std::string& key, double value) {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  H5::H5Object* target = impl_->OpenObject(object, holder);
+  if (target->attrExists(key)) target->removeAttr(key);
+  H5::Attribute attr = target->createAttribute(key, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
+  attr.write(H5::PredType::NATIVE_DOUBLE, &value);
+  NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
+}
+
+bool H5File::HasAttribute(const std::string& object, const std::string& key) const {
+  NGDF_H5_GUARD;
+  if (!Exists(object)) return false;
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  return impl_->OpenObject(object, holder)->attrExists(key);
+  NGDF_H5_CATCH("cannot read attributes of '" << object << "'")
+}
+
+std::string H5File::GetStringAttribute(const std::string& object, const std::string& key) const {
+  NGDF_H5_GUARD;
+  if (!HasAttribute(object, key))
+    throw InputError(path_.string() + ": attribute '" + key + "' on '" + Normalize(object) + "' is missing");
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
+  if (attr.getTypeClass() != H5T_STRING)
+    throw InputError(path_.string() + ": attribute '" + key + "' is not a string");
+  std::string value;
+  attr.read(attr.getStrType(), value);
+  return value;
+  NGDF_H5_CATCH("cannot read attribute '" << key << "'")
+}
+
+int64_t H5File::GetIntAttribute(const std::string& object, const std::string& key) const {
+  NGDF_H5_GUARD;
+  if (!HasAttribute(object, key))
+    throw InputError(path_.string() + ": attribute '" + key + "' on '" + Normalize(object) + "' is missing");
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
+  int64_t value = 0;
+  attr.read(H5::PredType::NATIVE_INT64, &value);
+  return value;
+  NGDF_H5_CATCH("cannot read attribute '" << key << "'")
+}
+
+double H5File::GetDoubleAttribute(const std::string& object, const std::string& key) const {
+  NGDF_H5_GUARD;
+  if (!HasAttribute(object, key))
+    throw InputError(path_.string() + ": attribute '" + key + "' on '" + Normalize(object) + "' is missing");
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
+  double value = 0;
+  attr.read(H5::PredType::NATIVE_DOUBLE, &value);
+  return value;
+  NGDF_H5_CATCH("cannot read attribute '" << key << "'")
+}
+
+std::vector<std::string> H5File::AttributeNames(const std::string& object) const {
+  NGDF_H5_GUARD;
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  H5::H5Object* target = impl_->OpenObject(object, holder);
+  std::vector<std::string> names;
+  const int n = target->getNumAttrs();
+  for (int i = 0; i < n; ++i) names.push_back(target->openAttribute(static_cast<unsigned>(i)).getName());
+  std::sort(names.begin(), names.end());
+  return names;
+  NGDF_H5_CATCH("cannot list attributes of '" << object << "'")
+}
+
+#define NGDF_H5_INSTANTIATE(T)                                                                      \
+  template void H5File::Write<T>(const std::string&, const T*, const Shape&, const DatasetOptions&); \
+  template void H5File::WriteScalar<T>(const std::string&, T);                                      \
+  template std::vector<T> H5File::Read<T>(const std::string&, Shape*) const;                        \
+  template T H5File::ReadScalar<T>(const std::string&) const;                                       \
+  template void H5File::CreateAppendable<T>(const std::string&, const Shape&, const DatasetOptions&); \
+  template void H5File::Append<T>(const std::string&, const T*, uint64_t);
+
+NGDF_H5_INSTANTIATE(double)
+NGDF_H5_INSTANTIATE(float)
+NGDF_H5_INSTANTIATE(int8_t)
+NGDF_H5_INSTANTIATE(uint8_t)
+NGDF_H5_INSTANTIATE(int32_t)
+NGDF_H5_INSTANTIATE(int64_t)
+
+}  // namespace ngdf

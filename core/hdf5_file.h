@@ -1,0 +1,87 @@
+// A small typed layer over the HDF5 C++ API: datasets of numbers and strings, attributes,
+// gzip, chunked append. HDF5 headers stay in hdf5_file.cc. Every error names the file and the
+// dataset. Files are written without timestamps so the same content gives the same bytes.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ngdf {
+
+using Shape = std::vector<uint64_t>;
+
+struct DatasetOptions {
+  int gzip_level = 4;         // 0 = no compression
+  uint64_t chunk_rows = 0;    // 0 = automatic (about 1 MiB chunks) when compressing
+};
+
+// Element types the wrapper reads and writes (explicitly instantiated in the .cc).
+// double, float, int8_t, uint8_t, int32_t, int64_t.
+class H5File {
+ public:
+  enum class Mode { kRead, kReadWrite, kCreate };
+
+  H5File(const std::filesystem::path& path, Mode mode);
+  ~H5File();
+  H5File(H5File&&) noexcept;
+  H5File& operator=(H5File&&) noexcept;
+
+  const std::filesystem::path& path() const { return path_; }
+  void Close();
+  // Flushes HDF5's buffers to the operating system.
+  void Flush();
+
+  bool Exists(const std::string& name) const;  // dataset or group, "a/b/c"
+  bool IsDataset(const std::string& name) const;
+  Shape DatasetShape(const std::string& name) const;
+  // Names of the members of a group ("" or "/" = root).
+  std::vector<std::string> List(const std::string& group) const;
+
+  template <typename T>
+  void Write(const std::string& name, const T* data, const Shape& shape, const DatasetOptions& options = {});
+  template <typename T>
+  void Write(const std::string& name, const std::vector<T>& data, const Shape& shape,
+             const DatasetOptions& options = {}) {
+    Write(name, data.data(), shape, options);
+  }
+  template <typename T>
+  void WriteScalar(const std::string& name, T value);
+  void WriteString(const std::string& name, const std::string& value);
+
+  // Reads with conversion to T. `shape` receives the dataset's shape when not null.
+  template <typename T>
+  std::vector<T> Read(const std::string& name, Shape* shape = nullptr) const;
+  template <typename T>
+  T ReadScalar(const std::string& name) const;  // also accepts a one-element dataset
+  std::string ReadString(const std::string& name) const;
+
+  // Extendible dataset of rows shaped row_shape, grown by Append.
+  template <typename T>
+  void CreateAppendable(const std::string& name, const Shape& row_shape, const DatasetOptions& options = {});
+  template <typename T>
+  void Append(const std::string& name, const T* rows, uint64_t count);
+
+  // Attributes on a group or dataset ("" = root).
+  void SetAttribute(const std::string& object, const std::string& key, const std::string& value);
+  void SetAttribute(const std::string& object, const std::string& key, int64_t value);
+  void SetAttribute(const std::string& object, const std::string& key, double value);
+  bool HasAttribute(const std::string& object, const std::string& key) const;
+  std::string GetStringAttribute(const std::string& object, const std::string& key) const;
+  int64_t GetIntAttribute(const std::string& object, const std::string& key) const;
+  double GetDoubleAttribute(const std::string& object, const std::string& key) const;
+  std::vector<std::string> AttributeNames(const std::string& object) const;
+
+ private:
+  struct Impl;
+  std::filesystem::path path_;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Product of the dimensions.
+uint64_t ElementCount(const Shape& shape);
+std::string ShapeToString(const Shape& shape);
+
+}  // namespace ngdf

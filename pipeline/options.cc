@@ -1,0 +1,115 @@
+#include "pipeline/options.h"
+
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace ngdf {
+namespace fs = std::filesystem;
+
+void ThrowOptionError(const std::string& section, const std::string& message) {
+  throw InputError((section.empty() ? std::string() : section + ": ") + message);
+}
+
+YamlOptionReader::YamlOptionReader(const YAML::Node& node, std::string section, const PathContext& paths)
+    : node_(node), section_(std::move(section)), paths_(paths) {
+  if (node_ && !node_.IsNull() && !node_.IsMap())
+    throw InputError("'" + section_ + "' must be a mapping of keys to values");
+}
+
+std::string YamlOptionReader::FullKey(const char* key) const {
+  return section_.empty() ? key : section_ + "." + key;
+}
+
+template <typename T>
+void YamlOptionReader::ReadScalar(const char* key, T& value, const char* type_name) {
+  known_.emplace_back(key);
+  if (!node_ || node_.IsNull() || !node_[key]) return;
+  const YAML::Node item = node_[key];
+  if (!item.IsScalar()) throw InputError("'" + FullKey(key) + "' must be " + type_name);
+  try {
+    value = item.as<T>();
+  } catch (const YAML::Exception&) {
+    throw InputError("'" + FullKey(key) + "' must be " + type_name + ", got '" + item.Scalar() + "'");
+  }
+}
+
+void YamlOptionReader::operator()(const char* key, bool& value, const char* doc) {
+  ReadScalar(key, value, "true or false");
+}
+void YamlOptionReader::operator()(const char* key, int& value, const char* doc) {
+  ReadScalar(key, value, "an integer");
+}
+void YamlOptionReader::operator()(const char* key, int64_t& value, const char* doc) {
+  ReadScalar(key, value, "an integer");
+}
+void YamlOptionReader::operator()(const char* key, uint64_t& value, const char* doc) {
+  ReadScalar(key, value, "a non-negative integer");
+}
+void YamlOptionReader::operator()(const char* key, double& value, const char* doc) {
+  ReadScalar(key, value, "a number");
+}
+void YamlOptionReader::operator()(const char* key, std::string& value, const char* doc) {
+  ReadScalar(key, value, "a string");
+}
+
+void YamlOptionReader::operator()(const char* key, PathOption& value, const char* doc) {
+  std::string text = value.path;
+  ReadScalar(key, text, "a path");
+  if (text.empty()) {
+    value.path.clear();
+    return;
+  }
+  fs::path path(text);
+  if (path.is_relative()) {
+    const bool from_command_line = paths_.command_line_keys.count(FullKey(key)) > 0;
+    path = (from_command_line ? fs::current_path() : paths_.recipe_dir) / path;
+  }
+  value.path = path.lexically_normal().string();
+}
+
+void YamlOptionReader::operator()(const char* key, std::vector<std::string>& value, const char* doc) {
+  known_.emplace_back(key);
+  if (!node_ || node_.IsNull() || !node_[key]) return;
+  const YAML::Node item = node_[key];
+  if (item.IsScalar()) {  // a single value stands for a one-element list
+    value = {item.as<std::string>()};
+    return;
+  }
+  if (!item.IsSequence()) throw InputError("'" + FullKey(key) + "' must be a list of strings");
+  value.clear();
+  for (const auto& element : item) {
+    if (!element.IsScalar()) throw InputError("'" + FullKey(key) + "' must be a list of strings");
+    value.push_back(element.as<std::string>());
+  }
+}
+
+void YamlOptionReader::operator()(const char* key, std::vector<double>& value, const char* doc) {
+  known_.emplace_back(key);
+  if (!node_ || node_.IsNull() || !node_[key]) return;
+  const YAML::Node item = node_[key];
+  if (!item.IsSequence()) throw InputError("'" + FullKey(key) + "' must be a list of numbers");
+  value.clear();
+  for (const auto& element : item) {
+    try {
+      value.push_back(element.as<double>());
+    } catch (const YAML::Exception&) {
+      throw InputError("'" + FullKey(key) + "' must be a list of numbers");
+    }
+  }
+}
+
+void YamlOptionReader::Finish() const {
+  if (!node_ || node_.IsNull()) return;
+  for (const auto& entry : node_) {
+    const std::string key = entry.first.as<std::string>();
+    bool found = false;
+    for (const auto& k : known_) found = found || k == key;
+    if (found) continue;
+    std::string message = "unknown key '" + FullKey(key.c_str()) + "'";
+    const std::string nearest = NearestWord(key, known_);
+    if (!nearest.empty()) message += "; did you mean '" + FullKey(nearest.c_str()) + "'?";
+    throw InputError(message);
+  }
+}
+
+}  // namespace ngdf

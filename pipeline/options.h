@@ -1,0 +1,110 @@
+// Options structs map one-to-one to recipe keys. Each struct lists its fields once, in
+//   template <class V> void Visit(V& v) { v("key", field, "what it means"); ... }
+// and that list drives strict YAML reading (unknown key -> error naming the nearest valid key,
+// wrong type -> error naming the key and the expected type), the resolved recipe and the
+// fingerprint. Check() on the struct returns "" or a message naming the bad key.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace ngdf {
+
+// A path option: written relative to the recipe file, held resolved (absolute, normalised).
+struct PathOption {
+  std::string path;
+  bool empty() const { return path.empty(); }
+  operator std::filesystem::path() const { return path; }
+};
+
+// Where relative paths resolve: the recipe's folder, or the working directory for keys set on
+// the command line with --set.
+struct PathContext {
+  std::filesystem::path recipe_dir;
+  std::set<std::string> command_line_keys;  // full dotted keys
+};
+
+class YamlOptionReader {
+ public:
+  // `section` is the dotted location of `node` in the recipe ("stages.ingest"), for messages.
+  YamlOptionReader(const YAML::Node& node, std::string section, const PathContext& paths);
+
+  void operator()(const char* key, bool& value, const char* doc);
+  void operator()(const char* key, int& value, const char* doc);
+  void operator()(const char* key, int64_t& value, const char* doc);
+  void operator()(const char* key, uint64_t& value, const char* doc);
+  void operator()(const char* key, double& value, const char* doc);
+  void operator()(const char* key, std::string& value, const char* doc);
+  void operator()(const char* key, PathOption& value, const char* doc);
+  void operator()(const char* key, std::vector<std::string>& value, const char* doc);
+  void operator()(const char* key, std::vector<double>& value, const char* doc);
+
+  // Throws InputError for any key of the node that no field read.
+  void Finish() const;
+
+ private:
+  template <typename T>
+  void ReadScalar(const char* key, T& value, const char* type_name);
+  std::string FullKey(const char* key) const;
+
+  YAML::Node node_;
+  std::string section_;
+  const PathContext& paths_;
+  std::vector<std::string> known_;
+};
+
+class JsonOptionWriter {
+ public:
+  template <typename T>
+  void operator()(const char* key, const T& value, const char* doc) {
+    json_[key] = value;
+  }
+  void operator()(const char* key, const PathOption& value, const char* doc) { json_[key] = value.path; }
+  const nlohmann::json& json() const { return json_; }
+
+ private:
+  nlohmann::json json_ = nlohmann::json::object();
+};
+
+// Key -> doc, for `ngdf run --help-options`.
+class OptionDocCollector {
+ public:
+  template <typename T>
+  void operator()(const char* key, const T& value, const char* doc) {
+    docs_.emplace_back(key, doc);
+  }
+  const std::vector<std::pair<std::string, std::string>>& docs() const { return docs_; }
+
+ private:
+  std::vector<std::pair<std::string, std::string>> docs_;
+};
+
+// Reads `node` into `options` strictly and runs options.Check().
+template <typename Options>
+void ReadOptions(const YAML::Node& node, const std::string& section, const PathContext& paths, Options& options);
+
+template <typename Options>
+nlohmann::json OptionsToJson(Options& options) {
+  JsonOptionWriter writer;
+  options.Visit(writer);
+  return writer.json();
+}
+
+void ThrowOptionError(const std::string& section, const std::string& message);
+
+template <typename Options>
+void ReadOptions(const YAML::Node& node, const std::string& section, const PathContext& paths, Options& options) {
+  YamlOptionReader reader(node, section, paths);
+  options.Visit(reader);
+  reader.Finish();
+  const std::string problem = options.Check();
+  if (!problem.empty()) ThrowOptionError(section, problem);
+}
+
+}  // namespace ngdf

@@ -1,0 +1,114 @@
+#include "pipeline/recipe.h"
+
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace ngdf {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TopLevelOptions {
+  std::string name;
+  std::string description;
+  PathOption workdir{"work"};
+  uint64_t seed = 0;
+  int threads = 0;
+  template <class V> void Visit(V& v) {
+    v("name", name, "a name for logs");
+    v("description", description, "free text");
+    v("workdir", workdir, "where stage outputs go, relative to the recipe");
+    v("seed", seed, "seed of every random choice");
+    v("threads", threads, "worker threads; 0 = all cores");
+  }
+  std::string Check() const { return threads < 0 ? "'threads' must be >= 0" : ""; }
+};
+
+}  // namespace
+
+void ApplyOverride(YAML::Node& root, const std::string& assignment, std::string* key_out) {
+  const size_t equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0)
+    throw InputError("--set '" + assignment + "': expected section.key=value");
+  const std::string key = assignment.substr(0, equals);
+  const std::string text = assignment.substr(equals + 1);
+  YAML::Node value;
+  try {
+    value = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError("--set '" + assignment + "': the value is not valid YAML (" + e.msg + ")");
+  }
+  const std::vector<std::string> parts = Split(key, '.');
+  // yaml-cpp nodes are handles: walk by reassigning copies to nested children.
+  std::vector<YAML::Node> chain{root};
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node child = chain.back()[parts[i]];
+    if (child && !child.IsMap() && !child.IsNull())
+      throw InputError("--set '" + assignment + "': '" + parts[i] + "' is not a section");
+    if (!child || child.IsNull()) {
+      chain.back()[parts[i]] = YAML::Node(YAML::NodeType::Map);
+      child = chain.back()[parts[i]];
+    }
+    chain.push_back(child);
+  }
+  chain.back()[parts.back()] = value;
+  if (key_out) *key_out = key;
+}
+
+Recipe LoadRecipe(const fs::path& file, const RecipeOverrides& overrides) {
+  if (!fs::exists(file)) throw InputError(file.string() + ": recipe file does not exist");
+  Recipe recipe;
+  recipe.file = fs::absolute(file).lexically_normal();
+  recipe.paths.recipe_dir = recipe.file.parent_path();
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(recipe.file.string());
+  } catch (const YAML::Exception& e) {
+    throw InputError(file.string() + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ": " + e.msg + ")");
+  }
+  if (!root.IsMap()) throw InputError(file.string() + ": a recipe must be a YAML mapping");
+  for (const auto& assignment : overrides.set) {
+    std::string key;
+    ApplyOverride(root, assignment, &key);
+    recipe.paths.command_line_keys.insert(key);
+  }
+
+  const std::vector<std::string> top_keys{"name", "description", "workdir", "seed", "threads", "objects", "stages"};
+  for (const auto& entry : root) {
+    const std::string key = entry.first.as<std::string>();
+    bool known = false;
+    for (const auto& k : top_keys) known = known || k == key;
+    if (!known)
+      throw InputError(file.string() + ": unknown key '" + key + "'; did you mean '" + NearestWord(key, top_keys) + "'?");
+  }
+
+  TopLevelOptions top;
+  top.workdir.path = (recipe.paths.recipe_dir / "work").string();
+  YAML::Node scalars(YAML::NodeType::Map);
+  for (const auto& key : {"name", "description", "workdir", "seed", "threads"})
+    if (root[key]) scalars[key] = root[key];
+  try {
+    ReadOptions(scalars, "", recipe.paths, top);
+  } catch (const InputError& e) {
+    throw InputError(file.string() + ": " + e.what());
+  }
+  recipe.name = top.name.empty() ? recipe.file.stem().string() : top.name;
+  recipe.workdir = top.workdir.path;
+  recipe.seed = top.seed;
+  recipe.threads = top.threads;
+  if (!overrides.workdir.empty()) recipe.workdir = fs::absolute(overrides.workdir).lexically_normal();
+  if (overrides.threads >= 0) recipe.threads = overrides.threads;
+
+  recipe.objects = root["objects"] ? root["objects"] : YAML::Node(YAML::NodeType::Map);
+  const YAML::Node stages = root["stages"];
+  if (!stages || !stages.IsMap())
+    throw InputError(file.string() + ": 'stages' must be a mapping with one section per stage");
+  for (const auto& entry : stages) {
+    const std::string stage = entry.first.as<std::string>();
+    recipe.stage_order.push_back(stage);
+    recipe.stage_sections[stage] = entry.second;
+  }
+  return recipe;
+}
+
+}  // namespace ngdf

@@ -1,0 +1,41 @@
+// A recipe file: workdir, seed, threads, where objects come from, and one section per stage.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pipeline/options.h"
+
+namespace ngdf {
+
+struct Recipe {
+  std::filesystem::path file;     // absolute path of the recipe
+  std::filesystem::path workdir;  // absolute
+  uint64_t seed = 0;
+  int threads = 0;                // 0 = all cores
+  std::string name;
+  YAML::Node objects;             // the `objects:` section, read by source stages
+  std::vector<std::string> stage_order;            // as written in the file
+  std::map<std::string, YAML::Node> stage_sections;  // `stages:` entries
+  PathContext paths;
+};
+
+struct RecipeOverrides {
+  std::vector<std::string> set;  // "section.key=value", value parsed as YAML
+  std::string workdir;           // --workdir, relative to the current directory
+  int threads = -1;              // --threads; -1 = keep the recipe's
+};
+
+// Parses and validates the top level (unknown keys name the nearest valid one). Stage sections
+// are validated later by the stages themselves. Throws InputError.
+Recipe LoadRecipe(const std::filesystem::path& file, const RecipeOverrides& overrides = {});
+
+// Applies "a.b.c=value" to a YAML tree (creating maps on the way). Throws InputError on syntax.
+void ApplyOverride(YAML::Node& root, const std::string& assignment, std::string* key_out = nullptr);
+
+}  // namespace ngdf

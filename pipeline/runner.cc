@@ -1,0 +1,414 @@
+#include "pipeline/runner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/hash.h"
+#include "core/log.h"
+#include "core/progress.h"
+#include "core/strings.h"
+#include "core/thread_pool.h"
+#include "core/version.h"
+
+namespace ngdf {
+namespace fs = std::filesystem;
+
+namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string FormatSummary(const nlohmann::json& summary) {
+  if (!summary.is_object() || summary.empty()) return "";
+  std::ostringstream out;
+  bool first = true;
+  for (const auto& [key, value] : summary.items()) {
+    if (value.is_object() || value.is_array()) continue;
+    out << (first ? "" : ", ") << key << " " << (value.is_string() ? value.get<std::string>() : value.dump());
+    first = false;
+  }
+  return out.str();
+}
+
+void EmitYaml(YAML::Emitter& out, const nlohmann::json& json) {
+  if (json.is_object()) {
+    out << YAML::BeginMap;
+    for (const auto& [key, value] : json.items()) {
+      out << YAML::Key << key << YAML::Value;
+      EmitYaml(out, value);
+    }
+    out << YAML::EndMap;
+  } else if (json.is_array()) {
+    out << YAML::Flow << YAML::BeginSeq;
+    for (const auto& value : json) EmitYaml(out, value);
+    out << YAML::EndSeq;
+  } else if (json.is_string()) {
+    out << YAML::DoubleQuoted << json.get<std::string>();
+  } else if (json.is_null()) {
+    out << YAML::Null;
+  } else {
+    out << json.dump();
+  }
+}
+
+}  // namespace
+
+const char* ToString(StageState state) {
+  switch (state) {
+    case StageState::kFresh: return "fresh";
+    case StageState::kIncomplete: return "incomplete";
+    case StageState::kStale: return "stale";
+    default: return "missing";
+  }
+}
+
+int RunSummary::failed_items() const {
+  int failed = 0;
+  for (const auto& s : stages) failed += s.items_failed;
+  return failed;
+}
+
+Pipeline::Pipeline(const Recipe& recipe, const StageRegistry& registry) : recipe_(recipe) {
+  std::vector<std::string> names = recipe.stage_order;
+  for (const auto& name : names) {
+    if (!registry.Has(name)) {
+      throw InputError(recipe.file.string() + ": unknown stage 'stages." + name + "'; did you mean '" +
+                       NearestWord(name, registry.Names()) + "'? (stages: " + Join(registry.Names(), ", ") + ")");
+    }
+  }
+  std::sort(names.begin(), names.end(),
+            [&](const std::string& a, const std::string& b) { return registry.Order(a) < registry.Order(b); });
+  order_ = names;
+  for (const auto& name : order_) {
+    auto stage = registry.Create(name);
+    for (const auto& dep : stage->dependencies()) {
+      if (!recipe.stage_sections.count(dep))
+        throw InputError(recipe.file.string() + ": stage '" + name + "' needs stage '" + dep +
+                         "'; add a 'stages." + dep + "' section (it may be empty: " + dep + ": {})");
+    }
+    StageConfig config{recipe.stage_sections.at(name), recipe.objects, &recipe_.paths};
+    try {
+      stage->Configure(config);
+    } catch (const InputError& e) {
+      throw InputError(recipe.file.string() + ": " + e.what());
+    }
+    // Fingerprint: what the stage is, how it is configured, and what it reads from.
+    nlohmann::json inputs;
+    inputs["stage"] = name;
+    inputs["schema_version"] = stage->schema_version();
+    inputs["options"] = stage->ResolvedOptions();
+    if (!stage->ResolvedObjects().is_null()) inputs["objects"] = stage->ResolvedObjects();
+    inputs["seed"] = recipe.seed;
+    nlohmann::json upstream = nlohmann::json::object();
+    for (const auto& dep : stage->dependencies()) upstream[dep] = fingerprints_.at(dep);
+    inputs["upstream"] = upstream;
+    fingerprints_[name] = HexDigest(HashBytes(inputs.dump()));
+    fingerprint_inputs_[name] = inputs;
+    stages_[name] = std::move(stage);
+  }
+}
+
+Pipeline::~Pipeline() = default;
+
+const Stage& Pipeline::stage(const std::string& name) const {
+  const auto it = stages_.find(name);
+  if (it == stages_.end())
+    throw InputError("stage '" + name + "' is not in recipe " + recipe_.file.string() + " (stages: " +
+                     Join(order_, ", ") + ")");
+  return *it->second;
+}
+
+std::string Pipeline::Fingerprint(const std::string& name) const { return fingerprints_.at(name); }
+
+StageContext Pipeline::MakeContext(const std::string& name) const {
+  StageContext context;
+  context.recipe = &recipe_;
+  context.workdir = recipe_.workdir;
+  context.stage_dir = recipe_.workdir / name;
+  context.seed = recipe_.seed;
+  context.threads = ResolveThreadCount(recipe_.threads);
+  context.pool = pool_.get();
+  context.cancel = &GlobalCancellation();
+  return context;
+}
+
+std::vector<std::string> Pipeline::Dependents(const std::string& name) const {
+  std::set<std::string> affected{name};
+  for (const auto& candidate : order_) {
+    for (const auto& dep : stages_.at(candidate)->dependencies())
+      if (affected.count(dep)) affected.insert(candidate);
+  }
+  std::vector<std::string> ordered;
+  for (const auto& candidate : order_)
+    if (affected.count(candidate)) ordered.push_back(candidate);
+  return ordered;
+}
+
+std::vector<std::string> Pipeline::Selected(const RunOptions& options) const {
+  if (!options.only.empty() && !options.from.empty()) throw InputError("use --only or --from, not both");
+  std::vector<std::string> selected;
+  if (!options.only.empty()) {
+    for (const auto& name : order_) {
+      if (std::find(options.only.begin(), options.only.end(), name) != options.only.end()) selected.push_back(name);
+    }
+    for (const auto& name : options.only) stage(name);  // names an unknown stage
+    return selected;
+  }
+  if (!options.from.empty()) {
+    stage(options.from);
+    bool on = false;
+    for (const auto& name : order_) {
+      on = on || name == options.from;
+      if (on) selected.push_back(name);
+    }
+    return selected;
+  }
+  return order_;
+}
+
+bool Pipeline::ItemValid(const Stage& stage, const StageContext& context, const StageItem& item,
+                         const Manifest& manifest) const {
+  const auto it = manifest.items.find(item.id);
+  if (it == manifest.items.end() || it->second.status != ItemStatus::kDone) return false;
+  if (it->second.input_hash != item.input_hash) return false;
+  for (const auto& output : stage.ItemOutputs(context, item))
+    if (!fs::exists(output)) return false;
+  return true;
+}
+
+void Pipeline::WriteResolvedRecipe() const {
+  nlohmann::json resolved;
+  resolved["name"] = recipe_.name;
+  resolved["workdir"] = recipe_.workdir.string();
+  resolved["seed"] = recipe_.seed;
+  resolved["threads"] = recipe_.threads;
+  for (const auto& name : order_)
+    if (!stages_.at(name)->ResolvedObjects().is_null()) resolved["objects"] = stages_.at(name)->ResolvedObjects();
+  nlohmann::json stage_sections = nlohmann::json::object();
+  for (const auto& name : order_) stage_sections[name] = stages_.at(name)->ResolvedOptions();
+  resolved["stages"] = stage_sections;
+  YAML::Emitter out;
+  EmitYaml(out, resolved);
+  fs::create_directories(recipe_.workdir);
+  WriteFileAtomic(recipe_.workdir / "recipe.resolved.yaml",
+                  "# written by ngdf " + std::string(VersionString()) + " from " + recipe_.file.string() + "\n" +
+                      out.c_str() + "\n");
+}
+
+RunSummary Pipeline::Run(const RunOptions& options) {
+  if (options.shards < 1 || options.shard < 0 || options.shard >= options.shards)
+    throw InputError("--shard K/N needs 0 <= K < N");
+  const std::vector<std::string> selected = Selected(options);
+  pool_ = std::make_unique<ThreadPool>(recipe_.threads);
+  WriteResolvedRecipe();
+  RunSummary summary;
+  for (const auto& name : selected) {
+    // Every dependency must be fresh, whether it ran just now or earlier.
+    for (const auto& dep : stages_.at(name)->dependencies()) {
+      const Manifest upstream = ReadMergedManifest(recipe_.workdir / dep, fingerprints_.at(dep));
+      if (upstream.fingerprint != fingerprints_.at(dep)) {
+        throw InputError("stage '" + name + "' needs stage '" + dep + "', which is " +
+                         (upstream.fingerprint.empty() ? "missing" : "stale") + ": run `ngdf run " +
+                         recipe_.file.string() + " --only " + dep + "` first");
+      }
+    }
+    GlobalCancellation().ThrowIfCancelled();
+    summary.stages.push_back(RunStage(name, options));
+  }
+  pool_.reset();
+  return summary;
+}
+
+StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  Stage& stage = *stages_.at(name);
+  StageContext context = MakeContext(name);
+  StageRunSummary result;
+  result.stage = name;
+  const std::string fingerprint = fingerprints_.at(name);
+  const bool sharded = options.shards > 1;
+
+  std::vector<StageItem> all_items = stage.ListItems(context);
+  std::vector<StageItem> items;
+  for (size_t i = 0; i < all_items.size(); ++i)
+    if (static_cast<int>(i % static_cast<size_t>(options.shards)) == options.shard) items.push_back(all_items[i]);
+  result.items_total = static_cast<int>(items.size());
+
+  Manifest merged = ReadMergedManifest(context.stage_dir, fingerprint);
+  if (merged.fingerprint != fingerprint || options.force) {
+    if (!merged.fingerprint.empty() && merged.fingerprint != fingerprint)
+      LOG_INFO("== " << name << ": options or upstream changed, redoing every item");
+    merged.items.clear();
+  }
+  merged.stage = name;
+  merged.fingerprint = fingerprint;
+  merged.fingerprint_inputs = fingerprint_inputs_.at(name);
+  merged.ngdf_version = VersionString();
+
+  std::vector<StageItem> pending;
+  for (const auto& item : items)
+    if (!ItemValid(stage, context, item, merged)) pending.push_back(item);
+  const fs::path manifest_path =
+      sharded ? ShardManifestPath(context.stage_dir, options.shard, options.shards) : ManifestPath(context.stage_dir);
+
+  // Shard manifests record only their own items; the main one records everything.
+  Manifest own = merged;
+  if (sharded) {
+    own.items.clear();
+    for (const auto& item : items) {
+      const auto it = merged.items.find(item.id);
+      if (it != merged.items.end()) own.items[item.id] = it->second;
+    }
+  }
+
+  if (pending.empty()) {
+    result.skipped_fresh = true;
+    result.items_done = static_cast<int>(items.size());
+    for (const auto& item : items) {
+      if (merged.items.count(item.id) && merged.items.at(item.id).status == ItemStatus::kFailed) {
+        --result.items_done;
+      }
+    }
+    if (!sharded && !fs::exists(manifest_path) && !items.empty()) {
+      fs::create_directories(context.stage_dir);
+      WriteManifest(manifest_path, own);
+    }
+    LOG_INFO("== " << name << ": fresh, " << items.size() << " items, skipped");
+    result.seconds = SecondsSince(start);
+    return result;
+  }
+
+  fs::create_directories(context.stage_dir);
+  const int stale_temporaries = RemoveStaleTemporaries(context.stage_dir);
+  if (stale_temporaries > 0) LOG_INFO(name << ": removed " << stale_temporaries << " half-written files of an earlier run");
+  LOG_INFO("== " << name << ": " << pending.size() << " of " << items.size() << " items to do ("
+                 << stage.description() << ")");
+
+  std::mutex manifest_mutex;
+  Progress progress(name, static_cast<int64_t>(pending.size()));
+  auto run_item = [&](int64_t index, int worker) {
+    const StageItem& item = pending[static_cast<size_t>(index)];
+    const auto item_start = std::chrono::steady_clock::now();
+    ItemRecord record;
+    record.input_hash = item.input_hash;
+    try {
+      record.summary = stage.RunItem(context, item);
+      record.status = ItemStatus::kDone;
+      FaultPoint("item_done");
+    } catch (const Cancelled&) {
+      throw;
+    } catch (const std::exception& e) {
+      record.status = ItemStatus::kFailed;
+      record.error = e.what();
+    }
+    record.seconds = SecondsSince(item_start);
+    std::lock_guard<std::mutex> lock(manifest_mutex);
+    const auto previous = own.items.find(item.id);
+    if (previous != own.items.end()) record.attempts = previous->second.attempts + 1;
+    own.items[item.id] = record;
+    WriteManifest(manifest_path, own);
+    if (record.status == ItemStatus::kDone) {
+      ++result.items_done;
+      const std::string details = FormatSummary(record.summary);
+      LOG_INFO(name << ": " << item.id << " done in " << record.seconds << " s" << (details.empty() ? "" : " (" + details + ")"));
+    } else {
+      ++result.items_failed;
+      result.failures.emplace_back(item.id, record.error);
+      LOG_ERROR(name << ": " << item.id << " failed: " << record.error);
+    }
+    ++result.items_run;
+    progress.Tick();
+  };
+
+  if (stage.parallel_items()) {
+    pool_->ParallelFor(static_cast<int64_t>(pending.size()), run_item, &GlobalCancellation());
+  } else {
+    for (size_t i = 0; i < pending.size(); ++i) {
+      GlobalCancellation().ThrowIfCancelled();
+      run_item(static_cast<int64_t>(i), 0);
+    }
+  }
+  progress.Finish();
+  // Items that were already done count as done.
+  result.items_done = 0;
+  result.items_failed = 0;
+  for (const auto& item : items) {
+    const auto it = own.items.find(item.id);
+    if (it == own.items.end()) continue;
+    (it->second.status == ItemStatus::kDone ? result.items_done : result.items_failed) += 1;
+  }
+  if (!sharded) {
+    // Drop records of items the stage no longer lists and fold in any shard manifests.
+    Manifest final_manifest = own;
+    final_manifest.items.clear();
+    for (const auto& item : items)
+      if (own.items.count(item.id)) final_manifest.items[item.id] = own.items.at(item.id);
+    WriteManifest(manifest_path, final_manifest);
+    for (const auto& entry : fs::directory_iterator(context.stage_dir)) {
+      if (entry.path().filename().string().rfind("manifest.shard-", 0) == 0) fs::remove(entry.path());
+    }
+  }
+  result.seconds = SecondsSince(start);
+  LOG_INFO("== " << name << ": " << result.items_done << " done, " << result.items_failed << " failed, "
+                 << result.seconds << " s");
+  return result;
+}
+
+std::vector<StageStatus> Pipeline::Status() const {
+  std::vector<StageStatus> statuses;
+  std::map<std::string, StageState> states;
+  for (const auto& name : order_) {
+    Stage& stage = *stages_.at(name);
+    StageStatus status;
+    status.stage = name;
+    status.fingerprint = fingerprints_.at(name);
+    StageContext context = MakeContext(name);
+    const Manifest manifest = ReadMergedManifest(context.stage_dir, status.fingerprint);
+    bool upstream_ok = true;
+    for (const auto& dep : stage.dependencies()) upstream_ok = upstream_ok && states[dep] == StageState::kFresh;
+    if (manifest.fingerprint.empty()) {
+      status.state = StageState::kMissing;
+      status.reason = "never run";
+    } else if (manifest.fingerprint != status.fingerprint) {
+      status.state = StageState::kStale;
+      status.reason = "options or upstream changed since the last run";
+    } else {
+      const std::vector<StageItem> items = stage.ListItems(context);
+      status.items_total = static_cast<int>(items.size());
+      for (const auto& item : items) {
+        if (ItemValid(stage, context, item, manifest)) ++status.items_done;
+        else if (manifest.items.count(item.id) && manifest.items.at(item.id).status == ItemStatus::kFailed)
+          ++status.items_failed;
+      }
+      const int pending = status.items_total - status.items_done - status.items_failed;
+      if (status.items_done == status.items_total && upstream_ok) {
+        status.state = StageState::kFresh;
+      } else {
+        status.state = StageState::kIncomplete;
+        std::ostringstream reason;
+        if (!upstream_ok) reason << "an upstream stage is not fresh; ";
+        if (status.items_failed > 0) reason << status.items_failed << " failed (retried on the next run); ";
+        if (pending > 0) reason << pending << " not yet done";
+        status.reason = reason.str();
+      }
+    }
+    states[name] = status.state;
+    statuses.push_back(status);
+  }
+  return statuses;
+}
+
+std::vector<std::string> Pipeline::Clean(const std::string& name) {
+  stage(name);
+  const std::vector<std::string> affected = Dependents(name);
+  for (const auto& stage_name : affected) fs::remove_all(recipe_.workdir / stage_name);
+  return affected;
+}
+
+}  // namespace ngdf

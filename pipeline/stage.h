@@ -1,0 +1,118 @@
+// The Stage interface. A stage turns upstream files into its own files, one item (object) at a
+// time; the runner decides which items need work, runs them, and records them in the manifest.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "pipeline/options.h"
+
+namespace ngdf {
+
+class ThreadPool;
+class CancellationToken;
+struct Recipe;
+
+struct StageItem {
+  std::string id;           // object id; also the output file stem
+  uint64_t input_hash = 0;  // changes when the item's inputs change (file contents, upstream outputs)
+};
+
+// What a stage sees while it runs. Paths are absolute.
+struct StageContext {
+  const Recipe* recipe = nullptr;
+  std::filesystem::path workdir;
+  std::filesystem::path stage_dir;
+  uint64_t seed = 0;
+  int threads = 1;
+  ThreadPool* pool = nullptr;  // for stages that parallelise inside an item
+  const CancellationToken* cancel = nullptr;
+
+  std::filesystem::path StageDir(const std::string& stage) const { return workdir / stage; }
+  std::filesystem::path ItemPath(const std::string& id) const { return stage_dir / (id + ".h5"); }
+  std::filesystem::path UpstreamItemPath(const std::string& stage, const std::string& id) const {
+    return StageDir(stage) / (id + ".h5");
+  }
+};
+
+// The recipe sections a stage reads.
+struct StageConfig {
+  YAML::Node section;  // stages.<name>
+  YAML::Node objects;  // objects (for source stages)
+  const PathContext* paths = nullptr;
+};
+
+class Stage {
+ public:
+  virtual ~Stage() = default;
+  virtual std::string name() const = 0;
+  virtual std::vector<std::string> dependencies() const = 0;
+  // Bump when the output format or meaning changes: it invalidates old outputs.
+  virtual int schema_version() const = 0;
+  virtual std::string description() const = 0;
+
+  // Reads the stage's recipe sections strictly; throws InputError naming the bad key.
+  virtual void Configure(const StageConfig& config) = 0;
+  // Every option with defaults filled in (goes into the fingerprint and recipe.resolved.yaml).
+  virtual nlohmann::json ResolvedOptions() const = 0;
+  // The resolved `objects:` section for source stages, null otherwise.
+  virtual nlohmann::json ResolvedObjects() const { return nullptr; }
+  // Option docs for --help.
+  virtual std::vector<std::pair<std::string, std::string>> OptionDocs() const = 0;
+
+  // The items to produce, in a stable order. Default: the done items of the first dependency.
+  virtual std::vector<StageItem> ListItems(const StageContext& context);
+  // Produces one item's output files (each written atomically). Returns a small summary that
+  // the manifest keeps (counts; numbers a person wants to see in `ngdf status`).
+  virtual nlohmann::json RunItem(const StageContext& context, const StageItem& item) = 0;
+  // The files that must exist for a finished item to count as done.
+  virtual std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const {
+    return {context.ItemPath(item.id)};
+  }
+  // True: the runner runs items in parallel, one per thread. False: items run one after the
+  // other and the stage uses context.pool inside an item.
+  virtual bool parallel_items() const { return true; }
+};
+
+// Shared implementation of option handling for a stage with an Options struct.
+template <typename Options>
+class StageWithOptions : public Stage {
+ public:
+  void Configure(const StageConfig& config) override {
+    ReadOptions(config.section, "stages." + name(), *config.paths, options_);
+  }
+  nlohmann::json ResolvedOptions() const override { return OptionsToJson(const_cast<Options&>(options_)); }
+  std::vector<std::pair<std::string, std::string>> OptionDocs() const override {
+    OptionDocCollector docs;
+    const_cast<Options&>(options_).Visit(docs);
+    return docs.docs();
+  }
+  const Options& options() const { return options_; }
+
+ protected:
+  Options options_;
+};
+
+using StageFactory = std::unique_ptr<Stage> (*)();
+
+// Stages in pipeline order. `pipeline` knows no concrete stage; apps/ registers them.
+class StageRegistry {
+ public:
+  void Register(StageFactory factory);
+  std::vector<std::string> Names() const;
+  bool Has(const std::string& name) const;
+  std::unique_ptr<Stage> Create(const std::string& name) const;
+  // Position in pipeline order.
+  int Order(const std::string& name) const;
+
+ private:
+  std::vector<std::pair<std::string, StageFactory>> factories_;
+};
+
+}  // namespace ngdf

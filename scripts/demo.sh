@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Builds ngdf and runs recipes/demo.yaml end to end on procedural objects (no download).
+# Usage: scripts/demo.sh [WORKDIR]   (default: ./work/demo)
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+"$root/scripts/build.sh" "$root/build" -DNGDF_BUILD_TESTS=OFF
+workdir="${1:-$root/work/demo}"
+ngdf="$root/build/apps/ngdf"
+"$ngdf" run "$root/recipes/demo.yaml" --workdir "$workdir"
+"$ngdf" status "$root/recipes/demo.yaml" --workdir "$workdir"
+echo
+echo "demo outputs are under $workdir:"
+for stage_dir in "$workdir"/*/; do
+  [[ -f "$stage_dir/manifest.json" ]] && echo "  $stage_dir ($(ls "$stage_dir" | grep -c '\.h5$') object files)"
+done
+first=$(ls "$workdir"/ingest/*.h5 | head -n 1)
+echo "inspect one with: $ngdf inspect $first"
+"$ngdf" inspect "$first"
