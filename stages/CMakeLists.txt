@@ -1,0 +1,5 @@
+ngdf_add_library(ngdf_stages
+  SOURCES
+    register.cc
+    ingest/ingest.cc ingest/procedural_shapes.cc
+  PUBLIC_DEPS ngdf_pipeline ngdf_core)

@@ -1,0 +1,229 @@
+// The `ngdf` command: one binary, one subcommand per job. Exceptions become exit codes here.
+#include <csignal>
+#include <cstring>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "apps/inspect.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "core/strings.h"
+#include "core/thread_pool.h"
+#include "core/version.h"
+#include "pipeline/runner.h"
+#include "stages/register.h"
+
+namespace ngdf {
+namespace {
+
+constexpr const char* kUsage = R"(ngdf - Neural Grasp Distance Fields toolkit
+
+usage: ngdf <command> [options]
+
+commands:
+  run RECIPE        build the recipe's stages (skips what is fresh, resumes what is not)
+  status RECIPE     per stage: fresh, incomplete, stale or missing; items done and failed
+  clean RECIPE STAGE  delete a stage's outputs and those of every stage after it
+  inspect FILE      a human summary of any file ngdf reads or writes
+  stages            the stages this build knows and their options
+  --version         print the version
+
+common options:
+  --workdir DIR     override the recipe's workdir
+  --set KEY=VALUE   override any recipe key, e.g. --set stages.ingest.max_grasps=100
+  --threads N       worker threads (0 = all cores)
+  --log-level L     debug, info, warning, error or quiet (default info)
+  -h, --help        help for a command
+
+run options:
+  --only S[,S...]   run just these stages (their upstream must be fresh)
+  --from S          run stage S and every stage after it
+  --force           redo every item of the selected stages
+  --shard K/N       process every N-th item starting at K (K in 0..N-1); shard manifests merge
+)";
+
+struct Arguments {
+  std::vector<std::string> positional;
+  RecipeOverrides overrides;
+  RunOptions run;
+  bool help = false;
+};
+
+Arguments Parse(int argc, char** argv, int first) {
+  Arguments args;
+  auto value = [&](int& i, const std::string& flag) -> std::string {
+    if (i + 1 >= argc) throw InputError(flag + " needs a value");
+    return argv[++i];
+  };
+  for (int i = first; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "-h" || arg == "--help") args.help = true;
+    else if (arg == "--workdir") args.overrides.workdir = value(i, arg);
+    else if (arg == "--set") args.overrides.set.push_back(value(i, arg));
+    else if (arg == "--threads") {
+      const std::string v = value(i, arg);
+      try {
+        args.overrides.threads = std::stoi(v);
+      } catch (...) {
+        throw InputError("--threads needs a number, got '" + v + "'");
+      }
+      if (args.overrides.threads < 0) throw InputError("--threads must be >= 0");
+    } else if (arg == "--log-level") SetLogLevel(ParseLogLevel(value(i, arg)));
+    else if (arg == "--only") {
+      for (const auto& s : Split(value(i, arg), ',')) args.run.only.push_back(s);
+    } else if (arg == "--from") args.run.from = value(i, arg);
+    else if (arg == "--force") args.run.force = true;
+    else if (arg == "--shard") {
+      const std::string v = value(i, arg);
+      const auto parts = Split(v, '/');
+      try {
+        if (parts.size() != 2) throw 0;
+        args.run.shard = std::stoi(parts[0]);
+        args.run.shards = std::stoi(parts[1]);
+      } catch (...) {
+        throw InputError("--shard needs K/N, got '" + v + "'");
+      }
+    } else if (!arg.empty() && arg[0] == '-') {
+      throw InputError("unknown option '" + arg + "'; see ngdf --help");
+    } else {
+      args.positional.push_back(arg);
+    }
+  }
+  return args;
+}
+
+StageRegistry& Registry() {
+  static StageRegistry registry = [] {
+    StageRegistry r;
+    RegisterBuiltinStages(r);
+    return r;
+  }();
+  return registry;
+}
+
+void OnSignal(int) {
+  GlobalCancellation().RequestCancel();
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
+}
+
+int CommandRun(const Arguments& args) {
+  if (args.help || args.positional.size() != 1) {
+    std::cout << "usage: ngdf run RECIPE [--workdir D] [--only S[,S...]] [--from S] [--force] [--threads N]\n"
+                 "                [--shard K/N] [--set k=v]\n";
+    return args.help ? 0 : 2;
+  }
+  const Recipe recipe = LoadRecipe(args.positional[0], args.overrides);
+  Pipeline pipeline(recipe, Registry());
+  LOG_INFO("ngdf " << VersionString() << ": recipe " << recipe.file.string() << ", workdir " << recipe.workdir.string()
+                   << ", " << ResolveThreadCount(recipe.threads) << " threads");
+  const RunSummary summary = pipeline.Run(args.run);
+  if (!summary.ok()) {
+    LOG_ERROR(summary.failed_items() << " items failed (the next run retries only these):");
+    for (const auto& stage : summary.stages)
+      for (const auto& [id, error] : stage.failures) LOG_ERROR("  " << stage.stage << "/" << id << ": " << error);
+    return 1;
+  }
+  return 0;
+}
+
+int CommandStatus(const Arguments& args) {
+  if (args.help || args.positional.size() != 1) {
+    std::cout << "usage: ngdf status RECIPE [--workdir D] [--set k=v]\n";
+    return args.help ? 0 : 2;
+  }
+  const Recipe recipe = LoadRecipe(args.positional[0], args.overrides);
+  Pipeline pipeline(recipe, Registry());
+  std::cout << "recipe  " << recipe.file.string() << "\nworkdir " << recipe.workdir.string() << "\n";
+  bool all_fresh = true;
+  for (const auto& status : pipeline.Status()) {
+    char line[256];
+    std::snprintf(line, sizeof(line), "  %-14s %-10s %5d done %5d failed of %5d  [%s]", status.stage.c_str(),
+                  ToString(status.state), status.items_done, status.items_failed, status.items_total,
+                  status.fingerprint.c_str());
+    std::cout << line;
+    if (!status.reason.empty() && status.state != StageState::kFresh) std::cout << "  " << status.reason;
+    std::cout << "\n";
+    all_fresh = all_fresh && status.state == StageState::kFresh;
+  }
+  return all_fresh ? 0 : 3;
+}
+
+int CommandClean(const Arguments& args) {
+  if (args.help || args.positional.size() != 2) {
+    std::cout << "usage: ngdf clean RECIPE STAGE [--workdir D]\n";
+    return args.help ? 0 : 2;
+  }
+  const Recipe recipe = LoadRecipe(args.positional[0], args.overrides);
+  Pipeline pipeline(recipe, Registry());
+  for (const auto& stage : pipeline.Clean(args.positional[1]))
+    std::cout << "removed " << (recipe.workdir / stage).string() << "\n";
+  return 0;
+}
+
+int CommandInspect(const Arguments& args) {
+  if (args.help || args.positional.empty()) {
+    std::cout << "usage: ngdf inspect FILE [FILE...]\n";
+    return args.help ? 0 : 2;
+  }
+  for (const auto& file : args.positional) InspectFile(file, std::cout);
+  return 0;
+}
+
+int CommandStages() {
+  for (const auto& name : Registry().Names()) {
+    auto stage = Registry().Create(name);
+    std::cout << name << ": " << stage->description();
+    if (!stage->dependencies().empty()) std::cout << " (after " << Join(stage->dependencies(), ", ") << ")";
+    std::cout << "\n";
+    const nlohmann::json defaults = stage->ResolvedOptions();
+    for (const auto& [key, doc] : stage->OptionDocs())
+      std::cout << "  " << key << " = " << defaults[key].dump() << "  # " << doc << "\n";
+  }
+  return 0;
+}
+
+int Main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  const std::string command = argv[1];
+  if (command == "--version" || command == "version") {
+    std::cout << "ngdf " << VersionString() << "\n";
+    return 0;
+  }
+  if (command == "-h" || command == "--help" || command == "help") {
+    std::cout << kUsage;
+    return 0;
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  const Arguments args = Parse(argc, argv, 2);
+  if (command == "run") return CommandRun(args);
+  if (command == "status") return CommandStatus(args);
+  if (command == "clean") return CommandClean(args);
+  if (command == "inspect") return CommandInspect(args);
+  if (command == "stages") return CommandStages();
+  throw InputError("unknown command '" + command + "'; did you mean '" +
+                   NearestWord(command, {"run", "status", "clean", "inspect", "stages"}) + "'? (ngdf --help)");
+}
+
+}  // namespace
+}  // namespace ngdf
+
+int main(int argc, char** argv) {
+  try {
+    return ngdf::Main(argc, argv);
+  } catch (const ngdf::Cancelled&) {
+    ngdf::LogMessage(ngdf::LogLevel::kError, "interrupted; finished items are kept, run again to resume");
+    return 130;
+  } catch (const ngdf::InputError& e) {
+    ngdf::LogMessage(ngdf::LogLevel::kError, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    ngdf::LogMessage(ngdf::LogLevel::kError, e.what());
+    return 1;
+  }
+}

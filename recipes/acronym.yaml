@@ -1,0 +1,16 @@
+# The shared ACRONYM objects (Bottle, Bowl, Mug), or any ACRONYM-layout folder:
+#   build/apps/ngdf run recipes/acronym.yaml --set objects.root=/data/acronym
+name: acronym
+workdir: ../work/acronym
+seed: 0
+threads: 0
+
+objects:
+  source: acronym
+  root: ../../shared/data/acronym   # holds grasps/*.h5 and meshes/<Category>/<id>.obj
+  categories: [Bottle, Bowl, Mug]
+  include: ["*"]                     # globs on the grasp file's stem
+
+stages:
+  ingest:
+    require_watertight: false        # ShapeNetSem meshes are often open; reported, not fatal

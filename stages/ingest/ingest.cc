@@ -1,0 +1,236 @@
+#include "stages/ingest/ingest.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/geometry.h"
+#include "core/hash.h"
+#include "core/hdf5_file.h"
+#include "core/log.h"
+#include "core/mesh_io.h"
+#include "core/object_file.h"
+#include "core/strings.h"
+#include "stages/ingest/procedural_shapes.h"
+
+namespace ngdf {
+namespace fs = std::filesystem;
+
+std::string ObjectSourceOptions::Check() const {
+  if (source != "acronym" && source != "meshes" && source != "procedural")
+    return "'objects.source' must be acronym, meshes or procedural, not '" + source + "'";
+  if (source != "procedural" && root.empty()) return "'objects.root' is required for source " + source;
+  if (source != "acronym" && !categories.empty()) return "'objects.categories' applies to source acronym only";
+  if (limit < 0) return "'objects.limit' must be >= 0";
+  if (!(scale > 0)) return "'objects.scale' must be > 0";
+  if (id_from != "stem" && id_from != "folder") return "'objects.id_from' must be stem or folder";
+  if (count < 1) return "'objects.count' must be >= 1";
+  if (segments < 8) return "'objects.segments' must be >= 8";
+  for (const auto& kind : kinds)
+    if (std::find(ProceduralKinds().begin(), ProceduralKinds().end(), kind) == ProceduralKinds().end())
+      return "'objects.kinds' has '" + kind + "'; expected mug, bottle or bowl";
+  return "";
+}
+
+std::string IngestOptions::Check() const {
+  if (!(rigid_tolerance > 0)) return "'rigid_tolerance' must be > 0";
+  if (max_grasps < 0) return "'max_grasps' must be >= 0";
+  if (!(default_friction >= 0)) return "'default_friction' must be >= 0";
+  if (!(density_kg_m3 > 0)) return "'density_kg_m3' must be > 0";
+  return "";
+}
+
+void IngestStage::Configure(const StageConfig& config) {
+  StageWithOptions::Configure(config);
+  ReadOptions(config.objects, "objects", *config.paths, sources_);
+}
+
+nlohmann::json IngestStage::ResolvedObjects() const { return OptionsToJson(const_cast<ObjectSourceOptions&>(sources_)); }
+
+namespace {
+
+bool Selected(const ObjectSourceOptions& o, const std::string& id) {
+  bool included = false;
+  for (const auto& glob : o.include) included = included || GlobMatch(glob, id);
+  for (const auto& glob : o.exclude) included = included && !GlobMatch(glob, id);
+  return included;
+}
+
+// ACRONYM grasp files are named <Category>_<id>_<scale>.h5.
+std::string CategoryOf(const std::string& stem) { return stem.substr(0, stem.find('_')); }
+
+std::string Capitalised(std::string word) {
+  if (!word.empty()) word[0] = static_cast<char>(std::toupper(word[0]));
+  return word;
+}
+
+}  // namespace
+
+std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
+  const ObjectSourceOptions& o = sources_;
+  std::vector<SourceItem> items;
+  if (o.source == "procedural") {
+    for (const auto& kind : o.kinds)
+      for (int i = 0; i < o.count; ++i) {
+        char id[64];
+        std::snprintf(id, sizeof(id), "procedural_%s_%03d", kind.c_str(), i);
+        if (Selected(o, id)) items.push_back(SourceItem{id, "", kind, i});
+      }
+  } else if (o.source == "acronym") {
+    const fs::path grasp_dir = fs::path(o.root) / "grasps";
+    if (!fs::is_directory(grasp_dir))
+      throw InputError("objects.root: " + o.root.path + " has no grasps/ folder (expected the ACRONYM layout)");
+    for (const auto& entry : fs::directory_iterator(grasp_dir)) {
+      if (entry.path().extension() != ".h5") continue;
+      const std::string id = entry.path().stem().string();
+      if (!o.categories.empty() &&
+          std::find(o.categories.begin(), o.categories.end(), CategoryOf(id)) == o.categories.end())
+        continue;
+      if (Selected(o, id)) items.push_back(SourceItem{id, entry.path().string(), "", 0});
+    }
+  } else {
+    if (!fs::is_directory(o.root.path)) throw InputError("objects.root: " + o.root.path + " is not a folder");
+    for (const auto& entry : fs::recursive_directory_iterator(o.root.path)) {
+      if (!entry.is_regular_file()) continue;
+      const std::string relative = fs::relative(entry.path(), o.root.path).string();
+      if (!GlobMatch(o.pattern, relative)) continue;
+      const std::string id = o.id_from == "folder" ? entry.path().parent_path().filename().string()
+                                                   : entry.path().stem().string();
+      if (Selected(o, id)) items.push_back(SourceItem{id, entry.path().string(), "", 0});
+    }
+  }
+  std::sort(items.begin(), items.end(), [](const SourceItem& a, const SourceItem& b) { return a.id < b.id; });
+  for (size_t i = 1; i < items.size(); ++i)
+    if (items[i].id == items[i - 1].id)
+      throw InputError("objects: two inputs give the object id '" + items[i].id + "' (" + items[i - 1].path + ", " +
+                       items[i].path + "); set objects.id_from or narrow objects.pattern");
+  if (o.limit > 0 && static_cast<int>(items.size()) > o.limit) items.resize(static_cast<size_t>(o.limit));
+  return items;
+}
+
+std::vector<StageItem> IngestStage::ListItems(const StageContext& context) {
+  std::vector<StageItem> items;
+  for (const auto& source : ListSourceItems()) {
+    Hasher hasher;
+    hasher.Add(source.id);
+    if (!source.path.empty() && fs::exists(source.path)) hasher.Add(HashFile(source.path));
+    if (sources_.source == "acronym" && fs::exists(source.path)) {
+      // The mesh a grasp file names is an input too. An unreadable file is reported by RunItem.
+      try {
+        H5File grasps(source.path, H5File::Mode::kRead);
+        const fs::path mesh = fs::path(sources_.root) / grasps.ReadString("object/file");
+        hasher.Add(mesh.string());
+        if (fs::exists(mesh)) hasher.Add(HashFile(mesh));
+      } catch (const InputError&) {
+        hasher.Add("unreadable");
+      }
+    }
+    items.push_back(StageItem{source.id, hasher.Digest()});
+  }
+  return items;
+}
+
+nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem& item) {
+  const std::vector<SourceItem> sources = ListSourceItems();
+  const auto found = std::find_if(sources.begin(), sources.end(), [&](const SourceItem& s) { return s.id == item.id; });
+  NGDF_CHECK(found != sources.end(), "item " << item.id << " vanished from the source");
+  const SourceItem& source = *found;
+
+  ObjectRecord record;
+  record.object_id = source.id;
+  record.source = sources_.source;
+  record.friction = options_.default_friction;
+  TriangleMesh mesh;
+  std::vector<Eigen::Isometry3d> mesh_from_grasp;
+
+  if (sources_.source == "acronym") {
+    const fs::path grasp_path = source.path;
+    const std::string file = grasp_path.string();
+    H5File grasps(grasp_path, H5File::Mode::kRead);
+    record.source_grasps = file;
+    record.category = CategoryOf(source.id);
+    Shape shape;
+    const std::vector<double> transforms = grasps.Read<double>("grasps/transforms", &shape);
+    if (shape.size() != 3 || shape[1] != 4 || shape[2] != 4)
+      throw InputError(file + ": dataset 'grasps/transforms' has shape " + ShapeToString(shape) + ", expected (N, 4, 4)");
+    int64_t count = static_cast<int64_t>(shape[0]);
+    if (options_.max_grasps > 0) count = std::min<int64_t>(count, options_.max_grasps);
+    for (int64_t g = 0; g < count; ++g) {
+      Eigen::Matrix4d m = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&transforms[16 * g]);
+      const std::string problem = RigidTransformProblem(m, options_.rigid_tolerance);
+      if (!problem.empty())
+        throw InputError(file + ": grasps/transforms[" + std::to_string(g) + "] is not a rigid transform: " + problem);
+      Eigen::Isometry3d pose;
+      pose.matrix() = m;
+      pose.linear() = ProjectToRotation(m.topLeftCorner<3, 3>());
+      mesh_from_grasp.push_back(pose);
+    }
+    if (grasps.Exists("grasps/qualities/flex/object_in_gripper")) {
+      const auto labels = grasps.Read<int64_t>("grasps/qualities/flex/object_in_gripper");
+      if (labels.size() != shape[0])
+        throw InputError(file + ": grasps/qualities/flex/object_in_gripper has " + std::to_string(labels.size()) +
+                         " labels for " + std::to_string(shape[0]) + " grasps");
+      for (int64_t g = 0; g < count; ++g) record.source_labels.push_back(labels[static_cast<size_t>(g)] != 0 ? 1 : 0);
+    }
+    const std::string mesh_name = grasps.ReadString("object/file");
+    record.scale = grasps.ReadScalar<double>("object/scale");
+    if (!(record.scale > 0) || !std::isfinite(record.scale))
+      throw InputError(file + ": object/scale must be a positive number");
+    if (grasps.Exists("object/mass")) record.mass_kg = grasps.ReadScalar<double>("object/mass");
+    if (grasps.Exists("object/friction")) record.friction = grasps.ReadScalar<double>("object/friction");
+    const fs::path mesh_path = fs::path(sources_.root) / mesh_name;
+    if (!fs::exists(mesh_path))
+      throw InputError(file + ": object/file names '" + mesh_name + "', which does not exist (looked for " +
+                       mesh_path.string() + ")");
+    record.source_mesh = mesh_path.string();
+    MeshLoadResult loaded = LoadMesh(mesh_path, record.scale);
+    for (const auto& warning : loaded.warnings) LOG_WARNING(warning);
+    mesh = std::move(loaded.mesh);
+  } else if (sources_.source == "meshes") {
+    record.source_mesh = source.path;
+    record.scale = sources_.scale;
+    MeshLoadResult loaded = LoadMesh(source.path, sources_.scale);
+    for (const auto& warning : loaded.warnings) LOG_WARNING(warning);
+    mesh = std::move(loaded.mesh);
+    if (!sources_.mass_file.empty()) {
+      const nlohmann::json masses = nlohmann::json::parse(ReadFileToString(sources_.mass_file.path), nullptr, false);
+      if (masses.is_discarded()) throw InputError(sources_.mass_file.path + ": not valid JSON");
+      if (masses.contains(source.id)) record.mass_kg = masses[source.id].get<double>();
+    }
+  } else {
+    record.category = Capitalised(source.kind);
+    mesh = MakeProceduralObject(source.kind, MixSeed(context.seed, static_cast<uint64_t>(source.index)), sources_.segments);
+  }
+
+  // Object frame: the area-weighted surface centroid, axes of the mesh.
+  OrientOutward(mesh);
+  const MeshProperties in_mesh_frame = ComputeProperties(mesh);
+  if (options_.require_watertight && !in_mesh_frame.topology.watertight())
+    throw InputError(record.source_mesh + ": mesh is " + in_mesh_frame.topology.Describe() +
+                     " and stages.ingest.require_watertight is set");
+  record.mesh_from_object = Translation(in_mesh_frame.surface_centroid);
+  TransformMesh(mesh, record.mesh_from_object.inverse());
+  record.mesh = std::move(mesh);
+  record.properties = ComputeProperties(record.mesh);
+  for (const auto& pose : mesh_from_grasp) record.object_from_grasp.push_back(record.mesh_from_object.inverse() * pose);
+  if (record.mass_kg <= 0 && record.properties.topology.watertight() && record.properties.volume > 0)
+    record.mass_kg = options_.density_kg_m3 * record.properties.volume;
+
+  CommitFileAtomic(context.ItemPath(item.id), [&](const fs::path& temporary) { WriteObjectFile(temporary, record); });
+
+  int positives = 0;
+  for (int8_t label : record.source_labels) positives += label;
+  nlohmann::json summary;
+  summary["grasps"] = record.object_from_grasp.size();
+  if (!record.source_labels.empty()) summary["flex_positives"] = positives;
+  summary["faces"] = record.mesh.num_faces();
+  summary["watertight"] = record.properties.topology.watertight();
+  return summary;
+}
+
+std::unique_ptr<Stage> MakeIngestStage() { return std::make_unique<IngestStage>(); }
+
+}  // namespace ngdf

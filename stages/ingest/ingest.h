@@ -1,0 +1,93 @@
+// Stage "ingest": brings objects into the workspace in one format (schema ngdf.object): the mesh
+// in metres in the object frame (origin at the area-weighted surface centroid, mesh axes), the
+// grasps in that frame (ACRONYM convention), FleX labels, mass, friction, scale.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pipeline/stage.h"
+
+namespace ngdf {
+
+// The recipe's `objects:` section.
+struct ObjectSourceOptions {
+  std::string source = "acronym";          // acronym | meshes | procedural
+  PathOption root;                         // acronym: folder with grasps/ and meshes/; meshes: a folder
+  std::vector<std::string> categories;     // acronym: e.g. [Bottle, Mug]; empty = all
+  std::vector<std::string> include{"*"};   // globs on the object id
+  std::vector<std::string> exclude;        // globs on the object id
+  int limit = 0;                           // take at most this many (after sorting); 0 = all
+  std::string pattern = "*.obj";           // meshes: glob on the path below root
+  double scale = 1.0;                      // meshes: file units -> metres
+  std::string id_from = "stem";            // meshes: "stem" (file name) or "folder" (parent folder)
+  PathOption mass_file;                    // meshes: JSON {id: kg}; optional
+  std::vector<std::string> kinds{"mug", "bottle", "bowl"};  // procedural
+  int count = 1;                           // procedural: objects per kind
+  int segments = 48;                       // procedural: resolution around the axis
+
+  template <class V> void Visit(V& v) {
+    v("source", source, "where objects come from: acronym, meshes or procedural");
+    v("root", root, "acronym: folder holding grasps/ and meshes/; meshes: folder of mesh files");
+    v("categories", categories, "acronym: categories to take, e.g. [Bottle, Mug]; empty = all");
+    v("include", include, "globs on the object id that select objects");
+    v("exclude", exclude, "globs on the object id that drop objects");
+    v("limit", limit, "at most this many objects after sorting by id; 0 = all");
+    v("pattern", pattern, "meshes: glob on the mesh path relative to root (e.g. */textured.obj)");
+    v("scale", scale, "meshes: multiply coordinates by this to get metres");
+    v("id_from", id_from, "meshes: object id from the file 'stem' or its parent 'folder'");
+    v("mass_file", mass_file, "meshes: JSON file mapping object id to mass in kg");
+    v("kinds", kinds, "procedural: shapes to generate (mug, bottle, bowl)");
+    v("count", count, "procedural: objects per kind");
+    v("segments", segments, "procedural: facets around the axis");
+  }
+  std::string Check() const;
+};
+
+struct IngestOptions {
+  bool require_watertight = false;   // fail objects whose mesh is not watertight
+  double rigid_tolerance = 1e-4;     // max |R^T R - I| of a grasp rotation
+  int max_grasps = 0;                // keep the first N grasps of each object; 0 = all
+  double default_friction = 1.0;     // when the source gives none
+  double density_kg_m3 = 150.0;      // mass = density x volume when the source gives none (ACRONYM's density)
+
+  template <class V> void Visit(V& v) {
+    v("require_watertight", require_watertight, "fail objects whose mesh is not watertight");
+    v("rigid_tolerance", rigid_tolerance, "largest |R^T R - I| accepted in a grasp rotation");
+    v("max_grasps", max_grasps, "keep only the first N grasps of each object; 0 = all");
+    v("default_friction", default_friction, "friction when the source gives none");
+    v("density_kg_m3", density_kg_m3, "mass = density x volume for watertight meshes without a mass");
+  }
+  std::string Check() const;
+};
+
+class IngestStage : public StageWithOptions<IngestOptions> {
+ public:
+  std::string name() const override { return "ingest"; }
+  std::vector<std::string> dependencies() const override { return {}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "meshes and grasps into object files"; }
+
+  void Configure(const StageConfig& config) override;
+  nlohmann::json ResolvedObjects() const override;
+  std::vector<StageItem> ListItems(const StageContext& context) override;
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+
+  const ObjectSourceOptions& sources() const { return sources_; }
+
+ private:
+  struct SourceItem {
+    std::string id;
+    std::string path;  // grasp file (acronym) or mesh (meshes); "" for procedural
+    std::string kind;  // procedural
+    int index = 0;     // procedural
+  };
+  std::vector<SourceItem> ListSourceItems() const;
+
+  ObjectSourceOptions sources_;
+};
+
+std::unique_ptr<Stage> MakeIngestStage();
+
+}  // namespace ngdf

@@ -1,0 +1,153 @@
+#include "core/hdf5_file.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "core/error.h"
+#include "core/object_file.h"
+#include "tests/test_util.h"
+
+namespace ngdf {
+namespace {
+
+using testing::FileBytes;
+using testing::ScratchDir;
+
+TEST(H5File, RoundTripsTypedDatasets) {
+  ScratchDir dir("h5");
+  const auto path = dir / "a.h5";
+  std::vector<double> doubles{1.5, -2.25, 3.0, 4.0, 5.0, 6.0};
+  std::vector<float> floats{1.f, 2.f, 3.f};
+  std::vector<int8_t> bytes{-1, 0, 1, 127};
+  std::vector<int64_t> longs{1ll << 40, -3};
+  {
+    H5File file(path, H5File::Mode::kCreate);
+    file.Write("group/doubles", doubles, {2, 3});
+    file.Write("floats", floats, {3}, DatasetOptions{0, 0});
+    file.Write("deep/er/bytes", bytes, {4});
+    file.Write("longs", longs, {2});
+    file.WriteScalar("scalar", 42.0);
+    file.WriteString("text", "meshes/Mug/abc.obj");
+    file.SetAttribute("", "schema", std::string("test"));
+    file.SetAttribute("group", "count", int64_t{7});
+    file.SetAttribute("group/doubles", "scale", 0.5);
+  }
+  H5File file(path, H5File::Mode::kRead);
+  Shape shape;
+  EXPECT_EQ(file.Read<double>("group/doubles", &shape), doubles);
+  EXPECT_EQ(shape, (Shape{2, 3}));
+  EXPECT_EQ(file.Read<float>("floats"), floats);
+  EXPECT_EQ(file.Read<int8_t>("deep/er/bytes"), bytes);
+  EXPECT_EQ(file.Read<int64_t>("longs"), longs);
+  EXPECT_EQ(file.Read<double>("longs")[1], -3.0);  // converts on read
+  EXPECT_EQ(file.ReadScalar<double>("scalar"), 42.0);
+  EXPECT_EQ(file.ReadString("text"), "meshes/Mug/abc.obj");
+  EXPECT_EQ(file.GetStringAttribute("", "schema"), "test");
+  EXPECT_EQ(file.GetIntAttribute("group", "count"), 7);
+  EXPECT_EQ(file.GetDoubleAttribute("group/doubles", "scale"), 0.5);
+  EXPECT_TRUE(file.Exists("deep/er"));
+  EXPECT_FALSE(file.Exists("deep/not/here"));
+  EXPECT_FALSE(file.IsDataset("deep"));
+  EXPECT_EQ(file.List("/"), (std::vector<std::string>{"deep", "floats", "group", "longs", "scalar", "text"}));
+}
+
+TEST(H5File, AppendGrowsChunkedDatasets) {
+  ScratchDir dir("h5_append");
+  const auto path = dir / "append.h5";
+  {
+    H5File file(path, H5File::Mode::kCreate);
+    file.CreateAppendable<float>("rows", {3}, DatasetOptions{4, 2});
+    const float first[6] = {1, 2, 3, 4, 5, 6};
+    const float second[3] = {7, 8, 9};
+    file.Append("rows", first, 2);
+    file.Append("rows", second, 1);
+  }
+  H5File file(path, H5File::Mode::kRead);
+  Shape shape;
+  EXPECT_EQ(file.Read<float>("rows", &shape), (std::vector<float>{1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  EXPECT_EQ(shape, (Shape{3, 3}));
+}
+
+TEST(H5File, SameContentGivesSameBytes) {
+  ScratchDir dir("h5_bytes");
+  auto write = [&](const std::string& name) {
+    H5File file(dir / name, H5File::Mode::kCreate);
+    std::vector<double> values(10000);
+    for (size_t i = 0; i < values.size(); ++i) values[i] = 0.001 * double(i);
+    file.Write("a/b", values, {100, 100});
+    file.SetAttribute("", "schema", std::string("x"));
+  };
+  write("one.h5");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // a timestamp would differ now
+  write("two.h5");
+  EXPECT_EQ(FileBytes(dir / "one.h5"), FileBytes(dir / "two.h5"));
+}
+
+TEST(H5File, ErrorsNameTheFileAndDataset) {
+  ScratchDir dir("h5_errors");
+  try {
+    H5File missing(dir / "missing.h5", H5File::Mode::kRead);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.h5"), std::string::npos);
+  }
+  {
+    H5File file(dir / "ok.h5", H5File::Mode::kCreate);
+    file.WriteScalar("x", 1.0);
+  }
+  H5File file(dir / "ok.h5", H5File::Mode::kRead);
+  try {
+    file.Read<double>("grasps/transforms");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ok.h5"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("grasps/transforms"), std::string::npos);
+  }
+  std::filesystem::copy_file(dir / "ok.h5", dir / "cut.h5");
+  std::filesystem::resize_file(dir / "cut.h5", 100);
+  try {
+    H5File cut(dir / "cut.h5", H5File::Mode::kRead);
+    cut.ReadScalar<double>("x");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.h5"), std::string::npos);
+  }
+}
+
+TEST(ObjectFile, RoundTripsAndChecksTheSchema) {
+  ScratchDir dir("object_file");
+  ObjectRecord record;
+  record.object_id = "Mug_x_0.1";
+  record.category = "Mug";
+  record.source = "acronym";
+  record.scale = 0.1;
+  record.mass_kg = 0.3;
+  record.mesh.vertices = Vertices::Random(4, 3);
+  record.mesh.faces.resize(4, 3);
+  record.mesh.faces << 0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2;
+  record.properties = ComputeProperties(record.mesh);
+  record.mesh_from_object.translation() = Eigen::Vector3d(1, 2, 3);
+  record.object_from_grasp = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 1))};
+  record.source_labels = {1, 0};
+  WriteObjectFile(dir / "o.h5", record);
+  const ObjectRecord back = ReadObjectFile(dir / "o.h5");
+  EXPECT_EQ(back.object_id, record.object_id);
+  EXPECT_EQ(back.mesh.vertices, record.mesh.vertices);
+  EXPECT_EQ(back.mesh.faces, record.mesh.faces);
+  EXPECT_EQ(back.mesh_from_object.matrix(), record.mesh_from_object.matrix());
+  ASSERT_EQ(back.object_from_grasp.size(), 2u);
+  EXPECT_EQ(back.object_from_grasp[1].matrix(), record.object_from_grasp[1].matrix());
+  EXPECT_EQ(back.source_labels, record.source_labels);
+  EXPECT_EQ(back.properties.topology.watertight(), record.properties.topology.watertight());
+
+  {
+    H5File other(dir / "other.h5", H5File::Mode::kCreate);
+    other.SetAttribute("", "schema", std::string("ngdf.something_else"));
+    other.SetAttribute("", "schema_version", int64_t{1});
+  }
+  EXPECT_THROW(ReadObjectFile(dir / "other.h5"), InputError);
+}
+
+}  // namespace
+}  // namespace ngdf

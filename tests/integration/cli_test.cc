@@ -1,0 +1,121 @@
+// The `ngdf` binary end to end: kill and resume, errors on bad input, status, inspect.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "tests/test_util.h"
+
+namespace ngdf::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (int i = 0; i < 8; ++i) {
+      const std::string id = "fake" + std::to_string(i);
+      WriteFakeAcronymObject(dir_ / "acronym", {"Mug_" + id + "_0.001", "meshes/Mug/" + id + ".obj", 0.001, 40});
+    }
+    std::ofstream(dir_ / "r.yaml") << "workdir: work\nthreads: 1\nobjects: {source: acronym, root: acronym}\n"
+                                      "stages:\n  ingest: {}\n";
+  }
+  int Ngdf(const std::string& args, std::string* output = nullptr, const std::string& env = "") {
+    return RunCommand(env + " " + NgdfBinary().string() + " " + args, output);
+  }
+  std::string Recipe() const { return (dir_ / "r.yaml").string(); }
+  std::vector<fs::path> Outputs(const fs::path& stage_dir) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(stage_dir))
+      if (e.path().extension() == ".h5") files.push_back(e.path().filename());
+    std::sort(files.begin(), files.end());
+    return files;
+  }
+
+  ScratchDir dir_{"cli"};
+};
+
+TEST_F(CliTest, KilledRunResumesToIdenticalOutputs) {
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + Recipe() + " --workdir " + (dir_ / "clean").string(), &log), 0) << log;
+
+  const std::string killed = " --workdir " + (dir_ / "killed").string();
+  // Killed right after the third object was committed, before the manifest recorded it.
+  EXPECT_EQ(Ngdf("run " + Recipe() + killed, &log, "NGDF_FAULT_KILL_AT=item_done:3"), 128 + 9) << log;
+  // Killed with a complete temporary on disk, not yet renamed.
+  EXPECT_EQ(Ngdf("run " + Recipe() + killed, &log, "NGDF_FAULT_KILL_AT=before_rename:2"), 128 + 9) << log;
+  bool temporary_left = false;
+  for (const auto& e : fs::directory_iterator(dir_ / "killed" / "ingest"))
+    temporary_left = temporary_left || e.path().string().find(".tmp.") != std::string::npos;
+  EXPECT_TRUE(temporary_left);
+  std::string status;
+  EXPECT_NE(Ngdf("status " + Recipe() + killed, &status), 0);
+  EXPECT_NE(status.find("incomplete"), std::string::npos) << status;
+
+  ASSERT_EQ(Ngdf("run " + Recipe() + killed, &log), 0) << log;
+  EXPECT_NE(log.find("removed 1 half-written"), std::string::npos) << log;
+  const auto clean_files = Outputs(dir_ / "clean" / "ingest");
+  ASSERT_EQ(clean_files.size(), 8u);
+  ASSERT_EQ(Outputs(dir_ / "killed" / "ingest"), clean_files);
+  for (const auto& name : clean_files)
+    EXPECT_EQ(FileBytes(dir_ / "clean" / "ingest" / name), FileBytes(dir_ / "killed" / "ingest" / name)) << name;
+  for (const auto& e : fs::directory_iterator(dir_ / "killed" / "ingest"))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+TEST_F(CliTest, SecondRunDoesNoWorkAndAChangedOptionRerunsIngest) {
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + Recipe(), &log), 0) << log;
+  ASSERT_EQ(Ngdf("run " + Recipe(), &log), 0) << log;
+  EXPECT_NE(log.find("ingest: fresh, 8 items, skipped"), std::string::npos) << log;
+  EXPECT_EQ(Ngdf("status " + Recipe(), &log), 0) << log;
+  EXPECT_NE(log.find("fresh"), std::string::npos) << log;
+  EXPECT_NE(log.find("8 done"), std::string::npos) << log;
+  ASSERT_EQ(Ngdf("run " + Recipe() + " --set stages.ingest.max_grasps=5", &log), 0) << log;
+  EXPECT_NE(log.find("8 of 8 items to do"), std::string::npos) << log;
+  ASSERT_EQ(Ngdf("run " + Recipe() + " --force --set stages.ingest.max_grasps=5", &log), 0) << log;
+  EXPECT_NE(log.find("8 of 8 items to do"), std::string::npos) << log;
+  ASSERT_EQ(Ngdf("inspect " + (dir_ / "work/ingest/Mug_fake1_0.001.h5").string(), &log), 0) << log;
+  EXPECT_NE(log.find("grasps       5"), std::string::npos) << log;
+  EXPECT_NE(log.find("FleX labels  3 positive, 2 negative"), std::string::npos) << log;
+}
+
+TEST_F(CliTest, BadInputGivesOneLineErrorsAndNonZeroExit) {
+  std::ofstream(dir_ / "typo.yaml") << "objects: {source: acronym, root: acronym}\nstages:\n  ingest: {max_grasp: 3}\n";
+  std::string log;
+  EXPECT_EQ(Ngdf("run " + (dir_ / "typo.yaml").string(), &log), 2);
+  EXPECT_NE(log.find("unknown key 'stages.ingest.max_grasp'; did you mean 'stages.ingest.max_grasps'?"),
+            std::string::npos) << log;
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+
+  FakeAcronymObject nan{"Mug_nan_0.001", "meshes/Mug/nan.obj"};
+  nan.nan_transform = true;
+  WriteFakeAcronymObject(dir_ / "acronym", nan);
+  EXPECT_EQ(Ngdf("run " + Recipe(), &log), 1) << log;
+  EXPECT_NE(log.find("1 items failed"), std::string::npos) << log;
+  EXPECT_NE(log.find("ingest/Mug_nan_0.001: "), std::string::npos) << log;
+  EXPECT_EQ(Outputs(dir_ / "work" / "ingest").size(), 8u);
+  EXPECT_EQ(Ngdf("status " + Recipe(), &log), 3);
+  EXPECT_NE(log.find("1 failed"), std::string::npos) << log;
+
+  EXPECT_EQ(Ngdf("run " + (dir_ / "absent.yaml").string(), &log), 2);
+  EXPECT_NE(log.find("absent.yaml: recipe file does not exist"), std::string::npos) << log;
+  EXPECT_EQ(Ngdf("frobnicate", &log), 2);
+  EXPECT_NE(log.find("unknown command"), std::string::npos);
+}
+
+TEST_F(CliTest, VersionHelpAndClean) {
+  std::string log;
+  EXPECT_EQ(Ngdf("--version", &log), 0);
+  EXPECT_EQ(log.rfind("ngdf 0.", 0), 0u) << log;
+  EXPECT_EQ(Ngdf("run --help", &log), 0);
+  EXPECT_NE(log.find("--shard"), std::string::npos);
+  EXPECT_EQ(Ngdf("stages", &log), 0);
+  EXPECT_NE(log.find("require_watertight"), std::string::npos);
+  ASSERT_EQ(Ngdf("run " + Recipe(), &log), 0);
+  EXPECT_EQ(Ngdf("clean " + Recipe() + " ingest", &log), 0) << log;
+  EXPECT_FALSE(fs::exists(dir_ / "work" / "ingest"));
+}
+
+}  // namespace
+}  // namespace ngdf::testing

@@ -1,0 +1,122 @@
+#include "pipeline/options.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/error.h"
+#include "pipeline/recipe.h"
+#include "tests/test_util.h"
+
+namespace ngdf {
+namespace {
+
+using testing::ScratchDir;
+
+struct SampleOptions {
+  int count = 3;
+  double radius_m = 0.5;
+  bool symmetric = true;
+  std::string mode = "fast";
+  std::vector<std::string> names{"a"};
+  PathOption root;
+  template <class V> void Visit(V& v) {
+    v("count", count, "how many");
+    v("radius_m", radius_m, "radius");
+    v("symmetric", symmetric, "flag");
+    v("mode", mode, "mode");
+    v("names", names, "names");
+    v("root", root, "a folder");
+  }
+  std::string Check() const { return count < 0 ? "'count' must be >= 0" : ""; }
+};
+
+std::string ErrorOf(const std::string& yaml, const PathContext& paths = {}) {
+  SampleOptions options;
+  try {
+    ReadOptions(YAML::Load(yaml), "stages.sample", paths, options);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Options, ReadsEveryTypeAndKeepsDefaults) {
+  PathContext paths{"/recipes", {}};
+  SampleOptions options;
+  ReadOptions(YAML::Load("{count: 7, symmetric: false, names: [x, y], root: ../data}"), "stages.sample", paths, options);
+  EXPECT_EQ(options.count, 7);
+  EXPECT_EQ(options.radius_m, 0.5);
+  EXPECT_FALSE(options.symmetric);
+  EXPECT_EQ(options.names, (std::vector<std::string>{"x", "y"}));
+  EXPECT_EQ(options.root.path, "/data");  // relative to the recipe's folder
+  const nlohmann::json json = OptionsToJson(options);
+  EXPECT_EQ(json["count"], 7);
+  EXPECT_EQ(json["mode"], "fast");
+  EXPECT_EQ(json["root"], "/data");
+}
+
+TEST(Options, UnknownKeyNamesTheNearestValidKey) {
+  const std::string error = ErrorOf("{radius: 0.3}");
+  EXPECT_NE(error.find("unknown key 'stages.sample.radius'"), std::string::npos) << error;
+  EXPECT_NE(error.find("did you mean 'stages.sample.radius_m'"), std::string::npos) << error;
+}
+
+TEST(Options, WrongTypeNamesTheKeyAndTheType) {
+  const std::string error = ErrorOf("{count: many}");
+  EXPECT_NE(error.find("'stages.sample.count' must be an integer"), std::string::npos) << error;
+  EXPECT_NE(ErrorOf("{symmetric: 3}").find("true or false"), std::string::npos);
+  EXPECT_NE(ErrorOf("{names: {a: 1}}").find("list of strings"), std::string::npos);
+}
+
+TEST(Options, CheckNamesTheConstraint) {
+  const std::string error = ErrorOf("{count: -1}");
+  EXPECT_NE(error.find("stages.sample: 'count' must be >= 0"), std::string::npos) << error;
+}
+
+TEST(Recipe, LoadsTopLevelAndAppliesOverrides) {
+  ScratchDir dir("recipe");
+  std::ofstream(dir / "r.yaml") << "workdir: out\nseed: 3\nobjects: {source: procedural}\n"
+                                   "stages:\n  ingest: {max_grasps: 5}\n  relabel: {}\n";
+  RecipeOverrides overrides;
+  overrides.set = {"seed=9", "stages.ingest.max_grasps=7", "objects.kinds=[mug]", "stages.new.key=1"};
+  const Recipe recipe = LoadRecipe(dir / "r.yaml", overrides);
+  EXPECT_EQ(recipe.seed, 9u);
+  EXPECT_EQ(recipe.workdir, dir / "out");
+  EXPECT_EQ(recipe.stage_sections.at("ingest")["max_grasps"].as<int>(), 7);
+  EXPECT_EQ(recipe.objects["kinds"][0].as<std::string>(), "mug");
+  EXPECT_EQ(recipe.stage_order, (std::vector<std::string>{"ingest", "relabel", "new"}));
+  EXPECT_TRUE(recipe.paths.command_line_keys.count("stages.ingest.max_grasps"));
+}
+
+TEST(Recipe, RejectsMisspelledTopLevelKeys) {
+  ScratchDir dir("recipe_bad");
+  std::ofstream(dir / "r.yaml") << "workdir: out\nsead: 3\nstages: {ingest: {}}\n";
+  try {
+    LoadRecipe(dir / "r.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("r.yaml"), std::string::npos);
+    EXPECT_NE(what.find("unknown key 'sead'; did you mean 'seed'?"), std::string::npos) << what;
+  }
+  std::ofstream(dir / "t.yaml") << "threads: -2\nstages: {ingest: {}}\n";
+  EXPECT_THROW(LoadRecipe(dir / "t.yaml"), InputError);
+  std::ofstream(dir / "y.yaml") << "stages: [unclosed\n";
+  EXPECT_THROW(LoadRecipe(dir / "y.yaml"), InputError);
+  EXPECT_THROW(LoadRecipe(dir / "absent.yaml"), InputError);
+}
+
+TEST(Recipe, CommandLinePathsResolveAgainstTheWorkingDirectory) {
+  ScratchDir dir("recipe_paths");
+  std::ofstream(dir / "r.yaml") << "stages: {s: {root: from_recipe}}\n";
+  RecipeOverrides overrides;
+  overrides.set = {"stages.s.root=from_cli"};
+  const Recipe recipe = LoadRecipe(dir / "r.yaml", overrides);
+  SampleOptions options;
+  ReadOptions(recipe.stage_sections.at("s"), "stages.s", recipe.paths, options);
+  EXPECT_EQ(options.root.path, (std::filesystem::current_path() / "from_cli").lexically_normal().string());
+}
+
+}  // namespace
+}  // namespace ngdf

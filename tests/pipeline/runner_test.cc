@@ -1,0 +1,307 @@
+// The runner on three fake stages (source -> doubled -> summed): freshness, option changes,
+// selection, failures and retries, shards, status and clean.
+#include "pipeline/runner.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "tests/test_util.h"
+
+namespace ngdf {
+namespace {
+
+using testing::ScratchDir;
+
+std::mutex g_mutex;
+std::map<std::string, int> g_runs;  // "stage/item" -> times run
+std::set<std::string> g_failing;    // items the source stage fails on
+
+void CountRun(const std::string& key) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  ++g_runs[key];
+}
+
+int Runs(const std::string& stage) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  int total = 0;
+  for (const auto& [key, n] : g_runs)
+    if (key.rfind(stage + "/", 0) == 0) total += n;
+  return total;
+}
+
+struct SourceOptions {
+  int count = 4;
+  double value = 1.0;
+  template <class V> void Visit(V& v) {
+    v("count", count, "items");
+    v("value", value, "what each item holds");
+  }
+  std::string Check() const { return count < 0 ? "'count' must be >= 0" : ""; }
+};
+
+class SourceStage : public StageWithOptions<SourceOptions> {
+ public:
+  std::string name() const override { return "source"; }
+  std::vector<std::string> dependencies() const override { return {}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "fake source"; }
+  std::vector<StageItem> ListItems(const StageContext&) override {
+    std::vector<StageItem> items;
+    for (int i = 0; i < options_.count; ++i) items.push_back({"item_" + std::to_string(i), 0});
+    return items;
+  }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override {
+    CountRun("source/" + item.id);
+    {
+      std::lock_guard<std::mutex> lock(g_mutex);
+      if (g_failing.count(item.id)) throw InputError(item.id + ": broken input");
+    }
+    WriteFileAtomic(context.ItemPath(item.id), std::to_string(options_.value));
+    return {{"value", options_.value}};
+  }
+};
+
+struct FactorOptions {
+  double factor = 2.0;
+  template <class V> void Visit(V& v) { v("factor", factor, "multiplier"); }
+  std::string Check() const { return ""; }
+};
+
+template <const char* kName, const char* kDependency>
+class ScaleStage : public StageWithOptions<FactorOptions> {
+ public:
+  std::string name() const override { return kName; }
+  std::vector<std::string> dependencies() const override { return {kDependency}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "fake scaling"; }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override {
+    CountRun(std::string(kName) + "/" + item.id);
+    const double in = std::stod(ReadFileToString(context.UpstreamItemPath(kDependency, item.id)));
+    WriteFileAtomic(context.ItemPath(item.id), std::to_string(in * options_.factor));
+    return nlohmann::json::object();
+  }
+};
+
+constexpr char kSource[] = "source", kDoubled[] = "doubled", kSummed[] = "summed";
+using DoubledStage = ScaleStage<kDoubled, kSource>;
+using SummedStage = ScaleStage<kSummed, kDoubled>;
+
+const StageRegistry& Registry() {
+  static const StageRegistry registry = [] {
+    StageRegistry r;
+    r.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<SourceStage>(); });
+    r.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<DoubledStage>(); });
+    r.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<SummedStage>(); });
+    return r;
+  }();
+  return registry;
+}
+
+class RunnerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    SetLogLevel(LogLevel::kWarning);
+    std::lock_guard<std::mutex> lock(g_mutex);
+    g_runs.clear();
+    g_failing.clear();
+  }
+  void TearDown() override { SetLogLevel(LogLevel::kInfo); }
+
+  Recipe MakeRecipe(const std::string& stages, int threads = 2) {
+    std::ofstream(dir_ / "r.yaml") << "workdir: work\nthreads: " << threads << "\nstages:\n" << stages;
+    return LoadRecipe(dir_ / "r.yaml");
+  }
+  RunSummary Run(const std::string& stages, RunOptions options = {}) {
+    Pipeline pipeline(MakeRecipe(stages), Registry());
+    return pipeline.Run(options);
+  }
+  std::string Output(const std::string& stage, const std::string& id) {
+    return ReadFileToString(dir_ / "work" / stage / (id + ".h5"));
+  }
+
+  ScratchDir dir_{"runner"};
+  const std::string all_ = "  source: {count: 4}\n  doubled: {}\n  summed: {factor: 3}\n";
+};
+
+TEST_F(RunnerTest, SecondRunDoesNoWork) {
+  RunSummary first = Run(all_);
+  EXPECT_TRUE(first.ok());
+  EXPECT_EQ(Runs("source"), 4);
+  EXPECT_EQ(Runs("summed"), 4);
+  EXPECT_EQ(std::stod(Output("summed", "item_2")), 6.0);
+  RunSummary second = Run(all_);
+  EXPECT_EQ(Runs("source"), 4);
+  EXPECT_EQ(Runs("summed"), 4);
+  for (const auto& stage : second.stages) EXPECT_TRUE(stage.skipped_fresh) << stage.stage;
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "recipe.resolved.yaml"));
+}
+
+TEST_F(RunnerTest, ChangedOptionRerunsThatStageAndDependentsOnly) {
+  Run(all_);
+  Run("  source: {count: 4}\n  doubled: {factor: 5}\n  summed: {factor: 3}\n");
+  EXPECT_EQ(Runs("source"), 4);
+  EXPECT_EQ(Runs("doubled"), 8);
+  EXPECT_EQ(Runs("summed"), 8);
+  EXPECT_EQ(std::stod(Output("summed", "item_0")), 15.0);
+}
+
+TEST_F(RunnerTest, DeletedOutputsAreRedoneAlone) {
+  Run(all_);
+  std::filesystem::remove(dir_ / "work" / "summed" / "item_1.h5");
+  Run(all_);
+  EXPECT_EQ(Runs("source"), 4);
+  EXPECT_EQ(Runs("doubled"), 4);
+  EXPECT_EQ(Runs("summed"), 5);
+  EXPECT_EQ(g_runs["summed/item_1"], 2);
+}
+
+TEST_F(RunnerTest, ChangedSourceOptionRerunsEverythingDownstream) {
+  Run(all_);
+  Run("  source: {count: 5}\n  doubled: {}\n  summed: {factor: 3}\n");
+  EXPECT_EQ(Runs("source"), 9);
+  EXPECT_EQ(Runs("summed"), 9);
+}
+
+TEST_F(RunnerTest, OnlyAndFromSelectStages) {
+  RunOptions only;
+  only.only = {"source"};
+  Run(all_, only);
+  EXPECT_EQ(Runs("source"), 4);
+  EXPECT_EQ(Runs("doubled"), 0);
+  RunOptions from;
+  from.from = "doubled";
+  Run(all_, from);
+  EXPECT_EQ(Runs("source"), 4);
+  EXPECT_EQ(Runs("summed"), 4);
+  RunOptions force;
+  force.only = {"doubled"};
+  force.force = true;
+  Run(all_, force);
+  EXPECT_EQ(Runs("doubled"), 8);
+  EXPECT_EQ(Runs("summed"), 4);  // same outputs upstream: still fresh
+}
+
+TEST_F(RunnerTest, OnlyRefusesWhenUpstreamIsMissing) {
+  RunOptions only;
+  only.only = {"doubled"};
+  try {
+    Run(all_, only);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs stage 'source', which is missing"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(RunnerTest, OneFailedItemDoesNotStopTheOthersAndIsRetried) {
+  g_failing = {"item_2"};
+  RunSummary first = Run(all_);
+  EXPECT_FALSE(first.ok());
+  EXPECT_EQ(first.failed_items(), 1);
+  ASSERT_EQ(first.stages[0].failures.size(), 1u);
+  EXPECT_EQ(first.stages[0].failures[0].first, "item_2");
+  EXPECT_NE(first.stages[0].failures[0].second.find("broken input"), std::string::npos);
+  EXPECT_EQ(Runs("summed"), 3);
+  {
+    Pipeline pipeline(MakeRecipe(all_), Registry());
+    const auto status = pipeline.Status();
+    EXPECT_EQ(status[0].state, StageState::kIncomplete);
+    EXPECT_EQ(status[0].items_failed, 1);
+  }
+  g_failing.clear();
+  RunSummary second = Run(all_);
+  EXPECT_TRUE(second.ok());
+  EXPECT_EQ(Runs("source"), 5);  // only item_2 again
+  EXPECT_EQ(g_runs["source/item_2"], 2);
+  EXPECT_EQ(Runs("summed"), 4);
+  const Manifest manifest = ReadManifest(dir_ / "work" / "source" / "manifest.json");
+  EXPECT_EQ(manifest.items.at("item_2").attempts, 2);
+}
+
+TEST_F(RunnerTest, ShardsShareAStageAndTheirManifestsMerge) {
+  const std::string source_only = "  source: {count: 5}\n";
+  for (int shard = 0; shard < 2; ++shard) {
+    RunOptions options;
+    options.shard = shard;
+    options.shards = 2;
+    RunSummary summary = Run(source_only, options);
+    EXPECT_EQ(summary.stages[0].items_total, shard == 0 ? 3 : 2);
+  }
+  EXPECT_EQ(Runs("source"), 5);
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "source" / "manifest.shard-0-of-2.json"));
+  {
+    Pipeline pipeline(MakeRecipe(source_only), Registry());
+    EXPECT_EQ(pipeline.Status()[0].state, StageState::kFresh);
+  }
+  RunSummary merged = Run(source_only);
+  EXPECT_TRUE(merged.stages[0].skipped_fresh);
+  EXPECT_EQ(Runs("source"), 5);
+  const Manifest manifest = ReadManifest(dir_ / "work" / "source" / "manifest.json");
+  EXPECT_EQ(manifest.items.size(), 5u);
+}
+
+TEST_F(RunnerTest, StatusReportsMissingFreshAndStale) {
+  {
+    Pipeline pipeline(MakeRecipe(all_), Registry());
+    for (const auto& s : pipeline.Status()) EXPECT_EQ(s.state, StageState::kMissing);
+  }
+  Run(all_);
+  {
+    Pipeline pipeline(MakeRecipe(all_), Registry());
+    for (const auto& s : pipeline.Status()) {
+      EXPECT_EQ(s.state, StageState::kFresh) << s.stage;
+      EXPECT_EQ(s.items_done, 4);
+    }
+  }
+  Pipeline changed(MakeRecipe("  source: {count: 4, value: 2}\n  doubled: {}\n  summed: {factor: 3}\n"), Registry());
+  for (const auto& s : changed.Status()) EXPECT_EQ(s.state, StageState::kStale) << s.stage;
+}
+
+TEST_F(RunnerTest, CleanRemovesTheStageAndItsDependents) {
+  Run(all_);
+  Pipeline pipeline(MakeRecipe(all_), Registry());
+  EXPECT_EQ(pipeline.Clean("doubled"), (std::vector<std::string>{"doubled", "summed"}));
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "source"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "work" / "summed"));
+}
+
+TEST_F(RunnerTest, RecipeErrorsNameTheCulprit) {
+  try {
+    Run("  sourse: {}\n");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'source'"), std::string::npos) << e.what();
+  }
+  try {
+    Run("  doubled: {}\n");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs stage 'source'"), std::string::npos) << e.what();
+  }
+  try {
+    Run("  source: {cont: 3}\n");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'stages.source.cont'; did you mean 'stages.source.count'?"),
+              std::string::npos) << e.what();
+  }
+}
+
+TEST_F(RunnerTest, OutputsDoNotDependOnThreadCount) {
+  Pipeline one(MakeRecipe(all_, 1), Registry());
+  one.Run({});
+  const std::string single = Output("summed", "item_3");
+  std::filesystem::remove_all(dir_ / "work");
+  Pipeline two(MakeRecipe(all_, 2), Registry());
+  two.Run({});
+  EXPECT_EQ(Output("summed", "item_3"), single);
+}
+
+}  // namespace
+}  // namespace ngdf
