@@ -1,0 +1,1 @@
+# Benchmarks (Google Benchmark and standalone timers) land with the stages they measure.
