@@ -27,6 +27,7 @@ add_subdirectory(pipeline)
 add_subdirectory(models)
 add_subdirectory(trainer)
 add_subdirectory(stages)
+add_subdirectory(viz)
 add_subdirectory(apps)
 
 if(NGDF_BUILD_TESTS)

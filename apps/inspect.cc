@@ -4,6 +4,11 @@
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
+#include "core/clouds_file.h"
+#include "core/geometry.h"
+#include "core/point_cloud_io.h"
+#include "stages/render/render.h"
+#include "viz/previews.h"
 #include "core/error.h"
 #include "core/hdf5_file.h"
 #include "core/mesh_io.h"
@@ -92,17 +97,66 @@ void InspectManifest(const fs::path& path, std::ostream& out) {
     if (item.status == ItemStatus::kFailed) out << "  failed: " << id << ": " << item.error << "\n";
 }
 
+void InspectClouds(const fs::path& path, std::ostream& out, const InspectOptions& options) {
+  const CloudsRecord r = ReadCloudsFile(path);
+  out << path.string() << ": ngdf.clouds v" << kCloudsSchemaVersion << "\n";
+  out << "  object_id    " << r.object_id << " (mesh: " << r.object_file << ")\n";
+  const size_t points = r.samples.empty() ? 0 : size_t(r.samples[0].points.rows());
+  out << "  clouds       " << r.samples.size() << " of " << points << " points (network frame: cloud mean, world axes)\n";
+  out << "  cameras      " << r.cameras.size();
+  if (!r.cameras.empty())
+    out << ", " << r.cameras[0].width << "x" << r.cameras[0].height << ", fx " << r.cameras[0].fx << ", near "
+        << r.cameras[0].near_m << " m, far " << r.cameras[0].far_m << " m";
+  out << "\n";
+  for (size_t c = 0; c < r.cameras.size(); ++c) out << "    camera " << c << " at " << Vec(r.cameras[c].world_from_camera.translation()) << "\n";
+  int redraws = 0;
+  double merged = 0;
+  std::vector<int> per_camera(r.cameras.size(), 0);
+  for (const auto& s : r.samples) {
+    redraws += s.attempts - 1;
+    merged += s.merged_points;
+    for (int8_t c : s.camera_index) per_camera[size_t(c)] += 1;
+  }
+  out << "  merged       " << (r.samples.empty() ? 0.0 : merged / double(r.samples.size())) << " points per cloud before sampling on average\n";
+  out << "  redraws      " << redraws << " (samples drawn again for seeing too few points)\n";
+  out << "  points by camera:";
+  for (int n : per_camera) out << " " << n;
+  out << "\n";
+  if (options.png_dir.empty() && options.export_path.empty()) return;
+  if (options.sample < 0 || options.sample >= int(r.samples.size()))
+    throw InputError(path.string() + ": --sample " + std::to_string(options.sample) + " is out of range (0.." +
+                     std::to_string(int(r.samples.size()) - 1) + ")");
+  const CloudSample& sample = r.samples[size_t(options.sample)];
+  if (!options.export_path.empty()) {
+    SavePointCloud(sample.points, options.export_path);
+    out << "  wrote " << options.export_path.string() << "\n";
+  }
+  if (!options.png_dir.empty()) {
+    fs::create_directories(options.png_dir);
+    const std::string stem = path.stem().string() + "_sample" + std::to_string(options.sample);
+    const ObjectRecord object = ReadObjectFile(path.parent_path() / r.object_file);
+    WriteDepthPreview(RenderViews(object.mesh, sample.world_from_object, r.cameras), options.png_dir / (stem + "_depth.png"));
+    WriteCloudPreview(sample.points, sample.camera_index, options.png_dir / (stem + "_cloud.png"));
+    out << "  wrote " << (options.png_dir / (stem + "_depth.png")).string() << " and " << stem << "_cloud.png\n";
+  }
+}
+
 }  // namespace
 
-void InspectFile(const fs::path& path, std::ostream& out) {
+void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& options) {
   if (!fs::exists(path)) throw InputError(path.string() + ": no such file");
   const std::string extension = path.extension().string();
   if (extension == ".json") return InspectManifest(path, out);
   if (extension == ".h5" || extension == ".hdf5") {
     H5File file(path, H5File::Mode::kRead);
-    if (file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kObjectSchema) {
+    const std::string schema = file.HasAttribute("", "schema") ? file.GetStringAttribute("", "schema") : "";
+    if (schema == kObjectSchema) {
       file.Close();
       return InspectObject(path, out);
+    }
+    if (schema == kCloudsSchema) {
+      file.Close();
+      return InspectClouds(path, out, options);
     }
     if (file.Exists("grasps/transforms") && file.Exists("object/file")) return InspectAcronym(file, out);
     out << path.string() << ": HDF5 file";

@@ -26,7 +26,7 @@ commands:
   run RECIPE        build the recipe's stages (skips what is fresh, resumes what is not)
   status RECIPE     per stage: fresh, incomplete, stale or missing; items done and failed
   clean RECIPE STAGE  delete a stage's outputs and those of every stage after it
-  inspect FILE      a human summary of any file ngdf reads or writes
+  inspect FILE      a human summary of any file ngdf reads or writes (--png DIR for previews)
   stages            the stages this build knows and their options
   --version         print the version
 
@@ -48,6 +48,7 @@ struct Arguments {
   std::vector<std::string> positional;
   RecipeOverrides overrides;
   RunOptions run;
+  InspectOptions inspect;
   bool help = false;
 };
 
@@ -75,6 +76,16 @@ Arguments Parse(int argc, char** argv, int first) {
       for (const auto& s : Split(value(i, arg), ',')) args.run.only.push_back(s);
     } else if (arg == "--from") args.run.from = value(i, arg);
     else if (arg == "--force") args.run.force = true;
+    else if (arg == "--png") args.inspect.png_dir = value(i, arg);
+    else if (arg == "--export") args.inspect.export_path = value(i, arg);
+    else if (arg == "--sample") {
+      const std::string v = value(i, arg);
+      try {
+        args.inspect.sample = std::stoi(v);
+      } catch (...) {
+        throw InputError("--sample needs a number, got '" + v + "'");
+      }
+    }
     else if (arg == "--shard") {
       const std::string v = value(i, arg);
       const auto parts = Split(v, '/');
@@ -164,10 +175,13 @@ int CommandClean(const Arguments& args) {
 
 int CommandInspect(const Arguments& args) {
   if (args.help || args.positional.empty()) {
-    std::cout << "usage: ngdf inspect FILE [FILE...]\n";
+    std::cout << "usage: ngdf inspect FILE [FILE...] [--png DIR] [--sample K] [--export CLOUD.pcd|.ply]\n"
+                 "  --png DIR      write PNG previews (clouds: the sample's depth images and cloud)\n"
+                 "  --sample K     which cloud of a clouds file (default 0)\n"
+                 "  --export FILE  write that cloud (network frame) as PCD or PLY\n";
     return args.help ? 0 : 2;
   }
-  for (const auto& file : args.positional) InspectFile(file, std::cout);
+  for (const auto& file : args.positional) InspectFile(file, std::cout, args.inspect);
   return 0;
 }
 

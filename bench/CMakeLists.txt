@@ -1,1 +1,9 @@
-# Benchmarks (Google Benchmark and standalone timers) land with the stages they measure.
+# Benchmarks: each prints what it measured, the thread count and one RESULT line per figure.
+# scripts/bench.sh runs them beside the Python peers of shared/bench/peers in the same run.
+add_library(ngdf_bench_util STATIC bench_util.cc)
+target_include_directories(ngdf_bench_util PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ngdf_bench_util PUBLIC ngdf_core)
+target_compile_definitions(ngdf_bench_util PRIVATE NGDF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(render_bench render_bench.cc)
+target_link_libraries(render_bench PRIVATE ngdf_bench_util ngdf_stages)

@@ -8,6 +8,15 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 
+# OpenCV: only core, imgproc and imgcodecs. Their Debian -dev packages carry no CMake config
+# (that comes with the full libopencv-dev and every module), so find them directly.
+find_path(OpenCV_INCLUDE_DIRS opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+set(OpenCV_LIBS "")
+foreach(component core imgproc imgcodecs)
+  find_library(OpenCV_${component}_LIBRARY opencv_${component} REQUIRED)
+  list(APPEND OpenCV_LIBS ${OpenCV_${component}_LIBRARY})
+endforeach()
+
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_library(XXHASH_LIBRARY xxhash REQUIRED)
 add_library(ngdf_xxhash INTERFACE)

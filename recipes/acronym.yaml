@@ -14,3 +14,6 @@ objects:
 stages:
   ingest:
     require_watertight: false        # ShapeNetSem meshes are often open; reported, not fatal
+  render:
+    clouds_per_object: 100           # 4 views merged, farthest point sampled
+    points: 1500

@@ -15,3 +15,6 @@ objects:
 stages:
   ingest:
     require_watertight: true   # the procedural shapes are closed by construction
+  render:
+    clouds_per_object: 10      # 100 for real datasets
+    points: 1500

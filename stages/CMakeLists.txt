@@ -2,4 +2,5 @@ ngdf_add_library(ngdf_stages
   SOURCES
     register.cc
     ingest/ingest.cc ingest/procedural_shapes.cc
+    render/depth_render.cc render/render.cc
   PUBLIC_DEPS ngdf_pipeline ngdf_core)

@@ -2,11 +2,13 @@
 
 #include "pipeline/stage.h"
 #include "stages/ingest/ingest.h"
+#include "stages/render/render.h"
 
 namespace ngdf {
 
 void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeIngestStage);
+  registry.Register(&MakeRenderStage);
 }
 
 }  // namespace ngdf

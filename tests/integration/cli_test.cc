@@ -104,6 +104,25 @@ TEST_F(CliTest, BadInputGivesOneLineErrorsAndNonZeroExit) {
   EXPECT_NE(log.find("unknown command"), std::string::npos);
 }
 
+TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
+  std::ofstream(dir_ / "render.yaml") << "workdir: work\nobjects: {source: procedural, kinds: [mug], segments: 16}\n"
+                                         "stages:\n  ingest: {}\n  render: {clouds_per_object: 2, points: 300}\n";
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + (dir_ / "render.yaml").string(), &log), 0) << log;
+  const fs::path clouds = dir_ / "work/render/procedural_mug_000.h5";
+  ASSERT_EQ(Ngdf("inspect " + clouds.string() + " --png " + (dir_ / "png").string() + " --sample 1 --export " +
+                 (dir_ / "cloud.pcd").string(), &log), 0) << log;
+  EXPECT_NE(log.find("clouds       2 of 300 points"), std::string::npos) << log;
+  for (const char* name : {"png/procedural_mug_000_sample1_depth.png", "png/procedural_mug_000_sample1_cloud.png"}) {
+    ASSERT_TRUE(fs::exists(dir_ / name)) << name;
+    EXPECT_EQ(FileBytes(dir_ / name).substr(1, 3), "PNG");
+  }
+  const std::string pcd = FileBytes(dir_ / "cloud.pcd");
+  EXPECT_NE(pcd.find("POINTS 300\nDATA binary\n"), std::string::npos);
+  EXPECT_EQ(Ngdf("inspect " + clouds.string() + " --png " + (dir_ / "png").string() + " --sample 7", &log), 2);
+  EXPECT_NE(log.find("--sample 7 is out of range"), std::string::npos) << log;
+}
+
 TEST_F(CliTest, VersionHelpAndClean) {
   std::string log;
   EXPECT_EQ(Ngdf("--version", &log), 0);

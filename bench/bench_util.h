@@ -1,0 +1,24 @@
+// Shared helpers of the benchmarks: timing, the shared-data object loader, machine info.
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+
+#include "core/object_file.h"
+
+namespace ngdf::bench {
+
+inline double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// An ACRONYM object as ingest would write it (scaled, centred), from <root>/grasps/<stem>.h5.
+ObjectRecord LoadAcronymObject(const std::filesystem::path& root, const std::string& stem);
+
+// $NGDF_SHARED_DATA/acronym or <source>/../shared/data/acronym.
+std::filesystem::path DefaultAcronymRoot();
+
+std::string MachineLine();
+
+}  // namespace ngdf::bench

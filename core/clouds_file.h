@@ -1,0 +1,46 @@
+// Schema "ngdf.clouds" (version 1): the rendered partial clouds of one object, written by the
+// render stage, read by training and embedding. Documented in docs/formats.md.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/farthest_point_sampling.h"
+
+namespace ngdf {
+
+inline constexpr const char* kCloudsSchema = "ngdf.clouds";
+inline constexpr int kCloudsSchemaVersion = 1;
+
+struct CameraModel {
+  int width = 640;
+  int height = 480;
+  double fx = 450, fy = 450, cx = 320, cy = 240;
+  double near_m = 0.5, far_m = 6.0;
+  // OpenCV convention: x right, y down, z forward (the viewing direction).
+  Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
+};
+
+struct CloudSample {
+  PointsF points;                      // (P, 3), network frame: origin at the cloud mean, world axes
+  std::vector<int8_t> camera_index;    // which camera saw each point
+  Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d cloud_mean = Eigen::Vector3d::Zero();  // in the world (= world_from_network)
+  int attempts = 1;                    // draws needed to see enough points
+  int merged_points = 0;               // points of the 4 views before sampling
+  PointsF full_cloud;                  // merged cloud in the world; empty unless kept
+};
+
+struct CloudsRecord {
+  std::string object_id;
+  std::string object_file;             // the ingest output rendered, relative to this file's folder
+  std::vector<CameraModel> cameras;
+  std::vector<CloudSample> samples;
+};
+
+void WriteCloudsFile(const std::filesystem::path& path, const CloudsRecord& record);
+CloudsRecord ReadCloudsFile(const std::filesystem::path& path);
+
+}  // namespace ngdf

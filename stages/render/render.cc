@@ -1,0 +1,147 @@
+#include "stages/render/render.h"
+
+#include <cmath>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/geometry.h"
+#include "core/hash.h"
+#include "core/thread_pool.h"
+
+namespace ngdf {
+
+namespace {
+double Pick(const std::vector<double>& values, size_t i) { return values.size() == 1 ? values[0] : values[i]; }
+double Radians(double degrees) { return degrees * M_PI / 180.0; }
+}  // namespace
+
+std::string RenderOptions::Check() const {
+  if (clouds_per_object < 1) return "'clouds_per_object' must be >= 1";
+  if (points < 1) return "'points' must be >= 1";
+  if (object_position.size() != 3) return "'object_position' must be [x, y, z]";
+  if (camera_yaws_deg.empty()) return "'camera_yaws_deg' needs at least one camera";
+  const size_t n = camera_yaws_deg.size();
+  if (camera_pitches_deg.size() != 1 && camera_pitches_deg.size() != n)
+    return "'camera_pitches_deg' must have one value or one per camera (" + std::to_string(n) + ")";
+  if (camera_distances_m.size() != 1 && camera_distances_m.size() != n)
+    return "'camera_distances_m' must have one value or one per camera (" + std::to_string(n) + ")";
+  if (n > 127) return "'camera_yaws_deg': at most 127 cameras";
+  for (double d : camera_distances_m)
+    if (!(d > 0)) return "'camera_distances_m' must be > 0";
+  if (width < 1 || height < 1) return "'width' and 'height' must be >= 1";
+  if (!(fx > 0) || !(fy > 0)) return "'fx' and 'fy' must be > 0";
+  if (!(near_m > 0) || !(far_m > near_m)) return "need 0 < 'near_m' < 'far_m'";
+  if (depth_noise_m < 0 || flying_pixel_m < 0) return "'depth_noise_m' and 'flying_pixel_m' must be >= 0";
+  if (dropout < 0 || dropout >= 1) return "'dropout' must be in [0, 1)";
+  if (max_attempts < 1) return "'max_attempts' must be >= 1";
+  return "";
+}
+
+std::vector<CameraModel> RenderOptions::Cameras() const {
+  std::vector<CameraModel> cameras;
+  const Eigen::Vector3d target(object_position[0], object_position[1], object_position[2]);
+  for (size_t i = 0; i < camera_yaws_deg.size(); ++i) {
+    CameraModel cam;
+    cam.width = width;
+    cam.height = height;
+    cam.fx = fx;
+    cam.fy = fy;
+    cam.cx = cx;
+    cam.cy = cy;
+    cam.near_m = near_m;
+    cam.far_m = far_m;
+    cam.world_from_camera = LookAtCamera(target, Pick(camera_distances_m, i), Radians(camera_yaws_deg[i]),
+                                         Radians(Pick(camera_pitches_deg, i)));
+    cameras.push_back(cam);
+  }
+  return cameras;
+}
+
+uint64_t SampleSeed(uint64_t recipe_seed, const std::string& object_id, int sample) {
+  return MixSeed(MixSeed(recipe_seed, HashBytes(object_id)), static_cast<uint64_t>(sample));
+}
+
+std::vector<DepthImage> RenderViews(const TriangleMesh& object_mesh, const Eigen::Isometry3d& world_from_object,
+                                    const std::vector<CameraModel>& cameras) {
+  TriangleMesh world_mesh = object_mesh;
+  TransformMesh(world_mesh, world_from_object);
+  std::vector<DepthImage> views;
+  for (const auto& camera : cameras) views.push_back(RenderDepth(world_mesh, camera));
+  return views;
+}
+
+CloudSample RenderCloudSample(const ObjectRecord& object, const RenderOptions& options,
+                              const std::vector<CameraModel>& cameras, uint64_t sample_seed) {
+  const Eigen::Vector3d position(options.object_position[0], options.object_position[1], options.object_position[2]);
+  int best_count = 0;
+  for (int attempt = 0; attempt < options.max_attempts; ++attempt) {
+    Random random(sample_seed, static_cast<uint64_t>(attempt));
+    const Eigen::Matrix3d rotation = options.random_rotation ? UniformRotation(random) : Eigen::Matrix3d::Identity();
+    CloudSample sample;
+    sample.world_from_object = MakeIsometry(rotation, position);
+    std::vector<DepthImage> views = RenderViews(object.mesh, sample.world_from_object, cameras);
+    std::vector<PointsF> clouds;
+    int64_t total = 0;
+    for (auto& view : views) {
+      ApplySensorEffects(view, options.Effects(), random);
+      clouds.push_back(BackProject(view, cameras[clouds.size()]));
+      total += clouds.back().rows();
+    }
+    best_count = std::max(best_count, int(total));
+    if (total < options.points) continue;  // never pad: draw another orientation
+    PointsF merged(total, 3);
+    std::vector<int8_t> camera_of(static_cast<size_t>(total));
+    int64_t row = 0;
+    for (size_t c = 0; c < clouds.size(); ++c) {
+      merged.middleRows(row, clouds[c].rows()) = clouds[c];
+      std::fill(camera_of.begin() + row, camera_of.begin() + row + clouds[c].rows(), int8_t(c));
+      row += clouds[c].rows();
+    }
+    const auto start = static_cast<int32_t>(random.UniformInt(static_cast<uint64_t>(total)));
+    const std::vector<int32_t> chosen = FarthestPointSample(merged, options.points, start);
+    PointsF sampled(options.points, 3);
+    sample.camera_index.resize(chosen.size());
+    for (size_t i = 0; i < chosen.size(); ++i) {
+      sampled.row(long(i)) = merged.row(chosen[i]);
+      sample.camera_index[i] = camera_of[size_t(chosen[i])];
+    }
+    sample.cloud_mean = sampled.cast<double>().colwise().mean().transpose();
+    sample.points = (sampled.cast<double>().rowwise() - sample.cloud_mean.transpose()).cast<float>();
+    sample.attempts = attempt + 1;
+    sample.merged_points = static_cast<int>(total);
+    if (options.keep_full_cloud) sample.full_cloud = std::move(merged);
+    return sample;
+  }
+  throw InputError(object.object_id + ": the cameras saw at most " + std::to_string(best_count) + " points in " +
+                   std::to_string(options.max_attempts) + " draws, fewer than stages.render.points = " +
+                   std::to_string(options.points) + " (object too small or cameras too far?)");
+}
+
+nlohmann::json RenderStage::RunItem(const StageContext& context, const StageItem& item) {
+  CloudsRecord record;
+  record.object_id = item.id;
+  // Relative to the clouds file, so the bytes do not depend on where the workdir is.
+  record.object_file = "../ingest/" + item.id + ".h5";
+  const ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
+  record.cameras = options_.Cameras();
+  record.samples.resize(static_cast<size_t>(options_.clouds_per_object));
+  // Samples are independent and seeded by index: parallel inside the object, same bytes.
+  context.pool->ParallelFor(options_.clouds_per_object, [&](int64_t s, int) {
+    record.samples[size_t(s)] = RenderCloudSample(object, options_, record.cameras, SampleSeed(context.seed, item.id, int(s)));
+  }, context.cancel);
+  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
+    WriteCloudsFile(temporary, record);
+  });
+  int redraws = 0;
+  double merged = 0;
+  for (const auto& s : record.samples) {
+    redraws += s.attempts - 1;
+    merged += s.merged_points;
+  }
+  return {{"clouds", record.samples.size()}, {"redraws", redraws},
+          {"mean_merged_points", std::lround(merged / double(record.samples.size()))}};
+}
+
+std::unique_ptr<Stage> MakeRenderStage() { return std::make_unique<RenderStage>(); }
+
+}  // namespace ngdf

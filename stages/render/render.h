@@ -1,0 +1,84 @@
+// Stage "render": K partial point clouds per object, as four depth cameras see it at a random
+// orientation, merged and farthest-point sampled to a fixed size (NGDF paper IV-C).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/clouds_file.h"
+#include "core/object_file.h"
+#include "pipeline/stage.h"
+#include "stages/render/depth_render.h"
+
+namespace ngdf {
+
+struct RenderOptions {
+  int clouds_per_object = 100;
+  int points = 1500;
+  bool random_rotation = true;              // false keeps the object's own orientation
+  std::vector<double> object_position{0, 0, 0};  // world position of the object frame
+  std::vector<double> camera_yaws_deg{45, 135, 225, 315};
+  std::vector<double> camera_pitches_deg{-34};   // one value for all cameras, or one per camera
+  std::vector<double> camera_distances_m{0.9};   // one value for all cameras, or one per camera
+  int width = 640, height = 480;
+  double fx = 450, fy = 450, cx = 320, cy = 240;
+  double near_m = 0.5, far_m = 6.0;
+  double depth_noise_m = 0.0;
+  double dropout = 0.0;
+  double flying_pixel_m = 0.0;
+  int max_attempts = 20;                    // redraws of a sample with too few points
+  bool keep_full_cloud = false;
+
+  template <class V> void Visit(V& v) {
+    v("clouds_per_object", clouds_per_object, "partial clouds rendered per object");
+    v("points", points, "points per cloud after farthest point sampling");
+    v("random_rotation", random_rotation, "uniformly random object orientation; false keeps the mesh's own");
+    v("object_position", object_position, "world position of the object's origin [x, y, z] (m)");
+    v("camera_yaws_deg", camera_yaws_deg, "one camera per yaw around the object (degrees)");
+    v("camera_pitches_deg", camera_pitches_deg, "camera pitch, one value or one per camera (degrees)");
+    v("camera_distances_m", camera_distances_m, "camera distance from the object, one value or one per camera");
+    v("width", width, "image width (pixels)");
+    v("height", height, "image height (pixels)");
+    v("fx", fx, "focal length x (pixels)");
+    v("fy", fy, "focal length y (pixels)");
+    v("cx", cx, "principal point x (pixels)");
+    v("cy", cy, "principal point y (pixels)");
+    v("near_m", near_m, "near clipping distance (m)");
+    v("far_m", far_m, "far clipping distance (m)");
+    v("depth_noise_m", depth_noise_m, "sigma of Gaussian depth noise (m); 0 = off");
+    v("dropout", dropout, "probability that a valid pixel is lost; 0 = off");
+    v("flying_pixel_m", flying_pixel_m, "drop pixels at depth jumps larger than this (m); 0 = off");
+    v("max_attempts", max_attempts, "draws of a sample before the object fails");
+    v("keep_full_cloud", keep_full_cloud, "also store each merged cloud before sampling");
+  }
+  std::string Check() const;
+  std::vector<CameraModel> Cameras() const;  // before placement: intrinsics and world_from_camera
+  SensorEffects Effects() const { return {depth_noise_m, dropout, flying_pixel_m}; }
+};
+
+// One sample of an object: draws a rotation (attempt by attempt) until the views see enough
+// points. Deterministic in (seed, sample, attempt). Throws InputError after max_attempts.
+CloudSample RenderCloudSample(const ObjectRecord& object, const RenderOptions& options,
+                              const std::vector<CameraModel>& cameras, uint64_t sample_seed);
+
+// The depth images of one placement of the object (for previews and tests).
+std::vector<DepthImage> RenderViews(const TriangleMesh& object_mesh, const Eigen::Isometry3d& world_from_object,
+                                    const std::vector<CameraModel>& cameras);
+
+uint64_t SampleSeed(uint64_t recipe_seed, const std::string& object_id, int sample);
+
+class RenderStage : public StageWithOptions<RenderOptions> {
+ public:
+  std::string name() const override { return "render"; }
+  std::vector<std::string> dependencies() const override { return {"ingest"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "4-view partial clouds, farthest point sampled"; }
+  // Samples of one object run in parallel on the pool; objects one after the other.
+  bool parallel_items() const override { return false; }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakeRenderStage();
+
+}  // namespace ngdf

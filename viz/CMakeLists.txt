@@ -1,0 +1,6 @@
+# Images for people (OpenCV, PRIVATE to this module).
+ngdf_add_library(ngdf_viz
+  SOURCES previews.cc
+  PUBLIC_DEPS ngdf_stages ngdf_core
+  PRIVATE_DEPS ${OpenCV_LIBS})
+target_include_directories(ngdf_viz SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

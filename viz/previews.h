@@ -1,0 +1,18 @@
+// PNG previews for people: depth images, point clouds. OpenCV stays inside previews.cc.
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "core/clouds_file.h"
+#include "stages/render/depth_render.h"
+
+namespace ngdf {
+
+// The views side by side, depth colour-mapped over each view's range, black where empty.
+void WriteDepthPreview(const std::vector<DepthImage>& views, const std::filesystem::path& png);
+
+// Three orthographic projections (top x-y, front x-z, side y-z) of a cloud, coloured by camera.
+void WriteCloudPreview(const PointsF& points, const std::vector<int8_t>& camera_index, const std::filesystem::path& png);
+
+}  // namespace ngdf
