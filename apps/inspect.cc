@@ -7,6 +7,7 @@
 #include "core/clouds_file.h"
 #include "core/geometry.h"
 #include "core/point_cloud_io.h"
+#include "core/queries_file.h"
 #include "stages/render/render.h"
 #include "viz/previews.h"
 #include "core/error.h"
@@ -141,6 +142,36 @@ void InspectClouds(const fs::path& path, std::ostream& out, const InspectOptions
   }
 }
 
+void InspectQueries(const fs::path& path, std::ostream& out) {
+  const QueriesRecord r = ReadQueriesFile(path);
+  int64_t positives = 0, validation = 0, flipped = 0;
+  for (int64_t i = 0; i < r.rows(); ++i) {
+    positives += r.is_positive[size_t(i)];
+    validation += r.validation[size_t(i)];
+    flipped += r.flipped[size_t(i)];
+  }
+  out << path.string() << ": ngdf.queries v" << kQueriesSchemaVersion << "\n";
+  out << "  object_id    " << r.object_id << "\n";
+  out << "  rows         " << r.rows() << " (" << r.rows() - positives << " queries within " << r.radius_m
+      << " m, " << positives << " positives at distance 0)\n";
+  out << "  positives    " << r.positives.size() << " grasps labelled against, symmetric " << (r.symmetric ? "yes" : "no")
+      << " (" << flipped << " rows nearest to a half-turned grasp)\n";
+  out << "  validation   " << validation << " rows\n";
+  out << "  mean control-point distance to the nearest positive:\n";
+  int64_t peak = 1;
+  for (int64_t c : r.histogram_counts) peak = std::max(peak, c);
+  for (size_t b = 0; b < r.histogram_counts.size(); ++b) {
+    if (r.histogram_counts[b] == 0) continue;
+    char label[64];
+    if (b + 1 < r.histogram_edges.size())
+      std::snprintf(label, sizeof(label), "    %5.3f-%5.3f m", r.histogram_edges[b], r.histogram_edges[b + 1]);
+    else
+      std::snprintf(label, sizeof(label), "    >= %5.3f m   ", r.histogram_edges.back());
+    out << label << " " << std::setw(8) << r.histogram_counts[b] << " "
+        << std::string(size_t(40 * r.histogram_counts[b] / peak), '#') << "\n";
+  }
+}
+
 }  // namespace
 
 void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& options) {
@@ -153,6 +184,10 @@ void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& 
     if (schema == kObjectSchema) {
       file.Close();
       return InspectObject(path, out);
+    }
+    if (schema == kQueriesSchema) {
+      file.Close();
+      return InspectQueries(path, out);
     }
     if (schema == kCloudsSchema) {
       file.Close();

@@ -7,3 +7,6 @@ target_compile_definitions(ngdf_bench_util PRIVATE NGDF_SOURCE_DIR="${PROJECT_SO
 
 add_executable(render_bench render_bench.cc)
 target_link_libraries(render_bench PRIVATE ngdf_bench_util ngdf_stages)
+
+add_executable(nn_label_bench nn_label_bench.cc)
+target_link_libraries(nn_label_bench PRIVATE ngdf_bench_util ngdf_core)

@@ -17,3 +17,8 @@ stages:
   render:
     clouds_per_object: 100           # 4 views merged, farthest point sampled
     points: 1500
+  queries:
+    count: 1000000                   # query poses per object, uniform in a 0.5 m ball
+    radius_m: 0.5
+    symmetric: true                  # a grasp and its half turn about z are one grasp
+    positives: source                # FleX labels until the relabel and filter stages land

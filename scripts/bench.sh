@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the benchmarks and runs each beside its Python peer (shared/bench/peers) in the same run.
-# Usage: scripts/bench.sh [render|all]   (needs the shared data beside the checkout)
+# Usage: scripts/bench.sh [render|queries|all]   (needs the shared data beside the checkout)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 which="${1:-all}"
@@ -32,4 +32,20 @@ if [[ $which == render || $which == all ]]; then
   else
     echo "torch peer skipped: python3-torch is not installed (apt-get install python3-torch)"
   fi
+fi
+
+if [[ $which == queries || $which == all ]]; then
+  echo "== queries: 1M nearest-grasp labels vs Mug_10f6's positives, beside shared/bench/peers/nn_label.py"
+  ours=$("$root/build/bench/nn_label_bench" "" 1000000 | tee /dev/stderr | grep '^RESULT')
+  ours_plain=$(echo "$ours" | awk '/plain_.*_t2/ {print $3}')
+  ours_sym=$(echo "$ours" | awk '/symmetric_.*_t2/ {print $3}')
+  for impl in numpy-dimloop torch-cdist; do
+    if [[ $impl == torch-* && $have_torch == 0 ]]; then
+      echo "peer $impl skipped: python3-torch is not installed"; continue
+    fi
+    line=$(/usr/bin/python3 "$peers/nn_label.py" --impl "$impl" --threads 2 | tee /dev/stderr | result)
+    peer=$(echo "$line" | awk '{print $3}')
+    echo "ratio vs $impl (2 threads): plain $(awk -v a="$ours_plain" -v b="$peer" 'BEGIN {printf "%.1f", a / b}')x," \
+         "symmetric $(awk -v a="$ours_sym" -v b="$peer" 'BEGIN {printf "%.1f", a / b}')x (queries/s, higher is better)"
+  done
 fi

@@ -2,6 +2,7 @@
 
 #include "pipeline/stage.h"
 #include "stages/ingest/ingest.h"
+#include "stages/queries/queries.h"
 #include "stages/render/render.h"
 
 namespace ngdf {
@@ -9,6 +10,7 @@ namespace ngdf {
 void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeIngestStage);
   registry.Register(&MakeRenderStage);
+  registry.Register(&MakeQueriesStage);
 }
 
 }  // namespace ngdf

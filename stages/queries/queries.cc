@@ -1,0 +1,163 @@
+#include "stages/queries/queries.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/geometry.h"
+#include "core/hash.h"
+#include "core/nearest_grasp.h"
+#include "core/thread_pool.h"
+
+namespace ngdf {
+
+std::string QueriesOptions::Check() const {
+  if (count < 1) return "'count' must be >= 1";
+  if (!(radius_m > 0)) return "'radius_m' must be > 0";
+  if (validation_fraction < 0 || validation_fraction >= 1) return "'validation_fraction' must be in [0, 1)";
+  if (near_fraction < 0 || near_fraction > 1) return "'near_fraction' must be in [0, 1]";
+  if (near_position_sigma_m < 0 || near_rotation_sigma_rad < 0) return "near-positive sigmas must be >= 0";
+  if (positives != "source") return "'positives' must be source (the ingested FleX labels), not '" + positives + "'";
+  return "";
+}
+
+std::vector<Eigen::Isometry3d> SelectPositives(const ObjectRecord& object, const std::string& source,
+                                               std::vector<int32_t>* indices) {
+  NGDF_CHECK(source == "source", "unknown positives source " << source);
+  std::vector<Eigen::Isometry3d> positives;
+  for (size_t g = 0; g < object.source_labels.size(); ++g) {
+    if (object.source_labels[g] != 1) continue;
+    positives.push_back(object.object_from_grasp[g]);
+    if (indices) indices->push_back(static_cast<int32_t>(g));
+  }
+  return positives;
+}
+
+namespace {
+
+constexpr int64_t kBlock = 4096;  // queries drawn from one random stream
+
+// The pose as stored (float position, float unit quaternion with w >= 0), back in double.
+Eigen::Isometry3d RoundToStored(const Eigen::Isometry3d& pose, float* position, float* quaternion) {
+  const Eigen::Quaterniond q = QuaternionFromMatrix(pose.linear());
+  const Eigen::Vector4f qf = Eigen::Vector4f(float(q.w()), float(q.x()), float(q.y()), float(q.z())).normalized();
+  for (int d = 0; d < 3; ++d) position[d] = float(pose.translation()[d]);
+  for (int d = 0; d < 4; ++d) quaternion[d] = qf[d];
+  return MakeIsometry(MatrixFromQuaternion(Eigen::Quaterniond(qf[0], qf[1], qf[2], qf[3])),
+                      Eigen::Vector3d(position[0], position[1], position[2]));
+}
+
+}  // namespace
+
+QueriesRecord MakeQueries(const ObjectRecord& object, const QueriesOptions& options, uint64_t seed, ThreadPool* pool) {
+  QueriesRecord r;
+  r.object_id = object.object_id;
+  r.symmetric = options.symmetric;
+  r.radius_m = options.radius_m;
+  r.positives = SelectPositives(object, options.positives, &r.positive_source_index);
+  if (r.positives.empty())
+    throw InputError(object.object_id + ": no positive grasps (stages.queries.positives = " + options.positives +
+                     ") to label queries against");
+  const int64_t queries = options.count;
+  const int64_t positives = options.include_positives ? int64_t(r.positives.size()) : 0;
+  const int64_t rows = queries + positives;
+  r.positions.resize(size_t(3 * rows));
+  r.quaternions.resize(size_t(4 * rows));
+  r.nearest.assign(size_t(rows), 0);
+  r.flipped.assign(size_t(rows), 0);
+  r.distances.assign(size_t(6 * rows), 0.0f);
+  r.is_positive.assign(size_t(rows), 0);
+  const int64_t near = std::llround(options.near_fraction * double(queries));
+
+  // Draw, block by block from its own stream, so the result does not depend on the threads.
+  std::vector<Eigen::Isometry3d> poses(static_cast<size_t>(queries));
+  const uint64_t object_seed = MixSeed(seed, HashBytes(object.object_id));
+  const int64_t blocks = (queries + kBlock - 1) / kBlock;
+  auto draw = [&](int64_t block, int) {
+    Random random(object_seed, uint64_t(block));
+    for (int64_t i = block * kBlock; i < std::min(queries, (block + 1) * kBlock); ++i) {
+      Eigen::Isometry3d pose;
+      if (i < near) {
+        const Eigen::Isometry3d& positive = r.positives[size_t(random.UniformInt(r.positives.size()))];
+        const Eigen::Vector3d jitter(random.Normal(), random.Normal(), random.Normal());
+        const Eigen::Vector3d spin =
+            options.near_rotation_sigma_rad * Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal());
+        const Eigen::Matrix3d turn =
+            spin.norm() > 0 ? Eigen::AngleAxisd(spin.norm(), spin.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+        pose = MakeIsometry(positive.linear() * turn, positive.translation() + options.near_position_sigma_m * jitter);
+      } else {
+        const Eigen::Matrix3d rotation = UniformRotation(random);
+        pose = MakeIsometry(rotation, UniformInBall(random, options.radius_m));
+      }
+      poses[size_t(i)] = RoundToStored(pose, &r.positions[size_t(3 * i)], &r.quaternions[size_t(4 * i)]);
+    }
+  };
+  if (pool) pool->ParallelFor(blocks, draw);
+  else
+    for (int64_t b = 0; b < blocks; ++b) draw(b, 0);
+
+  const NearestGraspIndex index(r.positives, options.symmetric);
+  std::vector<NearestGrasp> nearest(static_cast<size_t>(queries));
+  index.FindAll(poses, nearest, pool);
+  for (int64_t i = 0; i < queries; ++i) {
+    const NearestGrasp& n = nearest[size_t(i)];
+    r.nearest[size_t(i)] = n.index;
+    r.flipped[size_t(i)] = n.flipped;
+    for (int k = 0; k < 6; ++k) r.distances[size_t(6 * i + k)] = float(n.distances[k]);
+  }
+  for (int64_t g = 0; g < positives; ++g) {
+    const int64_t row = queries + g;
+    RoundToStored(r.positives[size_t(g)], &r.positions[size_t(3 * row)], &r.quaternions[size_t(4 * row)]);
+    r.nearest[size_t(row)] = int32_t(g);
+    r.is_positive[size_t(row)] = 1;
+  }
+
+  // Validation rows: an exact share, chosen by a seeded partial shuffle.
+  r.validation.assign(size_t(rows), 0);
+  const int64_t validation = std::llround(options.validation_fraction * double(rows));
+  std::vector<int64_t> order(static_cast<size_t>(rows));
+  for (int64_t i = 0; i < rows; ++i) order[size_t(i)] = i;
+  Random split(object_seed, 0x53504c4954ull);  // "SPLIT"
+  for (int64_t i = 0; i < validation; ++i) {
+    const int64_t j = i + int64_t(split.UniformInt(uint64_t(rows - i)));
+    std::swap(order[size_t(i)], order[size_t(j)]);
+    r.validation[size_t(order[size_t(i)])] = 1;
+  }
+
+  // Histogram of the mean distance over the drawn queries.
+  const double width = 0.025;
+  const int bins = 40;
+  for (int b = 0; b <= bins; ++b) r.histogram_edges.push_back(b * width);
+  r.histogram_counts.assign(size_t(bins + 1), 0);  // the last bin counts everything beyond
+  for (int64_t i = 0; i < queries; ++i) {
+    const int bin = std::min(bins, int(nearest[size_t(i)].mean() / width));
+    ++r.histogram_counts[size_t(bin)];
+  }
+  return r;
+}
+
+nlohmann::json QueriesStage::RunItem(const StageContext& context, const StageItem& item) {
+  const ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
+  const QueriesRecord record = MakeQueries(object, options_, context.seed, context.pool);
+  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
+    WriteQueriesFile(temporary, record);
+  });
+  double sum = 0;
+  int64_t drawn = 0;
+  for (int64_t i = 0; i < record.rows(); ++i) {
+    if (record.is_positive[size_t(i)]) continue;
+    double mean = 0;
+    for (int k = 0; k < 6; ++k) mean += record.distances[size_t(6 * i + k)] / 6.0;
+    sum += mean;
+    ++drawn;
+  }
+  return {{"rows", record.rows()},
+          {"positives", record.positives.size()},
+          {"mean_distance_m", drawn > 0 ? std::round(sum / double(drawn) * 1e4) / 1e4 : 0.0},
+          {"histogram_counts", record.histogram_counts}};
+}
+
+std::unique_ptr<Stage> MakeQueriesStage() { return std::make_unique<QueriesStage>(); }
+
+}  // namespace ngdf

@@ -1,0 +1,60 @@
+// Stage "queries": N random gripper poses around each object, each labelled with its nearest
+// positive grasp and the 6 control-point distances to it (NGDF paper IV-A, IV-C).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/object_file.h"
+#include "core/queries_file.h"
+#include "pipeline/stage.h"
+
+namespace ngdf {
+
+struct QueriesOptions {
+  int64_t count = 1000000;              // query poses per object
+  double radius_m = 0.5;                // positions uniform in this ball around the object origin
+  bool symmetric = true;                // a grasp and its half turn about z are the same grasp
+  bool include_positives = true;        // append the positives as zero-distance rows
+  double validation_fraction = 0.05;    // rows flagged for validation
+  double near_fraction = 0.0;           // share of queries drawn near positives instead
+  double near_position_sigma_m = 0.02;  // their Gaussian position spread
+  double near_rotation_sigma_rad = 0.2; // their Gaussian rotation spread (axis-angle)
+  std::string positives = "source";     // where positives come from: source (FleX labels)
+
+  template <class V> void Visit(V& v) {
+    v("count", count, "query poses per object");
+    v("radius_m", radius_m, "positions uniform in a ball of this radius around the object origin (m)");
+    v("symmetric", symmetric, "treat a grasp and its half turn about the approach axis as the same grasp");
+    v("include_positives", include_positives, "append the positives themselves as zero-distance rows");
+    v("validation_fraction", validation_fraction, "fraction of rows flagged as validation");
+    v("near_fraction", near_fraction, "fraction of queries drawn near positives (Gaussian); 0 = off");
+    v("near_position_sigma_m", near_position_sigma_m, "position sigma of near-positive queries (m)");
+    v("near_rotation_sigma_rad", near_rotation_sigma_rad, "rotation sigma of near-positive queries (rad)");
+    v("positives", positives, "which grasps are positives: source (the ingested FleX labels)");
+  }
+  std::string Check() const;
+};
+
+// The positives of an object under the chosen source, with their indices in the object's grasps.
+std::vector<Eigen::Isometry3d> SelectPositives(const ObjectRecord& object, const std::string& source,
+                                               std::vector<int32_t>* indices);
+
+// Builds the labelled queries of one object (deterministic in seed; any thread count).
+QueriesRecord MakeQueries(const ObjectRecord& object, const QueriesOptions& options, uint64_t seed,
+                          class ThreadPool* pool);
+
+class QueriesStage : public StageWithOptions<QueriesOptions> {
+ public:
+  std::string name() const override { return "queries"; }
+  std::vector<std::string> dependencies() const override { return {"ingest"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "query poses with nearest-positive labels"; }
+  bool parallel_items() const override { return false; }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakeQueriesStage();
+
+}  // namespace ngdf
