@@ -24,6 +24,7 @@ include(NgdfHelpers)
 
 add_subdirectory(core)
 add_subdirectory(pipeline)
+add_subdirectory(physics)
 add_subdirectory(models)
 add_subdirectory(trainer)
 add_subdirectory(stages)

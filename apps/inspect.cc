@@ -1,12 +1,16 @@
 #include "apps/inspect.h"
 
+#include <algorithm>
+#include <array>
 #include <iomanip>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
 #include "core/clouds_file.h"
 #include "core/geometry.h"
 #include "core/point_cloud_io.h"
+#include "core/labels_file.h"
 #include "core/queries_file.h"
 #include "stages/render/render.h"
 #include "viz/previews.h"
@@ -87,6 +91,35 @@ void ListTree(const H5File& file, const std::string& group, std::ostream& out, i
   }
 }
 
+// The 2x2 table of Bullet labels against FleX labels, and the two conditional rates.
+void PrintFlexTable(const std::string& title, const int64_t t[2][2], std::ostream& out) {
+  const int64_t flex_success = t[1][0] + t[1][1], flex_fail = t[0][0] + t[0][1];
+  char line[256];
+  std::snprintf(line, sizeof(line), "  %-8s FleX success: %6lld bullet success, %6lld bullet fail; FleX fail: %6lld bullet success, %6lld bullet fail\n",
+                title.c_str(), (long long)t[1][1], (long long)t[1][0], (long long)t[0][1], (long long)t[0][0]);
+  out << line;
+  std::snprintf(line, sizeof(line), "  %-8s P(bullet success | FleX success) = %.3f, P(bullet success | FleX failure) = %.3f\n", "",
+                flex_success ? double(t[1][1]) / double(flex_success) : 0.0, flex_fail ? double(t[0][1]) / double(flex_fail) : 0.0);
+  out << line;
+}
+
+void InspectLabels(const fs::path& path, std::ostream& out) {
+  const LabelsRecord r = ReadLabelsFile(path);
+  out << path.string() << ": ngdf.labels v" << kLabelsSchemaVersion << "\n";
+  out << "  object_id    " << r.object_id << "\n";
+  int64_t counts[6] = {0, 0, 0, 0, 0, 0}, table[2][2] = {{0, 0}, {0, 0}}, done = 0;
+  for (size_t g = 0; g < r.success.size(); ++g) {
+    counts[std::clamp<int>(r.phase[g], 0, 5)] += 1;
+    done += r.done[g];
+    if (!r.source_labels.empty()) table[r.source_labels[g] != 0][r.success[g] != 0] += 1;
+  }
+  out << "  grasps       " << r.success.size() << " (" << done << " tested)\n";
+  out << "  outcome     ";
+  for (int p = 0; p < 6; ++p) out << " " << PhaseName(p) << " " << counts[p];
+  out << "\n";
+  if (!r.source_labels.empty()) PrintFlexTable("", table, out);
+}
+
 void InspectManifest(const fs::path& path, std::ostream& out) {
   const Manifest m = ReadManifest(path);
   int done = 0, failed = 0;
@@ -94,6 +127,20 @@ void InspectManifest(const fs::path& path, std::ostream& out) {
   out << path.string() << ": manifest of stage '" << m.stage << "' (ngdf " << m.ngdf_version << ")\n";
   out << "  fingerprint  " << m.fingerprint << "\n";
   out << "  items        " << done << " done, " << failed << " failed\n";
+  // Stages that compare with FleX (relabel) report per category and overall.
+  std::map<std::string, std::array<int64_t, 4>> tables;
+  for (const auto& [id, item] : m.items) {
+    if (!item.summary.is_object() || !item.summary.contains("flex_table")) continue;
+    const auto& t = item.summary["flex_table"];
+    const std::array<int64_t, 4> cells{t.value("flex_fail_bullet_fail", int64_t{0}), t.value("flex_fail_bullet_success", int64_t{0}),
+                                       t.value("flex_success_bullet_fail", int64_t{0}), t.value("flex_success_bullet_success", int64_t{0})};
+    for (const std::string& key : {id.substr(0, id.find('_')), std::string("overall")})
+      for (int c = 0; c < 4; ++c) tables[key][size_t(c)] += cells[size_t(c)];
+  }
+  for (const auto& [key, cells] : tables) {
+    const int64_t t[2][2] = {{cells[0], cells[1]}, {cells[2], cells[3]}};
+    PrintFlexTable(key, t, out);
+  }
   for (const auto& [id, item] : m.items)
     if (item.status == ItemStatus::kFailed) out << "  failed: " << id << ": " << item.error << "\n";
 }
@@ -184,6 +231,10 @@ void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& 
     if (schema == kObjectSchema) {
       file.Close();
       return InspectObject(path, out);
+    }
+    if (schema == kLabelsSchema) {
+      file.Close();
+      return InspectLabels(path, out);
     }
     if (schema == kQueriesSchema) {
       file.Close();

@@ -10,3 +10,6 @@ target_link_libraries(render_bench PRIVATE ngdf_bench_util ngdf_stages)
 
 add_executable(nn_label_bench nn_label_bench.cc)
 target_link_libraries(nn_label_bench PRIVATE ngdf_bench_util ngdf_core)
+
+add_executable(shake_bench shake_bench.cc)
+target_link_libraries(shake_bench PRIVATE ngdf_bench_util ngdf_physics)

@@ -2,6 +2,8 @@
 # Debian packages that provide them. Heavy libraries are linked PRIVATE by the one module
 # that wraps each, so their headers never reach widely included headers.
 find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(assimp REQUIRED)
 find_package(yaml-cpp REQUIRED)

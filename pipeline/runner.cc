@@ -131,6 +131,7 @@ StageContext Pipeline::MakeContext(const std::string& name) const {
   context.recipe = &recipe_;
   context.workdir = recipe_.workdir;
   context.stage_dir = recipe_.workdir / name;
+  context.fingerprint = fingerprints_.at(name);
   context.seed = recipe_.seed;
   context.threads = ResolveThreadCount(recipe_.threads);
   context.pool = pool_.get();

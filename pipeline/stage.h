@@ -29,6 +29,7 @@ struct StageContext {
   const Recipe* recipe = nullptr;
   std::filesystem::path workdir;
   std::filesystem::path stage_dir;
+  std::string fingerprint;  // of this stage: partial outputs carry it so a resume can trust them
   uint64_t seed = 0;
   int threads = 1;
   ThreadPool* pool = nullptr;  // for stages that parallelise inside an item

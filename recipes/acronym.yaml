@@ -14,6 +14,9 @@ objects:
 stages:
   ingest:
     require_watertight: false        # ShapeNetSem meshes are often open; reported, not fatal
+  relabel:                           # Bullet shake test of all 2000 grasps per object
+    finger_force_n: 250
+    checkpoint_every: 400            # partial saves inside an object
   render:
     clouds_per_object: 100           # 4 views merged, farthest point sampled
     points: 1500

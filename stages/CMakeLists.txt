@@ -3,5 +3,6 @@ ngdf_add_library(ngdf_stages
     register.cc
     ingest/ingest.cc ingest/procedural_shapes.cc
     queries/queries.cc
+    relabel/relabel.cc
     render/depth_render.cc render/render.cc
-  PUBLIC_DEPS ngdf_pipeline ngdf_core)
+  PUBLIC_DEPS ngdf_physics ngdf_pipeline ngdf_core)

@@ -3,12 +3,14 @@
 #include "pipeline/stage.h"
 #include "stages/ingest/ingest.h"
 #include "stages/queries/queries.h"
+#include "stages/relabel/relabel.h"
 #include "stages/render/render.h"
 
 namespace ngdf {
 
 void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeIngestStage);
+  registry.Register(&MakeRelabelStage);
   registry.Register(&MakeRenderStage);
   registry.Register(&MakeQueriesStage);
 }

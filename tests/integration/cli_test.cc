@@ -104,6 +104,25 @@ TEST_F(CliTest, BadInputGivesOneLineErrorsAndNonZeroExit) {
   EXPECT_NE(log.find("unknown command"), std::string::npos);
 }
 
+TEST_F(CliTest, RelabelKilledMidObjectResumesToIdenticalLabels) {
+  std::ofstream(dir_ / "relabel.yaml") << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 1}\n"
+                                          "stages:\n  ingest: {}\n  relabel: {checkpoint_every: 10}\n";
+  const std::string recipe = (dir_ / "relabel.yaml").string();
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + recipe + " --workdir " + (dir_ / "clean").string(), &log), 0) << log;
+  const std::string killed = " --workdir " + (dir_ / "killed").string();
+  EXPECT_EQ(Ngdf("run " + recipe + killed, &log, "NGDF_FAULT_KILL_AT=relabel_checkpoint:2"), 128 + 9) << log;
+  EXPECT_TRUE(fs::exists(dir_ / "killed/relabel/Mug_fake0_0.001.partial.h5"));
+  ASSERT_EQ(Ngdf("run " + recipe + killed, &log), 0) << log;
+  EXPECT_NE(log.find("resuming after 20 grasps"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(dir_ / "killed/relabel/Mug_fake0_0.001.partial.h5"));
+  EXPECT_EQ(FileBytes(dir_ / "clean/relabel/Mug_fake0_0.001.h5"), FileBytes(dir_ / "killed/relabel/Mug_fake0_0.001.h5"));
+  ASSERT_EQ(Ngdf("inspect " + (dir_ / "clean/relabel/Mug_fake0_0.001.h5").string() + " " +
+                 (dir_ / "clean/relabel/manifest.json").string(), &log), 0) << log;
+  EXPECT_NE(log.find("FleX success"), std::string::npos) << log;
+  EXPECT_NE(log.find("P(bullet success | FleX success)"), std::string::npos) << log;
+}
+
 TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
   std::ofstream(dir_ / "render.yaml") << "workdir: work\nobjects: {source: procedural, kinds: [mug], segments: 16}\n"
                                          "stages:\n  ingest: {}\n  render: {clouds_per_object: 2, points: 300}\n";

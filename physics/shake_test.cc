@@ -1,0 +1,297 @@
+#include "physics/shake_test.h"
+
+#include <btBulletDynamicsCommon.h>
+
+#include <cmath>
+#include <vector>
+
+#include "core/error.h"
+#include "physics/voxel_shell.h"
+
+namespace ngdf {
+
+const char* ToString(ShakePhase phase) {
+  switch (phase) {
+    case ShakePhase::kSuccess: return "success";
+    case ShakePhase::kCollision: return "collision";
+    case ShakePhase::kClosing: return "closing";
+    case ShakePhase::kLinear: return "linear";
+    case ShakePhase::kRotational: return "rotational";
+    default: return "linear2";
+  }
+}
+
+namespace {
+
+btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
+
+btTransform ToBt(const Eigen::Isometry3d& pose) {
+  const Eigen::Matrix3d& r = pose.linear();
+  btMatrix3x3 basis(btScalar(r(0, 0)), btScalar(r(0, 1)), btScalar(r(0, 2)), btScalar(r(1, 0)), btScalar(r(1, 1)),
+                    btScalar(r(1, 2)), btScalar(r(2, 0)), btScalar(r(2, 1)), btScalar(r(2, 2)));
+  return btTransform(basis, ToBt(Eigen::Vector3d(pose.translation())));
+}
+
+Eigen::Isometry3d FromBt(const btTransform& t) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  const btMatrix3x3& b = t.getBasis();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) pose.linear()(i, j) = b[i][j];
+  pose.translation() = Eigen::Vector3d(t.getOrigin().x(), t.getOrigin().y(), t.getOrigin().z());
+  return pose;
+}
+
+// Smooth 0 -> 1 with zero velocity and acceleration at both ends (minimum jerk).
+double MinimumJerk(double u) { return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)); }
+
+constexpr btScalar kMargin = btScalar(0.0005);
+
+struct AnyContact : btCollisionWorld::ContactResultCallback {
+  btScalar deepest = 0;
+  bool touching = false;
+  btScalar addSingleResult(btManifoldPoint& point, const btCollisionObjectWrapper*, int, int,
+                           const btCollisionObjectWrapper*, int, int) override {
+    touching = true;
+    deepest = std::min(deepest, point.getDistance());
+    return 0;
+  }
+};
+
+}  // namespace
+
+struct ShakeTester::Impl {
+  FrankaHand hand;
+  ShakeTestOptions options;
+  std::vector<ShellBox> shell;
+  // The object's shape, centred on its centre of mass; rebuilt bodies reuse it.
+  std::unique_ptr<btCompoundShape> object_shape;
+  std::vector<std::unique_ptr<btBoxShape>> object_children;
+  btTransform object_from_com;
+  btVector3 object_inertia;
+  btBoxShape palm_shape, finger_shape, region_shape;
+
+  Impl(const TriangleMesh& mesh, const FrankaHand& h, const ShakeTestOptions& o)
+      : hand(h),
+        options(o),
+        palm_shape(ToBt(h.palm.half_extents)),
+        finger_shape(ToBt(h.pad_half_extents)),
+        region_shape(btVector3(btScalar(0.5 * h.max_opening), btScalar(h.pad_half_extents.y()),
+                               btScalar(h.pad_half_extents.z()))) {
+    palm_shape.setMargin(kMargin);
+    finger_shape.setMargin(kMargin);
+    region_shape.setMargin(kMargin);
+    shell = VoxelShell(mesh, options.voxel_m);
+    // Children weighted by volume give the shell's centre of mass and principal inertia.
+    btCompoundShape raw(false, int(shell.size()));
+    std::vector<btScalar> masses;
+    double volume = 0;
+    for (const auto& box : shell) volume += 8 * box.half_extents.prod();
+    for (const auto& box : shell) {
+      object_children.push_back(std::make_unique<btBoxShape>(ToBt(box.half_extents)));
+      object_children.back()->setMargin(kMargin);
+      btTransform at;
+      at.setIdentity();
+      at.setOrigin(ToBt(box.center));
+      raw.addChildShape(at, object_children.back().get());
+      masses.push_back(btScalar(options.object_mass_kg * 8 * box.half_extents.prod() / volume));
+    }
+    btTransform principal;
+    raw.calculatePrincipalAxisTransform(masses.data(), principal, object_inertia);
+    object_from_com = principal;
+    object_shape = std::make_unique<btCompoundShape>(true, int(shell.size()));
+    const btTransform com_from_object = principal.inverse();
+    for (int i = 0; i < raw.getNumChildShapes(); ++i)
+      object_shape->addChildShape(com_from_object * raw.getChildTransform(i), raw.getChildShape(i));
+    object_shape->setMargin(kMargin);
+  }
+};
+
+ShakeTester::ShakeTester(const TriangleMesh& mesh, const FrankaHand& hand, const ShakeTestOptions& options)
+    : impl_(std::make_unique<Impl>(mesh, hand, options)) {}
+ShakeTester::~ShakeTester() = default;
+int64_t ShakeTester::shell_boxes() const { return static_cast<int64_t>(impl_->shell.size()); }
+
+ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
+  const Impl& m = *impl_;
+  const ShakeTestOptions& o = m.options;
+  // The world is the hand's starting frame.
+  btDefaultCollisionConfiguration configuration;
+  btCollisionDispatcher dispatcher(&configuration);
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &configuration);
+  world.setGravity(btVector3(0, 0, 0));
+  world.getSolverInfo().m_numIterations = o.solver_iterations;
+
+  const btTransform world_from_object = ToBt(object_from_grasp.inverse());
+  btDefaultMotionState object_motion(world_from_object * m.object_from_com);
+  btRigidBody::btRigidBodyConstructionInfo object_info(btScalar(o.object_mass_kg), &object_motion,
+                                                       m.object_shape.get(), m.object_inertia);
+  object_info.m_friction = btScalar(o.object_friction);
+  object_info.m_restitution = btScalar(o.restitution);
+  object_info.m_linearDamping = 0;
+  object_info.m_angularDamping = 0;
+  btRigidBody object(object_info);
+  object.setActivationState(DISABLE_DEACTIVATION);
+  // Bullet multiplies the two bodies' spinning (and rolling) frictions: the pads carry the patch
+  // radius. Bullet adds torsional friction only where rolling friction is non-zero too.
+  object.setSpinningFriction(1.0);
+  object.setRollingFriction(1.0);
+
+  btTransform identity;
+  identity.setIdentity();
+  btTransform palm_pose;
+  palm_pose.setIdentity();
+  palm_pose.setOrigin(ToBt(m.hand.palm.center));
+  btDefaultMotionState palm_motion(palm_pose);
+  btRigidBody palm(btRigidBody::btRigidBodyConstructionInfo(0, &palm_motion, const_cast<btBoxShape*>(&m.palm_shape)));
+  palm.setCollisionFlags(palm.getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+  palm.setActivationState(DISABLE_DEACTIVATION);
+  palm.setFriction(btScalar(o.pad_friction));
+
+  btVector3 finger_inertia;
+  const_cast<btBoxShape&>(m.finger_shape).calculateLocalInertia(btScalar(o.finger_mass_kg), finger_inertia);
+  std::vector<std::unique_ptr<btDefaultMotionState>> finger_motion;
+  std::vector<std::unique_ptr<btRigidBody>> fingers;
+  std::vector<std::unique_ptr<btSliderConstraint>> sliders;
+  for (int side : {+1, -1}) {
+    const Box open = m.hand.Finger(side, m.hand.max_opening);
+    btTransform pose;
+    pose.setIdentity();
+    pose.setOrigin(ToBt(open.center));
+    finger_motion.push_back(std::make_unique<btDefaultMotionState>(pose));
+    btRigidBody::btRigidBodyConstructionInfo info(btScalar(o.finger_mass_kg), finger_motion.back().get(),
+                                                  const_cast<btBoxShape*>(&m.finger_shape), finger_inertia);
+    info.m_friction = btScalar(o.pad_friction);
+    info.m_linearDamping = 0;
+    info.m_angularDamping = 0;
+    fingers.push_back(std::make_unique<btRigidBody>(info));
+    fingers.back()->setActivationState(DISABLE_DEACTIVATION);
+    fingers.back()->setSpinningFriction(btScalar(o.torsional_friction_m));
+    fingers.back()->setRollingFriction(btScalar(1e-6));  // only to switch torsional friction on
+    // Slider along the hand's x axis: frames at the open finger position, x pointing to the centre.
+    btTransform in_palm, in_finger;
+    in_palm.setIdentity();
+    in_finger.setIdentity();
+    if (side < 0) {
+      in_palm.setBasis(btMatrix3x3(-1, 0, 0, 0, -1, 0, 0, 0, 1));
+      in_finger.setBasis(btMatrix3x3(-1, 0, 0, 0, -1, 0, 0, 0, 1));
+    }
+    in_palm.setOrigin(ToBt(Eigen::Vector3d(open.center - m.hand.palm.center)));
+    sliders.push_back(std::make_unique<btSliderConstraint>(palm, *fingers.back(), in_palm, in_finger, true));
+    btSliderConstraint& slider = *sliders.back();
+    // Travel from open (0) to the centre (-max_opening / 2) along the slider's x.
+    slider.setLowerLinLimit(btScalar(-0.5 * m.hand.max_opening));
+    slider.setUpperLinLimit(0);
+    slider.setLowerAngLimit(0);
+    slider.setUpperAngLimit(0);
+    slider.setPoweredLinMotor(false);
+    slider.setMaxLinMotorForce(btScalar(o.finger_force_n));
+    slider.setTargetLinMotorVelocity(btScalar(-o.closing_speed_mps));
+  }
+
+  world.addRigidBody(&object);
+  world.addRigidBody(&palm);
+  for (auto& finger : fingers) world.addRigidBody(finger.get());
+  for (auto& slider : sliders) world.addConstraint(slider.get(), true);
+
+  ShakeResult result;
+  auto opening = [&] {
+    const btVector3 a = fingers[0]->getCenterOfMassPosition(), b = fingers[1]->getCenterOfMassPosition();
+    const btTransform palm_now = palm.getWorldTransform();
+    const btVector3 x = palm_now.getBasis().getColumn(0);
+    return double((a - b).dot(x)) - 2 * m.hand.pad_half_extents.x();
+  };
+
+  // 1. The open hand must not already be inside the object (up to one voxel of the shell).
+  for (btRigidBody* part : {&palm, fingers[0].get(), fingers[1].get()}) {
+    AnyContact contact;
+    world.contactPairTest(part, &object, contact);
+    if (contact.touching && contact.deepest < -btScalar(o.voxel_m)) {
+      result.phase = ShakePhase::kCollision;
+      result.opening_m = m.hand.max_opening;
+      return result;
+    }
+  }
+
+  const Eigen::Isometry3d palm_start = FromBt(palm_pose);
+  auto set_hand = [&](const Eigen::Isometry3d& world_from_hand) {
+    palm_motion.setWorldTransform(ToBt(world_from_hand * palm_start));
+  };
+  auto step = [&] { world.stepSimulation(btScalar(o.timestep_s), 1, btScalar(o.timestep_s)); };
+  Eigen::Isometry3d hand_from_object_after_close = Eigen::Isometry3d::Identity();
+  auto hand_from_object = [&] {
+    const Eigen::Isometry3d world_from_hand = FromBt(palm.getWorldTransform()) * palm_start.inverse();
+    return Eigen::Isometry3d(world_from_hand.inverse() * FromBt(object.getWorldTransform() * m.object_from_com.inverse()));
+  };
+  // Held: pads apart and the object still in the space between them, not far from where it was.
+  auto held = [&](bool check_slip) {
+    result.opening_m = opening();
+    if (result.opening_m < o.min_opening_m) return false;
+    btCollisionObject region;
+    region.setCollisionShape(const_cast<btBoxShape*>(&m.region_shape));
+    btTransform offset;
+    offset.setIdentity();
+    offset.setOrigin(ToBt(Eigen::Vector3d(Eigen::Vector3d(0, 0, m.hand.pad_box_center_z) - m.hand.palm.center)));
+    const btTransform region_pose = palm.getWorldTransform() * offset;
+    region.setWorldTransform(region_pose);
+    AnyContact between;
+    world.contactPairTest(&region, &object, between);
+    if (!between.touching) return false;
+    if (check_slip) {
+      result.slip_m = (hand_from_object().translation() - hand_from_object_after_close.translation()).norm();
+      if (result.slip_m > o.max_slip_m) return false;
+    }
+    return true;
+  };
+
+  // 2. Close.
+  for (auto& slider : sliders) slider->setPoweredLinMotor(true);
+  for (int s = 0; s < o.close_steps; ++s) step();
+  if (!held(false)) {
+    result.phase = ShakePhase::kClosing;
+    return result;
+  }
+  hand_from_object_after_close = hand_from_object();
+
+  auto linear = [&](int steps) {
+    for (int direction : {+1, -1}) {
+      for (int s = 1; s <= steps; ++s) {
+        const double u = MinimumJerk(double(s) / steps);
+        const double depth = o.linear_shake_m * (direction > 0 ? u : 1.0 - u);
+        set_hand(Eigen::Isometry3d(Eigen::Translation3d(0, 0, depth)));
+        step();
+      }
+    }
+  };
+  // 3. Linear shake along the approach axis and back.
+  linear(o.linear_steps);
+  if (!held(true)) {
+    result.phase = ShakePhase::kLinear;
+    return result;
+  }
+  // 4. Rotational shake about the approach axis and back.
+  const double angle = o.rotational_shake_deg * M_PI / 180.0;
+  for (int direction : {+1, -1}) {
+    for (int s = 1; s <= o.rotational_steps; ++s) {
+      const double u = MinimumJerk(double(s) / o.rotational_steps);
+      const double a = angle * (direction > 0 ? u : 1.0 - u);
+      set_hand(Eigen::Isometry3d(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ())));
+      step();
+    }
+  }
+  if (!held(true)) {
+    result.phase = ShakePhase::kRotational;
+    return result;
+  }
+  // 5. The linear shake again at half speed.
+  linear(o.linear2_steps);
+  if (!held(true)) {
+    result.phase = ShakePhase::kLinear2;
+    return result;
+  }
+  result.phase = ShakePhase::kSuccess;
+  return result;
+}
+
+}  // namespace ngdf

@@ -1,0 +1,76 @@
+// NGDF's shake test (ngdf-facts section 2) on a floating Franka hand in Bullet: place the open
+// hand at the grasp, close, shake linearly along the approach axis, rotate about it, shake
+// again at half speed; the grasp holds if the object stays between the pads and the fingers
+// do not close completely. Gravity is off, as in the reference. Bullet stays inside the .cc.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "core/gripper.h"
+#include "core/mesh.h"
+
+namespace ngdf {
+
+enum class ShakePhase : int8_t {
+  kSuccess = 0,
+  kCollision = 1,   // the open hand already penetrates the object
+  kClosing = 2,     // fingers closed on nothing, or squeezed the object out
+  kLinear = 3,      // lost in the first linear shake
+  kRotational = 4,  // lost in the rotational shake
+  kLinear2 = 5,     // lost in the half-speed linear shake
+};
+const char* ToString(ShakePhase phase);
+
+struct ShakeTestOptions {
+  double object_mass_kg = 0.5;         // reference: changeDynamics mass 0.5
+  double object_friction = 0.9;        // reference lateral friction of the object
+  double pad_friction = 1.0;           // reference finger lateral friction
+  double restitution = 0.1;
+  // Torsional friction of a pad contact, as the radius of its contact patch (m): Bullet's point
+  // contacts otherwise let an off-centre object spin freely about the line between the pads.
+  double torsional_friction_m = 0.005;
+  double finger_force_n = 100.0;       // motor force limit per finger
+  double finger_mass_kg = 0.1;
+  double closing_speed_mps = 0.5;      // per finger
+  double timestep_s = 0.001;           // reference: 1 ms
+  int solver_iterations = 20;
+  int close_steps = 130;               // reference: one env.step of 130 simulation steps
+  double linear_shake_m = 0.15;        // along the approach axis, and back
+  int linear_steps = 150;              // each way
+  double rotational_shake_deg = 180;   // about the approach axis, and back
+  int rotational_steps = 150;          // each way
+  int linear2_steps = 300;             // each way: the half-speed repeat
+  double voxel_m = 0.003;              // edge of the shell voxels of the object's collision model
+  double min_opening_m = 0.002;        // pads closer than this = closed on nothing
+  double max_slip_m = 0.03;            // object moved farther than this relative to the hand = lost
+};
+
+struct ShakeResult {
+  ShakePhase phase = ShakePhase::kSuccess;
+  double slip_m = 0.0;     // how far the object moved relative to the hand after closing
+  double opening_m = 0.0;  // pad distance at the end
+  bool success() const { return phase == ShakePhase::kSuccess; }
+};
+
+// One per thread: it owns a Bullet world, rebuilt for every grasp so that a label never
+// depends on which grasps ran before on the same thread.
+class ShakeTester {
+ public:
+  ShakeTester(const TriangleMesh& object_mesh, const FrankaHand& hand, const ShakeTestOptions& options);
+  ~ShakeTester();
+  ShakeTester(const ShakeTester&) = delete;
+  ShakeTester& operator=(const ShakeTester&) = delete;
+
+  // object_from_grasp: the hand-base pose in the object frame (ACRONYM convention).
+  ShakeResult Test(const Eigen::Isometry3d& object_from_grasp);
+  int64_t shell_boxes() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ngdf

@@ -1,0 +1,72 @@
+// Stage "relabel": every grasp of every object through the Bullet shake test (ngdf-facts
+// section 2), on all cores, resumable inside an object.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/labels_file.h"
+#include "physics/shake_test.h"
+#include "pipeline/stage.h"
+
+namespace ngdf {
+
+struct RelabelOptions {
+  ShakeTestOptions shake;
+  int checkpoint_every = 400;  // grasps between partial saves inside an object
+
+  RelabelOptions() {
+    // Chosen by measurement against the FleX labels (docs/results.md, the relabel closing note).
+    shake.finger_force_n = 250.0;  // the reference drives every joint, fingers included, with force 250
+    shake.finger_mass_kg = 2.0;    // a heavy finger keeps the slider stiff against a 0.5 kg object
+    shake.solver_iterations = 10;
+    shake.torsional_friction_m = 0.0;
+  }
+
+  template <class V> void Visit(V& v) {
+    v("object_mass_kg", shake.object_mass_kg, "object mass during the test (reference 0.5)");
+    v("object_friction", shake.object_friction, "object lateral friction (reference 0.9)");
+    v("pad_friction", shake.pad_friction, "finger pad lateral friction (reference 1.0)");
+    v("restitution", shake.restitution, "object restitution (reference 0.1)");
+    v("torsional_friction_m", shake.torsional_friction_m, "pad contact patch radius for torsional friction (m); 0 = off");
+    v("finger_force_n", shake.finger_force_n, "motor force limit of each finger (N)");
+    v("finger_mass_kg", shake.finger_mass_kg, "mass of each finger (kg)");
+    v("closing_speed_mps", shake.closing_speed_mps, "finger closing speed (m/s)");
+    v("timestep_s", shake.timestep_s, "simulation step (s); the step counts below are in these steps");
+    v("solver_iterations", shake.solver_iterations, "constraint solver iterations per step");
+    v("close_steps", shake.close_steps, "steps of closing");
+    v("linear_shake_m", shake.linear_shake_m, "linear shake distance along the approach axis (m)");
+    v("linear_steps", shake.linear_steps, "steps of each half of the linear shake");
+    v("rotational_shake_deg", shake.rotational_shake_deg, "rotational shake angle about the approach axis (deg)");
+    v("rotational_steps", shake.rotational_steps, "steps of each half of the rotational shake");
+    v("linear2_steps", shake.linear2_steps, "steps of each half of the second, half-speed linear shake");
+    v("voxel_m", shake.voxel_m, "voxel edge of the object's collision shell (m)");
+    v("min_opening_m", shake.min_opening_m, "pads closer than this count as closed on nothing (m)");
+    v("max_slip_m", shake.max_slip_m, "object moved farther than this relative to the hand counts as lost (m)");
+    v("checkpoint_every", checkpoint_every, "grasps between partial saves inside an object");
+  }
+  std::string Check() const;
+};
+
+LabelsRecord RelabelObject(const class ObjectRecord& object, const ShakeTestOptions& options, class ThreadPool& pool,
+                           LabelsRecord partial, int checkpoint_every,
+                           const std::function<void(const LabelsRecord&)>& checkpoint,
+                           const class CancellationToken* cancel);
+
+class RelabelStage : public StageWithOptions<RelabelOptions> {
+ public:
+  std::string name() const override { return "relabel"; }
+  std::vector<std::string> dependencies() const override { return {"ingest"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "Bullet shake test of every grasp"; }
+  bool parallel_items() const override { return false; }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakeRelabelStage();
+
+// Counts for the manifest and `ngdf inspect`: per phase, and the 2x2 table against FleX.
+nlohmann::json SummarizeLabels(const LabelsRecord& labels);
+
+}  // namespace ngdf

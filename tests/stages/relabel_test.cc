@@ -1,0 +1,111 @@
+#include "stages/relabel/relabel.h"
+
+#include <gtest/gtest.h>
+
+#include "core/geometry.h"
+#include "core/object_file.h"
+#include "core/thread_pool.h"
+#include "stages/ingest/procedural_shapes.h"
+#include "physics/voxel_shell.h"
+
+namespace ngdf {
+namespace {
+
+TriangleMesh Box(double size) {
+  TriangleMesh mesh;
+  mesh.vertices.resize(8, 3);
+  for (int v = 0; v < 8; ++v)
+    mesh.vertices.row(v) = Eigen::RowVector3d((v & 1) ? 0.5 : -0.5, (v & 2) ? 0.5 : -0.5, (v & 4) ? 0.5 : -0.5) * size;
+  mesh.faces.resize(12, 3);
+  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
+  return mesh;
+}
+
+TriangleMesh Sphere(double radius) {
+  std::vector<Eigen::Vector2d> profile;
+  for (int i = 0; i <= 24; ++i) {
+    const double t = M_PI * i / 24;
+    profile.emplace_back(i == 0 || i == 24 ? 0.0 : radius * std::sin(t), -radius * std::cos(t));
+  }
+  return RevolveProfile(profile, 48);
+}
+
+RelabelOptions Defaults() { return RelabelOptions{}; }
+
+// The hand base sits 0.097 m below the object's centre along the approach axis: the pads
+// (z 0.058..0.112 in the hand) straddle the centre and the palm (top at z 0.066) stays clear.
+Eigen::Isometry3d GraspAt(double y_offset) { return Translation(Eigen::Vector3d(0, y_offset, -0.097)); }
+
+TEST(ShakeTest, SquareGraspOnASixCentimetreBoxHolds) {
+  ShakeTester tester(Box(0.06), DefaultFrankaHand(), Defaults().shake);
+  const ShakeResult result = tester.Test(GraspAt(0.0));
+  EXPECT_EQ(result.phase, ShakePhase::kSuccess) << ToString(result.phase);
+  EXPECT_NEAR(result.opening_m, 0.06, 0.004);
+  EXPECT_LT(result.slip_m, 0.01);
+}
+
+TEST(ShakeTest, GraspPastTheEdgeClosesOnNothing) {
+  ShakeTester tester(Box(0.06), DefaultFrankaHand(), Defaults().shake);
+  const ShakeResult result = tester.Test(GraspAt(0.065));  // pads 3 cm past the box's edge
+  EXPECT_EQ(result.phase, ShakePhase::kClosing) << ToString(result.phase);
+  EXPECT_LT(result.opening_m, 0.002);
+}
+
+TEST(ShakeTest, BoxWiderThanTheOpeningIsACollision) {
+  ShakeTester tester(Box(0.09), DefaultFrankaHand(), Defaults().shake);
+  EXPECT_EQ(tester.Test(GraspAt(0.0)).phase, ShakePhase::kCollision);
+}
+
+TEST(ShakeTest, SphereGraspedThroughItsCentreHolds) {
+  ShakeTester tester(Sphere(0.025), DefaultFrankaHand(), Defaults().shake);
+  const ShakeResult result = tester.Test(GraspAt(0.0));
+  EXPECT_EQ(result.phase, ShakePhase::kSuccess) << ToString(result.phase);
+  EXPECT_NEAR(result.opening_m, 0.05, 0.004);
+}
+
+TEST(VoxelShell, CoversTheSurfaceAndKeepsTheCavity) {
+  // A cup: the shell must not fill its inside, so a point at the cavity's centre is outside all boxes.
+  const TriangleMesh cup = RevolveProfile({{0, 0}, {0.04, 0}, {0.04, 0.09}, {0.035, 0.09}, {0.035, 0.005}, {0, 0.005}}, 32);
+  const std::vector<ShellBox> boxes = VoxelShell(cup, 0.003);
+  auto covered = [&](const Eigen::Vector3d& p) {
+    for (const auto& b : boxes)
+      if (((p - b.center).cwiseAbs() - b.half_extents).maxCoeff() <= 1e-12) return true;
+    return false;
+  };
+  EXPECT_FALSE(covered(Eigen::Vector3d(0, 0, 0.05)));
+  for (int64_t v = 0; v < cup.num_vertices(); ++v) EXPECT_TRUE(covered(cup.vertices.row(v).transpose()));
+  EXPECT_TRUE(covered(Eigen::Vector3d(0.0375, 0, 0.05)));  // inside the wall
+}
+
+TEST(Relabel, LabelsDoNotDependOnThreadsOrCheckpoints) {
+  ObjectRecord object;
+  object.object_id = "cup";
+  object.mesh = MakeProceduralObject("mug", 3, 24);
+  OrientOutward(object.mesh);
+  TransformMesh(object.mesh, Translation(-ComputeProperties(object.mesh).surface_centroid));
+  Random random(1);
+  for (int g = 0; g < 12; ++g) {
+    // Approach the cup's axis from random sides at mid height.
+    const double angle = random.Uniform(0, 2 * M_PI);
+    const Eigen::Matrix3d rotation = RotationZ(angle) * RotationY(M_PI / 2);
+    object.object_from_grasp.push_back(MakeIsometry(rotation, -0.1 * rotation.col(2)));
+  }
+  const ShakeTestOptions shake = Defaults().shake;
+  ThreadPool one(1), two(2);
+  const LabelsRecord a = RelabelObject(object, shake, one, {}, 100, nullptr, nullptr);
+  int checkpoints = 0;
+  const LabelsRecord b = RelabelObject(object, shake, two, {}, 5, [&](const LabelsRecord&) { ++checkpoints; }, nullptr);
+  EXPECT_EQ(checkpoints, 2);
+  EXPECT_EQ(a.success, b.success);
+  EXPECT_EQ(a.phase, b.phase);
+  EXPECT_EQ(a.slip_m, b.slip_m);
+  // Resuming from a partial record that has the first half done gives the same labels.
+  LabelsRecord partial = a;
+  for (size_t g = 6; g < partial.done.size(); ++g) partial.done[g] = 0, partial.success[g] = 0, partial.phase[g] = 0;
+  const LabelsRecord c = RelabelObject(object, shake, two, partial, 100, nullptr, nullptr);
+  EXPECT_EQ(a.success, c.success);
+  EXPECT_EQ(a.opening_m, c.opening_m);
+}
+
+}  // namespace
+}  // namespace ngdf
