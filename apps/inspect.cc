@@ -103,7 +103,7 @@ void PrintFlexTable(const std::string& title, const int64_t t[2][2], std::ostrea
   out << line;
 }
 
-void InspectLabels(const fs::path& path, std::ostream& out) {
+void InspectLabels(const fs::path& path, std::ostream& out, const InspectOptions& options) {
   const LabelsRecord r = ReadLabelsFile(path);
   out << path.string() << ": ngdf.labels v" << kLabelsSchemaVersion << "\n";
   out << "  object_id    " << r.object_id << "\n";
@@ -118,6 +118,24 @@ void InspectLabels(const fs::path& path, std::ostream& out) {
   for (int p = 0; p < 6; ++p) out << " " << PhaseName(p) << " " << counts[p];
   out << "\n";
   if (!r.source_labels.empty()) PrintFlexTable("", table, out);
+  if (options.png_dir.empty()) return;
+  // A few successes and a few failures, evenly spread over the grasps.
+  const ObjectRecord object = ReadObjectFile(path.parent_path() / r.object_file);
+  std::vector<Eigen::Isometry3d> shown;
+  std::vector<int8_t> shown_success;
+  for (int want : {1, 0}) {
+    int taken = 0;
+    for (size_t g = 0; g < r.success.size() && taken < 4; g += std::max<size_t>(1, r.success.size() / 97)) {
+      if (r.success[g] != want) continue;
+      shown.push_back(object.object_from_grasp[g]);
+      shown_success.push_back(r.success[g]);
+      ++taken;
+    }
+  }
+  fs::create_directories(options.png_dir);
+  const fs::path png = options.png_dir / (path.stem().string() + "_grasps.png");
+  WriteGraspPreview(object.mesh, shown, shown_success, png);
+  out << "  wrote " << png.string() << " (" << shown.size() << " grasps: green held, red lost)\n";
 }
 
 void InspectManifest(const fs::path& path, std::ostream& out) {
@@ -234,7 +252,7 @@ void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& 
     }
     if (schema == kLabelsSchema) {
       file.Close();
-      return InspectLabels(path, out);
+      return InspectLabels(path, out, options);
     }
     if (schema == kQueriesSchema) {
       file.Close();

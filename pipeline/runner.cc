@@ -87,16 +87,19 @@ Pipeline::Pipeline(const Recipe& recipe, const StageRegistry& registry) : recipe
   order_ = names;
   for (const auto& name : order_) {
     auto stage = registry.Create(name);
-    for (const auto& dep : stage->dependencies()) {
-      if (!recipe.stage_sections.count(dep))
-        throw InputError(recipe.file.string() + ": stage '" + name + "' needs stage '" + dep +
-                         "'; add a 'stages." + dep + "' section (it may be empty: " + dep + ": {})");
-    }
     StageConfig config{recipe.stage_sections.at(name), recipe.objects, &recipe_.paths};
     try {
       stage->Configure(config);
     } catch (const InputError& e) {
       throw InputError(recipe.file.string() + ": " + e.what());
+    }
+    // After Configure: a stage's options may choose its upstream.
+    for (const auto& dep : stage->dependencies()) {
+      if (!recipe.stage_sections.count(dep))
+        throw InputError(recipe.file.string() + ": stage '" + name + "' needs stage '" + dep +
+                         "'; add a 'stages." + dep + "' section (it may be empty: " + dep + ": {})");
+      if (registry.Order(dep) >= registry.Order(name))
+        throw Error("stage " + name + " depends on " + dep + ", which is registered after it");
     }
     // Fingerprint: what the stage is, how it is configured, and what it reads from.
     nlohmann::json inputs;

@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "core/clouds_file.h"
+#include "core/gripper.h"
+#include "core/mesh.h"
 #include "stages/render/depth_render.h"
 
 namespace ngdf {
@@ -14,5 +16,10 @@ void WriteDepthPreview(const std::vector<DepthImage>& views, const std::filesyst
 
 // Three orthographic projections (top x-y, front x-z, side y-z) of a cloud, coloured by camera.
 void WriteCloudPreview(const PointsF& points, const std::vector<int8_t>& camera_index, const std::filesystem::path& png);
+
+// The mesh from three sides (orthographic, object frame) with the hand's palm and finger boxes
+// drawn at each grasp: green where `success` is 1, red where 0, grey where it is empty.
+void WriteGraspPreview(const TriangleMesh& mesh, const std::vector<Eigen::Isometry3d>& object_from_grasp,
+                       const std::vector<int8_t>& success, const std::filesystem::path& png);
 
 }  // namespace ngdf

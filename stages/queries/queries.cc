@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/geometry.h"
 #include "core/hash.h"
+#include "core/labels_file.h"
 #include "core/nearest_grasp.h"
 #include "core/thread_pool.h"
 
@@ -18,16 +19,17 @@ std::string QueriesOptions::Check() const {
   if (validation_fraction < 0 || validation_fraction >= 1) return "'validation_fraction' must be in [0, 1)";
   if (near_fraction < 0 || near_fraction > 1) return "'near_fraction' must be in [0, 1]";
   if (near_position_sigma_m < 0 || near_rotation_sigma_rad < 0) return "near-positive sigmas must be >= 0";
-  if (positives != "source") return "'positives' must be source (the ingested FleX labels), not '" + positives + "'";
+  if (positives != "source" && positives != "relabel")
+    return "'positives' must be source (the ingested FleX labels) or relabel (Bullet labels), not '" + positives + "'";
   return "";
 }
 
-std::vector<Eigen::Isometry3d> SelectPositives(const ObjectRecord& object, const std::string& source,
+std::vector<Eigen::Isometry3d> SelectPositives(const ObjectRecord& object, const std::vector<int8_t>& labels,
                                                std::vector<int32_t>* indices) {
-  NGDF_CHECK(source == "source", "unknown positives source " << source);
+  NGDF_CHECK(labels.empty() || labels.size() == object.object_from_grasp.size(), "one label per grasp");
   std::vector<Eigen::Isometry3d> positives;
-  for (size_t g = 0; g < object.source_labels.size(); ++g) {
-    if (object.source_labels[g] != 1) continue;
+  for (size_t g = 0; g < labels.size(); ++g) {
+    if (labels[g] != 1) continue;
     positives.push_back(object.object_from_grasp[g]);
     if (indices) indices->push_back(static_cast<int32_t>(g));
   }
@@ -50,12 +52,13 @@ Eigen::Isometry3d RoundToStored(const Eigen::Isometry3d& pose, float* position, 
 
 }  // namespace
 
-QueriesRecord MakeQueries(const ObjectRecord& object, const QueriesOptions& options, uint64_t seed, ThreadPool* pool) {
+QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>& labels, const QueriesOptions& options,
+                          uint64_t seed, ThreadPool* pool) {
   QueriesRecord r;
   r.object_id = object.object_id;
   r.symmetric = options.symmetric;
   r.radius_m = options.radius_m;
-  r.positives = SelectPositives(object, options.positives, &r.positive_source_index);
+  r.positives = SelectPositives(object, labels, &r.positive_source_index);
   if (r.positives.empty())
     throw InputError(object.object_id + ": no positive grasps (stages.queries.positives = " + options.positives +
                      ") to label queries against");
@@ -139,7 +142,9 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const QueriesOptions& opti
 
 nlohmann::json QueriesStage::RunItem(const StageContext& context, const StageItem& item) {
   const ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
-  const QueriesRecord record = MakeQueries(object, options_, context.seed, context.pool);
+  std::vector<int8_t> labels = object.source_labels;
+  if (options_.positives == "relabel") labels = ReadLabelsFile(context.UpstreamItemPath("relabel", item.id)).success;
+  const QueriesRecord record = MakeQueries(object, labels, options_, context.seed, context.pool);
   CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
     WriteQueriesFile(temporary, record);
   });

@@ -21,7 +21,7 @@ struct QueriesOptions {
   double near_fraction = 0.0;           // share of queries drawn near positives instead
   double near_position_sigma_m = 0.02;  // their Gaussian position spread
   double near_rotation_sigma_rad = 0.2; // their Gaussian rotation spread (axis-angle)
-  std::string positives = "source";     // where positives come from: source (FleX labels)
+  std::string positives = "source";     // where positives come from: source (FleX) or relabel (Bullet)
 
   template <class V> void Visit(V& v) {
     v("count", count, "query poses per object");
@@ -32,23 +32,27 @@ struct QueriesOptions {
     v("near_fraction", near_fraction, "fraction of queries drawn near positives (Gaussian); 0 = off");
     v("near_position_sigma_m", near_position_sigma_m, "position sigma of near-positive queries (m)");
     v("near_rotation_sigma_rad", near_rotation_sigma_rad, "rotation sigma of near-positive queries (rad)");
-    v("positives", positives, "which grasps are positives: source (the ingested FleX labels)");
+    v("positives", positives, "which grasps are positives: source (the ingested FleX labels) or relabel (Bullet)");
   }
   std::string Check() const;
 };
 
 // The positives of an object under the chosen source, with their indices in the object's grasps.
-std::vector<Eigen::Isometry3d> SelectPositives(const ObjectRecord& object, const std::string& source,
+// `labels` are the per-grasp 0/1 labels of the chosen source (the object's FleX labels, or the
+// relabel stage's Bullet labels).
+std::vector<Eigen::Isometry3d> SelectPositives(const ObjectRecord& object, const std::vector<int8_t>& labels,
                                                std::vector<int32_t>* indices);
 
 // Builds the labelled queries of one object (deterministic in seed; any thread count).
-QueriesRecord MakeQueries(const ObjectRecord& object, const QueriesOptions& options, uint64_t seed,
-                          class ThreadPool* pool);
+QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>& labels, const QueriesOptions& options,
+                          uint64_t seed, class ThreadPool* pool);
 
 class QueriesStage : public StageWithOptions<QueriesOptions> {
  public:
   std::string name() const override { return "queries"; }
-  std::vector<std::string> dependencies() const override { return {"ingest"}; }
+  std::vector<std::string> dependencies() const override {
+    return options_.positives == "relabel" ? std::vector<std::string>{"ingest", "relabel"} : std::vector<std::string>{"ingest"};
+  }
   int schema_version() const override { return 1; }
   std::string description() const override { return "query poses with nearest-positive labels"; }
   bool parallel_items() const override { return false; }

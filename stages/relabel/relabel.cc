@@ -43,6 +43,7 @@ LabelsRecord RelabelObject(const ObjectRecord& object, const ShakeTestOptions& o
     labels.done.assign(n, 0);
   }
   labels.object_id = object.object_id;
+  labels.object_file = "../ingest/" + object.object_id + ".h5";
   labels.source_labels = object.source_labels;
   std::vector<int64_t> todo;
   for (size_t g = 0; g < n; ++g)

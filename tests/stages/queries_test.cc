@@ -61,7 +61,7 @@ TEST(Queries, LabelsEqualABruteForceReference) {
     options.count = 10000;
     options.symmetric = symmetric;
     options.near_fraction = 0.3;  // many queries right next to positives, where ties are close
-    const QueriesRecord r = MakeQueries(object, options, 7, &pool);
+    const QueriesRecord r = MakeQueries(object, object.source_labels, options, 7, &pool);
     ASSERT_EQ(r.rows(), 10000 + int64_t(r.positives.size()));
     int mismatched = 0;
     double worst = 0;
@@ -80,9 +80,9 @@ TEST(Queries, PositivesAreZeroDistanceRowsAndSplitIsExact) {
   QueriesOptions options;
   options.count = 2000;
   options.validation_fraction = 0.05;
-  const QueriesRecord r = MakeQueries(object, options, 0, nullptr);
+  const QueriesRecord r = MakeQueries(object, object.source_labels, options, 0, nullptr);
   std::vector<int32_t> expected_sources;
-  SelectPositives(object, "source", &expected_sources);
+  SelectPositives(object, object.source_labels, &expected_sources);
   EXPECT_EQ(r.positive_source_index, expected_sources);
   int64_t positives = 0, validation = 0;
   for (int64_t i = 0; i < r.rows(); ++i) {
@@ -136,7 +136,7 @@ TEST(Queries, ObjectWithoutPositivesFailsClearly) {
   object.object_from_grasp = {Eigen::Isometry3d::Identity()};
   object.source_labels = {0};
   try {
-    MakeQueries(object, QueriesOptions{}, 0, nullptr);
+    MakeQueries(object, object.source_labels, QueriesOptions{}, 0, nullptr);
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("Empty: no positive grasps"), std::string::npos);
