@@ -18,6 +18,7 @@ void WriteLabelsFile(const std::filesystem::path& path, const LabelsRecord& r,
   file.SetAttribute("", "schema_version", int64_t{kLabelsSchemaVersion});
   file.SetAttribute("", "object_id", r.object_id);
   file.SetAttribute("", "object_file", r.object_file);
+  file.SetAttribute("", "grasp_source", r.grasp_source);
   file.SetAttribute("", "phase_names", std::string("success,collision,closing,linear,rotational,linear2"));
   for (const auto& [key, value] : attributes) file.SetAttribute("", key, value);
   const uint64_t n = r.success.size();
@@ -37,6 +38,7 @@ LabelsRecord ReadLabelsFile(const std::filesystem::path& path, std::vector<std::
   r.object_id = file.GetStringAttribute("", "object_id");
   r.object_file = file.HasAttribute("", "object_file") ? file.GetStringAttribute("", "object_file")
                                                        : "../ingest/" + r.object_id + ".h5";
+  if (file.HasAttribute("", "grasp_source")) r.grasp_source = file.GetStringAttribute("", "grasp_source");
   r.success = file.Read<int8_t>("labels/success");
   r.phase = file.Read<int8_t>("labels/phase");
   r.slip_m = file.Read<float>("labels/slip_m");

@@ -14,6 +14,7 @@ inline constexpr int kLabelsSchemaVersion = 1;
 struct LabelsRecord {
   std::string object_id;
   std::string object_file;        // the ingest file tested, relative to this file's folder
+  std::string grasp_source = "ingest";  // whose grasps were tested: ingest or sample_grasps
   std::vector<int8_t> success;    // (N,) 1 = held through every shake
   std::vector<int8_t> phase;      // (N,) 0 success, 1 collision, 2 closing, 3 linear, 4 rotational, 5 linear2
   std::vector<float> slip_m;      // (N,) object displacement relative to the hand after closing

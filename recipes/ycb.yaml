@@ -1,4 +1,5 @@
-# Bare meshes without grasps: the shared YCB mug, bowl and mustard bottle (in metres).
+# Bare meshes without grasps: the shared YCB mug, bowl and mustard bottle (in metres). Antipodal
+# candidates are sampled, shake-tested in Bullet and filtered by their contact normals.
 name: ycb
 workdir: ../work/ycb
 seed: 0
@@ -14,3 +15,9 @@ objects:
 
 stages:
   ingest: {}
+  sample_grasps:
+    candidates: 2000
+  relabel:
+    grasps: sample_grasps
+  filter:
+    max_cosine: -0.98

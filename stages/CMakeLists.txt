@@ -4,5 +4,7 @@ ngdf_add_library(ngdf_stages
     ingest/ingest.cc ingest/procedural_shapes.cc
     queries/queries.cc
     relabel/relabel.cc
+    sample_grasps/sample_grasps.cc
+    filter/filter.cc
     render/depth_render.cc render/render.cc
   PUBLIC_DEPS ngdf_physics ngdf_pipeline ngdf_core)

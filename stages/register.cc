@@ -1,16 +1,20 @@
 #include "stages/register.h"
 
 #include "pipeline/stage.h"
+#include "stages/filter/filter.h"
 #include "stages/ingest/ingest.h"
 #include "stages/queries/queries.h"
 #include "stages/relabel/relabel.h"
+#include "stages/sample_grasps/sample_grasps.h"
 #include "stages/render/render.h"
 
 namespace ngdf {
 
 void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeIngestStage);
+  registry.Register(&MakeSampleGraspsStage);
   registry.Register(&MakeRelabelStage);
+  registry.Register(&MakeFilterStage);
   registry.Register(&MakeRenderStage);
   registry.Register(&MakeQueriesStage);
 }

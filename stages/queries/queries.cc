@@ -7,7 +7,9 @@
 #include "core/error.h"
 #include "core/geometry.h"
 #include "core/hash.h"
+#include "core/grasps_file.h"
 #include "core/labels_file.h"
+#include "stages/sample_grasps/sample_grasps.h"
 #include "core/nearest_grasp.h"
 #include "core/thread_pool.h"
 
@@ -19,8 +21,8 @@ std::string QueriesOptions::Check() const {
   if (validation_fraction < 0 || validation_fraction >= 1) return "'validation_fraction' must be in [0, 1)";
   if (near_fraction < 0 || near_fraction > 1) return "'near_fraction' must be in [0, 1]";
   if (near_position_sigma_m < 0 || near_rotation_sigma_rad < 0) return "near-positive sigmas must be >= 0";
-  if (positives != "source" && positives != "relabel")
-    return "'positives' must be source (the ingested FleX labels) or relabel (Bullet labels), not '" + positives + "'";
+  if (positives != "source" && positives != "relabel" && positives != "filter")
+    return "'positives' must be source (FleX labels), relabel (Bullet labels) or filter, not '" + positives + "'";
   return "";
 }
 
@@ -142,9 +144,18 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
 
 nlohmann::json QueriesStage::RunItem(const StageContext& context, const StageItem& item) {
   const ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
+  ObjectRecord positives_from = object;
   std::vector<int8_t> labels = object.source_labels;
-  if (options_.positives == "relabel") labels = ReadLabelsFile(context.UpstreamItemPath("relabel", item.id)).success;
-  const QueriesRecord record = MakeQueries(object, labels, options_, context.seed, context.pool);
+  if (options_.positives == "relabel" || options_.positives == "filter") {
+    const LabelsRecord relabelled = ReadLabelsFile(context.UpstreamItemPath("relabel", item.id));
+    UseGraspSource(context, relabelled.grasp_source, positives_from);
+    labels = relabelled.success;
+    if (options_.positives == "filter") {
+      labels.assign(labels.size(), 0);
+      for (int32_t g : ReadValidGraspsFile(context.UpstreamItemPath("filter", item.id)).grasp_index) labels[size_t(g)] = 1;
+    }
+  }
+  const QueriesRecord record = MakeQueries(positives_from, labels, options_, context.seed, context.pool);
   CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
     WriteQueriesFile(temporary, record);
   });

@@ -21,7 +21,7 @@ struct QueriesOptions {
   double near_fraction = 0.0;           // share of queries drawn near positives instead
   double near_position_sigma_m = 0.02;  // their Gaussian position spread
   double near_rotation_sigma_rad = 0.2; // their Gaussian rotation spread (axis-angle)
-  std::string positives = "source";     // where positives come from: source (FleX) or relabel (Bullet)
+  std::string positives = "source";     // where positives come from: source (FleX), relabel (Bullet) or filter
 
   template <class V> void Visit(V& v) {
     v("count", count, "query poses per object");
@@ -32,7 +32,7 @@ struct QueriesOptions {
     v("near_fraction", near_fraction, "fraction of queries drawn near positives (Gaussian); 0 = off");
     v("near_position_sigma_m", near_position_sigma_m, "position sigma of near-positive queries (m)");
     v("near_rotation_sigma_rad", near_rotation_sigma_rad, "rotation sigma of near-positive queries (rad)");
-    v("positives", positives, "which grasps are positives: source (the ingested FleX labels) or relabel (Bullet)");
+    v("positives", positives, "which grasps are positives: source (ingested FleX labels), relabel (Bullet labels) or filter (Bullet labels that pass the contact filter)");
   }
   std::string Check() const;
 };
@@ -51,7 +51,9 @@ class QueriesStage : public StageWithOptions<QueriesOptions> {
  public:
   std::string name() const override { return "queries"; }
   std::vector<std::string> dependencies() const override {
-    return options_.positives == "relabel" ? std::vector<std::string>{"ingest", "relabel"} : std::vector<std::string>{"ingest"};
+    if (options_.positives == "relabel") return {"ingest", "relabel"};
+    if (options_.positives == "filter") return {"ingest", "filter"};
+    return {"ingest"};
   }
   int schema_version() const override { return 1; }
   std::string description() const override { return "query poses with nearest-positive labels"; }

@@ -9,6 +9,7 @@
 #include "core/log.h"
 #include "core/object_file.h"
 #include "core/thread_pool.h"
+#include "stages/sample_grasps/sample_grasps.h"
 
 namespace ngdf {
 namespace fs = std::filesystem;
@@ -27,6 +28,7 @@ std::string RelabelOptions::Check() const {
   if (!(s.voxel_m > 0.0005) || s.voxel_m > 0.02) return "'voxel_m' must be in (0.0005, 0.02]";
   if (s.min_opening_m < 0 || !(s.max_slip_m > 0)) return "'min_opening_m' must be >= 0 and 'max_slip_m' > 0";
   if (checkpoint_every < 1) return "'checkpoint_every' must be >= 1";
+  if (grasps != "ingest" && grasps != "sample_grasps") return "'grasps' must be ingest or sample_grasps, not '" + grasps + "'";
   return "";
 }
 
@@ -86,7 +88,8 @@ nlohmann::json SummarizeLabels(const LabelsRecord& labels) {
 }
 
 nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageItem& item) {
-  const ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
+  ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
+  UseGraspSource(context, options_.grasps, object);
   // A partial file from a killed run is trusted only if it was made by this configuration from
   // these inputs.
   const fs::path partial_path = context.stage_dir / (item.id + ".partial.h5");
@@ -115,9 +118,10 @@ nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageIte
     });
     FaultPoint("relabel_checkpoint");
   };
-  const LabelsRecord labels =
+  LabelsRecord labels =
       RelabelObject(object, options_.shake, *context.pool, std::move(resumed), options_.checkpoint_every, save_partial,
                     context.cancel);
+  labels.grasp_source = options_.grasps;
   CommitFileAtomic(context.ItemPath(item.id), [&](const fs::path& temporary) { WriteLabelsFile(temporary, labels); });
   std::error_code ignored;
   fs::remove(partial_path, ignored);

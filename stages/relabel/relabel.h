@@ -15,6 +15,7 @@ namespace ngdf {
 struct RelabelOptions {
   ShakeTestOptions shake;
   int checkpoint_every = 400;  // grasps between partial saves inside an object
+  std::string grasps = "ingest";  // whose grasps to test: ingest, or sample_grasps (bare meshes)
 
   RelabelOptions() {
     // Chosen by measurement against the FleX labels (docs/results.md, the relabel closing note).
@@ -45,6 +46,7 @@ struct RelabelOptions {
     v("min_opening_m", shake.min_opening_m, "pads closer than this count as closed on nothing (m)");
     v("max_slip_m", shake.max_slip_m, "object moved farther than this relative to the hand counts as lost (m)");
     v("checkpoint_every", checkpoint_every, "grasps between partial saves inside an object");
+    v("grasps", grasps, "whose grasps to test: ingest (the source's) or sample_grasps (sampled candidates)");
   }
   std::string Check() const;
 };
@@ -57,7 +59,10 @@ LabelsRecord RelabelObject(const class ObjectRecord& object, const ShakeTestOpti
 class RelabelStage : public StageWithOptions<RelabelOptions> {
  public:
   std::string name() const override { return "relabel"; }
-  std::vector<std::string> dependencies() const override { return {"ingest"}; }
+  std::vector<std::string> dependencies() const override {
+    return options_.grasps == "sample_grasps" ? std::vector<std::string>{"sample_grasps", "ingest"}
+                                              : std::vector<std::string>{"ingest"};
+  }
   int schema_version() const override { return 1; }
   std::string description() const override { return "Bullet shake test of every grasp"; }
   bool parallel_items() const override { return false; }
