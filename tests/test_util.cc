@@ -31,6 +31,28 @@ ScratchDir::~ScratchDir() {
   fs::remove_all(path_, ignored);
 }
 
+TriangleMesh BoxMesh(double size) {
+  TriangleMesh mesh;
+  mesh.vertices.resize(8, 3);
+  for (int v = 0; v < 8; ++v)
+    mesh.vertices.row(v) = Eigen::RowVector3d((v & 1) ? 0.5 : -0.5, (v & 2) ? 0.5 : -0.5, (v & 4) ? 0.5 : -0.5) * size;
+  mesh.faces.resize(12, 3);
+  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
+  OrientOutward(mesh);
+  return mesh;
+}
+
+TriangleMesh SphereMesh(double radius, int rings, int segments) {
+  std::vector<Eigen::Vector2d> profile;
+  for (int i = 0; i <= rings; ++i) {
+    const double t = M_PI * i / rings;
+    profile.emplace_back(i == 0 || i == rings ? 0.0 : radius * std::sin(t), -radius * std::cos(t));
+  }
+  TriangleMesh mesh = RevolveProfile(profile, segments);
+  OrientOutward(mesh);
+  return mesh;
+}
+
 void WriteFakeAcronymObject(const fs::path& root, const FakeAcronymObject& object) {
   if (!object.missing_mesh) {
     TriangleMesh mesh = MakeProceduralObject("bottle", std::hash<std::string>{}(object.stem) % 1000, 24);

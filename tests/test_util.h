@@ -6,7 +6,14 @@
 #include <string>
 #include <vector>
 
+#include "core/mesh.h"
+
 namespace ngdf::testing {
+
+// A cube of edge `size` centred at the origin, faces outward.
+TriangleMesh BoxMesh(double size);
+// A UV sphere centred at the origin, faces outward.
+TriangleMesh SphereMesh(double radius, int rings = 24, int segments = 48);
 
 // A fresh empty folder under the system temp dir, removed by the destructor.
 class ScratchDir {

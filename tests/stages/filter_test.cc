@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/test_util.h"
+
 #include "core/geometry.h"
 #include "core/object_file.h"
 #include "physics/mesh_queries.h"
@@ -11,16 +13,6 @@
 namespace ngdf {
 namespace {
 
-TriangleMesh Box(double size) {
-  TriangleMesh mesh;
-  mesh.vertices.resize(8, 3);
-  for (int v = 0; v < 8; ++v)
-    mesh.vertices.row(v) = Eigen::RowVector3d((v & 1) ? 0.5 : -0.5, (v & 2) ? 0.5 : -0.5, (v & 4) ? 0.5 : -0.5) * size;
-  mesh.faces.resize(12, 3);
-  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
-  OrientOutward(mesh);
-  return mesh;
-}
 
 // A prism whose two side faces meet at `angle` (a wedge), extruded along y, apex on +z.
 TriangleMesh Wedge(double angle_rad) {
@@ -37,16 +29,6 @@ TriangleMesh Wedge(double angle_rad) {
   return mesh;
 }
 
-TriangleMesh Sphere(double radius) {
-  std::vector<Eigen::Vector2d> profile;
-  for (int i = 0; i <= 32; ++i) {
-    const double t = M_PI * i / 32;
-    profile.emplace_back(i == 0 || i == 32 ? 0.0 : radius * std::sin(t), -radius * std::cos(t));
-  }
-  TriangleMesh mesh = RevolveProfile(profile, 64);
-  OrientOutward(mesh);
-  return mesh;
-}
 
 // The pads (z = 0.085 in the hand) at the object's origin.
 Eigen::Isometry3d CentredGrasp(const Eigen::Matrix3d& rotation) {
@@ -54,7 +36,7 @@ Eigen::Isometry3d CentredGrasp(const Eigen::Matrix3d& rotation) {
 }
 
 TEST(Filter, SquareGraspOnABoxPasses) {
-  const MeshQueries box(Box(0.05));
+  const MeshQueries box(testing::BoxMesh(0.05));
   const ContactCheck check = CheckContacts(box, CentredGrasp(Eigen::Matrix3d::Identity()), FilterOptions{});
   ASSERT_TRUE(check.contact);
   EXPECT_NEAR(check.cosine, -1.0, 1e-12);
@@ -72,7 +54,7 @@ TEST(Filter, GraspAcrossAThirtyDegreeWedgeIsRejected) {
 }
 
 TEST(Filter, AnyGraspThroughASphereCentrePasses) {
-  const MeshQueries sphere(Sphere(0.03));
+  const MeshQueries sphere(testing::SphereMesh(0.03, 32, 64));
   Random random(4);
   for (int i = 0; i < 50; ++i) {
     const ContactCheck check = CheckContacts(sphere, CentredGrasp(UniformRotation(random)), FilterOptions{});
@@ -82,7 +64,7 @@ TEST(Filter, AnyGraspThroughASphereCentrePasses) {
 }
 
 TEST(Filter, PadsThatMissTheMeshHaveNoContact) {
-  const MeshQueries box(Box(0.05));
+  const MeshQueries box(testing::BoxMesh(0.05));
   const ContactCheck check = CheckContacts(box, Translation(Eigen::Vector3d(0, 0.2, 0)) * CentredGrasp(Eigen::Matrix3d::Identity()),
                                            FilterOptions{});
   EXPECT_FALSE(check.contact);

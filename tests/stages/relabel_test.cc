@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/test_util.h"
+
 #include "core/geometry.h"
 #include "core/object_file.h"
 #include "core/thread_pool.h"
@@ -11,24 +13,7 @@
 namespace ngdf {
 namespace {
 
-TriangleMesh Box(double size) {
-  TriangleMesh mesh;
-  mesh.vertices.resize(8, 3);
-  for (int v = 0; v < 8; ++v)
-    mesh.vertices.row(v) = Eigen::RowVector3d((v & 1) ? 0.5 : -0.5, (v & 2) ? 0.5 : -0.5, (v & 4) ? 0.5 : -0.5) * size;
-  mesh.faces.resize(12, 3);
-  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
-  return mesh;
-}
 
-TriangleMesh Sphere(double radius) {
-  std::vector<Eigen::Vector2d> profile;
-  for (int i = 0; i <= 24; ++i) {
-    const double t = M_PI * i / 24;
-    profile.emplace_back(i == 0 || i == 24 ? 0.0 : radius * std::sin(t), -radius * std::cos(t));
-  }
-  return RevolveProfile(profile, 48);
-}
 
 RelabelOptions Defaults() { return RelabelOptions{}; }
 
@@ -37,7 +22,7 @@ RelabelOptions Defaults() { return RelabelOptions{}; }
 Eigen::Isometry3d GraspAt(double y_offset) { return Translation(Eigen::Vector3d(0, y_offset, -0.097)); }
 
 TEST(ShakeTest, SquareGraspOnASixCentimetreBoxHolds) {
-  ShakeTester tester(Box(0.06), DefaultFrankaHand(), Defaults().shake);
+  ShakeTester tester(testing::BoxMesh(0.06), DefaultFrankaHand(), Defaults().shake);
   const ShakeResult result = tester.Test(GraspAt(0.0));
   EXPECT_EQ(result.phase, ShakePhase::kSuccess) << ToString(result.phase);
   EXPECT_NEAR(result.opening_m, 0.06, 0.004);
@@ -45,19 +30,19 @@ TEST(ShakeTest, SquareGraspOnASixCentimetreBoxHolds) {
 }
 
 TEST(ShakeTest, GraspPastTheEdgeClosesOnNothing) {
-  ShakeTester tester(Box(0.06), DefaultFrankaHand(), Defaults().shake);
+  ShakeTester tester(testing::BoxMesh(0.06), DefaultFrankaHand(), Defaults().shake);
   const ShakeResult result = tester.Test(GraspAt(0.065));  // pads 3 cm past the box's edge
   EXPECT_EQ(result.phase, ShakePhase::kClosing) << ToString(result.phase);
   EXPECT_LT(result.opening_m, 0.002);
 }
 
 TEST(ShakeTest, BoxWiderThanTheOpeningIsACollision) {
-  ShakeTester tester(Box(0.09), DefaultFrankaHand(), Defaults().shake);
+  ShakeTester tester(testing::BoxMesh(0.09), DefaultFrankaHand(), Defaults().shake);
   EXPECT_EQ(tester.Test(GraspAt(0.0)).phase, ShakePhase::kCollision);
 }
 
 TEST(ShakeTest, SphereGraspedThroughItsCentreHolds) {
-  ShakeTester tester(Sphere(0.025), DefaultFrankaHand(), Defaults().shake);
+  ShakeTester tester(testing::SphereMesh(0.025), DefaultFrankaHand(), Defaults().shake);
   const ShakeResult result = tester.Test(GraspAt(0.0));
   EXPECT_EQ(result.phase, ShakePhase::kSuccess) << ToString(result.phase);
   EXPECT_NEAR(result.opening_m, 0.05, 0.004);

@@ -51,25 +51,7 @@ ObjectRecord MakeObject(TriangleMesh mesh, const std::string& id) {
   return object;
 }
 
-TriangleMesh Sphere(double radius) {
-  std::vector<Eigen::Vector2d> profile;
-  for (int i = 0; i <= 24; ++i) {
-    const double t = M_PI * i / 24;
-    profile.emplace_back(i == 0 || i == 24 ? 0.0 : radius * std::sin(t), -radius * std::cos(t));
-  }
-  return RevolveProfile(profile, 48);
-}
 
-TriangleMesh Box(double size) {
-  // A box as a revolution with 4 segments would be rotated; build it from two pyramids' worth of quads instead.
-  TriangleMesh mesh;
-  mesh.vertices.resize(8, 3);
-  for (int v = 0; v < 8; ++v)
-    mesh.vertices.row(v) = Eigen::RowVector3d((v & 1) ? 0.5 : -0.5, (v & 2) ? 0.5 : -0.5, (v & 4) ? 0.5 : -0.5) * size;
-  mesh.faces.resize(12, 3);
-  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
-  return mesh;
-}
 
 // Every point within 1 mm of the surface, on a face whose outward normal looks at its camera.
 void ExpectPointsOnVisibleSurface(const ObjectRecord& object, const CloudSample& sample,
@@ -109,7 +91,7 @@ TEST(Render, CameraPlacementMatchesPyBullet) {
 TEST(Render, PointsLieOnTheSurfaceFacingTheirCamera) {
   RenderOptions options;
   const auto cameras = options.Cameras();
-  for (const auto& [name, mesh] : {std::pair<std::string, TriangleMesh>{"sphere", Sphere(0.05)}, {"box", Box(0.1)}}) {
+  for (const auto& [name, mesh] : {std::pair<std::string, TriangleMesh>{"sphere", testing::SphereMesh(0.05)}, {"box", testing::BoxMesh(0.1)}}) {
     SCOPED_TRACE(name);
     const ObjectRecord object = MakeObject(mesh, name);
     for (int s = 0; s < 2; ++s) {
@@ -166,7 +148,7 @@ TEST(Render, FarthestPointSamplingMatchesBruteForce) {
 TEST(Render, TooFewPointsIsRedrawnThenReported) {
   RenderOptions options;
   options.max_attempts = 3;
-  const ObjectRecord tiny = MakeObject(Box(0.004), "tiny");  // a few dozen pixels per view
+  const ObjectRecord tiny = MakeObject(testing::BoxMesh(0.004), "tiny");  // a few dozen pixels per view
   try {
     RenderCloudSample(tiny, options, options.Cameras(), 1);
     FAIL();
@@ -178,7 +160,7 @@ TEST(Render, TooFewPointsIsRedrawnThenReported) {
 }
 
 TEST(Render, SensorEffectsDropAndPerturbPoints) {
-  const ObjectRecord box = MakeObject(Box(0.1), "box");
+  const ObjectRecord box = MakeObject(testing::BoxMesh(0.1), "box");
   RenderOptions clean, noisy;
   noisy.dropout = 0.5;
   noisy.depth_noise_m = 0.002;
