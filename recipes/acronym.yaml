@@ -17,6 +17,8 @@ stages:
   relabel:                           # Bullet shake test of all 2000 grasps per object
     finger_force_n: 250
     checkpoint_every: 400            # partial saves inside an object
+  filter:
+    max_cosine: -0.98                # positives whose pad contact normals oppose
   render:
     clouds_per_object: 100           # 4 views merged, farthest point sampled
     points: 1500
