@@ -11,6 +11,14 @@
 #include "core/error.h"
 #include "core/thread_pool.h"
 
+// Runtime dispatch to AVX-512 / AVX2 / baseline clones. ifunc resolvers run before the thread
+// sanitizer's runtime is up and crash it, so sanitizer builds use the baseline code only.
+#if defined(NGDF_NO_TARGET_CLONES)
+#define NGDF_SIMD_CLONES
+#else
+#define NGDF_SIMD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+
 namespace ngdf {
 
 namespace {
@@ -40,7 +48,7 @@ struct TileBest {
 };
 
 // min and second-min of sum_k w_k |c_k[g] - q_k| over candidates [begin, end) (multiples of 16).
-__attribute__((target_clones("avx512f", "avx2", "default")))
+NGDF_SIMD_CLONES
 TileBest ScanCandidates(const float* coordinates, int64_t stride, const float* query, int64_t begin, int64_t end) {
   const float inf = std::numeric_limits<float>::infinity();
   Vec16 best_v, second_v;
@@ -95,7 +103,7 @@ TileBest ScanCandidates(const float* coordinates, int64_t stride, const float* q
 }
 
 // Appends to `out` every candidate in [begin, end) whose float distance is <= threshold.
-__attribute__((target_clones("avx512f", "avx2", "default")))
+NGDF_SIMD_CLONES
 void CollectBelow(const float* coordinates, int64_t stride, const float* query, int64_t begin, int64_t end,
                   float threshold, std::vector<int64_t>& out) {
   Vec16 q[kCoordinates];
