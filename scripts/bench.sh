@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the benchmarks and runs each beside its Python peer (shared/bench/peers) in the same run.
-# Usage: scripts/bench.sh [render|queries|all]   (needs the shared data beside the checkout)
+# Usage: scripts/bench.sh [render|queries|relabel|all]   (needs the shared data beside the checkout)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 which="${1:-all}"
@@ -48,4 +48,10 @@ if [[ $which == queries || $which == all ]]; then
     echo "ratio vs $impl (2 threads): plain $(awk -v a="$ours_plain" -v b="$peer" 'BEGIN {printf "%.1f", a / b}')x," \
          "symmetric $(awk -v a="$ours_sym" -v b="$peer" 'BEGIN {printf "%.1f", a / b}')x (queries/s, higher is better)"
   done
+fi
+
+if [[ $which == relabel || $which == all ]]; then
+  # No Python peer: the reference runs PyBullet with a whole arm, one grasp at a time.
+  echo "== relabel: shake tests per second on Mug_10f6 with 1 and 2 threads, and the FleX agreement"
+  "$root/build/bench/shake_bench" "" 200
 fi
