@@ -15,6 +15,10 @@ function(ngdf_add_test name)
   target_compile_definitions(${name} PRIVATE
     NGDF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     NGDF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set(environment "")
+  if(NGDF_SANITIZE STREQUAL "thread")
+    set(environment "TSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/tsan.supp")
+  endif()
   include(GoogleTest)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}" ENVIRONMENT "${environment}")
 endfunction()

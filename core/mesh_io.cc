@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <mutex>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -63,6 +64,10 @@ MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   for (auto& ch : extension) ch = static_cast<char>(std::tolower(ch));
   if (extension == ".obj") CheckObjMaterials(path, result.warnings);
 
+  // Assimp's default file system shares state between importers (a data race under the
+  // thread sanitizer), so imports run one at a time; they are a small part of any stage.
+  static std::mutex assimp_mutex;
+  std::lock_guard<std::mutex> lock(assimp_mutex);
   Assimp::Importer importer;
   // Normals, UVs and colours are dropped so that JoinIdenticalVertices merges by position.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS |
