@@ -168,7 +168,9 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
     fingers.push_back(std::make_unique<btRigidBody>(info));
     fingers.back()->setActivationState(DISABLE_DEACTIVATION);
     fingers.back()->setSpinningFriction(btScalar(o.torsional_friction_m));
-    fingers.back()->setRollingFriction(btScalar(1e-6));  // only to switch torsional friction on
+    // Bullet adds torsional friction rows only where rolling friction is non-zero, so the pads
+    // carry a negligible one. Its presence alone changes outcomes (docs/results.md).
+    fingers.back()->setRollingFriction(btScalar(1e-6));
     // Slider along the hand's x axis: frames at the open finger position, x pointing to the centre.
     btTransform in_palm, in_finger;
     in_palm.setIdentity();

@@ -31,12 +31,13 @@ struct ShakeTestOptions {
   double restitution = 0.1;
   // Torsional friction of a pad contact, as the radius of its contact patch (m): Bullet's point
   // contacts otherwise let an off-centre object spin freely about the line between the pads.
-  double torsional_friction_m = 0.005;
-  double finger_force_n = 100.0;       // motor force limit per finger
-  double finger_mass_kg = 0.1;
+  double torsional_friction_m = 0.0;
+  // Force, finger mass and iterations chosen by measurement against FleX (docs/results.md).
+  double finger_force_n = 250.0;       // motor force limit per finger (the reference drives every joint with 250)
+  double finger_mass_kg = 2.0;         // a heavy finger keeps the slider stiff against a 0.5 kg object
   double closing_speed_mps = 0.5;      // per finger
   double timestep_s = 0.001;           // reference: 1 ms
-  int solver_iterations = 20;
+  int solver_iterations = 10;
   int close_steps = 130;               // reference: one env.step of 130 simulation steps
   double linear_shake_m = 0.15;        // along the approach axis, and back
   int linear_steps = 150;              // each way

@@ -17,14 +17,6 @@ struct RelabelOptions {
   int checkpoint_every = 400;  // grasps between partial saves inside an object
   std::string grasps = "ingest";  // whose grasps to test: ingest, or sample_grasps (bare meshes)
 
-  RelabelOptions() {
-    // Chosen by measurement against the FleX labels (docs/results.md, the relabel closing note).
-    shake.finger_force_n = 250.0;  // the reference drives every joint, fingers included, with force 250
-    shake.finger_mass_kg = 2.0;    // a heavy finger keeps the slider stiff against a 0.5 kg object
-    shake.solver_iterations = 10;
-    shake.torsional_friction_m = 0.0;
-  }
-
   template <class V> void Visit(V& v) {
     v("object_mass_kg", shake.object_mass_kg, "object mass during the test (reference 0.5)");
     v("object_friction", shake.object_friction, "object lateral friction (reference 0.9)");
