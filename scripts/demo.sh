@@ -13,6 +13,7 @@ echo "demo outputs are under $workdir:"
 for stage_dir in "$workdir"/*/; do
   [[ -f "$stage_dir/manifest.json" ]] && echo "  $stage_dir ($(ls "$stage_dir" | grep -c '\.h5$') object files)"
 done
-first=$(ls "$workdir"/ingest/*.h5 | head -n 1)
-echo "inspect one with: $ngdf inspect $first"
+# The last stage's output: query poses labelled against the filtered Bullet positives.
+first=$(ls "$workdir"/queries/*.h5 | head -n 1)
+echo "inspect any of them with: $ngdf inspect FILE   (for example:)"
 "$ngdf" inspect "$first"
