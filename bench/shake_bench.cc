@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
     else if (key == "close_steps") options.close_steps = int(value);
     else if (key == "friction") options.object_friction = value;
     else if (key == "torsion") options.torsional_friction_m = value;
+    else if (key == "rolling") options.pad_rolling_friction = value;
     else {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
       return 2;

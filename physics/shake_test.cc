@@ -133,10 +133,9 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
   object_info.m_angularDamping = 0;
   btRigidBody object(object_info);
   object.setActivationState(DISABLE_DEACTIVATION);
-  // Bullet multiplies the two bodies' spinning (and rolling) frictions: the pads carry the patch
-  // radius. Bullet adds torsional friction only where rolling friction is non-zero too.
-  object.setSpinningFriction(1.0);
-  object.setRollingFriction(1.0);
+  // Bullet combines spinning and rolling friction as a.spin * b.friction + b.spin * a.friction,
+  // so the object carries none and the pads carry the patch radius: a contact's torsional
+  // friction is then pad radius x object friction, and palm contacts get none.
 
   btTransform identity;
   identity.setIdentity();
@@ -168,9 +167,7 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
     fingers.push_back(std::make_unique<btRigidBody>(info));
     fingers.back()->setActivationState(DISABLE_DEACTIVATION);
     fingers.back()->setSpinningFriction(btScalar(o.torsional_friction_m));
-    // Bullet adds torsional friction rows only where rolling friction is non-zero, so the pads
-    // carry a negligible one. Its presence alone changes outcomes (docs/results.md).
-    fingers.back()->setRollingFriction(btScalar(1e-6));
+    fingers.back()->setRollingFriction(btScalar(o.pad_rolling_friction));
     // Slider along the hand's x axis: frames at the open finger position, x pointing to the centre.
     btTransform in_palm, in_finger;
     in_palm.setIdentity();

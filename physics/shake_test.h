@@ -32,6 +32,9 @@ struct ShakeTestOptions {
   // Torsional friction of a pad contact, as the radius of its contact patch (m): Bullet's point
   // contacts otherwise let an off-centre object spin freely about the line between the pads.
   double torsional_friction_m = 0.0;
+  // Rolling friction of the pads (Bullet adds torsional friction rows only where the combined
+  // rolling friction is non-zero, so torsion needs a small value here).
+  double pad_rolling_friction = 1e-6;
   // Force, finger mass and iterations chosen by measurement against FleX (docs/results.md).
   double finger_force_n = 250.0;       // motor force limit per finger (the reference drives every joint with 250)
   double finger_mass_kg = 2.0;         // a heavy finger keeps the slider stiff against a 0.5 kg object
