@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
     else if (key == "friction") options.object_friction = value;
     else if (key == "torsion") options.torsional_friction_m = value;
     else if (key == "rolling") options.pad_rolling_friction = value;
+    else if (key == "object_rolling") options.object_rolling_friction = value;
+    else if (key == "object_spinning") options.object_spinning_friction = value;
     else {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
       return 2;

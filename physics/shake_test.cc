@@ -133,9 +133,9 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
   object_info.m_angularDamping = 0;
   btRigidBody object(object_info);
   object.setActivationState(DISABLE_DEACTIVATION);
-  // Bullet combines spinning and rolling friction as a.spin * b.friction + b.spin * a.friction,
-  // so the object carries none and the pads carry the patch radius: a contact's torsional
-  // friction is then pad radius x object friction, and palm contacts get none.
+  // Bullet combines spinning and rolling friction as a.spin * b.friction + b.spin * a.friction.
+  object.setSpinningFriction(btScalar(o.object_spinning_friction));
+  object.setRollingFriction(btScalar(o.object_rolling_friction));
 
   btTransform identity;
   identity.setIdentity();

@@ -35,6 +35,12 @@ struct ShakeTestOptions {
   // Rolling friction of the pads (Bullet adds torsional friction rows only where the combined
   // rolling friction is non-zero, so torsion needs a small value here).
   double pad_rolling_friction = 1e-6;
+  // Rolling and spinning friction of the object. Bullet combines them per contact as
+  // a.rolling * b.friction + b.rolling * a.friction, so 1.0 gives every contact (pads and palm)
+  // rolling and torsional resistance with an effective lever of about 1 m: contacts behave like
+  // sticky patches. Of the settings measured against FleX this discriminated best (docs/results.md).
+  double object_rolling_friction = 1.0;
+  double object_spinning_friction = 1.0;
   // Force, finger mass and iterations chosen by measurement against FleX (docs/results.md).
   double finger_force_n = 250.0;       // motor force limit per finger (the reference drives every joint with 250)
   double finger_mass_kg = 2.0;         // a heavy finger keeps the slider stiff against a 0.5 kg object

@@ -18,7 +18,7 @@ std::string RelabelOptions::Check() const {
   const ShakeTestOptions& s = shake;
   if (!(s.object_mass_kg > 0)) return "'object_mass_kg' must be > 0";
   if (s.object_friction < 0 || s.pad_friction < 0 || s.restitution < 0 || s.torsional_friction_m < 0 ||
-      s.pad_rolling_friction < 0)
+      s.pad_rolling_friction < 0 || s.object_rolling_friction < 0 || s.object_spinning_friction < 0)
     return "frictions, restitution and 'torsional_friction_m' must be >= 0";
   if (!(s.finger_force_n > 0) || !(s.finger_mass_kg > 0) || !(s.closing_speed_mps > 0))
     return "'finger_force_n', 'finger_mass_kg' and 'closing_speed_mps' must be > 0";

@@ -24,6 +24,8 @@ struct RelabelOptions {
     v("restitution", shake.restitution, "object restitution (reference 0.1)");
     v("torsional_friction_m", shake.torsional_friction_m, "pad contact patch radius for torsional friction (m); 0 = off");
     v("pad_rolling_friction", shake.pad_rolling_friction, "pad rolling friction; any non-zero value switches on Bullet's torsional rows");
+    v("object_rolling_friction", shake.object_rolling_friction, "object rolling friction (Bullet mixes it with the other body's friction)");
+    v("object_spinning_friction", shake.object_spinning_friction, "object spinning friction (Bullet mixes it with the other body's friction)");
     v("finger_force_n", shake.finger_force_n, "motor force limit of each finger (N)");
     v("finger_mass_kg", shake.finger_mass_kg, "mass of each finger (kg)");
     v("closing_speed_mps", shake.closing_speed_mps, "finger closing speed (m/s)");
