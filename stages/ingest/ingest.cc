@@ -113,7 +113,13 @@ std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
 
 std::vector<StageItem> IngestStage::ListItems(const StageContext& context) {
   std::vector<StageItem> items;
+  listed_.clear();
+  if (!sources_.mass_file.empty()) {
+    masses_ = nlohmann::json::parse(ReadFileToString(sources_.mass_file.path), nullptr, false);
+    if (masses_.is_discarded()) throw InputError(sources_.mass_file.path + ": not valid JSON");
+  }
   for (const auto& source : ListSourceItems()) {
+    listed_[source.id] = source;
     Hasher hasher;
     hasher.Add(source.id);
     if (!source.path.empty() && fs::exists(source.path)) hasher.Add(HashFile(source.path));
@@ -133,11 +139,14 @@ std::vector<StageItem> IngestStage::ListItems(const StageContext& context) {
   return items;
 }
 
+const IngestStage::SourceItem& IngestStage::FindSourceItem(const std::string& id) {
+  const auto found = listed_.find(id);
+  NGDF_CHECK(found != listed_.end(), "item " << id << " was not listed before it ran");
+  return found->second;
+}
+
 nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem& item) {
-  const std::vector<SourceItem> sources = ListSourceItems();
-  const auto found = std::find_if(sources.begin(), sources.end(), [&](const SourceItem& s) { return s.id == item.id; });
-  NGDF_CHECK(found != sources.end(), "item " << item.id << " vanished from the source");
-  const SourceItem& source = *found;
+  const SourceItem& source = FindSourceItem(item.id);
 
   ObjectRecord record;
   record.object_id = source.id;
@@ -195,11 +204,7 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
     MeshLoadResult loaded = LoadMesh(source.path, sources_.scale);
     for (const auto& warning : loaded.warnings) LOG_WARNING(warning);
     mesh = std::move(loaded.mesh);
-    if (!sources_.mass_file.empty()) {
-      const nlohmann::json masses = nlohmann::json::parse(ReadFileToString(sources_.mass_file.path), nullptr, false);
-      if (masses.is_discarded()) throw InputError(sources_.mass_file.path + ": not valid JSON");
-      if (masses.contains(source.id)) record.mass_kg = masses[source.id].get<double>();
-    }
+    if (masses_.is_object() && masses_.contains(source.id)) record.mass_kg = masses_.at(source.id).get<double>();
   } else {
     record.category = Capitalised(source.kind);
     mesh = MakeProceduralObject(source.kind, MixSeed(context.seed, static_cast<uint64_t>(source.index)), sources_.segments);

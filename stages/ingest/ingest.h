@@ -3,6 +3,7 @@
 // grasps in that frame (ACRONYM convention), FleX labels, mass, friction, scale.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -84,8 +85,12 @@ class IngestStage : public StageWithOptions<IngestOptions> {
     int index = 0;     // procedural
   };
   std::vector<SourceItem> ListSourceItems() const;
+  const SourceItem& FindSourceItem(const std::string& id);
 
   ObjectSourceOptions sources_;
+  // Filled by ListItems (which the runner calls before RunItem), read-only while items run.
+  std::map<std::string, SourceItem> listed_;
+  nlohmann::json masses_;
 };
 
 std::unique_ptr<Stage> MakeIngestStage();
