@@ -7,7 +7,7 @@ endif()
 
 option(NGDF_BUILD_TESTS "Build the gtest suite" ON)
 option(NGDF_BUILD_BENCHMARKS "Build the benchmarks under bench/" OFF)
-option(NGDF_NATIVE_ARCH "Compile with -march=native" OFF)
+option(NGDF_NATIVE_ARCH "Compile with -march=native (the network's GEMMs need AVX2/AVX-512; turn off for portable binaries)" ON)
 set(NGDF_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address' (address+undefined) or 'thread'")
 set_property(CACHE NGDF_SANITIZE PROPERTY STRINGS "" address thread)
 

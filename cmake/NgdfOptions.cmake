@@ -2,7 +2,8 @@
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 if(NGDF_NATIVE_ARCH)
-  add_compile_options(-march=native)
+  # GCC 12 reports false maybe-uninitialized warnings inside its own AVX-512 intrinsics (Eigen).
+  add_compile_options(-march=native -Wno-maybe-uninitialized)
 endif()
 
 if(NGDF_SANITIZE STREQUAL "address")

@@ -1,5 +1,6 @@
-# The network layers (Linear, ReLU, Softplus, VN layers) land with the trainer and encoder issues.
-# Until then the module is an empty interface library so the layout and link graph are fixed.
-add_library(ngdf_models INTERFACE)
-target_include_directories(ngdf_models INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(ngdf_models INTERFACE ngdf_core)
+# Network code on Eigen only: layers with forward/backward, flat parameter buffers, the thread team.
+ngdf_add_library(ngdf_models
+  SOURCES
+    thread_team.cc
+    mlp.cc
+  PUBLIC_DEPS ngdf_core)

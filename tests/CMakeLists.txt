@@ -18,3 +18,6 @@ ngdf_add_test(integration_test
   SOURCES integration/cli_test.cc
   DEPS ngdf_test_util ngdf_core LABELS integration)
 add_dependencies(integration_test ngdf)
+ngdf_add_test(models_test
+  SOURCES models/mlp_test.cc
+  DEPS ngdf_test_util ngdf_models ngdf_trainer LABELS unit)

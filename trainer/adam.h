@@ -1,0 +1,61 @@
+// Adam (Kingma and Ba) over a flat parameter buffer, with PyTorch 1.13's exact update order so
+// our steps match the original's optimiser. Moments live beside the parameters; a range update
+// lets the thread team split one step.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "models/mlp.h"
+
+namespace ngdf {
+
+struct AdamOptions {
+  double learning_rate = 1e-4;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double epsilon = 1e-8;
+  std::string Check() const;
+};
+
+template <typename Scalar>
+class Adam {
+ public:
+  Adam(int64_t parameter_count, const AdamOptions& options)
+      : options_(options), first_moment_(parameter_count, Scalar(0)), second_moment_(parameter_count, Scalar(0)) {}
+
+  // Step `step` (1-based) on params[begin, end).
+  void Update(Scalar* params, const Scalar* grads, int64_t begin, int64_t end, int64_t step) {
+    const double bias_correction1 = 1.0 - std::pow(options_.beta1, static_cast<double>(step));
+    const double bias_correction2 = 1.0 - std::pow(options_.beta2, static_cast<double>(step));
+    const Scalar step_size = Scalar(options_.learning_rate / bias_correction1);
+    const Scalar correction2_sqrt = Scalar(std::sqrt(bias_correction2));
+    const Scalar beta1 = Scalar(options_.beta1), beta2 = Scalar(options_.beta2);
+    const Scalar one_minus_beta1 = Scalar(1.0 - options_.beta1), one_minus_beta2 = Scalar(1.0 - options_.beta2);
+    const Scalar epsilon = Scalar(options_.epsilon);
+    Scalar* m = first_moment_.data();
+    Scalar* v = second_moment_.data();
+    for (int64_t i = begin; i < end; ++i) {
+      const Scalar g = grads[i];
+      m[i] = m[i] * beta1 + one_minus_beta1 * g;
+      v[i] = v[i] * beta2 + one_minus_beta2 * g * g;
+      const Scalar denominator = std::sqrt(v[i]) / correction2_sqrt + epsilon;
+      params[i] = params[i] - step_size * (m[i] / denominator);
+    }
+  }
+
+  const AdamOptions& options() const { return options_; }
+  ParameterVector<Scalar>& first_moment() { return first_moment_; }
+  ParameterVector<Scalar>& second_moment() { return second_moment_; }
+  const ParameterVector<Scalar>& first_moment() const { return first_moment_; }
+  const ParameterVector<Scalar>& second_moment() const { return second_moment_; }
+
+ private:
+  AdamOptions options_;
+  ParameterVector<Scalar> first_moment_;
+  ParameterVector<Scalar> second_moment_;
+};
+
+}  // namespace ngdf
