@@ -40,3 +40,13 @@ namespace detail {
       ::ngdf::detail::ThrowCheckFailure(#cond, __FILE__, __LINE__, ngdf_check_stream_.str()); \
     }                                                                          \
   } while (0)
+
+// Throws InputError(msg) unless cond: for problems the user can fix.
+#define NGDF_CHECK_INPUT(cond, msg)                                            \
+  do {                                                                         \
+    if (!(cond)) {                                                             \
+      std::ostringstream ngdf_check_stream_;                                   \
+      ngdf_check_stream_ << msg;                                               \
+      throw ::ngdf::InputError(ngdf_check_stream_.str());                      \
+    }                                                                          \
+  } while (0)

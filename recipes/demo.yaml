@@ -27,3 +27,16 @@ stages:
   queries:
     count: 20000               # 1,000,000 for real datasets
     positives: filter          # label against the filtered Bullet positives
+  train:
+    objects: [procedural_mug_001]   # one object in a fixed pose: no shape latent needed
+    frame: object
+    latent: none
+    hidden_width: 128              # 512 in the original
+    hidden_layers: 4               # 8 in the original
+    weight_norm_layers: [1, 2, 3, 4]
+    batch_size: 64
+    epochs: 2
+    learning_rate: 0.0005
+    checkpoint_every: 200          # resumable checkpoints under train/checkpoints/
+    log_every: 50                  # rows of train/log.csv and train/loss.png
+  export: {}                       # export/ngdf_model.h5 for the planner

@@ -1,12 +1,14 @@
 #include "stages/register.h"
 
 #include "pipeline/stage.h"
+#include "stages/export/export.h"
 #include "stages/filter/filter.h"
 #include "stages/ingest/ingest.h"
 #include "stages/queries/queries.h"
 #include "stages/relabel/relabel.h"
 #include "stages/sample_grasps/sample_grasps.h"
 #include "stages/render/render.h"
+#include "stages/train/train.h"
 
 namespace ngdf {
 
@@ -17,6 +19,8 @@ void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeFilterStage);
   registry.Register(&MakeRenderStage);
   registry.Register(&MakeQueriesStage);
+  registry.Register(&MakeTrainStage);
+  registry.Register(&MakeExportStage);
 }
 
 }  // namespace ngdf

@@ -1,4 +1,7 @@
-# Samplers, optimisers, the training loop and checkpoints land with the trainer issue.
-add_library(ngdf_trainer INTERFACE)
-target_include_directories(ngdf_trainer INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(ngdf_trainer INTERFACE ngdf_models ngdf_pipeline)
+# Samplers over stage outputs, Adam, the training loop and resumable checkpoints.
+ngdf_add_library(ngdf_trainer
+  SOURCES
+    training_set.cc
+    checkpoint.cc
+    trainer.cc
+  PUBLIC_DEPS ngdf_models ngdf_core)

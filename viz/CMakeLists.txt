@@ -1,4 +1,10 @@
 # Images for people (OpenCV, PRIVATE to this module).
+ngdf_add_library(ngdf_plot
+  SOURCES plot.cc
+  PUBLIC_DEPS ngdf_core
+  PRIVATE_DEPS ${OpenCV_LIBS})
+target_include_directories(ngdf_plot SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
 ngdf_add_library(ngdf_viz
   SOURCES previews.cc
   PUBLIC_DEPS ngdf_stages ngdf_core

@@ -1,0 +1,73 @@
+#include "planner/grasp_field.h"
+
+#include <algorithm>
+
+#include "core/error.h"
+#include "core/hdf5_file.h"
+#include "trainer/checkpoint.h"
+
+namespace ngdf {
+
+GraspField::GraspField(const MlpConfig& folded_config, ParameterVector<float> params, GraspFieldInfo info)
+    : layout_(folded_config), params_(std::move(params)), info_(std::move(info)) {
+  NGDF_CHECK(static_cast<int64_t>(params_.size()) == layout_.parameter_count(), "parameter count mismatch");
+}
+
+GraspField GraspField::Load(const std::filesystem::path& path) {
+  NGDF_CHECK_INPUT(std::filesystem::exists(path), path.string() << ": no such model file (run the export stage)");
+  const H5File file(path, H5File::Mode::kRead);
+  NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kModelSchema,
+                   path.string() << ": not an ngdf model (attribute schema != " << kModelSchema << ")");
+  NGDF_CHECK_INPUT(file.GetIntAttribute("", "schema_version") == kModelSchemaVersion,
+                   path.string() << ": model schema version " << file.GetIntAttribute("", "schema_version")
+                                 << ", this build reads " << kModelSchemaVersion);
+  const MlpConfig config = ReadMlpConfig(file, "decoder/config");
+  NGDF_CHECK_INPUT(config.weight_norm_layers.empty(), path.string() << ": decoder weights must be folded");
+  GraspFieldInfo info;
+  info.frame = file.GetStringAttribute("", "frame");
+  info.latent = file.GetStringAttribute("", "latent");
+  info.latent_dim = file.GetIntAttribute("", "latent_dim");
+  info.rotation_encoding = ParseRotationEncoding(file.GetStringAttribute("", "rotation_encoding"));
+  info.tip_offset_m = file.GetDoubleAttribute("", "tip_offset_m");
+  info.trained_steps = file.GetIntAttribute("", "trained_steps");
+  info.validation_l1 = file.GetDoubleAttribute("", "validation_l1");
+  info.train_stamp = file.GetStringAttribute("", "train_stamp");
+  const int64_t expected = 3 + EncodingSize(info.rotation_encoding) + info.latent_dim;
+  NGDF_CHECK_INPUT(config.input_dim == expected, path.string() << ": decoder/config/input_dim is " << config.input_dim
+                                                               << ", the pose encoding and latent need " << expected);
+  return GraspField(config, ReadTensors(file, "decoder", MlpLayout(config)), info);
+}
+
+void GraspField::EncodeWristPose(const Eigen::Isometry3d& frame_from_wrist, float* features) const {
+  const Eigen::Isometry3d frame_from_tip = frame_from_wrist * Translation(Eigen::Vector3d(0, 0, info_.tip_offset_m));
+  for (int k = 0; k < 3; ++k) features[k] = static_cast<float>(frame_from_tip.translation()[k]);
+  double encoded[6];
+  EncodeRotation(frame_from_tip.linear(), info_.rotation_encoding, encoded);
+  for (int k = 0; k < EncodingSize(info_.rotation_encoding); ++k) features[3 + k] = static_cast<float>(encoded[k]);
+}
+
+GraspFieldEvaluator::GraspFieldEvaluator(const GraspField& field, int64_t max_batch)
+    : field_(field), workspace_(field.layout(), max_batch) {}
+
+void GraspFieldEvaluator::Evaluate(const float* inputs, int64_t n, float* distances) {
+  const int64_t dim = field_.input_dim();
+  const int64_t chunk_max = workspace_.max_batch();
+  for (int64_t begin = 0; begin < n; begin += chunk_max) {
+    const int64_t count = std::min(chunk_max, n - begin);
+    std::copy_n(inputs + begin * dim, count * dim, workspace_.input().data());
+    MlpForward(field_.layout(), field_.params(), workspace_, count);
+    std::copy_n(workspace_.output().data(), count * 6, distances + begin * 6);
+  }
+}
+
+float GraspFieldEvaluator::MeanDistanceWithGradient(const float* input, float* input_gradient) {
+  const int64_t dim = field_.input_dim();
+  std::copy_n(input, dim, workspace_.input().data());
+  MlpForward(field_.layout(), field_.params(), workspace_, 1);
+  workspace_.output_grad().col(0).setConstant(1.0f / 6.0f);
+  MlpBackward<float>(field_.layout(), field_.params(), workspace_, 1, nullptr, true);
+  std::copy_n(workspace_.input_grad().data(), dim, input_gradient);
+  return workspace_.output().col(0).head(6).mean();
+}
+
+}  // namespace ngdf

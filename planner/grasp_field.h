@@ -1,0 +1,67 @@
+// The planner's view of a trained grasp distance field: loads the exported checkpoint
+// (schema "ngdf.model", docs/formats.md) and evaluates the 6 control-point distances and their
+// gradient with respect to the network input (pose features first, then the latent).
+//
+// GraspField is constant and shared; each thread evaluates with its own GraspFieldEvaluator.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/geometry.h"
+#include "models/mlp.h"
+
+namespace ngdf {
+
+inline constexpr const char* kModelSchema = "ngdf.model";
+inline constexpr int kModelSchemaVersion = 1;
+
+struct GraspFieldInfo {
+  std::string frame;              // object | cloud: the frame the poses are expressed in
+  std::string latent;             // none | zero | ...
+  int64_t latent_dim = 0;         // 0 for none
+  RotationEncoding rotation_encoding = RotationEncoding::kQuaternion;
+  double tip_offset_m = 0;        // the input pose is wrist * Translation(0, 0, tip_offset_m)
+  int64_t trained_steps = 0;
+  double validation_l1 = -1;      // the trainer's last validation loss
+  std::string train_stamp;
+};
+
+class GraspField {
+ public:
+  static GraspField Load(const std::filesystem::path& path);
+  GraspField(const MlpConfig& folded_config, ParameterVector<float> params, GraspFieldInfo info);
+
+  const GraspFieldInfo& info() const { return info_; }
+  const MlpLayout& layout() const { return layout_; }
+  const float* params() const { return params_.data(); }
+  int64_t input_dim() const { return layout_.config().input_dim; }
+  int64_t pose_features() const { return 3 + EncodingSize(info_.rotation_encoding); }
+
+  // The pose features of a wrist (hand base) pose given in the field's frame.
+  void EncodeWristPose(const Eigen::Isometry3d& frame_from_wrist, float* features) const;
+
+ private:
+  MlpLayout layout_;
+  ParameterVector<float> params_;
+  GraspFieldInfo info_;
+};
+
+class GraspFieldEvaluator {
+ public:
+  explicit GraspFieldEvaluator(const GraspField& field, int64_t max_batch = 1);
+
+  // Distances (6 x n, column-major) for n inputs (input_dim x n, column-major).
+  void Evaluate(const float* inputs, int64_t n, float* distances);
+  // The mean of the 6 distances of one input, and its gradient with respect to the input.
+  float MeanDistanceWithGradient(const float* input, float* input_gradient);
+
+ private:
+  const GraspField& field_;
+  MlpWorkspace<float> workspace_;
+};
+
+}  // namespace ngdf

@@ -1,0 +1,43 @@
+// Stage "export": turns the trained checkpoint into the one file the planner loads
+// (export/ngdf_model.h5, schema "ngdf.model", docs/formats.md): weight normalisation folded into
+// plain weights, the input encoding, frames, control points and the training summary. It reloads
+// the written file with the planner's loader and re-evaluates the validation rows, so the
+// manifest shows that the exported field reproduces the trainer's validation loss.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pipeline/stage.h"
+
+namespace ngdf {
+
+struct ExportOptions {
+  bool verify = true;  // re-evaluate the validation rows with the loaded file
+
+  template <class V> void Visit(V& v) {
+    v("verify", verify, "reload the exported file and recompute the validation L1 with the planner's loader");
+  }
+  std::string Check() const { return ""; }
+};
+
+class ExportStage : public StageWithOptions<ExportOptions> {
+ public:
+  std::string name() const override { return "export"; }
+  std::vector<std::string> dependencies() const override { return {"train"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "planner checkpoint (weights folded, frames, summary)"; }
+  bool parallel_items() const override { return false; }
+  std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override {
+    return {context.stage_dir / "ngdf_model.h5"};
+  }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakeExportStage();
+
+// Writes the planner file for a training checkpoint.
+void WriteModelFile(const std::filesystem::path& path, const struct TrainingCheckpoint& checkpoint);
+
+}  // namespace ngdf

@@ -1,0 +1,233 @@
+#include "stages/train/train.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/hash.h"
+#include "core/log.h"
+#include "core/thread_pool.h"
+#include "pipeline/manifest.h"
+#include "trainer/checkpoint.h"
+#include "viz/plot.h"
+
+namespace ngdf {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string CheckpointName(int64_t step) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "step_%09lld.h5", static_cast<long long>(step));
+  return name;
+}
+
+struct LogLine {
+  HistoryRow row;
+  double samples_per_second = -1;  // -1: logged before a resume, not measured by this process
+};
+
+std::string FormatCsv(const std::vector<LogLine>& lines) {
+  std::ostringstream csv;
+  csv << "step,epoch,train_l1,validation_l1,samples_per_second\n";
+  for (const auto& line : lines) {
+    csv << line.row.step << ',' << line.row.epoch << ',' << line.row.train_loss << ',';
+    if (line.row.validation_loss >= 0) csv << line.row.validation_loss;
+    csv << ',';
+    if (line.samples_per_second >= 0) csv << line.samples_per_second;
+    csv << '\n';
+  }
+  return csv.str();
+}
+
+void WriteLossPlot(const fs::path& path, const std::vector<HistoryRow>& history) {
+  PlotSeries train{"train L1 (m)", {}, {}}, validation{"validation L1 (m)", {}, {}};
+  for (const auto& row : history) {
+    if (row.train_loss > 0) train.x.push_back(double(row.step)), train.y.push_back(row.train_loss);
+    if (row.validation_loss > 0) validation.x.push_back(double(row.step)), validation.y.push_back(row.validation_loss);
+  }
+  WriteLogPlotPng(path, "NGDF training loss", "step", {train, validation});
+}
+
+}  // namespace
+
+std::string TrainStageOptions::Check() const {
+  if (hidden_width < 1) return "hidden_width must be >= 1, got " + std::to_string(hidden_width);
+  if (hidden_layers < 0 || hidden_layers > 64) return "hidden_layers must be in 0..64, got " + std::to_string(hidden_layers);
+  for (double layer : weight_norm_layers)
+    if (layer != std::floor(layer) || layer < 0 || layer > double(hidden_layers))
+      return "weight_norm_layers: " + std::to_string(layer) + " is not a layer index in 0.." + std::to_string(hidden_layers);
+  std::string problem = sampler.Check();
+  if (!problem.empty()) return problem;
+  return training.Check();
+}
+
+MlpConfig TrainStageOptions::Model() const {
+  MlpConfig config;
+  config.input_dim = sampler.InputDim();
+  config.hidden_width = hidden_width;
+  config.hidden_layers = static_cast<int>(hidden_layers);
+  config.output_dim = 6;
+  config.weight_norm_layers.clear();
+  for (double layer : weight_norm_layers) config.weight_norm_layers.push_back(static_cast<int>(layer));
+  return config;
+}
+
+std::vector<std::string> TrainObjectIds(const StageContext& context, const std::vector<std::string>& requested,
+                                        bool need_clouds) {
+  const Manifest queries = ReadManifest(ManifestPath(context.StageDir("queries")));
+  Manifest render;
+  if (need_clouds) render = ReadManifest(ManifestPath(context.StageDir("render")));
+  auto done = [](const Manifest& manifest, const std::string& id) {
+    const auto it = manifest.items.find(id);
+    return it != manifest.items.end() && it->second.status == ItemStatus::kDone;
+  };
+  std::vector<std::string> ids;
+  if (requested.empty()) {
+    for (const auto& [id, record] : queries.items)
+      if (done(queries, id) && (!need_clouds || done(render, id))) ids.push_back(id);
+  } else {
+    for (const auto& id : requested) {
+      NGDF_CHECK_INPUT(queries.items.count(id), "stages.train.objects: '" << id << "' is not an object of the queries stage");
+      if (done(queries, id) && (!need_clouds || done(render, id))) ids.push_back(id);
+    }
+  }
+  return ids;
+}
+
+TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
+                            const SamplerOptions& sampler) {
+  std::vector<TrainingObject> objects;
+  for (const auto& id : object_ids) {
+    TrainingObject object;
+    object.queries = ReadQueriesFile(context.UpstreamItemPath("queries", id));
+    if (sampler.frame == "cloud") object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
+    objects.push_back(std::move(object));
+  }
+  return TrainingSet(std::move(objects), sampler, context.seed);
+}
+
+std::vector<StageItem> TrainStage::ListItems(const StageContext& context) {
+  const bool need_clouds = options_.sampler.frame == "cloud";
+  const std::vector<std::string> ids = TrainObjectIds(context, options_.objects, need_clouds);
+  if (ids.empty()) return {};
+  if (!options_.objects.empty() && ids.size() != options_.objects.size()) return {};  // wait for all requested
+  Hasher hasher;
+  for (const std::string& stage : dependencies()) {
+    const Manifest manifest = ReadManifest(ManifestPath(context.StageDir(stage)));
+    hasher.Add(manifest.fingerprint);
+    for (const auto& id : ids) hasher.Add(id).Add(manifest.items.at(id).input_hash);
+  }
+  return {StageItem{"model", hasher.Digest()}};
+}
+
+std::vector<fs::path> TrainStage::ItemOutputs(const StageContext& context, const StageItem& item) const {
+  return {context.stage_dir / "model.h5", context.stage_dir / "log.csv"};
+}
+
+nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem& item) {
+  const std::vector<std::string> ids = TrainObjectIds(context, options_.objects, options_.sampler.frame == "cloud");
+  TrainingSet data = LoadTrainingSet(context, ids, options_.sampler);
+  const MlpConfig model = options_.Model();
+  Trainer trainer(model, data, options_.training, context.seed, context.threads);
+  const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
+  const fs::path checkpoints = context.stage_dir / "checkpoints";
+  fs::create_directories(checkpoints);
+  RemoveStaleTemporaries(checkpoints);
+  const fs::path latest = checkpoints / "latest";
+
+  std::vector<LogLine> log;
+  bool resumed = false;
+  if (fs::exists(latest)) {
+    std::string name = ReadFileToString(latest);
+    while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
+    const fs::path path = checkpoints / name;
+    try {
+      TrainingCheckpoint checkpoint = ReadCheckpoint(path);
+      if (checkpoint.stamp == stamp) {
+        if (checkpoint.threads != context.threads)
+          LOG_WARNING("train: checkpoint " << path << " was written with " << checkpoint.threads << " threads, resuming with "
+                                           << context.threads << ": the result will not be bit-identical to an uninterrupted run");
+        trainer.Restore(checkpoint);
+        for (const auto& row : checkpoint.history) log.push_back(LogLine{row, -1});
+        resumed = true;
+        LOG_INFO("train: resuming from " << path.filename().string() << " at step " << checkpoint.step << " of "
+                                         << trainer.total_steps());
+      } else {
+        LOG_INFO("train: ignoring " << path << " (written by a different recipe or different inputs)");
+      }
+    } catch (const Error& error) {
+      LOG_WARNING("train: ignoring unreadable checkpoint " << path << ": " << error.what());
+    }
+  }
+  if (!resumed) {
+    for (const auto& entry : fs::directory_iterator(checkpoints)) fs::remove(entry.path());
+  }
+  LOG_INFO("train: " << ids.size() << " object(s), " << data.training_rows() << " training rows, "
+                     << data.validation_rows() << " validation rows, " << trainer.layout().parameter_count()
+                     << " parameters, " << trainer.total_steps() << " steps of " << options_.training.batch_size);
+
+  std::vector<std::string> kept;
+  for (const auto& entry : fs::directory_iterator(checkpoints))
+    if (entry.path().extension() == ".h5") kept.push_back(entry.path().filename().string());
+  std::sort(kept.begin(), kept.end());
+
+  TrainCallbacks callbacks;
+  callbacks.log = [&](const HistoryRow& row, double samples_per_second) {
+    log.push_back(LogLine{row, samples_per_second});
+    if (row.validation_loss >= 0)
+      LOG_INFO("train: step " << row.step << "/" << trainer.total_steps() << " epoch " << row.epoch << " train L1 "
+                              << row.train_loss << " validation L1 " << row.validation_loss << " ("
+                              << std::llround(samples_per_second) << " samples/s)");
+    else
+      LOG_DEBUG("train: step " << row.step << " train L1 " << row.train_loss);
+  };
+  callbacks.checkpoint = [&](const TrainingCheckpoint& snapshot_without_stamp) {
+    TrainingCheckpoint snapshot = snapshot_without_stamp;
+    snapshot.stamp = stamp;
+    snapshot.objects = ids;
+    const std::string name = CheckpointName(snapshot.step);
+    CommitFileAtomic(checkpoints / name, [&](const fs::path& temporary) { WriteCheckpoint(temporary, snapshot); });
+    WriteFileAtomic(latest, name + "\n");
+    WriteFileAtomic(context.stage_dir / "log.csv", FormatCsv(log));
+    kept.push_back(name);
+    while (static_cast<int>(kept.size()) > options_.training.keep_checkpoints) {
+      fs::remove(checkpoints / kept.front());
+      kept.erase(kept.begin());
+    }
+    FaultPoint("checkpoint");
+  };
+  const CancellationToken* cancel = context.cancel;
+  callbacks.should_stop = [cancel] { return cancel && cancel->IsCancelled(); };
+
+  const TrainSummary summary = trainer.Run(callbacks);
+  if (!summary.finished) throw Cancelled();
+
+  TrainingCheckpoint final_state = trainer.Snapshot(stamp);
+  final_state.objects = ids;
+  CommitFileAtomic(context.stage_dir / "model.h5", [&](const fs::path& temporary) { WriteCheckpoint(temporary, final_state); });
+  WriteFileAtomic(context.stage_dir / "log.csv", FormatCsv(log));
+  WriteLossPlot(context.stage_dir / "loss.png", trainer.history());
+  double last_validation = -1, last_train = -1;
+  for (const auto& row : trainer.history()) {
+    if (row.validation_loss >= 0) last_validation = row.validation_loss;
+    if (row.train_loss >= 0) last_train = row.train_loss;
+  }
+  return {{"objects", ids},
+          {"steps", trainer.step()},
+          {"resumed", resumed},
+          {"training_rows", data.training_rows()},
+          {"validation_rows", data.validation_rows()},
+          {"parameters", trainer.layout().parameter_count()},
+          {"train_l1", last_train},
+          {"validation_l1", last_validation},
+          {"samples_per_second", std::round(summary.samples_per_second)}};
+}
+
+std::unique_ptr<Stage> MakeTrainStage() { return std::make_unique<TrainStage>(); }
+
+}  // namespace ngdf

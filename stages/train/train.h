@@ -1,0 +1,63 @@
+// Stage "train": fits the grasp distance field to the labelled queries (one model over the chosen
+// objects). Checkpoints every `checkpoint_every` steps under train/checkpoints/ with a pointer
+// file `latest`; a rerun resumes from the newest checkpoint whose stamp (stage fingerprint + input
+// hash) matches and reproduces the uninterrupted run byte for byte (same thread count).
+// Outputs: train/model.h5 (the final checkpoint), train/log.csv, train/loss.png.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "models/mlp.h"
+#include "pipeline/stage.h"
+#include "trainer/trainer.h"
+#include "trainer/training_set.h"
+
+namespace ngdf {
+
+struct TrainStageOptions {
+  std::vector<std::string> objects;  // object ids to train on; empty = every object the queries stage finished
+  int64_t hidden_width = 512;
+  int64_t hidden_layers = 8;
+  std::vector<double> weight_norm_layers = {1, 2, 3, 4, 5, 6, 7, 8};
+  SamplerOptions sampler;
+  TrainOptions training;
+
+  template <class V> void Visit(V& v) {
+    v("objects", objects, "object ids to train on; empty = all objects with queries");
+    v("hidden_width", hidden_width, "units per hidden layer");
+    v("hidden_layers", hidden_layers, "hidden layers (ReLU); one more linear layer maps to the 6 outputs");
+    v("weight_norm_layers", weight_norm_layers, "linear layers (0 = first) with weight normalisation");
+    sampler.Visit(v);
+    training.Visit(v);
+  }
+  std::string Check() const;
+  MlpConfig Model() const;
+};
+
+class TrainStage : public StageWithOptions<TrainStageOptions> {
+ public:
+  std::string name() const override { return "train"; }
+  std::vector<std::string> dependencies() const override {
+    if (options_.sampler.frame == "cloud") return {"queries", "render"};
+    return {"queries"};
+  }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "train the grasp distance field (resumable)"; }
+  bool parallel_items() const override { return false; }
+  std::vector<StageItem> ListItems(const StageContext& context) override;
+  std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakeTrainStage();
+
+// Reads the training set a train stage sees (also used by export to re-check validation loss).
+TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
+                            const SamplerOptions& sampler);
+// The object ids a train item covers, from its summary or the queries manifest.
+std::vector<std::string> TrainObjectIds(const StageContext& context, const std::vector<std::string>& requested,
+                                        bool need_clouds);
+
+}  // namespace ngdf

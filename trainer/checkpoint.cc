@@ -1,0 +1,151 @@
+#include "trainer/checkpoint.h"
+
+#include <cstring>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/hdf5_file.h"
+
+namespace ngdf {
+
+void WriteTensors(H5File& file, const std::string& group, const MlpLayout& layout, const float* values) {
+  DatasetOptions raw;
+  raw.gzip_level = 0;
+  for (const auto& tensor : layout.tensors()) {
+    Shape shape(tensor.shape.begin(), tensor.shape.end());
+    file.Write<float>(group + "/" + tensor.name, values + tensor.offset, shape, raw);
+  }
+}
+
+ParameterVector<float> ReadTensors(const H5File& file, const std::string& group, const MlpLayout& layout) {
+  ParameterVector<float> values(layout.parameter_count(), 0.0f);
+  for (const auto& tensor : layout.tensors()) {
+    const std::string name = group + "/" + tensor.name;
+    NGDF_CHECK_INPUT(file.Exists(name), file.path().string() << ": missing dataset " << name);
+    Shape shape;
+    const auto data = file.Read<float>(name, &shape);
+    const Shape expected(tensor.shape.begin(), tensor.shape.end());
+    NGDF_CHECK_INPUT(shape == expected, file.path().string() << ": dataset " << name << " has shape "
+                                                             << ShapeToString(shape) << ", expected " << ShapeToString(expected));
+    std::memcpy(values.data() + tensor.offset, data.data(), data.size() * sizeof(float));
+  }
+  return values;
+}
+
+void WriteMlpConfig(H5File& file, const std::string& group, const MlpConfig& config) {
+  file.WriteScalar<int64_t>(group + "/input_dim", config.input_dim);
+  file.WriteScalar<int64_t>(group + "/hidden_width", config.hidden_width);
+  file.WriteScalar<int64_t>(group + "/hidden_layers", config.hidden_layers);
+  file.WriteScalar<int64_t>(group + "/output_dim", config.output_dim);
+  std::vector<int64_t> layers(config.weight_norm_layers.begin(), config.weight_norm_layers.end());
+  DatasetOptions raw;
+  raw.gzip_level = 0;
+  file.Write<int64_t>(group + "/weight_norm_layers", layers, {layers.size()}, raw);
+  file.WriteString(group + "/output_activation",
+                   config.output_activation == OutputActivation::kSoftplus ? "softplus" : "none");
+}
+
+MlpConfig ReadMlpConfig(const H5File& file, const std::string& group) {
+  NGDF_CHECK_INPUT(file.Exists(group + "/input_dim"), file.path().string() << ": missing group " << group
+                                                                           << " (the network's sizes)");
+  MlpConfig config;
+  config.input_dim = file.ReadScalar<int64_t>(group + "/input_dim");
+  config.hidden_width = file.ReadScalar<int64_t>(group + "/hidden_width");
+  config.hidden_layers = static_cast<int>(file.ReadScalar<int64_t>(group + "/hidden_layers"));
+  config.output_dim = file.ReadScalar<int64_t>(group + "/output_dim");
+  config.weight_norm_layers.clear();
+  if (file.DatasetShape(group + "/weight_norm_layers")[0] > 0)
+    for (int64_t layer : file.Read<int64_t>(group + "/weight_norm_layers")) config.weight_norm_layers.push_back(static_cast<int>(layer));
+  const std::string activation = file.ReadString(group + "/output_activation");
+  NGDF_CHECK_INPUT(activation == "softplus" || activation == "none",
+                   file.path().string() << ": " << group << "/output_activation is '" << activation << "', expected softplus or none");
+  config.output_activation = activation == "softplus" ? OutputActivation::kSoftplus : OutputActivation::kNone;
+  const std::string problem = config.Check();
+  NGDF_CHECK_INPUT(problem.empty(), file.path().string() << ": " << group << ": " << problem);
+  return config;
+}
+
+void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint& c) {
+  H5File file(path, H5File::Mode::kCreate);
+  file.SetAttribute("", "schema", std::string(kCheckpointSchema));
+  file.SetAttribute("", "schema_version", int64_t{kCheckpointSchemaVersion});
+  file.SetAttribute("", "stamp", c.stamp);
+  file.SetAttribute("", "step", c.step);
+  file.SetAttribute("", "total_steps", c.total_steps);
+  file.SetAttribute("", "batch_size", c.batch_size);
+  file.SetAttribute("", "seed", static_cast<int64_t>(c.seed));
+  file.SetAttribute("", "threads", int64_t{c.threads});
+  std::string objects;
+  for (const auto& id : c.objects) objects += id + "\n";
+  file.WriteString("config/objects", objects);
+  WriteMlpConfig(file, "config/model", c.model);
+  file.WriteString("config/sampler/frame", c.sampler.frame);
+  file.WriteString("config/sampler/latent", c.sampler.latent);
+  file.WriteScalar<int64_t>("config/sampler/latent_dim", c.sampler.latent_dim);
+  file.WriteScalar<double>("config/sampler/rotation_augmentation", c.sampler.rotation_augmentation);
+  file.WriteString("config/sampler/rotation_encoding", c.sampler.rotation_encoding);
+  file.WriteScalar<int64_t>("config/sampler/max_validation_rows", c.sampler.max_validation_rows);
+  const MlpLayout layout(c.model);
+  WriteTensors(file, "model", layout, c.params.data());
+  WriteTensors(file, "optimizer/exp_avg", layout, c.first_moment.data());
+  WriteTensors(file, "optimizer/exp_avg_sq", layout, c.second_moment.data());
+  file.WriteScalar<double>("optimizer/pending_loss_sum", c.pending_loss_sum);
+  file.WriteScalar<int64_t>("optimizer/pending_loss_count", c.pending_loss_count);
+  const uint64_t n = c.history.size();
+  std::vector<int64_t> steps;
+  std::vector<double> epochs, train, validation;
+  for (const auto& row : c.history) {
+    steps.push_back(row.step);
+    epochs.push_back(row.epoch);
+    train.push_back(row.train_loss);
+    validation.push_back(row.validation_loss);
+  }
+  DatasetOptions raw;
+  raw.gzip_level = 0;
+  file.Write<int64_t>("history/step", steps, {n}, raw);
+  file.Write<double>("history/epoch", epochs, {n}, raw);
+  file.Write<double>("history/train_loss", train, {n}, raw);
+  file.Write<double>("history/validation_loss", validation, {n}, raw);
+}
+
+TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
+  const H5File file(path, H5File::Mode::kRead);
+  NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kCheckpointSchema,
+                   path.string() << ": not an ngdf checkpoint (attribute schema != " << kCheckpointSchema << ")");
+  NGDF_CHECK_INPUT(file.GetIntAttribute("", "schema_version") == kCheckpointSchemaVersion,
+                   path.string() << ": checkpoint schema version " << file.GetIntAttribute("", "schema_version")
+                                 << ", this build reads " << kCheckpointSchemaVersion);
+  TrainingCheckpoint c;
+  c.stamp = file.GetStringAttribute("", "stamp");
+  c.step = file.GetIntAttribute("", "step");
+  c.total_steps = file.GetIntAttribute("", "total_steps");
+  c.batch_size = file.GetIntAttribute("", "batch_size");
+  c.seed = static_cast<uint64_t>(file.GetIntAttribute("", "seed"));
+  c.threads = static_cast<int>(file.GetIntAttribute("", "threads"));
+  c.model = ReadMlpConfig(file, "config/model");
+  std::istringstream objects(file.ReadString("config/objects"));
+  for (std::string id; std::getline(objects, id);)
+    if (!id.empty()) c.objects.push_back(id);
+  c.sampler.frame = file.ReadString("config/sampler/frame");
+  c.sampler.latent = file.ReadString("config/sampler/latent");
+  c.sampler.latent_dim = file.ReadScalar<int64_t>("config/sampler/latent_dim");
+  c.sampler.rotation_augmentation = file.ReadScalar<double>("config/sampler/rotation_augmentation");
+  c.sampler.rotation_encoding = file.ReadString("config/sampler/rotation_encoding");
+  c.sampler.max_validation_rows = file.ReadScalar<int64_t>("config/sampler/max_validation_rows");
+  const MlpLayout layout(c.model);
+  c.params = ReadTensors(file, "model", layout);
+  c.first_moment = ReadTensors(file, "optimizer/exp_avg", layout);
+  c.second_moment = ReadTensors(file, "optimizer/exp_avg_sq", layout);
+  c.pending_loss_sum = file.ReadScalar<double>("optimizer/pending_loss_sum");
+  c.pending_loss_count = file.ReadScalar<int64_t>("optimizer/pending_loss_count");
+  if (file.DatasetShape("history/step")[0] > 0) {
+    const auto steps = file.Read<int64_t>("history/step");
+    const auto epochs = file.Read<double>("history/epoch");
+    const auto train = file.Read<double>("history/train_loss");
+    const auto validation = file.Read<double>("history/validation_loss");
+    for (size_t i = 0; i < steps.size(); ++i) c.history.push_back(HistoryRow{steps[i], epochs[i], train[i], validation[i]});
+  }
+  return c;
+}
+
+}  // namespace ngdf

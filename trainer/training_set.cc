@@ -1,0 +1,133 @@
+#include "trainer/training_set.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "core/control_points.h"
+#include "core/error.h"
+#include "core/gripper.h"
+#include "core/random.h"
+
+namespace ngdf {
+
+std::string SamplerOptions::Check() const {
+  std::ostringstream problem;
+  if (frame != "object" && frame != "cloud") problem << "frame must be object or cloud, got '" << frame << "'";
+  else if (latent != "none" && latent != "zero") problem << "latent must be none or zero, got '" << latent << "'";
+  else if (latent != "none" && latent_dim < 1) problem << "latent_dim must be >= 1, got " << latent_dim;
+  else if (!(rotation_augmentation >= 0 && rotation_augmentation <= 1))
+    problem << "rotation_augmentation must be in [0, 1], got " << rotation_augmentation;
+  else if (rotation_augmentation > 0 && frame == "object")
+    problem << "rotation_augmentation needs frame: cloud (in the object frame a rotated pose has no cloud to tell the network about the rotation)";
+  else if (rotation_encoding != "quaternion" && rotation_encoding != "two_column")
+    problem << "rotation_encoding must be quaternion or two_column, got '" << rotation_encoding << "'";
+  else if (max_validation_rows < 1) problem << "max_validation_rows must be >= 1, got " << max_validation_rows;
+  return problem.str();
+}
+
+int64_t SamplerOptions::PoseFeatures() const { return 3 + (rotation_encoding == "two_column" ? 6 : 4); }
+int64_t SamplerOptions::InputDim() const { return PoseFeatures() + (latent == "none" ? 0 : latent_dim); }
+
+Eigen::Matrix3d AugmentationRotation(Random& random) {
+  const double a = random.Uniform(-M_PI, M_PI), b = random.Uniform(-M_PI, M_PI), c = random.Uniform(-M_PI, M_PI);
+  return RotationX(a) * RotationY(b) * RotationZ(c);
+}
+
+TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptions& options, uint64_t seed)
+    : objects_(std::move(objects)), options_(options), encoding_(ParseRotationEncoding(options.rotation_encoding)),
+      seed_(seed) {
+  const std::string problem = options.Check();
+  NGDF_CHECK_INPUT(problem.empty(), "sampler options: " << problem);
+  std::vector<RowRef> all_validation;
+  for (size_t o = 0; o < objects_.size(); ++o) {
+    const QueriesRecord& q = objects_[o].queries;
+    NGDF_CHECK_INPUT(!q.positives.empty(), "queries of " << q.object_id << " have no positives to learn from");
+    NGDF_CHECK_INPUT(options.frame == "object" || !objects_[o].clouds.empty(),
+                     "frame: cloud needs rendered clouds, and " << q.object_id << " has none");
+    for (int64_t r = 0; r < q.rows(); ++r)
+      (q.validation[r] ? all_validation : training_).push_back(RowRef{static_cast<int32_t>(o), r});
+  }
+  NGDF_CHECK_INPUT(!training_.empty(), "the training set is empty (no query rows outside the validation split)");
+  const int64_t keep = std::min<int64_t>(options.max_validation_rows, static_cast<int64_t>(all_validation.size()));
+  for (int64_t i = 0; i < keep; ++i)
+    validation_.push_back(all_validation[static_cast<size_t>(i * static_cast<int64_t>(all_validation.size()) / keep)]);
+}
+
+void TrainingSet::PrepareBatch(int64_t step, int64_t batch) {
+  const int64_t per_epoch = steps_per_epoch(batch);
+  NGDF_CHECK_INPUT(per_epoch > 0, "batch size " << batch << " is larger than the training set (" << training_rows() << " rows)");
+  const int64_t epoch = step / per_epoch;
+  if (permutation_epoch_ == epoch) return;
+  permutation_.resize(training_.size());
+  std::iota(permutation_.begin(), permutation_.end(), int64_t{0});
+  Random random(MixSeed(seed_, 0x7065726d00000000ULL + static_cast<uint64_t>(epoch)));
+  for (size_t i = permutation_.size(); i > 1; --i) std::swap(permutation_[i - 1], permutation_[random.UniformInt(i)]);
+  permutation_epoch_ = epoch;
+}
+
+void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix3d& rotation, float* input,
+                         float* target) const {
+  const TrainingObject& item = objects_[static_cast<size_t>(object)];
+  const QueriesRecord& q = item.queries;
+  Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
+  if (options_.frame == "cloud") {
+    const CloudSample& sample = item.clouds[static_cast<size_t>(cloud)];
+    network_from_object = Translation(-sample.cloud_mean) * sample.world_from_object;
+  }
+  const bool rotated = !rotation.isIdentity(0.0);
+  network_from_object.linear() = rotation * network_from_object.linear();
+  network_from_object.translation() = rotation * network_from_object.translation();
+
+  const Eigen::Isometry3d network_from_wrist = network_from_object * q.Pose(row);
+  const Eigen::Isometry3d network_from_tip = network_from_wrist * Translation(Eigen::Vector3d(0, 0, kTipOffset));
+  for (int k = 0; k < 3; ++k) input[k] = static_cast<float>(network_from_tip.translation()[k]);
+  double encoded[6];
+  EncodeRotation(network_from_tip.linear(), encoding_, encoded);
+  const int rotation_size = EncodingSize(encoding_);
+  for (int k = 0; k < rotation_size; ++k) input[3 + k] = static_cast<float>(encoded[k]);
+  for (int64_t k = options_.PoseFeatures(); k < options_.InputDim(); ++k) input[k] = 0.0f;
+
+  const size_t r = static_cast<size_t>(row);
+  if (options_.frame == "object" && !rotated) {
+    for (int k = 0; k < 6; ++k) target[k] = q.distances[6 * r + static_cast<size_t>(k)];
+    return;
+  }
+  // The metric is not rotation invariant: recompute it in the frame the network sees.
+  Eigen::Isometry3d object_from_grasp = q.positives[static_cast<size_t>(q.nearest[r])];
+  if (q.flipped[r]) object_from_grasp = object_from_grasp * MakeIsometry(RotationZ(M_PI), Eigen::Vector3d::Zero());
+  const ControlDistances distances = ControlPointDistances(network_from_wrist, network_from_object * object_from_grasp);
+  for (int k = 0; k < 6; ++k) target[k] = static_cast<float>(distances[k]);
+}
+
+void TrainingSet::FillTrainingBatch(int64_t step, int64_t batch, int64_t first, int64_t last, float* inputs,
+                                    float* targets) const {
+  const int64_t per_epoch = steps_per_epoch(batch);
+  const int64_t epoch = step / per_epoch;
+  NGDF_CHECK(permutation_epoch_ == epoch, "PrepareBatch was not called for step " << step);
+  const int64_t start = (step % per_epoch) * batch;
+  const int64_t dim = input_dim();
+  for (int64_t c = first; c < last; ++c) {
+    const RowRef ref = training_[static_cast<size_t>(permutation_[static_cast<size_t>(start + c)])];
+    Random random(MixSeed(seed_ ^ (static_cast<uint64_t>(epoch) << 40), static_cast<uint64_t>(ref.object) << 40 ^ static_cast<uint64_t>(ref.row)));
+    const auto& clouds = objects_[static_cast<size_t>(ref.object)].clouds;
+    const int cloud = clouds.empty() ? 0 : static_cast<int>(random.UniformInt(clouds.size()));
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+    if (options_.rotation_augmentation > 0 && random.Uniform() < options_.rotation_augmentation)
+      rotation = AugmentationRotation(random);
+    Encode(ref.object, ref.row, cloud, rotation, inputs + c * dim, targets + c * 6);
+  }
+}
+
+void TrainingSet::FillValidation(int64_t begin, int64_t end, float* inputs, float* targets) const {
+  const int64_t dim = input_dim();
+  for (int64_t i = begin; i < end; ++i) {
+    const RowRef ref = validation_[static_cast<size_t>(i)];
+    const auto& clouds = objects_[static_cast<size_t>(ref.object)].clouds;
+    const int cloud = clouds.empty() ? 0 : static_cast<int>(ref.row % static_cast<int64_t>(clouds.size()));
+    Encode(ref.object, ref.row, cloud, Eigen::Matrix3d::Identity(), inputs + (i - begin) * dim, targets + (i - begin) * 6);
+  }
+}
+
+}  // namespace ngdf

@@ -1,0 +1,95 @@
+// The sampler: joins an object's labelled queries (ngdf.queries) with its rendered clouds
+// (ngdf.clouds) and turns rows into network inputs and targets.
+//
+// Input of one row: the tip pose (wrist * wrist_from_tip) in the network frame, encoded as
+// position + rotation (quaternion w >= 0 or two columns), followed by the shape latent. The
+// target: the 6 per-control-point L1 distances to the row's nearest positive (m).
+// Frames: `object` uses the object frame of ngdf.object (one fixed object pose, no cloud);
+// `cloud` draws one of the object's rendered clouds per row and uses its network frame (origin at
+// the cloud mean, world axes), as the original does.
+// Augmentation (the original's, training rows only): with probability p, R = Rx(a) Ry(b) Rz(c),
+// a, b, c ~ U(-pi, pi), left-multiplied onto pose, grasp and cloud about the network origin;
+// targets are then recomputed in the rotated frame against the same grasp.
+// Every row's random draws are seeded by (seed, epoch, row), so a batch depends only on the
+// step number: resuming needs no generator state.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/clouds_file.h"
+#include "core/geometry.h"
+#include "core/queries_file.h"
+
+namespace ngdf {
+
+struct SamplerOptions {
+  std::string frame = "object";          // object | cloud
+  std::string latent = "none";           // none | zero (a zero vector of latent_dim; cached latents come with the encoder)
+  int64_t latent_dim = 768;
+  double rotation_augmentation = 0.0;    // probability per training row (the original: 0.7)
+  std::string rotation_encoding = "quaternion";  // quaternion | two_column
+  int64_t max_validation_rows = 20000;   // validation rows used (evenly spaced over all of them)
+
+  template <class V> void Visit(V& v) {
+    v("frame", frame, "pose frame: object (fixed object pose, no clouds) or cloud (network frame of a rendered cloud)");
+    v("latent", latent, "shape input: none, or zero (a zero latent of latent_dim, the encoder-free ablation)");
+    v("latent_dim", latent_dim, "latent size when latent is not none");
+    v("rotation_augmentation", rotation_augmentation, "probability of the original's random rotation per training row (needs frame: cloud)");
+    v("rotation_encoding", rotation_encoding, "network rotation input: quaternion (w >= 0, the paper's) or two_column");
+    v("max_validation_rows", max_validation_rows, "validation rows used per evaluation (evenly spaced)");
+  }
+  std::string Check() const;
+  int64_t PoseFeatures() const;
+  int64_t InputDim() const;
+};
+
+struct TrainingObject {
+  QueriesRecord queries;
+  std::vector<CloudSample> clouds;  // empty in the object frame
+};
+
+class TrainingSet {
+ public:
+  TrainingSet(std::vector<TrainingObject> objects, const SamplerOptions& options, uint64_t seed);
+
+  const SamplerOptions& options() const { return options_; }
+  int64_t input_dim() const { return options_.InputDim(); }
+  int64_t training_rows() const { return static_cast<int64_t>(training_.size()); }
+  int64_t validation_rows() const { return static_cast<int64_t>(validation_.size()); }
+  int64_t steps_per_epoch(int64_t batch) const { return training_rows() / batch; }  // drop_last
+
+  // Readies the row order of the epoch that batch `step` falls in (call before FillTrainingBatch,
+  // outside any thread split).
+  void PrepareBatch(int64_t step, int64_t batch);
+  // Batch `step` (0-based over the whole run) of size `batch`: columns [first, last) of `inputs`
+  // (input_dim x batch, column-major) and `targets` (6 x batch), so threads can split a batch.
+  void FillTrainingBatch(int64_t step, int64_t batch, int64_t first, int64_t last, float* inputs, float* targets) const;
+  // Validation rows [begin, end) of the used validation set, no augmentation.
+  void FillValidation(int64_t begin, int64_t end, float* inputs, float* targets) const;
+
+  // One row as the network sees it (for tests and evaluation). `rotation` = identity for none.
+  void Encode(int object, int64_t row, int cloud, const Eigen::Matrix3d& rotation, float* input, float* target) const;
+
+ private:
+  struct RowRef {
+    int32_t object;
+    int64_t row;
+  };
+
+  std::vector<TrainingObject> objects_;
+  SamplerOptions options_;
+  RotationEncoding encoding_;
+  uint64_t seed_;
+  std::vector<RowRef> training_;
+  std::vector<RowRef> validation_;
+  int64_t permutation_epoch_ = -1;
+  std::vector<int64_t> permutation_;
+};
+
+// The original's augmentation rotation (pytransform3d matrix_from_euler_xyz, active form).
+Eigen::Matrix3d AugmentationRotation(Random& random);
+
+}  // namespace ngdf
