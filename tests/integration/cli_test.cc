@@ -123,6 +123,33 @@ TEST_F(CliTest, RelabelKilledMidObjectResumesToIdenticalLabels) {
   EXPECT_NE(log.find("P(bullet success | FleX success)"), std::string::npos) << log;
 }
 
+TEST_F(CliTest, TrainingKilledAfterACheckpointResumesToIdenticalModel) {
+  std::ofstream(dir_ / "train.yaml")
+      << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 1}\n"
+         "stages:\n  ingest: {}\n  queries: {count: 3000}\n"
+         "  train: {hidden_width: 32, hidden_layers: 3, weight_norm_layers: [1, 2, 3], batch_size: 16, steps: 90,\n"
+         "          checkpoint_every: 30, log_every: 10, validate_every: 45, learning_rate: 0.001}\n"
+         "  export: {}\n";
+  const std::string recipe = (dir_ / "train.yaml").string();
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + recipe + " --workdir " + (dir_ / "clean").string(), &log), 0) << log;
+  const std::string killed = " --workdir " + (dir_ / "killed").string();
+  EXPECT_EQ(Ngdf("run " + recipe + killed, &log, "NGDF_FAULT_KILL_AT=checkpoint:2"), 128 + 9) << log;
+  EXPECT_FALSE(fs::exists(dir_ / "killed/train/model.h5"));
+  EXPECT_EQ(FileBytes(dir_ / "killed/train/checkpoints/latest"), "step_000000060.h5\n");
+  ASSERT_EQ(Ngdf("run " + recipe + killed, &log), 0) << log;
+  EXPECT_NE(log.find("resuming from step_000000060.h5 at step 60 of 90"), std::string::npos) << log;
+  EXPECT_EQ(FileBytes(dir_ / "clean/train/model.h5"), FileBytes(dir_ / "killed/train/model.h5"));
+  EXPECT_EQ(FileBytes(dir_ / "clean/export/ngdf_model.h5"), FileBytes(dir_ / "killed/export/ngdf_model.h5"));
+  EXPECT_EQ(FileBytes(dir_ / "clean/train/loss.png").substr(1, 3), "PNG");
+  const std::string csv = FileBytes(dir_ / "killed/train/log.csv");
+  EXPECT_EQ(csv.rfind("step,epoch,train_l1,validation_l1,samples_per_second\n10,", 0), 0u) << csv;
+  EXPECT_NE(csv.find("\n90,"), std::string::npos) << csv;
+  // The export re-evaluated the validation rows with the planner's loader.
+  const std::string manifest = FileBytes(dir_ / "killed/export/manifest.json");
+  EXPECT_NE(manifest.find("loader_validation_l1"), std::string::npos) << manifest;
+}
+
 TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
   std::ofstream(dir_ / "render.yaml") << "workdir: work\nobjects: {source: procedural, kinds: [mug], segments: 16}\n"
                                          "stages:\n  ingest: {}\n  render: {clouds_per_object: 2, points: 300}\n";

@@ -1,0 +1,288 @@
+// The sampler (frames, augmentation, step-determined batches), the training loop (learns,
+// resumes bit-exactly, same bytes for a fixed thread count) and the planner's loader.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/control_points.h"
+#include "core/error.h"
+#include "core/geometry.h"
+#include "core/gripper.h"
+#include "core/random.h"
+#include "planner/grasp_field.h"
+#include "stages/export/export.h"
+#include "tests/test_util.h"
+#include "trainer/checkpoint.h"
+#include "trainer/trainer.h"
+#include "trainer/training_set.h"
+
+namespace ngdf {
+namespace {
+
+Eigen::Isometry3d RandomPose(Random& random, double radius) {
+  return MakeIsometry(UniformRotation(random), UniformInBall(random, radius));
+}
+
+// Queries around two positives, labelled like the queries stage does (nearest under the mean
+// per-point distance), stored in float as the file stores them.
+QueriesRecord SyntheticQueries(int rows, uint64_t seed) {
+  Random random(seed);
+  QueriesRecord q;
+  q.object_id = "synthetic";
+  q.positives = {RandomPose(random, 0.05), RandomPose(random, 0.05)};
+  q.positive_source_index = {0, 1};
+  for (int r = 0; r < rows; ++r) {
+    const Eigen::Isometry3d pose = RandomPose(random, 0.3);
+    const Eigen::Quaterniond quaternion = QuaternionFromMatrix(pose.linear());
+    for (int k = 0; k < 3; ++k) q.positions.push_back(static_cast<float>(pose.translation()[k]));
+    for (double v : {quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z()}) q.quaternions.push_back(static_cast<float>(v));
+    const Eigen::Isometry3d stored = q.Pose(r);
+    int best = 0;
+    ControlDistances best_distances;
+    double best_mean = INFINITY;
+    for (int g = 0; g < 2; ++g) {
+      const ControlDistances d = ControlPointDistances(stored, q.positives[size_t(g)]);
+      if (d.mean() < best_mean) best_mean = d.mean(), best = g, best_distances = d;
+    }
+    q.nearest.push_back(best);
+    q.flipped.push_back(0);
+    for (int k = 0; k < 6; ++k) q.distances.push_back(static_cast<float>(best_distances[k]));
+    q.is_positive.push_back(0);
+    q.validation.push_back(r % 10 == 0);
+  }
+  return q;
+}
+
+TrainingObject SyntheticObject(int rows, uint64_t seed, bool with_cloud) {
+  TrainingObject object;
+  object.queries = SyntheticQueries(rows, seed);
+  if (with_cloud) {
+    Random random(seed + 1);
+    for (int c = 0; c < 3; ++c) {
+      CloudSample sample;
+      sample.world_from_object = MakeIsometry(UniformRotation(random), Eigen::Vector3d(0, 0, 0.8));
+      sample.cloud_mean = Eigen::Vector3d(0.01 * c, -0.02, 0.81);
+      object.clouds.push_back(sample);
+    }
+  }
+  return object;
+}
+
+TEST(TrainingSetTest, ObjectFrameRowsAreTheTipPoseAndTheStoredDistances) {
+  SamplerOptions options;
+  TrainingSet data({SyntheticObject(50, 1, false)}, options, 0);
+  EXPECT_EQ(data.input_dim(), 7);
+  EXPECT_EQ(data.training_rows(), 45);
+  EXPECT_EQ(data.validation_rows(), 5);
+  const QueriesRecord q = SyntheticQueries(50, 1);
+  float input[7], target[6];
+  data.Encode(0, 3, 0, Eigen::Matrix3d::Identity(), input, target);
+  const Eigen::Isometry3d tip = q.Pose(3) * Translation(Eigen::Vector3d(0, 0, kTipOffset));
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(input[k], tip.translation()[k], 1e-6);
+  const Eigen::Quaterniond quaternion = QuaternionFromMatrix(tip.linear());
+  EXPECT_GE(input[3], 0.0f);
+  EXPECT_NEAR(input[3], quaternion.w(), 1e-6);
+  EXPECT_NEAR(input[6], quaternion.z(), 1e-6);
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(target[k], q.distances[size_t(18 + k)]);
+}
+
+TEST(TrainingSetTest, RotatedRowsRecomputeTheMetricInTheRotatedFrame) {
+  SamplerOptions options;
+  options.frame = "cloud";
+  options.latent = "zero";
+  options.latent_dim = 5;
+  options.rotation_augmentation = 0.7;
+  const TrainingObject object = SyntheticObject(40, 2, true);
+  TrainingSet data({object}, options, 0);
+  EXPECT_EQ(data.input_dim(), 12);
+  Random random(9);
+  const Eigen::Matrix3d rotation = AugmentationRotation(random);
+  float input[12], target[6];
+  data.Encode(0, 7, 2, rotation, input, target);
+  const QueriesRecord& q = object.queries;
+  const CloudSample& cloud = object.clouds[2];
+  Eigen::Isometry3d network_from_object = Translation(-cloud.cloud_mean) * cloud.world_from_object;
+  network_from_object = MakeIsometry(rotation, Eigen::Vector3d::Zero()) * network_from_object;
+  const Eigen::Isometry3d network_from_wrist = network_from_object * q.Pose(7);
+  const ControlDistances expected =
+      ControlPointDistances(network_from_wrist, network_from_object * q.positives[size_t(q.nearest[7])]);
+  double changed = 0;
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_NEAR(target[k], expected[k], 1e-6);
+    changed += std::abs(target[k] - q.distances[size_t(42 + k)]);
+  }
+  EXPECT_GT(changed, 1e-3) << "the L1 metric is not rotation invariant, so the targets must change";
+  const Eigen::Vector3d tip = (network_from_wrist * Translation(Eigen::Vector3d(0, 0, kTipOffset))).translation();
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(input[k], tip[k], 1e-6);
+  for (int k = 7; k < 12; ++k) EXPECT_EQ(input[k], 0.0f);
+}
+
+TEST(TrainingSetTest, BatchesDependOnlyOnTheStep) {
+  SamplerOptions options;
+  options.frame = "cloud";
+  options.rotation_augmentation = 0.7;
+  TrainingSet a({SyntheticObject(100, 3, true)}, options, 5);
+  TrainingSet b({SyntheticObject(100, 3, true)}, options, 5);
+  std::vector<float> inputs_a(7 * 8), targets_a(6 * 8), inputs_b(7 * 8), targets_b(6 * 8);
+  for (int64_t step = 0; step < 30; ++step) {  // 11 steps per epoch: crosses two epochs
+    a.PrepareBatch(step, 8);
+    a.FillTrainingBatch(step, 8, 0, 8, inputs_a.data(), targets_a.data());
+  }
+  b.PrepareBatch(29, 8);
+  b.FillTrainingBatch(29, 8, 0, 4, inputs_b.data(), targets_b.data());
+  b.FillTrainingBatch(29, 8, 4, 8, inputs_b.data(), targets_b.data());
+  EXPECT_EQ(inputs_a, inputs_b);
+  EXPECT_EQ(targets_a, targets_b);
+  b.PrepareBatch(18, 8);
+  b.FillTrainingBatch(18, 8, 0, 8, inputs_b.data(), targets_b.data());
+  EXPECT_NE(inputs_a, inputs_b);
+}
+
+TEST(TrainingSetTest, OptionsNameTheirProblem) {
+  SamplerOptions options;
+  options.rotation_augmentation = 0.7;  // object frame: nothing tells the network about the rotation
+  EXPECT_NE(options.Check().find("rotation_augmentation needs frame: cloud"), std::string::npos);
+  options.frame = "world";
+  EXPECT_NE(options.Check().find("frame must be object or cloud"), std::string::npos);
+  SamplerOptions cloud;
+  cloud.frame = "cloud";
+  EXPECT_THROW(TrainingSet({SyntheticObject(10, 1, false)}, cloud, 0), ngdf::InputError);
+}
+
+MlpConfig TinyModel(int64_t input_dim) {
+  MlpConfig model;
+  model.input_dim = input_dim;
+  model.hidden_width = 32;
+  model.hidden_layers = 3;
+  model.weight_norm_layers = {1, 2, 3};
+  return model;
+}
+
+TrainOptions TinyTraining(int64_t steps) {
+  TrainOptions options;
+  options.batch_size = 16;
+  options.steps = steps;
+  options.learning_rate = 1e-3;
+  options.log_every = 10;
+  options.validate_every = 25;
+  options.checkpoint_every = 1000;
+  return options;
+}
+
+TEST(TrainerTest, LearnsTheSyntheticField) {
+  TrainingSet data({SyntheticObject(600, 4, false)}, SamplerOptions{}, 0);
+  Trainer trainer(TinyModel(7), data, TinyTraining(400), 0, 1);
+  const double before = trainer.Validate();
+  const TrainSummary summary = trainer.Run();
+  EXPECT_TRUE(summary.finished);
+  EXPECT_EQ(summary.step, 400);
+  EXPECT_LT(summary.final_validation_loss, 0.6 * before) << "before " << before;
+  EXPECT_NEAR(summary.final_validation_loss, trainer.Validate(), 1e-12);
+}
+
+TEST(TrainerTest, KilledAndResumedTrainingEqualsTheUninterruptedRun) {
+  SamplerOptions options;
+  options.frame = "cloud";
+  options.rotation_augmentation = 0.7;
+  const testing::ScratchDir scratch("trainer_resume");
+  auto make_data = [&] { return TrainingSet({SyntheticObject(300, 5, true)}, options, 11); };
+  TrainingSet straight_data = make_data();
+  Trainer straight(TinyModel(7), straight_data, TinyTraining(60), 11, 2);
+  straight.Run();
+
+  TrainingSet first_data = make_data();
+  Trainer first(TinyModel(7), first_data, TinyTraining(60), 11, 2);
+  TrainCallbacks stop_at_30;
+  stop_at_30.should_stop = [&] { return first.step() == 30; };
+  EXPECT_FALSE(first.Run(stop_at_30).finished);
+  const auto path = scratch.path() / "step_30.h5";
+  WriteCheckpoint(path, first.Snapshot("stamp"));
+
+  TrainingSet second_data = make_data();
+  Trainer second(TinyModel(7), second_data, TinyTraining(60), 11, 2);
+  const TrainingCheckpoint loaded = ReadCheckpoint(path);
+  EXPECT_EQ(loaded.stamp, "stamp");
+  EXPECT_EQ(loaded.step, 30);
+  second.Restore(loaded);
+  EXPECT_TRUE(second.Run().finished);
+  EXPECT_EQ(second.params(), straight.params());
+  const auto a = second.Snapshot("s"), b = straight.Snapshot("s");
+  EXPECT_EQ(a.first_moment, b.first_moment);
+  EXPECT_EQ(a.second_moment, b.second_moment);
+  ASSERT_EQ(a.history.size(), b.history.size());
+  for (size_t i = 0; i < a.history.size(); ++i) {
+    EXPECT_EQ(a.history[i].train_loss, b.history[i].train_loss);
+    EXPECT_EQ(a.history[i].validation_loss, b.history[i].validation_loss);
+  }
+  // And the files: same state, same bytes.
+  WriteCheckpoint(scratch.path() / "a.h5", a);
+  WriteCheckpoint(scratch.path() / "b.h5", b);
+  EXPECT_EQ(testing::FileBytes(scratch.path() / "a.h5"), testing::FileBytes(scratch.path() / "b.h5"));
+}
+
+TEST(TrainerTest, RestoreRejectsAnotherConfiguration) {
+  TrainingSet data({SyntheticObject(100, 6, false)}, SamplerOptions{}, 0);
+  Trainer trainer(TinyModel(7), data, TinyTraining(10), 0, 1);
+  TrainingCheckpoint checkpoint = trainer.Snapshot("");
+  checkpoint.batch_size = 99;
+  try {
+    trainer.Restore(checkpoint);
+    FAIL() << "restored a checkpoint with another batch size";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("batch_size differs"), std::string::npos) << error.what();
+  }
+}
+
+TEST(GraspFieldTest, ExportedFieldMatchesTheTrainerAndItsPoseGradientMatchesFiniteDifferences) {
+  const testing::ScratchDir scratch("grasp_field");
+  TrainingSet data({SyntheticObject(200, 7, false)}, SamplerOptions{}, 0);
+  Trainer trainer(TinyModel(7), data, TinyTraining(50), 3, 1);
+  trainer.Run();
+  TrainingCheckpoint checkpoint = trainer.Snapshot("stamp");
+  checkpoint.objects = {"synthetic"};
+  WriteModelFile(scratch.path() / "ngdf_model.h5", checkpoint);
+  const GraspField field = GraspField::Load(scratch.path() / "ngdf_model.h5");
+  EXPECT_EQ(field.info().frame, "object");
+  EXPECT_EQ(field.info().trained_steps, 50);
+  EXPECT_EQ(field.input_dim(), 7);
+
+  // Weight normalisation folded: the same outputs as the training network.
+  const int64_t rows = data.validation_rows();
+  std::vector<float> inputs(size_t(rows * 7)), targets(size_t(rows * 6)), outputs(size_t(rows * 6));
+  data.FillValidation(0, rows, inputs.data(), targets.data());
+  GraspFieldEvaluator evaluator(field, 8);
+  evaluator.Evaluate(inputs.data(), rows, outputs.data());
+  MlpWorkspace<float> ws(trainer.layout(), rows);
+  std::copy(inputs.begin(), inputs.end(), ws.input().data());
+  MlpForward(trainer.layout(), trainer.params().data(), ws, rows);
+  for (int64_t i = 0; i < rows * 6; ++i) EXPECT_NEAR(outputs[size_t(i)], ws.output().data()[i], 1e-5);
+
+  // d(mean distance)/d(input) against central differences of the loaded field.
+  Random random(3);
+  float input[7];
+  field.EncodeWristPose(RandomPose(random, 0.2), input);
+  float gradient[7];
+  evaluator.MeanDistanceWithGradient(input, gradient);
+  for (int k = 0; k < 7; ++k) {
+    float up[7], down[7], unused[7];
+    std::copy(input, input + 7, up);
+    std::copy(input, input + 7, down);
+    up[k] += 1e-3f;
+    down[k] -= 1e-3f;
+    const double numeric = (evaluator.MeanDistanceWithGradient(up, unused) - evaluator.MeanDistanceWithGradient(down, unused)) / 2e-3;
+    EXPECT_NEAR(gradient[k], numeric, 2e-3 * (1 + std::abs(numeric))) << "input " << k;
+  }
+}
+
+TEST(GraspFieldTest, LoadNamesTheFileAndTheProblem) {
+  const testing::ScratchDir scratch("grasp_field_bad");
+  try {
+    GraspField::Load(scratch.path() / "absent.h5");
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("absent.h5: no such model file"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace ngdf
