@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the benchmarks and runs each beside its Python peer (shared/bench/peers) in the same run.
-# Usage: scripts/bench.sh [render|queries|relabel|all]   (needs the shared data beside the checkout)
+# Usage: scripts/bench.sh [render|queries|relabel|train|all]   (needs the shared data beside the checkout)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 which="${1:-all}"
@@ -54,4 +54,34 @@ if [[ $which == relabel || $which == all ]]; then
   # No Python peer: the reference runs PyBullet with a whole arm, one grasp at a time.
   echo "== relabel: shake tests per second on Mug_10f6 with 1 and 2 threads, and the FleX agreement"
   "$root/build/bench/shake_bench" "" 200
+fi
+
+if [[ $which == train || $which == all ]]; then
+  echo "== train: NGDF decoder training step, planner pose gradient and GEMM beside train_throughput.py, pose_grad.py, sgemm.py"
+  if [[ $have_torch == 0 ]]; then
+    echo "train peers skipped: python3-torch is not installed (apt-get install python3-torch)"
+    "$root/build/bench/train_bench" 3
+  else
+    # The peer's best BLAS here: Debian's OpenBLAS, extracted privately by the peers' setup script.
+    blas=system
+    cache="${XDG_CACHE_HOME:-$HOME/.cache}/ngdf-peers/root/usr/lib/x86_64-linux-gnu"
+    [[ -f $cache/openblas-openmp/libblas.so.3 ]] || bash "$peers/setup_openblas.sh" >/dev/null 2>&1 || true
+    [[ -f $cache/openblas-openmp/libblas.so.3 ]] && blas=openblas-omp
+    ours=$("$root/build/bench/train_bench" 3 | tee /dev/stderr | grep '^RESULT')
+    for batch in 20 256; do
+      line=$(/usr/bin/python3 "$peers/train_throughput.py" --batch "$batch" --threads 2 --blas "$blas" | result)
+      echo "$line"
+      peer=$(echo "$line" | awk '{print $3}')
+      mine=$(echo "$ours" | awk -v b="train_wn_b${batch}_t2_ngdf" '$2 == b {print $3}')
+      echo "training batch $batch, 2 threads: ngdf $mine vs peer $peer samples/s = $(awk -v a="$mine" -v b="$peer" 'BEGIN {printf "%.2f", a / b}')x"
+    done
+    [[ $blas == openblas-omp ]] && pose_blas=openblas || pose_blas=system
+    line=$(/usr/bin/python3 "$peers/pose_grad.py" --threads 1 --blas "$pose_blas" | result)
+    echo "$line"
+    peer=$(echo "$line" | awk '{print $3}')
+    mine=$(echo "$ours" | awk '$2 == "posegrad_folded_b1_t1_ngdf" {print $3}')
+    echo "pose gradient, batch 1, 1 thread: ngdf $mine us vs peer $peer us = $(awk -v a="$peer" -v b="$mine" 'BEGIN {printf "%.1f", a / b}')x faster"
+    line=$(/usr/bin/python3 "$peers/sgemm.py" --n 2048 --threads 2 --blas "$blas" | result)
+    echo "$line (the machine's float32 GEMM peak as the peer's BLAS reaches it)"
+  fi
 fi

@@ -3,6 +3,7 @@
 // lets the thread team split one step.
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -35,15 +36,15 @@ class Adam {
     const Scalar beta1 = Scalar(options_.beta1), beta2 = Scalar(options_.beta2);
     const Scalar one_minus_beta1 = Scalar(1.0 - options_.beta1), one_minus_beta2 = Scalar(1.0 - options_.beta2);
     const Scalar epsilon = Scalar(options_.epsilon);
-    Scalar* m = first_moment_.data();
-    Scalar* v = second_moment_.data();
-    for (int64_t i = begin; i < end; ++i) {
-      const Scalar g = grads[i];
-      m[i] = m[i] * beta1 + one_minus_beta1 * g;
-      v[i] = v[i] * beta2 + one_minus_beta2 * g * g;
-      const Scalar denominator = std::sqrt(v[i]) / correction2_sqrt + epsilon;
-      params[i] = params[i] - step_size * (m[i] / denominator);
-    }
+    // Eigen arrays so the square root and division vectorise (std::sqrt in a loop does not
+    // under errno semantics); the expression order is PyTorch's.
+    using Array = Eigen::Array<Scalar, Eigen::Dynamic, 1>;
+    const int64_t n = end - begin;
+    Eigen::Map<Array> p(params + begin, n), m(first_moment_.data() + begin, n), v(second_moment_.data() + begin, n);
+    const Eigen::Map<const Array> g(grads + begin, n);
+    m = m * beta1 + one_minus_beta1 * g;
+    v = v * beta2 + one_minus_beta2 * g * g;
+    p = p - step_size * (m / (v.sqrt() / correction2_sqrt + epsilon));
   }
 
   const AdamOptions& options() const { return options_; }

@@ -1,5 +1,6 @@
 #include "trainer/trainer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -89,16 +90,14 @@ TrainingCheckpoint Trainer::Snapshot(const std::string& stamp) const {
   return c;
 }
 
-void Trainer::Step() {
+template <typename Fill>
+void Trainer::RunStep(const Fill& fill) {
   const int64_t batch = options_.batch_size;
-  const int64_t dim = layout_.config().input_dim;
-  data_.PrepareBatch(step_, batch);
   const int64_t adam_step = step_ + 1;
   team_.Run([&](int member) {
     const int parts = team_.size();
     const auto [c0, c1] = SplitRows(batch, member, parts, 1);
-    data_.FillTrainingBatch(step_, batch, c0, c1, workspace_.input().data(), targets_.data());
-    (void)dim;
+    fill(c0, c1);
     team_.Sync();
     MlpForwardMember(layout_, params_.data(), workspace_, batch, &team_, member);
     if (member == 0) last_loss_ = L1Loss(workspace_.output(), targets_, batch, &workspace_.output_grad());
@@ -108,8 +107,25 @@ void Trainer::Step() {
     adam_.Update(params_.data(), grads_.data(), p0, p1, adam_step);
   });
   ++step_;
+}
+
+void Trainer::Step() {
+  const int64_t batch = options_.batch_size;
+  data_.PrepareBatch(step_, batch);
+  RunStep([&](int64_t c0, int64_t c1) {
+    data_.FillTrainingBatch(step_, batch, c0, c1, workspace_.input().data(), targets_.data());
+  });
   pending_loss_sum_ += last_loss_;
   ++pending_loss_count_;
+}
+
+double Trainer::StepOnBatch(const float* inputs, const float* targets) {
+  const int64_t dim = layout_.config().input_dim;
+  RunStep([&](int64_t c0, int64_t c1) {
+    std::copy(inputs + c0 * dim, inputs + c1 * dim, workspace_.input().data() + c0 * dim);
+    std::copy(targets + c0 * 6, targets + c1 * 6, targets_.data() + c0 * 6);
+  });
+  return last_loss_;
 }
 
 double Trainer::Validate() {

@@ -71,12 +71,18 @@ class Trainer {
   TrainingCheckpoint Snapshot(const std::string& stamp) const;
 
   TrainSummary Run(const TrainCallbacks& callbacks = {});
+  // One optimiser step on a batch given by the caller ((input_dim x batch_size) inputs and
+  // (6 x batch_size) targets, column-major), exactly the step Run takes; returns its loss.
+  // For benchmarks: it does not touch the sampler or the history.
+  double StepOnBatch(const float* inputs, const float* targets);
   // Mean L1 over the training set's validation rows with the current parameters.
   double Validate();
   const std::vector<HistoryRow>& history() const { return history_; }
 
  private:
   void Step();
+  template <typename Fill>
+  void RunStep(const Fill& fill);
 
   MlpConfig model_;
   MlpLayout layout_;

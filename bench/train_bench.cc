@@ -1,0 +1,142 @@
+// Training throughput of the NGDF decoder (775 -> 8 x 512 -> 6, weight norm, softplus, L1, Adam)
+// at batch 20 and 256 on 1 and 2 threads, the planner's call (distance + pose gradient, batch 1),
+// and the float32 GEMM rate of this build, for the ratios printed by scripts/bench.sh against
+// shared/bench/peers/train_throughput.py, pose_grad.py and sgemm.py.
+//
+//   build/bench/train_bench [min_seconds]
+// The step is Trainer::StepOnBatch on a pool of 8 pre-generated random batches, like the peer.
+#include <Eigen/Core>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "core/random.h"
+#include "models/mlp.h"
+#include "models/thread_team.h"
+#include "planner/grasp_field.h"
+#include "trainer/trainer.h"
+
+namespace ngdf {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+template <typename F>
+double MedianSeconds(F&& call, double min_seconds) {
+  call();
+  std::vector<double> repeats;
+  for (int r = 0; r < 5; ++r) {
+    const auto start = Clock::now();
+    int64_t n = 0;
+    double elapsed = 0;
+    do {
+      call();
+      ++n;
+      elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    } while (elapsed < min_seconds / 5);
+    repeats.push_back(elapsed / double(n));
+  }
+  std::sort(repeats.begin(), repeats.end());
+  return repeats[2];
+}
+
+// The peer's network: weight norm on the 8 hidden Linear layers, the output layer plain.
+MlpConfig PeerArchitecture() {
+  MlpConfig config;
+  config.weight_norm_layers = {0, 1, 2, 3, 4, 5, 6, 7};
+  return config;
+}
+
+// A TrainingSet is required by the Trainer's constructor; the benchmark steps bypass it.
+TrainingSet DummySet(int64_t rows) {
+  TrainingObject object;
+  QueriesRecord& q = object.queries;
+  q.object_id = "bench";
+  q.positives = {Eigen::Isometry3d::Identity()};
+  for (int64_t r = 0; r < rows; ++r) {
+    q.positions.insert(q.positions.end(), {0, 0, 0});
+    q.quaternions.insert(q.quaternions.end(), {1, 0, 0, 0});
+    q.nearest.push_back(0);
+    q.flipped.push_back(0);
+    q.distances.insert(q.distances.end(), 6, 0.0f);
+    q.is_positive.push_back(0);
+    q.validation.push_back(0);
+  }
+  SamplerOptions options;
+  options.latent = "zero";
+  return TrainingSet({object}, options, 0);
+}
+
+void TrainThroughput(int64_t batch, int threads, double min_seconds) {
+  const MlpConfig config = PeerArchitecture();
+  TrainingSet data = DummySet(batch * 2);
+  TrainOptions options;
+  options.batch_size = batch;
+  options.steps = 1;
+  Trainer trainer(config, data, options, 0, threads);
+  Random random(1);
+  std::vector<std::vector<float>> inputs(8), targets(8);
+  for (int b = 0; b < 8; ++b) {
+    for (int64_t i = 0; i < config.input_dim * batch; ++i) inputs[b].push_back(static_cast<float>(random.Normal()));
+    for (int64_t i = 0; i < 6 * batch; ++i) targets[b].push_back(static_cast<float>(random.Uniform()));
+  }
+  int next = 0;
+  const double seconds = MedianSeconds([&] {
+    trainer.StepOnBatch(inputs[next & 7].data(), targets[next & 7].data());
+    ++next;
+  }, min_seconds);
+  const double samples = double(batch) / seconds;
+  const double gflops = samples * 6.0 * double(trainer.layout().forward_macs()) / 1e9;
+  std::printf("INFO train batch %lld threads %d: %.3f ms/step, %.1f GFLOP/s (3 x forward FLOPs)\n",
+              static_cast<long long>(batch), threads, seconds * 1e3, gflops);
+  std::printf("RESULT train_wn_b%lld_t%d_ngdf %.6g samples/s\n", static_cast<long long>(batch), threads, samples);
+  std::printf("RESULT train_gflops_b%lld_t%d_ngdf %.4g GFLOP/s\n", static_cast<long long>(batch), threads, gflops);
+}
+
+void PoseGradient(double min_seconds) {
+  MlpConfig config = PeerArchitecture();
+  const MlpLayout layout(config);
+  ParameterVector<float> params(layout.parameter_count());
+  InitializeMlp(layout, 0, params.data());
+  GraspFieldInfo info;
+  info.latent = "zero";
+  info.latent_dim = 768;
+  const GraspField field(FoldedConfig(config), FoldWeightNorm(layout, params.data()), info);
+  GraspFieldEvaluator evaluator(field, 1);
+  std::vector<float> input(775, 0.0f), gradient(775);
+  Random random(2);
+  for (auto& value : input) value = static_cast<float>(random.Normal());
+  const double seconds = MedianSeconds([&] {
+    evaluator.MeanDistanceWithGradient(input.data(), gradient.data());
+    for (int k = 0; k < 7; ++k) input[size_t(k)] -= 1e-4f * gradient[size_t(k)];  // like a planner step
+  }, min_seconds);
+  std::printf("RESULT posegrad_folded_b1_t1_ngdf %.6g us/call\n", seconds * 1e6);
+}
+
+void GemmRate(int threads, double min_seconds) {
+  const int64_t n = 2048;
+  using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const RowMatrix a = RowMatrix::Random(n, n), b = RowMatrix::Random(n, n);
+  RowMatrix c(n, n);
+  ThreadTeam team(threads);
+  const double seconds = MedianSeconds([&] {
+    team.Run([&](int member) {
+      const auto [r0, r1] = SplitRows(n, member, team.size());
+      c.middleRows(r0, r1 - r0).noalias() = a.middleRows(r0, r1 - r0) * b;
+    });
+  }, min_seconds);
+  std::printf("RESULT gemm_eigen_fp32_n2048_t%d %.4g GFLOP/s\n", threads, 2.0 * n * n * n / seconds / 1e9);
+}
+
+}  // namespace
+}  // namespace ngdf
+
+int main(int argc, char** argv) {
+  const double min_seconds = argc > 1 ? std::atof(argv[1]) : 3.0;
+  for (int threads : {1, 2}) ngdf::GemmRate(threads, min_seconds);
+  for (int64_t batch : {20, 256})
+    for (int threads : {1, 2}) ngdf::TrainThroughput(batch, threads, min_seconds);
+  ngdf::PoseGradient(min_seconds);
+  return 0;
+}
