@@ -16,3 +16,13 @@ target_link_libraries(shake_bench PRIVATE ngdf_bench_util ngdf_physics)
 
 add_executable(train_bench train_bench.cc)
 target_link_libraries(train_bench PRIVATE ngdf_bench_util ngdf_trainer ngdf_planner)
+
+add_executable(gemm_shapes_bench gemm_shapes_bench.cc)
+target_link_libraries(gemm_shapes_bench PRIVATE Eigen3::Eigen)
+find_library(NGDF_OPENBLAS_LIBRARY openblas)
+find_path(NGDF_OPENBLAS_INCLUDE cblas.h PATH_SUFFIXES openblas-pthread openblas)
+if(NGDF_OPENBLAS_LIBRARY AND NGDF_OPENBLAS_INCLUDE)
+  target_compile_definitions(gemm_shapes_bench PRIVATE NGDF_HAVE_OPENBLAS)
+  target_include_directories(gemm_shapes_bench PRIVATE ${NGDF_OPENBLAS_INCLUDE})
+  target_link_libraries(gemm_shapes_bench PRIVATE ${NGDF_OPENBLAS_LIBRARY})
+endif()

@@ -9,12 +9,14 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <vector>
 
 #include "core/random.h"
 #include "models/mlp.h"
 #include "models/thread_team.h"
 #include "planner/grasp_field.h"
+#include "trainer/adam.h"
 #include "trainer/trainer.h"
 
 namespace ngdf {
@@ -94,6 +96,49 @@ void TrainThroughput(int64_t batch, int threads, double min_seconds) {
   std::printf("RESULT train_gflops_b%lld_t%d_ngdf %.4g GFLOP/s\n", static_cast<long long>(batch), threads, gflops);
 }
 
+// The alternative to splitting layers by rows: each thread runs forward and backward on its half
+// of the batch with its own workspace and gradient buffer, then the halves are summed (in a fixed
+// order) and Adam runs split by ranges. Measured here to choose between the two.
+void DataParallelThroughput(int64_t batch, double min_seconds) {
+  const MlpConfig config = PeerArchitecture();
+  const MlpLayout layout(config);
+  const int threads = 2;
+  ThreadTeam team(threads);
+  ParameterVector<float> params(layout.parameter_count());
+  InitializeMlp(layout, 0, params.data());
+  std::vector<ParameterVector<float>> grads(threads, ParameterVector<float>(layout.parameter_count(), 0.0f));
+  std::vector<std::unique_ptr<MlpWorkspace<float>>> workspaces;
+  for (int t = 0; t < threads; ++t) workspaces.push_back(std::make_unique<MlpWorkspace<float>>(layout, batch));
+  Adam<float> adam(layout.parameter_count(), AdamOptions{});
+  Random random(1);
+  Eigen::MatrixXf inputs(config.input_dim, batch), targets(6, batch);
+  for (int64_t i = 0; i < inputs.size(); ++i) inputs.data()[i] = static_cast<float>(random.Normal());
+  for (int64_t i = 0; i < targets.size(); ++i) targets.data()[i] = static_cast<float>(random.Uniform());
+  int64_t step = 0;
+  const double seconds = MedianSeconds([&] {
+    ++step;
+    team.Run([&](int member) {
+      const auto [c0, c1] = SplitRows(batch, member, threads, 1);
+      MlpWorkspace<float>& ws = *workspaces[size_t(member)];
+      const int64_t count = c1 - c0;
+      ws.input().leftCols(count) = inputs.middleCols(c0, count);
+      MlpForward(layout, params.data(), ws, count);
+      const float scale = 1.0f / float(6 * batch);
+      ws.output_grad().leftCols(count) =
+          (ws.output().leftCols(count) - targets.middleCols(c0, count)).unaryExpr([scale](float d) {
+            return d > 0 ? scale : (d < 0 ? -scale : 0.0f);
+          });
+      MlpBackward(layout, params.data(), ws, count, grads[size_t(member)].data(), false);
+      team.Sync();
+      const auto [p0, p1] = SplitRows(layout.parameter_count(), member, threads, kTensorAlignment);
+      for (int64_t i = p0; i < p1; ++i) grads[0][size_t(i)] += grads[1][size_t(i)];
+      adam.Update(params.data(), grads[0].data(), p0, p1, step);
+    });
+  }, min_seconds);
+  std::printf("RESULT train_dataparallel_b%lld_t2_ngdf %.6g samples/s\n", static_cast<long long>(batch),
+              double(batch) / seconds);
+}
+
 void PoseGradient(double min_seconds) {
   MlpConfig config = PeerArchitecture();
   const MlpLayout layout(config);
@@ -137,6 +182,7 @@ int main(int argc, char** argv) {
   for (int threads : {1, 2}) ngdf::GemmRate(threads, min_seconds);
   for (int64_t batch : {20, 256})
     for (int threads : {1, 2}) ngdf::TrainThroughput(batch, threads, min_seconds);
+  for (int64_t batch : {20, 256}) ngdf::DataParallelThroughput(batch, min_seconds);
   ngdf::PoseGradient(min_seconds);
   return 0;
 }

@@ -43,7 +43,10 @@ void WriteLogPlotPng(const std::filesystem::path& path, const std::string& title
     const double x = x_min + (x_max - x_min) * k / 4.0;
     char text[32];
     std::snprintf(text, sizeof(text), "%.0f", x);
-    cv::putText(image, text, {px(x) - 15, height - bottom + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1, cv::LINE_AA);
+    int baseline = 0;
+    const int text_width = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, 0.5, 1, &baseline).width;
+    const int x_text = std::clamp(px(x) - text_width / 2, left - text_width / 2, width - text_width - 4);
+    cv::putText(image, text, {x_text, height - bottom + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1, cv::LINE_AA);
   }
   cv::rectangle(image, {left, top}, {width - right, height - bottom}, black, 1);
   cv::putText(image, title, {left, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.7, black, 1, cv::LINE_AA);
