@@ -3,4 +3,6 @@ ngdf_add_library(ngdf_models
   SOURCES
     thread_team.cc
     mlp.cc
+    vn_layers.cc
+    vn_encoder.cc
   PUBLIC_DEPS ngdf_core)

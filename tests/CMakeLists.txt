@@ -19,7 +19,7 @@ ngdf_add_test(integration_test
   DEPS ngdf_test_util ngdf_core LABELS integration)
 add_dependencies(integration_test ngdf)
 ngdf_add_test(models_test
-  SOURCES models/mlp_test.cc
+  SOURCES models/mlp_test.cc models/vn_test.cc
   DEPS ngdf_test_util ngdf_models ngdf_trainer LABELS unit)
 ngdf_add_test(trainer_test
   SOURCES trainer/trainer_test.cc
