@@ -26,3 +26,6 @@ if(NGDF_OPENBLAS_LIBRARY AND NGDF_OPENBLAS_INCLUDE)
   target_include_directories(gemm_shapes_bench PRIVATE ${NGDF_OPENBLAS_INCLUDE})
   target_link_libraries(gemm_shapes_bench PRIVATE ${NGDF_OPENBLAS_LIBRARY})
 endif()
+
+add_executable(encoder_bench encoder_bench.cc)
+target_link_libraries(encoder_bench PRIVATE ngdf_models)

@@ -5,4 +5,5 @@ ngdf_add_library(ngdf_models
     mlp.cc
     vn_layers.cc
     vn_encoder.cc
+    occupancy_decoder.cc
   PUBLIC_DEPS ngdf_core)

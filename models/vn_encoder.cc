@@ -129,8 +129,9 @@ void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* po
   NearestNeighbours<S>(ws.scaled.data(), count, k, ws.neighbours.data());
 
   // conv_pos on the edges, chunk by chunk, pooled over the neighbours.
-  ws.conv_pos_out.setZero(h, 3 * count);
-  VnMatrix<S> edges, feat, dir, act, dot, norm;
+  ws.conv_pos_out.resize(h, 3 * count);
+  VnMatrix<S>&edges = ws.edges, &feat = ws.edge_feat, &dir = ws.edge_dir, &act = ws.edge_act, &dot = ws.edge_dot,
+             &norm = ws.edge_norm;
   const auto feat_w = Weights(params, layout.conv_pos_feat, h, 3);
   const auto dir_w = Weights(params, layout.conv_pos_dir, h, 3);
   for (int64_t first = 0; first < count; first += kConvChunk) {
@@ -141,17 +142,18 @@ void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* po
     VnLeakyForward(feat, dir, conv_slope, act, dot, norm);
     for (int64_t n = first; n < last; ++n) {
       auto out = ws.conv_pos_out.middleCols(3 * n, 3);
-      for (int64_t j = 0; j < k; ++j) out += act.middleCols(3 * ((n - first) * k + j), 3);
+      out = act.middleCols(3 * (n - first) * k, 3);
+      for (int64_t j = 1; j < k; ++j) out += act.middleCols(3 * ((n - first) * k + j), 3);
       out /= S(k);
     }
   }
 
   ws.blocks.resize(layout.blocks.size());
-  VnMatrix<S> net = Weights(params, layout.fc_pos, 2 * h, h) * ws.conv_pos_out;
+  ws.blocks[0].input.resize(2 * h, 3 * count);
+  ws.blocks[0].input.noalias() = Weights(params, layout.fc_pos, 2 * h, h) * ws.conv_pos_out;
   for (size_t b = 0; b < layout.blocks.size(); ++b) {
     const auto& slot = layout.blocks[b];
     auto& cache = ws.blocks[b];
-    cache.input = std::move(net);
     cache.dir0.noalias() = Weights(params, slot.actvn_0_dir, 2 * h, 2 * h) * cache.input;
     VnLeakyForward(cache.input, cache.dir0, slope, cache.act0, cache.dot0, cache.norm0);
     cache.hidden.noalias() = Weights(params, slot.fc_0, h, 2 * h) * cache.act0;
@@ -160,6 +162,7 @@ void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* po
     cache.output.noalias() = Weights(params, slot.shortcut, h, 2 * h) * cache.input;
     cache.output.noalias() += Weights(params, slot.fc_1, h, h) * cache.act1;
     if (b + 1 < layout.blocks.size()) {
+      VnMatrix<S>& net = ws.blocks[b + 1].input;
       net.resize(2 * h, 3 * count);
       net.topRows(h) = cache.output;
       const VnMatrix<S> mean = VnMeanOverPoints(cache.output);
@@ -187,16 +190,18 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
   auto fc_c_grad = Grads(param_grads, layout.fc_c, config.latent_channels, h);
   VnMatrix<S> d_act;
   VnLinearBackward<S>(Weights(params, layout.fc_c, config.latent_channels, h), ws.act_c, d_latent, &fc_c_grad, &d_act);
-  VnMatrix<S> d_p, d_d;
+  VnMatrix<S>& d_p = ws.d_p;
+  VnMatrix<S> d_d;
   VnLeakyBackward(ws.pooled, ws.dir_c, ws.dot_c, ws.norm_c, slope, d_act, d_p, d_d);
   auto dir_c_grad = Grads(param_grads, layout.actvn_c_dir, h, h);
   dir_c_grad.noalias() += d_d * ws.pooled.transpose();
   const VnMatrix<S> d_pooled = d_p + Weights(params, layout.actvn_c_dir, h, h).transpose() * d_d;
 
   // d output of the last block: the mean spreads evenly over the points.
-  VnMatrix<S> d_output(h, 3 * count);
+  VnMatrix<S>&d_output = ws.d_output, &d_input = ws.d_input, &d_hidden = ws.d_hidden, &d_tmp = ws.d_tmp,
+             &d_dir = ws.d_dir;
+  d_output.resize(h, 3 * count);
   for (int64_t n = 0; n < count; ++n) d_output.middleCols(3 * n, 3) = d_pooled / S(count);
-  VnMatrix<S> d_input, d_hidden, d_tmp, d_dir;
   for (int64_t b = int64_t(layout.blocks.size()) - 1; b >= 0; --b) {
     const auto& slot = layout.blocks[size_t(b)];
     auto& cache = ws.blocks[size_t(b)];
@@ -217,6 +222,7 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
     d_input.noalias() += Weights(params, slot.actvn_0_dir, 2 * h, 2 * h).transpose() * d_dir;
     if (b > 0) {
       // Input of block b = [output of block b-1; its mean over points].
+      d_output.resize(h, 3 * count);
       d_output = d_input.topRows(h);
       const VnMatrix<S> d_mean = [&] {
         VnMatrix<S> sum = VnMatrix<S>::Zero(h, 3);
@@ -234,7 +240,8 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
   const auto dir_w = Weights(params, layout.conv_pos_dir, h, 3);
   auto feat_grad = Grads(param_grads, layout.conv_pos_feat, h, 3);
   auto dir_grad = Grads(param_grads, layout.conv_pos_dir, h, 3);
-  VnMatrix<S> edges, feat, dir, act, dot, norm, d_act_edges;
+  VnMatrix<S>&edges = ws.edges, &feat = ws.edge_feat, &dir = ws.edge_dir, &act = ws.edge_act, &dot = ws.edge_dot,
+             &norm = ws.edge_norm, &d_act_edges = ws.edge_grad;
   for (int64_t first = 0; first < count; first += kConvChunk) {
     const int64_t last = std::min(count, first + kConvChunk);
     EdgeFeatures(ws, k, first, last, edges);

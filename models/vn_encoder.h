@@ -70,6 +70,9 @@ struct VnEncoderWorkspace {
   VnMatrix<S> conv_pos_out;         // hidden x 3N, after the neighbour mean
   std::vector<BlockCache> blocks;
   VnMatrix<S> pooled, dir_c, dot_c, norm_c, act_c, latent;  // latent: latent_channels x 3
+  // Scratch reused from cloud to cloud: large buffers are never reallocated at a fixed size.
+  VnMatrix<S> edges, edge_feat, edge_dir, edge_act, edge_dot, edge_norm, edge_grad;
+  VnMatrix<S> d_output, d_input, d_hidden, d_tmp, d_dir, d_p;
 };
 
 // The k nearest neighbours of every point (squared distance, ties by index, itself included).

@@ -2,6 +2,26 @@
 
 namespace ngdf {
 
+namespace {
+
+// Coordinate k of every (channel, point) of a (C x 3N) feature matrix, as a C x N array view.
+template <typename S>
+using CoordinateView = Eigen::Map<Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>;
+template <typename S>
+using ConstCoordinateView =
+    Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>;
+
+template <typename S>
+ConstCoordinateView<S> Coordinate(const VnMatrix<S>& x, int k) {
+  return ConstCoordinateView<S>(x.data() + k * x.rows(), x.rows(), x.cols() / 3, Eigen::OuterStride<>(3 * x.rows()));
+}
+template <typename S>
+CoordinateView<S> Coordinate(VnMatrix<S>& x, int k) {
+  return CoordinateView<S>(x.data() + k * x.rows(), x.rows(), x.cols() / 3, Eigen::OuterStride<>(3 * x.rows()));
+}
+
+}  // namespace
+
 template <typename S>
 void VnLeakyForward(const VnMatrix<S>& p, const VnMatrix<S>& d, S slope, VnMatrix<S>& y, VnMatrix<S>& dot,
                     VnMatrix<S>& norm2) {
@@ -9,56 +29,40 @@ void VnLeakyForward(const VnMatrix<S>& p, const VnMatrix<S>& d, S slope, VnMatri
   y.resize(channels, p.cols());
   dot.resize(channels, points);
   norm2.resize(channels, points);
-  for (int64_t n = 0; n < points; ++n) {
-    const auto p_n = p.middleCols(3 * n, 3);
-    const auto d_n = d.middleCols(3 * n, 3);
-    dot.col(n) = p_n.cwiseProduct(d_n).rowwise().sum();
-    norm2.col(n) = d_n.cwiseProduct(d_n).rowwise().sum();
-    for (int64_t c = 0; c < channels; ++c) {
-      const S pd = dot(c, n);
-      const S scale = pd >= S(0) ? S(0) : pd / (norm2(c, n) + S(kVnEpsilon));
-      for (int k = 0; k < 3; ++k) {
-        const S kept = p(c, 3 * n + k) - scale * d(c, 3 * n + k);
-        y(c, 3 * n + k) = slope * p(c, 3 * n + k) + (S(1) - slope) * kept;
-      }
-    }
-  }
+  auto dot_a = dot.array();
+  auto norm_a = norm2.array();
+  dot_a = Coordinate(p, 0) * Coordinate(d, 0) + Coordinate(p, 1) * Coordinate(d, 1) + Coordinate(p, 2) * Coordinate(d, 2);
+  norm_a = Coordinate(d, 0).square() + Coordinate(d, 1).square() + Coordinate(d, 2).square();
+  // Where <p,d> < 0 the component along d is removed: kept = p - (<p,d> / (|d|^2 + eps)) d.
+  const auto scale = (dot_a >= S(0)).select(S(0), dot_a / (norm_a + S(kVnEpsilon)));
+  for (int k = 0; k < 3; ++k)
+    Coordinate(y, k) = Coordinate(p, k) - (S(1) - slope) * scale * Coordinate(d, k);
 }
 
 template <typename S>
 void VnLeakyBackward(const VnMatrix<S>& p, const VnMatrix<S>& d, const VnMatrix<S>& dot, const VnMatrix<S>& norm2,
                      S slope, const VnMatrix<S>& dy, VnMatrix<S>& dp, VnMatrix<S>& dd) {
-  const int64_t channels = p.rows(), points = p.cols() / 3;
+  const int64_t channels = p.rows();
   dp.resize(channels, p.cols());
   dd.resize(channels, p.cols());
-  for (int64_t n = 0; n < points; ++n) {
-    for (int64_t c = 0; c < channels; ++c) {
-      const S pd = dot(c, n);
-      if (pd >= S(0)) {
-        for (int k = 0; k < 3; ++k) {
-          dp(c, 3 * n + k) = dy(c, 3 * n + k);
-          dd(c, 3 * n + k) = S(0);
-        }
-        continue;
-      }
-      // kept = p - a d with a = <p,d> / (|d|^2 + eps).
-      const S denominator = norm2(c, n) + S(kVnEpsilon);
-      const S a = pd / denominator;
-      S g_dot_d = 0, g_dot_p = 0;
-      S g[3];
-      for (int k = 0; k < 3; ++k) {
-        g[k] = (S(1) - slope) * dy(c, 3 * n + k);
-        g_dot_d += g[k] * d(c, 3 * n + k);
-        g_dot_p += g[k] * p(c, 3 * n + k);
-      }
-      (void)g_dot_p;
-      for (int k = 0; k < 3; ++k) {
-        const S p_k = p(c, 3 * n + k), d_k = d(c, 3 * n + k);
-        // d kept / d p = I - d d^T / den ; d a / d d = p / den - 2 <p,d> d / den^2
-        dp(c, 3 * n + k) = slope * dy(c, 3 * n + k) + g[k] - g_dot_d * d_k / denominator;
-        dd(c, 3 * n + k) = -a * g[k] - g_dot_d * (p_k / denominator - S(2) * pd * d_k / (denominator * denominator));
-      }
-    }
+  const auto dot_a = dot.array();
+  const auto denominator = norm2.array() + S(kVnEpsilon);
+  const auto active = (dot_a < S(0)).template cast<S>();  // 1 where the projection was removed
+  const S one_minus_slope = S(1) - slope;
+  // g = (1 - slope) dy on the removed branch; kept = p - a d with a = <p,d> / den.
+  //   d/dp = g - (g.d) d / den ;  d/dd = -a g - (g.d) (p / den - 2 <p,d> d / den^2)
+  const auto g_dot_d = one_minus_slope * active *
+                       (Coordinate(dy, 0) * Coordinate(d, 0) + Coordinate(dy, 1) * Coordinate(d, 1) +
+                        Coordinate(dy, 2) * Coordinate(d, 2));
+  const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic> gd = g_dot_d;
+  const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic> inverse = S(1) / denominator;
+  const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic> a = active * dot_a * inverse;
+  for (int k = 0; k < 3; ++k) {
+    const auto dy_k = Coordinate(dy, k);
+    const auto d_k = Coordinate(d, k);
+    const auto p_k = Coordinate(p, k);
+    Coordinate(dp, k) = dy_k - gd * d_k * inverse;
+    Coordinate(dd, k) = -a * one_minus_slope * dy_k - gd * (p_k * inverse - S(2) * dot_a * d_k * inverse * inverse);
   }
 }
 

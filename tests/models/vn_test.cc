@@ -7,6 +7,7 @@
 
 #include "core/geometry.h"
 #include "core/random.h"
+#include "models/occupancy_decoder.h"
 #include "models/vn_encoder.h"
 #include "models/vn_layers.h"
 
@@ -130,6 +131,72 @@ TEST(VnEncoderTest, RotatingTheCloudRotatesTheLatent) {
     EXPECT_LT(std::sqrt(difference / norm), 1e-4) << "trial " << trial;
     EXPECT_GT(norm, 1e-6);
   }
+}
+
+TEST(OccupancyDecoderTest, GradientsOfParametersAndLatentMatchFiniteDifferences) {
+  OccupancyDecoderConfig config;
+  config.latent_channels = 3;
+  config.width = 5;
+  config.blocks = 2;
+  const OccupancyDecoderLayout layout(config);
+  std::vector<double> params(static_cast<size_t>(layout.parameter_count()));
+  InitializeOccupancyDecoder(layout, 1, params.data());
+  std::mt19937 random(4);
+  std::normal_distribution<double> normal;
+  for (auto& value : params) value += 0.2 * normal(random);
+  const int64_t count = 6;
+  std::vector<double> latent(9), points(3 * count), weights(count);
+  for (auto& v : latent) v = normal(random);
+  for (auto& v : points) v = 0.05 * normal(random);
+  for (auto& v : weights) v = normal(random);
+  OccupancyDecoderWorkspace<double> ws;
+  std::vector<double> logits(count), grads(params.size(), 0.0), latent_grad(9);
+  OccupancyForward(layout, params.data(), latent.data(), points.data(), count, ws, logits.data());
+  OccupancyBackward(layout, params.data(), ws, weights.data(), grads.data(), latent_grad.data());
+  auto loss = [&] {
+    OccupancyDecoderWorkspace<double> scratch;
+    std::vector<double> out(count);
+    OccupancyForward(layout, params.data(), latent.data(), points.data(), count, scratch, out.data());
+    double sum = 0;
+    for (int64_t t = 0; t < count; ++t) sum += out[size_t(t)] * weights[size_t(t)];
+    return sum;
+  };
+  auto check = [&](std::vector<double>& values, const std::vector<double>& analytic, const std::string& what) {
+    for (size_t i = 0; i < values.size(); ++i) {
+      const double saved = values[i];
+      values[i] = saved + 1e-6;
+      const double up = loss();
+      values[i] = saved - 1e-6;
+      const double down = loss();
+      values[i] = saved;
+      EXPECT_NEAR(analytic[i], (up - down) / 2e-6, 1e-6 * (1 + std::abs(analytic[i]))) << what << " " << i;
+    }
+  };
+  check(params, grads, "parameter");
+  check(latent, latent_grad, "latent");
+  // Rotating latent and points together leaves the logits unchanged (invariant features).
+  const Eigen::Matrix3d rotation = RotationZ(0.7) * RotationX(-1.1);
+  std::vector<double> rotated_latent(9), rotated_points(points.size()), rotated_logits(count);
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d z = rotation * Eigen::Vector3d(latent[size_t(3 * i)], latent[size_t(3 * i + 1)], latent[size_t(3 * i + 2)]);
+    for (int k = 0; k < 3; ++k) rotated_latent[size_t(3 * i + k)] = z[k];
+  }
+  for (int64_t t = 0; t < count; ++t) {
+    const Eigen::Vector3d p = rotation * Eigen::Vector3d(points[size_t(3 * t)], points[size_t(3 * t + 1)], points[size_t(3 * t + 2)]);
+    for (int k = 0; k < 3; ++k) rotated_points[size_t(3 * t + k)] = p[k];
+  }
+  OccupancyForward(layout, params.data(), rotated_latent.data(), rotated_points.data(), count, ws, rotated_logits.data());
+  for (int64_t t = 0; t < count; ++t) EXPECT_NEAR(rotated_logits[size_t(t)], logits[size_t(t)], 1e-9);
+}
+
+TEST(OccupancyDecoderTest, BinaryCrossEntropyIsStableAndItsGradientIsSigmoidMinusLabel) {
+  const double logits[] = {-40.0, 0.0, 3.0, 40.0};
+  const int8_t labels[] = {0, 1, 1, 0};
+  double grads[4];
+  const double loss = BinaryCrossEntropyWithLogits(logits, labels, 4, grads);
+  EXPECT_NEAR(loss, (0.0 + std::log(2.0) + std::log1p(std::exp(-3.0)) + 40.0) / 4, 1e-9);
+  EXPECT_NEAR(grads[1], (0.5 - 1.0) / 4, 1e-12);
+  EXPECT_NEAR(grads[3], 1.0 / 4, 1e-12);
 }
 
 TEST(VnEncoderTest, NeighboursIncludeThePointAndBreakTiesByIndex) {
