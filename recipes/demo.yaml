@@ -27,6 +27,20 @@ stages:
   queries:
     count: 20000               # 1,000,000 for real datasets
     positives: filter          # label against the filtered Bullet positives
+  occupancy:
+    points: 4000                   # inside/outside points per object (generalised winding number)
+  pretrain:                        # occupancy pretraining of a small VN encoder (NDF: hidden 128, 256 channels, 5 blocks)
+    hidden: 16
+    latent_channels: 16
+    encoder_blocks: 2
+    decoder_width: 32
+    decoder_blocks: 1
+    points_per_sample: 400
+    batch_size: 4
+    epochs: 3
+    learning_rate: 0.001
+    held_out_fraction: 0.2         # objects kept aside for the IoU
+  embed: {}                        # latents of every cloud from the frozen encoder
   train:
     objects: [procedural_mug_001]   # one object in a fixed pose: no shape latent needed
     frame: object

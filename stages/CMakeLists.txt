@@ -7,6 +7,9 @@ ngdf_add_library(ngdf_stages
     sample_grasps/sample_grasps.cc
     filter/filter.cc
     render/depth_render.cc render/render.cc
+    occupancy/occupancy.cc
+    pretrain/pretrain.cc
+    embed/embed.cc
     train/train.cc
     export/export.cc
   PUBLIC_DEPS ngdf_physics ngdf_trainer ngdf_planner ngdf_pipeline ngdf_core

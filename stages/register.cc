@@ -1,9 +1,12 @@
 #include "stages/register.h"
 
 #include "pipeline/stage.h"
+#include "stages/embed/embed.h"
 #include "stages/export/export.h"
 #include "stages/filter/filter.h"
 #include "stages/ingest/ingest.h"
+#include "stages/occupancy/occupancy.h"
+#include "stages/pretrain/pretrain.h"
 #include "stages/queries/queries.h"
 #include "stages/relabel/relabel.h"
 #include "stages/sample_grasps/sample_grasps.h"
@@ -19,6 +22,9 @@ void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeFilterStage);
   registry.Register(&MakeRenderStage);
   registry.Register(&MakeQueriesStage);
+  registry.Register(&MakeOccupancyStage);
+  registry.Register(&MakePretrainStage);
+  registry.Register(&MakeEmbedStage);
   registry.Register(&MakeTrainStage);
   registry.Register(&MakeExportStage);
 }

@@ -4,4 +4,6 @@ ngdf_add_library(ngdf_trainer
     training_set.cc
     checkpoint.cc
     trainer.cc
+    pretrain.cc
+    pretrain_checkpoint.cc
   PUBLIC_DEPS ngdf_models ngdf_core)

@@ -15,7 +15,10 @@ namespace ngdf {
 std::string SamplerOptions::Check() const {
   std::ostringstream problem;
   if (frame != "object" && frame != "cloud") problem << "frame must be object or cloud, got '" << frame << "'";
-  else if (latent != "none" && latent != "zero") problem << "latent must be none or zero, got '" << latent << "'";
+  else if (latent != "none" && latent != "zero" && latent != "cached")
+    problem << "latent must be none, zero or cached, got '" << latent << "'";
+  else if (latent == "cached" && frame != "cloud")
+    problem << "latent: cached needs frame: cloud (each latent belongs to one rendered cloud)";
   else if (latent != "none" && latent_dim < 1) problem << "latent_dim must be >= 1, got " << latent_dim;
   else if (!(rotation_augmentation >= 0 && rotation_augmentation <= 1))
     problem << "rotation_augmentation must be in [0, 1], got " << rotation_augmentation;
@@ -46,6 +49,10 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
     NGDF_CHECK_INPUT(!q.positives.empty(), "queries of " << q.object_id << " have no positives to learn from");
     NGDF_CHECK_INPUT(options.frame == "object" || !objects_[o].clouds.empty(),
                      "frame: cloud needs rendered clouds, and " << q.object_id << " has none");
+    NGDF_CHECK_INPUT(options.latent != "cached" ||
+                         objects_[o].latents.size() == objects_[o].clouds.size() * size_t(options.latent_dim),
+                     q.object_id << ": " << objects_[o].latents.size() << " cached latent values for "
+                                 << objects_[o].clouds.size() << " clouds of latent_dim " << options.latent_dim);
     for (int64_t r = 0; r < q.rows(); ++r)
       (q.validation[r] ? all_validation : training_).push_back(RowRef{static_cast<int32_t>(o), r});
   }
@@ -77,6 +84,7 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
     network_from_object = Translation(-sample.cloud_mean) * sample.world_from_object;
   }
   const bool rotated = !rotation.isIdentity(0.0);
+  const bool rotated_frame = rotated;
   network_from_object.linear() = rotation * network_from_object.linear();
   network_from_object.translation() = rotation * network_from_object.translation();
 
@@ -87,7 +95,18 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
   EncodeRotation(network_from_tip.linear(), encoding_, encoded);
   const int rotation_size = EncodingSize(encoding_);
   for (int k = 0; k < rotation_size; ++k) input[3 + k] = static_cast<float>(encoded[k]);
-  for (int64_t k = options_.PoseFeatures(); k < options_.InputDim(); ++k) input[k] = 0.0f;
+  const int64_t pose_features = options_.PoseFeatures();
+  if (options_.latent == "cached") {
+    // The encoder is equivariant: the rotated cloud's latent is each 3-vector rotated.
+    const float* latent = item.latents.data() + size_t(cloud) * size_t(options_.latent_dim);
+    for (int64_t c = 0; c < options_.latent_dim / 3; ++c) {
+      const Eigen::Vector3d z(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
+      const Eigen::Vector3d rotated = rotated_frame ? Eigen::Vector3d(rotation * z) : z;
+      for (int k = 0; k < 3; ++k) input[pose_features + 3 * c + k] = static_cast<float>(rotated[k]);
+    }
+  } else {
+    for (int64_t k = pose_features; k < options_.InputDim(); ++k) input[k] = 0.0f;
+  }
 
   const size_t r = static_cast<size_t>(row);
   if (options_.frame == "object" && !rotated) {

@@ -27,7 +27,7 @@ namespace ngdf {
 
 struct SamplerOptions {
   std::string frame = "object";          // object | cloud
-  std::string latent = "none";           // none | zero (a zero vector of latent_dim; cached latents come with the encoder)
+  std::string latent = "none";           // none | zero (zeros of latent_dim) | cached (the embed stage's latents)
   int64_t latent_dim = 768;
   double rotation_augmentation = 0.0;    // probability per training row (the original: 0.7)
   std::string rotation_encoding = "quaternion";  // quaternion | two_column
@@ -35,7 +35,7 @@ struct SamplerOptions {
 
   template <class V> void Visit(V& v) {
     v("frame", frame, "pose frame: object (fixed object pose, no clouds) or cloud (network frame of a rendered cloud)");
-    v("latent", latent, "shape input: none, or zero (a zero latent of latent_dim, the encoder-free ablation)");
+    v("latent", latent, "shape input: none, zero (a zero latent of latent_dim, the encoder-free ablation) or cached (the embed stage's latent of the row's cloud; needs frame: cloud)");
     v("latent_dim", latent_dim, "latent size when latent is not none");
     v("rotation_augmentation", rotation_augmentation, "probability of the original's random rotation per training row (needs frame: cloud)");
     v("rotation_encoding", rotation_encoding, "network rotation input: quaternion (w >= 0, the paper's) or two_column");
@@ -49,6 +49,7 @@ struct SamplerOptions {
 struct TrainingObject {
   QueriesRecord queries;
   std::vector<CloudSample> clouds;  // empty in the object frame
+  std::vector<float> latents;       // (clouds, latent_dim) for latent: cached
 };
 
 class TrainingSet {

@@ -8,6 +8,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/latents_file.h"
 #include "core/hash.h"
 #include "core/log.h"
 #include "core/thread_pool.h"
@@ -78,22 +79,25 @@ MlpConfig TrainStageOptions::Model() const {
 }
 
 std::vector<std::string> TrainObjectIds(const StageContext& context, const std::vector<std::string>& requested,
-                                        bool need_clouds) {
-  const Manifest queries = ReadManifest(ManifestPath(context.StageDir("queries")));
-  Manifest render;
-  if (need_clouds) render = ReadManifest(ManifestPath(context.StageDir("render")));
-  auto done = [](const Manifest& manifest, const std::string& id) {
-    const auto it = manifest.items.find(id);
-    return it != manifest.items.end() && it->second.status == ItemStatus::kDone;
+                                        const std::vector<std::string>& stages) {
+  std::vector<Manifest> manifests;
+  for (const auto& stage : stages) manifests.push_back(ReadManifest(ManifestPath(context.StageDir(stage))));
+  auto done_everywhere = [&](const std::string& id) {
+    for (const auto& manifest : manifests) {
+      const auto it = manifest.items.find(id);
+      if (it == manifest.items.end() || it->second.status != ItemStatus::kDone) return false;
+    }
+    return true;
   };
   std::vector<std::string> ids;
   if (requested.empty()) {
-    for (const auto& [id, record] : queries.items)
-      if (done(queries, id) && (!need_clouds || done(render, id))) ids.push_back(id);
+    for (const auto& [id, record] : manifests.front().items)
+      if (done_everywhere(id)) ids.push_back(id);
   } else {
     for (const auto& id : requested) {
-      NGDF_CHECK_INPUT(queries.items.count(id), "stages.train.objects: '" << id << "' is not an object of the queries stage");
-      if (done(queries, id) && (!need_clouds || done(render, id))) ids.push_back(id);
+      NGDF_CHECK_INPUT(manifests.front().items.count(id),
+                       "stages.train.objects: '" << id << "' is not an object of the " << stages.front() << " stage");
+      if (done_everywhere(id)) ids.push_back(id);
     }
   }
   return ids;
@@ -106,14 +110,20 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
     TrainingObject object;
     object.queries = ReadQueriesFile(context.UpstreamItemPath("queries", id));
     if (sampler.frame == "cloud") object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
+    if (sampler.latent == "cached") {
+      LatentsRecord latents = ReadLatentsFile(context.UpstreamItemPath("embed", id));
+      NGDF_CHECK_INPUT(latents.latent_dim == sampler.latent_dim,
+                       "stages.train.latent_dim is " << sampler.latent_dim << " but the embed stage wrote latents of "
+                                                     << latents.latent_dim << " for " << id);
+      object.latents = std::move(latents.latents);
+    }
     objects.push_back(std::move(object));
   }
   return TrainingSet(std::move(objects), sampler, context.seed);
 }
 
 std::vector<StageItem> TrainStage::ListItems(const StageContext& context) {
-  const bool need_clouds = options_.sampler.frame == "cloud";
-  const std::vector<std::string> ids = TrainObjectIds(context, options_.objects, need_clouds);
+  const std::vector<std::string> ids = TrainObjectIds(context, options_.objects, dependencies());
   if (ids.empty()) return {};
   if (!options_.objects.empty() && ids.size() != options_.objects.size()) return {};  // wait for all requested
   Hasher hasher;
@@ -130,7 +140,7 @@ std::vector<fs::path> TrainStage::ItemOutputs(const StageContext& context, const
 }
 
 nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem& item) {
-  const std::vector<std::string> ids = TrainObjectIds(context, options_.objects, options_.sampler.frame == "cloud");
+  const std::vector<std::string> ids = TrainObjectIds(context, options_.objects, dependencies());
   TrainingSet data = LoadTrainingSet(context, ids, options_.sampler);
   const MlpConfig model = options_.Model();
   Trainer trainer(model, data, options_.training, context.seed, context.threads);

@@ -40,6 +40,7 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
  public:
   std::string name() const override { return "train"; }
   std::vector<std::string> dependencies() const override {
+    if (options_.sampler.latent == "cached") return {"queries", "render", "embed"};
     if (options_.sampler.frame == "cloud") return {"queries", "render"};
     return {"queries"};
   }
@@ -56,8 +57,8 @@ std::unique_ptr<Stage> MakeTrainStage();
 // Reads the training set a train stage sees (also used by export to re-check validation loss).
 TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
                             const SamplerOptions& sampler);
-// The object ids a train item covers, from its summary or the queries manifest.
+// The requested object ids (all of the first stage's when empty) that every one of `stages` has done.
 std::vector<std::string> TrainObjectIds(const StageContext& context, const std::vector<std::string>& requested,
-                                        bool need_clouds);
+                                        const std::vector<std::string>& stages);
 
 }  // namespace ngdf

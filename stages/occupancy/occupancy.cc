@@ -1,0 +1,80 @@
+#include "stages/occupancy/occupancy.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/hash.h"
+#include "core/object_file.h"
+#include "core/random.h"
+#include "core/thread_pool.h"
+
+namespace ngdf {
+
+std::string OccupancyOptions::Check() const {
+  std::ostringstream problem;
+  if (points < 1) problem << "points must be >= 1, got " << points;
+  else if (!(padding >= 0)) problem << "padding must be >= 0, got " << padding;
+  return problem.str();
+}
+
+double WindingNumber(const TriangleMesh& mesh, const Eigen::Vector3d& point) {
+  // Sum of the signed solid angles of the triangles seen from the point (van Oosterom and
+  // Strackee), over 4 pi.
+  double total = 0;
+  for (int64_t f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.vertices.row(mesh.faces(f, 0)).transpose() - point;
+    const Eigen::Vector3d b = mesh.vertices.row(mesh.faces(f, 1)).transpose() - point;
+    const Eigen::Vector3d c = mesh.vertices.row(mesh.faces(f, 2)).transpose() - point;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double numerator = a.dot(b.cross(c));
+    const double denominator = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    total += 2.0 * std::atan2(numerator, denominator);
+  }
+  return total / (4.0 * M_PI);
+}
+
+OccupancyRecord MakeOccupancy(const std::string& object_id, const TriangleMesh& mesh, const OccupancyOptions& options,
+                              uint64_t seed, ThreadPool* pool) {
+  NGDF_CHECK_INPUT(mesh.num_faces() > 0, object_id << ": the mesh has no faces to label occupancy against");
+  const Eigen::Vector3d low = mesh.vertices.colwise().minCoeff().transpose();
+  const Eigen::Vector3d high = mesh.vertices.colwise().maxCoeff().transpose();
+  const Eigen::Vector3d pad = (high - low) * options.padding;
+  OccupancyRecord record;
+  record.object_id = object_id;
+  const size_t n = static_cast<size_t>(options.points);
+  record.points.resize(3 * n);
+  record.inside.resize(n);
+  record.winding_number.resize(n);
+  Random random(MixSeed(seed, 0x6f6363));
+  for (size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k)
+      record.points[3 * i + size_t(k)] = static_cast<float>(random.Uniform(low[k] - pad[k], high[k] + pad[k]));
+  auto label = [&](int64_t i, int) {
+    const size_t r = static_cast<size_t>(i);
+    const Eigen::Vector3d p(record.points[3 * r], record.points[3 * r + 1], record.points[3 * r + 2]);
+    const double w = WindingNumber(mesh, p);
+    record.winding_number[r] = static_cast<float>(w);
+    record.inside[r] = w >= 0.5;
+  };
+  if (pool) pool->ParallelFor(options.points, label);
+  else for (int64_t i = 0; i < options.points; ++i) label(i, 0);
+  return record;
+}
+
+nlohmann::json OccupancyStage::RunItem(const StageContext& context, const StageItem& item) {
+  const ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
+  const OccupancyRecord record =
+      MakeOccupancy(item.id, object.mesh, options_, MixSeed(context.seed, Hasher().Add(item.id).Digest()), context.pool);
+  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
+    WriteOccupancyFile(temporary, record);
+  });
+  int64_t inside = 0;
+  for (int8_t v : record.inside) inside += v;
+  return {{"points", record.count()}, {"inside_fraction", std::round(1e4 * double(inside) / double(record.count())) / 1e4}};
+}
+
+std::unique_ptr<Stage> MakeOccupancyStage() { return std::make_unique<OccupancyStage>(); }
+
+}  // namespace ngdf

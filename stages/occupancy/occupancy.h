@@ -1,0 +1,46 @@
+// Stage "occupancy": labelled points for the encoder's occupancy pretraining. Points are uniform
+// in the object's bounding box grown by `padding` on every side (NDF samples a voxel grid over
+// the shape), labelled inside where the generalised winding number (Jacobson et al. 2013) is at
+// least 0.5: robust to the small holes and flipped faces of ShapeNet meshes, unlike ray parity.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/occupancy_file.h"
+#include "pipeline/stage.h"
+
+namespace ngdf {
+
+struct OccupancyOptions {
+  int64_t points = 10000;  // labelled points per object
+  double padding = 0.1;    // bounding box growth, as a fraction of its size, on each side
+
+  template <class V> void Visit(V& v) {
+    v("points", points, "labelled points per object");
+    v("padding", padding, "grow the bounding box by this fraction of its size on every side");
+  }
+  std::string Check() const;
+};
+
+// Generalised winding number of `point` with respect to the mesh: ~1 inside, ~0 outside.
+double WindingNumber(const TriangleMesh& mesh, const Eigen::Vector3d& point);
+
+OccupancyRecord MakeOccupancy(const std::string& object_id, const TriangleMesh& mesh, const OccupancyOptions& options,
+                              uint64_t seed, class ThreadPool* pool);
+
+class OccupancyStage : public StageWithOptions<OccupancyOptions> {
+ public:
+  std::string name() const override { return "occupancy"; }
+  std::vector<std::string> dependencies() const override { return {"ingest"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "inside/outside points for encoder pretraining"; }
+  bool parallel_items() const override { return false; }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakeOccupancyStage();
+
+}  // namespace ngdf

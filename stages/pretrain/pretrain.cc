@@ -1,0 +1,221 @@
+#include "stages/pretrain/pretrain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/hash.h"
+#include "core/log.h"
+#include "core/thread_pool.h"
+#include "pipeline/manifest.h"
+#include "trainer/pretrain_checkpoint.h"
+#include "viz/plot.h"
+
+namespace ngdf {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> PretrainObjectIds(const StageContext& context, const std::vector<std::string>& requested) {
+  const Manifest occupancy = ReadManifest(ManifestPath(context.StageDir("occupancy")));
+  const Manifest render = ReadManifest(ManifestPath(context.StageDir("render")));
+  auto done = [](const Manifest& manifest, const std::string& id) {
+    const auto it = manifest.items.find(id);
+    return it != manifest.items.end() && it->second.status == ItemStatus::kDone;
+  };
+  std::vector<std::string> ids;
+  if (requested.empty()) {
+    for (const auto& [id, record] : occupancy.items)
+      if (done(occupancy, id) && done(render, id)) ids.push_back(id);
+  } else {
+    for (const auto& id : requested) {
+      NGDF_CHECK_INPUT(occupancy.items.count(id), "stages.pretrain.objects: '" << id << "' has no occupancy item");
+      if (done(occupancy, id) && done(render, id)) ids.push_back(id);
+    }
+  }
+  return ids;
+}
+
+std::string CsvLine(const PretrainHistoryRow& row, double samples_per_second) {
+  std::ostringstream line;
+  line << row.step << ',' << row.epoch << ',' << row.train_bce << ',';
+  if (row.validation_bce >= 0) line << row.validation_bce;
+  line << ',';
+  if (row.validation_iou >= 0) line << row.validation_iou;
+  line << ',';
+  if (samples_per_second >= 0) line << samples_per_second;
+  return line.str();
+}
+
+}  // namespace
+
+std::string PretrainStageOptions::Check() const {
+  if (neighbours < 1 || hidden < 1 || latent_channels < 1 || encoder_blocks < 1 || decoder_width < 1 || decoder_blocks < 0)
+    return "neighbours, hidden, latent_channels, encoder_blocks and decoder_width must be >= 1";
+  return training.Check();
+}
+
+VnEncoderConfig PretrainStageOptions::Encoder() const {
+  VnEncoderConfig config;
+  config.neighbours = neighbours;
+  config.hidden = hidden;
+  config.latent_channels = latent_channels;
+  config.blocks = static_cast<int>(encoder_blocks);
+  config.conv_pos_slope = conv_pos_slope;
+  return config;
+}
+
+OccupancyDecoderConfig PretrainStageOptions::Decoder() const {
+  OccupancyDecoderConfig config;
+  config.latent_channels = latent_channels;
+  config.width = decoder_width;
+  config.blocks = static_cast<int>(decoder_blocks);
+  return config;
+}
+
+std::vector<std::string> HeldOutObjects(const std::vector<std::string>& ids, double fraction, uint64_t seed) {
+  if (fraction <= 0 || ids.size() < 2) return {};
+  std::vector<std::pair<uint64_t, std::string>> ranked;
+  for (const auto& id : ids) ranked.emplace_back(Hasher().Add(seed).Add(id).Digest(), id);
+  std::sort(ranked.begin(), ranked.end());
+  const size_t count = std::clamp<size_t>(size_t(std::llround(fraction * double(ids.size()))), 1, ids.size() - 1);
+  std::vector<std::string> held_out;
+  for (size_t i = 0; i < count; ++i) held_out.push_back(ranked[i].second);
+  std::sort(held_out.begin(), held_out.end());
+  return held_out;
+}
+
+std::vector<StageItem> PretrainStage::ListItems(const StageContext& context) {
+  const std::vector<std::string> ids = PretrainObjectIds(context, options_.objects);
+  if (ids.empty() || (!options_.objects.empty() && ids.size() != options_.objects.size())) return {};
+  Hasher hasher;
+  for (const std::string& stage : dependencies()) {
+    const Manifest manifest = ReadManifest(ManifestPath(context.StageDir(stage)));
+    hasher.Add(manifest.fingerprint);
+    for (const auto& id : ids) hasher.Add(id).Add(manifest.items.at(id).input_hash);
+  }
+  return {StageItem{"encoder", hasher.Digest()}};
+}
+
+std::vector<fs::path> PretrainStage::ItemOutputs(const StageContext& context, const StageItem& item) const {
+  return {context.stage_dir / "encoder.h5", context.stage_dir / "log.csv"};
+}
+
+nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageItem& item) {
+  const std::vector<std::string> ids = PretrainObjectIds(context, options_.objects);
+  const std::vector<std::string> held_out_ids = HeldOutObjects(ids, options_.training.held_out_fraction, context.seed);
+  const std::set<std::string> held_out_set(held_out_ids.begin(), held_out_ids.end());
+  std::vector<PretrainObject> train, held_out;
+  std::vector<std::string> train_ids;
+  for (const auto& id : ids) {
+    PretrainObject object;
+    object.id = id;
+    object.occupancy = ReadOccupancyFile(context.UpstreamItemPath("occupancy", id));
+    object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
+    if (held_out_set.count(id)) {
+      held_out.push_back(std::move(object));
+    } else {
+      train_ids.push_back(id);
+      train.push_back(std::move(object));
+    }
+  }
+  Pretrainer trainer(options_.Encoder(), options_.Decoder(), std::move(train), std::move(held_out), options_.training,
+                     context.seed, context.threads);
+  const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
+  EncoderFile file;
+  file.encoder = options_.Encoder();
+  file.decoder = options_.Decoder();
+  file.stamp = stamp;
+  file.seed = context.seed;
+  file.threads = context.threads;
+  file.total_steps = trainer.total_steps();
+  file.train_objects = train_ids;
+  file.held_out_objects = held_out_ids;
+
+  const fs::path checkpoints = context.stage_dir / "checkpoints";
+  fs::create_directories(checkpoints);
+  RemoveStaleTemporaries(checkpoints);
+  const fs::path latest = checkpoints / "latest";
+  std::vector<std::string> log;
+  bool resumed = false;
+  if (fs::exists(latest)) {
+    std::string name = ReadFileToString(latest);
+    while (!name.empty() && name.back() == '\n') name.pop_back();
+    try {
+      const EncoderFile checkpoint = ReadEncoderFile(checkpoints / name);
+      if (checkpoint.stamp == stamp) {
+        trainer.Restore(checkpoint.state);
+        for (const auto& row : checkpoint.state.history) log.push_back(CsvLine(row, -1));
+        resumed = true;
+        LOG_INFO("pretrain: resuming from " << name << " at step " << checkpoint.state.step << " of " << trainer.total_steps());
+      }
+    } catch (const Error& error) {
+      LOG_WARNING("pretrain: ignoring unreadable checkpoint " << name << ": " << error.what());
+    }
+  }
+  if (!resumed)
+    for (const auto& entry : fs::directory_iterator(checkpoints)) fs::remove(entry.path());
+  LOG_INFO("pretrain: " << train_ids.size() << " training object(s) (" << trainer.training_samples() << " clouds), "
+                        << held_out_ids.size() << " held out, " << trainer.total_steps() << " steps of "
+                        << options_.training.batch_size);
+  auto write_log = [&] {
+    std::string csv = "step,epoch,train_bce,validation_bce,validation_iou,samples_per_second\n";
+    for (const auto& line : log) csv += line + "\n";
+    WriteFileAtomic(context.stage_dir / "log.csv", csv);
+  };
+  std::vector<std::string> kept;
+  Pretrainer::Callbacks callbacks;
+  callbacks.log = [&](const PretrainHistoryRow& row, double samples_per_second) {
+    log.push_back(CsvLine(row, samples_per_second));
+    LOG_INFO("pretrain: step " << row.step << "/" << trainer.total_steps() << " train BCE " << row.train_bce
+                               << (row.validation_iou >= 0 ? " held-out IoU " + std::to_string(row.validation_iou) : std::string())
+                               << " (" << std::llround(samples_per_second * 10) / 10.0 << " clouds/s)");
+  };
+  callbacks.checkpoint = [&](const PretrainState& state) {
+    file.state = state;
+    char name[64];
+    std::snprintf(name, sizeof(name), "step_%09lld.h5", static_cast<long long>(state.step));
+    CommitFileAtomic(checkpoints / name, [&](const fs::path& temporary) { WriteEncoderFile(temporary, file); });
+    WriteFileAtomic(latest, std::string(name) + "\n");
+    write_log();
+    kept.push_back(name);
+    while (kept.size() > 2) {
+      fs::remove(checkpoints / kept.front());
+      kept.erase(kept.begin());
+    }
+    FaultPoint("checkpoint");
+  };
+  const CancellationToken* cancel = context.cancel;
+  callbacks.should_stop = [cancel] { return cancel && cancel->IsCancelled(); };
+  if (!trainer.Run(callbacks)) throw Cancelled();
+
+  file.state = trainer.Snapshot();
+  CommitFileAtomic(context.stage_dir / "encoder.h5", [&](const fs::path& temporary) { WriteEncoderFile(temporary, file); });
+  write_log();
+  PlotSeries train_bce{"train BCE", {}, {}}, validation_bce{"held-out BCE", {}, {}}, iou{"held-out IoU", {}, {}};
+  double last_iou = -1, last_bce = -1;
+  for (const auto& row : trainer.history()) {
+    train_bce.x.push_back(double(row.step)), train_bce.y.push_back(row.train_bce);
+    if (row.validation_iou >= 0) {
+      validation_bce.x.push_back(double(row.step)), validation_bce.y.push_back(row.validation_bce);
+      iou.x.push_back(double(row.step)), iou.y.push_back(row.validation_iou);
+      last_iou = row.validation_iou;
+      last_bce = row.validation_bce;
+    }
+  }
+  WriteLogPlotPng(context.stage_dir / "loss.png", "VN encoder occupancy pretraining", "step", {train_bce, validation_bce, iou});
+  return {{"train_objects", train_ids.size()},
+          {"held_out_objects", held_out_ids},
+          {"steps", trainer.step()},
+          {"resumed", resumed},
+          {"held_out_iou", last_iou},
+          {"held_out_bce", last_bce}};
+}
+
+std::unique_ptr<Stage> MakePretrainStage() { return std::make_unique<PretrainStage>(); }
+
+}  // namespace ngdf

@@ -1,0 +1,63 @@
+// Stage "pretrain": trains the VN encoder on occupancy (NDF's recipe) over the rendered clouds
+// and occupancy points of the chosen objects, holding out a fraction of the objects for the
+// validation IoU. Resumable from pretrain/checkpoints/ exactly as the train stage.
+// Outputs: pretrain/encoder.h5 (schema ngdf.encoder), pretrain/log.csv, pretrain/loss.png.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "models/occupancy_decoder.h"
+#include "models/vn_encoder.h"
+#include "pipeline/stage.h"
+#include "trainer/pretrain.h"
+
+namespace ngdf {
+
+struct PretrainStageOptions {
+  std::vector<std::string> objects;  // empty = every object with occupancy and clouds
+  int64_t neighbours = 20;
+  int64_t hidden = 128;
+  int64_t latent_channels = 256;
+  int64_t encoder_blocks = 5;
+  double conv_pos_slope = 0.0;
+  int64_t decoder_width = 256;
+  int64_t decoder_blocks = 5;
+  PretrainOptions training;
+
+  template <class V> void Visit(V& v) {
+    v("objects", objects, "object ids to pretrain on (a fraction is held out); empty = all");
+    v("neighbours", neighbours, "k of the encoder's kNN edge features");
+    v("hidden", hidden, "encoder hidden channels (NDF: 128)");
+    v("latent_channels", latent_channels, "latent 3-vectors (NDF: 256, a 768-d latent)");
+    v("encoder_blocks", encoder_blocks, "VN-ResNet blocks of the encoder (NDF: 5)");
+    v("conv_pos_slope", conv_pos_slope, "leaky slope of the encoder's first layer");
+    v("decoder_width", decoder_width, "occupancy decoder width (NDF: 256)");
+    v("decoder_blocks", decoder_blocks, "occupancy decoder ResNet blocks (NDF: 5)");
+    training.Visit(v);
+  }
+  std::string Check() const;
+  VnEncoderConfig Encoder() const;
+  OccupancyDecoderConfig Decoder() const;
+};
+
+class PretrainStage : public StageWithOptions<PretrainStageOptions> {
+ public:
+  std::string name() const override { return "pretrain"; }
+  std::vector<std::string> dependencies() const override { return {"occupancy", "render"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "occupancy pretraining of the VN encoder (resumable)"; }
+  bool parallel_items() const override { return false; }
+  std::vector<StageItem> ListItems(const StageContext& context) override;
+  std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakePretrainStage();
+
+// The held-out objects: the `fraction` (at least one when fraction > 0 and there are two or
+// more objects) with the smallest hash of (seed, id); the split does not depend on the order.
+std::vector<std::string> HeldOutObjects(const std::vector<std::string>& ids, double fraction, uint64_t seed);
+
+}  // namespace ngdf

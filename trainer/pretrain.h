@@ -1,0 +1,140 @@
+// Occupancy pretraining of the VN encoder (NDF's recipe, ngdf-facts section 5.1): each sample is
+// one rendered cloud of an object and `points_per_sample` of the object's labelled occupancy
+// points, both in that cloud's network frame; the encoder's latent feeds the occupancy decoder;
+// binary cross-entropy; Adam. Samples of a batch are split over the thread team (data parallel:
+// each member its own caches and gradient buffer, summed in a fixed order), so a fixed thread
+// count gives the same bytes. Batches are a function of (seed, step): resuming needs no RNG state.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/clouds_file.h"
+#include "core/occupancy_file.h"
+#include "models/mlp.h"
+#include "models/occupancy_decoder.h"
+#include "models/thread_team.h"
+#include "models/vn_encoder.h"
+#include "trainer/adam.h"
+
+namespace ngdf {
+
+struct PretrainObject {
+  std::string id;
+  OccupancyRecord occupancy;
+  std::vector<CloudSample> clouds;
+};
+
+struct PretrainOptions {
+  int64_t batch_size = 16;          // NDF's
+  int64_t steps = 0;                // 0 = epochs x (training samples / batch_size)
+  double epochs = 1.0;
+  double learning_rate = 1e-4;
+  int64_t points_per_sample = 1500; // occupancy points per cloud (NDF: 1500)
+  int64_t clouds_per_object = 0;    // clouds used per object; 0 = all
+  double held_out_fraction = 0.1;   // objects kept for validation (NDF: 90/10)
+  int64_t validation_clouds = 2;    // clouds per held-out object in a validation pass
+  int64_t checkpoint_every = 200;
+  int64_t log_every = 10;
+  int64_t validate_every = 0;       // 0 = once per epoch and at the end
+
+  template <class V> void Visit(V& v) {
+    v("batch_size", batch_size, "clouds per optimiser step");
+    v("steps", steps, "total optimiser steps; 0 = epochs x (training clouds / batch_size)");
+    v("epochs", epochs, "passes over the training clouds when steps is 0");
+    v("learning_rate", learning_rate, "Adam learning rate");
+    v("points_per_sample", points_per_sample, "occupancy points per cloud and step");
+    v("clouds_per_object", clouds_per_object, "rendered clouds used per object; 0 = all");
+    v("held_out_fraction", held_out_fraction, "fraction of objects held out for the validation IoU");
+    v("validation_clouds", validation_clouds, "clouds per held-out object in a validation pass");
+    v("checkpoint_every", checkpoint_every, "steps between resumable checkpoints");
+    v("log_every", log_every, "steps per row of the loss log");
+    v("validate_every", validate_every, "steps between validation passes; 0 = once per epoch");
+  }
+  std::string Check() const;
+};
+
+struct PretrainHistoryRow {
+  int64_t step = 0;
+  double epoch = 0;
+  double train_bce = -1;
+  double validation_bce = -1;
+  double validation_iou = -1;
+};
+
+struct PretrainState {
+  int64_t step = 0;
+  ParameterVector<float> params, first_moment, second_moment;  // encoder then decoder
+  double pending_loss_sum = 0;
+  int64_t pending_loss_count = 0;
+  std::vector<PretrainHistoryRow> history;
+};
+
+struct OccupancyScore {
+  double bce = 0;
+  double iou = 0;  // |predicted inside & inside| / |predicted inside | inside|, pooled
+  int64_t points = 0;
+};
+
+class Pretrainer {
+ public:
+  Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderConfig& decoder, std::vector<PretrainObject> train,
+             std::vector<PretrainObject> held_out, const PretrainOptions& options, uint64_t seed, int threads);
+
+  const VnEncoderLayout& encoder_layout() const { return encoder_; }
+  const OccupancyDecoderLayout& decoder_layout() const { return decoder_; }
+  const float* encoder_params() const { return params_.data(); }
+  const float* decoder_params() const { return params_.data() + decoder_offset_; }
+  int64_t step() const { return step_; }
+  int64_t total_steps() const { return total_steps_; }
+  int64_t training_samples() const { return static_cast<int64_t>(samples_.size()); }
+  const std::vector<PretrainHistoryRow>& history() const { return history_; }
+
+  PretrainState Snapshot() const;
+  void Restore(const PretrainState& state);
+
+  struct Callbacks {
+    std::function<void(const PretrainState&)> checkpoint;
+    std::function<void(const PretrainHistoryRow&, double samples_per_second)> log;
+    std::function<bool()> should_stop;
+  };
+  // Returns true when all steps are done.
+  bool Run(const Callbacks& callbacks);
+  // Occupancy of the held-out objects' clouds (all their labelled points).
+  OccupancyScore Validate();
+
+ private:
+  struct Sample {
+    int32_t object, cloud;
+  };
+  double Step();
+  void PrepareEpoch(int64_t epoch);
+  // Fills the object's occupancy points of `indices` in the cloud's network frame.
+  static void NetworkPoints(const PretrainObject& object, const CloudSample& cloud, const std::vector<int64_t>& indices,
+                            std::vector<float>& points, std::vector<int8_t>& labels);
+
+  VnEncoderLayout encoder_;
+  OccupancyDecoderLayout decoder_;
+  std::vector<PretrainObject> train_, held_out_;
+  PretrainOptions options_;
+  uint64_t seed_;
+  ThreadTeam team_;
+  int64_t decoder_offset_ = 0;
+  ParameterVector<float> params_;
+  std::vector<ParameterVector<float>> member_grads_;
+  Adam<float> adam_;
+  std::vector<Sample> samples_;
+  std::vector<int64_t> permutation_;
+  int64_t permutation_epoch_ = -1;
+  int64_t steps_per_epoch_ = 0, total_steps_ = 0, step_ = 0;
+  double pending_loss_sum_ = 0;
+  int64_t pending_loss_count_ = 0;
+  std::vector<PretrainHistoryRow> history_;
+  std::vector<VnEncoderWorkspace<float>> encoder_ws_;
+  std::vector<OccupancyDecoderWorkspace<float>> decoder_ws_;
+};
+
+}  // namespace ngdf

@@ -1,0 +1,156 @@
+#include "trainer/pretrain_checkpoint.h"
+
+#include <cstring>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/hdf5_file.h"
+
+namespace ngdf {
+namespace {
+
+DatasetOptions Raw() {
+  DatasetOptions raw;
+  raw.gzip_level = 0;
+  return raw;
+}
+
+void WriteGroup(H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors, const float* values) {
+  for (const auto& tensor : tensors)
+    file.Write<float>(group + "/" + tensor.name, values + tensor.offset,
+                      Shape(tensor.shape.begin(), tensor.shape.end()), Raw());
+}
+
+void ReadGroup(const H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors, float* values) {
+  for (const auto& tensor : tensors) {
+    const std::string name = group + "/" + tensor.name;
+    NGDF_CHECK_INPUT(file.Exists(name), file.path().string() << ": missing dataset " << name);
+    Shape shape;
+    const auto data = file.Read<float>(name, &shape);
+    NGDF_CHECK_INPUT(shape == Shape(tensor.shape.begin(), tensor.shape.end()),
+                     file.path().string() << ": dataset " << name << " has shape " << ShapeToString(shape));
+    std::memcpy(values + tensor.offset, data.data(), data.size() * sizeof(float));
+  }
+}
+
+std::string JoinLines(const std::vector<std::string>& lines) {
+  std::string joined;
+  for (const auto& line : lines) joined += line + "\n";
+  return joined;
+}
+std::vector<std::string> SplitLines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream stream(text);
+  for (std::string line; std::getline(stream, line);)
+    if (!line.empty()) lines.push_back(line);
+  return lines;
+}
+
+}  // namespace
+
+void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& e) {
+  H5File file(path, H5File::Mode::kCreate);
+  file.SetAttribute("", "schema", std::string(kEncoderSchema));
+  file.SetAttribute("", "schema_version", int64_t{kEncoderSchemaVersion});
+  file.SetAttribute("", "stamp", e.stamp);
+  file.SetAttribute("", "step", e.state.step);
+  file.SetAttribute("", "total_steps", e.total_steps);
+  file.SetAttribute("", "seed", static_cast<int64_t>(e.seed));
+  file.SetAttribute("", "threads", int64_t{e.threads});
+  file.WriteScalar<int64_t>("config/encoder/neighbours", e.encoder.neighbours);
+  file.WriteScalar<double>("config/encoder/input_scale", e.encoder.input_scale);
+  file.WriteScalar<int64_t>("config/encoder/hidden", e.encoder.hidden);
+  file.WriteScalar<int64_t>("config/encoder/latent_channels", e.encoder.latent_channels);
+  file.WriteScalar<int64_t>("config/encoder/blocks", e.encoder.blocks);
+  file.WriteScalar<double>("config/encoder/conv_pos_slope", e.encoder.conv_pos_slope);
+  file.WriteScalar<double>("config/encoder/slope", e.encoder.slope);
+  file.WriteScalar<int64_t>("config/decoder/width", e.decoder.width);
+  file.WriteScalar<int64_t>("config/decoder/blocks", e.decoder.blocks);
+  file.WriteString("split/train_objects", JoinLines(e.train_objects));
+  file.WriteString("split/held_out_objects", JoinLines(e.held_out_objects));
+  const VnEncoderLayout encoder(e.encoder);
+  const OccupancyDecoderLayout decoder(e.decoder);
+  const int64_t offset = encoder.parameter_count();
+  WriteGroup(file, "encoder", encoder.tensors(), e.state.params.data());
+  WriteGroup(file, "decoder", decoder.tensors(), e.state.params.data() + offset);
+  WriteGroup(file, "optimizer/exp_avg/encoder", encoder.tensors(), e.state.first_moment.data());
+  WriteGroup(file, "optimizer/exp_avg/decoder", decoder.tensors(), e.state.first_moment.data() + offset);
+  WriteGroup(file, "optimizer/exp_avg_sq/encoder", encoder.tensors(), e.state.second_moment.data());
+  WriteGroup(file, "optimizer/exp_avg_sq/decoder", decoder.tensors(), e.state.second_moment.data() + offset);
+  file.WriteScalar<double>("optimizer/pending_loss_sum", e.state.pending_loss_sum);
+  file.WriteScalar<int64_t>("optimizer/pending_loss_count", e.state.pending_loss_count);
+  std::vector<int64_t> steps;
+  std::vector<double> epochs, train, validation, iou;
+  for (const auto& row : e.state.history) {
+    steps.push_back(row.step);
+    epochs.push_back(row.epoch);
+    train.push_back(row.train_bce);
+    validation.push_back(row.validation_bce);
+    iou.push_back(row.validation_iou);
+  }
+  const uint64_t n = steps.size();
+  file.Write<int64_t>("history/step", steps, {n}, Raw());
+  file.Write<double>("history/epoch", epochs, {n}, Raw());
+  file.Write<double>("history/train_bce", train, {n}, Raw());
+  file.Write<double>("history/validation_bce", validation, {n}, Raw());
+  file.Write<double>("history/validation_iou", iou, {n}, Raw());
+}
+
+EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimizer) {
+  NGDF_CHECK_INPUT(std::filesystem::exists(path), path.string() << ": no such encoder file (run the pretrain stage)");
+  const H5File file(path, H5File::Mode::kRead);
+  NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kEncoderSchema,
+                   path.string() << ": not an ngdf encoder file (attribute schema != " << kEncoderSchema << ")");
+  NGDF_CHECK_INPUT(file.GetIntAttribute("", "schema_version") == kEncoderSchemaVersion,
+                   path.string() << ": encoder schema version " << file.GetIntAttribute("", "schema_version")
+                                 << ", this build reads " << kEncoderSchemaVersion);
+  EncoderFile e;
+  e.stamp = file.GetStringAttribute("", "stamp");
+  e.state.step = file.GetIntAttribute("", "step");
+  e.total_steps = file.GetIntAttribute("", "total_steps");
+  e.seed = static_cast<uint64_t>(file.GetIntAttribute("", "seed"));
+  e.threads = static_cast<int>(file.GetIntAttribute("", "threads"));
+  e.encoder.neighbours = file.ReadScalar<int64_t>("config/encoder/neighbours");
+  e.encoder.input_scale = file.ReadScalar<double>("config/encoder/input_scale");
+  e.encoder.hidden = file.ReadScalar<int64_t>("config/encoder/hidden");
+  e.encoder.latent_channels = file.ReadScalar<int64_t>("config/encoder/latent_channels");
+  e.encoder.blocks = static_cast<int>(file.ReadScalar<int64_t>("config/encoder/blocks"));
+  e.encoder.conv_pos_slope = file.ReadScalar<double>("config/encoder/conv_pos_slope");
+  e.encoder.slope = file.ReadScalar<double>("config/encoder/slope");
+  e.decoder.latent_channels = e.encoder.latent_channels;
+  e.decoder.input_scale = e.encoder.input_scale;
+  e.decoder.width = file.ReadScalar<int64_t>("config/decoder/width");
+  e.decoder.blocks = static_cast<int>(file.ReadScalar<int64_t>("config/decoder/blocks"));
+  const std::string problem = e.encoder.Check();
+  NGDF_CHECK_INPUT(problem.empty(), path.string() << ": config/encoder: " << problem);
+  e.train_objects = SplitLines(file.ReadString("split/train_objects"));
+  e.held_out_objects = SplitLines(file.ReadString("split/held_out_objects"));
+  const VnEncoderLayout encoder(e.encoder);
+  const OccupancyDecoderLayout decoder(e.decoder);
+  const int64_t offset = encoder.parameter_count(), total = offset + decoder.parameter_count();
+  e.state.params.assign(size_t(total), 0.0f);
+  ReadGroup(file, "encoder", encoder.tensors(), e.state.params.data());
+  ReadGroup(file, "decoder", decoder.tensors(), e.state.params.data() + offset);
+  if (with_optimizer) {
+    e.state.first_moment.assign(size_t(total), 0.0f);
+    e.state.second_moment.assign(size_t(total), 0.0f);
+    ReadGroup(file, "optimizer/exp_avg/encoder", encoder.tensors(), e.state.first_moment.data());
+    ReadGroup(file, "optimizer/exp_avg/decoder", decoder.tensors(), e.state.first_moment.data() + offset);
+    ReadGroup(file, "optimizer/exp_avg_sq/encoder", encoder.tensors(), e.state.second_moment.data());
+    ReadGroup(file, "optimizer/exp_avg_sq/decoder", decoder.tensors(), e.state.second_moment.data() + offset);
+    e.state.pending_loss_sum = file.ReadScalar<double>("optimizer/pending_loss_sum");
+    e.state.pending_loss_count = file.ReadScalar<int64_t>("optimizer/pending_loss_count");
+  }
+  if (file.DatasetShape("history/step")[0] > 0) {
+    const auto steps = file.Read<int64_t>("history/step");
+    const auto epochs = file.Read<double>("history/epoch");
+    const auto train = file.Read<double>("history/train_bce");
+    const auto validation = file.Read<double>("history/validation_bce");
+    const auto iou = file.Read<double>("history/validation_iou");
+    for (size_t i = 0; i < steps.size(); ++i)
+      e.state.history.push_back(PretrainHistoryRow{steps[i], epochs[i], train[i], validation[i], iou[i]});
+  }
+  return e;
+}
+
+}  // namespace ngdf

@@ -1,0 +1,36 @@
+// The encoder file (schema "ngdf.encoder" v1, docs/formats.md): the pretrained VN encoder and its
+// occupancy decoder under NDF's state-dict names, Adam's moments, the step, the loss/IoU history,
+// the object split and a stamp. The same schema serves as resumable checkpoint
+// (pretrain/checkpoints/step_<n>.h5) and as the final output (pretrain/encoder.h5) that the
+// embed stage reads.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "models/occupancy_decoder.h"
+#include "models/vn_encoder.h"
+#include "trainer/pretrain.h"
+
+namespace ngdf {
+
+inline constexpr const char* kEncoderSchema = "ngdf.encoder";
+inline constexpr int kEncoderSchemaVersion = 1;
+
+struct EncoderFile {
+  VnEncoderConfig encoder;
+  OccupancyDecoderConfig decoder;
+  PretrainState state;
+  std::string stamp;
+  uint64_t seed = 0;
+  int threads = 1;
+  int64_t total_steps = 0;
+  std::vector<std::string> train_objects, held_out_objects;
+};
+
+void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& file);
+// With `with_optimizer` false the moments are not read (the embed stage needs weights only).
+EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimizer = true);
+
+}  // namespace ngdf
