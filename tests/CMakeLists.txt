@@ -22,5 +22,5 @@ ngdf_add_test(models_test
   SOURCES models/mlp_test.cc models/vn_test.cc
   DEPS ngdf_test_util ngdf_models ngdf_trainer LABELS unit)
 ngdf_add_test(trainer_test
-  SOURCES trainer/trainer_test.cc
+  SOURCES trainer/trainer_test.cc trainer/pretrain_test.cc
   DEPS ngdf_test_util ngdf_trainer ngdf_planner ngdf_stages LABELS unit)

@@ -1,0 +1,165 @@
+// Occupancy pretraining: it learns a sphere's occupancy, resumes bit-exactly, and the cached
+// latents the train stage reads are rotated with the augmentation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/geometry.h"
+#include "core/random.h"
+#include "stages/occupancy/occupancy.h"
+#include "stages/pretrain/pretrain.h"
+#include "tests/test_util.h"
+#include "trainer/pretrain.h"
+#include "trainer/pretrain_checkpoint.h"
+#include "trainer/training_set.h"
+
+namespace ngdf {
+namespace {
+
+// A sphere of radius r seen as clouds of surface points at random orientations.
+PretrainObject SphereObject(const std::string& id, double radius, int clouds, uint64_t seed) {
+  PretrainObject object;
+  object.id = id;
+  OccupancyOptions options;
+  options.points = 600;
+  object.occupancy = MakeOccupancy(id, testing::SphereMesh(radius, 12, 24), options, seed, nullptr);
+  Random random(seed);
+  for (int c = 0; c < clouds; ++c) {
+    CloudSample sample;
+    sample.world_from_object = MakeIsometry(UniformRotation(random), Eigen::Vector3d(0, 0, 0.8));
+    sample.cloud_mean = Eigen::Vector3d(0, 0, 0.8);
+    sample.points.resize(48, 3);
+    for (int i = 0; i < 48; ++i) sample.points.row(i) = (UniformInBall(random, 1.0).normalized() * radius).cast<float>().transpose();
+    object.clouds.push_back(sample);
+  }
+  return object;
+}
+
+VnEncoderConfig TinyEncoder() {
+  VnEncoderConfig config;
+  config.neighbours = 6;
+  config.hidden = 8;
+  config.latent_channels = 8;
+  config.blocks = 2;
+  return config;
+}
+
+OccupancyDecoderConfig TinyDecoder() {
+  OccupancyDecoderConfig config;
+  config.latent_channels = 8;
+  config.width = 32;
+  config.blocks = 1;
+  return config;
+}
+
+PretrainOptions TinyOptions(int64_t steps) {
+  PretrainOptions options;
+  options.batch_size = 4;
+  options.steps = steps;
+  options.learning_rate = 3e-3;
+  options.points_per_sample = 128;
+  options.log_every = 10;
+  options.validate_every = 50;
+  return options;
+}
+
+TEST(OccupancyTest, WindingNumberSeparatesInsideFromOutside) {
+  const TriangleMesh sphere = testing::SphereMesh(0.05, 16, 32);
+  EXPECT_NEAR(WindingNumber(sphere, Eigen::Vector3d(0, 0, 0)), 1.0, 1e-6);
+  EXPECT_NEAR(WindingNumber(sphere, Eigen::Vector3d(0.04, 0, 0)), 1.0, 1e-3);
+  EXPECT_NEAR(WindingNumber(sphere, Eigen::Vector3d(0.2, 0.1, 0)), 0.0, 1e-6);
+  OccupancyOptions options;
+  options.points = 2000;
+  const OccupancyRecord record = MakeOccupancy("sphere", sphere, options, 1, nullptr);
+  int64_t inside = 0;
+  for (int8_t v : record.inside) inside += v;
+  // A sphere fills pi/6 of its bounding cube, which is (1/1.2)^3 of the padded box.
+  EXPECT_NEAR(double(inside) / 2000, M_PI / 6 / (1.2 * 1.2 * 1.2), 0.03);
+}
+
+TEST(PretrainTest, LearnsASpheresOccupancyOnAHeldOutSphere) {
+  std::vector<PretrainObject> train = {SphereObject("a", 0.04, 6, 1), SphereObject("b", 0.06, 6, 2)};
+  std::vector<PretrainObject> held_out = {SphereObject("c", 0.05, 2, 3)};
+  Pretrainer trainer(TinyEncoder(), TinyDecoder(), std::move(train), std::move(held_out), TinyOptions(150), 0, 2);
+  const OccupancyScore before = trainer.Validate();
+  ASSERT_TRUE(trainer.Run({}));
+  const OccupancyScore after = trainer.Validate();
+  EXPECT_LT(after.bce, 0.5 * before.bce) << "before " << before.bce;
+  EXPECT_GT(after.iou, 0.7);
+}
+
+TEST(PretrainTest, ResumedPretrainingEqualsTheUninterruptedRun) {
+  const testing::ScratchDir scratch("pretrain_resume");
+  auto make = [] {
+    return Pretrainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1), SphereObject("b", 0.06, 4, 2)},
+                      {SphereObject("c", 0.05, 1, 3)}, TinyOptions(12), 5, 2);
+  };
+  Pretrainer straight = make();
+  straight.Run({});
+  Pretrainer first = make();
+  Pretrainer::Callbacks stop;
+  stop.should_stop = [&] { return first.step() == 5; };
+  EXPECT_FALSE(first.Run(stop));
+  EncoderFile file;
+  file.encoder = TinyEncoder();
+  file.decoder = TinyDecoder();
+  file.state = first.Snapshot();
+  file.stamp = "s";
+  WriteEncoderFile(scratch / "step_5.h5", file);
+  Pretrainer second = make();
+  second.Restore(ReadEncoderFile(scratch / "step_5.h5").state);
+  EXPECT_TRUE(second.Run({}));
+  const PretrainState a = straight.Snapshot(), b = second.Snapshot();
+  EXPECT_EQ(a.params, b.params);
+  EXPECT_EQ(a.first_moment, b.first_moment);
+  EXPECT_EQ(a.second_moment, b.second_moment);
+  ASSERT_EQ(a.history.size(), b.history.size());
+  for (size_t i = 0; i < a.history.size(); ++i) EXPECT_EQ(a.history[i].validation_iou, b.history[i].validation_iou);
+}
+
+TEST(PretrainTest, HeldOutSplitIsStableAndNeverEmptiesTheTrainingSet) {
+  const std::vector<std::string> ids = {"a", "b", "c", "d", "e", "f", "g", "h", "i", "j"};
+  const auto held_out = HeldOutObjects(ids, 0.1, 0);
+  ASSERT_EQ(held_out.size(), 1u);
+  std::vector<std::string> reversed(ids.rbegin(), ids.rend());
+  EXPECT_EQ(HeldOutObjects(reversed, 0.1, 0), held_out);
+  EXPECT_EQ(HeldOutObjects({"a", "b"}, 0.9, 0).size(), 1u);
+  EXPECT_TRUE(HeldOutObjects({"a"}, 0.5, 0).empty());
+}
+
+TEST(CachedLatentTest, AugmentationRotatesEveryLatentVector) {
+  TrainingObject object;
+  QueriesRecord& q = object.queries;
+  q.object_id = "o";
+  q.positives = {Eigen::Isometry3d::Identity()};
+  q.positions = {0.1f, 0.0f, 0.0f};
+  q.quaternions = {1, 0, 0, 0};
+  q.nearest = {0};
+  q.flipped = {0};
+  q.distances = std::vector<float>(6, 0.1f);
+  q.is_positive = {0};
+  q.validation = {0};
+  CloudSample cloud;
+  cloud.cloud_mean = Eigen::Vector3d(0, 0, 0.8);
+  cloud.world_from_object = Translation(Eigen::Vector3d(0, 0, 0.8));
+  object.clouds = {cloud};
+  object.latents = {1, 2, 3, -1, 0, 0.5};
+  SamplerOptions options;
+  options.frame = "cloud";
+  options.latent = "cached";
+  options.latent_dim = 6;
+  TrainingSet data({object}, options, 0);
+  const Eigen::Matrix3d rotation = RotationZ(0.5) * RotationY(1.0);
+  float input[13], target[6];
+  data.Encode(0, 0, 0, rotation, input, target);
+  const Eigen::Vector3d first = rotation * Eigen::Vector3d(1, 2, 3), second = rotation * Eigen::Vector3d(-1, 0, 0.5);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(input[7 + k], first[k], 1e-6);
+    EXPECT_NEAR(input[10 + k], second[k], 1e-6);
+  }
+  options.frame = "object";
+  EXPECT_NE(options.Check().find("latent: cached needs frame: cloud"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ngdf
