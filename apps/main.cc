@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/allocator.h"
 #include "apps/inspect.h"
 #include "core/error.h"
 #include "core/log.h"
@@ -228,6 +229,7 @@ int Main(int argc, char** argv) {
 }  // namespace ngdf
 
 int main(int argc, char** argv) {
+  ngdf::KeepLargeAllocationsOnTheHeap();
   try {
     return ngdf::Main(argc, argv);
   } catch (const ngdf::Cancelled&) {

@@ -28,4 +28,4 @@ if(NGDF_OPENBLAS_LIBRARY AND NGDF_OPENBLAS_INCLUDE)
 endif()
 
 add_executable(encoder_bench encoder_bench.cc)
-target_link_libraries(encoder_bench PRIVATE ngdf_models)
+target_link_libraries(encoder_bench PRIVATE ngdf_models ngdf_core)

@@ -7,11 +7,13 @@
 #include <vector>
 
 #include "core/geometry.h"
+#include "core/allocator.h"
 #include "core/random.h"
 #include "models/thread_team.h"
 #include "models/vn_encoder.h"
 
 int main(int argc, char** argv) {
+  ngdf::KeepLargeAllocationsOnTheHeap();
   using namespace ngdf;
   const int clouds = argc > 1 ? std::atoi(argv[1]) : 100;
   const int64_t points = 1500;
@@ -35,7 +37,7 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     team.Run([&](int member) {
       for (int c = member; c < clouds; c += threads)
-        VnEncodeForward(layout, params.data(), inputs[size_t(c)].data(), points, workspaces[size_t(member)],
+        VnEncodeInference(layout, params.data(), inputs[size_t(c)].data(), points, workspaces[size_t(member)],
                         latents.data() + size_t(c) * size_t(layout.config().latent_dim()));
     });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -12,6 +12,7 @@
 #include <memory>
 #include <vector>
 
+#include "core/allocator.h"
 #include "core/random.h"
 #include "models/mlp.h"
 #include "models/thread_team.h"
@@ -178,6 +179,7 @@ void GemmRate(int threads, double min_seconds) {
 }  // namespace ngdf
 
 int main(int argc, char** argv) {
+  ngdf::KeepLargeAllocationsOnTheHeap();
   const double min_seconds = argc > 1 ? std::atof(argv[1]) : 3.0;
   for (int threads : {1, 2}) ngdf::GemmRate(threads, min_seconds);
   for (int64_t batch : {20, 256})

@@ -178,6 +178,88 @@ void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* po
 }
 
 template <typename S>
+void VnEncodeInference(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
+                       VnEncoderWorkspace<S>& ws, S* latent) {
+  const VnEncoderConfig& config = layout.config();
+  const int64_t h = config.hidden, k = std::min<int64_t>(config.neighbours, count);
+  const S conv_slope = S(config.conv_pos_slope), slope = S(config.slope);
+  ws.points = count;
+  ws.scaled.resize(size_t(3 * count));
+  for (int64_t i = 0; i < 3 * count; ++i) ws.scaled[size_t(i)] = points[i] * S(config.input_scale);
+  ws.neighbours.resize(size_t(count * k));
+  NearestNeighbours<S>(ws.scaled.data(), count, k, ws.neighbours.data());
+  ws.conv_pos_out.resize(h, 3 * count);
+  const auto feat_w = Weights(params, layout.conv_pos_feat, h, 3);
+  const auto dir_w = Weights(params, layout.conv_pos_dir, h, 3);
+  for (int64_t first = 0; first < count; first += kConvChunk) {
+    const int64_t last = std::min(count, first + kConvChunk);
+    EdgeFeatures(ws, k, first, last, ws.edges);
+    ws.edge_feat.noalias() = feat_w * ws.edges;
+    ws.edge_dir.noalias() = dir_w * ws.edges;
+    VnLeakyForward(ws.edge_feat, ws.edge_dir, conv_slope, ws.edge_act, ws.edge_dot, ws.edge_norm);
+    for (int64_t n = first; n < last; ++n) {
+      auto out = ws.conv_pos_out.middleCols(3 * n, 3);
+      out = ws.edge_act.middleCols(3 * (n - first) * k, 3);
+      for (int64_t j = 1; j < k; ++j) out += ws.edge_act.middleCols(3 * ((n - first) * k + j), 3);
+      out /= S(k);
+    }
+  }
+  // previous: block 0's input (fc_pos output, 2h rows), then each block's output (h rows).
+  ws.previous.resize(2 * h, 3 * count);
+  ws.previous.noalias() = Weights(params, layout.fc_pos, 2 * h, h) * ws.conv_pos_out;
+  VnMatrix<S> mean = VnMatrix<S>::Zero(h, 3);
+  constexpr int64_t kChunk = 96;  // points per chunk: the chunk's matrices stay in L2
+  for (size_t b = 0; b < layout.blocks.size(); ++b) {
+    const auto& slot = layout.blocks[b];
+    const auto dir0_w = Weights(params, slot.actvn_0_dir, 2 * h, 2 * h);
+    const auto shortcut_w = Weights(params, slot.shortcut, h, 2 * h);
+    // With input [o; mean], W [o; mean] = W_left o + (W_right mean), the second the same for all points.
+    VnMatrix<S> dir0_const, shortcut_const;
+    if (b > 0) {
+      dir0_const = dir0_w.rightCols(h) * mean;
+      shortcut_const = shortcut_w.rightCols(h) * mean;
+    }
+    ws.current.resize(h, 3 * count);
+    VnMatrix<S> next_mean = VnMatrix<S>::Zero(h, 3);
+    for (int64_t first = 0; first < count; first += kChunk) {
+      const int64_t n = std::min(count, first + kChunk) - first;
+      const auto in_cols = ws.previous.middleCols(3 * first, 3 * n);
+      ws.chunk_in.resize(2 * h, 3 * n);
+      if (b == 0) {
+        ws.chunk_in = in_cols;
+        ws.chunk_dir0.noalias() = dir0_w * ws.chunk_in;
+      } else {
+        ws.chunk_in.topRows(h) = in_cols;
+        for (int64_t i = 0; i < n; ++i) ws.chunk_in.block(h, 3 * i, h, 3) = mean;
+        ws.chunk_dir0.noalias() = dir0_w.leftCols(h) * in_cols;
+        for (int64_t i = 0; i < n; ++i) ws.chunk_dir0.middleCols(3 * i, 3) += dir0_const;
+      }
+      VnLeakyForward(ws.chunk_in, ws.chunk_dir0, slope, ws.chunk_act0, ws.chunk_dot, ws.chunk_norm);
+      ws.chunk_hidden.noalias() = Weights(params, slot.fc_0, h, 2 * h) * ws.chunk_act0;
+      ws.chunk_dir1.noalias() = Weights(params, slot.actvn_1_dir, h, h) * ws.chunk_hidden;
+      VnLeakyForward(ws.chunk_hidden, ws.chunk_dir1, slope, ws.chunk_act1, ws.chunk_dot, ws.chunk_norm);
+      auto out = ws.current.middleCols(3 * first, 3 * n);
+      if (b == 0) {
+        out.noalias() = shortcut_w * ws.chunk_in;
+      } else {
+        out.noalias() = shortcut_w.leftCols(h) * in_cols;
+        for (int64_t i = 0; i < n; ++i) out.middleCols(3 * i, 3) += shortcut_const;
+      }
+      out.noalias() += Weights(params, slot.fc_1, h, h) * ws.chunk_act1;
+      for (int64_t i = 0; i < n; ++i) next_mean += out.middleCols(3 * i, 3);
+    }
+    mean = next_mean / S(count);
+    std::swap(ws.previous, ws.current);
+  }
+  ws.pooled = mean;
+  ws.dir_c.noalias() = Weights(params, layout.actvn_c_dir, h, h) * ws.pooled;
+  VnLeakyForward(ws.pooled, ws.dir_c, slope, ws.act_c, ws.dot_c, ws.norm_c);
+  ws.latent.noalias() = Weights(params, layout.fc_c, config.latent_channels, h) * ws.act_c;
+  for (int64_t c = 0; c < config.latent_channels; ++c)
+    for (int k3 = 0; k3 < 3; ++k3) latent[3 * c + k3] = ws.latent(c, k3);
+}
+
+template <typename S>
 void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderWorkspace<S>& ws, const S* latent_grad,
                       S* param_grads) {
   const VnEncoderConfig& config = layout.config();
@@ -264,6 +346,8 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
   template void NearestNeighbours<S>(const S*, int64_t, int64_t, int32_t*);                                  \
   template void VnEncodeForward<S>(const VnEncoderLayout&, const S*, const S*, int64_t, VnEncoderWorkspace<S>&, \
                                    S*);                                                                      \
+  template void VnEncodeInference<S>(const VnEncoderLayout&, const S*, const S*, int64_t, VnEncoderWorkspace<S>&, \
+                                     S*);                                                                    \
   template void VnEncodeBackward<S>(const VnEncoderLayout&, const S*, VnEncoderWorkspace<S>&, const S*, S*);
 
 NGDF_INSTANTIATE_VN_ENCODER(float)

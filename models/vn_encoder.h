@@ -73,6 +73,8 @@ struct VnEncoderWorkspace {
   // Scratch reused from cloud to cloud: large buffers are never reallocated at a fixed size.
   VnMatrix<S> edges, edge_feat, edge_dir, edge_act, edge_dot, edge_norm, edge_grad;
   VnMatrix<S> d_output, d_input, d_hidden, d_tmp, d_dir, d_p;
+  VnMatrix<S> previous, current, chunk_in, chunk_dir0, chunk_act0, chunk_hidden, chunk_dir1, chunk_act1, chunk_out;
+  VnMatrix<S> chunk_dot, chunk_norm;
 };
 
 // The k nearest neighbours of every point (squared distance, ties by index, itself included).
@@ -84,6 +86,12 @@ void NearestNeighbours(const S* points, int64_t count, int64_t k, int32_t* neigh
 template <typename S>
 void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
                      VnEncoderWorkspace<S>& ws, S* latent);
+// The same latent without the caches a backward pass needs, for embedding: blocks run in chunks
+// of points that stay in cache, and the mean-over-points half of each block input enters the
+// direction and shortcut products once per cloud instead of once per point.
+template <typename S>
+void VnEncodeInference(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
+                       VnEncoderWorkspace<S>& ws, S* latent);
 // Accumulates d loss / d params from d loss / d latent, for the cloud of the last forward.
 template <typename S>
 void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderWorkspace<S>& ws, const S* latent_grad,

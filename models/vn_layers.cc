@@ -29,14 +29,22 @@ void VnLeakyForward(const VnMatrix<S>& p, const VnMatrix<S>& d, S slope, VnMatri
   y.resize(channels, p.cols());
   dot.resize(channels, points);
   norm2.resize(channels, points);
-  auto dot_a = dot.array();
-  auto norm_a = norm2.array();
-  dot_a = Coordinate(p, 0) * Coordinate(d, 0) + Coordinate(p, 1) * Coordinate(d, 1) + Coordinate(p, 2) * Coordinate(d, 2);
-  norm_a = Coordinate(d, 0).square() + Coordinate(d, 1).square() + Coordinate(d, 2).square();
-  // Where <p,d> < 0 the component along d is removed: kept = p - (<p,d> / (|d|^2 + eps)) d.
-  const auto scale = (dot_a >= S(0)).select(S(0), dot_a / (norm_a + S(kVnEpsilon)));
-  for (int k = 0; k < 3; ++k)
-    Coordinate(y, k) = Coordinate(p, k) - (S(1) - slope) * scale * Coordinate(d, k);
+  const S keep = S(1) - slope;
+  Eigen::Array<S, Eigen::Dynamic, 1> scale(channels);
+  // One pass per point over its 3 columns (all channels at once): read p and d once, write y.
+  for (int64_t n = 0; n < points; ++n) {
+    const auto p0 = p.col(3 * n).array(), p1 = p.col(3 * n + 1).array(), p2 = p.col(3 * n + 2).array();
+    const auto d0 = d.col(3 * n).array(), d1 = d.col(3 * n + 1).array(), d2 = d.col(3 * n + 2).array();
+    auto dot_n = dot.col(n).array();
+    auto norm_n = norm2.col(n).array();
+    dot_n = p0 * d0 + p1 * d1 + p2 * d2;
+    norm_n = d0 * d0 + d1 * d1 + d2 * d2;
+    // Where <p,d> < 0 the component along d is removed: kept = p - (<p,d> / (|d|^2 + eps)) d.
+    scale = keep * (dot_n >= S(0)).select(S(0), dot_n / (norm_n + S(kVnEpsilon)));
+    y.col(3 * n).array() = p0 - scale * d0;
+    y.col(3 * n + 1).array() = p1 - scale * d1;
+    y.col(3 * n + 2).array() = p2 - scale * d2;
+  }
 }
 
 template <typename S>

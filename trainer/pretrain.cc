@@ -174,8 +174,8 @@ OccupancyScore Pretrainer::Validate() {
       std::vector<int64_t> indices(size_t(object.occupancy.count()));
       std::iota(indices.begin(), indices.end(), int64_t{0});
       NetworkPoints(object, cloud, indices, points, labels);
-      VnEncodeForward(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),
-                      encoder_ws_[size_t(member)], latent.data());
+      VnEncodeInference(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),
+                        encoder_ws_[size_t(member)], latent.data());
       logits.resize(indices.size());
       OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(), int64_t(indices.size()),
                        decoder_ws_[size_t(member)], logits.data());

@@ -46,7 +46,7 @@ nlohmann::json EmbedStage::RunItem(const StageContext& context, const StageItem&
   std::vector<VnEncoderWorkspace<float>> workspaces(static_cast<size_t>(std::max(1, workers)));
   auto encode = [&](int64_t s, int worker) {
     const CloudSample& sample = clouds.samples[size_t(s)];
-    VnEncodeForward(layout, encoder_->state.params.data(), sample.points.data(), int64_t(sample.points.size() / 3),
+    VnEncodeInference(layout, encoder_->state.params.data(), sample.points.data(), int64_t(sample.points.size() / 3),
                     workspaces[size_t(worker)], record.latents.data() + s * record.latent_dim);
   };
   if (context.pool) context.pool->ParallelFor(int64_t(clouds.samples.size()), encode, context.cancel);

@@ -129,6 +129,12 @@ TEST(VnEncoderTest, RotatingTheCloudRotatesTheLatent) {
       }
     }
     EXPECT_LT(std::sqrt(difference / norm), 1e-4) << "trial " << trial;
+    // The cache-free embedding path gives the training path's latent.
+    std::vector<float> inference(latent.size());
+    VnEncodeInference(layout, params.data(), rotated.data(), count, ws, inference.data());
+    double gap = 0;
+    for (size_t i = 0; i < inference.size(); ++i) gap = std::max(gap, double(std::abs(inference[i] - rotated_latent[i])));
+    EXPECT_LT(gap, 1e-4 * std::sqrt(norm / double(latent.size())) + 1e-6);
     EXPECT_GT(norm, 1e-6);
   }
 }
