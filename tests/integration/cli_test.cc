@@ -150,6 +150,31 @@ TEST_F(CliTest, TrainingKilledAfterACheckpointResumesToIdenticalModel) {
   EXPECT_NE(manifest.find("loader_validation_l1"), std::string::npos) << manifest;
 }
 
+TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
+  std::ofstream(dir_ / "pretrain.yaml")
+      << "workdir: work\nthreads: 2\nobjects: {source: procedural, kinds: [mug, bowl], count: 1, segments: 16}\n"
+         "stages:\n  ingest: {}\n  render: {clouds_per_object: 3, points: 200}\n  occupancy: {points: 500}\n"
+         "  pretrain: {hidden: 8, latent_channels: 8, encoder_blocks: 2, neighbours: 8, decoder_width: 16,\n"
+         "             decoder_blocks: 1, points_per_sample: 100, batch_size: 2, steps: 6, checkpoint_every: 2,\n"
+         "             log_every: 1, held_out_fraction: 0.5, learning_rate: 0.001}\n"
+         "  embed: {}\n";
+  const std::string recipe = (dir_ / "pretrain.yaml").string();
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + recipe + " --workdir " + (dir_ / "clean").string(), &log), 0) << log;
+  const std::string killed = " --workdir " + (dir_ / "killed").string();
+  EXPECT_EQ(Ngdf("run " + recipe + killed, &log, "NGDF_FAULT_KILL_AT=checkpoint:2"), 128 + 9) << log;
+  ASSERT_EQ(Ngdf("run " + recipe + killed, &log), 0) << log;
+  EXPECT_NE(log.find("pretrain: resuming from step_000000004.h5 at step 4 of 6"), std::string::npos) << log;
+  EXPECT_EQ(FileBytes(dir_ / "clean/pretrain/encoder.h5"), FileBytes(dir_ / "killed/pretrain/encoder.h5"));
+  for (const char* id : {"procedural_mug_000", "procedural_bowl_000"}) {
+    const fs::path latents = dir_ / "killed/embed" / (std::string(id) + ".h5");
+    ASSERT_TRUE(fs::exists(latents)) << latents;
+    EXPECT_EQ(FileBytes(latents), FileBytes(dir_ / "clean/embed" / (std::string(id) + ".h5")));
+  }
+  const std::string manifest = FileBytes(dir_ / "killed/pretrain/manifest.json");
+  EXPECT_NE(manifest.find("held_out_iou"), std::string::npos) << manifest;
+}
+
 TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
   std::ofstream(dir_ / "render.yaml") << "workdir: work\nobjects: {source: procedural, kinds: [mug], segments: 16}\n"
                                          "stages:\n  ingest: {}\n  render: {clouds_per_object: 2, points: 300}\n";
