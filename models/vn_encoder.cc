@@ -41,6 +41,40 @@ void EdgeFeatures(const VnEncoderWorkspace<S>& ws, int64_t k, int64_t first, int
 
 constexpr int64_t kConvChunk = 64;  // points per conv_pos chunk: bounds the edge buffers
 
+// Scales the points and finds their neighbours (the part of a forward pass before any weight).
+template <typename S>
+void PrepareCloud(const VnEncoderLayout& layout, const S* points, int64_t count, VnEncoderWorkspace<S>& ws) {
+  const int64_t k = std::min<int64_t>(layout.config().neighbours, count);
+  ws.points = count;
+  ws.scaled.resize(size_t(3 * count));
+  for (int64_t i = 0; i < 3 * count; ++i) ws.scaled[size_t(i)] = points[i] * S(layout.config().input_scale);
+  ws.neighbours.resize(size_t(count * k));
+  NearestNeighbours<S>(ws.scaled.data(), count, k, ws.neighbours.data());
+}
+
+// conv_pos on the edge features, chunk by chunk, pooled over the neighbours into ws.conv_pos_out.
+template <typename S>
+void ConvPosForward(const VnEncoderLayout& layout, const S* params, VnEncoderWorkspace<S>& ws) {
+  const int64_t h = layout.config().hidden, count = ws.points;
+  const int64_t k = std::min<int64_t>(layout.config().neighbours, count);
+  ws.conv_pos_out.resize(h, 3 * count);
+  const auto feat_w = Weights(params, layout.conv_pos_feat, h, 3);
+  const auto dir_w = Weights(params, layout.conv_pos_dir, h, 3);
+  for (int64_t first = 0; first < count; first += kConvChunk) {
+    const int64_t last = std::min(count, first + kConvChunk);
+    EdgeFeatures(ws, k, first, last, ws.edges);
+    ws.edge_feat.noalias() = feat_w * ws.edges;
+    ws.edge_dir.noalias() = dir_w * ws.edges;
+    VnLeakyForward(ws.edge_feat, ws.edge_dir, S(layout.config().conv_pos_slope), ws.edge_act, ws.edge_dot, ws.edge_norm);
+    for (int64_t n = first; n < last; ++n) {
+      auto out = ws.conv_pos_out.middleCols(3 * n, 3);
+      out = ws.edge_act.middleCols(3 * (n - first) * k, 3);
+      for (int64_t j = 1; j < k; ++j) out += ws.edge_act.middleCols(3 * ((n - first) * k + j), 3);
+      out /= S(k);
+    }
+  }
+}
+
 }  // namespace
 
 std::string VnEncoderConfig::Check() const {
@@ -120,33 +154,11 @@ template <typename S>
 void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
                      VnEncoderWorkspace<S>& ws, S* latent) {
   const VnEncoderConfig& config = layout.config();
-  const int64_t h = config.hidden, k = std::min<int64_t>(config.neighbours, count);
-  const S conv_slope = S(config.conv_pos_slope), slope = S(config.slope);
-  ws.points = count;
-  ws.scaled.resize(size_t(3 * count));
-  for (int64_t i = 0; i < 3 * count; ++i) ws.scaled[size_t(i)] = points[i] * S(config.input_scale);
-  ws.neighbours.resize(size_t(count * k));
-  NearestNeighbours<S>(ws.scaled.data(), count, k, ws.neighbours.data());
+  const int64_t h = config.hidden;
+  const S slope = S(config.slope);
+  PrepareCloud(layout, points, count, ws);
 
-  // conv_pos on the edges, chunk by chunk, pooled over the neighbours.
-  ws.conv_pos_out.resize(h, 3 * count);
-  VnMatrix<S>&edges = ws.edges, &feat = ws.edge_feat, &dir = ws.edge_dir, &act = ws.edge_act, &dot = ws.edge_dot,
-             &norm = ws.edge_norm;
-  const auto feat_w = Weights(params, layout.conv_pos_feat, h, 3);
-  const auto dir_w = Weights(params, layout.conv_pos_dir, h, 3);
-  for (int64_t first = 0; first < count; first += kConvChunk) {
-    const int64_t last = std::min(count, first + kConvChunk);
-    EdgeFeatures(ws, k, first, last, edges);
-    feat.noalias() = feat_w * edges;
-    dir.noalias() = dir_w * edges;
-    VnLeakyForward(feat, dir, conv_slope, act, dot, norm);
-    for (int64_t n = first; n < last; ++n) {
-      auto out = ws.conv_pos_out.middleCols(3 * n, 3);
-      out = act.middleCols(3 * (n - first) * k, 3);
-      for (int64_t j = 1; j < k; ++j) out += act.middleCols(3 * ((n - first) * k + j), 3);
-      out /= S(k);
-    }
-  }
+  ConvPosForward(layout, params, ws);
 
   ws.blocks.resize(layout.blocks.size());
   ws.blocks[0].input.resize(2 * h, 3 * count);
@@ -181,29 +193,10 @@ template <typename S>
 void VnEncodeInference(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
                        VnEncoderWorkspace<S>& ws, S* latent) {
   const VnEncoderConfig& config = layout.config();
-  const int64_t h = config.hidden, k = std::min<int64_t>(config.neighbours, count);
-  const S conv_slope = S(config.conv_pos_slope), slope = S(config.slope);
-  ws.points = count;
-  ws.scaled.resize(size_t(3 * count));
-  for (int64_t i = 0; i < 3 * count; ++i) ws.scaled[size_t(i)] = points[i] * S(config.input_scale);
-  ws.neighbours.resize(size_t(count * k));
-  NearestNeighbours<S>(ws.scaled.data(), count, k, ws.neighbours.data());
-  ws.conv_pos_out.resize(h, 3 * count);
-  const auto feat_w = Weights(params, layout.conv_pos_feat, h, 3);
-  const auto dir_w = Weights(params, layout.conv_pos_dir, h, 3);
-  for (int64_t first = 0; first < count; first += kConvChunk) {
-    const int64_t last = std::min(count, first + kConvChunk);
-    EdgeFeatures(ws, k, first, last, ws.edges);
-    ws.edge_feat.noalias() = feat_w * ws.edges;
-    ws.edge_dir.noalias() = dir_w * ws.edges;
-    VnLeakyForward(ws.edge_feat, ws.edge_dir, conv_slope, ws.edge_act, ws.edge_dot, ws.edge_norm);
-    for (int64_t n = first; n < last; ++n) {
-      auto out = ws.conv_pos_out.middleCols(3 * n, 3);
-      out = ws.edge_act.middleCols(3 * (n - first) * k, 3);
-      for (int64_t j = 1; j < k; ++j) out += ws.edge_act.middleCols(3 * ((n - first) * k + j), 3);
-      out /= S(k);
-    }
-  }
+  const int64_t h = config.hidden;
+  const S slope = S(config.slope);
+  PrepareCloud(layout, points, count, ws);
+  ConvPosForward(layout, params, ws);
   // previous: block 0's input (fc_pos output, 2h rows), then each block's output (h rows).
   ws.previous.resize(2 * h, 3 * count);
   ws.previous.noalias() = Weights(params, layout.fc_pos, 2 * h, h) * ws.conv_pos_out;
