@@ -153,9 +153,17 @@ void PoseGradient(double min_seconds) {
   std::vector<float> input(775, 0.0f), gradient(775);
   Random random(2);
   for (auto& value : input) value = static_cast<float>(random.Normal());
-  const double seconds = MedianSeconds([&] {
+  const double full = MedianSeconds([&] {
     evaluator.MeanDistanceWithGradient(input.data(), gradient.data());
     for (int k = 0; k < 7; ++k) input[size_t(k)] -= 1e-4f * gradient[size_t(k)];  // like a planner step
+  }, min_seconds);
+  std::printf("INFO pose gradient through the whole input (latent included): %.1f us/call\n", full * 1e6);
+  // The planner's call: the object's latent is fixed while the pose moves.
+  evaluator.SetLatent(input.data() + 7);
+  std::vector<float> pose(input.begin(), input.begin() + 7), pose_gradient(7);
+  const double seconds = MedianSeconds([&] {
+    evaluator.MeanDistanceWithPoseGradient(pose.data(), pose_gradient.data());
+    for (int k = 0; k < 7; ++k) pose[size_t(k)] -= 1e-4f * pose_gradient[size_t(k)];
   }, min_seconds);
   std::printf("RESULT posegrad_folded_b1_t1_ngdf %.6g us/call\n", seconds * 1e6);
 }

@@ -47,7 +47,49 @@ void GraspField::EncodeWristPose(const Eigen::Isometry3d& frame_from_wrist, floa
 }
 
 GraspFieldEvaluator::GraspFieldEvaluator(const GraspField& field, int64_t max_batch)
-    : field_(field), workspace_(field.layout(), max_batch) {}
+    : field_(field), workspace_(field.layout(), max_batch) {
+  const MlpConfig& config = field.layout().config();
+  if (config.hidden_layers >= 1) {
+    MlpConfig rest = config;
+    rest.input_dim = config.hidden_width;
+    rest.hidden_layers = config.hidden_layers - 1;
+    rest_ = std::make_unique<MlpLayout>(rest);
+    rest_workspace_ = std::make_unique<MlpWorkspace<float>>(*rest_, 1);
+    rest_offset_ = field.layout().layers()[1].weight;
+    NGDF_CHECK(rest_offset_ + rest_->parameter_count() <= field.layout().parameter_count(), "layout mismatch");
+  }
+}
+
+void GraspFieldEvaluator::SetLatent(const float* latent) {
+  NGDF_CHECK(rest_, "the pose-gradient path needs at least one hidden layer");
+  const LinearSlot& first = field_.layout().layers()[0];
+  const int64_t pose = field_.pose_features(), latent_dim = first.in - pose;
+  const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
+      field_.params() + first.weight, first.out, first.in);
+  latent_bias_ = Eigen::Map<const Eigen::VectorXf>(field_.params() + first.bias, first.out);
+  if (latent_dim > 0) latent_bias_.noalias() += weight.rightCols(latent_dim) * Eigen::Map<const Eigen::VectorXf>(latent, latent_dim);
+  have_latent_ = true;
+}
+
+float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float* pose_gradient) {
+  NGDF_CHECK(have_latent_, "call SetLatent before MeanDistanceWithPoseGradient");
+  const LinearSlot& first = field_.layout().layers()[0];
+  const int64_t features = field_.pose_features();
+  const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
+      field_.params() + first.weight, first.out, first.in);
+  const Eigen::Map<const Eigen::VectorXf> pose_vector(pose, features);
+  first_preactivation_.noalias() = weight.leftCols(features) * pose_vector;
+  first_preactivation_ += latent_bias_;
+  rest_workspace_->input().col(0) = first_preactivation_.cwiseMax(0.0f);
+  const float* rest_params = field_.params() + rest_offset_;
+  MlpForward(*rest_, rest_params, *rest_workspace_, 1);
+  rest_workspace_->output_grad().col(0).setConstant(1.0f / float(rest_->config().output_dim));
+  MlpBackward<float>(*rest_, rest_params, *rest_workspace_, 1, nullptr, true);
+  const Eigen::VectorXf masked =
+      (first_preactivation_.array() > 0.0f).select(rest_workspace_->input_grad().col(0).array(), 0.0f).matrix();
+  Eigen::Map<Eigen::VectorXf>(pose_gradient, features).noalias() = weight.leftCols(features).transpose() * masked;
+  return rest_workspace_->output().col(0).mean();
+}
 
 void GraspFieldEvaluator::Evaluate(const float* inputs, int64_t n, float* distances) {
   const int64_t dim = field_.input_dim();

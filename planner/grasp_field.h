@@ -5,6 +5,7 @@
 // GraspField is constant and shared; each thread evaluates with its own GraspFieldEvaluator.
 #pragma once
 
+#include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <memory>
@@ -59,9 +60,22 @@ class GraspFieldEvaluator {
   // The mean of the 6 distances of one input, and its gradient with respect to the input.
   float MeanDistanceWithGradient(const float* input, float* input_gradient);
 
+  // The planner's call: the latent stays fixed while the pose moves, so its share of the first
+  // layer (W0[:, pose:] latent + b0) is computed once here...
+  void SetLatent(const float* latent);
+  // ...and each pose then costs the pose columns of the first layer plus the rest of the network.
+  // Returns the mean distance; writes d mean / d pose features (pose_features() values).
+  float MeanDistanceWithPoseGradient(const float* pose, float* pose_gradient);
+
  private:
   const GraspField& field_;
   MlpWorkspace<float> workspace_;
+  // Layers 1..L as a network of their own over the same parameters (the layout repeats).
+  std::unique_ptr<MlpLayout> rest_;
+  std::unique_ptr<MlpWorkspace<float>> rest_workspace_;
+  int64_t rest_offset_ = 0;
+  Eigen::VectorXf latent_bias_, first_preactivation_;
+  bool have_latent_ = false;
 };
 
 }  // namespace ngdf

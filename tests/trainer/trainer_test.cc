@@ -272,6 +272,33 @@ TEST(GraspFieldTest, ExportedFieldMatchesTheTrainerAndItsPoseGradientMatchesFini
     const double numeric = (evaluator.MeanDistanceWithGradient(up, unused) - evaluator.MeanDistanceWithGradient(down, unused)) / 2e-3;
     EXPECT_NEAR(gradient[k], numeric, 2e-3 * (1 + std::abs(numeric))) << "input " << k;
   }
+  // The planner's path (latent fixed once, pose columns only) gives the same value and gradient.
+  evaluator.SetLatent(input + 7);
+  float pose_gradient[7];
+  const float mean = evaluator.MeanDistanceWithPoseGradient(input, pose_gradient);
+  EXPECT_NEAR(mean, evaluator.MeanDistanceWithGradient(input, gradient), 1e-6);
+  for (int k = 0; k < 7; ++k) EXPECT_NEAR(pose_gradient[k], gradient[k], 1e-6 * (1 + std::abs(gradient[k])));
+}
+
+TEST(GraspFieldTest, PosePathWithAFixedLatentMatchesTheFullGradient) {
+  MlpConfig config = TinyModel(7 + 5);
+  config.weight_norm_layers.clear();
+  const MlpLayout layout(config);
+  ParameterVector<float> params(layout.parameter_count());
+  InitializeMlp(layout, 4, params.data());
+  GraspFieldInfo info;
+  info.latent = "zero";
+  info.latent_dim = 5;
+  const GraspField field(config, params, info);
+  GraspFieldEvaluator evaluator(field, 1);
+  Random random(8);
+  float input[12], gradient[12], pose_gradient[7];
+  for (float& v : input) v = static_cast<float>(random.Normal());
+  const float full = evaluator.MeanDistanceWithGradient(input, gradient);
+  evaluator.SetLatent(input + 7);
+  const float fast = evaluator.MeanDistanceWithPoseGradient(input, pose_gradient);
+  EXPECT_NEAR(fast, full, 1e-6);
+  for (int k = 0; k < 7; ++k) EXPECT_NEAR(pose_gradient[k], gradient[k], 1e-5 * (1 + std::abs(gradient[k]))) << k;
 }
 
 TEST(GraspFieldTest, LoadNamesTheFileAndTheProblem) {
