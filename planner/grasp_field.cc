@@ -35,7 +35,37 @@ GraspField GraspField::Load(const std::filesystem::path& path) {
   const int64_t expected = 3 + EncodingSize(info.rotation_encoding) + info.latent_dim;
   NGDF_CHECK_INPUT(config.input_dim == expected, path.string() << ": decoder/config/input_dim is " << config.input_dim
                                                                << ", the pose encoding and latent need " << expected);
-  return GraspField(config, ReadTensors(file, "decoder", MlpLayout(config)), info);
+  GraspField field(config, ReadTensors(file, "decoder", MlpLayout(config)), info);
+  if (file.Exists("encoder/config/hidden")) {
+    VnEncoderConfig encoder;
+    encoder.neighbours = file.ReadScalar<int64_t>("encoder/config/neighbours");
+    encoder.input_scale = file.ReadScalar<double>("encoder/config/input_scale");
+    encoder.hidden = file.ReadScalar<int64_t>("encoder/config/hidden");
+    encoder.latent_channels = file.ReadScalar<int64_t>("encoder/config/latent_channels");
+    encoder.blocks = static_cast<int>(file.ReadScalar<int64_t>("encoder/config/blocks"));
+    encoder.conv_pos_slope = file.ReadScalar<double>("encoder/config/conv_pos_slope");
+    encoder.slope = file.ReadScalar<double>("encoder/config/slope");
+    NGDF_CHECK_INPUT(encoder.latent_dim() == info.latent_dim, path.string() << ": the encoder makes latents of "
+                                                                            << encoder.latent_dim() << ", the decoder takes "
+                                                                            << info.latent_dim);
+    field.encoder_ = std::make_shared<VnEncoderLayout>(encoder);
+    field.encoder_params_.assign(size_t(field.encoder_->parameter_count()), 0.0f);
+    for (const auto& tensor : field.encoder_->tensors()) {
+      const auto data = file.Read<float>("encoder/" + tensor.name);
+      NGDF_CHECK_INPUT(int64_t(data.size()) == tensor.size(), path.string() << ": encoder/" << tensor.name << " has "
+                                                                            << data.size() << " values, expected " << tensor.size());
+      std::copy(data.begin(), data.end(), field.encoder_params_.begin() + tensor.offset);
+    }
+  }
+  return field;
+}
+
+std::vector<float> GraspField::Embed(const float* points, int64_t count) const {
+  NGDF_CHECK_INPUT(encoder_, "this model has no encoder (trained with latent: " << info_.latent << ")");
+  VnEncoderWorkspace<float> workspace;
+  std::vector<float> latent(size_t(encoder_->config().latent_dim()));
+  VnEncodeInference(*encoder_, encoder_params_.data(), points, count, workspace, latent.data());
+  return latent;
 }
 
 void GraspField::EncodeWristPose(const Eigen::Isometry3d& frame_from_wrist, float* features) const {

@@ -14,6 +14,7 @@
 
 #include "core/geometry.h"
 #include "models/mlp.h"
+#include "models/vn_encoder.h"
 
 namespace ngdf {
 
@@ -45,10 +46,17 @@ class GraspField {
   // The pose features of a wrist (hand base) pose given in the field's frame.
   void EncodeWristPose(const Eigen::Isometry3d& frame_from_wrist, float* features) const;
 
+  // With the frozen encoder exported beside the decoder (latent: cached): the latent of a cloud
+  // (N x 3, row-major, in its network frame: centred on its mean, world axes).
+  bool has_encoder() const { return encoder_ != nullptr; }
+  std::vector<float> Embed(const float* points, int64_t count) const;
+
  private:
   MlpLayout layout_;
   ParameterVector<float> params_;
   GraspFieldInfo info_;
+  std::shared_ptr<const VnEncoderLayout> encoder_;
+  std::vector<float> encoder_params_;
 };
 
 class GraspFieldEvaluator {

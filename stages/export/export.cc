@@ -1,6 +1,7 @@
 #include "stages/export/export.h"
 
 #include <cmath>
+#include <memory>
 
 #include "core/atomic_file.h"
 #include "core/control_points.h"
@@ -11,10 +12,11 @@
 #include "planner/grasp_field.h"
 #include "stages/train/train.h"
 #include "trainer/checkpoint.h"
+#include "trainer/pretrain_checkpoint.h"
 
 namespace ngdf {
 
-void WriteModelFile(const std::filesystem::path& path, const TrainingCheckpoint& c) {
+void WriteModelFile(const std::filesystem::path& path, const TrainingCheckpoint& c, const EncoderFile* encoder) {
   const MlpLayout layout(c.model);
   const ParameterVector<float> folded = FoldWeightNorm(layout, c.params.data());
   const MlpConfig folded_config = FoldedConfig(c.model);
@@ -64,13 +66,32 @@ void WriteModelFile(const std::filesystem::path& path, const TrainingCheckpoint&
   file.Write<double>("control_points", rows, {6, 3}, raw);
   WriteMlpConfig(file, "decoder/config", folded_config);
   WriteTensors(file, "decoder", MlpLayout(folded_config), folded.data());
+  if (encoder) {
+    file.SetAttribute("", "encoder_stamp", encoder->stamp);
+    file.WriteScalar<int64_t>("encoder/config/neighbours", encoder->encoder.neighbours);
+    file.WriteScalar<double>("encoder/config/input_scale", encoder->encoder.input_scale);
+    file.WriteScalar<int64_t>("encoder/config/hidden", encoder->encoder.hidden);
+    file.WriteScalar<int64_t>("encoder/config/latent_channels", encoder->encoder.latent_channels);
+    file.WriteScalar<int64_t>("encoder/config/blocks", encoder->encoder.blocks);
+    file.WriteScalar<double>("encoder/config/conv_pos_slope", encoder->encoder.conv_pos_slope);
+    file.WriteScalar<double>("encoder/config/slope", encoder->encoder.slope);
+    const VnEncoderLayout layout(encoder->encoder);
+    for (const auto& tensor : layout.tensors())
+      file.Write<float>("encoder/" + tensor.name, encoder->state.params.data() + tensor.offset,
+                        Shape(tensor.shape.begin(), tensor.shape.end()), raw);
+  }
 }
 
 nlohmann::json ExportStage::RunItem(const StageContext& context, const StageItem& item) {
   const std::filesystem::path source = context.UpstreamItemPath("train", item.id);
   const TrainingCheckpoint checkpoint = ReadCheckpoint(source);
   const std::filesystem::path target = context.stage_dir / "ngdf_model.h5";
-  CommitFileAtomic(target, [&](const std::filesystem::path& temporary) { WriteModelFile(temporary, checkpoint); });
+  std::unique_ptr<EncoderFile> encoder;
+  if (checkpoint.sampler.latent == "cached")
+    encoder = std::make_unique<EncoderFile>(ReadEncoderFile(context.StageDir("pretrain") / "encoder.h5", false));
+  CommitFileAtomic(target, [&](const std::filesystem::path& temporary) {
+    WriteModelFile(temporary, checkpoint, encoder.get());
+  });
   const GraspField field = GraspField::Load(target);
   nlohmann::json summary = {{"steps", checkpoint.step},
                             {"objects", checkpoint.objects.size()},

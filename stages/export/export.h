@@ -25,7 +25,7 @@ struct ExportOptions {
 class ExportStage : public StageWithOptions<ExportOptions> {
  public:
   std::string name() const override { return "export"; }
-  std::vector<std::string> dependencies() const override { return {"train"}; }
+  std::vector<std::string> dependencies() const override { return {"train"}; }  // + the pretrain stage's encoder for cached latents
   int schema_version() const override { return 1; }
   std::string description() const override { return "planner checkpoint (weights folded, frames, summary)"; }
   bool parallel_items() const override { return false; }
@@ -37,7 +37,9 @@ class ExportStage : public StageWithOptions<ExportOptions> {
 
 std::unique_ptr<Stage> MakeExportStage();
 
-// Writes the planner file for a training checkpoint.
-void WriteModelFile(const std::filesystem::path& path, const struct TrainingCheckpoint& checkpoint);
+// Writes the planner file for a training checkpoint; with an encoder (latent: cached) its
+// weights and sizes go in too, so the planner can embed a new cloud.
+void WriteModelFile(const std::filesystem::path& path, const struct TrainingCheckpoint& checkpoint,
+                    const struct EncoderFile* encoder = nullptr);
 
 }  // namespace ngdf

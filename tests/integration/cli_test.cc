@@ -3,6 +3,9 @@
 
 #include <fstream>
 
+#include "core/clouds_file.h"
+#include "core/latents_file.h"
+#include "planner/grasp_field.h"
 #include "tests/test_util.h"
 
 namespace ngdf::testing {
@@ -152,12 +155,15 @@ TEST_F(CliTest, TrainingKilledAfterACheckpointResumesToIdenticalModel) {
 
 TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
   std::ofstream(dir_ / "pretrain.yaml")
-      << "workdir: work\nthreads: 2\nobjects: {source: procedural, kinds: [mug, bowl], count: 1, segments: 16}\n"
+      << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 2}\n"
          "stages:\n  ingest: {}\n  render: {clouds_per_object: 3, points: 200}\n  occupancy: {points: 500}\n"
          "  pretrain: {hidden: 8, latent_channels: 8, encoder_blocks: 2, neighbours: 8, decoder_width: 16,\n"
          "             decoder_blocks: 1, points_per_sample: 100, batch_size: 2, steps: 6, checkpoint_every: 2,\n"
          "             log_every: 1, held_out_fraction: 0.5, learning_rate: 0.001}\n"
-         "  embed: {}\n";
+         "  embed: {}\n  queries: {count: 2000}\n"
+         "  train: {objects: [Mug_fake0_0.001], frame: cloud, latent: cached, latent_dim: 24, rotation_augmentation: 0.7,\n"
+         "          hidden_width: 16, hidden_layers: 2, weight_norm_layers: [1, 2], batch_size: 16, steps: 20}\n"
+         "  export: {}\n";
   const std::string recipe = (dir_ / "pretrain.yaml").string();
   std::string log;
   ASSERT_EQ(Ngdf("run " + recipe + " --workdir " + (dir_ / "clean").string(), &log), 0) << log;
@@ -166,13 +172,21 @@ TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
   ASSERT_EQ(Ngdf("run " + recipe + killed, &log), 0) << log;
   EXPECT_NE(log.find("pretrain: resuming from step_000000004.h5 at step 4 of 6"), std::string::npos) << log;
   EXPECT_EQ(FileBytes(dir_ / "clean/pretrain/encoder.h5"), FileBytes(dir_ / "killed/pretrain/encoder.h5"));
-  for (const char* id : {"procedural_mug_000", "procedural_bowl_000"}) {
+  for (const char* id : {"Mug_fake0_0.001", "Mug_fake1_0.001"}) {
     const fs::path latents = dir_ / "killed/embed" / (std::string(id) + ".h5");
     ASSERT_TRUE(fs::exists(latents)) << latents;
     EXPECT_EQ(FileBytes(latents), FileBytes(dir_ / "clean/embed" / (std::string(id) + ".h5")));
   }
   const std::string manifest = FileBytes(dir_ / "killed/pretrain/manifest.json");
   EXPECT_NE(manifest.find("held_out_iou"), std::string::npos) << manifest;
+  // The exported field carries the frozen encoder: it embeds a cloud as the embed stage did.
+  const GraspField field = GraspField::Load(dir_ / "killed/export/ngdf_model.h5");
+  ASSERT_TRUE(field.has_encoder());
+  const CloudsRecord clouds = ReadCloudsFile(dir_ / "killed/render/Mug_fake0_0.001.h5");
+  const LatentsRecord latents = ReadLatentsFile(dir_ / "killed/embed/Mug_fake0_0.001.h5");
+  const std::vector<float> latent = field.Embed(clouds.samples[1].points.data(), clouds.samples[1].points.rows());
+  ASSERT_EQ(int64_t(latent.size()), latents.latent_dim);
+  for (size_t i = 0; i < latent.size(); ++i) EXPECT_EQ(latent[i], latents.latents[latent.size() + i]) << i;
 }
 
 TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
