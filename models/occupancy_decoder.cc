@@ -126,7 +126,9 @@ void OccupancyBackward(const OccupancyDecoderLayout& layout, const S* params, Oc
                        const S* logit_grads, S* param_grads, S* latent_grad) {
   const auto& config = layout.config();
   const int64_t c = config.latent_channels, count = ws.points.cols();
-  const Eigen::Map<const Eigen::Matrix<S, 1, Eigen::Dynamic>> d_logits(logit_grads, count);
+  // Copied into aligned storage: Eigen's summation order follows the address's alignment.
+  ws.d_logits = Eigen::Map<const Eigen::Matrix<S, 1, Eigen::Dynamic>>(logit_grads, count);
+  const auto& d_logits = ws.d_logits;
   const auto& x = ws.residual.back();
   const auto leaky = x.unaryExpr([](S v) { return v > S(0) ? v : S(kLeakySlope) * v; });
   LinearBackward(layout.fc_out, params, leaky, d_logits, param_grads, ws.d_a);

@@ -54,6 +54,7 @@ struct OccupancyDecoderWorkspace {
   std::vector<Matrix> hidden;    // fc_0 outputs (before relu) per block
   Matrix logits;                 // 1 x T
   Matrix d_x, d_h, d_a, d_features;
+  Eigen::Matrix<S, 1, Eigen::Dynamic> d_logits;
 };
 
 // logits (T) for T query points (row-major T x 3, network frame) given one cloud's latent.

@@ -97,7 +97,9 @@ void GraspFieldEvaluator::SetLatent(const float* latent) {
   const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
       field_.params() + first.weight, first.out, first.in);
   latent_bias_ = Eigen::Map<const Eigen::VectorXf>(field_.params() + first.bias, first.out);
-  if (latent_dim > 0) latent_bias_.noalias() += weight.rightCols(latent_dim) * Eigen::Map<const Eigen::VectorXf>(latent, latent_dim);
+  // Copied into aligned storage so the result does not depend on where the caller's array lives.
+  const Eigen::VectorXf latent_vector = Eigen::Map<const Eigen::VectorXf>(latent, latent_dim);
+  if (latent_dim > 0) latent_bias_.noalias() += weight.rightCols(latent_dim) * latent_vector;
   have_latent_ = true;
 }
 
@@ -107,7 +109,8 @@ float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float
   const int64_t features = field_.pose_features();
   const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
       field_.params() + first.weight, first.out, first.in);
-  const Eigen::Map<const Eigen::VectorXf> pose_vector(pose, features);
+  pose_vector_ = Eigen::Map<const Eigen::VectorXf>(pose, features);
+  const Eigen::VectorXf& pose_vector = pose_vector_;
   first_preactivation_.noalias() = weight.leftCols(features) * pose_vector;
   first_preactivation_ += latent_bias_;
   rest_workspace_->input().col(0) = first_preactivation_.cwiseMax(0.0f);

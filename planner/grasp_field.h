@@ -82,7 +82,7 @@ class GraspFieldEvaluator {
   std::unique_ptr<MlpLayout> rest_;
   std::unique_ptr<MlpWorkspace<float>> rest_workspace_;
   int64_t rest_offset_ = 0;
-  Eigen::VectorXf latent_bias_, first_preactivation_;
+  Eigen::VectorXf latent_bias_, first_preactivation_, pose_vector_;
   bool have_latent_ = false;
 };
 
