@@ -63,14 +63,19 @@ int64_t ParameterTensor::size() const {
   return n;
 }
 
+int64_t LayoutLength(const std::vector<ParameterTensor>& tensors) {
+  if (tensors.empty()) return 0;
+  const ParameterTensor& last = tensors.back();
+  return last.offset + (last.size() + kTensorAlignment - 1) / kTensorAlignment * kTensorAlignment;
+}
+
+int64_t AppendTensor(std::vector<ParameterTensor>& tensors, const std::string& name, std::vector<int64_t> shape) {
+  tensors.push_back(ParameterTensor{name, LayoutLength(tensors), std::move(shape)});
+  return tensors.back().offset;
+}
+
 MlpLayout::MlpLayout(const MlpConfig& config) : config_(config) {
-  int64_t offset = 0;
-  auto add = [&](const std::string& name, std::vector<int64_t> shape) {
-    ParameterTensor tensor{name, offset, std::move(shape)};
-    offset += (tensor.size() + kTensorAlignment - 1) / kTensorAlignment * kTensorAlignment;
-    tensors_.push_back(tensor);
-    return tensor.offset;
-  };
+  auto add = [&](const std::string& name, std::vector<int64_t> shape) { return AppendTensor(tensors_, name, std::move(shape)); };
   for (int l = 0; l < config.linear_layers(); ++l) {
     LinearSlot slot;
     slot.in = config.LayerInput(l);
@@ -86,7 +91,7 @@ MlpLayout::MlpLayout(const MlpConfig& config) : config_(config) {
     slot.bias = add(prefix + "bias", {slot.out});
     layers_.push_back(slot);
   }
-  parameter_count_ = offset;
+  parameter_count_ = LayoutLength(tensors_);
 }
 
 int64_t MlpLayout::forward_macs() const {

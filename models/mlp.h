@@ -51,6 +51,11 @@ struct ParameterTensor {
   int64_t size() const;
 };
 
+// Appends a tensor to a flat layout after the previous one, on a kTensorAlignment boundary;
+// returns its offset. LayoutLength is the buffer length the tensors need.
+int64_t AppendTensor(std::vector<ParameterTensor>& tensors, const std::string& name, std::vector<int64_t> shape);
+int64_t LayoutLength(const std::vector<ParameterTensor>& tensors);
+
 struct LinearSlot {
   int64_t in = 0, out = 0;
   bool weight_norm = false;

@@ -45,13 +45,7 @@ std::string OccupancyDecoderConfig::Check() const {
 }
 
 OccupancyDecoderLayout::OccupancyDecoderLayout(const OccupancyDecoderConfig& config) : config_(config) {
-  int64_t offset = 0;
-  auto add = [&](const std::string& name, std::vector<int64_t> shape) {
-    ParameterTensor tensor{name, offset, std::move(shape)};
-    offset += (tensor.size() + kTensorAlignment - 1) / kTensorAlignment * kTensorAlignment;
-    tensors_.push_back(tensor);
-    return tensor.offset;
-  };
+  auto add = [&](const std::string& name, std::vector<int64_t> shape) { return AppendTensor(tensors_, name, std::move(shape)); };
   auto linear = [&](const std::string& name, int64_t in, int64_t out) {
     Linear slot;
     slot.in = in;
@@ -68,7 +62,7 @@ OccupancyDecoderLayout::OccupancyDecoderLayout(const OccupancyDecoderConfig& con
     blocks.emplace_back(linear(prefix + ".fc_0", w, w), linear(prefix + ".fc_1", w, w));
   }
   fc_out = linear("fc_out", w, 1);
-  parameter_count_ = offset;
+  parameter_count_ = LayoutLength(tensors_);
 }
 
 template <typename S>

@@ -75,6 +75,17 @@ void ConvPosForward(const VnEncoderLayout& layout, const S* params, VnEncoderWor
   }
 }
 
+// From the pooled last block (ws.pooled): VN leaky ReLU, fc_c, flattened row-major into `latent`.
+template <typename S>
+void LatentHead(const VnEncoderLayout& layout, const S* params, VnEncoderWorkspace<S>& ws, S* latent) {
+  const int64_t h = layout.config().hidden, channels = layout.config().latent_channels;
+  ws.dir_c.noalias() = Weights(params, layout.actvn_c_dir, h, h) * ws.pooled;
+  VnLeakyForward(ws.pooled, ws.dir_c, S(layout.config().slope), ws.act_c, ws.dot_c, ws.norm_c);
+  ws.latent.noalias() = Weights(params, layout.fc_c, channels, h) * ws.act_c;
+  for (int64_t c = 0; c < channels; ++c)
+    for (int k = 0; k < 3; ++k) latent[3 * c + k] = ws.latent(c, k);
+}
+
 }  // namespace
 
 std::string VnEncoderConfig::Check() const {
@@ -87,13 +98,7 @@ std::string VnEncoderConfig::Check() const {
 }
 
 VnEncoderLayout::VnEncoderLayout(const VnEncoderConfig& config) : config_(config) {
-  int64_t offset = 0;
-  auto add = [&](const std::string& name, int64_t out, int64_t in) {
-    ParameterTensor tensor{name, offset, {out, in}};
-    offset += (tensor.size() + kTensorAlignment - 1) / kTensorAlignment * kTensorAlignment;
-    tensors_.push_back(tensor);
-    return tensor.offset;
-  };
+  auto add = [&](const std::string& name, int64_t out, int64_t in) { return AppendTensor(tensors_, name, {out, in}); };
   const int64_t h = config.hidden;
   conv_pos_feat = add("conv_pos.map_to_feat.weight", h, 3);
   conv_pos_dir = add("conv_pos.map_to_dir.weight", h, 3);
@@ -111,7 +116,7 @@ VnEncoderLayout::VnEncoderLayout(const VnEncoderConfig& config) : config_(config
   }
   actvn_c_dir = add("actvn_c.map_to_dir.weight", h, h);
   fc_c = add("fc_c.map_to_feat.weight", config.latent_channels, h);
-  parameter_count_ = offset;
+  parameter_count_ = LayoutLength(tensors_);
 }
 
 int64_t VnEncoderLayout::ForwardMacs(int64_t points) const {
@@ -146,9 +151,6 @@ void NearestNeighbours(const S* points, int64_t count, int64_t k, int32_t* neigh
     for (int64_t j = 0; j < k; ++j) neighbours[i * k + j] = candidates[size_t(j)].second;
   }
 }
-void NearestNeighbours(const float* points, int64_t count, int64_t k, int32_t* neighbours) {
-  NearestNeighbours<float>(points, count, k, neighbours);
-}
 
 template <typename S>
 void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
@@ -182,11 +184,7 @@ void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* po
     }
   }
   ws.pooled = VnMeanOverPoints(ws.blocks.back().output);
-  ws.dir_c.noalias() = Weights(params, layout.actvn_c_dir, h, h) * ws.pooled;
-  VnLeakyForward(ws.pooled, ws.dir_c, slope, ws.act_c, ws.dot_c, ws.norm_c);
-  ws.latent.noalias() = Weights(params, layout.fc_c, config.latent_channels, h) * ws.act_c;
-  for (int64_t c = 0; c < config.latent_channels; ++c)
-    for (int k3 = 0; k3 < 3; ++k3) latent[3 * c + k3] = ws.latent(c, k3);
+  LatentHead(layout, params, ws, latent);
 }
 
 template <typename S>
@@ -245,11 +243,7 @@ void VnEncodeInference(const VnEncoderLayout& layout, const S* params, const S* 
     std::swap(ws.previous, ws.current);
   }
   ws.pooled = mean;
-  ws.dir_c.noalias() = Weights(params, layout.actvn_c_dir, h, h) * ws.pooled;
-  VnLeakyForward(ws.pooled, ws.dir_c, slope, ws.act_c, ws.dot_c, ws.norm_c);
-  ws.latent.noalias() = Weights(params, layout.fc_c, config.latent_channels, h) * ws.act_c;
-  for (int64_t c = 0; c < config.latent_channels; ++c)
-    for (int k3 = 0; k3 < 3; ++k3) latent[3 * c + k3] = ws.latent(c, k3);
+  LatentHead(layout, params, ws, latent);
 }
 
 template <typename S>

@@ -78,7 +78,6 @@ struct VnEncoderWorkspace {
 };
 
 // The k nearest neighbours of every point (squared distance, ties by index, itself included).
-void NearestNeighbours(const float* points, int64_t count, int64_t k, int32_t* neighbours);
 template <typename S>
 void NearestNeighbours(const S* points, int64_t count, int64_t k, int32_t* neighbours);
 

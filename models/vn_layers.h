@@ -21,11 +21,6 @@ using VnWeightGrads = Eigen::Map<Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic
 
 inline constexpr double kVnEpsilon = 1e-6;
 
-// y = W x.
-template <typename S, typename In, typename Out>
-void VnLinearForward(const VnWeights<S>& weight, const In& x, Out& y) {
-  y.noalias() = weight * x;
-}
 // dW += dy x^T; dx = W^T dy (when dx is not null).
 template <typename S, typename In, typename Grad>
 void VnLinearBackward(const VnWeights<S>& weight, const In& x, const Grad& dy, VnWeightGrads<S>* dweight,

@@ -35,7 +35,7 @@ GraspField GraspField::Load(const std::filesystem::path& path) {
   const int64_t expected = 3 + EncodingSize(info.rotation_encoding) + info.latent_dim;
   NGDF_CHECK_INPUT(config.input_dim == expected, path.string() << ": decoder/config/input_dim is " << config.input_dim
                                                                << ", the pose encoding and latent need " << expected);
-  GraspField field(config, ReadTensors(file, "decoder", MlpLayout(config)), info);
+  GraspField field(config, ReadTensors(file, "decoder", MlpLayout(config).tensors()), info);
   if (file.Exists("encoder/config/hidden")) {
     VnEncoderConfig encoder;
     encoder.neighbours = file.ReadScalar<int64_t>("encoder/config/neighbours");
@@ -50,12 +50,7 @@ GraspField GraspField::Load(const std::filesystem::path& path) {
                                                                             << info.latent_dim);
     field.encoder_ = std::make_shared<VnEncoderLayout>(encoder);
     field.encoder_params_.assign(size_t(field.encoder_->parameter_count()), 0.0f);
-    for (const auto& tensor : field.encoder_->tensors()) {
-      const auto data = file.Read<float>("encoder/" + tensor.name);
-      NGDF_CHECK_INPUT(int64_t(data.size()) == tensor.size(), path.string() << ": encoder/" << tensor.name << " has "
-                                                                            << data.size() << " values, expected " << tensor.size());
-      std::copy(data.begin(), data.end(), field.encoder_params_.begin() + tensor.offset);
-    }
+    ReadTensorsInto(file, "encoder", field.encoder_->tensors(), field.encoder_params_.data());
   }
   return field;
 }

@@ -8,18 +8,19 @@
 
 namespace ngdf {
 
-void WriteTensors(H5File& file, const std::string& group, const MlpLayout& layout, const float* values) {
+void WriteTensors(H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
+                  const float* values) {
   DatasetOptions raw;
   raw.gzip_level = 0;
-  for (const auto& tensor : layout.tensors()) {
+  for (const auto& tensor : tensors) {
     Shape shape(tensor.shape.begin(), tensor.shape.end());
     file.Write<float>(group + "/" + tensor.name, values + tensor.offset, shape, raw);
   }
 }
 
-ParameterVector<float> ReadTensors(const H5File& file, const std::string& group, const MlpLayout& layout) {
-  ParameterVector<float> values(layout.parameter_count(), 0.0f);
-  for (const auto& tensor : layout.tensors()) {
+void ReadTensorsInto(const H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
+                     float* values) {
+  for (const auto& tensor : tensors) {
     const std::string name = group + "/" + tensor.name;
     NGDF_CHECK_INPUT(file.Exists(name), file.path().string() << ": missing dataset " << name);
     Shape shape;
@@ -27,8 +28,14 @@ ParameterVector<float> ReadTensors(const H5File& file, const std::string& group,
     const Shape expected(tensor.shape.begin(), tensor.shape.end());
     NGDF_CHECK_INPUT(shape == expected, file.path().string() << ": dataset " << name << " has shape "
                                                              << ShapeToString(shape) << ", expected " << ShapeToString(expected));
-    std::memcpy(values.data() + tensor.offset, data.data(), data.size() * sizeof(float));
+    std::memcpy(values + tensor.offset, data.data(), data.size() * sizeof(float));
   }
+}
+
+ParameterVector<float> ReadTensors(const H5File& file, const std::string& group,
+                                   const std::vector<ParameterTensor>& tensors) {
+  ParameterVector<float> values(LayoutLength(tensors), 0.0f);
+  ReadTensorsInto(file, group, tensors, values.data());
   return values;
 }
 
@@ -86,9 +93,9 @@ void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint
   file.WriteString("config/sampler/rotation_encoding", c.sampler.rotation_encoding);
   file.WriteScalar<int64_t>("config/sampler/max_validation_rows", c.sampler.max_validation_rows);
   const MlpLayout layout(c.model);
-  WriteTensors(file, "model", layout, c.params.data());
-  WriteTensors(file, "optimizer/exp_avg", layout, c.first_moment.data());
-  WriteTensors(file, "optimizer/exp_avg_sq", layout, c.second_moment.data());
+  WriteTensors(file, "model", layout.tensors(), c.params.data());
+  WriteTensors(file, "optimizer/exp_avg", layout.tensors(), c.first_moment.data());
+  WriteTensors(file, "optimizer/exp_avg_sq", layout.tensors(), c.second_moment.data());
   file.WriteScalar<double>("optimizer/pending_loss_sum", c.pending_loss_sum);
   file.WriteScalar<int64_t>("optimizer/pending_loss_count", c.pending_loss_count);
   const uint64_t n = c.history.size();
@@ -133,9 +140,9 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
   c.sampler.rotation_encoding = file.ReadString("config/sampler/rotation_encoding");
   c.sampler.max_validation_rows = file.ReadScalar<int64_t>("config/sampler/max_validation_rows");
   const MlpLayout layout(c.model);
-  c.params = ReadTensors(file, "model", layout);
-  c.first_moment = ReadTensors(file, "optimizer/exp_avg", layout);
-  c.second_moment = ReadTensors(file, "optimizer/exp_avg_sq", layout);
+  c.params = ReadTensors(file, "model", layout.tensors());
+  c.first_moment = ReadTensors(file, "optimizer/exp_avg", layout.tensors());
+  c.second_moment = ReadTensors(file, "optimizer/exp_avg_sq", layout.tensors());
   c.pending_loss_sum = file.ReadScalar<double>("optimizer/pending_loss_sum");
   c.pending_loss_count = file.ReadScalar<int64_t>("optimizer/pending_loss_count");
   if (file.DatasetShape("history/step")[0] > 0) {

@@ -43,9 +43,14 @@ struct TrainingCheckpoint {
 void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint& checkpoint);
 TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path);
 
-// Writes tensors of `layout` from `values` under `group` (f32, torch layout) and reads them back.
-void WriteTensors(class H5File& file, const std::string& group, const MlpLayout& layout, const float* values);
-ParameterVector<float> ReadTensors(const class H5File& file, const std::string& group, const MlpLayout& layout);
+// Writes the tensors of a flat layout from `values` under `group` (f32, uncompressed, torch
+// layout) and reads them back, checking each dataset's shape; shared by every network file.
+void WriteTensors(class H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
+                  const float* values);
+void ReadTensorsInto(const class H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
+                     float* values);
+ParameterVector<float> ReadTensors(const class H5File& file, const std::string& group,
+                                   const std::vector<ParameterTensor>& tensors);
 
 void WriteMlpConfig(class H5File& file, const std::string& group, const MlpConfig& config);
 MlpConfig ReadMlpConfig(const class H5File& file, const std::string& group);

@@ -1,6 +1,7 @@
 #include "trainer/pretrain_checkpoint.h"
 
-#include <cstring>
+#include "trainer/checkpoint.h"
+
 #include <sstream>
 
 #include "core/error.h"
@@ -13,24 +14,6 @@ DatasetOptions Raw() {
   DatasetOptions raw;
   raw.gzip_level = 0;
   return raw;
-}
-
-void WriteGroup(H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors, const float* values) {
-  for (const auto& tensor : tensors)
-    file.Write<float>(group + "/" + tensor.name, values + tensor.offset,
-                      Shape(tensor.shape.begin(), tensor.shape.end()), Raw());
-}
-
-void ReadGroup(const H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors, float* values) {
-  for (const auto& tensor : tensors) {
-    const std::string name = group + "/" + tensor.name;
-    NGDF_CHECK_INPUT(file.Exists(name), file.path().string() << ": missing dataset " << name);
-    Shape shape;
-    const auto data = file.Read<float>(name, &shape);
-    NGDF_CHECK_INPUT(shape == Shape(tensor.shape.begin(), tensor.shape.end()),
-                     file.path().string() << ": dataset " << name << " has shape " << ShapeToString(shape));
-    std::memcpy(values + tensor.offset, data.data(), data.size() * sizeof(float));
-  }
 }
 
 std::string JoinLines(const std::vector<std::string>& lines) {
@@ -71,12 +54,12 @@ void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& e) {
   const VnEncoderLayout encoder(e.encoder);
   const OccupancyDecoderLayout decoder(e.decoder);
   const int64_t offset = encoder.parameter_count();
-  WriteGroup(file, "encoder", encoder.tensors(), e.state.params.data());
-  WriteGroup(file, "decoder", decoder.tensors(), e.state.params.data() + offset);
-  WriteGroup(file, "optimizer/exp_avg/encoder", encoder.tensors(), e.state.first_moment.data());
-  WriteGroup(file, "optimizer/exp_avg/decoder", decoder.tensors(), e.state.first_moment.data() + offset);
-  WriteGroup(file, "optimizer/exp_avg_sq/encoder", encoder.tensors(), e.state.second_moment.data());
-  WriteGroup(file, "optimizer/exp_avg_sq/decoder", decoder.tensors(), e.state.second_moment.data() + offset);
+  WriteTensors(file, "encoder", encoder.tensors(), e.state.params.data());
+  WriteTensors(file, "decoder", decoder.tensors(), e.state.params.data() + offset);
+  WriteTensors(file, "optimizer/exp_avg/encoder", encoder.tensors(), e.state.first_moment.data());
+  WriteTensors(file, "optimizer/exp_avg/decoder", decoder.tensors(), e.state.first_moment.data() + offset);
+  WriteTensors(file, "optimizer/exp_avg_sq/encoder", encoder.tensors(), e.state.second_moment.data());
+  WriteTensors(file, "optimizer/exp_avg_sq/decoder", decoder.tensors(), e.state.second_moment.data() + offset);
   file.WriteScalar<double>("optimizer/pending_loss_sum", e.state.pending_loss_sum);
   file.WriteScalar<int64_t>("optimizer/pending_loss_count", e.state.pending_loss_count);
   std::vector<int64_t> steps;
@@ -129,15 +112,15 @@ EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimiz
   const OccupancyDecoderLayout decoder(e.decoder);
   const int64_t offset = encoder.parameter_count(), total = offset + decoder.parameter_count();
   e.state.params.assign(size_t(total), 0.0f);
-  ReadGroup(file, "encoder", encoder.tensors(), e.state.params.data());
-  ReadGroup(file, "decoder", decoder.tensors(), e.state.params.data() + offset);
+  ReadTensorsInto(file, "encoder", encoder.tensors(), e.state.params.data());
+  ReadTensorsInto(file, "decoder", decoder.tensors(), e.state.params.data() + offset);
   if (with_optimizer) {
     e.state.first_moment.assign(size_t(total), 0.0f);
     e.state.second_moment.assign(size_t(total), 0.0f);
-    ReadGroup(file, "optimizer/exp_avg/encoder", encoder.tensors(), e.state.first_moment.data());
-    ReadGroup(file, "optimizer/exp_avg/decoder", decoder.tensors(), e.state.first_moment.data() + offset);
-    ReadGroup(file, "optimizer/exp_avg_sq/encoder", encoder.tensors(), e.state.second_moment.data());
-    ReadGroup(file, "optimizer/exp_avg_sq/decoder", decoder.tensors(), e.state.second_moment.data() + offset);
+    ReadTensorsInto(file, "optimizer/exp_avg/encoder", encoder.tensors(), e.state.first_moment.data());
+    ReadTensorsInto(file, "optimizer/exp_avg/decoder", decoder.tensors(), e.state.first_moment.data() + offset);
+    ReadTensorsInto(file, "optimizer/exp_avg_sq/encoder", encoder.tensors(), e.state.second_moment.data());
+    ReadTensorsInto(file, "optimizer/exp_avg_sq/decoder", decoder.tensors(), e.state.second_moment.data() + offset);
     e.state.pending_loss_sum = file.ReadScalar<double>("optimizer/pending_loss_sum");
     e.state.pending_loss_count = file.ReadScalar<int64_t>("optimizer/pending_loss_count");
   }

@@ -65,7 +65,7 @@ void WriteModelFile(const std::filesystem::path& path, const TrainingCheckpoint&
     for (int k = 0; k < 3; ++k) rows[size_t(3 * i + k)] = points(i, k);
   file.Write<double>("control_points", rows, {6, 3}, raw);
   WriteMlpConfig(file, "decoder/config", folded_config);
-  WriteTensors(file, "decoder", MlpLayout(folded_config), folded.data());
+  WriteTensors(file, "decoder", MlpLayout(folded_config).tensors(), folded.data());
   if (encoder) {
     file.SetAttribute("", "encoder_stamp", encoder->stamp);
     file.WriteScalar<int64_t>("encoder/config/neighbours", encoder->encoder.neighbours);
@@ -75,10 +75,7 @@ void WriteModelFile(const std::filesystem::path& path, const TrainingCheckpoint&
     file.WriteScalar<int64_t>("encoder/config/blocks", encoder->encoder.blocks);
     file.WriteScalar<double>("encoder/config/conv_pos_slope", encoder->encoder.conv_pos_slope);
     file.WriteScalar<double>("encoder/config/slope", encoder->encoder.slope);
-    const VnEncoderLayout layout(encoder->encoder);
-    for (const auto& tensor : layout.tensors())
-      file.Write<float>("encoder/" + tensor.name, encoder->state.params.data() + tensor.offset,
-                        Shape(tensor.shape.begin(), tensor.shape.end()), raw);
+    WriteTensors(file, "encoder", VnEncoderLayout(encoder->encoder).tensors(), encoder->state.params.data());
   }
 }
 
