@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <numeric>
+#include <utility>
+#include <vector>
 
 namespace ngdf {
 
@@ -63,5 +66,13 @@ class Random {
   static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   uint64_t state_[4];
 };
+
+// 0..n-1 in a uniformly random order (Fisher-Yates), the same for the same generator state.
+inline std::vector<int64_t> ShuffledIndices(size_t n, Random& random) {
+  std::vector<int64_t> order(n);
+  std::iota(order.begin(), order.end(), int64_t{0});
+  for (size_t i = n; i > 1; --i) std::swap(order[i - 1], order[random.UniformInt(i)]);
+  return order;
+}
 
 }  // namespace ngdf

@@ -1,6 +1,7 @@
 ngdf_add_library(ngdf_stages
   SOURCES
     register.cc
+    checkpoint_folder.cc
     ingest/ingest.cc ingest/procedural_shapes.cc
     queries/queries.cc
     relabel/relabel.cc

@@ -88,10 +88,8 @@ void Pretrainer::Restore(const PretrainState& state) {
 
 void Pretrainer::PrepareEpoch(int64_t epoch) {
   if (permutation_epoch_ == epoch) return;
-  permutation_.resize(samples_.size());
-  std::iota(permutation_.begin(), permutation_.end(), int64_t{0});
   Random random(MixSeed(seed_, 0x7072657400000000ULL + uint64_t(epoch)));
-  for (size_t i = permutation_.size(); i > 1; --i) std::swap(permutation_[i - 1], permutation_[random.UniformInt(i)]);
+  permutation_ = ShuffledIndices(samples_.size(), random);
   permutation_epoch_ = epoch;
 }
 

@@ -67,10 +67,8 @@ void TrainingSet::PrepareBatch(int64_t step, int64_t batch) {
   NGDF_CHECK_INPUT(per_epoch > 0, "batch size " << batch << " is larger than the training set (" << training_rows() << " rows)");
   const int64_t epoch = step / per_epoch;
   if (permutation_epoch_ == epoch) return;
-  permutation_.resize(training_.size());
-  std::iota(permutation_.begin(), permutation_.end(), int64_t{0});
   Random random(MixSeed(seed_, 0x7065726d00000000ULL + static_cast<uint64_t>(epoch)));
-  for (size_t i = permutation_.size(); i > 1; --i) std::swap(permutation_[i - 1], permutation_[random.UniformInt(i)]);
+  permutation_ = ShuffledIndices(training_.size(), random);
   permutation_epoch_ = epoch;
 }
 

@@ -12,6 +12,7 @@
 #include "core/log.h"
 #include "core/thread_pool.h"
 #include "pipeline/manifest.h"
+#include "stages/checkpoint_folder.h"
 #include "trainer/pretrain_checkpoint.h"
 #include "viz/plot.h"
 
@@ -19,26 +20,6 @@ namespace ngdf {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::vector<std::string> PretrainObjectIds(const StageContext& context, const std::vector<std::string>& requested) {
-  const Manifest occupancy = ReadManifest(ManifestPath(context.StageDir("occupancy")));
-  const Manifest render = ReadManifest(ManifestPath(context.StageDir("render")));
-  auto done = [](const Manifest& manifest, const std::string& id) {
-    const auto it = manifest.items.find(id);
-    return it != manifest.items.end() && it->second.status == ItemStatus::kDone;
-  };
-  std::vector<std::string> ids;
-  if (requested.empty()) {
-    for (const auto& [id, record] : occupancy.items)
-      if (done(occupancy, id) && done(render, id)) ids.push_back(id);
-  } else {
-    for (const auto& id : requested) {
-      NGDF_CHECK_INPUT(occupancy.items.count(id), "stages.pretrain.objects: '" << id << "' has no occupancy item");
-      if (done(occupancy, id) && done(render, id)) ids.push_back(id);
-    }
-  }
-  return ids;
-}
 
 std::string CsvLine(const PretrainHistoryRow& row, double samples_per_second) {
   std::ostringstream line;
@@ -90,15 +71,7 @@ std::vector<std::string> HeldOutObjects(const std::vector<std::string>& ids, dou
 }
 
 std::vector<StageItem> PretrainStage::ListItems(const StageContext& context) {
-  const std::vector<std::string> ids = PretrainObjectIds(context, options_.objects);
-  if (ids.empty() || (!options_.objects.empty() && ids.size() != options_.objects.size())) return {};
-  Hasher hasher;
-  for (const std::string& stage : dependencies()) {
-    const Manifest manifest = ReadManifest(ManifestPath(context.StageDir(stage)));
-    hasher.Add(manifest.fingerprint);
-    for (const auto& id : ids) hasher.Add(id).Add(manifest.items.at(id).input_hash);
-  }
-  return {StageItem{"encoder", hasher.Digest()}};
+  return SingleItemOver(context, dependencies(), options_.objects, "stages.pretrain.objects", "encoder");
 }
 
 std::vector<fs::path> PretrainStage::ItemOutputs(const StageContext& context, const StageItem& item) const {
@@ -106,7 +79,8 @@ std::vector<fs::path> PretrainStage::ItemOutputs(const StageContext& context, co
 }
 
 nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageItem& item) {
-  const std::vector<std::string> ids = PretrainObjectIds(context, options_.objects);
+  const std::vector<std::string> ids =
+      ObjectsDoneInStages(context, dependencies(), options_.objects, "stages.pretrain.objects");
   const std::vector<std::string> held_out_ids = HeldOutObjects(ids, options_.training.held_out_fraction, context.seed);
   const std::set<std::string> held_out_set(held_out_ids.begin(), held_out_ids.end());
   std::vector<PretrainObject> train, held_out;
@@ -136,29 +110,24 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   file.train_objects = train_ids;
   file.held_out_objects = held_out_ids;
 
-  const fs::path checkpoints = context.stage_dir / "checkpoints";
-  fs::create_directories(checkpoints);
-  RemoveStaleTemporaries(checkpoints);
-  const fs::path latest = checkpoints / "latest";
+  CheckpointFolder checkpoints(context.stage_dir, 2);
   std::vector<std::string> log;
   bool resumed = false;
-  if (fs::exists(latest)) {
-    std::string name = ReadFileToString(latest);
-    while (!name.empty() && name.back() == '\n') name.pop_back();
+  if (const fs::path path = checkpoints.Latest(); !path.empty()) {
     try {
-      const EncoderFile checkpoint = ReadEncoderFile(checkpoints / name);
+      const EncoderFile checkpoint = ReadEncoderFile(path);
       if (checkpoint.stamp == stamp) {
         trainer.Restore(checkpoint.state);
         for (const auto& row : checkpoint.state.history) log.push_back(CsvLine(row, -1));
         resumed = true;
-        LOG_INFO("pretrain: resuming from " << name << " at step " << checkpoint.state.step << " of " << trainer.total_steps());
+        LOG_INFO("pretrain: resuming from " << path.filename().string() << " at step " << checkpoint.state.step << " of "
+                                            << trainer.total_steps());
       }
     } catch (const Error& error) {
-      LOG_WARNING("pretrain: ignoring unreadable checkpoint " << name << ": " << error.what());
+      LOG_WARNING("pretrain: ignoring unreadable checkpoint " << path << ": " << error.what());
     }
   }
-  if (!resumed)
-    for (const auto& entry : fs::directory_iterator(checkpoints)) fs::remove(entry.path());
+  if (!resumed) checkpoints.Clear();
   LOG_INFO("pretrain: " << train_ids.size() << " training object(s) (" << trainer.training_samples() << " clouds), "
                         << held_out_ids.size() << " held out, " << trainer.total_steps() << " steps of "
                         << options_.training.batch_size);
@@ -167,7 +136,6 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
     for (const auto& line : log) csv += line + "\n";
     WriteFileAtomic(context.stage_dir / "log.csv", csv);
   };
-  std::vector<std::string> kept;
   Pretrainer::Callbacks callbacks;
   callbacks.log = [&](const PretrainHistoryRow& row, double samples_per_second) {
     log.push_back(CsvLine(row, samples_per_second));
@@ -177,16 +145,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   };
   callbacks.checkpoint = [&](const PretrainState& state) {
     file.state = state;
-    char name[64];
-    std::snprintf(name, sizeof(name), "step_%09lld.h5", static_cast<long long>(state.step));
-    CommitFileAtomic(checkpoints / name, [&](const fs::path& temporary) { WriteEncoderFile(temporary, file); });
-    WriteFileAtomic(latest, std::string(name) + "\n");
+    checkpoints.Commit(state.step, [&](const fs::path& temporary) { WriteEncoderFile(temporary, file); });
     write_log();
-    kept.push_back(name);
-    while (kept.size() > 2) {
-      fs::remove(checkpoints / kept.front());
-      kept.erase(kept.begin());
-    }
     FaultPoint("checkpoint");
   };
   const CancellationToken* cancel = context.cancel;

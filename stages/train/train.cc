@@ -13,6 +13,7 @@
 #include "core/log.h"
 #include "core/thread_pool.h"
 #include "pipeline/manifest.h"
+#include "stages/checkpoint_folder.h"
 #include "trainer/checkpoint.h"
 #include "viz/plot.h"
 
@@ -20,12 +21,6 @@ namespace ngdf {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string CheckpointName(int64_t step) {
-  char name[64];
-  std::snprintf(name, sizeof(name), "step_%09lld.h5", static_cast<long long>(step));
-  return name;
-}
 
 struct LogLine {
   HistoryRow row;
@@ -78,31 +73,6 @@ MlpConfig TrainStageOptions::Model() const {
   return config;
 }
 
-std::vector<std::string> TrainObjectIds(const StageContext& context, const std::vector<std::string>& requested,
-                                        const std::vector<std::string>& stages) {
-  std::vector<Manifest> manifests;
-  for (const auto& stage : stages) manifests.push_back(ReadManifest(ManifestPath(context.StageDir(stage))));
-  auto done_everywhere = [&](const std::string& id) {
-    for (const auto& manifest : manifests) {
-      const auto it = manifest.items.find(id);
-      if (it == manifest.items.end() || it->second.status != ItemStatus::kDone) return false;
-    }
-    return true;
-  };
-  std::vector<std::string> ids;
-  if (requested.empty()) {
-    for (const auto& [id, record] : manifests.front().items)
-      if (done_everywhere(id)) ids.push_back(id);
-  } else {
-    for (const auto& id : requested) {
-      NGDF_CHECK_INPUT(manifests.front().items.count(id),
-                       "stages.train.objects: '" << id << "' is not an object of the " << stages.front() << " stage");
-      if (done_everywhere(id)) ids.push_back(id);
-    }
-  }
-  return ids;
-}
-
 TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
                             const SamplerOptions& sampler) {
   std::vector<TrainingObject> objects;
@@ -123,16 +93,7 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
 }
 
 std::vector<StageItem> TrainStage::ListItems(const StageContext& context) {
-  const std::vector<std::string> ids = TrainObjectIds(context, options_.objects, dependencies());
-  if (ids.empty()) return {};
-  if (!options_.objects.empty() && ids.size() != options_.objects.size()) return {};  // wait for all requested
-  Hasher hasher;
-  for (const std::string& stage : dependencies()) {
-    const Manifest manifest = ReadManifest(ManifestPath(context.StageDir(stage)));
-    hasher.Add(manifest.fingerprint);
-    for (const auto& id : ids) hasher.Add(id).Add(manifest.items.at(id).input_hash);
-  }
-  return {StageItem{"model", hasher.Digest()}};
+  return SingleItemOver(context, dependencies(), options_.objects, "stages.train.objects", "model");
 }
 
 std::vector<fs::path> TrainStage::ItemOutputs(const StageContext& context, const StageItem& item) const {
@@ -140,22 +101,17 @@ std::vector<fs::path> TrainStage::ItemOutputs(const StageContext& context, const
 }
 
 nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem& item) {
-  const std::vector<std::string> ids = TrainObjectIds(context, options_.objects, dependencies());
+  const std::vector<std::string> ids =
+      ObjectsDoneInStages(context, dependencies(), options_.objects, "stages.train.objects");
   TrainingSet data = LoadTrainingSet(context, ids, options_.sampler);
   const MlpConfig model = options_.Model();
   Trainer trainer(model, data, options_.training, context.seed, context.threads);
   const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
-  const fs::path checkpoints = context.stage_dir / "checkpoints";
-  fs::create_directories(checkpoints);
-  RemoveStaleTemporaries(checkpoints);
-  const fs::path latest = checkpoints / "latest";
+  CheckpointFolder checkpoints(context.stage_dir, options_.training.keep_checkpoints);
 
   std::vector<LogLine> log;
   bool resumed = false;
-  if (fs::exists(latest)) {
-    std::string name = ReadFileToString(latest);
-    while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
-    const fs::path path = checkpoints / name;
+  if (const fs::path path = checkpoints.Latest(); !path.empty()) {
     try {
       TrainingCheckpoint checkpoint = ReadCheckpoint(path);
       if (checkpoint.stamp == stamp) {
@@ -174,17 +130,10 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
       LOG_WARNING("train: ignoring unreadable checkpoint " << path << ": " << error.what());
     }
   }
-  if (!resumed) {
-    for (const auto& entry : fs::directory_iterator(checkpoints)) fs::remove(entry.path());
-  }
+  if (!resumed) checkpoints.Clear();
   LOG_INFO("train: " << ids.size() << " object(s), " << data.training_rows() << " training rows, "
                      << data.validation_rows() << " validation rows, " << trainer.layout().parameter_count()
                      << " parameters, " << trainer.total_steps() << " steps of " << options_.training.batch_size);
-
-  std::vector<std::string> kept;
-  for (const auto& entry : fs::directory_iterator(checkpoints))
-    if (entry.path().extension() == ".h5") kept.push_back(entry.path().filename().string());
-  std::sort(kept.begin(), kept.end());
 
   TrainCallbacks callbacks;
   callbacks.log = [&](const HistoryRow& row, double samples_per_second) {
@@ -200,15 +149,8 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
     TrainingCheckpoint snapshot = snapshot_without_stamp;
     snapshot.stamp = stamp;
     snapshot.objects = ids;
-    const std::string name = CheckpointName(snapshot.step);
-    CommitFileAtomic(checkpoints / name, [&](const fs::path& temporary) { WriteCheckpoint(temporary, snapshot); });
-    WriteFileAtomic(latest, name + "\n");
+    checkpoints.Commit(snapshot.step, [&](const fs::path& temporary) { WriteCheckpoint(temporary, snapshot); });
     WriteFileAtomic(context.stage_dir / "log.csv", FormatCsv(log));
-    kept.push_back(name);
-    while (static_cast<int>(kept.size()) > options_.training.keep_checkpoints) {
-      fs::remove(checkpoints / kept.front());
-      kept.erase(kept.begin());
-    }
     FaultPoint("checkpoint");
   };
   const CancellationToken* cancel = context.cancel;

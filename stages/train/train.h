@@ -57,8 +57,5 @@ std::unique_ptr<Stage> MakeTrainStage();
 // Reads the training set a train stage sees (also used by export to re-check validation loss).
 TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
                             const SamplerOptions& sampler);
-// The requested object ids (all of the first stage's when empty) that every one of `stages` has done.
-std::vector<std::string> TrainObjectIds(const StageContext& context, const std::vector<std::string>& requested,
-                                        const std::vector<std::string>& stages);
 
 }  // namespace ngdf

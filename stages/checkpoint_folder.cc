@@ -1,0 +1,87 @@
+#include "stages/checkpoint_folder.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/hash.h"
+#include "pipeline/manifest.h"
+
+namespace ngdf {
+
+namespace fs = std::filesystem;
+
+CheckpointFolder::CheckpointFolder(const fs::path& stage_dir, int keep) : folder_(stage_dir / "checkpoints"), keep_(keep) {
+  fs::create_directories(folder_);
+  RemoveStaleTemporaries(folder_);
+  for (const auto& entry : fs::directory_iterator(folder_))
+    if (entry.path().extension() == ".h5") kept_.push_back(entry.path().filename().string());
+  std::sort(kept_.begin(), kept_.end());
+}
+
+fs::path CheckpointFolder::Latest() const {
+  const fs::path pointer = folder_ / "latest";
+  if (!fs::exists(pointer)) return {};
+  std::string name = ReadFileToString(pointer);
+  while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
+  return name.empty() ? fs::path() : folder_ / name;
+}
+
+void CheckpointFolder::Clear() {
+  for (const auto& entry : fs::directory_iterator(folder_)) fs::remove(entry.path());
+  kept_.clear();
+}
+
+void CheckpointFolder::Commit(int64_t step, const std::function<void(const fs::path&)>& write) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "step_%09lld.h5", static_cast<long long>(step));
+  CommitFileAtomic(folder_ / name, write);
+  WriteFileAtomic(folder_ / "latest", std::string(name) + "\n");
+  kept_.push_back(name);
+  while (static_cast<int>(kept_.size()) > keep_) {
+    fs::remove(folder_ / kept_.front());
+    kept_.erase(kept_.begin());
+  }
+}
+
+std::vector<std::string> ObjectsDoneInStages(const StageContext& context, const std::vector<std::string>& stages,
+                                             const std::vector<std::string>& requested, const std::string& option) {
+  std::vector<Manifest> manifests;
+  for (const auto& stage : stages) manifests.push_back(ReadManifest(ManifestPath(context.StageDir(stage))));
+  auto done_everywhere = [&](const std::string& id) {
+    for (const auto& manifest : manifests) {
+      const auto it = manifest.items.find(id);
+      if (it == manifest.items.end() || it->second.status != ItemStatus::kDone) return false;
+    }
+    return true;
+  };
+  std::vector<std::string> ids;
+  if (requested.empty()) {
+    for (const auto& [id, record] : manifests.front().items)
+      if (done_everywhere(id)) ids.push_back(id);
+  } else {
+    for (const auto& id : requested) {
+      NGDF_CHECK_INPUT(manifests.front().items.count(id),
+                       option << ": '" << id << "' is not an object of the " << stages.front() << " stage");
+      if (done_everywhere(id)) ids.push_back(id);
+    }
+  }
+  return ids;
+}
+
+std::vector<StageItem> SingleItemOver(const StageContext& context, const std::vector<std::string>& stages,
+                                      const std::vector<std::string>& requested, const std::string& option,
+                                      const std::string& item_id) {
+  const std::vector<std::string> ids = ObjectsDoneInStages(context, stages, requested, option);
+  if (ids.empty() || (!requested.empty() && ids.size() != requested.size())) return {};  // wait for all requested
+  Hasher hasher;
+  for (const std::string& stage : stages) {
+    const Manifest manifest = ReadManifest(ManifestPath(context.StageDir(stage)));
+    hasher.Add(manifest.fingerprint);
+    for (const auto& id : ids) hasher.Add(id).Add(manifest.items.at(id).input_hash);
+  }
+  return {StageItem{item_id, hasher.Digest()}};
+}
+
+}  // namespace ngdf

@@ -1,0 +1,42 @@
+// The checkpoints/ folder of a stage that trains one model: step_<n>.h5 files, each complete or
+// absent, and a `latest` file naming the newest one. Shared by the train and pretrain stages.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "pipeline/stage.h"
+
+namespace ngdf {
+
+class CheckpointFolder {
+ public:
+  // Creates the folder, removes leftovers of killed writers and keeps at most `keep` step files.
+  CheckpointFolder(const std::filesystem::path& stage_dir, int keep);
+  // The checkpoint `latest` names; empty when there is none.
+  std::filesystem::path Latest() const;
+  // Removes every checkpoint (a fresh start).
+  void Clear();
+  // Writes step_<step>.h5 atomically through `write`, points `latest` at it, prunes old ones.
+  void Commit(int64_t step, const std::function<void(const std::filesystem::path& temporary)>& write);
+
+ private:
+  std::filesystem::path folder_;
+  int keep_;
+  std::vector<std::string> kept_;  // step files on disk, oldest first
+};
+
+// The requested object ids (every id of stages.front() when empty) that all `stages` have done;
+// a requested id stages.front() does not know is an InputError naming `option`.
+std::vector<std::string> ObjectsDoneInStages(const StageContext& context, const std::vector<std::string>& stages,
+                                             const std::vector<std::string>& requested, const std::string& option);
+
+// The single item of a stage that fits one model over `ids` ("model", "encoder"), hashed over
+// the stages' fingerprints and the ids' input hashes; none while a requested id is not done.
+std::vector<StageItem> SingleItemOver(const StageContext& context, const std::vector<std::string>& stages,
+                                      const std::vector<std::string>& requested, const std::string& option,
+                                      const std::string& item_id);
+
+}  // namespace ngdf
