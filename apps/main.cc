@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/allocator.h"
+#include "core/atomic_file.h"
 #include "apps/inspect.h"
 #include "core/error.h"
 #include "core/log.h"
@@ -28,6 +29,8 @@ commands:
   status RECIPE     per stage: fresh, incomplete, stale or missing; items done and failed
   clean RECIPE STAGE  delete a stage's outputs and those of every stage after it
   inspect FILE      a human summary of any file ngdf reads or writes (--png DIR for previews)
+  levelset MODEL RECIPE  descend an exported field from held-out queries of the recipe's objects
+                    and shake-test the results (the paper's Table I); see ngdf levelset --help
   stages            the stages this build knows and their options
   --version         print the version
 
@@ -50,6 +53,7 @@ struct Arguments {
   RecipeOverrides overrides;
   RunOptions run;
   InspectOptions inspect;
+  std::vector<std::pair<std::string, std::string>> levelset;  // value, stages.levelset key
   bool help = false;
 };
 
@@ -78,6 +82,11 @@ Arguments Parse(int argc, char** argv, int first) {
     } else if (arg == "--from") args.run.from = value(i, arg);
     else if (arg == "--force") args.run.force = true;
     else if (arg == "--png") args.inspect.png_dir = value(i, arg);
+    else if (arg == "--objects") args.levelset.emplace_back("[" + value(i, arg) + "]", "objects");
+    else if (arg == "--samples") args.levelset.emplace_back(value(i, arg), "samples");
+    else if (arg == "--steps") args.levelset.emplace_back(value(i, arg), "steps");
+    else if (arg == "--seed") args.levelset.emplace_back(value(i, arg), "seed");
+    else if (arg == "--no-physics") args.levelset.emplace_back("false", "physics");
     else if (arg == "--export") args.inspect.export_path = value(i, arg);
     else if (arg == "--sample") {
       const std::string v = value(i, arg);
@@ -186,6 +195,36 @@ int CommandInspect(const Arguments& args) {
   return 0;
 }
 
+int CommandLevelSet(Arguments args) {
+  if (args.help || args.positional.size() != 2) {
+    std::cout << "usage: ngdf levelset MODEL RECIPE [--objects A,B] [--samples N] [--steps N] [--seed S]\n"
+                 "                     [--no-physics] [--workdir D] [--threads N] [--set stages.levelset.KEY=V]\n"
+                 "  MODEL   an exported field (export/ngdf_model.h5 of any workdir)\n"
+                 "  RECIPE  the recipe whose objects, queries, clouds and relabel options to use; its\n"
+                 "          queries (and render, for cloud-frame models) must be done. Writes\n"
+                 "          <workdir>/levelset/{table.md,table.csv,levelset.h5,paths_<object>.png}.\n";
+    return args.help ? 0 : 2;
+  }
+  const std::filesystem::path model = std::filesystem::absolute(args.positional[0]);
+  if (!std::filesystem::exists(model)) throw InputError(model.string() + ": no such model file");
+  args.overrides.set.insert(args.overrides.set.begin(), "stages.levelset.model=" + model.string());
+  for (const auto& [flag, key] : args.levelset)
+    args.overrides.set.push_back("stages.levelset." + key + "=" + flag);
+  const Recipe recipe = LoadRecipe(args.positional[1], args.overrides);
+  Pipeline pipeline(recipe, Registry());
+  RunOptions run;
+  run.only = {"levelset"};
+  run.force = true;
+  const RunSummary summary = pipeline.Run(run);
+  if (!summary.ok()) {
+    for (const auto& stage : summary.stages)
+      for (const auto& [id, error] : stage.failures) LOG_ERROR(stage.stage << "/" << id << ": " << error);
+    return 1;
+  }
+  std::cout << ReadFileToString(recipe.workdir / "levelset" / "table.md");
+  return 0;
+}
+
 int CommandStages() {
   for (const auto& name : Registry().Names()) {
     auto stage = Registry().Create(name);
@@ -220,9 +259,10 @@ int Main(int argc, char** argv) {
   if (command == "status") return CommandStatus(args);
   if (command == "clean") return CommandClean(args);
   if (command == "inspect") return CommandInspect(args);
+  if (command == "levelset") return CommandLevelSet(args);
   if (command == "stages") return CommandStages();
   throw InputError("unknown command '" + command + "'; did you mean '" +
-                   NearestWord(command, {"run", "status", "clean", "inspect", "stages"}) + "'? (ngdf --help)");
+                   NearestWord(command, {"run", "status", "clean", "inspect", "levelset", "stages"}) + "'? (ngdf --help)");
 }
 
 }  // namespace

@@ -26,6 +26,8 @@ GraspField GraspField::Load(const std::filesystem::path& path) {
   GraspFieldInfo info;
   info.frame = file.GetStringAttribute("", "frame");
   info.latent = file.GetStringAttribute("", "latent");
+  if (file.HasAttribute("", "cloud_axes")) info.cloud_axes = file.GetStringAttribute("", "cloud_axes");
+  if (file.HasAttribute("", "held_out_clouds")) info.held_out_clouds = file.GetDoubleAttribute("", "held_out_clouds");
   info.latent_dim = file.GetIntAttribute("", "latent_dim");
   info.rotation_encoding = ParseRotationEncoding(file.GetStringAttribute("", "rotation_encoding"));
   info.tip_offset_m = file.GetDoubleAttribute("", "tip_offset_m");

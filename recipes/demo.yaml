@@ -54,3 +54,5 @@ stages:
     checkpoint_every: 200          # resumable checkpoints under train/checkpoints/
     log_every: 50                  # rows of train/log.csv and train/loss.png
   export: {}                       # export/ngdf_model.h5 for the planner
+  levelset:                        # Table I in small: descend the field from held-out queries, shake-test the result
+    samples: 8                     # 50 in the paper

@@ -13,7 +13,9 @@ echo "demo outputs are under $workdir:"
 for stage_dir in "$workdir"/*/; do
   [[ -f "$stage_dir/manifest.json" ]] && echo "  $stage_dir ($(ls "$stage_dir" | grep -c '\.h5$') object files)"
 done
-# The last stage's output: query poses labelled against the filtered Bullet positives.
 first=$(ls "$workdir"/queries/*.h5 | head -n 1)
-echo "inspect any of them with: $ngdf inspect FILE   (for example:)"
-"$ngdf" inspect "$first"
+echo "inspect any of them with: $ngdf inspect FILE   (for example: $ngdf inspect $first)"
+echo
+# The last stage's output: the level-set evaluation of the exported field (paths in levelset/*.png).
+echo "level-set evaluation of $workdir/export/ngdf_model.h5:"
+cat "$workdir/levelset/table.md"

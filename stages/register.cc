@@ -5,6 +5,7 @@
 #include "stages/export/export.h"
 #include "stages/filter/filter.h"
 #include "stages/ingest/ingest.h"
+#include "stages/levelset/levelset.h"
 #include "stages/occupancy/occupancy.h"
 #include "stages/pretrain/pretrain.h"
 #include "stages/queries/queries.h"
@@ -27,6 +28,7 @@ void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeEmbedStage);
   registry.Register(&MakeTrainStage);
   registry.Register(&MakeExportStage);
+  registry.Register(&MakeLevelSetStage);
 }
 
 }  // namespace ngdf

@@ -24,3 +24,6 @@ ngdf_add_test(models_test
 ngdf_add_test(trainer_test
   SOURCES trainer/trainer_test.cc trainer/pretrain_test.cc
   DEPS ngdf_test_util ngdf_trainer ngdf_planner ngdf_stages LABELS unit)
+ngdf_add_test(planner_test
+  SOURCES planner/levelset_test.cc
+  DEPS ngdf_test_util ngdf_planner LABELS unit)

@@ -92,6 +92,8 @@ void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint
   file.WriteScalar<double>("config/sampler/rotation_augmentation", c.sampler.rotation_augmentation);
   file.WriteString("config/sampler/rotation_encoding", c.sampler.rotation_encoding);
   file.WriteScalar<int64_t>("config/sampler/max_validation_rows", c.sampler.max_validation_rows);
+  file.WriteString("config/sampler/cloud_axes", c.sampler.cloud_axes);
+  file.WriteScalar<double>("config/sampler/held_out_clouds", c.sampler.held_out_clouds);
   const MlpLayout layout(c.model);
   WriteTensors(file, "model", layout.tensors(), c.params.data());
   WriteTensors(file, "optimizer/exp_avg", layout.tensors(), c.first_moment.data());
@@ -139,6 +141,10 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
   c.sampler.rotation_augmentation = file.ReadScalar<double>("config/sampler/rotation_augmentation");
   c.sampler.rotation_encoding = file.ReadString("config/sampler/rotation_encoding");
   c.sampler.max_validation_rows = file.ReadScalar<int64_t>("config/sampler/max_validation_rows");
+  // Checkpoints older than these keys used world axes and every cloud for training.
+  c.sampler.cloud_axes = file.Exists("config/sampler/cloud_axes") ? file.ReadString("config/sampler/cloud_axes") : "world";
+  c.sampler.held_out_clouds =
+      file.Exists("config/sampler/held_out_clouds") ? file.ReadScalar<double>("config/sampler/held_out_clouds") : 0.0;
   const MlpLayout layout(c.model);
   c.params = ReadTensors(file, "model", layout.tensors());
   c.first_moment = ReadTensors(file, "optimizer/exp_avg", layout.tensors());

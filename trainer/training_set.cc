@@ -27,11 +27,32 @@ std::string SamplerOptions::Check() const {
   else if (rotation_encoding != "quaternion" && rotation_encoding != "two_column")
     problem << "rotation_encoding must be quaternion or two_column, got '" << rotation_encoding << "'";
   else if (max_validation_rows < 1) problem << "max_validation_rows must be >= 1, got " << max_validation_rows;
+  else if (cloud_axes != "world" && cloud_axes != "object")
+    problem << "cloud_axes must be world or object, got '" << cloud_axes << "'";
+  else if (!(held_out_clouds >= 0 && held_out_clouds < 1))
+    problem << "held_out_clouds must be in [0, 1), got " << held_out_clouds;
   return problem.str();
 }
 
 int64_t SamplerOptions::PoseFeatures() const { return 3 + (rotation_encoding == "two_column" ? 6 : 4); }
 int64_t SamplerOptions::InputDim() const { return PoseFeatures() + (latent == "none" ? 0 : latent_dim); }
+
+int64_t SamplerOptions::TrainingClouds(int64_t clouds) const {
+  const int64_t held_out = static_cast<int64_t>(std::floor(held_out_clouds * double(clouds)));
+  return held_out >= clouds ? clouds : std::max<int64_t>(1, clouds - held_out);
+}
+
+Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes) {
+  return cloud_axes == "object" ? Eigen::Matrix3d(cloud.world_from_object.linear().transpose())
+                                : Eigen::Matrix3d::Identity();
+}
+
+Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes) {
+  const Eigen::Isometry3d world_network = Translation(-cloud.cloud_mean) * cloud.world_from_object;
+  if (cloud_axes != "object") return world_network;
+  // Same origin, object axes: only the cloud mean's position in the object frame remains.
+  return Translation(Eigen::Vector3d(-(cloud.world_from_object.inverse() * cloud.cloud_mean)));
+}
 
 Eigen::Matrix3d AugmentationRotation(Random& random) {
   const double a = random.Uniform(-M_PI, M_PI), b = random.Uniform(-M_PI, M_PI), c = random.Uniform(-M_PI, M_PI);
@@ -77,12 +98,14 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
   const TrainingObject& item = objects_[static_cast<size_t>(object)];
   const QueriesRecord& q = item.queries;
   Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3d latent_rotation = rotation;
   if (options_.frame == "cloud") {
     const CloudSample& sample = item.clouds[static_cast<size_t>(cloud)];
-    network_from_object = Translation(-sample.cloud_mean) * sample.world_from_object;
+    network_from_object = NetworkFromObject(sample, options_.cloud_axes);
+    latent_rotation = rotation * NetworkFromCloudAxes(sample, options_.cloud_axes);
   }
   const bool rotated = !rotation.isIdentity(0.0);
-  const bool rotated_frame = rotated;
+  const bool rotated_latent = !latent_rotation.isIdentity(0.0);
   network_from_object.linear() = rotation * network_from_object.linear();
   network_from_object.translation() = rotation * network_from_object.translation();
 
@@ -99,7 +122,7 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
     const float* latent = item.latents.data() + size_t(cloud) * size_t(options_.latent_dim);
     for (int64_t c = 0; c < options_.latent_dim / 3; ++c) {
       const Eigen::Vector3d z(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
-      const Eigen::Vector3d rotated = rotated_frame ? Eigen::Vector3d(rotation * z) : z;
+      const Eigen::Vector3d rotated = rotated_latent ? Eigen::Vector3d(latent_rotation * z) : z;
       for (int k = 0; k < 3; ++k) input[pose_features + 3 * c + k] = static_cast<float>(rotated[k]);
     }
   } else {
@@ -129,7 +152,8 @@ void TrainingSet::FillTrainingBatch(int64_t step, int64_t batch, int64_t first, 
     const RowRef ref = training_[static_cast<size_t>(permutation_[static_cast<size_t>(start + c)])];
     Random random(MixSeed(seed_ ^ (static_cast<uint64_t>(epoch) << 40), static_cast<uint64_t>(ref.object) << 40 ^ static_cast<uint64_t>(ref.row)));
     const auto& clouds = objects_[static_cast<size_t>(ref.object)].clouds;
-    const int cloud = clouds.empty() ? 0 : static_cast<int>(random.UniformInt(clouds.size()));
+    const int cloud =
+        clouds.empty() ? 0 : static_cast<int>(random.UniformInt(uint64_t(options_.TrainingClouds(int64_t(clouds.size())))));
     Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
     if (options_.rotation_augmentation > 0 && random.Uniform() < options_.rotation_augmentation)
       rotation = AugmentationRotation(random);
@@ -141,8 +165,10 @@ void TrainingSet::FillValidation(int64_t begin, int64_t end, float* inputs, floa
   const int64_t dim = input_dim();
   for (int64_t i = begin; i < end; ++i) {
     const RowRef ref = validation_[static_cast<size_t>(i)];
-    const auto& clouds = objects_[static_cast<size_t>(ref.object)].clouds;
-    const int cloud = clouds.empty() ? 0 : static_cast<int>(ref.row % static_cast<int64_t>(clouds.size()));
+    // Held-out clouds when there are any, so validation measures shape generalisation too.
+    const int64_t clouds = static_cast<int64_t>(objects_[static_cast<size_t>(ref.object)].clouds.size());
+    const int64_t first = options_.TrainingClouds(clouds) < clouds ? options_.TrainingClouds(clouds) : 0;
+    const int cloud = clouds == 0 ? 0 : static_cast<int>(first + ref.row % (clouds - first));
     Encode(ref.object, ref.row, cloud, Eigen::Matrix3d::Identity(), inputs + (i - begin) * dim, targets + (i - begin) * 6);
   }
 }

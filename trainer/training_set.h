@@ -5,8 +5,12 @@
 // position + rotation (quaternion w >= 0 or two columns), followed by the shape latent. The
 // target: the 6 per-control-point L1 distances to the row's nearest positive (m).
 // Frames: `object` uses the object frame of ngdf.object (one fixed object pose, no cloud);
-// `cloud` draws one of the object's rendered clouds per row and uses its network frame (origin at
-// the cloud mean, world axes), as the original does.
+// `cloud` draws one of the object's training clouds per row and uses its network frame: origin at
+// the cloud mean, with world axes (the original's planner) or the object's axes (`cloud_axes:
+// object`, the original's training frame "pctr"; the cached latent is then rotated into the
+// object's axes too, which the equivariant encoder makes exact).
+// The last `held_out_clouds` fraction of each object's clouds never reaches a training row: the
+// validation rows and the level-set evaluation use them.
 // Augmentation (the original's, training rows only): with probability p, R = Rx(a) Ry(b) Rz(c),
 // a, b, c ~ U(-pi, pi), left-multiplied onto pose, grasp and cloud about the network origin;
 // targets are then recomputed in the rotated frame against the same grasp.
@@ -32,6 +36,8 @@ struct SamplerOptions {
   double rotation_augmentation = 0.0;    // probability per training row (the original: 0.7)
   std::string rotation_encoding = "quaternion";  // quaternion | two_column
   int64_t max_validation_rows = 20000;   // validation rows used (evenly spaced over all of them)
+  std::string cloud_axes = "world";      // world | object: the axes of the cloud frame
+  double held_out_clouds = 0.2;          // fraction of each object's clouds kept for validation (the original's 0.2)
 
   template <class V> void Visit(V& v) {
     v("frame", frame, "pose frame: object (fixed object pose, no clouds) or cloud (network frame of a rendered cloud)");
@@ -40,11 +46,21 @@ struct SamplerOptions {
     v("rotation_augmentation", rotation_augmentation, "probability of the original's random rotation per training row (needs frame: cloud)");
     v("rotation_encoding", rotation_encoding, "network rotation input: quaternion (w >= 0, the paper's) or two_column");
     v("max_validation_rows", max_validation_rows, "validation rows used per evaluation (evenly spaced)");
+    v("cloud_axes", cloud_axes, "axes of the cloud frame: world (as the planner sees a cloud) or object (the original's training frame)");
+    v("held_out_clouds", held_out_clouds, "fraction of each object's clouds (the last ones) held out of training, for validation and the level-set evaluation");
   }
   std::string Check() const;
   int64_t PoseFeatures() const;
   int64_t InputDim() const;
+  // Clouds [0, TrainingClouds(n)) feed training rows, the rest are held out (none held out when
+  // that would leave no training cloud).
+  int64_t TrainingClouds(int64_t clouds) const;
 };
+
+// The network frame of a rendered cloud, as a transform from the object frame.
+Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes);
+// The rotation from the cloud's stored points (world axes) to the network frame's axes.
+Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes);
 
 struct TrainingObject {
   QueriesRecord queries;

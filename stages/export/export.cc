@@ -30,6 +30,8 @@ void WriteModelFile(const std::filesystem::path& path, const TrainingCheckpoint&
   file.SetAttribute("", "schema_version", int64_t{kModelSchemaVersion});
   file.SetAttribute("", "frame", c.sampler.frame);
   file.SetAttribute("", "latent", c.sampler.latent);
+  file.SetAttribute("", "cloud_axes", c.sampler.cloud_axes);
+  file.SetAttribute("", "held_out_clouds", c.sampler.held_out_clouds);
   file.SetAttribute("", "latent_dim", c.sampler.latent == "none" ? int64_t{0} : c.sampler.latent_dim);
   file.SetAttribute("", "rotation_encoding", c.sampler.rotation_encoding);
   file.SetAttribute("", "tip_offset_m", kTipOffset);

@@ -4,6 +4,8 @@
 #include <fstream>
 
 #include "core/clouds_file.h"
+#include "core/hdf5_file.h"
+#include "core/strings.h"
 #include "core/latents_file.h"
 #include "planner/grasp_field.h"
 #include "tests/test_util.h"
@@ -187,6 +189,50 @@ TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
   const std::vector<float> latent = field.Embed(clouds.samples[1].points.data(), clouds.samples[1].points.rows());
   ASSERT_EQ(int64_t(latent.size()), latents.latent_dim);
   for (size_t i = 0; i < latent.size(); ++i) EXPECT_EQ(latent[i], latents.latents[latent.size() + i]) << i;
+}
+
+TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
+  std::ofstream(dir_ / "levelset.yaml")
+      << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 1}\n"
+         "stages:\n  ingest: {}\n  render: {clouds_per_object: 3, points: 200}\n  occupancy: {points: 500}\n"
+         "  pretrain: {hidden: 8, latent_channels: 8, encoder_blocks: 2, neighbours: 8, decoder_width: 16,\n"
+         "             decoder_blocks: 1, points_per_sample: 100, batch_size: 2, steps: 2, held_out_fraction: 0}\n"
+         "  embed: {}\n  queries: {count: 2000}\n"
+         "  train: {frame: cloud, cloud_axes: object, held_out_clouds: 0.34, latent: cached, latent_dim: 24,\n"
+         "          hidden_width: 16, hidden_layers: 2, weight_norm_layers: [1, 2], batch_size: 16, steps: 60,\n"
+         "          learning_rate: 0.003}\n"
+         "  export: {}\n  levelset: {samples: 6, steps: 300}\n";
+  const std::string recipe = (dir_ / "levelset.yaml").string();
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + recipe, &log), 0) << log;
+  const fs::path out = dir_ / "work/levelset";
+  const std::string csv = FileBytes(out / "table.csv");
+  ASSERT_EQ(csv.rfind("object,samples,start_predicted_m,final_predicted_m,train_set_error_mean_m,", 0), 0u) << csv;
+  const std::string row = csv.substr(csv.find('\n') + 1);
+  ASSERT_EQ(row.rfind("Mug_fake0_0.001,6,", 0), 0u) << csv;
+  std::vector<double> values;
+  for (const auto& field : Split(row.substr(0, row.find('\n')), ',')) values.push_back(std::atof(field.c_str()));
+  EXPECT_LT(values[3], values[2]) << "the descent lowers the predicted distance: " << csv;
+  EXPECT_GE(values[6], 0.0) << "every final pose was shake-tested: " << csv;
+  H5File file(out / "levelset.h5", H5File::Mode::kRead);
+  for (int64_t cloud : file.Read<int64_t>("objects/Mug_fake0_0.001/cloud")) EXPECT_EQ(cloud, 2) << "only the held-out cloud";
+  for (int8_t phase : file.Read<int8_t>("objects/Mug_fake0_0.001/shake_phase")) EXPECT_GE(phase, 0);
+  EXPECT_EQ(FileBytes(out / "paths_Mug_fake0_0.001.png").substr(1, 3), "PNG");
+  EXPECT_NE(FileBytes(out / "table.md").find("| Mug_fake0_0.001 | 6 |"), std::string::npos);
+
+  // The command form on any exported file: same arguments, same bytes.
+  const std::string command = "levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe +
+                              " --samples 2 --steps 30 --seed 1 --no-physics";
+  ASSERT_EQ(Ngdf(command, &log), 0) << log;
+  EXPECT_NE(log.find("| Mug_fake0_0.001 | 2 |"), std::string::npos) << log;
+  EXPECT_NE(log.find("not tested"), std::string::npos) << log;
+  const std::string first = FileBytes(out / "levelset.h5");
+  ASSERT_EQ(Ngdf(command, &log), 0) << log;
+  EXPECT_EQ(FileBytes(out / "levelset.h5"), first);
+  EXPECT_NE(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe + " --objects nope", &log), 0);
+  EXPECT_NE(log.find("stages.levelset.objects: 'nope' is not an object of the queries stage"), std::string::npos) << log;
+  EXPECT_EQ(Ngdf("levelset " + (dir_ / "absent.h5").string() + " " + recipe, &log), 2);
+  EXPECT_NE(log.find("absent.h5: no such model file"), std::string::npos) << log;
 }
 
 TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {

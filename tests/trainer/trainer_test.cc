@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 #include "core/control_points.h"
 #include "core/error.h"
@@ -115,6 +116,59 @@ TEST(TrainingSetTest, RotatedRowsRecomputeTheMetricInTheRotatedFrame) {
   const Eigen::Vector3d tip = (network_from_wrist * Translation(Eigen::Vector3d(0, 0, kTipOffset))).translation();
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(input[k], tip[k], 1e-6);
   for (int k = 7; k < 12; ++k) EXPECT_EQ(input[k], 0.0f);
+}
+
+TEST(TrainingSetTest, ObjectAxesFrameKeepsTheObjectsAxesAndRotatesTheCachedLatent) {
+  SamplerOptions options;
+  options.frame = "cloud";
+  options.cloud_axes = "object";
+  options.latent = "cached";
+  options.latent_dim = 6;
+  TrainingObject object = SyntheticObject(40, 3, true);
+  Random random(4);
+  for (size_t i = 0; i < object.clouds.size() * 6; ++i) object.latents.push_back(static_cast<float>(random.Normal()));
+  TrainingSet data({object}, options, 0);
+  float input[13], target[6];
+  data.Encode(0, 5, 1, Eigen::Matrix3d::Identity(), input, target);
+  const CloudSample& cloud = object.clouds[1];
+  const Eigen::Matrix3d object_from_world = cloud.world_from_object.linear().transpose();
+  const Eigen::Vector3d mean_in_object = cloud.world_from_object.inverse() * cloud.cloud_mean;
+  const Eigen::Isometry3d object_from_tip = object.queries.Pose(5) * Translation(Eigen::Vector3d(0, 0, kTipOffset));
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(input[k], object_from_tip.translation()[k] - mean_in_object[k], 1e-6);
+  const Eigen::Quaterniond rotation = QuaternionFromMatrix(object_from_tip.linear());
+  EXPECT_NEAR(input[3], rotation.w(), 1e-6);
+  EXPECT_NEAR(input[4], rotation.x(), 1e-6);
+  // A translation leaves the L1 metric alone: the targets are the stored ones.
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(target[k], object.queries.distances[size_t(30 + k)], 1e-6);
+  for (int c = 0; c < 2; ++c) {
+    const Eigen::Vector3d z(object.latents[6 + 3 * c], object.latents[6 + 3 * c + 1], object.latents[6 + 3 * c + 2]);
+    const Eigen::Vector3d expected = object_from_world * z;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(input[7 + 3 * c + k], expected[k], 1e-5);
+  }
+}
+
+TEST(TrainingSetTest, HeldOutCloudsNeverReachATrainingRow) {
+  SamplerOptions options;
+  options.frame = "cloud";
+  options.latent = "cached";
+  options.latent_dim = 3;
+  options.held_out_clouds = 0.34;  // 1 of the 3 clouds
+  EXPECT_EQ(options.TrainingClouds(3), 2);
+  EXPECT_EQ(options.TrainingClouds(1), 1);  // never every cloud
+  TrainingObject object = SyntheticObject(200, 5, true);
+  object.latents = {0, 0, 1, 0, 0, 2, 0, 0, 3};  // the z component names the cloud
+  TrainingSet data({object}, options, 0);
+  std::vector<float> inputs(10 * 16), targets(6 * 16);
+  std::set<int> seen;
+  for (int64_t step = 0; step < 10; ++step) {
+    data.PrepareBatch(step, 16);
+    data.FillTrainingBatch(step, 16, 0, 16, inputs.data(), targets.data());
+    for (int c = 0; c < 16; ++c) seen.insert(int(std::lround(inputs[size_t(c * 10 + 9)])));
+  }
+  EXPECT_EQ(seen, (std::set<int>{1, 2}));
+  std::vector<float> validation(10 * size_t(data.validation_rows())), validation_targets(6 * size_t(data.validation_rows()));
+  data.FillValidation(0, data.validation_rows(), validation.data(), validation_targets.data());
+  for (int64_t r = 0; r < data.validation_rows(); ++r) EXPECT_EQ(validation[size_t(r * 10 + 9)], 3.0f);
 }
 
 TEST(TrainingSetTest, BatchesDependOnlyOnTheStep) {

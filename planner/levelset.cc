@@ -1,0 +1,116 @@
+#include "planner/levelset.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/geometry.h"
+
+namespace ngdf {
+
+std::string LevelSetOptions::Check() const {
+  std::ostringstream problem;
+  if (steps < 0) problem << "steps must be >= 0, got " << steps;
+  else if (!(learning_rate > 0)) problem << "learning_rate must be > 0, got " << learning_rate;
+  else if (path_points < 2) problem << "path_points must be >= 2, got " << path_points;
+  return problem.str();
+}
+
+Eigen::Isometry3d PoseFromParameters(const double* p) {
+  Eigen::Quaterniond q(p[3], p[4], p[5], p[6]);
+  q.normalize();
+  return MakeIsometry(q.toRotationMatrix(), Eigen::Vector3d(p[0], p[1], p[2]));
+}
+
+namespace {
+
+// d(encoded rotation)/d(unit quaternion w, x, y, z): rows = encoding entries.
+Eigen::Matrix<double, 6, 4> EncodingJacobian(const Eigen::Vector4d& u, RotationEncoding encoding, int* rows) {
+  Eigen::Matrix<double, 6, 4> J = Eigen::Matrix<double, 6, 4>::Zero();
+  if (encoding == RotationEncoding::kQuaternion) {
+    // The network sees the canonical sign (w >= 0), a reflection of the whole quaternion.
+    const double sign = u[0] < 0 ? -1.0 : 1.0;
+    J.topRows<4>() = sign * Eigen::Matrix4d::Identity();
+    *rows = 4;
+    return J;
+  }
+  const double w = u[0], x = u[1], y = u[2], z = u[3];
+  // Column 0 of R: (1 - 2(y^2 + z^2), 2(xy + wz), 2(xz - wy)); column 1: (2(xy - wz), 1 - 2(x^2 + z^2), 2(yz + wx)).
+  J.row(0) << 0, 0, -4 * y, -4 * z;
+  J.row(1) << 2 * z, 2 * y, 2 * x, 2 * w;
+  J.row(2) << -2 * y, 2 * z, -2 * w, 2 * x;
+  J.row(3) << -2 * z, 2 * y, 2 * x, -2 * w;
+  J.row(4) << 0, -4 * x, 0, -4 * z;
+  J.row(5) << 2 * x, 2 * w, 2 * z, 2 * y;
+  *rows = 6;
+  return J;
+}
+
+}  // namespace
+
+double LevelSetLoss(GraspFieldEvaluator& evaluator, const GraspField& field, const double* p, double* gradient) {
+  const Eigen::Vector4d q(p[3], p[4], p[5], p[6]);
+  const double norm = q.norm();
+  NGDF_CHECK(norm > 0, "level-set descent: the quaternion parameter vanished");
+  const Eigen::Vector4d u = q / norm;
+  const RotationEncoding encoding = field.info().rotation_encoding;
+  float features[9];
+  for (int k = 0; k < 3; ++k) features[k] = static_cast<float>(p[k]);
+  double encoded[6];
+  if (encoding == RotationEncoding::kQuaternion) {
+    const double sign = u[0] < 0 ? -1.0 : 1.0;  // the same sign rule as EncodingJacobian
+    for (int k = 0; k < 4; ++k) encoded[k] = sign * u[k];
+  } else {
+    EncodeRotation(Eigen::Quaterniond(u[0], u[1], u[2], u[3]).toRotationMatrix(), encoding, encoded);
+  }
+  const int encoded_size = EncodingSize(encoding);
+  for (int k = 0; k < encoded_size; ++k) features[3 + k] = static_cast<float>(encoded[k]);
+  float feature_gradient[9];
+  const double loss = evaluator.MeanDistanceWithPoseGradient(features, feature_gradient);
+  for (int k = 0; k < 3; ++k) gradient[k] = feature_gradient[k];
+  int rows = 0;
+  const Eigen::Matrix<double, 6, 4> J = EncodingJacobian(u, encoding, &rows);
+  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int k = 0; k < rows; ++k) g[k] = feature_gradient[3 + k];
+  const Eigen::Vector4d du = J.transpose() * g;
+  // Through u = q / |q|: du/dq = (I - u u^T) / |q|.
+  const Eigen::Vector4d dq = (du - u * u.dot(du)) / norm;
+  for (int k = 0; k < 4; ++k) gradient[3 + k] = dq[k];
+  return loss;
+}
+
+LevelSetPath DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField& field,
+                               const Eigen::Isometry3d& frame_from_tip, const LevelSetOptions& options) {
+  const std::string problem = options.Check();
+  NGDF_CHECK_INPUT(problem.empty(), "level-set options: " << problem);
+  const Eigen::Quaterniond start_rotation = QuaternionFromMatrix(frame_from_tip.linear());
+  double p[7] = {frame_from_tip.translation().x(), frame_from_tip.translation().y(), frame_from_tip.translation().z(),
+                 start_rotation.w(), start_rotation.x(), start_rotation.y(), start_rotation.z()};
+  double m[7] = {0}, v[7] = {0}, g[7];
+  LevelSetPath result;
+  result.start = PoseFromParameters(p);
+  const int64_t record_every = std::max<int64_t>(1, options.steps / (options.path_points - 1));
+  double loss = 0;
+  for (int64_t step = 0; step < options.steps; ++step) {
+    loss = LevelSetLoss(evaluator, field, p, g);
+    if (step == 0) result.start_distance = loss;
+    if (step % record_every == 0) result.path.push_back(PoseFromParameters(p));
+    const double t = double(step + 1);
+    const double correction1 = 1 - std::pow(options.beta1, t), correction2 = 1 - std::pow(options.beta2, t);
+    for (int k = 0; k < 7; ++k) {
+      m[k] = options.beta1 * m[k] + (1 - options.beta1) * g[k];
+      v[k] = options.beta2 * v[k] + (1 - options.beta2) * g[k] * g[k];
+      const double denominator = std::sqrt(v[k]) / std::sqrt(correction2) + options.epsilon;
+      p[k] -= options.learning_rate / correction1 * m[k] / denominator;
+    }
+    const double norm = std::sqrt(p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6]);
+    for (int k = 3; k < 7; ++k) p[k] /= norm;
+  }
+  result.final_distance = LevelSetLoss(evaluator, field, p, g);
+  if (options.steps == 0) result.start_distance = result.final_distance;
+  result.final = PoseFromParameters(p);
+  result.path.push_back(result.final);
+  return result;
+}
+
+}  // namespace ngdf

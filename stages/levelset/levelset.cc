@@ -1,0 +1,313 @@
+#include "stages/levelset/levelset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/clouds_file.h"
+#include "core/control_points.h"
+#include "core/error.h"
+#include "core/gripper.h"
+#include "core/hash.h"
+#include "core/hdf5_file.h"
+#include "core/log.h"
+#include "core/object_file.h"
+#include "core/queries_file.h"
+#include "core/random.h"
+#include "core/strings.h"
+#include "core/thread_pool.h"
+#include "physics/shake_test.h"
+#include "pipeline/recipe.h"
+#include "stages/checkpoint_folder.h"
+#include "stages/relabel/relabel.h"
+#include "trainer/training_set.h"
+#include "viz/pose_paths.h"
+
+namespace ngdf {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path ModelPath(const StageContext& context, const LevelSetStageOptions& options) {
+  return options.model.empty() ? context.StageDir("export") / "ngdf_model.h5" : fs::path(options.model.path);
+}
+
+std::vector<std::string> ModelObjects(const fs::path& model) {
+  H5File file(model, H5File::Mode::kRead);
+  std::vector<std::string> ids;
+  for (const auto& line : Split(file.ReadString("training/objects"), '\n'))
+    if (!line.empty()) ids.push_back(line);
+  return ids;
+}
+
+// One start of one object, and what became of it.
+struct Sample {
+  int object = 0;
+  int64_t query_row = 0;
+  int cloud = -1;  // -1 in the object frame
+  bool cloud_held_out = false;
+  LevelSetPath path;
+  Eigen::Isometry3d object_from_wrist_start = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d object_from_wrist = Eigen::Isometry3d::Identity();
+  double train_set_error = 0;  // min over training positives of the mean control-point L1 (m)
+  int nearest_positive = -1;
+  ShakeResult shake;
+  bool tested = false;
+};
+
+struct ObjectData {
+  std::string id;
+  ObjectRecord object;
+  QueriesRecord queries;
+  std::vector<CloudSample> clouds;
+  std::vector<ControlPoints> positive_points;  // the positives' control points (and half turns)
+};
+
+// Training positives nearest to a pose: the training labels' metric, half turn included when the
+// queries were labelled symmetric.
+std::pair<double, int> NearestPositive(const ObjectData& data, const Eigen::Isometry3d& object_from_wrist) {
+  const ControlPoints points = TransformControlPoints(object_from_wrist);
+  double best = INFINITY;
+  int best_index = -1;
+  const int per_positive = data.queries.symmetric ? 2 : 1;
+  for (size_t i = 0; i < data.positive_points.size(); ++i) {
+    const double distance = (points - data.positive_points[i]).cwiseAbs().sum() / 6.0;
+    if (distance < best) best = distance, best_index = static_cast<int>(i) / per_positive;
+  }
+  return {best, best_index};
+}
+
+struct Stats {
+  double mean = 0, std = 0;
+};
+Stats MeanStd(const std::vector<double>& values) {
+  Stats s;
+  if (values.empty()) return s;
+  for (double v : values) s.mean += v;
+  s.mean /= double(values.size());
+  for (double v : values) s.std += (v - s.mean) * (v - s.mean);
+  s.std = std::sqrt(s.std / double(values.size()));  // population std, as numpy's default
+  return s;
+}
+
+}  // namespace
+
+std::string LevelSetStageOptions::Check() const {
+  if (samples < 1) return "samples must be >= 1, got " + std::to_string(samples);
+  if (plotted_paths < 0) return "plotted_paths must be >= 0, got " + std::to_string(plotted_paths);
+  return descent.Check();
+}
+
+std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
+  const fs::path model = ModelPath(context, options_);
+  if (!fs::exists(model)) {
+    NGDF_CHECK_INPUT(options_.model.empty(), "stages.levelset.model: " << model.string() << " does not exist");
+    return {};
+  }
+  const std::vector<std::string> requested = options_.objects.empty() ? ModelObjects(model) : options_.objects;
+  std::vector<StageItem> items = SingleItemOver(context, {"queries"}, requested, "stages.levelset.objects", "levelset");
+  for (auto& item : items) item.input_hash = Hasher().Add(item.input_hash).Add(HashFile(model)).Digest();
+  return items;
+}
+
+std::vector<fs::path> LevelSetStage::ItemOutputs(const StageContext& context, const StageItem&) const {
+  return {context.stage_dir / "levelset.h5", context.stage_dir / "table.md", context.stage_dir / "table.csv"};
+}
+
+nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageItem&) {
+  const fs::path model_path = ModelPath(context, options_);
+  const GraspField field = GraspField::Load(model_path);
+  const GraspFieldInfo& info = field.info();
+  const bool cloud_frame = info.frame == "cloud";
+  NGDF_CHECK_INPUT(info.latent != "cached" || field.has_encoder(),
+                   model_path.string() << ": latent 'cached' but the file has no encoder to embed a new cloud");
+  NGDF_CHECK_INPUT(info.latent == "none" || info.latent == "zero" || info.latent == "cached",
+                   model_path.string() << ": unknown latent '" << info.latent << "'");
+  // The relabel stage's test, so "success" means what a positive label means.
+  RelabelOptions relabel;
+  const auto section = context.recipe->stage_sections.find("relabel");
+  if (section != context.recipe->stage_sections.end())
+    ReadOptions(section->second, "stages.relabel", context.recipe->paths, relabel);
+
+  const std::vector<std::string> ids = options_.objects.empty() ? ModelObjects(model_path) : options_.objects;
+  std::vector<ObjectData> objects(ids.size());
+  std::vector<Sample> samples;
+  const uint64_t seed = MixSeed(context.seed, 0x6c65766c00000000ULL + static_cast<uint64_t>(options_.seed));
+  for (size_t o = 0; o < ids.size(); ++o) {
+    ObjectData& data = objects[o];
+    data.id = ids[o];
+    data.object = ReadObjectFile(context.UpstreamItemPath("ingest", data.id));
+    data.queries = ReadQueriesFile(context.UpstreamItemPath("queries", data.id));
+    NGDF_CHECK_INPUT(!data.queries.positives.empty(), data.id << ": the queries stage has no positives to compare with");
+    for (const auto& positive : data.queries.positives) {
+      data.positive_points.push_back(TransformControlPoints(positive));
+      if (data.queries.symmetric)
+        data.positive_points.push_back(TransformControlPoints(positive * MakeIsometry(RotationZ(M_PI), Eigen::Vector3d::Zero())));
+    }
+    int64_t first_held_out = 0, clouds = 0;
+    if (cloud_frame) {
+      const fs::path clouds_path = context.UpstreamItemPath("render", data.id);
+      NGDF_CHECK_INPUT(fs::exists(clouds_path), "the model works in the cloud frame, but " << clouds_path.string()
+                                                    << " (the render stage's clouds of " << data.id << ") is missing");
+      data.clouds = ReadCloudsFile(clouds_path).samples;
+      clouds = static_cast<int64_t>(data.clouds.size());
+      SamplerOptions split;
+      split.held_out_clouds = info.held_out_clouds;
+      first_held_out = split.TrainingClouds(clouds);
+      if (first_held_out >= clouds) {
+        LOG_WARNING("levelset: " << data.id << ": the model held out none of its " << clouds
+                                 << " clouds; the evaluation uses training clouds");
+        first_held_out = 0;
+      }
+    }
+    // Held-out query rows (never a training row), in a seeded order.
+    std::vector<int64_t> candidates;
+    for (int64_t r = 0; r < data.queries.rows(); ++r)
+      if (data.queries.validation[size_t(r)] && !data.queries.is_positive[size_t(r)]) candidates.push_back(r);
+    NGDF_CHECK_INPUT(!candidates.empty(), data.id << ": no held-out query rows to start from");
+    Random random(MixSeed(seed, HashBytes(data.id)));
+    const std::vector<int64_t> order = ShuffledIndices(candidates.size(), random);
+    for (int64_t s = 0; s < options_.samples; ++s) {
+      Sample sample;
+      sample.object = static_cast<int>(o);
+      sample.query_row = candidates[size_t(order[size_t(s % int64_t(order.size()))])];
+      if (cloud_frame) {
+        sample.cloud = static_cast<int>(first_held_out + int64_t(random.UniformInt(uint64_t(clouds - first_held_out))));
+        sample.cloud_held_out = first_held_out > 0;
+      }
+      samples.push_back(sample);
+    }
+  }
+
+  // Every sample on its own: its own evaluator and latent, a shake tester per worker and object.
+  const int workers = context.pool->size();
+  std::vector<std::unique_ptr<GraspFieldEvaluator>> evaluators(static_cast<size_t>(workers));
+  std::vector<std::vector<std::unique_ptr<ShakeTester>>> testers(static_cast<size_t>(workers));
+  for (auto& per_worker : testers) per_worker.resize(objects.size());
+  const Eigen::Isometry3d tip_from_wrist = Translation(Eigen::Vector3d(0, 0, -info.tip_offset_m));
+  context.pool->ParallelFor(static_cast<int64_t>(samples.size()), [&](int64_t index, int worker) {
+    Sample& sample = samples[size_t(index)];
+    const ObjectData& data = objects[size_t(sample.object)];
+    auto& evaluator = evaluators[size_t(worker)];
+    if (!evaluator) evaluator = std::make_unique<GraspFieldEvaluator>(field);
+    Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
+    std::vector<float> latent(size_t(info.latent_dim), 0.0f);
+    if (cloud_frame) {
+      const CloudSample& cloud = data.clouds[size_t(sample.cloud)];
+      network_from_object = NetworkFromObject(cloud, info.cloud_axes);
+      if (info.latent == "cached") {
+        // Embed the cloud as a new observation, in the network frame's axes.
+        const Eigen::Matrix3f axes = NetworkFromCloudAxes(cloud, info.cloud_axes).cast<float>();
+        std::vector<float> points(size_t(cloud.points.rows()) * 3);
+        for (int64_t p = 0; p < cloud.points.rows(); ++p) {
+          const Eigen::Vector3f q = axes * Eigen::Vector3f(cloud.points(p, 0), cloud.points(p, 1), cloud.points(p, 2));
+          for (int k = 0; k < 3; ++k) points[size_t(3 * p + k)] = q[k];
+        }
+        latent = field.Embed(points.data(), cloud.points.rows());
+      }
+    }
+    evaluator->SetLatent(latent.data());
+    sample.object_from_wrist_start = data.queries.Pose(sample.query_row);
+    const Eigen::Isometry3d network_from_tip = network_from_object * sample.object_from_wrist_start * tip_from_wrist.inverse();
+    sample.path = DescendToLevelSet(*evaluator, field, network_from_tip, options_.descent);
+    const Eigen::Isometry3d object_from_network = network_from_object.inverse();
+    sample.object_from_wrist = object_from_network * sample.path.final * tip_from_wrist;
+    std::tie(sample.train_set_error, sample.nearest_positive) = NearestPositive(data, sample.object_from_wrist);
+    if (options_.physics) {
+      // Gravity is off in the test, so the object's own frame is where the cloud saw it, up to a
+      // rigid motion of the whole scene.
+      auto& tester = testers[size_t(worker)][size_t(sample.object)];
+      if (!tester) tester = std::make_unique<ShakeTester>(data.object.mesh, DefaultFrankaHand(), relabel.shake);
+      sample.shake = tester->Test(sample.object_from_wrist);
+      sample.tested = true;
+    }
+  }, context.cancel);
+
+  // Per-object table, and every sample in levelset.h5.
+  std::ostringstream md, csv;
+  md << "| object | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success |\n"
+     << "|---|---|---|---|---|\n";
+  csv << "object,samples,start_predicted_m,final_predicted_m,train_set_error_mean_m,train_set_error_std_m,"
+         "grasp_success\n";
+  nlohmann::json summary = nlohmann::json::object();
+  CommitFileAtomic(context.stage_dir / "levelset.h5", [&](const fs::path& temporary) {
+    H5File file(temporary, H5File::Mode::kCreate);
+    file.SetAttribute("", "schema", std::string("ngdf.levelset"));
+    file.SetAttribute("", "schema_version", int64_t{1});
+    file.SetAttribute("", "model", model_path.string());
+    file.SetAttribute("", "frame", info.frame);
+    file.SetAttribute("", "steps", options_.descent.steps);
+    for (size_t o = 0; o < objects.size(); ++o) {
+      std::vector<double> start_predicted, predicted, errors, starts, finals;
+      std::vector<int64_t> rows, clouds, nearest;
+      std::vector<int8_t> phases;
+      int successes = 0, tested = 0;
+      std::vector<PosePath> plotted;
+      for (const Sample& s : samples) {
+        if (s.object != int(o)) continue;
+        start_predicted.push_back(s.path.start_distance);
+        predicted.push_back(s.path.final_distance);
+        errors.push_back(s.train_set_error);
+        rows.push_back(s.query_row);
+        clouds.push_back(s.cloud);
+        nearest.push_back(s.nearest_positive);
+        phases.push_back(static_cast<int8_t>(s.tested ? int(s.shake.phase) : -1));
+        for (const auto* pose : {&s.object_from_wrist_start, &s.object_from_wrist})
+          for (int r = 0; r < 4; ++r)
+            for (int c = 0; c < 4; ++c) (pose == &s.object_from_wrist ? finals : starts).push_back(pose->matrix()(r, c));
+        tested += s.tested;
+        successes += s.tested && s.shake.success();
+        if (int64_t(plotted.size()) < options_.plotted_paths) {
+          PosePath p;
+          const Eigen::Isometry3d object_from_network =
+              s.cloud >= 0 ? NetworkFromObject(objects[o].clouds[size_t(s.cloud)], info.cloud_axes).inverse()
+                           : Eigen::Isometry3d::Identity();
+          for (const auto& tip : s.path.path) p.object_from_wrist.push_back(object_from_network * tip * tip_from_wrist);
+          p.success = s.tested && s.shake.success();
+          plotted.push_back(std::move(p));
+        }
+      }
+      const std::string& id = objects[o].id;
+      const size_t n = predicted.size();
+      const std::string group = "objects/" + id + "/";
+      file.Write<int64_t>(group + "query_row", rows, {n});
+      file.Write<int64_t>(group + "cloud", clouds, {n});
+      file.Write<double>(group + "start_predicted_m", start_predicted, {n});
+      file.Write<double>(group + "final_predicted_m", predicted, {n});
+      file.Write<double>(group + "train_set_error_m", errors, {n});
+      file.Write<int64_t>(group + "nearest_positive", nearest, {n});
+      file.Write<int8_t>(group + "shake_phase", phases, {n});
+      file.Write<double>(group + "object_from_wrist_start", starts, {n, 4, 4});
+      file.Write<double>(group + "object_from_wrist", finals, {n, 4, 4});
+      const Stats error = MeanStd(errors), start = MeanStd(start_predicted), final_distance = MeanStd(predicted);
+      const double success = tested > 0 ? double(successes) / double(tested) : -1;
+      char line[512];
+      std::snprintf(line, sizeof(line), "| %s | %zu | %.4f -> %.4f | %.4f +- %.4f | %s |\n", id.c_str(), n, start.mean,
+                    final_distance.mean, error.mean, error.std,
+                    tested > 0 ? (std::to_string(successes) + "/" + std::to_string(tested) + " = " +
+                                  std::to_string(success).substr(0, 5)).c_str()
+                               : "not tested");
+      md << line;
+      csv << id << ',' << n << ',' << start.mean << ',' << final_distance.mean << ',' << error.mean << ',' << error.std
+          << ',' << success << '\n';
+      summary[id] = {{"train_set_error_mean_m", error.mean},
+                     {"train_set_error_std_m", error.std},
+                     {"final_predicted_m", final_distance.mean},
+                     {"grasp_success", success}};
+      WritePosePathsPng(context.stage_dir / ("paths_" + id + ".png"),
+                        id + ": level-set paths (grey: start, green: holds, red: fails)", objects[o].object.mesh, plotted);
+    }
+  });
+  WriteFileAtomic(context.stage_dir / "table.csv", csv.str());
+  WriteFileAtomic(context.stage_dir / "table.md", md.str());
+  LOG_INFO("levelset (" << options_.descent.steps << " Adam steps from held-out queries"
+                        << (cloud_frame ? ", held-out clouds" : "") << "):\n" << md.str());
+  return summary;
+}
+
+std::unique_ptr<Stage> MakeLevelSetStage() { return std::make_unique<LevelSetStage>(); }
+
+}  // namespace ngdf

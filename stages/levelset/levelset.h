@@ -1,0 +1,58 @@
+// Stage "levelset" (and `ngdf levelset MODEL RECIPE`): the paper's Table I. For each object,
+// start from held-out query poses with a held-out cloud, descend the exported field to its zero
+// level set (planner/levelset.h), then report the predicted distance, the train-set error (the
+// control-point distance to the nearest training positive) and whether the relabel stage's shake
+// test holds the object. Writes levelset/levelset.h5 (every sample), table.md, table.csv and
+// paths_<object>.png.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pipeline/stage.h"
+#include "planner/levelset.h"
+
+namespace ngdf {
+
+struct LevelSetStageOptions {
+  PathOption model;                   // "" = export/ngdf_model.h5 of this workdir
+  std::vector<std::string> objects;   // empty = the model's training objects
+  int64_t samples = 50;               // start poses per object (the original: 50)
+  int64_t seed = 0;                   // mixed with the recipe seed
+  LevelSetOptions descent;
+  bool physics = true;                // run the shake test on the final poses
+  int64_t plotted_paths = 4;          // optimisation paths drawn per object
+
+  template <class V> void Visit(V& v) {
+    v("model", model, "exported field to evaluate; empty = this workdir's export/ngdf_model.h5");
+    v("objects", objects, "object ids to evaluate; empty = the model's training objects");
+    v("samples", samples, "start poses per object (held-out queries, each with a held-out cloud)");
+    v("seed", seed, "seed of the start poses and clouds (mixed with the recipe seed)");
+    v("steps", descent.steps, "Adam steps per start pose");
+    v("learning_rate", descent.learning_rate, "Adam learning rate of the pose descent");
+    v("path_points", descent.path_points, "poses recorded along each path");
+    v("physics", physics, "shake-test the final poses with the relabel stage's options");
+    v("plotted_paths", plotted_paths, "paths drawn per object in paths_<object>.png");
+  }
+  std::string Check() const;
+};
+
+class LevelSetStage : public StageWithOptions<LevelSetStageOptions> {
+ public:
+  std::string name() const override { return "levelset"; }
+  // The model's frame decides whether the render stage's clouds are read as well.
+  std::vector<std::string> dependencies() const override {
+    return options_.model.empty() ? std::vector<std::string>{"export", "queries"} : std::vector<std::string>{"queries"};
+  }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "level-set descent on the field and shake test of the result (Table I)"; }
+  bool parallel_items() const override { return false; }
+  std::vector<StageItem> ListItems(const StageContext& context) override;
+  std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakeLevelSetStage();
+
+}  // namespace ngdf

@@ -1,0 +1,120 @@
+// The level-set descent: its loss gradient (through the quaternion normalisation and both
+// rotation encodings) against central differences, and convergence on a field whose zero level
+// set is known.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/geometry.h"
+#include "core/random.h"
+#include "planner/levelset.h"
+
+namespace ngdf {
+namespace {
+
+const ParameterTensor& Tensor(const MlpLayout& layout, const std::string& name) {
+  for (const auto& tensor : layout.tensors())
+    if (tensor.name == name) return tensor;
+  throw std::runtime_error("no tensor " + name);
+}
+
+GraspField RandomField(RotationEncoding encoding, uint64_t seed) {
+  MlpConfig config;
+  config.input_dim = 3 + EncodingSize(encoding) + 4;
+  config.hidden_width = 24;
+  config.hidden_layers = 2;
+  config.weight_norm_layers.clear();
+  const MlpLayout layout(config);
+  ParameterVector<float> params(layout.parameter_count());
+  InitializeMlp(layout, seed, params.data());
+  GraspFieldInfo info;
+  info.latent = "zero";
+  info.latent_dim = 4;
+  info.rotation_encoding = encoding;
+  return GraspField(config, params, info);
+}
+
+TEST(LevelSetTest, LossGradientMatchesCentralDifferencesForBothEncodings) {
+  for (RotationEncoding encoding : {RotationEncoding::kQuaternion, RotationEncoding::kTwoColumn}) {
+    const GraspField field = RandomField(encoding, 3);
+    GraspFieldEvaluator evaluator(field);
+    const float latent[4] = {0.3f, -0.2f, 0.5f, 0.1f};
+    evaluator.SetLatent(latent);
+    Random random(11);
+    for (int trial = 0; trial < 5; ++trial) {
+      // A non-unit quaternion (scale 1.7), with either sign of w, exercises the normalisation.
+      const Eigen::Quaterniond q = QuaternionFromMatrix(UniformRotation(random));
+      const double sign = trial % 2 ? -1.0 : 1.0;
+      double p[7] = {random.Normal() * 0.2, random.Normal() * 0.2, random.Normal() * 0.2,
+                     sign * 1.7 * q.w(), sign * 1.7 * q.x(), sign * 1.7 * q.y(), sign * 1.7 * q.z()};
+      double gradient[7], unused[7];
+      LevelSetLoss(evaluator, field, p, gradient);
+      for (int k = 0; k < 7; ++k) {
+        const double h = 1e-3;
+        double plus[7], minus[7];
+        std::copy(p, p + 7, plus);
+        std::copy(p, p + 7, minus);
+        plus[k] += h;
+        minus[k] -= h;
+        const double numeric = (LevelSetLoss(evaluator, field, plus, unused) - LevelSetLoss(evaluator, field, minus, unused)) / (2 * h);
+        EXPECT_NEAR(gradient[k], numeric, 2e-3 + 0.02 * std::abs(numeric))
+            << "encoding " << int(encoding) << " trial " << trial << " parameter " << k;
+      }
+    }
+  }
+}
+
+// softplus(|x - a| + |y - b| + |z - c| + |qx| + |qy| + |qz|) on every output: its minimum is the
+// pose (a, b, c) with the identity rotation.
+GraspField KnownField(const Eigen::Vector3d& target) {
+  MlpConfig config;
+  config.input_dim = 7;
+  config.hidden_width = 12;
+  config.hidden_layers = 1;
+  config.weight_norm_layers.clear();
+  const MlpLayout layout(config);
+  ParameterVector<float> params(layout.parameter_count());
+  std::fill(params.begin(), params.end(), 0.0f);
+  const ParameterTensor& w0 = Tensor(layout, "lin0.weight");
+  const ParameterTensor& b0 = Tensor(layout, "lin0.bias");
+  const ParameterTensor& w1 = Tensor(layout, "lin1.weight");
+  const int inputs[6] = {0, 1, 2, 4, 5, 6};  // x, y, z, qx, qy, qz
+  for (int unit = 0; unit < 12; ++unit) {
+    const int input = inputs[unit / 2];
+    const float sign = unit % 2 ? -1.0f : 1.0f;
+    params[size_t(w0.offset + unit * 7 + input)] = sign;
+    params[size_t(b0.offset + unit)] = input < 3 ? -sign * float(target[input]) : 0.0f;
+    for (int out = 0; out < 6; ++out) params[size_t(w1.offset + out * 12 + unit)] = 1.0f;
+  }
+  return GraspField(config, params, GraspFieldInfo{});
+}
+
+TEST(LevelSetTest, DescentReachesTheMinimumOfAKnownField) {
+  const Eigen::Vector3d target(0.05, -0.02, 0.1);
+  const GraspField field = KnownField(target);
+  GraspFieldEvaluator evaluator(field);
+  evaluator.SetLatent(nullptr);
+  const Eigen::Isometry3d start = MakeIsometry(RotationX(0.6) * RotationZ(-0.9), Eigen::Vector3d(0.3, 0.2, -0.1));
+  LevelSetOptions options;
+  options.steps = 3000;
+  const LevelSetPath path = DescendToLevelSet(evaluator, field, start, options);
+  EXPECT_LT((path.final.translation() - target).norm(), 5e-3);
+  EXPECT_LT(Eigen::AngleAxisd(path.final.linear()).angle(), 0.05);
+  EXPECT_NEAR(path.final_distance, std::log(2.0), 0.02);  // softplus(0)
+  EXPECT_GT(path.start_distance, path.final_distance + 0.5);
+  ASSERT_EQ(int64_t(path.path.size()), options.path_points);
+  EXPECT_TRUE(path.path.front().isApprox(start, 1e-6));
+  EXPECT_TRUE(path.path.back().isApprox(path.final));
+}
+
+TEST(LevelSetTest, OptionsNameTheirProblem) {
+  LevelSetOptions options;
+  options.learning_rate = 0;
+  EXPECT_NE(options.Check().find("learning_rate"), std::string::npos);
+  options = LevelSetOptions{};
+  options.path_points = 1;
+  EXPECT_NE(options.Check().find("path_points"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ngdf

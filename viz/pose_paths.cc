@@ -1,0 +1,98 @@
+#include "viz/pose_paths.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace ngdf {
+namespace {
+
+// Outline of the Franka hand in its own frame (metres): stem, palm bar, two fingers.
+const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& HandSegments() {
+  static const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> segments = {
+      {{0, 0, 0}, {0, 0, 0.066}},
+      {{-0.041, 0, 0.066}, {0.041, 0, 0.066}},
+      {{-0.041, 0, 0.066}, {-0.041, 0, 0.112}},
+      {{0.041, 0, 0.066}, {0.041, 0, 0.112}}};
+  return segments;
+}
+
+struct View {
+  int horizontal, vertical, depth;  // axes of the object frame
+  const char* name;
+};
+
+}  // namespace
+
+void WritePosePathsPng(const std::filesystem::path& path, const std::string& title, const TriangleMesh& mesh,
+                       const std::vector<PosePath>& paths) {
+  const int panel = 460, margin = 20, header = 40;
+  const View views[2] = {{0, 2, 1, "front (x right, z up)"}, {0, 1, 2, "top (x right, y up)"}};
+  // One scale for both panels: the mesh and every path fit.
+  Eigen::Vector3d low = Eigen::Vector3d::Constant(INFINITY), high = Eigen::Vector3d::Constant(-INFINITY);
+  for (int64_t v = 0; v < mesh.num_vertices(); ++v) {
+    low = low.cwiseMin(mesh.vertices.row(v).transpose().cast<double>());
+    high = high.cwiseMax(mesh.vertices.row(v).transpose().cast<double>());
+  }
+  for (const auto& p : paths)
+    for (const auto& pose : p.object_from_wrist) {
+      low = low.cwiseMin(pose.translation());
+      high = high.cwiseMax(pose.translation());
+    }
+  if (!low.allFinite()) low.setConstant(-0.1), high.setConstant(0.1);
+  const Eigen::Vector3d centre = 0.5 * (low + high);
+  const double extent = std::max(0.05, (high - low).maxCoeff() * 1.15 + 0.1);
+  const double pixels_per_m = (panel - 2 * margin) / extent;
+  cv::Mat image(panel + header, 2 * panel, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::putText(image, title, {10, 27}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  for (int view_index = 0; view_index < 2; ++view_index) {
+    const View& view = views[view_index];
+    const int x0 = view_index * panel;
+    auto project = [&](const Eigen::Vector3d& p) {
+      return cv::Point(x0 + panel / 2 + int(std::lround((p[view.horizontal] - centre[view.horizontal]) * pixels_per_m)),
+                       header + panel / 2 - int(std::lround((p[view.vertical] - centre[view.vertical]) * pixels_per_m)));
+    };
+    cv::putText(image, view.name, {x0 + 10, header + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1,
+                cv::LINE_AA);
+    // Faces far to near, shaded by how much they face the viewer.
+    std::vector<int64_t> order(size_t(mesh.num_faces()));
+    std::iota(order.begin(), order.end(), 0);
+    auto vertex = [&](int64_t f, int k) { return Eigen::Vector3d(mesh.vertices.row(mesh.faces(f, k)).transpose()); };
+    auto depth = [&](int64_t f) { return vertex(f, 0)[view.depth] + vertex(f, 1)[view.depth] + vertex(f, 2)[view.depth]; };
+    // The viewer looks along -y for the front view (sees +y last) and along -z from above.
+    std::sort(order.begin(), order.end(), [&](int64_t a, int64_t b) {
+      return view_index == 0 ? depth(a) > depth(b) : depth(a) < depth(b);
+    });
+    for (int64_t f : order) {
+      const Eigen::Vector3d a = vertex(f, 0), b = vertex(f, 1), c = vertex(f, 2);
+      const Eigen::Vector3d normal = (b - a).cross(c - a).normalized();
+      const double facing = std::abs(normal[view.depth]);
+      const int shade = 235 - int(70 * facing);
+      const cv::Point triangle[3] = {project(a), project(b), project(c)};
+      cv::fillConvexPoly(image, triangle, 3, cv::Scalar(shade, shade, shade), cv::LINE_AA);
+    }
+    for (const auto& p : paths) {
+      if (p.object_from_wrist.empty()) continue;
+      std::vector<cv::Point> line;
+      for (const auto& pose : p.object_from_wrist) line.push_back(project(pose.translation()));
+      cv::polylines(image, line, false, cv::Scalar(200, 120, 40), 1, cv::LINE_AA);
+      auto draw_hand = [&](const Eigen::Isometry3d& pose, const cv::Scalar& color, int thickness) {
+        for (const auto& [from, to] : HandSegments())
+          cv::line(image, project(pose * from), project(pose * to), color, thickness, cv::LINE_AA);
+      };
+      draw_hand(p.object_from_wrist.front(), cv::Scalar(160, 160, 160), 1);
+      draw_hand(p.object_from_wrist.back(), p.success ? cv::Scalar(40, 160, 40) : cv::Scalar(40, 40, 220), 2);
+    }
+  }
+  cv::line(image, {panel, header}, {panel, header + panel}, cv::Scalar(200, 200, 200), 1);
+  std::vector<uchar> png;
+  NGDF_CHECK(cv::imencode(".png", image, png), "PNG encoding failed for " << path);
+  WriteFileAtomic(path, std::string(png.begin(), png.end()));
+}
+
+}  // namespace ngdf
