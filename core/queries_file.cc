@@ -20,6 +20,7 @@ void WriteQueriesFile(const std::filesystem::path& path, const QueriesRecord& r)
   file.SetAttribute("", "object_id", r.object_id);
   file.SetAttribute("", "symmetric", int64_t{r.symmetric});
   file.SetAttribute("", "radius_m", r.radius_m);
+  file.SetAttribute("", "near_rows", r.near_rows);
   std::vector<double> positives(16 * r.positives.size());
   for (size_t g = 0; g < r.positives.size(); ++g) IsometryToRowMajor(r.positives[g], &positives[16 * g]);
   file.Write("positives/object_from_grasp", positives, {r.positives.size(), 4, 4});
@@ -44,6 +45,7 @@ QueriesRecord ReadQueriesFile(const std::filesystem::path& path) {
   r.object_id = file.GetStringAttribute("", "object_id");
   r.symmetric = file.GetIntAttribute("", "symmetric") != 0;
   r.radius_m = file.GetDoubleAttribute("", "radius_m");
+  r.near_rows = file.HasAttribute("", "near_rows") ? file.GetIntAttribute("", "near_rows") : -1;  // older files: unknown
   Shape shape;
   const auto positives = file.Read<double>("positives/object_from_grasp", &shape);
   for (size_t g = 0; g < shape.at(0); ++g) r.positives.push_back(IsometryFromRowMajor(&positives[16 * g]));

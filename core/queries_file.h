@@ -17,6 +17,7 @@ struct QueriesRecord {
   std::string object_id;
   bool symmetric = true;
   double radius_m = 0.5;
+  int64_t near_rows = 0;  // the first near_rows rows were drawn near positives, the other queries uniformly (-1: not recorded)
   // The positives labelled against (object frame, wrist poses), and their index in the source.
   std::vector<Eigen::Isometry3d> positives;
   std::vector<int32_t> positive_source_index;

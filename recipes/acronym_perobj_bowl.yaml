@@ -29,6 +29,7 @@ stages:
   queries:
     count: 1000000
     positives: filter                # the switch: relabel = without the contact filter
+    near_fraction: 0.5               # half the queries near positives (2 cm, 0.2 rad): data for the zero level set
   occupancy:
     points: 10000
   pretrain:                          # NDF's encoder at full size, on this object's 80 training clouds

@@ -27,6 +27,7 @@ stages:
   queries:
     count: 20000               # 1,000,000 for real datasets
     positives: filter          # label against the filtered Bullet positives
+    near_fraction: 0.5         # half the queries near positives: the field's zero level set gets data
   occupancy:
     points: 4000                   # inside/outside points per object (generalised winding number)
   pretrain:                        # occupancy pretraining of a small VN encoder (NDF: hidden 128, 256 channels, 5 blocks)
@@ -49,7 +50,7 @@ stages:
     hidden_layers: 4               # 8 in the original
     weight_norm_layers: [1, 2, 3, 4]
     batch_size: 64
-    epochs: 2
+    epochs: 10
     learning_rate: 0.0005
     checkpoint_every: 200          # resumable checkpoints under train/checkpoints/
     log_every: 50                  # rows of train/log.csv and train/loss.png

@@ -163,9 +163,13 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
         first_held_out = 0;
       }
     }
-    // Held-out query rows (never a training row), in a seeded order.
+    // Held-out query rows (never a training row) of the uniform draw, in a seeded order: rows
+    // drawn near a positive would start the descent next to its answer.
+    if (data.queries.near_rows < 0)
+      LOG_WARNING("levelset: " << data.id << ": the queries file predates near_rows; if it was made with "
+                               "near_fraction > 0, some starts lie near a positive (rerun the queries stage)");
     std::vector<int64_t> candidates;
-    for (int64_t r = 0; r < data.queries.rows(); ++r)
+    for (int64_t r = std::max<int64_t>(0, data.queries.near_rows); r < data.queries.rows(); ++r)
       if (data.queries.validation[size_t(r)] && !data.queries.is_positive[size_t(r)]) candidates.push_back(r);
     NGDF_CHECK_INPUT(!candidates.empty(), data.id << ": no held-out query rows to start from");
     Random random(MixSeed(seed, HashBytes(data.id)));

@@ -74,6 +74,7 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
   r.distances.assign(size_t(6 * rows), 0.0f);
   r.is_positive.assign(size_t(rows), 0);
   const int64_t near = std::llround(options.near_fraction * double(queries));
+  r.near_rows = near;
 
   // Draw, block by block from its own stream, so the result does not depend on the threads.
   std::vector<Eigen::Isometry3d> poses(static_cast<size_t>(queries));
