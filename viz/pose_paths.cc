@@ -31,7 +31,7 @@ struct View {
 
 void WritePosePathsPng(const std::filesystem::path& path, const std::string& title, const TriangleMesh& mesh,
                        const std::vector<PosePath>& paths) {
-  const int panel = 460, margin = 20, header = 40;
+  const int panel = 460, margin = 20, header = 56;
   const View views[2] = {{0, 2, 1, "front (x right, z up)"}, {0, 1, 2, "top (x right, y up)"}};
   // One scale for both panels: the mesh and every path fit.
   Eigen::Vector3d low = Eigen::Vector3d::Constant(INFINITY), high = Eigen::Vector3d::Constant(-INFINITY);
@@ -49,7 +49,9 @@ void WritePosePathsPng(const std::filesystem::path& path, const std::string& tit
   const double extent = std::max(0.05, (high - low).maxCoeff() * 1.15 + 0.1);
   const double pixels_per_m = (panel - 2 * margin) / extent;
   cv::Mat image(panel + header, 2 * panel, CV_8UC3, cv::Scalar(255, 255, 255));
-  cv::putText(image, title, {10, 27}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(image, title, {10, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(image, "path: blue; hand at the start: grey, at the end: green (holds) or red (fails)", {10, 44},
+              cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
   for (int view_index = 0; view_index < 2; ++view_index) {
     const View& view = views[view_index];
     const int x0 = view_index * panel;

@@ -80,6 +80,14 @@ std::pair<double, int> NearestPositive(const ObjectData& data, const Eigen::Isom
   return {best, best_index};
 }
 
+RelabelOptions RecipeRelabelOptions(const StageContext& context) {
+  RelabelOptions relabel;
+  const auto section = context.recipe->stage_sections.find("relabel");
+  if (section != context.recipe->stage_sections.end())
+    ReadOptions(section->second, "stages.relabel", context.recipe->paths, relabel);
+  return relabel;
+}
+
 struct Stats {
   double mean = 0, std = 0;
 };
@@ -109,7 +117,10 @@ std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
   }
   const std::vector<std::string> requested = options_.objects.empty() ? ModelObjects(model) : options_.objects;
   std::vector<StageItem> items = SingleItemOver(context, {"queries"}, requested, "stages.levelset.objects", "levelset");
-  for (auto& item : items) item.input_hash = Hasher().Add(item.input_hash).Add(HashFile(model)).Digest();
+  // The shake test's options come from the relabel section, which need not be upstream.
+  RelabelOptions relabel = RecipeRelabelOptions(context);
+  const std::string shake = OptionsToJson(relabel).dump();
+  for (auto& item : items) item.input_hash = Hasher().Add(item.input_hash).Add(HashFile(model)).Add(shake).Digest();
   return items;
 }
 
@@ -127,10 +138,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
   NGDF_CHECK_INPUT(info.latent == "none" || info.latent == "zero" || info.latent == "cached",
                    model_path.string() << ": unknown latent '" << info.latent << "'");
   // The relabel stage's test, so "success" means what a positive label means.
-  RelabelOptions relabel;
-  const auto section = context.recipe->stage_sections.find("relabel");
-  if (section != context.recipe->stage_sections.end())
-    ReadOptions(section->second, "stages.relabel", context.recipe->paths, relabel);
+  const RelabelOptions relabel = RecipeRelabelOptions(context);
 
   const std::vector<std::string> ids = options_.objects.empty() ? ModelObjects(model_path) : options_.objects;
   std::vector<ObjectData> objects(ids.size());
@@ -302,7 +310,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
                      {"final_predicted_m", final_distance.mean},
                      {"grasp_success", success}};
       WritePosePathsPng(context.stage_dir / ("paths_" + id + ".png"),
-                        id + ": level-set paths (grey: start, green: holds, red: fails)", objects[o].object.mesh, plotted);
+                        id + ": level-set descent paths", objects[o].object.mesh, plotted);
     }
   });
   WriteFileAtomic(context.stage_dir / "table.csv", csv.str());
