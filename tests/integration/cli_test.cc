@@ -7,6 +7,7 @@
 #include "core/hdf5_file.h"
 #include "core/strings.h"
 #include "core/latents_file.h"
+#include "core/queries_file.h"
 #include "planner/grasp_field.h"
 #include "tests/test_util.h"
 
@@ -229,6 +230,28 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   const std::string first = FileBytes(out / "levelset.h5");
   ASSERT_EQ(Ngdf(command, &log), 0) << log;
   EXPECT_EQ(FileBytes(out / "levelset.h5"), first);
+  // With no step the pose round-trips through the network frame and the tip offset unchanged,
+  // and its train-set error is the queries stage's label of that row.
+  ASSERT_EQ(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe +
+                     " --samples 5 --steps 0 --no-physics", &log), 0) << log;
+  {
+    H5File still(out / "levelset.h5", H5File::Mode::kRead);
+    const QueriesRecord queries = ReadQueriesFile(dir_ / "work/queries/Mug_fake0_0.001.h5");
+    const auto rows = still.Read<int64_t>("objects/Mug_fake0_0.001/query_row");
+    const auto errors = still.Read<double>("objects/Mug_fake0_0.001/train_set_error_m");
+    const auto starts = still.Read<double>("objects/Mug_fake0_0.001/object_from_wrist_start");
+    const auto finals = still.Read<double>("objects/Mug_fake0_0.001/object_from_wrist");
+    ASSERT_EQ(rows.size(), 5u);
+    for (size_t i = 0; i < rows.size(); ++i) {
+      EXPECT_GE(rows[i], queries.near_rows);
+      EXPECT_FALSE(queries.is_positive[size_t(rows[i])]);
+      EXPECT_TRUE(queries.validation[size_t(rows[i])]) << "starts come from the held-out split";
+      double label = 0;
+      for (int k = 0; k < 6; ++k) label += queries.distances[size_t(6 * rows[i] + k)] / 6.0;
+      EXPECT_NEAR(errors[i], label, 2e-5) << i;
+      for (int k = 0; k < 16; ++k) EXPECT_NEAR(finals[16 * i + k], starts[16 * i + k], 1e-5);
+    }
+  }
   EXPECT_NE(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe + " --objects nope", &log), 0);
   EXPECT_NE(log.find("stages.levelset.objects: 'nope' is not an object of the queries stage"), std::string::npos) << log;
   EXPECT_EQ(Ngdf("levelset " + (dir_ / "absent.h5").string() + " " + recipe, &log), 2);
