@@ -29,3 +29,6 @@ endif()
 
 add_executable(encoder_bench encoder_bench.cc)
 target_link_libraries(encoder_bench PRIVATE ngdf_models ngdf_core)
+
+add_executable(positive_robustness_bench positive_robustness_bench.cc)
+target_link_libraries(positive_robustness_bench PRIVATE ngdf_bench_util ngdf_physics)
