@@ -25,6 +25,7 @@ const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& HandSegments() {
 struct View {
   int horizontal, vertical, depth;  // axes of the object frame
   const char* name;
+  bool close_up;  // scaled to the mesh (with a hand's length around it) instead of the whole paths
 };
 
 }  // namespace
@@ -32,34 +33,41 @@ struct View {
 void WritePosePathsPng(const std::filesystem::path& path, const std::string& title, const TriangleMesh& mesh,
                        const std::vector<PosePath>& paths) {
   const int panel = 460, margin = 20, header = 56;
-  const View views[2] = {{0, 2, 1, "front (x right, z up)"}, {0, 1, 2, "top (x right, y up)"}};
+  const View views[3] = {{0, 2, 1, "front (x right, z up)", false},
+                         {0, 1, 2, "top (x right, y up)", false},
+                         {0, 2, 1, "front, close-up of the ends", true}};
   // One scale for both panels: the mesh and every path fit.
   Eigen::Vector3d low = Eigen::Vector3d::Constant(INFINITY), high = Eigen::Vector3d::Constant(-INFINITY);
   for (int64_t v = 0; v < mesh.num_vertices(); ++v) {
     low = low.cwiseMin(mesh.vertices.row(v).transpose().cast<double>());
     high = high.cwiseMax(mesh.vertices.row(v).transpose().cast<double>());
   }
+  const Eigen::Vector3d mesh_low = low.allFinite() ? low : Eigen::Vector3d::Constant(-0.1);
+  const Eigen::Vector3d mesh_high = high.allFinite() ? high : Eigen::Vector3d::Constant(0.1);
   for (const auto& p : paths)
     for (const auto& pose : p.object_from_wrist) {
       low = low.cwiseMin(pose.translation());
       high = high.cwiseMax(pose.translation());
     }
   if (!low.allFinite()) low.setConstant(-0.1), high.setConstant(0.1);
-  const Eigen::Vector3d centre = 0.5 * (low + high);
-  const double extent = std::max(0.05, (high - low).maxCoeff() * 1.15 + 0.1);
-  const double pixels_per_m = (panel - 2 * margin) / extent;
-  cv::Mat image(panel + header, 2 * panel, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::Mat image(panel + header, 3 * panel, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::putText(image, title, {10, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(image, "path: blue; hand at the start: grey, at the end: green (holds) or red (fails)", {10, 44},
               cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
-  for (int view_index = 0; view_index < 2; ++view_index) {
+  for (int view_index = 0; view_index < 3; ++view_index) {
     const View& view = views[view_index];
     const int x0 = view_index * panel;
+    const Eigen::Vector3d centre = view.close_up ? Eigen::Vector3d(0.5 * (mesh_low + mesh_high)) : Eigen::Vector3d(0.5 * (low + high));
+    const double extent = view.close_up ? (mesh_high - mesh_low).maxCoeff() + 0.25
+                                        : std::max(0.05, (high - low).maxCoeff() * 1.15 + 0.1);
+    const double pixels_per_m = (panel - 2 * margin) / extent;
     auto project = [&](const Eigen::Vector3d& p) {
-      return cv::Point(x0 + panel / 2 + int(std::lround((p[view.horizontal] - centre[view.horizontal]) * pixels_per_m)),
-                       header + panel / 2 - int(std::lround((p[view.vertical] - centre[view.vertical]) * pixels_per_m)));
+      return cv::Point(panel / 2 + int(std::lround((p[view.horizontal] - centre[view.horizontal]) * pixels_per_m)),
+                       panel / 2 - int(std::lround((p[view.vertical] - centre[view.vertical]) * pixels_per_m)));
     };
-    cv::putText(image, view.name, {x0 + 10, header + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1,
+    // Each view draws into its own panel, so lines leaving it are clipped there.
+    cv::Mat canvas = image(cv::Rect(x0, header, panel, panel));
+    cv::putText(canvas, view.name, {10, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1,
                 cv::LINE_AA);
     // Faces far to near, shaded by how much they face the viewer.
     std::vector<int64_t> order(size_t(mesh.num_faces()));
@@ -68,7 +76,7 @@ void WritePosePathsPng(const std::filesystem::path& path, const std::string& tit
     auto depth = [&](int64_t f) { return vertex(f, 0)[view.depth] + vertex(f, 1)[view.depth] + vertex(f, 2)[view.depth]; };
     // The viewer looks along -y for the front view (sees +y last) and along -z from above.
     std::sort(order.begin(), order.end(), [&](int64_t a, int64_t b) {
-      return view_index == 0 ? depth(a) > depth(b) : depth(a) < depth(b);
+      return view.depth == 1 ? depth(a) > depth(b) : depth(a) < depth(b);
     });
     for (int64_t f : order) {
       const Eigen::Vector3d a = vertex(f, 0), b = vertex(f, 1), c = vertex(f, 2);
@@ -76,22 +84,22 @@ void WritePosePathsPng(const std::filesystem::path& path, const std::string& tit
       const double facing = std::abs(normal[view.depth]);
       const int shade = 235 - int(70 * facing);
       const cv::Point triangle[3] = {project(a), project(b), project(c)};
-      cv::fillConvexPoly(image, triangle, 3, cv::Scalar(shade, shade, shade), cv::LINE_AA);
+      cv::fillConvexPoly(canvas, triangle, 3, cv::Scalar(shade, shade, shade), cv::LINE_AA);
     }
     for (const auto& p : paths) {
       if (p.object_from_wrist.empty()) continue;
       std::vector<cv::Point> line;
       for (const auto& pose : p.object_from_wrist) line.push_back(project(pose.translation()));
-      cv::polylines(image, line, false, cv::Scalar(200, 120, 40), 1, cv::LINE_AA);
+      cv::polylines(canvas, line, false, cv::Scalar(200, 120, 40), 1, cv::LINE_AA);
       auto draw_hand = [&](const Eigen::Isometry3d& pose, const cv::Scalar& color, int thickness) {
         for (const auto& [from, to] : HandSegments())
-          cv::line(image, project(pose * from), project(pose * to), color, thickness, cv::LINE_AA);
+          cv::line(canvas, project(pose * from), project(pose * to), color, thickness, cv::LINE_AA);
       };
-      draw_hand(p.object_from_wrist.front(), cv::Scalar(160, 160, 160), 1);
+      if (!view.close_up) draw_hand(p.object_from_wrist.front(), cv::Scalar(160, 160, 160), 1);
       draw_hand(p.object_from_wrist.back(), p.success ? cv::Scalar(40, 160, 40) : cv::Scalar(40, 40, 220), 2);
     }
   }
-  cv::line(image, {panel, header}, {panel, header + panel}, cv::Scalar(200, 200, 200), 1);
+  for (int k = 1; k < 3; ++k) cv::line(image, {k * panel, header}, {k * panel, header + panel}, cv::Scalar(200, 200, 200), 1);
   std::vector<uchar> png;
   NGDF_CHECK(cv::imencode(".png", image, png), "PNG encoding failed for " << path);
   WriteFileAtomic(path, std::string(png.begin(), png.end()));
