@@ -116,7 +116,10 @@ std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
     return {};
   }
   const std::vector<std::string> requested = options_.objects.empty() ? ModelObjects(model) : options_.objects;
-  std::vector<StageItem> items = SingleItemOver(context, {"queries"}, requested, "stages.levelset.objects", "levelset");
+  const std::string option = options_.objects.empty()
+                                 ? model.string() + " was trained on an object this workdir lacks (choose with stages.levelset.objects or --objects)"
+                                 : std::string("stages.levelset.objects");
+  std::vector<StageItem> items = SingleItemOver(context, {"queries"}, requested, option, "levelset");
   // The shake test's options come from the relabel section, which need not be upstream.
   RelabelOptions relabel = RecipeRelabelOptions(context);
   const std::string shake = OptionsToJson(relabel).dump();
