@@ -243,10 +243,11 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
 
   // Per-object table, and every sample in levelset.h5.
   std::ostringstream md, csv;
-  md << "| object | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success |\n"
-     << "|---|---|---|---|---|\n";
+  md << "| object | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success | "
+        "failures: collision / closing / linear / rotational / linear2 |\n"
+     << "|---|---|---|---|---|---|\n";
   csv << "object,samples,start_predicted_m,final_predicted_m,train_set_error_mean_m,train_set_error_std_m,"
-         "grasp_success\n";
+         "grasp_success,collision,closing,linear,rotational,linear2\n";
   nlohmann::json summary = nlohmann::json::object();
   CommitFileAtomic(context.stage_dir / "levelset.h5", [&](const fs::path& temporary) {
     H5File file(temporary, H5File::Mode::kCreate);
@@ -260,6 +261,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
       std::vector<int64_t> rows, clouds, nearest;
       std::vector<int8_t> phases;
       int successes = 0, tested = 0;
+      int failures[6] = {0, 0, 0, 0, 0, 0};  // by ShakePhase
       std::vector<PosePath> plotted;
       for (const Sample& s : samples) {
         if (s.object != int(o)) continue;
@@ -275,6 +277,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
             for (int c = 0; c < 4; ++c) (pose == &s.object_from_wrist ? finals : starts).push_back(pose->matrix()(r, c));
         tested += s.tested;
         successes += s.tested && s.shake.success();
+        if (s.tested) ++failures[int(s.shake.phase)];
         if (int64_t(plotted.size()) < options_.plotted_paths) {
           PosePath p;
           const Eigen::Isometry3d object_from_network =
@@ -300,14 +303,21 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
       const Stats error = MeanStd(errors), start = MeanStd(start_predicted), final_distance = MeanStd(predicted);
       const double success = tested > 0 ? double(successes) / double(tested) : -1;
       char line[512];
-      std::snprintf(line, sizeof(line), "| %s | %zu | %.4f -> %.4f | %.4f +- %.4f | %s |\n", id.c_str(), n, start.mean,
+      const std::string failure_counts =
+          tested > 0 ? std::to_string(failures[1]) + " / " + std::to_string(failures[2]) + " / " + std::to_string(failures[3]) +
+                           " / " + std::to_string(failures[4]) + " / " + std::to_string(failures[5])
+                     : "";
+      std::snprintf(line, sizeof(line), "| %s | %zu | %.4f -> %.4f | %.4f +- %.4f | %s | %s |\n", id.c_str(), n, start.mean,
                     final_distance.mean, error.mean, error.std,
                     tested > 0 ? (std::to_string(successes) + "/" + std::to_string(tested) + " = " +
                                   std::to_string(success).substr(0, 5)).c_str()
-                               : "not tested");
+                               : "not tested",
+                    failure_counts.c_str());
       md << line;
       csv << id << ',' << n << ',' << start.mean << ',' << final_distance.mean << ',' << error.mean << ',' << error.std
-          << ',' << success << '\n';
+          << ',' << success;
+      for (int phase = 1; phase <= 5; ++phase) csv << ',' << (tested > 0 ? failures[phase] : -1);
+      csv << '\n';
       summary[id] = {{"train_set_error_mean_m", error.mean},
                      {"train_set_error_std_m", error.std},
                      {"final_predicted_m", final_distance.mean},
