@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <mutex>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -48,7 +47,6 @@ struct Sample {
   int object = 0;
   int64_t query_row = 0;
   int cloud = -1;  // -1 in the object frame
-  bool cloud_held_out = false;
   LevelSetPath path;
   Eigen::Isometry3d object_from_wrist_start = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d object_from_wrist = Eigen::Isometry3d::Identity();
@@ -191,7 +189,6 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
       sample.query_row = candidates[size_t(order[size_t(s % int64_t(order.size()))])];
       if (cloud_frame) {
         sample.cloud = static_cast<int>(first_held_out + int64_t(random.UniformInt(uint64_t(clouds - first_held_out))));
-        sample.cloud_held_out = first_held_out > 0;
       }
       samples.push_back(sample);
     }
