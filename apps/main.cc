@@ -129,6 +129,15 @@ void OnSignal(int) {
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
 }
 
+// 0 when every item succeeded; otherwise names each failure and returns 1.
+int ReportFailures(const RunSummary& summary) {
+  if (summary.ok()) return 0;
+  LOG_ERROR(summary.failed_items() << " items failed (the next run retries only these):");
+  for (const auto& stage : summary.stages)
+    for (const auto& [id, error] : stage.failures) LOG_ERROR("  " << stage.stage << "/" << id << ": " << error);
+  return 1;
+}
+
 int CommandRun(const Arguments& args) {
   if (args.help || args.positional.size() != 1) {
     std::cout << "usage: ngdf run RECIPE [--workdir D] [--only S[,S...]] [--from S] [--force] [--threads N]\n"
@@ -139,14 +148,7 @@ int CommandRun(const Arguments& args) {
   Pipeline pipeline(recipe, Registry());
   LOG_INFO("ngdf " << VersionString() << ": recipe " << recipe.file.string() << ", workdir " << recipe.workdir.string()
                    << ", " << ResolveThreadCount(recipe.threads) << " threads");
-  const RunSummary summary = pipeline.Run(args.run);
-  if (!summary.ok()) {
-    LOG_ERROR(summary.failed_items() << " items failed (the next run retries only these):");
-    for (const auto& stage : summary.stages)
-      for (const auto& [id, error] : stage.failures) LOG_ERROR("  " << stage.stage << "/" << id << ": " << error);
-    return 1;
-  }
-  return 0;
+  return ReportFailures(pipeline.Run(args.run));
 }
 
 int CommandStatus(const Arguments& args) {
@@ -215,12 +217,7 @@ int CommandLevelSet(Arguments args) {
   RunOptions run;
   run.only = {"levelset"};
   run.force = true;
-  const RunSummary summary = pipeline.Run(run);
-  if (!summary.ok()) {
-    for (const auto& stage : summary.stages)
-      for (const auto& [id, error] : stage.failures) LOG_ERROR(stage.stage << "/" << id << ": " << error);
-    return 1;
-  }
+  if (const int failed = ReportFailures(pipeline.Run(run))) return failed;
   std::cout << ReadFileToString(recipe.workdir / "levelset" / "table.md");
   return 0;
 }

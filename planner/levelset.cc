@@ -16,13 +16,13 @@ std::string LevelSetOptions::Check() const {
   return problem.str();
 }
 
+namespace {
+
 Eigen::Isometry3d PoseFromParameters(const double* p) {
   Eigen::Quaterniond q(p[3], p[4], p[5], p[6]);
   q.normalize();
   return MakeIsometry(q.toRotationMatrix(), Eigen::Vector3d(p[0], p[1], p[2]));
 }
-
-namespace {
 
 // d(encoded rotation)/d(unit quaternion w, x, y, z): rows = encoding entries.
 Eigen::Matrix<double, 6, 4> EncodingJacobian(const Eigen::Vector4d& u, RotationEncoding encoding, int* rows) {

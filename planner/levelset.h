@@ -39,6 +39,4 @@ double LevelSetLoss(GraspFieldEvaluator& evaluator, const GraspField& field, con
 LevelSetPath DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField& field,
                                const Eigen::Isometry3d& frame_from_tip, const LevelSetOptions& options);
 
-Eigen::Isometry3d PoseFromParameters(const double* parameters);
-
 }  // namespace ngdf

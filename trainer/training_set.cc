@@ -42,6 +42,11 @@ int64_t SamplerOptions::TrainingClouds(int64_t clouds) const {
   return held_out >= clouds ? clouds : std::max<int64_t>(1, clouds - held_out);
 }
 
+int64_t SamplerOptions::FirstEvaluationCloud(int64_t clouds) const {
+  const int64_t training = TrainingClouds(clouds);
+  return training < clouds ? training : 0;
+}
+
 Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes) {
   return cloud_axes == "object" ? Eigen::Matrix3d(cloud.world_from_object.linear().transpose())
                                 : Eigen::Matrix3d::Identity();
@@ -167,7 +172,7 @@ void TrainingSet::FillValidation(int64_t begin, int64_t end, float* inputs, floa
     const RowRef ref = validation_[static_cast<size_t>(i)];
     // Held-out clouds when there are any, so validation measures shape generalisation too.
     const int64_t clouds = static_cast<int64_t>(objects_[static_cast<size_t>(ref.object)].clouds.size());
-    const int64_t first = options_.TrainingClouds(clouds) < clouds ? options_.TrainingClouds(clouds) : 0;
+    const int64_t first = options_.FirstEvaluationCloud(clouds);
     const int cloud = clouds == 0 ? 0 : static_cast<int>(first + ref.row % (clouds - first));
     Encode(ref.object, ref.row, cloud, Eigen::Matrix3d::Identity(), inputs + (i - begin) * dim, targets + (i - begin) * 6);
   }

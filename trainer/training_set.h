@@ -55,6 +55,9 @@ struct SamplerOptions {
   // Clouds [0, TrainingClouds(n)) feed training rows, the rest are held out (none held out when
   // that would leave no training cloud).
   int64_t TrainingClouds(int64_t clouds) const;
+  // The first cloud validation and evaluation draw from: the first held-out one, or 0 (every
+  // cloud) when none is held out.
+  int64_t FirstEvaluationCloud(int64_t clouds) const;
 };
 
 // The network frame of a rendered cloud, as a transform from the object frame.

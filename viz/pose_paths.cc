@@ -39,8 +39,8 @@ void WritePosePathsPng(const std::filesystem::path& path, const std::string& tit
   // One scale for both panels: the mesh and every path fit.
   Eigen::Vector3d low = Eigen::Vector3d::Constant(INFINITY), high = Eigen::Vector3d::Constant(-INFINITY);
   for (int64_t v = 0; v < mesh.num_vertices(); ++v) {
-    low = low.cwiseMin(mesh.vertices.row(v).transpose().cast<double>());
-    high = high.cwiseMax(mesh.vertices.row(v).transpose().cast<double>());
+    low = low.cwiseMin(mesh.vertices.row(v).transpose());
+    high = high.cwiseMax(mesh.vertices.row(v).transpose());
   }
   const Eigen::Vector3d mesh_low = low.allFinite() ? low : Eigen::Vector3d::Constant(-0.1);
   const Eigen::Vector3d mesh_high = high.allFinite() ? high : Eigen::Vector3d::Constant(0.1);
@@ -70,13 +70,15 @@ void WritePosePathsPng(const std::filesystem::path& path, const std::string& tit
     cv::putText(canvas, view.name, {10, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1,
                 cv::LINE_AA);
     // Faces far to near, shaded by how much they face the viewer.
+    auto vertex = [&](int64_t f, int k) { return Eigen::Vector3d(mesh.vertices.row(mesh.faces(f, k)).transpose()); };
+    std::vector<double> depth(size_t(mesh.num_faces()));
+    for (int64_t f = 0; f < mesh.num_faces(); ++f)
+      depth[size_t(f)] = vertex(f, 0)[view.depth] + vertex(f, 1)[view.depth] + vertex(f, 2)[view.depth];
     std::vector<int64_t> order(size_t(mesh.num_faces()));
     std::iota(order.begin(), order.end(), 0);
-    auto vertex = [&](int64_t f, int k) { return Eigen::Vector3d(mesh.vertices.row(mesh.faces(f, k)).transpose()); };
-    auto depth = [&](int64_t f) { return vertex(f, 0)[view.depth] + vertex(f, 1)[view.depth] + vertex(f, 2)[view.depth]; };
     // The viewer looks along -y for the front view (sees +y last) and along -z from above.
     std::sort(order.begin(), order.end(), [&](int64_t a, int64_t b) {
-      return view.depth == 1 ? depth(a) > depth(b) : depth(a) < depth(b);
+      return view.depth == 1 ? depth[size_t(a)] > depth[size_t(b)] : depth[size_t(a)] < depth[size_t(b)];
     });
     for (int64_t f : order) {
       const Eigen::Vector3d a = vertex(f, 0), b = vertex(f, 1), c = vertex(f, 2);

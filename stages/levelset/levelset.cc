@@ -7,11 +7,11 @@
 
 #include "core/atomic_file.h"
 #include "core/clouds_file.h"
-#include "core/control_points.h"
 #include "core/error.h"
 #include "core/gripper.h"
 #include "core/hash.h"
 #include "core/hdf5_file.h"
+#include "core/nearest_grasp.h"
 #include "core/log.h"
 #include "core/object_file.h"
 #include "core/queries_file.h"
@@ -47,6 +47,7 @@ struct Sample {
   int object = 0;
   int64_t query_row = 0;
   int cloud = -1;  // -1 in the object frame
+  Eigen::Isometry3d object_from_network = Eigen::Isometry3d::Identity();
   LevelSetPath path;
   Eigen::Isometry3d object_from_wrist_start = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d object_from_wrist = Eigen::Isometry3d::Identity();
@@ -61,22 +62,8 @@ struct ObjectData {
   ObjectRecord object;
   QueriesRecord queries;
   std::vector<CloudSample> clouds;
-  std::vector<ControlPoints> positive_points;  // the positives' control points (and half turns)
+  std::unique_ptr<NearestGraspIndex> positives;  // the training labels' metric, half turn as labelled
 };
-
-// Training positives nearest to a pose: the training labels' metric, half turn included when the
-// queries were labelled symmetric.
-std::pair<double, int> NearestPositive(const ObjectData& data, const Eigen::Isometry3d& object_from_wrist) {
-  const ControlPoints points = TransformControlPoints(object_from_wrist);
-  double best = INFINITY;
-  int best_index = -1;
-  const int per_positive = data.queries.symmetric ? 2 : 1;
-  for (size_t i = 0; i < data.positive_points.size(); ++i) {
-    const double distance = (points - data.positive_points[i]).cwiseAbs().sum() / 6.0;
-    if (distance < best) best = distance, best_index = static_cast<int>(i) / per_positive;
-  }
-  return {best, best_index};
-}
 
 RelabelOptions RecipeRelabelOptions(const StageContext& context) {
   RelabelOptions relabel;
@@ -151,11 +138,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     data.object = ReadObjectFile(context.UpstreamItemPath("ingest", data.id));
     data.queries = ReadQueriesFile(context.UpstreamItemPath("queries", data.id));
     NGDF_CHECK_INPUT(!data.queries.positives.empty(), data.id << ": the queries stage has no positives to compare with");
-    for (const auto& positive : data.queries.positives) {
-      data.positive_points.push_back(TransformControlPoints(positive));
-      if (data.queries.symmetric)
-        data.positive_points.push_back(TransformControlPoints(positive * MakeIsometry(RotationZ(M_PI), Eigen::Vector3d::Zero())));
-    }
+    data.positives = std::make_unique<NearestGraspIndex>(data.queries.positives, data.queries.symmetric);
     int64_t first_held_out = 0, clouds = 0;
     if (cloud_frame) {
       const fs::path clouds_path = context.UpstreamItemPath("render", data.id);
@@ -165,11 +148,10 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
       clouds = static_cast<int64_t>(data.clouds.size());
       SamplerOptions split;
       split.held_out_clouds = info.held_out_clouds;
-      first_held_out = split.TrainingClouds(clouds);
-      if (first_held_out >= clouds) {
+      first_held_out = split.FirstEvaluationCloud(clouds);
+      if (first_held_out == 0) {
         LOG_WARNING("levelset: " << data.id << ": the model held out none of its " << clouds
                                  << " clouds; the evaluation uses training clouds");
-        first_held_out = 0;
       }
     }
     // Held-out query rows (never a training row) of the uniform draw, in a seeded order: rows
@@ -225,9 +207,11 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     sample.object_from_wrist_start = data.queries.Pose(sample.query_row);
     const Eigen::Isometry3d network_from_tip = network_from_object * sample.object_from_wrist_start * tip_from_wrist.inverse();
     sample.path = DescendToLevelSet(*evaluator, field, network_from_tip, options_.descent);
-    const Eigen::Isometry3d object_from_network = network_from_object.inverse();
-    sample.object_from_wrist = object_from_network * sample.path.final * tip_from_wrist;
-    std::tie(sample.train_set_error, sample.nearest_positive) = NearestPositive(data, sample.object_from_wrist);
+    sample.object_from_network = network_from_object.inverse();
+    sample.object_from_wrist = sample.object_from_network * sample.path.final * tip_from_wrist;
+    const NearestGrasp nearest = data.positives->Find(sample.object_from_wrist);
+    sample.train_set_error = nearest.mean();
+    sample.nearest_positive = nearest.index;
     if (options_.physics) {
       // Gravity is off in the test, so the object's own frame is where the cloud saw it, up to a
       // rigid motion of the whole scene.
@@ -269,18 +253,16 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
         clouds.push_back(s.cloud);
         nearest.push_back(s.nearest_positive);
         phases.push_back(static_cast<int8_t>(s.tested ? int(s.shake.phase) : -1));
-        for (const auto* pose : {&s.object_from_wrist_start, &s.object_from_wrist})
-          for (int r = 0; r < 4; ++r)
-            for (int c = 0; c < 4; ++c) (pose == &s.object_from_wrist ? finals : starts).push_back(pose->matrix()(r, c));
+        starts.resize(starts.size() + 16);
+        IsometryToRowMajor(s.object_from_wrist_start, &starts[starts.size() - 16]);
+        finals.resize(finals.size() + 16);
+        IsometryToRowMajor(s.object_from_wrist, &finals[finals.size() - 16]);
         tested += s.tested;
         successes += s.tested && s.shake.success();
         if (s.tested) ++failures[int(s.shake.phase)];
         if (int64_t(plotted.size()) < options_.plotted_paths) {
           PosePath p;
-          const Eigen::Isometry3d object_from_network =
-              s.cloud >= 0 ? NetworkFromObject(objects[o].clouds[size_t(s.cloud)], info.cloud_axes).inverse()
-                           : Eigen::Isometry3d::Identity();
-          for (const auto& tip : s.path.path) p.object_from_wrist.push_back(object_from_network * tip * tip_from_wrist);
+          for (const auto& tip : s.path.path) p.object_from_wrist.push_back(s.object_from_network * tip * tip_from_wrist);
           p.success = s.tested && s.shake.success();
           plotted.push_back(std::move(p));
         }
