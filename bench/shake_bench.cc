@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     else if (key == "mass") options.object_mass_kg = value;
     else if (key == "speed") options.closing_speed_mps = value;
     else if (key == "slip") options.max_slip_m = value;
+    else if (key == "gain") options.hand_position_gain = value;
     else if (key == "threads") thread_counts = {int(value)};
     else if (key == "dt") {
       const double scale = options.timestep_s / value;

@@ -59,6 +59,51 @@ struct AnyContact : btCollisionWorld::ContactResultCallback {
 
 }  // namespace
 
+ShakePath PlanShakePath(const ShakeTestOptions& o) {
+  ShakePath path;
+  // Offsets along and about the same axis commute, so one pose per step holds both.
+  double depth = 0, angle = 0;
+  auto push = [&] {
+    path.depth.push_back(depth);
+    path.angle.push_back(angle);
+  };
+  const double gain = o.hand_position_gain;
+  auto linear = [&](int steps) {
+    for (int direction : {+1, -1}) {
+      const double from = depth;
+      for (int s = 1; s <= steps; ++s) {
+        if (gain > 0) {
+          depth += gain * (from + direction * o.linear_shake_m * s / steps - depth);
+        } else {
+          const double u = MinimumJerk(double(s) / steps);
+          depth = o.linear_shake_m * (direction > 0 ? u : 1.0 - u);
+        }
+        push();
+      }
+    }
+  };
+  linear(o.linear_steps);
+  path.phase_end[0] = path.depth.size();
+  // The rotation's target turns back from the full angle (the reference steps joint 7's target
+  // up and down), not from where a lagging hand is.
+  const double full_angle = o.rotational_shake_deg * M_PI / 180.0;
+  for (int direction : {+1, -1}) {
+    for (int s = 1; s <= o.rotational_steps; ++s) {
+      const double u = double(s) / o.rotational_steps;
+      if (gain > 0) {
+        angle += gain * (full_angle * (direction > 0 ? u : 1.0 - u) - angle);
+      } else {
+        angle = full_angle * (direction > 0 ? MinimumJerk(u) : 1.0 - MinimumJerk(u));
+      }
+      push();
+    }
+  }
+  path.phase_end[1] = path.depth.size();
+  linear(o.linear2_steps);
+  path.phase_end[2] = path.depth.size();
+  return path;
+}
+
 struct ShakeTester::Impl {
   FrankaHand hand;
   ShakeTestOptions options;
@@ -253,41 +298,20 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
   }
   hand_from_object_after_close = hand_from_object();
 
-  auto linear = [&](int steps) {
-    for (int direction : {+1, -1}) {
-      for (int s = 1; s <= steps; ++s) {
-        const double u = MinimumJerk(double(s) / steps);
-        const double depth = o.linear_shake_m * (direction > 0 ? u : 1.0 - u);
-        set_hand(Eigen::Isometry3d(Eigen::Translation3d(0, 0, depth)));
-        step();
-      }
-    }
-  };
-  // 3. Linear shake along the approach axis and back.
-  linear(o.linear_steps);
-  if (!held(true)) {
-    result.phase = ShakePhase::kLinear;
-    return result;
-  }
-  // 4. Rotational shake about the approach axis and back.
-  const double angle = o.rotational_shake_deg * M_PI / 180.0;
-  for (int direction : {+1, -1}) {
-    for (int s = 1; s <= o.rotational_steps; ++s) {
-      const double u = MinimumJerk(double(s) / o.rotational_steps);
-      const double a = angle * (direction > 0 ? u : 1.0 - u);
-      set_hand(Eigen::Isometry3d(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ())));
+  // 3-5. The shakes, with a check after each.
+  const ShakePath path = PlanShakePath(o);
+  const ShakePhase phases[] = {ShakePhase::kLinear, ShakePhase::kRotational, ShakePhase::kLinear2};
+  size_t next = 0;
+  for (int p = 0; p < 3; ++p) {
+    for (; next < path.phase_end[size_t(p)]; ++next) {
+      set_hand(Eigen::Translation3d(0, 0, path.depth[next]) *
+               Eigen::AngleAxisd(path.angle[next], Eigen::Vector3d::UnitZ()));
       step();
     }
-  }
-  if (!held(true)) {
-    result.phase = ShakePhase::kRotational;
-    return result;
-  }
-  // 5. The linear shake again at half speed.
-  linear(o.linear2_steps);
-  if (!held(true)) {
-    result.phase = ShakePhase::kLinear2;
-    return result;
+    if (!held(true)) {
+      result.phase = phases[p];
+      return result;
+    }
   }
   result.phase = ShakePhase::kSuccess;
   return result;

@@ -5,9 +5,11 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/gripper.h"
 #include "core/mesh.h"
@@ -53,6 +55,12 @@ struct ShakeTestOptions {
   double rotational_shake_deg = 180;   // about the approach axis, and back
   int rotational_steps = 150;          // each way
   int linear2_steps = 300;             // each way: the half-speed repeat
+  // How the hand follows the shake path. 0: exactly, along minimum-jerk paths. > 0: as the
+  // reference's position-controlled arm does: the targets advance at constant speed and each step
+  // the hand closes this fraction of its distance to the target (pybullet's POSITION_CONTROL with
+  // positionGain 0.01 and velocityGain 1 makes the joint velocity gain * error / dt, a first-order
+  // lag of dt / gain = 0.1 s at 1 ms steps); a half that turns back starts from where the hand is.
+  double hand_position_gain = 0.0;
   double voxel_m = 0.003;              // edge of the shell voxels of the object's collision model
   double min_opening_m = 0.002;        // pads closer than this = closed on nothing
   double max_slip_m = 0.03;            // object moved farther than this relative to the hand = lost
@@ -64,6 +72,15 @@ struct ShakeResult {
   double opening_m = 0.0;  // pad distance at the end
   bool success() const { return phase == ShakePhase::kSuccess; }
 };
+
+// The hand's offset along (depth, m) and about (angle, rad) its approach axis at each simulation
+// step of the three shakes; phase_end[i] is one past the last step of the linear, rotational and
+// second linear shake.
+struct ShakePath {
+  std::vector<double> depth, angle;
+  std::array<size_t, 3> phase_end{};
+};
+ShakePath PlanShakePath(const ShakeTestOptions& options);
 
 // One per thread: it owns a Bullet world, rebuilt for every grasp so that a label never
 // depends on which grasps ran before on the same thread.

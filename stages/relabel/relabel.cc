@@ -28,6 +28,7 @@ std::string RelabelOptions::Check() const {
     return "step counts must be >= 1";
   if (!(s.voxel_m > 0.0005) || s.voxel_m > 0.02) return "'voxel_m' must be in (0.0005, 0.02]";
   if (s.min_opening_m < 0 || !(s.max_slip_m > 0)) return "'min_opening_m' must be >= 0 and 'max_slip_m' > 0";
+  if (s.hand_position_gain < 0 || s.hand_position_gain > 1) return "'hand_position_gain' must be in [0, 1]";
   if (checkpoint_every < 1) return "'checkpoint_every' must be >= 1";
   if (grasps != "ingest" && grasps != "sample_grasps") return "'grasps' must be ingest or sample_grasps, not '" + grasps + "'";
   return "";

@@ -37,6 +37,7 @@ struct RelabelOptions {
     v("rotational_shake_deg", shake.rotational_shake_deg, "rotational shake angle about the approach axis (deg)");
     v("rotational_steps", shake.rotational_steps, "steps of each half of the rotational shake");
     v("linear2_steps", shake.linear2_steps, "steps of each half of the second, half-speed linear shake");
+    v("hand_position_gain", shake.hand_position_gain, "0: the hand follows minimum-jerk shake paths exactly; > 0: constant-speed targets followed with this position gain per step (reference arm 0.01)");
     v("voxel_m", shake.voxel_m, "voxel edge of the object's collision shell (m)");
     v("min_opening_m", shake.min_opening_m, "pads closer than this count as closed on nothing (m)");
     v("max_slip_m", shake.max_slip_m, "object moved farther than this relative to the hand counts as lost (m)");

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "tests/test_util.h"
 
 #include "core/geometry.h"
@@ -46,6 +48,47 @@ TEST(ShakeTest, SphereGraspedThroughItsCentreHolds) {
   const ShakeResult result = tester.Test(GraspAt(0.0));
   EXPECT_EQ(result.phase, ShakePhase::kSuccess) << ToString(result.phase);
   EXPECT_NEAR(result.opening_m, 0.05, 0.004);
+}
+
+TEST(ShakePath, MinimumJerkPathsReachTheFullShakeAndReturn) {
+  const ShakeTestOptions options = Defaults().shake;
+  const ShakePath path = PlanShakePath(options);
+  ASSERT_EQ(path.phase_end[2], size_t(2 * (options.linear_steps + options.rotational_steps + options.linear2_steps)));
+  const size_t linear_peak = size_t(options.linear_steps) - 1;
+  EXPECT_DOUBLE_EQ(path.depth[linear_peak], options.linear_shake_m);
+  EXPECT_DOUBLE_EQ(path.angle[path.phase_end[0] + size_t(options.rotational_steps) - 1], M_PI);
+  for (size_t end : path.phase_end) EXPECT_EQ(path.depth[end - 1], 0.0);
+  EXPECT_EQ(path.angle.back(), 0.0);
+}
+
+// The reference's arm closes gain * error per step (velocity gain * error / dt): a lag of
+// dt / gain behind targets moving at 1 m/s and pi / 0.15 rad/s, so the hand never reaches the
+// full shake and never moves faster than its target does.
+TEST(ShakePath, ReferenceArmLagsBehindConstantSpeedTargets) {
+  ShakeTestOptions options = Defaults().shake;
+  options.hand_position_gain = 0.01;
+  const ShakePath path = PlanShakePath(options);
+  const double speed = options.linear_shake_m / options.linear_steps;  // per step
+  const double lag = speed * (1 - options.hand_position_gain) *
+                     (1 - std::pow(1 - options.hand_position_gain, options.linear_steps)) / options.hand_position_gain;
+  const size_t linear_peak = size_t(options.linear_steps) - 1;
+  EXPECT_NEAR(path.depth[linear_peak], options.linear_shake_m - lag, 1e-12);
+  EXPECT_NEAR(lag, 0.1 * (1 - std::exp(-1.5)), 0.002);  // the continuous first-order lag of 0.1 s
+  double peak_depth = 0, peak_angle = 0;
+  for (size_t i = 0; i < path.phase_end[0]; ++i) peak_depth = std::max(peak_depth, path.depth[i]);
+  for (size_t i = 1; i < path.depth.size(); ++i) {
+    EXPECT_LE(std::abs(path.depth[i] - path.depth[i - 1]), speed + 1e-12);
+    peak_angle = std::max(peak_angle, path.angle[i]);
+  }
+  EXPECT_LT(peak_depth, options.linear_shake_m);
+  EXPECT_GT(peak_angle, 0.5 * M_PI);
+  EXPECT_LT(peak_angle, M_PI);
+  // The square box grasp still holds under the gentler motion.
+  ShakeTester tester(testing::BoxMesh(0.06), DefaultFrankaHand(), options);
+  EXPECT_EQ(tester.Test(GraspAt(0.0)).phase, ShakePhase::kSuccess);
+  RelabelOptions bad;
+  bad.shake.hand_position_gain = 1.5;
+  EXPECT_NE(bad.Check().find("hand_position_gain"), std::string::npos);
 }
 
 TEST(VoxelShell, CoversTheSurfaceAndKeepsTheCavity) {
