@@ -20,10 +20,15 @@ int main(int argc, char** argv) {
   const std::string stem = argc > 3 && argv[3][0] ? argv[3] : "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903";
   ShakeTestOptions options;
   std::vector<int> thread_counts{1, 2};
+  std::string dump_path;  // per grasp: FleX label, phase, slip (m), angular slip (rad)
   for (int i = 4; i < argc; ++i) {
     const std::string kv = argv[i];
     const auto eq = kv.find('=');
     const std::string key = kv.substr(0, eq);
+    if (key == "dump") {
+      dump_path = kv.substr(eq + 1);
+      continue;
+    }
     const double value = std::atof(kv.c_str() + eq + 1);
     if (key == "force") options.finger_force_n = value;
     else if (key == "finger_mass") options.finger_mass_kg = value;
@@ -33,6 +38,7 @@ int main(int argc, char** argv) {
     else if (key == "speed") options.closing_speed_mps = value;
     else if (key == "slip") options.max_slip_m = value;
     else if (key == "gain") options.hand_position_gain = value;
+    else if (key == "angular_slip") options.max_angular_slip_rad = value;
     else if (key == "threads") thread_counts = {int(value)};
     else if (key == "dt") {
       const double scale = options.timestep_s / value;
@@ -85,6 +91,13 @@ int main(int argc, char** argv) {
                 flex_neg ? double(table[0][1]) / flex_neg : 0.0, table[0][1], flex_neg);
     std::printf("  phases:");
     for (const auto& [phase, count] : phases) std::printf(" %s %d", phase.c_str(), count);
+    if (!dump_path.empty()) {
+      FILE* dump = std::fopen(dump_path.c_str(), "a");
+      for (int g = 0; g < n; ++g)
+        std::fprintf(dump, "%s %d %d %d %.5f %.5f\n", stem.c_str(), g, int(object.source_labels[size_t(g)]),
+                     int(results[size_t(g)].phase), results[size_t(g)].slip_m, results[size_t(g)].angular_slip_rad);
+      std::fclose(dump);
+    }
     std::printf("\nRESULT shake_tests_per_s_t%d %.2f grasps/s\n", threads, n / seconds);
   }
   return 0;

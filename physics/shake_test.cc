@@ -283,8 +283,12 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
     world.contactPairTest(&region, &object, between);
     if (!between.touching) return false;
     if (check_slip) {
-      result.slip_m = (hand_from_object().translation() - hand_from_object_after_close.translation()).norm();
-      if (result.slip_m > o.max_slip_m) return false;
+      const Eigen::Isometry3d now = hand_from_object();
+      result.slip_m = (now.translation() - hand_from_object_after_close.translation()).norm();
+      const double turn =
+          Eigen::AngleAxisd(hand_from_object_after_close.linear().transpose() * now.linear()).angle();
+      result.angular_slip_rad = std::max(result.angular_slip_rad, turn);
+      if (result.slip_m > o.max_slip_m || result.angular_slip_rad > o.max_angular_slip_rad) return false;
     }
     return true;
   };

@@ -64,11 +64,13 @@ struct ShakeTestOptions {
   double voxel_m = 0.003;              // edge of the shell voxels of the object's collision model
   double min_opening_m = 0.002;        // pads closer than this = closed on nothing
   double max_slip_m = 0.03;            // object moved farther than this relative to the hand = lost
+  double max_angular_slip_rad = 1e9;   // object turned farther than this relative to the hand = lost
 };
 
 struct ShakeResult {
   ShakePhase phase = ShakePhase::kSuccess;
   double slip_m = 0.0;     // how far the object moved relative to the hand after closing
+  double angular_slip_rad = 0.0;  // the largest turn relative to the hand after closing, over the checks
   double opening_m = 0.0;  // pad distance at the end
   bool success() const { return phase == ShakePhase::kSuccess; }
 };

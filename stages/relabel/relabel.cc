@@ -27,7 +27,8 @@ std::string RelabelOptions::Check() const {
   if (s.close_steps < 1 || s.linear_steps < 1 || s.rotational_steps < 1 || s.linear2_steps < 1)
     return "step counts must be >= 1";
   if (!(s.voxel_m > 0.0005) || s.voxel_m > 0.02) return "'voxel_m' must be in (0.0005, 0.02]";
-  if (s.min_opening_m < 0 || !(s.max_slip_m > 0)) return "'min_opening_m' must be >= 0 and 'max_slip_m' > 0";
+  if (s.min_opening_m < 0 || !(s.max_slip_m > 0) || !(s.max_angular_slip_rad > 0))
+    return "'min_opening_m' must be >= 0, 'max_slip_m' and 'max_angular_slip_rad' > 0";
   if (s.hand_position_gain < 0 || s.hand_position_gain > 1) return "'hand_position_gain' must be in [0, 1]";
   if (checkpoint_every < 1) return "'checkpoint_every' must be >= 1";
   if (grasps != "ingest" && grasps != "sample_grasps") return "'grasps' must be ingest or sample_grasps, not '" + grasps + "'";

@@ -41,6 +41,7 @@ struct RelabelOptions {
     v("voxel_m", shake.voxel_m, "voxel edge of the object's collision shell (m)");
     v("min_opening_m", shake.min_opening_m, "pads closer than this count as closed on nothing (m)");
     v("max_slip_m", shake.max_slip_m, "object moved farther than this relative to the hand counts as lost (m)");
+    v("max_angular_slip_rad", shake.max_angular_slip_rad, "object turned farther than this relative to the hand counts as lost (rad); 1e9 = off");
     v("checkpoint_every", checkpoint_every, "grasps between partial saves inside an object");
     v("grasps", grasps, "whose grasps to test: ingest (the source's) or sample_grasps (sampled candidates)");
   }

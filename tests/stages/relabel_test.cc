@@ -29,6 +29,7 @@ TEST(ShakeTest, SquareGraspOnASixCentimetreBoxHolds) {
   EXPECT_EQ(result.phase, ShakePhase::kSuccess) << ToString(result.phase);
   EXPECT_NEAR(result.opening_m, 0.06, 0.004);
   EXPECT_LT(result.slip_m, 0.01);
+  EXPECT_LT(result.angular_slip_rad, 0.05);
 }
 
 TEST(ShakeTest, GraspPastTheEdgeClosesOnNothing) {
