@@ -1,5 +1,6 @@
 #include "trainer/training_set.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -27,8 +28,10 @@ std::string SamplerOptions::Check() const {
   else if (rotation_encoding != "quaternion" && rotation_encoding != "two_column")
     problem << "rotation_encoding must be quaternion or two_column, got '" << rotation_encoding << "'";
   else if (max_validation_rows < 1) problem << "max_validation_rows must be >= 1, got " << max_validation_rows;
-  else if (cloud_axes != "world" && cloud_axes != "object")
-    problem << "cloud_axes must be world or object, got '" << cloud_axes << "'";
+  else if (cloud_axes != "world" && cloud_axes != "object" && cloud_axes != "latent")
+    problem << "cloud_axes must be world, object or latent, got '" << cloud_axes << "'";
+  else if (cloud_axes == "latent" && (latent != "cached" || frame != "cloud" || latent_dim % 3 != 0))
+    problem << "cloud_axes: latent reads the axes from each cloud's latent, so it needs frame: cloud and latent: cached";
   else if (!(held_out_clouds >= 0 && held_out_clouds < 1))
     problem << "held_out_clouds must be in [0, 1), got " << held_out_clouds;
   return problem.str();
@@ -47,16 +50,58 @@ int64_t SamplerOptions::FirstEvaluationCloud(int64_t clouds) const {
   return training < clouds ? training : 0;
 }
 
-Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes) {
-  return cloud_axes == "object" ? Eigen::Matrix3d(cloud.world_from_object.linear().transpose())
-                                : Eigen::Matrix3d::Identity();
+Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points) {
+  Eigen::Matrix3d second_moment = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int64_t c = 0; c < latent_dim / 3; ++c) {
+    const Eigen::Vector3d z(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
+    second_moment += z * z.transpose();
+    sum += z;
+  }
+  if (!(second_moment.trace() > 0)) return Eigen::Matrix3d::Identity();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> latent_eigen(second_moment);
+  Eigen::Vector3d z_axis = latent_eigen.eigenvectors().col(2);
+  if (z_axis.dot(sum) < 0) z_axis = -z_axis;
+  // Across z, the latent of a partially trained encoder is often rank one; the cloud's own spread
+  // fixes the turn about z instead.
+  const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - z_axis * z_axis.transpose();
+  Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
+  for (int64_t i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d q = across * points.row(i).transpose().cast<double>();
+    spread += q * q.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> cloud_eigen(spread);
+  Eigen::Vector3d x_axis = cloud_eigen.eigenvectors().col(2);
+  x_axis = (x_axis - x_axis.dot(z_axis) * z_axis).normalized();
+  double third_moment = 0;
+  for (int64_t i = 0; i < points.rows(); ++i) third_moment += std::pow(points.row(i).cast<double>().dot(x_axis), 3);
+  if (third_moment < 0) x_axis = -x_axis;
+  Eigen::Matrix3d axes;
+  axes.col(0) = x_axis;
+  axes.col(1) = z_axis.cross(x_axis);
+  axes.col(2) = z_axis;
+  return axes;
 }
 
-Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes) {
+Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes, const float* latent,
+                                     int64_t latent_dim) {
+  if (cloud_axes == "object") return cloud.world_from_object.linear().transpose();
+  if (cloud_axes == "latent") {
+    NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: latent needs the cloud's latent");
+    return LatentAxes(latent, latent_dim, cloud.points).transpose();
+  }
+  return Eigen::Matrix3d::Identity();
+}
+
+Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes, const float* latent,
+                                    int64_t latent_dim) {
   const Eigen::Isometry3d world_network = Translation(-cloud.cloud_mean) * cloud.world_from_object;
-  if (cloud_axes != "object") return world_network;
-  // Same origin, object axes: only the cloud mean's position in the object frame remains.
-  return Translation(Eigen::Vector3d(-(cloud.world_from_object.inverse() * cloud.cloud_mean)));
+  if (cloud_axes == "world") return world_network;
+  if (cloud_axes == "object")  // same origin, object axes: only the cloud mean's position in the object frame remains
+    return Translation(Eigen::Vector3d(-(cloud.world_from_object.inverse() * cloud.cloud_mean)));
+  Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+  turn.linear() = NetworkFromCloudAxes(cloud, cloud_axes, latent, latent_dim);
+  return turn * world_network;
 }
 
 Eigen::Matrix3d AugmentationRotation(Random& random) {
@@ -98,16 +143,20 @@ void TrainingSet::PrepareBatch(int64_t step, int64_t batch) {
   permutation_epoch_ = epoch;
 }
 
-void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix3d& rotation, float* input,
+void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix3d& augmentation, float* input,
                          float* target) const {
+  // In axes read from the latent, a rotated scene has rotated axes: the augmentation cancels.
+  const Eigen::Matrix3d rotation = options_.cloud_axes == "latent" ? Eigen::Matrix3d::Identity() : augmentation;
   const TrainingObject& item = objects_[static_cast<size_t>(object)];
   const QueriesRecord& q = item.queries;
   Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
   Eigen::Matrix3d latent_rotation = rotation;
   if (options_.frame == "cloud") {
     const CloudSample& sample = item.clouds[static_cast<size_t>(cloud)];
-    network_from_object = NetworkFromObject(sample, options_.cloud_axes);
-    latent_rotation = rotation * NetworkFromCloudAxes(sample, options_.cloud_axes);
+    const float* world_latent =
+        options_.latent == "cached" ? item.latents.data() + size_t(cloud) * size_t(options_.latent_dim) : nullptr;
+    network_from_object = NetworkFromObject(sample, options_.cloud_axes, world_latent, options_.latent_dim);
+    latent_rotation = rotation * NetworkFromCloudAxes(sample, options_.cloud_axes, world_latent, options_.latent_dim);
   }
   const bool rotated = !rotation.isIdentity(0.0);
   const bool rotated_latent = !latent_rotation.isIdentity(0.0);

@@ -8,7 +8,8 @@
 // `cloud` draws one of the object's training clouds per row and uses its network frame: origin at
 // the cloud mean, with world axes (the original's planner) or the object's axes (`cloud_axes:
 // object`, the original's training frame "pctr"; the cached latent is then rotated into the
-// object's axes too, which the equivariant encoder makes exact).
+// object's axes too, which the equivariant encoder makes exact) or axes read from the cloud's own
+// latent (`cloud_axes: latent`, LatentAxes below: known at planning time, unlike the object's).
 // The last `held_out_clouds` fraction of each object's clouds never reaches a training row: the
 // validation rows and the level-set evaluation use them.
 // Augmentation (the original's, training rows only): with probability p, R = Rx(a) Ry(b) Rz(c),
@@ -36,7 +37,7 @@ struct SamplerOptions {
   double rotation_augmentation = 0.0;    // probability per training row (the original: 0.7)
   std::string rotation_encoding = "quaternion";  // quaternion | two_column
   int64_t max_validation_rows = 20000;   // validation rows used (evenly spaced over all of them)
-  std::string cloud_axes = "world";      // world | object: the axes of the cloud frame
+  std::string cloud_axes = "world";      // world | object | latent: the axes of the cloud frame
   double held_out_clouds = 0.2;          // fraction of each object's clouds kept for validation (the original's 0.2)
 
   template <class V> void Visit(V& v) {
@@ -46,7 +47,7 @@ struct SamplerOptions {
     v("rotation_augmentation", rotation_augmentation, "probability of the original's random rotation per training row (needs frame: cloud)");
     v("rotation_encoding", rotation_encoding, "network rotation input: quaternion (w >= 0, the paper's) or two_column");
     v("max_validation_rows", max_validation_rows, "validation rows used per evaluation (evenly spaced)");
-    v("cloud_axes", cloud_axes, "axes of the cloud frame: world (as the planner sees a cloud) or object (the original's training frame)");
+    v("cloud_axes", cloud_axes, "axes of the cloud frame: world (as the planner sees a cloud), object (the original's training frame) or latent (read from the cloud's latent)");
     v("held_out_clouds", held_out_clouds, "fraction of each object's clouds (the last ones) held out of training, for validation and the level-set evaluation");
   }
   std::string Check() const;
@@ -60,10 +61,19 @@ struct SamplerOptions {
   int64_t FirstEvaluationCloud(int64_t clouds) const;
 };
 
-// The network frame of a rendered cloud, as a transform from the object frame.
-Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes);
+// The network frame of a rendered cloud, as a transform from the object frame. `latent` is the
+// cloud's latent in world axes (latent_dim values), read only by cloud_axes: latent.
+Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes,
+                                    const float* latent = nullptr, int64_t latent_dim = 0);
 // The rotation from the cloud's stored points (world axes) to the network frame's axes.
-Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes);
+Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes,
+                                     const float* latent = nullptr, int64_t latent_dim = 0);
+// cloud_axes: latent. The axes (columns, in the axes of `latent` and `points`) that a cloud's
+// equivariant latent defines: z is the principal direction of its 3-vectors, signed toward their
+// sum; x is the principal direction of the centred points across z, signed by their third moment.
+// Rotating cloud and latent by R rotates the axes by R, so the network input no longer depends on
+// the cloud's orientation and rotation augmentation cancels. A zero latent gives the identity.
+Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points);
 
 struct TrainingObject {
   QueriesRecord queries;

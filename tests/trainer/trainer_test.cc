@@ -147,6 +147,58 @@ TEST(TrainingSetTest, ObjectAxesFrameKeepsTheObjectsAxesAndRotatesTheCachedLaten
   }
 }
 
+TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
+  Random random(12);
+  std::vector<float> latent(12);
+  for (auto& value : latent) value = static_cast<float>(random.Normal());
+  PointsF points(40, 3);
+  for (int64_t i = 0; i < points.rows(); ++i)  // a lopsided blob: every moment is generic
+    for (int k = 0; k < 3; ++k) points(i, k) = static_cast<float>((0.02 + 0.01 * k) * random.Normal() + (k == 0 ? 0.004 * double(i % 3) : 0.0));
+  const Eigen::Matrix3d axes = LatentAxes(latent.data(), 12, points);
+  EXPECT_LT((axes.transpose() * axes - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(axes.determinant(), 1.0, 1e-12);
+  const std::vector<float> zero(12, 0.0f);
+  EXPECT_TRUE(LatentAxes(zero.data(), 12, points).isIdentity(0.0));
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::Matrix3d turn = UniformRotation(random);
+    std::vector<float> turned_latent(12);
+    for (int c = 0; c < 4; ++c) {
+      const Eigen::Vector3d z = turn * Eigen::Vector3d(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
+      for (int k = 0; k < 3; ++k) turned_latent[size_t(3 * c + k)] = static_cast<float>(z[k]);
+    }
+    const PointsF turned_points = (points.cast<double>() * turn.transpose()).cast<float>();
+    EXPECT_LT((LatentAxes(turned_latent.data(), 12, turned_points) - turn * axes).norm(), 1e-5) << trial;
+  }
+  // Rows in these axes: the pose and latent are read in the latent's axes, and an augmentation
+  // rotation changes nothing.
+  SamplerOptions options;
+  options.frame = "cloud";
+  options.cloud_axes = "latent";
+  options.latent = "cached";
+  options.latent_dim = 12;
+  options.rotation_augmentation = 0.7;
+  TrainingObject object = SyntheticObject(40, 6, true);
+  for (auto& cloud : object.clouds) {
+    cloud.points = points;
+    object.latents.insert(object.latents.end(), latent.begin(), latent.end());
+  }
+  TrainingSet data({object}, options, 0);
+  float plain[19], plain_target[6], augmented[19], augmented_target[6];
+  data.Encode(0, 4, 1, Eigen::Matrix3d::Identity(), plain, plain_target);
+  data.Encode(0, 4, 1, AugmentationRotation(random), augmented, augmented_target);
+  for (int k = 0; k < 19; ++k) EXPECT_EQ(plain[k], augmented[k]) << k;
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(plain_target[k], augmented_target[k]) << k;
+  const CloudSample& cloud = object.clouds[1];
+  const Eigen::Isometry3d world_from_tip =
+      cloud.world_from_object * object.queries.Pose(4) * Translation(Eigen::Vector3d(0, 0, kTipOffset));
+  const Eigen::Vector3d expected = axes.transpose() * (world_from_tip.translation() - cloud.cloud_mean);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(plain[k], expected[k], 1e-6);
+  const Eigen::Vector3d first = axes.transpose() * Eigen::Vector3d(latent[0], latent[1], latent[2]);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(plain[7 + k], first[k], 1e-5);
+  options.latent = "zero";
+  EXPECT_NE(options.Check().find("cloud_axes: latent"), std::string::npos);
+}
+
 TEST(TrainingSetTest, HeldOutCloudsNeverReachATrainingRow) {
   SamplerOptions options;
   options.frame = "cloud";
