@@ -16,7 +16,7 @@ ngdf_add_test(stages_test
   DEPS ngdf_test_util ngdf_stages LABELS unit)
 ngdf_add_test(integration_test
   SOURCES integration/cli_test.cc
-  DEPS ngdf_test_util ngdf_planner ngdf_core LABELS integration)
+  DEPS ngdf_test_util ngdf_planner ngdf_trainer ngdf_core LABELS integration)
 add_dependencies(integration_test ngdf)
 ngdf_add_test(models_test
   SOURCES models/mlp_test.cc models/vn_test.cc

@@ -9,6 +9,7 @@
 #include "core/latents_file.h"
 #include "core/queries_file.h"
 #include "planner/grasp_field.h"
+#include "trainer/training_set.h"
 #include "tests/test_util.h"
 
 namespace ngdf::testing {
@@ -232,26 +233,57 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   EXPECT_EQ(FileBytes(out / "levelset.h5"), first);
   // With no step the pose round-trips through the network frame and the tip offset unchanged,
   // and its train-set error is the queries stage's label of that row.
-  ASSERT_EQ(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe +
-                     " --samples 5 --steps 0 --no-physics", &log), 0) << log;
-  {
+  auto expect_round_trip = [&](const std::string& axes) {
+    ASSERT_EQ(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe +
+                       " --samples 5 --steps 0 --no-physics", &log), 0) << log;
     H5File still(out / "levelset.h5", H5File::Mode::kRead);
     const QueriesRecord queries = ReadQueriesFile(dir_ / "work/queries/Mug_fake0_0.001.h5");
     const auto rows = still.Read<int64_t>("objects/Mug_fake0_0.001/query_row");
     const auto errors = still.Read<double>("objects/Mug_fake0_0.001/train_set_error_m");
     const auto starts = still.Read<double>("objects/Mug_fake0_0.001/object_from_wrist_start");
     const auto finals = still.Read<double>("objects/Mug_fake0_0.001/object_from_wrist");
-    ASSERT_EQ(rows.size(), 5u);
+    ASSERT_EQ(rows.size(), 5u) << axes;
     for (size_t i = 0; i < rows.size(); ++i) {
       EXPECT_GE(rows[i], queries.near_rows);
       EXPECT_FALSE(queries.is_positive[size_t(rows[i])]);
       EXPECT_TRUE(queries.validation[size_t(rows[i])]) << "starts come from the held-out split";
       double label = 0;
       for (int k = 0; k < 6; ++k) label += queries.distances[size_t(6 * rows[i] + k)] / 6.0;
-      EXPECT_NEAR(errors[i], label, 2e-5) << i;
-      for (int k = 0; k < 16; ++k) EXPECT_NEAR(finals[16 * i + k], starts[16 * i + k], 1e-5);
+      EXPECT_NEAR(errors[i], label, 2e-5) << axes << " " << i;
+      for (int k = 0; k < 16; ++k) EXPECT_NEAR(finals[16 * i + k], starts[16 * i + k], 1e-5) << axes;
     }
-  }
+    // The stage's start prediction is the field on the trainer's own encoding of that row and
+    // cloud: both read the same network frame and latent.
+    SamplerOptions sampler;
+    sampler.frame = "cloud";
+    sampler.cloud_axes = axes;
+    sampler.latent = "cached";
+    sampler.latent_dim = 24;
+    sampler.held_out_clouds = 0.34;
+    TrainingObject object;
+    object.queries = queries;
+    object.clouds = ReadCloudsFile(dir_ / "work/render/Mug_fake0_0.001.h5").samples;
+    object.latents = ReadLatentsFile(dir_ / "work/embed/Mug_fake0_0.001.h5").latents;
+    const TrainingSet training_set({object}, sampler, 0);
+    const GraspField field = GraspField::Load(dir_ / "work/export/ngdf_model.h5");
+    GraspFieldEvaluator evaluator(field);
+    const auto clouds = still.Read<int64_t>("objects/Mug_fake0_0.001/cloud");
+    const auto predicted = still.Read<double>("objects/Mug_fake0_0.001/start_predicted_m");
+    for (size_t i = 0; i < rows.size(); ++i) {
+      std::vector<float> input(size_t(training_set.input_dim()));
+      float target[6], distances[6];
+      training_set.Encode(0, rows[i], int(clouds[i]), Eigen::Matrix3d::Identity(), input.data(), target);
+      evaluator.Evaluate(input.data(), 1, distances);
+      double mean = 0;
+      for (float d : distances) mean += d / 6.0;
+      EXPECT_NEAR(predicted[i], mean, 1e-6) << axes << " " << i;  // a latent left unturned moves it by 2e-5
+    }
+  };
+  expect_round_trip("object");
+  // The same in axes read from each cloud's latent: the model says so, and the frame round-trips.
+  ASSERT_EQ(Ngdf("run " + recipe + " --set stages.train.cloud_axes=latent", &log), 0) << log;
+  EXPECT_EQ(H5File(dir_ / "work/export/ngdf_model.h5", H5File::Mode::kRead).GetStringAttribute("", "cloud_axes"), "latent");
+  expect_round_trip("latent");
   EXPECT_NE(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe + " --objects nope", &log), 0);
   EXPECT_NE(log.find("stages.levelset.objects: 'nope' is not an object of the queries stage"), std::string::npos) << log;
   EXPECT_EQ(Ngdf("levelset " + (dir_ / "absent.h5").string() + " " + recipe, &log), 2);
