@@ -31,7 +31,8 @@ std::string SamplerOptions::Check() const {
   else if (cloud_axes != "world" && cloud_axes != "object" && cloud_axes != "latent")
     problem << "cloud_axes must be world, object or latent, got '" << cloud_axes << "'";
   else if (cloud_axes == "latent" && (latent != "cached" || frame != "cloud" || latent_dim % 3 != 0))
-    problem << "cloud_axes: latent reads the axes from each cloud's latent, so it needs frame: cloud and latent: cached";
+    problem << "cloud_axes: latent reads the axes from each cloud's latent, so it needs frame: cloud, latent: cached "
+               "and a latent_dim that is a multiple of 3";
   else if (!(held_out_clouds >= 0 && held_out_clouds < 1))
     problem << "held_out_clouds must be in [0, 1), got " << held_out_clouds;
   return problem.str();
@@ -99,9 +100,13 @@ Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string&
   if (cloud_axes == "world") return world_network;
   if (cloud_axes == "object")  // same origin, object axes: only the cloud mean's position in the object frame remains
     return Translation(Eigen::Vector3d(-(cloud.world_from_object.inverse() * cloud.cloud_mean)));
+  return NetworkFromObject(cloud, NetworkFromCloudAxes(cloud, cloud_axes, latent, latent_dim));
+}
+
+Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const Eigen::Matrix3d& network_from_world_axes) {
   Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
-  turn.linear() = NetworkFromCloudAxes(cloud, cloud_axes, latent, latent_dim);
-  return turn * world_network;
+  turn.linear() = network_from_world_axes;
+  return turn * Translation(-cloud.cloud_mean) * cloud.world_from_object;
 }
 
 Eigen::Matrix3d AugmentationRotation(Random& random) {
@@ -126,6 +131,13 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
                                  << objects_[o].clouds.size() << " clouds of latent_dim " << options.latent_dim);
     for (int64_t r = 0; r < q.rows(); ++r)
       (q.validation[r] ? all_validation : training_).push_back(RowRef{static_cast<int32_t>(o), r});
+    if (options.cloud_axes == "latent") {
+      std::vector<Eigen::Matrix3d>& axes = latent_axes_.emplace_back();
+      for (size_t c = 0; c < objects_[o].clouds.size(); ++c)
+        axes.push_back(NetworkFromCloudAxes(objects_[o].clouds[c], "latent",
+                                            objects_[o].latents.data() + c * size_t(options.latent_dim),
+                                            options.latent_dim));
+    }
   }
   NGDF_CHECK_INPUT(!training_.empty(), "the training set is empty (no query rows outside the validation split)");
   const int64_t keep = std::min<int64_t>(options.max_validation_rows, static_cast<int64_t>(all_validation.size()));
@@ -153,10 +165,13 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
   Eigen::Matrix3d latent_rotation = rotation;
   if (options_.frame == "cloud") {
     const CloudSample& sample = item.clouds[static_cast<size_t>(cloud)];
-    const float* world_latent =
-        options_.latent == "cached" ? item.latents.data() + size_t(cloud) * size_t(options_.latent_dim) : nullptr;
-    network_from_object = NetworkFromObject(sample, options_.cloud_axes, world_latent, options_.latent_dim);
-    latent_rotation = rotation * NetworkFromCloudAxes(sample, options_.cloud_axes, world_latent, options_.latent_dim);
+    if (options_.cloud_axes == "latent") {
+      latent_rotation = latent_axes_[static_cast<size_t>(object)][static_cast<size_t>(cloud)];
+      network_from_object = NetworkFromObject(sample, latent_rotation);
+    } else {
+      network_from_object = NetworkFromObject(sample, options_.cloud_axes);
+      latent_rotation = rotation * NetworkFromCloudAxes(sample, options_.cloud_axes);
+    }
   }
   const bool rotated = !rotation.isIdentity(0.0);
   const bool rotated_latent = !latent_rotation.isIdentity(0.0);

@@ -65,6 +65,8 @@ struct SamplerOptions {
 // cloud's latent in world axes (latent_dim values), read only by cloud_axes: latent.
 Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes,
                                     const float* latent = nullptr, int64_t latent_dim = 0);
+// The same for network axes given as a rotation from the world's axes.
+Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const Eigen::Matrix3d& network_from_world_axes);
 // The rotation from the cloud's stored points (world axes) to the network frame's axes.
 Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes,
                                      const float* latent = nullptr, int64_t latent_dim = 0);
@@ -115,6 +117,8 @@ class TrainingSet {
   uint64_t seed_;
   std::vector<RowRef> training_;
   std::vector<RowRef> validation_;
+  // cloud_axes: latent: each cloud's network_from_world axes, read once from its latent.
+  std::vector<std::vector<Eigen::Matrix3d>> latent_axes_;
   int64_t permutation_epoch_ = -1;
   std::vector<int64_t> permutation_;
 };

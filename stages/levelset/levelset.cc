@@ -191,31 +191,28 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     std::vector<float> latent(size_t(info.latent_dim), 0.0f);
     if (cloud_frame) {
       const CloudSample& cloud = data.clouds[size_t(sample.cloud)];
-      if (info.cloud_axes == "latent") {
-        // The axes come from the latent itself: embed in world axes, then turn into those axes.
-        std::vector<float> points(size_t(cloud.points.rows()) * 3);
-        for (int64_t p = 0; p < cloud.points.rows(); ++p)
-          for (int k = 0; k < 3; ++k) points[size_t(3 * p + k)] = cloud.points(p, k);
-        const std::vector<float> world_latent = field.Embed(points.data(), cloud.points.rows());
-        network_from_object = NetworkFromObject(cloud, info.cloud_axes, world_latent.data(), info.latent_dim);
-        const Eigen::Matrix3d axes = NetworkFromCloudAxes(cloud, info.cloud_axes, world_latent.data(), info.latent_dim);
-        for (int64_t c = 0; c < info.latent_dim / 3; ++c) {
-          const Eigen::Vector3d z = axes * Eigen::Vector3d(world_latent[size_t(3 * c)], world_latent[size_t(3 * c + 1)],
-                                                           world_latent[size_t(3 * c + 2)]);
-          for (int k = 0; k < 3; ++k) latent[size_t(3 * c + k)] = static_cast<float>(z[k]);
-        }
-      } else if (info.latent == "cached") {
-        network_from_object = NetworkFromObject(cloud, info.cloud_axes);
+      // Axes read from the latent itself are known only after embedding in world axes.
+      const bool latent_axes = info.cloud_axes == "latent";
+      if (!latent_axes) network_from_object = NetworkFromObject(cloud, info.cloud_axes);
+      if (info.latent == "cached") {
         // Embed the cloud as a new observation, in the network frame's axes.
-        const Eigen::Matrix3f axes = NetworkFromCloudAxes(cloud, info.cloud_axes).cast<float>();
+        const Eigen::Matrix3f axes = latent_axes ? Eigen::Matrix3f(Eigen::Matrix3f::Identity())
+                                                 : Eigen::Matrix3f(NetworkFromCloudAxes(cloud, info.cloud_axes).cast<float>());
         std::vector<float> points(size_t(cloud.points.rows()) * 3);
         for (int64_t p = 0; p < cloud.points.rows(); ++p) {
           const Eigen::Vector3f q = axes * Eigen::Vector3f(cloud.points(p, 0), cloud.points(p, 1), cloud.points(p, 2));
           for (int k = 0; k < 3; ++k) points[size_t(3 * p + k)] = q[k];
         }
         latent = field.Embed(points.data(), cloud.points.rows());
-      } else {
-        network_from_object = NetworkFromObject(cloud, info.cloud_axes);
+        if (latent_axes) {
+          const Eigen::Matrix3d turn = NetworkFromCloudAxes(cloud, info.cloud_axes, latent.data(), info.latent_dim);
+          network_from_object = NetworkFromObject(cloud, turn);
+          for (int64_t c = 0; c < info.latent_dim / 3; ++c) {
+            const Eigen::Vector3d z = turn * Eigen::Vector3d(latent[size_t(3 * c)], latent[size_t(3 * c + 1)],
+                                                             latent[size_t(3 * c + 2)]);
+            for (int k = 0; k < 3; ++k) latent[size_t(3 * c + k)] = static_cast<float>(z[k]);
+          }
+        }
       }
     }
     evaluator->SetLatent(latent.data());
