@@ -1,5 +1,6 @@
 #include "planner/levelset.h"
 
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -13,6 +14,9 @@ std::string LevelSetOptions::Check() const {
   if (steps < 0) problem << "steps must be >= 0, got " << steps;
   else if (!(learning_rate > 0)) problem << "learning_rate must be > 0, got " << learning_rate;
   else if (path_points < 2) problem << "path_points must be >= 2, got " << path_points;
+  else if (!(clearance_weight >= 0)) problem << "clearance_weight must be >= 0, got " << clearance_weight;
+  else if (!(clearance_margin_m >= 0)) problem << "clearance_margin_m must be >= 0, got " << clearance_margin_m;
+  else if (clearance_steps < 0) problem << "clearance_steps must be >= 0, got " << clearance_steps;
   return problem.str();
 }
 
@@ -46,7 +50,84 @@ Eigen::Matrix<double, 6, 4> EncodingJacobian(const Eigen::Vector4d& u, RotationE
   return J;
 }
 
+// Depth of `q` (hand frame) inside `box` grown by `margin`: > 0 inside, with the axis and the sign
+// of the nearest face.
+double DepthInBox(const Eigen::Vector3d& q, const Box& box, double margin, int* axis, double* side) {
+  double depth = 1e300;
+  for (int k = 0; k < 3; ++k) {
+    const double offset = q[k] - box.center[k];
+    const double d = box.half_extents[k] + margin - std::abs(offset);
+    if (d < depth) {
+      depth = d;
+      *axis = k;
+      *side = offset < 0 ? -1.0 : 1.0;
+    }
+  }
+  return depth;
+}
+
 }  // namespace
+
+double ClearanceLoss(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand, double weight,
+                     double margin_m, const double* p, double* gradient) {
+  if (weight <= 0 || points.empty()) return 0.0;
+  const Eigen::Vector4d q(p[3], p[4], p[5], p[6]);
+  const double norm = q.norm();
+  NGDF_CHECK(norm > 0, "level-set descent: the quaternion parameter vanished");
+  const Eigen::Vector4d u = q / norm;
+  const Eigen::Matrix3d frame_from_tip = Eigen::Quaterniond(u[0], u[1], u[2], u[3]).toRotationMatrix();
+  const Eigen::Vector3d tip_position(p[0], p[1], p[2]);
+  const Eigen::Isometry3d hand_from_tip = hand.HandFromTip();
+  const std::array<Box, 3> boxes = hand.CollisionBoxes(hand.max_opening);
+  double loss = 0;
+  Eigen::Vector3d position_gradient = Eigen::Vector3d::Zero();  // d loss / d tip position
+  Eigen::Vector3d turn_gradient = Eigen::Vector3d::Zero();      // d loss / d body-frame rotation vector
+  for (const Eigen::Vector3d& point : points) {
+    const Eigen::Vector3d in_tip = frame_from_tip.transpose() * (point - tip_position);
+    const Eigen::Vector3d in_hand = hand_from_tip * in_tip;
+    for (const Box& box : boxes) {
+      int axis = 0;
+      double side = 1;
+      const double depth = DepthInBox(in_hand, box, margin_m, &axis, &side);
+      if (depth <= 0) continue;
+      loss += weight * depth * depth;
+      Eigen::Vector3d d_hand = Eigen::Vector3d::Zero();
+      d_hand[axis] = -2 * weight * depth * side;
+      const Eigen::Vector3d d_tip = hand_from_tip.linear().transpose() * d_hand;
+      // in_tip = R^T (point - t): d/dt = -R; turning R by exp([w]) moves in_tip by in_tip x w.
+      position_gradient -= frame_from_tip * d_tip;
+      turn_gradient += d_tip.cross(in_tip);
+    }
+  }
+  for (int k = 0; k < 3; ++k) gradient[k] += position_gradient[k];
+  // u (x) (0, w / 2) is the quaternion step of a body turn w, so d/du = 2 [columns 1-3 of L(u)] d/dw,
+  // already tangent to the sphere; then through u = q / |q|.
+  const double w = u[0], x = u[1], y = u[2], z = u[3];
+  Eigen::Matrix<double, 4, 3> left;
+  left << -x, -y, -z, w, -z, y, z, w, -x, -y, x, w;
+  const Eigen::Vector4d dq = 2.0 * left * turn_gradient / norm;
+  for (int k = 0; k < 4; ++k) gradient[3 + k] += dq[k];
+  return loss;
+}
+
+int64_t PointsInOpenHand(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand,
+                         const Eigen::Isometry3d& frame_from_tip) {
+  const Eigen::Isometry3d hand_from_frame = hand.HandFromTip() * frame_from_tip.inverse();
+  const std::array<Box, 3> boxes = hand.CollisionBoxes(hand.max_opening);
+  int64_t inside = 0;
+  for (const Eigen::Vector3d& point : points) {
+    const Eigen::Vector3d in_hand = hand_from_frame * point;
+    for (const Box& box : boxes) {
+      int axis = 0;
+      double side = 1;
+      if (DepthInBox(in_hand, box, 0.0, &axis, &side) > 0) {
+        ++inside;
+        break;
+      }
+    }
+  }
+  return inside;
+}
 
 double LevelSetLoss(GraspFieldEvaluator& evaluator, const GraspField& field, const double* p, double* gradient) {
   const Eigen::Vector4d q(p[3], p[4], p[5], p[6]);
@@ -80,7 +161,8 @@ double LevelSetLoss(GraspFieldEvaluator& evaluator, const GraspField& field, con
 }
 
 LevelSetPath DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField& field,
-                               const Eigen::Isometry3d& frame_from_tip, const LevelSetOptions& options) {
+                               const Eigen::Isometry3d& frame_from_tip, const LevelSetOptions& options,
+                               const std::vector<Eigen::Vector3d>* cloud) {
   const std::string problem = options.Check();
   NGDF_CHECK_INPUT(problem.empty(), "level-set options: " << problem);
   const Eigen::Quaterniond start_rotation = QuaternionFromMatrix(frame_from_tip.linear());
@@ -89,10 +171,13 @@ LevelSetPath DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField&
   double m[7] = {0}, v[7] = {0}, g[7];
   LevelSetPath result;
   result.start = PoseFromParameters(p);
+  const FrankaHand& hand = DefaultFrankaHand();
   const int64_t record_every = std::max<int64_t>(1, options.steps / (options.path_points - 1));
   double loss = 0;
   for (int64_t step = 0; step < options.steps; ++step) {
     loss = LevelSetLoss(evaluator, field, p, g);
+    const bool clearance = cloud && (options.clearance_steps == 0 || step >= options.steps - options.clearance_steps);
+    if (clearance) ClearanceLoss(*cloud, hand, options.clearance_weight, options.clearance_margin_m, p, g);
     if (step == 0) result.start_distance = loss;
     if (step % record_every == 0) result.path.push_back(PoseFromParameters(p));
     const double t = double(step + 1);
@@ -110,6 +195,7 @@ LevelSetPath DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField&
   if (options.steps == 0) result.start_distance = result.final_distance;
   result.final = PoseFromParameters(p);
   result.path.push_back(result.final);
+  if (cloud) result.final_points_in_hand = PointsInOpenHand(*cloud, hand, result.final);
   return result;
 }
 

@@ -53,6 +53,7 @@ struct Sample {
   Eigen::Isometry3d object_from_wrist = Eigen::Isometry3d::Identity();
   double train_set_error = 0;  // min over training positives of the mean control-point L1 (m)
   int nearest_positive = -1;
+  double tip_to_cloud = -1;  // m from the final tool centre point to the nearest cloud point (-1: no cloud)
   ShakeResult shake;
   bool tested = false;
 };
@@ -121,6 +122,9 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
   const GraspField field = GraspField::Load(model_path);
   const GraspFieldInfo& info = field.info();
   const bool cloud_frame = info.frame == "cloud";
+  NGDF_CHECK_INPUT(cloud_frame || options_.descent.clearance_weight == 0,
+                   "stages.levelset.clearance_weight: " << model_path.string()
+                                                        << " works in the object frame, which has no cloud to keep clear of");
   NGDF_CHECK_INPUT(info.latent != "cached" || field.has_encoder(),
                    model_path.string() << ": latent 'cached' but the file has no encoder to embed a new cloud");
   NGDF_CHECK_INPUT(info.latent == "none" || info.latent == "zero" || info.latent == "cached",
@@ -216,9 +220,23 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
       }
     }
     evaluator->SetLatent(latent.data());
+    // The observed points in the field's frame, for the clearance term and the final count.
+    std::vector<Eigen::Vector3d> seen;
+    if (cloud_frame) {
+      const CloudSample& cloud = data.clouds[size_t(sample.cloud)];
+      const Eigen::Isometry3d network_from_world = network_from_object * cloud.world_from_object.inverse();
+      seen.reserve(size_t(cloud.points.rows()));
+      for (int64_t p = 0; p < cloud.points.rows(); ++p)
+        seen.push_back(network_from_world *
+                       (cloud.cloud_mean + Eigen::Vector3d(cloud.points(p, 0), cloud.points(p, 1), cloud.points(p, 2))));
+    }
     sample.object_from_wrist_start = data.queries.Pose(sample.query_row);
     const Eigen::Isometry3d network_from_tip = network_from_object * sample.object_from_wrist_start * tip_from_wrist.inverse();
-    sample.path = DescendToLevelSet(*evaluator, field, network_from_tip, options_.descent);
+    sample.path = DescendToLevelSet(*evaluator, field, network_from_tip, options_.descent, cloud_frame ? &seen : nullptr);
+    for (const Eigen::Vector3d& point : seen) {
+      const double d = (point - sample.path.final.translation()).norm();
+      if (sample.tip_to_cloud < 0 || d < sample.tip_to_cloud) sample.tip_to_cloud = d;
+    }
     sample.object_from_network = network_from_object.inverse();
     sample.object_from_wrist = sample.object_from_network * sample.path.final * tip_from_wrist;
     const NearestGrasp nearest = data.positives->Find(sample.object_from_wrist);
@@ -249,9 +267,12 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     file.SetAttribute("", "model", model_path.string());
     file.SetAttribute("", "frame", info.frame);
     file.SetAttribute("", "steps", options_.descent.steps);
+    file.SetAttribute("", "clearance_weight", options_.descent.clearance_weight);
+    file.SetAttribute("", "clearance_margin_m", options_.descent.clearance_margin_m);
+    file.SetAttribute("", "clearance_steps", options_.descent.clearance_steps);
     for (size_t o = 0; o < objects.size(); ++o) {
-      std::vector<double> start_predicted, predicted, errors, starts, finals;
-      std::vector<int64_t> rows, clouds, nearest;
+      std::vector<double> start_predicted, predicted, errors, starts, finals, tip_to_cloud;
+      std::vector<int64_t> rows, clouds, nearest, in_hand;
       std::vector<int8_t> phases;
       int successes = 0, tested = 0;
       int failures[6] = {0, 0, 0, 0, 0, 0};  // by ShakePhase
@@ -264,6 +285,8 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
         rows.push_back(s.query_row);
         clouds.push_back(s.cloud);
         nearest.push_back(s.nearest_positive);
+        in_hand.push_back(s.path.final_points_in_hand);
+        tip_to_cloud.push_back(s.tip_to_cloud);
         phases.push_back(static_cast<int8_t>(s.tested ? int(s.shake.phase) : -1));
         starts.resize(starts.size() + 16);
         IsometryToRowMajor(s.object_from_wrist_start, &starts[starts.size() - 16]);
@@ -288,6 +311,8 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
       file.Write<double>(group + "final_predicted_m", predicted, {n});
       file.Write<double>(group + "train_set_error_m", errors, {n});
       file.Write<int64_t>(group + "nearest_positive", nearest, {n});
+      file.Write<int64_t>(group + "cloud_points_in_hand", in_hand, {n});
+      file.Write<double>(group + "tip_to_cloud_m", tip_to_cloud, {n});
       file.Write<int8_t>(group + "shake_phase", phases, {n});
       file.Write<double>(group + "object_from_wrist_start", starts, {n, 4, 4});
       file.Write<double>(group + "object_from_wrist", finals, {n, 4, 4});

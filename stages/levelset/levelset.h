@@ -32,6 +32,10 @@ struct LevelSetStageOptions {
     v("steps", descent.steps, "Adam steps per start pose");
     v("learning_rate", descent.learning_rate, "Adam learning rate of the pose descent");
     v("path_points", descent.path_points, "poses recorded along each path");
+    v("clearance_weight", descent.clearance_weight,
+      "weight of the clearance term (1/m^2 per cloud point inside the open hand's boxes; 0 = the field alone, the paper's protocol; needs a cloud-frame model)");
+    v("clearance_margin_m", descent.clearance_margin_m, "growth of the hand's boxes in the clearance term (m)");
+    v("clearance_steps", descent.clearance_steps, "the clearance term acts in the last clearance_steps steps (0 = all steps)");
     v("physics", physics, "shake-test the final poses with the relabel stage's options");
     v("plotted_paths", plotted_paths, "paths drawn per object in paths_<object>.png");
   }

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "core/clouds_file.h"
+#include "core/gripper.h"
 #include "core/hdf5_file.h"
 #include "core/strings.h"
 #include "core/latents_file.h"
@@ -222,6 +223,40 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   EXPECT_EQ(FileBytes(out / "paths_Mug_fake0_0.001.png").substr(1, 3), "PNG");
   EXPECT_NE(FileBytes(out / "table.md").find("| Mug_fake0_0.001 | 6 |"), std::string::npos);
 
+  // The stage's count of cloud points inside the open hand and its tip-to-cloud distance, against
+  // the same made here in the object frame from the stored final poses: both must read the cloud
+  // where the object was.
+  const CloudSample held_out = ReadCloudsFile(dir_ / "work/render/Mug_fake0_0.001.h5").samples[2];
+  auto expect_points_in_hand_match = [&](const std::string& what) {
+    H5File result(out / "levelset.h5", H5File::Mode::kRead);
+    const auto in_hand = result.Read<int64_t>("objects/Mug_fake0_0.001/cloud_points_in_hand");
+    const auto finals = result.Read<double>("objects/Mug_fake0_0.001/object_from_wrist");
+    const auto tip_to_cloud = result.Read<double>("objects/Mug_fake0_0.001/tip_to_cloud_m");
+    const FrankaHand& hand = DefaultFrankaHand();
+    ASSERT_EQ(tip_to_cloud.size(), in_hand.size()) << what;
+    ASSERT_EQ(finals.size(), 16 * in_hand.size()) << what;
+    for (size_t i = 0; i < in_hand.size(); ++i) {
+      Eigen::Matrix4d object_from_wrist;
+      for (int k = 0; k < 16; ++k) object_from_wrist(k / 4, k % 4) = finals[16 * i + size_t(k)];
+      const Eigen::Isometry3d wrist_from_world =
+          (held_out.world_from_object * Eigen::Isometry3d(object_from_wrist)).inverse();
+      int64_t inside = 0;
+      double nearest = 1e300;
+      for (int64_t p = 0; p < held_out.points.rows(); ++p) {
+        const Eigen::Vector3d point = wrist_from_world * (held_out.cloud_mean + held_out.points.row(p).cast<double>().transpose());
+        nearest = std::min(nearest, (point - Eigen::Vector3d(0, 0, hand.tip_offset)).norm());
+        for (const Box& box : hand.CollisionBoxes(hand.max_opening))
+          if (((point - box.center).cwiseAbs() - box.half_extents).maxCoeff() < 0) {
+            ++inside;
+            break;
+          }
+      }
+      EXPECT_EQ(in_hand[i], inside) << what << " sample " << i;
+      EXPECT_NEAR(tip_to_cloud[i], nearest, 1e-6) << what << " sample " << i;
+    }
+  };
+  expect_points_in_hand_match("field alone");
+
   // The command form on any exported file: same arguments, same bytes.
   const std::string command = "levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe +
                               " --samples 2 --steps 30 --seed 1 --no-physics";
@@ -231,6 +266,12 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   const std::string first = FileBytes(out / "levelset.h5");
   ASSERT_EQ(Ngdf(command, &log), 0) << log;
   EXPECT_EQ(FileBytes(out / "levelset.h5"), first);
+  ASSERT_EQ(Ngdf(command + " --set stages.levelset.clearance_weight=100 --set stages.levelset.clearance_steps=0", &log), 0) << log;
+  {
+    H5File result(out / "levelset.h5", H5File::Mode::kRead);
+    EXPECT_EQ(result.GetDoubleAttribute("", "clearance_weight"), 100.0);
+  }
+  expect_points_in_hand_match("with clearance");
   // With no step the pose round-trips through the network frame and the tip offset unchanged,
   // and its train-set error is the queries stage's label of that row.
   auto expect_round_trip = [&](const std::string& axes) {

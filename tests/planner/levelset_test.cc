@@ -107,6 +107,68 @@ TEST(LevelSetTest, DescentReachesTheMinimumOfAKnownField) {
   EXPECT_TRUE(path.path.back().isApprox(path.final));
 }
 
+// Points scattered over the open hand, so that many lie inside a grown box, in the frame of a
+// random tip pose.
+std::vector<Eigen::Vector3d> PointsAroundTheHand(const Eigen::Isometry3d& frame_from_tip, Random& random) {
+  const Eigen::Isometry3d frame_from_hand = frame_from_tip * DefaultFrankaHand().HandFromTip().inverse();
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d in_hand(random.Normal() * 0.06, random.Normal() * 0.02, 0.06 + random.Normal() * 0.04);
+    points.push_back(frame_from_hand * in_hand);
+  }
+  return points;
+}
+
+TEST(LevelSetTest, ClearanceGradientMatchesCentralDifferences) {
+  Random random(5);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::Quaterniond q = QuaternionFromMatrix(UniformRotation(random));
+    const Eigen::Vector3d t(random.Normal() * 0.2, random.Normal() * 0.2, random.Normal() * 0.2);
+    const std::vector<Eigen::Vector3d> points = PointsAroundTheHand(MakeIsometry(q.toRotationMatrix(), t), random);
+    const double sign = trial % 2 ? -1.0 : 1.0;
+    const double p[7] = {t.x(), t.y(), t.z(), sign * 1.3 * q.w(), sign * 1.3 * q.x(), sign * 1.3 * q.y(), sign * 1.3 * q.z()};
+    double gradient[7] = {0}, unused[7];
+    const double loss = ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, p, gradient);
+    ASSERT_GT(loss, 1e-4) << "the test needs points inside the hand";
+    for (int k = 0; k < 7; ++k) {
+      const double h = 1e-6;
+      double plus[7], minus[7];
+      std::copy(p, p + 7, plus);
+      std::copy(p, p + 7, minus);
+      plus[k] += h;
+      minus[k] -= h;
+      const double numeric = (ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, plus, unused) -
+                              ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, minus, unused)) / (2 * h);
+      EXPECT_NEAR(gradient[k], numeric, 1e-4 + 1e-3 * std::abs(numeric)) << "trial " << trial << " parameter " << k;
+    }
+  }
+}
+
+TEST(LevelSetTest, ClearancePushesTheHandOffAWallItWouldEndIn) {
+  // The known field's minimum puts the +x finger 2 mm into a wall of points at x = 0.048 in the
+  // tip frame (the inner pad face sits at 0.04, the finger reaches 0.06).
+  const Eigen::Vector3d target(0.05, -0.02, 0.1);
+  const GraspField field = KnownField(target);
+  GraspFieldEvaluator evaluator(field);
+  evaluator.SetLatent(nullptr);
+  std::vector<Eigen::Vector3d> wall;
+  for (int i = -5; i <= 5; ++i)
+    for (int j = -5; j <= 5; ++j) wall.push_back(target + Eigen::Vector3d(0.058, 0.003 * i, 0.003 * j));
+  // Approaching from -x, the +x finger meets the wall with its outer face.
+  const Eigen::Isometry3d start = MakeIsometry(RotationX(0.3), target + Eigen::Vector3d(-0.15, 0.05, 0.0));
+  LevelSetOptions options;
+  const LevelSetPath field_alone = DescendToLevelSet(evaluator, field, start, options, &wall);
+  EXPECT_GT(field_alone.final_points_in_hand, 0) << "without clearance the descent ends in the wall";
+  EXPECT_LT((field_alone.final.translation() - target).norm(), 5e-3);
+  options.clearance_weight = 100.0;
+  const LevelSetPath clear = DescendToLevelSet(evaluator, field, start, options, &wall);
+  EXPECT_EQ(clear.final_points_in_hand, 0);
+  // It gives way by about the penetration plus the margin (5 mm), not more.
+  EXPECT_LT((clear.final.translation() - target).norm(), 0.008) << (clear.final.translation() - target).transpose() << " angle " << Eigen::AngleAxisd(clear.final.linear()).angle();
+  EXPECT_LT(clear.final_distance, field_alone.final_distance + 0.1);
+  EXPECT_EQ(DescendToLevelSet(evaluator, field, start, LevelSetOptions{}, nullptr).final_points_in_hand, -1);
+}
+
 TEST(LevelSetTest, OptionsNameTheirProblem) {
   LevelSetOptions options;
   options.learning_rate = 0;
@@ -114,6 +176,9 @@ TEST(LevelSetTest, OptionsNameTheirProblem) {
   options = LevelSetOptions{};
   options.path_points = 1;
   EXPECT_NE(options.Check().find("path_points"), std::string::npos);
+  options = LevelSetOptions{};
+  options.clearance_weight = -1;
+  EXPECT_NE(options.Check().find("clearance_weight"), std::string::npos);
 }
 
 }  // namespace
