@@ -59,3 +59,4 @@ stages:
     samples: 50
     steps: 3000
     learning_rate: 0.001
+    clearance_weight: 0              # the paper's protocol; 100 keeps the hand off the seen cloud in the last 500 steps
