@@ -34,6 +34,16 @@ GraspField RandomField(RotationEncoding encoding, uint64_t seed) {
   return GraspField(config, params, info);
 }
 
+// d loss / d parameter k of the 7 descent parameters, by central differences of step h.
+template <class Loss> double CentralDifference(const Loss& loss, const double* p, int k, double h) {
+  double plus[7], minus[7];
+  std::copy(p, p + 7, plus);
+  std::copy(p, p + 7, minus);
+  plus[k] += h;
+  minus[k] -= h;
+  return (loss(plus) - loss(minus)) / (2 * h);
+}
+
 TEST(LevelSetTest, LossGradientMatchesCentralDifferencesForBothEncodings) {
   for (RotationEncoding encoding : {RotationEncoding::kQuaternion, RotationEncoding::kTwoColumn}) {
     const GraspField field = RandomField(encoding, 3);
@@ -50,13 +60,8 @@ TEST(LevelSetTest, LossGradientMatchesCentralDifferencesForBothEncodings) {
       double gradient[7], unused[7];
       LevelSetLoss(evaluator, field, p, gradient);
       for (int k = 0; k < 7; ++k) {
-        const double h = 1e-3;
-        double plus[7], minus[7];
-        std::copy(p, p + 7, plus);
-        std::copy(p, p + 7, minus);
-        plus[k] += h;
-        minus[k] -= h;
-        const double numeric = (LevelSetLoss(evaluator, field, plus, unused) - LevelSetLoss(evaluator, field, minus, unused)) / (2 * h);
+        const double numeric =
+            CentralDifference([&](const double* x) { return LevelSetLoss(evaluator, field, x, unused); }, p, k, 1e-3);
         EXPECT_NEAR(gradient[k], numeric, 2e-3 + 0.02 * std::abs(numeric))
             << "encoding " << int(encoding) << " trial " << trial << " parameter " << k;
       }
@@ -131,14 +136,8 @@ TEST(LevelSetTest, ClearanceGradientMatchesCentralDifferences) {
     const double loss = ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, p, gradient);
     ASSERT_GT(loss, 1e-4) << "the test needs points inside the hand";
     for (int k = 0; k < 7; ++k) {
-      const double h = 1e-6;
-      double plus[7], minus[7];
-      std::copy(p, p + 7, plus);
-      std::copy(p, p + 7, minus);
-      plus[k] += h;
-      minus[k] -= h;
-      const double numeric = (ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, plus, unused) -
-                              ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, minus, unused)) / (2 * h);
+      const double numeric = CentralDifference(
+          [&](const double* x) { return ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, x, unused); }, p, k, 1e-6);
       EXPECT_NEAR(gradient[k], numeric, 1e-4 + 1e-3 * std::abs(numeric)) << "trial " << trial << " parameter " << k;
     }
   }
