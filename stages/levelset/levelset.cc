@@ -193,6 +193,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     if (!evaluator) evaluator = std::make_unique<GraspFieldEvaluator>(field);
     Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
     std::vector<float> latent(size_t(info.latent_dim), 0.0f);
+    std::vector<Eigen::Vector3d> seen;  // the observed points in the field's frame (clearance, final counts)
     if (cloud_frame) {
       const CloudSample& cloud = data.clouds[size_t(sample.cloud)];
       // Axes read from the latent itself are known only after embedding in world axes.
@@ -218,18 +219,13 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
           }
         }
       }
-    }
-    evaluator->SetLatent(latent.data());
-    // The observed points in the field's frame, for the clearance term and the final count.
-    std::vector<Eigen::Vector3d> seen;
-    if (cloud_frame) {
-      const CloudSample& cloud = data.clouds[size_t(sample.cloud)];
       const Eigen::Isometry3d network_from_world = network_from_object * cloud.world_from_object.inverse();
       seen.reserve(size_t(cloud.points.rows()));
       for (int64_t p = 0; p < cloud.points.rows(); ++p)
         seen.push_back(network_from_world *
                        (cloud.cloud_mean + Eigen::Vector3d(cloud.points(p, 0), cloud.points(p, 1), cloud.points(p, 2))));
     }
+    evaluator->SetLatent(latent.data());
     sample.object_from_wrist_start = data.queries.Pose(sample.query_row);
     const Eigen::Isometry3d network_from_tip = network_from_object * sample.object_from_wrist_start * tip_from_wrist.inverse();
     sample.path = DescendToLevelSet(*evaluator, field, network_from_tip, options_.descent, cloud_frame ? &seen : nullptr);
