@@ -27,8 +27,12 @@ GraspField GraspField::Load(const std::filesystem::path& path) {
   info.frame = file.GetStringAttribute("", "frame");
   info.latent = file.GetStringAttribute("", "latent");
   if (file.HasAttribute("", "cloud_axes")) info.cloud_axes = file.GetStringAttribute("", "cloud_axes");
+  if (file.Exists("axis_readout")) info.axis_readout = file.Read<double>("axis_readout");
   if (file.HasAttribute("", "held_out_clouds")) info.held_out_clouds = file.GetDoubleAttribute("", "held_out_clouds");
   info.latent_dim = file.GetIntAttribute("", "latent_dim");
+  NGDF_CHECK_INPUT(info.cloud_axes != "latent_fit" || static_cast<int64_t>(info.axis_readout.size()) * 3 == info.latent_dim,
+                   path.string() << ": cloud_axes: latent_fit needs an axis_readout dataset of latent_dim / 3 weights, found "
+                                 << info.axis_readout.size());
   info.rotation_encoding = ParseRotationEncoding(file.GetStringAttribute("", "rotation_encoding"));
   info.tip_offset_m = file.GetDoubleAttribute("", "tip_offset_m");
   info.trained_steps = file.GetIntAttribute("", "trained_steps");

@@ -23,7 +23,8 @@ inline constexpr int kModelSchemaVersion = 1;
 
 struct GraspFieldInfo {
   std::string frame;              // object | cloud: the frame the poses are expressed in
-  std::string cloud_axes = "world";  // cloud frame axes: world | object | latent (LatentAxes)
+  std::string cloud_axes = "world";  // cloud frame axes: world | object | latent | latent_fit (LatentAxes)
+  std::vector<double> axis_readout;  // latent_fit: the trainer's fitted readout (ReadAxis)
   double held_out_clouds = 0;     // fraction of each object's clouds (the last ones) training never saw
   std::string latent;             // none | zero | ...
   int64_t latent_dim = 0;         // 0 for none

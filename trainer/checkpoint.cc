@@ -94,6 +94,9 @@ void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint
   file.WriteScalar<int64_t>("config/sampler/max_validation_rows", c.sampler.max_validation_rows);
   file.WriteString("config/sampler/cloud_axes", c.sampler.cloud_axes);
   file.WriteScalar<double>("config/sampler/held_out_clouds", c.sampler.held_out_clouds);
+  file.WriteScalar<double>("config/sampler/latent_fit_ridge", c.sampler.latent_fit_ridge);
+  if (!c.axis_readout.empty())
+    file.Write<double>("sampler/axis_readout", c.axis_readout, {c.axis_readout.size()});
   const MlpLayout layout(c.model);
   WriteTensors(file, "model", layout.tensors(), c.params.data());
   WriteTensors(file, "optimizer/exp_avg", layout.tensors(), c.first_moment.data());
@@ -145,6 +148,12 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
   c.sampler.cloud_axes = file.Exists("config/sampler/cloud_axes") ? file.ReadString("config/sampler/cloud_axes") : "world";
   c.sampler.held_out_clouds =
       file.Exists("config/sampler/held_out_clouds") ? file.ReadScalar<double>("config/sampler/held_out_clouds") : 0.0;
+  if (file.Exists("config/sampler/latent_fit_ridge"))
+    c.sampler.latent_fit_ridge = file.ReadScalar<double>("config/sampler/latent_fit_ridge");
+  if (file.Exists("sampler/axis_readout")) c.axis_readout = file.Read<double>("sampler/axis_readout");
+  NGDF_CHECK_INPUT(c.sampler.cloud_axes != "latent_fit" ||
+                       static_cast<int64_t>(c.axis_readout.size()) * 3 == c.sampler.latent_dim,
+                   path.string() << ": cloud_axes: latent_fit needs sampler/axis_readout of latent_dim / 3 weights");
   const MlpLayout layout(c.model);
   c.params = ReadTensors(file, "model", layout.tensors());
   c.first_moment = ReadTensors(file, "optimizer/exp_avg", layout.tensors());

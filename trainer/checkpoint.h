@@ -34,6 +34,7 @@ struct TrainingCheckpoint {
   int threads = 1;
   std::string stamp;
   std::vector<std::string> objects;  // the object ids trained on (set by the train stage)
+  std::vector<double> axis_readout;  // cloud_axes: latent_fit: the sampler's fitted readout
   ParameterVector<float> params, first_moment, second_moment;
   double pending_loss_sum = 0;  // training loss since the last history row
   int64_t pending_loss_count = 0;

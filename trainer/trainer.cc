@@ -61,6 +61,7 @@ void Trainer::Restore(const TrainingCheckpoint& c) {
        "the network configuration");
   same(c.batch_size == options_.batch_size, "batch_size");
   same(c.seed == seed_, "seed");
+  same(c.axis_readout == data_.axis_readout(), "the fitted axis readout");
   same(static_cast<int64_t>(c.params.size()) == layout_.parameter_count(), "the parameter count");
   params_ = c.params;
   adam_.first_moment() = c.first_moment;
@@ -75,6 +76,7 @@ TrainingCheckpoint Trainer::Snapshot(const std::string& stamp) const {
   TrainingCheckpoint c;
   c.model = model_;
   c.sampler = data_.options();
+  c.axis_readout = data_.axis_readout();
   c.step = step_;
   c.total_steps = total_steps_;
   c.batch_size = options_.batch_size;

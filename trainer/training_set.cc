@@ -28,11 +28,13 @@ std::string SamplerOptions::Check() const {
   else if (rotation_encoding != "quaternion" && rotation_encoding != "two_column")
     problem << "rotation_encoding must be quaternion or two_column, got '" << rotation_encoding << "'";
   else if (max_validation_rows < 1) problem << "max_validation_rows must be >= 1, got " << max_validation_rows;
-  else if (cloud_axes != "world" && cloud_axes != "object" && cloud_axes != "latent")
-    problem << "cloud_axes must be world, object or latent, got '" << cloud_axes << "'";
-  else if (cloud_axes == "latent" && (latent != "cached" || frame != "cloud" || latent_dim % 3 != 0))
-    problem << "cloud_axes: latent reads the axes from each cloud's latent, so it needs frame: cloud, latent: cached "
+  else if (cloud_axes != "world" && cloud_axes != "object" && !AxesFromLatent())
+    problem << "cloud_axes must be world, object, latent or latent_fit, got '" << cloud_axes << "'";
+  else if (AxesFromLatent() && (latent != "cached" || frame != "cloud" || latent_dim % 3 != 0))
+    problem << "cloud_axes: " << cloud_axes
+            << " reads the axes from each cloud's latent, so it needs frame: cloud, latent: cached "
                "and a latent_dim that is a multiple of 3";
+  else if (!(latent_fit_ridge > 0)) problem << "latent_fit_ridge must be > 0, got " << latent_fit_ridge;
   else if (!(held_out_clouds >= 0 && held_out_clouds < 1))
     problem << "held_out_clouds must be in [0, 1), got " << held_out_clouds;
   return problem.str();
@@ -51,18 +53,64 @@ int64_t SamplerOptions::FirstEvaluationCloud(int64_t clouds) const {
   return training < clouds ? training : 0;
 }
 
-Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points) {
-  Eigen::Matrix3d second_moment = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (int64_t c = 0; c < latent_dim / 3; ++c) {
-    const Eigen::Vector3d z(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
-    second_moment += z * z.transpose();
-    sum += z;
+namespace {
+
+Eigen::Vector3d LatentVector(const float* latent, int64_t channel) {
+  return Eigen::Vector3d(latent[3 * channel], latent[3 * channel + 1], latent[3 * channel + 2]);
+}
+
+}  // namespace
+
+std::vector<double> FitAxisReadout(const std::vector<const float*>& latents,
+                                   const std::vector<Eigen::Vector3d>& object_z_in_world, int64_t latent_dim,
+                                   double ridge) {
+  NGDF_CHECK(latents.size() == object_z_in_world.size(), "one object axis per latent");
+  const int64_t channels = latent_dim / 3;
+  // Normal equations of sum_clouds |sum_c w_c z_c / |Z| - axis|^2 + ridge |w|^2.
+  Eigen::MatrixXd gram = ridge * Eigen::MatrixXd::Identity(channels, channels);
+  Eigen::VectorXd right = Eigen::VectorXd::Zero(channels);
+  Eigen::Matrix<double, 3, Eigen::Dynamic> vectors(3, channels);
+  for (size_t i = 0; i < latents.size(); ++i) {
+    for (int64_t c = 0; c < channels; ++c)
+      for (int k = 0; k < 3; ++k) vectors(k, c) = latents[i][3 * c + k];
+    const double norm = vectors.norm();
+    if (!(norm > 0)) continue;  // a zero latent says nothing about the axis
+    vectors /= norm;
+    gram.noalias() += vectors.transpose() * vectors;
+    right.noalias() += vectors.transpose() * object_z_in_world[i];
   }
-  if (!(second_moment.trace() > 0)) return Eigen::Matrix3d::Identity();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> latent_eigen(second_moment);
-  Eigen::Vector3d z_axis = latent_eigen.eigenvectors().col(2);
-  if (z_axis.dot(sum) < 0) z_axis = -z_axis;
+  const Eigen::VectorXd weights = gram.ldlt().solve(right);
+  return std::vector<double>(weights.data(), weights.data() + channels);
+}
+
+Eigen::Vector3d ReadAxis(const float* latent, int64_t latent_dim, const std::vector<double>& axis_readout) {
+  NGDF_CHECK_INPUT(static_cast<int64_t>(axis_readout.size()) * 3 == latent_dim,
+                   "the axis readout has " << axis_readout.size() << " weights for a latent of " << latent_dim);
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  for (int64_t c = 0; c < latent_dim / 3; ++c) axis += axis_readout[size_t(c)] * LatentVector(latent, c);
+  const double norm = axis.norm();
+  return norm > 0 ? Eigen::Vector3d(axis / norm) : Eigen::Vector3d::Zero();
+}
+
+Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points,
+                           const std::vector<double>* axis_readout) {
+  Eigen::Vector3d z_axis;
+  if (axis_readout) {
+    z_axis = ReadAxis(latent, latent_dim, *axis_readout);
+    if (z_axis.isZero(0.0)) return Eigen::Matrix3d::Identity();
+  } else {
+    Eigen::Matrix3d second_moment = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int64_t c = 0; c < latent_dim / 3; ++c) {
+      const Eigen::Vector3d z = LatentVector(latent, c);
+      second_moment += z * z.transpose();
+      sum += z;
+    }
+    if (!(second_moment.trace() > 0)) return Eigen::Matrix3d::Identity();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> latent_eigen(second_moment);
+    z_axis = latent_eigen.eigenvectors().col(2);
+    if (z_axis.dot(sum) < 0) z_axis = -z_axis;
+  }
   // Across z, the latent of a partially trained encoder is often rank one; the cloud's own spread
   // fixes the turn about z instead.
   const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - z_axis * z_axis.transpose();
@@ -85,22 +133,24 @@ Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const Points
 }
 
 Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes, const float* latent,
-                                     int64_t latent_dim) {
+                                     int64_t latent_dim, const std::vector<double>* axis_readout) {
   if (cloud_axes == "object") return cloud.world_from_object.linear().transpose();
-  if (cloud_axes == "latent") {
-    NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: latent needs the cloud's latent");
-    return LatentAxes(latent, latent_dim, cloud.points).transpose();
+  if (cloud_axes == "latent" || cloud_axes == "latent_fit") {
+    NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: " << cloud_axes << " needs the cloud's latent");
+    NGDF_CHECK_INPUT(cloud_axes == "latent" || axis_readout != nullptr,
+                     "cloud_axes: latent_fit needs the axis readout fitted by the trainer");
+    return LatentAxes(latent, latent_dim, cloud.points, cloud_axes == "latent" ? nullptr : axis_readout).transpose();
   }
   return Eigen::Matrix3d::Identity();
 }
 
 Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes, const float* latent,
-                                    int64_t latent_dim) {
+                                    int64_t latent_dim, const std::vector<double>* axis_readout) {
   const Eigen::Isometry3d world_network = Translation(-cloud.cloud_mean) * cloud.world_from_object;
   if (cloud_axes == "world") return world_network;
   if (cloud_axes == "object")  // same origin, object axes: only the cloud mean's position in the object frame remains
     return Translation(Eigen::Vector3d(-(cloud.world_from_object.inverse() * cloud.cloud_mean)));
-  return NetworkFromObject(cloud, NetworkFromCloudAxes(cloud, cloud_axes, latent, latent_dim));
+  return NetworkFromObject(cloud, NetworkFromCloudAxes(cloud, cloud_axes, latent, latent_dim, axis_readout));
 }
 
 Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const Eigen::Matrix3d& network_from_world_axes) {
@@ -131,12 +181,25 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
                                  << objects_[o].clouds.size() << " clouds of latent_dim " << options.latent_dim);
     for (int64_t r = 0; r < q.rows(); ++r)
       (q.validation[r] ? all_validation : training_).push_back(RowRef{static_cast<int32_t>(o), r});
-    if (options.cloud_axes == "latent") {
+  }
+  if (options.cloud_axes == "latent_fit") {
+    // Fitted on the training clouds only: the held-out ones are seen as the planner would.
+    std::vector<const float*> latents;
+    std::vector<Eigen::Vector3d> object_z;
+    for (const TrainingObject& object : objects_)
+      for (int64_t c = 0; c < options.TrainingClouds(static_cast<int64_t>(object.clouds.size())); ++c) {
+        latents.push_back(object.latents.data() + size_t(c) * size_t(options.latent_dim));
+        object_z.push_back(object.clouds[size_t(c)].world_from_object.linear().col(2));
+      }
+    axis_readout_ = FitAxisReadout(latents, object_z, options.latent_dim, options.latent_fit_ridge);
+  }
+  if (options.AxesFromLatent()) {
+    for (const TrainingObject& object : objects_) {
       std::vector<Eigen::Matrix3d>& axes = latent_axes_.emplace_back();
-      for (size_t c = 0; c < objects_[o].clouds.size(); ++c)
-        axes.push_back(NetworkFromCloudAxes(objects_[o].clouds[c], "latent",
-                                            objects_[o].latents.data() + c * size_t(options.latent_dim),
-                                            options.latent_dim));
+      for (size_t c = 0; c < object.clouds.size(); ++c)
+        axes.push_back(NetworkFromCloudAxes(object.clouds[c], options.cloud_axes,
+                                            object.latents.data() + c * size_t(options.latent_dim),
+                                            options.latent_dim, &axis_readout_));
     }
   }
   NGDF_CHECK_INPUT(!training_.empty(), "the training set is empty (no query rows outside the validation split)");
@@ -158,14 +221,14 @@ void TrainingSet::PrepareBatch(int64_t step, int64_t batch) {
 void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix3d& augmentation, float* input,
                          float* target) const {
   // In axes read from the latent, a rotated scene has rotated axes: the augmentation cancels.
-  const Eigen::Matrix3d rotation = options_.cloud_axes == "latent" ? Eigen::Matrix3d::Identity() : augmentation;
+  const Eigen::Matrix3d rotation = options_.AxesFromLatent() ? Eigen::Matrix3d::Identity() : augmentation;
   const TrainingObject& item = objects_[static_cast<size_t>(object)];
   const QueriesRecord& q = item.queries;
   Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
   Eigen::Matrix3d latent_rotation = rotation;
   if (options_.frame == "cloud") {
     const CloudSample& sample = item.clouds[static_cast<size_t>(cloud)];
-    if (options_.cloud_axes == "latent") {
+    if (options_.AxesFromLatent()) {
       latent_rotation = latent_axes_[static_cast<size_t>(object)][static_cast<size_t>(cloud)];
       network_from_object = NetworkFromObject(sample, latent_rotation);
     } else {

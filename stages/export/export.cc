@@ -32,6 +32,7 @@ void WriteModelFile(const std::filesystem::path& path, const TrainingCheckpoint&
   file.SetAttribute("", "latent", c.sampler.latent);
   file.SetAttribute("", "cloud_axes", c.sampler.cloud_axes);
   file.SetAttribute("", "held_out_clouds", c.sampler.held_out_clouds);
+  if (!c.axis_readout.empty()) file.Write<double>("axis_readout", c.axis_readout, {c.axis_readout.size()});
   file.SetAttribute("", "latent_dim", c.sampler.latent == "none" ? int64_t{0} : c.sampler.latent_dim);
   file.SetAttribute("", "rotation_encoding", c.sampler.rotation_encoding);
   file.SetAttribute("", "tip_offset_m", kTipOffset);

@@ -197,7 +197,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     if (cloud_frame) {
       const CloudSample& cloud = data.clouds[size_t(sample.cloud)];
       // Axes read from the latent itself are known only after embedding in world axes.
-      const bool latent_axes = info.cloud_axes == "latent";
+      const bool latent_axes = info.cloud_axes == "latent" || info.cloud_axes == "latent_fit";
       if (!latent_axes) network_from_object = NetworkFromObject(cloud, info.cloud_axes);
       if (info.latent == "cached") {
         // Embed the cloud as a new observation, in the network frame's axes.
@@ -210,7 +210,8 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
         }
         latent = field.Embed(points.data(), cloud.points.rows());
         if (latent_axes) {
-          const Eigen::Matrix3d turn = NetworkFromCloudAxes(cloud, info.cloud_axes, latent.data(), info.latent_dim);
+          const Eigen::Matrix3d turn =
+              NetworkFromCloudAxes(cloud, info.cloud_axes, latent.data(), info.latent_dim, &info.axis_readout);
           network_from_object = NetworkFromObject(cloud, turn);
           for (int64_t c = 0; c < info.latent_dim / 3; ++c) {
             const Eigen::Vector3d z = turn * Eigen::Vector3d(latent[size_t(3 * c)], latent[size_t(3 * c + 1)],

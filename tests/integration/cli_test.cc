@@ -325,6 +325,14 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   ASSERT_EQ(Ngdf("run " + recipe + " --set stages.train.cloud_axes=latent", &log), 0) << log;
   EXPECT_EQ(H5File(dir_ / "work/export/ngdf_model.h5", H5File::Mode::kRead).GetStringAttribute("", "cloud_axes"), "latent");
   expect_round_trip("latent");
+  // And with z from the trainer's fitted readout, which the model carries to the stage.
+  ASSERT_EQ(Ngdf("run " + recipe + " --set stages.train.cloud_axes=latent_fit", &log), 0) << log;
+  {
+    const H5File model(dir_ / "work/export/ngdf_model.h5", H5File::Mode::kRead);
+    EXPECT_EQ(model.GetStringAttribute("", "cloud_axes"), "latent_fit");
+    EXPECT_EQ(model.Read<double>("axis_readout").size(), 8u);
+  }
+  expect_round_trip("latent_fit");
   EXPECT_NE(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe + " --objects nope", &log), 0);
   EXPECT_NE(log.find("stages.levelset.objects: 'nope' is not an object of the queries stage"), std::string::npos) << log;
   EXPECT_EQ(Ngdf("levelset " + (dir_ / "absent.h5").string() + " " + recipe, &log), 2);

@@ -199,6 +199,103 @@ TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
   EXPECT_NE(options.Check().find("cloud_axes: latent"), std::string::npos);
 }
 
+// A stand-in for an equivariant encoder: each cloud's latent is the same four object-frame
+// vectors turned into its world axes and scaled, so the object's z is an exact combination.
+std::vector<float> TurnedChannels(const Eigen::Matrix3d& world_from_object, double scale) {
+  const Eigen::Vector3d channels[4] = {{0.3, -0.2, 0.5}, {-0.1, 0.4, 0.2}, {0.6, 0.1, -0.3}, {0.05, 0.2, 0.1}};
+  std::vector<float> latent;
+  for (const auto& channel : channels) {
+    const Eigen::Vector3d turned = scale * (world_from_object * channel);
+    for (int k = 0; k < 3; ++k) latent.push_back(static_cast<float>(turned[k]));
+  }
+  return latent;
+}
+
+TEST(TrainingSetTest, FittedAxisReadoutFindsTheObjectAxisOfUnseenClouds) {
+  Random random(31);
+  std::vector<std::vector<float>> latents;
+  std::vector<const float*> pointers;
+  std::vector<Eigen::Vector3d> object_z;
+  for (int c = 0; c < 30; ++c) {
+    const Eigen::Matrix3d world_from_object = UniformRotation(random);
+    latents.push_back(TurnedChannels(world_from_object, 0.5 + random.Uniform(0, 2)));
+    object_z.push_back(world_from_object.col(2));
+  }
+  for (const auto& latent : latents) pointers.push_back(latent.data());
+  const std::vector<double> readout = FitAxisReadout(pointers, object_z, 12, 1e-9);
+  ASSERT_EQ(readout.size(), 4u);
+  for (int trial = 0; trial < 5; ++trial) {  // rotations the fit never saw
+    const Eigen::Matrix3d world_from_object = UniformRotation(random);
+    const std::vector<float> latent = TurnedChannels(world_from_object, 3.0);
+    EXPECT_LT((ReadAxis(latent.data(), 12, readout) - world_from_object.col(2)).norm(), 1e-5) << trial;
+  }
+  const std::vector<float> zero(12, 0.0f);
+  EXPECT_TRUE(ReadAxis(zero.data(), 12, readout).isZero(0.0));
+  EXPECT_TRUE(LatentAxes(zero.data(), 12, PointsF::Zero(3, 3), &readout).isIdentity(0.0));
+  EXPECT_THROW(ReadAxis(zero.data(), 9, readout), Error);
+
+  // The axes built on the readout's z turn with the cloud.
+  PointsF points(40, 3);
+  for (int64_t i = 0; i < points.rows(); ++i)
+    for (int k = 0; k < 3; ++k) points(i, k) = static_cast<float>((0.02 + 0.01 * k) * random.Normal() + (k == 0 ? 0.004 * double(i % 3) : 0.0));
+  const Eigen::Matrix3d world_from_object = UniformRotation(random);
+  const std::vector<float> latent = TurnedChannels(world_from_object, 1.0);
+  const Eigen::Matrix3d axes = LatentAxes(latent.data(), 12, points, &readout);
+  EXPECT_LT((axes.col(2) - world_from_object.col(2)).norm(), 1e-5);
+  EXPECT_NEAR(axes.determinant(), 1.0, 1e-9);
+  const Eigen::Matrix3d turn = UniformRotation(random);
+  const std::vector<float> turned_latent = TurnedChannels(turn * world_from_object, 1.0);
+  const PointsF turned_points = (points.cast<double>() * turn.transpose()).cast<float>();
+  EXPECT_LT((LatentAxes(turned_latent.data(), 12, turned_points, &readout) - turn * axes).norm(), 1e-5);
+}
+
+TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmentation) {
+  SamplerOptions options;
+  options.frame = "cloud";
+  options.cloud_axes = "latent_fit";
+  options.latent = "cached";
+  options.latent_dim = 12;
+  options.rotation_augmentation = 0.7;
+  options.held_out_clouds = 0.34;  // of 3 clouds: the last one is held out
+  options.latent_fit_ridge = 1e-9;
+  TrainingObject object = SyntheticObject(40, 7, true);
+  Random random(5);
+  for (auto& cloud : object.clouds) {
+    cloud.points = PointsF(20, 3);
+    for (int64_t i = 0; i < 20; ++i)
+      for (int k = 0; k < 3; ++k) cloud.points(i, k) = static_cast<float>((0.01 + 0.01 * k) * random.Normal());
+    const std::vector<float> latent = TurnedChannels(cloud.world_from_object.linear(), 1.0);
+    object.latents.insert(object.latents.end(), latent.begin(), latent.end());
+  }
+  const TrainingSet data({object}, options, 0);
+  ASSERT_EQ(data.axis_readout().size(), 4u);
+  // A held-out cloud's latent never reaches the fit.
+  TrainingObject changed = object;
+  for (size_t v = 24; v < 36; ++v) changed.latents[v] = -7.0f * changed.latents[v] + 1.0f;
+  EXPECT_EQ(TrainingSet({changed}, options, 0).axis_readout(), data.axis_readout());
+  changed = object;
+  changed.latents[0] += 0.5f;
+  EXPECT_NE(TrainingSet({changed}, options, 0).axis_readout(), data.axis_readout());
+  // The network frame's z is the object's z, read from the latent of the held-out cloud too.
+  for (int c = 0; c < 3; ++c) {
+    const Eigen::Isometry3d network_from_object =
+        NetworkFromObject(object.clouds[size_t(c)], "latent_fit", object.latents.data() + 12 * c, 12, &data.axis_readout());
+    EXPECT_LT((network_from_object.linear().col(2) - Eigen::Vector3d::UnitZ()).norm(), 1e-4) << c;  // the object z
+  }
+  float plain[19], plain_target[6], augmented[19], augmented_target[6];
+  Random augmentation(9);
+  data.Encode(0, 4, 2, Eigen::Matrix3d::Identity(), plain, plain_target);
+  data.Encode(0, 4, 2, AugmentationRotation(augmentation), augmented, augmented_target);
+  for (int k = 0; k < 19; ++k) EXPECT_EQ(plain[k], augmented[k]) << k;
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(plain_target[k], augmented_target[k]) << k;
+  EXPECT_THROW(NetworkFromCloudAxes(object.clouds[0], "latent_fit", object.latents.data(), 12), Error);
+  options.latent_fit_ridge = 0;
+  EXPECT_NE(options.Check().find("latent_fit_ridge must be > 0"), std::string::npos);
+  options.latent_fit_ridge = 1e-3;
+  options.latent = "zero";
+  EXPECT_NE(options.Check().find("cloud_axes: latent_fit"), std::string::npos);
+}
+
 TEST(TrainingSetTest, HeldOutCloudsNeverReachATrainingRow) {
   SamplerOptions options;
   options.frame = "cloud";
