@@ -64,12 +64,14 @@ void WriteValidGraspsFile(const std::filesystem::path& path, const ValidGraspsRe
   file.SetAttribute("", "positives", r.positives);
   file.SetAttribute("", "no_contact", r.no_contact);
   file.SetAttribute("", "rejected", r.rejected);
+  file.SetAttribute("", "not_robust", r.not_robust);
   const uint64_t n = r.grasp_index.size();
   file.Write("valid/grasp_index", r.grasp_index, {n});
   file.Write("valid/object_from_grasp", Flatten(r.object_from_grasp), {n, 4, 4});
   file.Write("valid/contacts", Flatten(r.contacts), {n, 2, 3});
   file.Write("valid/normals", Flatten(r.normals), {n, 2, 3});
   file.Write("valid/cosine", r.cosine, {n});
+  if (!r.offsets_held.empty()) file.Write("valid/offsets_held", r.offsets_held, {n});
   file.Close();
 }
 
@@ -86,6 +88,8 @@ ValidGraspsRecord ReadValidGraspsFile(const std::filesystem::path& path) {
   r.contacts = Points(file.Read<double>("valid/contacts"));
   r.normals = Points(file.Read<double>("valid/normals"));
   r.cosine = file.Read<double>("valid/cosine");
+  if (file.HasAttribute("", "not_robust")) r.not_robust = file.GetIntAttribute("", "not_robust");
+  if (file.Exists("valid/offsets_held")) r.offsets_held = file.Read<int32_t>("valid/offsets_held");
   return r;
 }
 

@@ -28,7 +28,9 @@ struct ValidGraspsRecord {
   std::vector<Eigen::Vector3d> contacts;              // 2 per grasp: +x pad, -x pad
   std::vector<Eigen::Vector3d> normals;               // 2 per grasp: outward surface normals there
   std::vector<double> cosine;                         // between the two normals
+  std::vector<int32_t> offsets_held;                  // robustness test: offset copies that passed (empty when off)
   int64_t positives = 0, no_contact = 0, rejected = 0;
+  int64_t not_robust = 0;                             // passed the normal test, failed the robustness test
 };
 
 void WriteGraspsFile(const std::filesystem::path& path, const GraspsRecord& record);

@@ -66,14 +66,6 @@ struct ObjectData {
   std::unique_ptr<NearestGraspIndex> positives;  // the training labels' metric, half turn as labelled
 };
 
-RelabelOptions RecipeRelabelOptions(const StageContext& context) {
-  RelabelOptions relabel;
-  const auto section = context.recipe->stage_sections.find("relabel");
-  if (section != context.recipe->stage_sections.end())
-    ReadOptions(section->second, "stages.relabel", context.recipe->paths, relabel);
-  return relabel;
-}
-
 struct Stats {
   double mean = 0, std = 0;
 };

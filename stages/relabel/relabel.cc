@@ -9,6 +9,7 @@
 #include "core/log.h"
 #include "core/object_file.h"
 #include "core/thread_pool.h"
+#include "pipeline/recipe.h"
 #include "stages/sample_grasps/sample_grasps.h"
 
 namespace ngdf {
@@ -88,6 +89,14 @@ nlohmann::json SummarizeLabels(const LabelsRecord& labels) {
                              {"flex_success_bullet_fail", table[1][0]}, {"flex_success_bullet_success", table[1][1]}};
   }
   return summary;
+}
+
+RelabelOptions RecipeRelabelOptions(const StageContext& context) {
+  RelabelOptions relabel;
+  const auto section = context.recipe->stage_sections.find("relabel");
+  if (section != context.recipe->stage_sections.end())
+    ReadOptions(section->second, "stages.relabel", context.recipe->paths, relabel);
+  return relabel;
 }
 
 nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageItem& item) {

@@ -53,6 +53,10 @@ LabelsRecord RelabelObject(const class ObjectRecord& object, const ShakeTestOpti
                            const std::function<void(const LabelsRecord&)>& checkpoint,
                            const class CancellationToken* cancel);
 
+// The recipe's relabel options (defaults where it has no relabel section), for stages that run
+// the same shake test on other poses.
+RelabelOptions RecipeRelabelOptions(const StageContext& context);
+
 class RelabelStage : public StageWithOptions<RelabelOptions> {
  public:
   std::string name() const override { return "relabel"; }

@@ -1,9 +1,11 @@
 // The `ngdf` binary end to end: kill and resume, errors on bad input, status, inspect.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "core/clouds_file.h"
+#include "core/grasps_file.h"
 #include "core/gripper.h"
 #include "core/hdf5_file.h"
 #include "core/strings.h"
@@ -192,6 +194,32 @@ TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
   const std::vector<float> latent = field.Embed(clouds.samples[1].points.data(), clouds.samples[1].points.rows());
   ASSERT_EQ(int64_t(latent.size()), latents.latent_dim);
   for (size_t i = 0; i < latent.size(); ++i) EXPECT_EQ(latent[i], latents.latents[latent.size() + i]) << i;
+}
+
+TEST_F(CliTest, RobustFilterKeepsTheNormalFiltersPositivesWhoseOffsetCopiesHold) {
+  std::ofstream(dir_ / "filter.yaml") << "workdir: work\nthreads: 2\nobjects: {source: procedural, kinds: [bottle], count: 1, segments: 24}\n"
+                                         "stages:\n  ingest: {}\n  sample_grasps: {candidates: 40}\n"
+                                         "  relabel: {grasps: sample_grasps}\n  filter: {}\n";
+  const std::string recipe = (dir_ / "filter.yaml").string();
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + recipe + " --workdir " + (dir_ / "plain").string(), &log), 0) << log;
+  const std::string robust = " --set stages.filter.robust_offsets=3 --set stages.filter.robust_min_held=0.6";
+  ASSERT_EQ(Ngdf("run " + recipe + " --workdir " + (dir_ / "robust").string() + robust, &log), 0) << log;
+  ASSERT_EQ(Ngdf("run " + recipe + " --threads 1 --workdir " + (dir_ / "one").string() + robust, &log), 0) << log;
+  const ValidGraspsRecord plain = ReadValidGraspsFile(dir_ / "plain/filter/procedural_bottle_000.h5");
+  const ValidGraspsRecord kept = ReadValidGraspsFile(dir_ / "robust/filter/procedural_bottle_000.h5");
+  ASSERT_GE(plain.grasp_index.size(), 3u) << "the bottle needs some positives for this test";
+  EXPECT_TRUE(plain.offsets_held.empty());
+  EXPECT_EQ(plain.not_robust, 0);
+  EXPECT_EQ(int64_t(kept.grasp_index.size()) + kept.not_robust, int64_t(plain.grasp_index.size()));
+  ASSERT_EQ(kept.offsets_held.size(), kept.grasp_index.size());
+  for (size_t i = 0; i < kept.grasp_index.size(); ++i) {
+    EXPECT_GE(kept.offsets_held[i], 2) << "0.6 of 3 offset copies";
+    EXPECT_LE(kept.offsets_held[i], 3);
+    EXPECT_NE(std::find(plain.grasp_index.begin(), plain.grasp_index.end(), kept.grasp_index[i]), plain.grasp_index.end());
+  }
+  EXPECT_EQ(FileBytes(dir_ / "one/filter/procedural_bottle_000.h5"), FileBytes(dir_ / "robust/filter/procedural_bottle_000.h5"));
+  std::printf("procedural bottle: %zu positives after the normal test, %zu robust\n", plain.grasp_index.size(), kept.grasp_index.size());
 }
 
 TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {

@@ -6,6 +6,9 @@
 
 #include "core/geometry.h"
 #include "core/object_file.h"
+#include "core/random.h"
+#include "core/thread_pool.h"
+#include "physics/shake_test.h"
 #include "physics/mesh_queries.h"
 #include "stages/ingest/procedural_shapes.h"
 #include "stages/sample_grasps/sample_grasps.h"
@@ -68,6 +71,49 @@ TEST(Filter, PadsThatMissTheMeshHaveNoContact) {
   const ContactCheck check = CheckContacts(box, Translation(Eigen::Vector3d(0, 0.2, 0)) * CentredGrasp(Eigen::Matrix3d::Identity()),
                                            FilterOptions{});
   EXPECT_FALSE(check.contact);
+}
+
+TEST(FilterRobustness, OffsetCopiesAreSeededPerGraspAndSizedBySigma) {
+  FilterOptions options;
+  const Eigen::Isometry3d grasp = MakeIsometry(RotationX(0.3), Eigen::Vector3d(0.01, -0.02, 0.1));
+  options.robust_position_sigma_m = 0;
+  options.robust_rotation_sigma_rad = 0;
+  EXPECT_TRUE(OffsetGrasp(grasp, options, 3, 17, 0).isApprox(grasp, 0.0));
+  options = FilterOptions{};
+  EXPECT_TRUE(OffsetGrasp(grasp, options, 3, 17, 2).isApprox(OffsetGrasp(grasp, options, 3, 17, 2), 0.0));
+  EXPECT_FALSE(OffsetGrasp(grasp, options, 3, 17, 2).isApprox(OffsetGrasp(grasp, options, 3, 17, 3), 1e-9));
+  EXPECT_FALSE(OffsetGrasp(grasp, options, 3, 17, 2).isApprox(OffsetGrasp(grasp, options, 3, 18, 2), 1e-9));
+  double position_squares = 0, angle_squares = 0;
+  const int trials = 3000;
+  for (int t = 0; t < trials; ++t) {
+    const Eigen::Isometry3d moved = OffsetGrasp(grasp, options, 3, 17, t);
+    position_squares += (moved.translation() - grasp.translation()).squaredNorm();
+    angle_squares += std::pow(Eigen::AngleAxisd(grasp.linear().transpose() * moved.linear()).angle(), 2);
+  }
+  // Three independent Gaussian components each.
+  EXPECT_NEAR(std::sqrt(position_squares / (3 * trials)), options.robust_position_sigma_m, 0.05 * options.robust_position_sigma_m);
+  EXPECT_NEAR(std::sqrt(angle_squares / (3 * trials)), options.robust_rotation_sigma_rad, 0.05 * options.robust_rotation_sigma_rad);
+}
+
+TEST(FilterRobustness, ASquareBoxGraspHoldsUnderSmallOffsetsAndNotUnderLargeOnes) {
+  // The hand base 0.097 m below a 6 cm box's centre (as in relabel_test): square, and 3 cm
+  // past its edge, where the pads close on nothing.
+  const TriangleMesh box = testing::BoxMesh(0.06);
+  const std::vector<Eigen::Isometry3d> grasps = {Translation(Eigen::Vector3d(0, 0, -0.097)),
+                                                 Translation(Eigen::Vector3d(0, 0.065, -0.097))};
+  const std::vector<int32_t> index = {4, 9};
+  FilterOptions options;
+  options.robust_offsets = 4;
+  const ShakeTestOptions shake;
+  ThreadPool one(1), two(2);
+  const std::vector<int32_t> small = CountOffsetsHeld(box, grasps, index, options, shake, 0, two);
+  EXPECT_EQ(small, (std::vector<int32_t>{4, 0}));
+  options.robust_offsets = 8;
+  options.robust_position_sigma_m = 0.03;
+  const std::vector<int32_t> large = CountOffsetsHeld(box, grasps, index, options, shake, 0, two);
+  EXPECT_LT(large[0], 8) << "offsets of 3 cm slide the pads off the box or the palm into it";
+  EXPECT_EQ(CountOffsetsHeld(box, grasps, index, options, shake, 0, one), large) << "threads change nothing";
+  EXPECT_NE(FilterOptions{.robust_min_held = 1.5}.Check().find("robust_min_held"), std::string::npos);
 }
 
 TEST(SampleGrasps, CandidatesNeverTouchTheOpenHand) {
