@@ -160,20 +160,23 @@ void InspectManifest(const fs::path& path, std::ostream& out) {
     PrintFlexTable(key, t, out);
   }
   // The filter reports its pass rate among Bullet positives per category.
-  std::map<std::string, std::array<int64_t, 3>> passes;  // positives, valid, no contact
+  std::map<std::string, std::array<int64_t, 4>> passes;  // positives, valid, no contact, not robust
   for (const auto& [id, item] : m.items) {
     if (!item.summary.is_object() || !item.summary.contains("valid")) continue;
     for (const std::string& key : {id.substr(0, id.find('_')), std::string("overall")}) {
       passes[key][0] += item.summary.value("bullet_positives", int64_t{0});
       passes[key][1] += item.summary.value("valid", int64_t{0});
       passes[key][2] += item.summary.value("no_contact", int64_t{0});
+      passes[key][3] += item.summary.value("not_robust", int64_t{0});
     }
   }
   for (const auto& [key, p] : passes) {
-    char line[200];
-    std::snprintf(line, sizeof(line), "  %-14s %7lld Bullet positives, %7lld pass the normal filter (%.3f), %lld without pad contact\n",
+    char line[260];
+    std::snprintf(line, sizeof(line), "  %-14s %7lld Bullet positives, %7lld pass the filter (%.3f), %lld without pad contact",
                   key.c_str(), (long long)p[0], (long long)p[1], p[0] ? double(p[1]) / double(p[0]) : 0.0, (long long)p[2]);
     out << line;
+    if (p[3] > 0) out << ", " << p[3] << " dropped by the robustness test";
+    out << "\n";
   }
   for (const auto& [id, item] : m.items)
     if (item.status == ItemStatus::kFailed) out << "  failed: " << id << ": " << item.error << "\n";

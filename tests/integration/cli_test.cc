@@ -219,6 +219,8 @@ TEST_F(CliTest, RobustFilterKeepsTheNormalFiltersPositivesWhoseOffsetCopiesHold)
     EXPECT_NE(std::find(plain.grasp_index.begin(), plain.grasp_index.end(), kept.grasp_index[i]), plain.grasp_index.end());
   }
   EXPECT_EQ(FileBytes(dir_ / "one/filter/procedural_bottle_000.h5"), FileBytes(dir_ / "robust/filter/procedural_bottle_000.h5"));
+  ASSERT_EQ(Ngdf("inspect " + (dir_ / "robust/filter/manifest.json").string(), &log), 0) << log;
+  EXPECT_NE(log.find(std::to_string(kept.not_robust) + " dropped by the robustness test"), std::string::npos) << log;
   std::printf("procedural bottle: %zu positives after the normal test, %zu robust\n", plain.grasp_index.size(), kept.grasp_index.size());
 }
 
