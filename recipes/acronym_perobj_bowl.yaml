@@ -5,6 +5,8 @@
 #   build/apps/ngdf run recipes/acronym_perobj_bowl.yaml
 # Without the contact filter (positives = every Bullet success), in its own workdir:
 #   build/apps/ngdf run recipes/acronym_perobj_bowl.yaml --set stages.queries.positives=relabel --workdir work/acronym_perobj_bowl_nofilter
+# With the filter's robustness test (positives whose offset copies hold) and the clearance term:
+#   build/apps/ngdf run recipes/acronym_perobj_bowl.yaml --workdir work/acronym_perobj_bowl_robust --set stages.filter.robust_offsets=8 --set stages.filter.robust_min_held=0.875 --set stages.levelset.clearance_weight=100
 # Results and wall times: docs/results.md ("Level-set evaluation").
 name: acronym_perobj_bowl
 workdir: ../work/acronym_perobj_bowl
