@@ -12,7 +12,7 @@ add_executable(nn_label_bench nn_label_bench.cc)
 target_link_libraries(nn_label_bench PRIVATE ngdf_bench_util ngdf_core)
 
 add_executable(shake_bench shake_bench.cc)
-target_link_libraries(shake_bench PRIVATE ngdf_bench_util ngdf_physics)
+target_link_libraries(shake_bench PRIVATE ngdf_bench_util ngdf_physics ngdf_stages)
 
 add_executable(train_bench train_bench.cc)
 target_link_libraries(train_bench PRIVATE ngdf_bench_util ngdf_trainer ngdf_planner)

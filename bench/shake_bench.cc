@@ -1,6 +1,8 @@
 // Shake-test benchmark and agreement: grasp tests per second on an ACRONYM object with 1 and 2
 // threads, and the 2x2 table against its FleX labels.
 //   build/bench/shake_bench [ACRONYM_ROOT] [GRASPS] [OBJECT_STEM] [key=value ...]
+// offsets=K offset_mm=S: each grasp that holds is tested again at K copies moved as the filter's
+// robustness test moves them (S mm and S / 100 rad per axis); the dump gains how many held.
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +12,7 @@
 #include "bench/bench_util.h"
 #include "core/thread_pool.h"
 #include "physics/shake_test.h"
+#include "stages/filter/filter.h"
 
 using namespace ngdf;
 
@@ -20,7 +23,9 @@ int main(int argc, char** argv) {
   const std::string stem = argc > 3 && argv[3][0] ? argv[3] : "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903";
   ShakeTestOptions options;
   std::vector<int> thread_counts{1, 2};
-  std::string dump_path;  // per grasp: FleX label, phase, slip (m), angular slip (rad)
+  std::string dump_path;  // per grasp: FleX label, phase, slip (m), angular slip (rad), offset copies held
+  FilterOptions robustness;
+  robustness.robust_offsets = 0;
   for (int i = 4; i < argc; ++i) {
     const std::string kv = argv[i];
     const auto eq = kv.find('=');
@@ -30,7 +35,12 @@ int main(int argc, char** argv) {
       continue;
     }
     const double value = std::atof(kv.c_str() + eq + 1);
-    if (key == "force") options.finger_force_n = value;
+    if (key == "offsets") robustness.robust_offsets = int(value);
+    else if (key == "offset_mm") {
+      robustness.robust_position_sigma_m = value / 1000;
+      robustness.robust_rotation_sigma_rad = value / 100;
+    }
+    else if (key == "force") options.finger_force_n = value;
     else if (key == "finger_mass") options.finger_mass_kg = value;
     else if (key == "voxel") options.voxel_m = value;
     else if (key == "iterations") options.solver_iterations = int(value);
@@ -77,6 +87,15 @@ int main(int argc, char** argv) {
       results[size_t(g)] = testers[size_t(worker)]->Test(object.object_from_grasp[size_t(g)]);
     });
     const double seconds = bench::Now() - start;
+    std::vector<int32_t> held(static_cast<size_t>(n), -1);
+    if (robustness.robust_offsets > 0) {
+      std::vector<Eigen::Isometry3d> holding;
+      std::vector<int32_t> index;
+      for (int g = 0; g < n; ++g)
+        if (results[size_t(g)].success()) holding.push_back(object.object_from_grasp[size_t(g)]), index.push_back(g);
+      const std::vector<int32_t> counts = CountOffsetsHeld(object.mesh, holding, index, robustness, options, 0, pool);
+      for (size_t i = 0; i < index.size(); ++i) held[size_t(index[i])] = counts[i];
+    }
     int table[2][2] = {{0, 0}, {0, 0}};
     std::map<std::string, int> phases;
     for (int g = 0; g < n; ++g) {
@@ -94,8 +113,9 @@ int main(int argc, char** argv) {
     if (!dump_path.empty()) {
       FILE* dump = std::fopen(dump_path.c_str(), "a");
       for (int g = 0; g < n; ++g)
-        std::fprintf(dump, "%s %d %d %d %.5f %.5f\n", stem.c_str(), g, int(object.source_labels[size_t(g)]),
-                     int(results[size_t(g)].phase), results[size_t(g)].slip_m, results[size_t(g)].angular_slip_rad);
+        std::fprintf(dump, "%s %d %d %d %.5f %.5f %d\n", stem.c_str(), g, int(object.source_labels[size_t(g)]),
+                     int(results[size_t(g)].phase), results[size_t(g)].slip_m, results[size_t(g)].angular_slip_rad,
+                     int(held[size_t(g)]));
       std::fclose(dump);
     }
     std::printf("\nRESULT shake_tests_per_s_t%d %.2f grasps/s\n", threads, n / seconds);
