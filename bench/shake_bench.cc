@@ -24,8 +24,7 @@ int main(int argc, char** argv) {
   ShakeTestOptions options;
   std::vector<int> thread_counts{1, 2};
   std::string dump_path;  // per grasp: FleX label, phase, slip (m), angular slip (rad), offset copies held
-  FilterOptions robustness;
-  robustness.robust_offsets = 0;
+  FilterOptions robustness;  // robust_offsets 0: no offset copies unless asked
   for (int i = 4; i < argc; ++i) {
     const std::string kv = argv[i];
     const auto eq = kv.find('=');

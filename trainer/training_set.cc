@@ -135,7 +135,7 @@ Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const Points
 Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes, const float* latent,
                                      int64_t latent_dim, const std::vector<double>* axis_readout) {
   if (cloud_axes == "object") return cloud.world_from_object.linear().transpose();
-  if (cloud_axes == "latent" || cloud_axes == "latent_fit") {
+  if (AxesFromLatent(cloud_axes)) {
     NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: " << cloud_axes << " needs the cloud's latent");
     NGDF_CHECK_INPUT(cloud_axes == "latent" || axis_readout != nullptr,
                      "cloud_axes: latent_fit needs the axis readout fitted by the trainer");

@@ -32,6 +32,9 @@
 
 namespace ngdf {
 
+// cloud_axes values whose network frame is read from each cloud's latent: latent and latent_fit.
+inline bool AxesFromLatent(const std::string& cloud_axes) { return cloud_axes == "latent" || cloud_axes == "latent_fit"; }
+
 struct SamplerOptions {
   std::string frame = "object";          // object | cloud
   std::string latent = "none";           // none | zero (zeros of latent_dim) | cached (the embed stage's latents)
@@ -55,8 +58,7 @@ struct SamplerOptions {
     v("latent_fit_ridge", latent_fit_ridge, "cloud_axes: latent_fit: ridge weight of the readout's least squares (latents scaled to unit norm)");
   }
   std::string Check() const;
-  // latent and latent_fit: the network frame's axes are read from the cloud's latent.
-  bool AxesFromLatent() const { return cloud_axes == "latent" || cloud_axes == "latent_fit"; }
+  bool AxesFromLatent() const { return ngdf::AxesFromLatent(cloud_axes); }
   int64_t PoseFeatures() const;
   int64_t InputDim() const;
   // Clouds [0, TrainingClouds(n)) feed training rows, the rest are held out (none held out when

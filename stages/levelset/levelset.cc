@@ -189,7 +189,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     if (cloud_frame) {
       const CloudSample& cloud = data.clouds[size_t(sample.cloud)];
       // Axes read from the latent itself are known only after embedding in world axes.
-      const bool latent_axes = info.cloud_axes == "latent" || info.cloud_axes == "latent_fit";
+      const bool latent_axes = AxesFromLatent(info.cloud_axes);
       if (!latent_axes) network_from_object = NetworkFromObject(cloud, info.cloud_axes);
       if (info.latent == "cached") {
         // Embed the cloud as a new observation, in the network frame's axes.
