@@ -1,4 +1,5 @@
-# Table I for one shared ACRONYM mug (Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903):
+# Table I for one shared ACRONYM mug (Mug_d309d5f8038df4121198791a5b8655c_0.0006966963658794552,
+# a short mug with a handle; picked by recipes/screen_mugs.yaml, see docs/results.md):
 # Bullet relabel, contact filter, 100 clouds, 1M queries, an encoder pretrained on this object's
 # clouds, the full-size field (8 x 512) in the cloud frame with cached latents, and the level-set
 # evaluation from 50 held-out queries with held-out clouds.
@@ -17,7 +18,7 @@ objects:
   source: acronym
   root: ../../shared/data/acronym
   categories: [Mug]
-  include: ["Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903"]
+  include: ["Mug_d309d5f8038df4121198791a5b8655c_0.0006966963658794552"]
 
 stages:
   ingest:

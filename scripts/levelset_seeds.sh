@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The level-set evaluation of one trained workdir at several seeds (other start poses and clouds).
+# Usage: scripts/levelset_seeds.sh RECIPE WORKDIR "SEEDS" [--set k=v ...]
+#   e.g. scripts/levelset_seeds.sh recipes/acronym_perobj_mug.yaml work/acronym_perobj_mug_robust "0 1 2" \
+#          --set stages.filter.robust_offsets=8 --set stages.filter.robust_min_held=0.875 \
+#          --set stages.levelset.clearance_weight=100
+# Pass the same --set keys as the run that made WORKDIR, or the recipe will not match its stages.
+# Keeps each seed's table as WORKDIR/levelset/table_seed<S>.md and prints the rows and the total.
+set -euo pipefail
+[[ $# -ge 3 ]] || { echo "usage: $0 RECIPE WORKDIR \"SEEDS\" [--set k=v ...]" >&2; exit 2; }
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+recipe="$1"; workdir="$2"; seeds="$3"; shift 3
+ngdf="${NGDF:-$root/build/apps/ngdf}"
+model="$workdir/export/ngdf_model.h5"
+[[ -f "$model" ]] || { echo "$0: $model not found: run the recipe into $workdir first" >&2; exit 1; }
+held=0; total=0
+for seed in $seeds; do
+  "$ngdf" levelset "$model" "$recipe" --workdir "$workdir" --seed "$seed" "$@" --log-level warning >/dev/null
+  cp "$workdir/levelset/table.md" "$workdir/levelset/table_seed${seed}.md"
+  while IFS= read -r row; do
+    echo "seed $seed: $row"
+    # the success cell reads "K/N = x.xxx"
+    cell=$(echo "$row" | awk -F'|' '{print $6}')
+    k=$(echo "$cell" | sed -E 's#^ *([0-9]+)/([0-9]+).*#\1#'); n=$(echo "$cell" | sed -E 's#^ *([0-9]+)/([0-9]+).*#\2#')
+    held=$((held + k)); total=$((total + n))
+  done < <(grep '^| [A-Z]' "$workdir/levelset/table.md")
+done
+awk -v h="$held" -v t="$total" 'BEGIN { printf "all seeds: %d/%d = %.3f\n", h, t, (t ? h / t : 0) }'
