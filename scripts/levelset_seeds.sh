@@ -16,13 +16,11 @@ model="$workdir/export/ngdf_model.h5"
 held=0; total=0
 for seed in $seeds; do
   "$ngdf" levelset "$model" "$recipe" --workdir "$workdir" --seed "$seed" "$@" --log-level warning >/dev/null
-  cp "$workdir/levelset/table.md" "$workdir/levelset/table_seed${seed}.md"
-  while IFS= read -r row; do
-    echo "seed $seed: $row"
-    # the success cell reads "K/N = x.xxx"
-    cell=$(echo "$row" | awk -F'|' '{print $6}')
-    k=$(echo "$cell" | sed -E 's#^ *([0-9]+)/([0-9]+).*#\1#'); n=$(echo "$cell" | sed -E 's#^ *([0-9]+)/([0-9]+).*#\2#')
-    held=$((held + k)); total=$((total + n))
-  done < <(grep '^| [A-Z]' "$workdir/levelset/table.md")
+  table="$workdir/levelset/table.md"
+  cp "$table" "$workdir/levelset/table_seed${seed}.md"
+  grep '^| [A-Z]' "$table" | sed "s/^/seed $seed: /"
+  # the success cell (6th field) reads "K/N = x.xxx"
+  read -r k n < <(awk -F'|' '/^\| [A-Z]/ { split($6, s, "[/ ]+"); k += s[2]; n += s[3] } END { print k + 0, n + 0 }' "$table")
+  held=$((held + k)); total=$((total + n))
 done
 awk -v h="$held" -v t="$total" 'BEGIN { printf "all seeds: %d/%d = %.3f\n", h, t, (t ? h / t : 0) }'
