@@ -27,11 +27,13 @@ class Adam {
   Adam(int64_t parameter_count, const AdamOptions& options)
       : options_(options), first_moment_(parameter_count, Scalar(0)), second_moment_(parameter_count, Scalar(0)) {}
 
-  // Step `step` (1-based) on params[begin, end).
-  void Update(Scalar* params, const Scalar* grads, int64_t begin, int64_t end, int64_t step) {
+  // Step `step` (1-based) on params[begin, end), at learning_rate x learning_rate_scale (a
+  // schedule's factor; 1 leaves the bytes of a constant rate unchanged).
+  void Update(Scalar* params, const Scalar* grads, int64_t begin, int64_t end, int64_t step,
+              double learning_rate_scale = 1.0) {
     const double bias_correction1 = 1.0 - std::pow(options_.beta1, static_cast<double>(step));
     const double bias_correction2 = 1.0 - std::pow(options_.beta2, static_cast<double>(step));
-    const Scalar step_size = Scalar(options_.learning_rate / bias_correction1);
+    const Scalar step_size = Scalar(options_.learning_rate * learning_rate_scale / bias_correction1);
     const Scalar correction2_sqrt = Scalar(std::sqrt(bias_correction2));
     const Scalar beta1 = Scalar(options_.beta1), beta2 = Scalar(options_.beta2);
     const Scalar one_minus_beta1 = Scalar(1.0 - options_.beta1), one_minus_beta2 = Scalar(1.0 - options_.beta2);

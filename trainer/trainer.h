@@ -23,6 +23,7 @@ struct TrainOptions {
   int64_t steps = 0;               // total optimiser steps; 0 = epochs x steps per epoch
   double epochs = 1.0;
   double learning_rate = 1e-4;
+  std::string learning_rate_schedule = "constant";  // the original's; or "cosine"
   int64_t checkpoint_every = 5000; // steps
   int64_t log_every = 200;         // steps per history row
   int64_t validate_every = 0;      // steps; 0 = once per epoch (and always at the end)
@@ -33,12 +34,16 @@ struct TrainOptions {
     v("steps", steps, "total optimiser steps; 0 = epochs x (training rows / batch_size)");
     v("epochs", epochs, "passes over the training rows when steps is 0");
     v("learning_rate", learning_rate, "Adam learning rate");
+    v("learning_rate_schedule", learning_rate_schedule,
+      "constant (the original's) or cosine (half a cosine from learning_rate at the first step to 0 after the last)");
     v("checkpoint_every", checkpoint_every, "steps between resumable checkpoints");
     v("log_every", log_every, "steps per row of the loss log");
     v("validate_every", validate_every, "steps between validation passes; 0 = once per epoch");
     v("keep_checkpoints", keep_checkpoints, "newest step checkpoints kept on disk");
   }
   std::string Check() const;
+  // The factor on learning_rate at 0-based `step` of `total_steps`.
+  double LearningRateScale(int64_t step, int64_t total_steps) const;
 };
 
 struct TrainSummary {

@@ -97,7 +97,7 @@ nlohmann::json ExportStage::RunItem(const StageContext& context, const StageItem
                             {"objects", checkpoint.objects.size()},
                             {"train_validation_l1", field.info().validation_l1}};
   if (options_.verify) {
-    const TrainingSet data = LoadTrainingSet(context, checkpoint.objects, checkpoint.sampler);
+    const TrainingSet data = LoadTrainingSet(context, checkpoint.objects, checkpoint.sampler, checkpoint.seed);
     GraspFieldEvaluator evaluator(field, 256);
     const int64_t rows = data.validation_rows();
     std::vector<float> inputs(size_t(256 * data.input_dim())), targets(256 * 6), outputs(256 * 6);

@@ -11,6 +11,7 @@
 #include "core/latents_file.h"
 #include "core/hash.h"
 #include "core/log.h"
+#include "core/random.h"
 #include "core/thread_pool.h"
 #include "pipeline/manifest.h"
 #include "stages/checkpoint_folder.h"
@@ -57,6 +58,7 @@ std::string TrainStageOptions::Check() const {
   for (double layer : weight_norm_layers)
     if (layer != std::floor(layer) || layer < 0 || layer > double(hidden_layers))
       return "weight_norm_layers: " + std::to_string(layer) + " is not a layer index in 0.." + std::to_string(hidden_layers);
+  if (run_seed < 0) return "run_seed must be >= 0, got " + std::to_string(run_seed);
   std::string problem = sampler.Check();
   if (!problem.empty()) return problem;
   return training.Check();
@@ -73,8 +75,12 @@ MlpConfig TrainStageOptions::Model() const {
   return config;
 }
 
+uint64_t TrainStageOptions::TrainingSeed(uint64_t recipe_seed) const {
+  return run_seed == 0 ? recipe_seed : MixSeed(recipe_seed, 0x72756e0000000000ULL + static_cast<uint64_t>(run_seed));
+}
+
 TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
-                            const SamplerOptions& sampler) {
+                            const SamplerOptions& sampler, uint64_t seed) {
   std::vector<TrainingObject> objects;
   for (const auto& id : object_ids) {
     TrainingObject object;
@@ -89,7 +95,7 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
     }
     objects.push_back(std::move(object));
   }
-  return TrainingSet(std::move(objects), sampler, context.seed);
+  return TrainingSet(std::move(objects), sampler, seed);
 }
 
 std::vector<StageItem> TrainStage::ListItems(const StageContext& context) {
@@ -103,9 +109,10 @@ std::vector<fs::path> TrainStage::ItemOutputs(const StageContext& context, const
 nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem& item) {
   const std::vector<std::string> ids =
       ObjectsDoneInStages(context, dependencies(), options_.objects, "stages.train.objects");
-  TrainingSet data = LoadTrainingSet(context, ids, options_.sampler);
+  const uint64_t seed = options_.TrainingSeed(context.seed);
+  TrainingSet data = LoadTrainingSet(context, ids, options_.sampler, seed);
   const MlpConfig model = options_.Model();
-  Trainer trainer(model, data, options_.training, context.seed, context.threads);
+  Trainer trainer(model, data, options_.training, seed, context.threads);
   const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
   CheckpointFolder checkpoints(context.stage_dir, options_.training.keep_checkpoints);
 

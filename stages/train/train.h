@@ -21,6 +21,7 @@ struct TrainStageOptions {
   int64_t hidden_width = 512;
   int64_t hidden_layers = 8;
   std::vector<double> weight_norm_layers = {1, 2, 3, 4, 5, 6, 7, 8};
+  int64_t run_seed = 0;  // another training of the same data: 0 = the recipe seed, else mixed with it
   SamplerOptions sampler;
   TrainOptions training;
 
@@ -29,11 +30,14 @@ struct TrainStageOptions {
     v("hidden_width", hidden_width, "units per hidden layer");
     v("hidden_layers", hidden_layers, "hidden layers (ReLU); one more linear layer maps to the 6 outputs");
     v("weight_norm_layers", weight_norm_layers, "linear layers (0 = first) with weight normalisation");
+    v("run_seed", run_seed,
+      "0 = initialise and order batches from the recipe seed; another value mixes it in, for an independent training run of the same data");
     sampler.Visit(v);
     training.Visit(v);
   }
   std::string Check() const;
   MlpConfig Model() const;
+  uint64_t TrainingSeed(uint64_t recipe_seed) const;
 };
 
 class TrainStage : public StageWithOptions<TrainStageOptions> {
@@ -54,8 +58,9 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
 
 std::unique_ptr<Stage> MakeTrainStage();
 
-// Reads the training set a train stage sees (also used by export to re-check validation loss).
+// Reads the training set a train stage sees (also used by export to re-check validation loss,
+// which does not depend on the seed).
 TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
-                            const SamplerOptions& sampler);
+                            const SamplerOptions& sampler, uint64_t seed);
 
 }  // namespace ngdf

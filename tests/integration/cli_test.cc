@@ -158,6 +158,16 @@ TEST_F(CliTest, TrainingKilledAfterACheckpointResumesToIdenticalModel) {
   // The export re-evaluated the validation rows with the planner's loader.
   const std::string manifest = FileBytes(dir_ / "killed/export/manifest.json");
   EXPECT_NE(manifest.find("loader_validation_l1"), std::string::npos) << manifest;
+
+  // Another run seed trains the same queries into another field.
+  const std::string other = " --workdir " + (dir_ / "other").string();
+  ASSERT_EQ(Ngdf("run " + recipe + other + " --set stages.train.run_seed=1", &log), 0) << log;
+  const std::vector<fs::path> queries = Outputs(dir_ / "clean/queries");
+  ASSERT_EQ(queries.size(), 1u);
+  EXPECT_EQ(FileBytes(dir_ / "clean/queries" / queries[0]), FileBytes(dir_ / "other/queries" / queries[0]));
+  EXPECT_NE(FileBytes(dir_ / "clean/train/model.h5"), FileBytes(dir_ / "other/train/model.h5"));
+  EXPECT_NE(Ngdf("run " + recipe + other + " --set stages.train.run_seed=-1", &log), 0);
+  EXPECT_NE(log.find("run_seed must be >= 0, got -1"), std::string::npos) << log;
 }
 
 TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {

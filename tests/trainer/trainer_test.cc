@@ -423,6 +423,66 @@ TEST(TrainerTest, KilledAndResumedTrainingEqualsTheUninterruptedRun) {
   EXPECT_EQ(testing::FileBytes(scratch.path() / "a.h5"), testing::FileBytes(scratch.path() / "b.h5"));
 }
 
+TEST(TrainerTest, CosineScheduleAnnealsFromTheRateToZeroAndNamesABadSchedule) {
+  TrainOptions options = TinyTraining(100);
+  EXPECT_EQ(options.LearningRateScale(37, 100), 1.0) << "constant is the default";
+  options.learning_rate_schedule = "cosine";
+  EXPECT_EQ(options.LearningRateScale(0, 100), 1.0);
+  EXPECT_NEAR(options.LearningRateScale(50, 100), 0.5, 1e-15);
+  EXPECT_NEAR(options.LearningRateScale(25, 100), 0.5 * (1 + std::sqrt(0.5)), 1e-15);
+  EXPECT_GT(options.LearningRateScale(99, 100), 0.0);
+  EXPECT_LT(options.LearningRateScale(99, 100), 1e-3);
+  for (int64_t step = 1; step < 100; ++step)
+    EXPECT_LT(options.LearningRateScale(step, 100), options.LearningRateScale(step - 1, 100)) << step;
+  options.learning_rate_schedule = "linear";
+  EXPECT_NE(options.Check().find("learning_rate_schedule must be constant or cosine, got 'linear'"), std::string::npos)
+      << options.Check();
+}
+
+TEST(TrainerTest, CosineTrainingTakesSmallerStepsAndResumesBitExactly) {
+  auto make_data = [] { return TrainingSet({SyntheticObject(300, 5, false)}, SamplerOptions{}, 3); };
+  TrainOptions cosine = TinyTraining(60);
+  cosine.learning_rate_schedule = "cosine";
+  TrainingSet constant_data = make_data(), straight_data = make_data();
+  Trainer constant(TinyModel(7), constant_data, TinyTraining(60), 3, 2);
+  Trainer straight(TinyModel(7), straight_data, cosine, 3, 2);
+  ASSERT_EQ(constant.params(), straight.params()) << "the schedule must not change the initialisation";
+  const ParameterVector<float> initial = constant.params();
+  constant.Run();
+  straight.Run();
+  // Every cosine step is at most the constant one (Adam's steps scale with the rate), so the
+  // annealed run ends nearer its start.
+  double moved_constant = 0, moved_cosine = 0;
+  for (size_t i = 0; i < initial.size(); ++i) {
+    moved_constant += std::abs(double(constant.params()[i]) - double(initial[i]));
+    moved_cosine += std::abs(double(straight.params()[i]) - double(initial[i]));
+  }
+  EXPECT_LT(moved_cosine, moved_constant);
+
+  TrainingSet first_data = make_data();
+  Trainer first(TinyModel(7), first_data, cosine, 3, 2);
+  TrainCallbacks stop_at_20;
+  stop_at_20.should_stop = [&] { return first.step() == 20; };
+  first.Run(stop_at_20);
+  TrainingSet second_data = make_data();
+  Trainer second(TinyModel(7), second_data, cosine, 3, 2);
+  second.Restore(first.Snapshot("s"));
+  second.Run();
+  EXPECT_EQ(second.params(), straight.params());
+
+  // A schedule's rates depend on the end, so a checkpoint of a run with another length is refused.
+  TrainOptions longer = cosine;
+  longer.steps = 90;
+  TrainingSet longer_data = make_data();
+  Trainer resumed_longer(TinyModel(7), longer_data, longer, 3, 2);
+  try {
+    resumed_longer.Restore(first.Snapshot("s"));
+    FAIL() << "resumed a cosine run with another total_steps";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("total_steps"), std::string::npos) << error.what();
+  }
+}
+
 TEST(TrainerTest, RestoreRejectsAnotherConfiguration) {
   TrainingSet data({SyntheticObject(100, 6, false)}, SamplerOptions{}, 0);
   Trainer trainer(TinyModel(7), data, TinyTraining(10), 0, 1);
