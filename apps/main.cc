@@ -29,7 +29,7 @@ commands:
   status RECIPE     per stage: fresh, incomplete, stale or missing; items done and failed
   clean RECIPE STAGE  delete a stage's outputs and those of every stage after it
   inspect FILE      a human summary of any file ngdf reads or writes (--png DIR for previews)
-  levelset MODEL RECIPE  descend an exported field from held-out queries of the recipe's objects
+  levelset MODEL.. RECIPE  descend an exported field (or the mean of several) from held-out queries of the recipe's objects
                     and shake-test the results (the paper's Table I); see ngdf levelset --help
   stages            the stages this build knows and their options
   --version         print the version
@@ -198,21 +198,29 @@ int CommandInspect(const Arguments& args) {
 }
 
 int CommandLevelSet(Arguments args) {
-  if (args.help || args.positional.size() != 2) {
-    std::cout << "usage: ngdf levelset MODEL RECIPE [--objects A,B] [--samples N] [--steps N] [--seed S]\n"
+  if (args.help || args.positional.size() < 2) {
+    std::cout << "usage: ngdf levelset MODEL [MODEL...] RECIPE [--objects A,B] [--samples N] [--steps N] [--seed S]\n"
                  "                     [--no-physics] [--workdir D] [--threads N] [--set stages.levelset.KEY=V]\n"
-                 "  MODEL   an exported field (export/ngdf_model.h5 of any workdir)\n"
+                 "  MODEL   an exported field (export/ngdf_model.h5 of any workdir); several fields\n"
+                 "          (trained on the same data and encoder) are descended as their mean\n"
                  "  RECIPE  the recipe whose objects, queries, clouds and relabel options to use; its\n"
                  "          queries (and render, for cloud-frame models) must be done. Writes\n"
                  "          <workdir>/levelset/{table.md,table.csv,levelset.h5,paths_<object>.png}.\n";
     return args.help ? 0 : 2;
   }
-  const std::filesystem::path model = std::filesystem::absolute(args.positional[0]);
-  if (!std::filesystem::exists(model)) throw InputError(model.string() + ": no such model file");
-  args.overrides.set.insert(args.overrides.set.begin(), "stages.levelset.model=" + model.string());
+  std::vector<std::string> models;
+  for (size_t i = 0; i + 1 < args.positional.size(); ++i) {
+    const std::filesystem::path model = std::filesystem::absolute(args.positional[i]);
+    if (!std::filesystem::exists(model)) throw InputError(model.string() + ": no such model file");
+    models.push_back(model.string());
+  }
+  args.overrides.set.insert(args.overrides.set.begin(), "stages.levelset.model=" + models[0]);
+  if (models.size() > 1)
+    args.overrides.set.insert(args.overrides.set.begin() + 1,
+                              "stages.levelset.ensemble=[" + Join(std::vector<std::string>(models.begin() + 1, models.end()), ",") + "]");
   for (const auto& [flag, key] : args.levelset)
     args.overrides.set.push_back("stages.levelset." + key + "=" + flag);
-  const Recipe recipe = LoadRecipe(args.positional[1], args.overrides);
+  const Recipe recipe = LoadRecipe(args.positional.back(), args.overrides);
   Pipeline pipeline(recipe, Registry());
   RunOptions run;
   run.only = {"levelset"};

@@ -61,6 +61,34 @@ GraspField GraspField::Load(const std::filesystem::path& path) {
   return field;
 }
 
+GraspField GraspField::LoadEnsemble(const std::vector<std::filesystem::path>& paths) {
+  NGDF_CHECK_INPUT(!paths.empty(), "an ensemble needs at least one model file");
+  GraspField field = Load(paths[0]);
+  const GraspFieldInfo& a = field.info_;
+  for (size_t i = 1; i < paths.size(); ++i) {
+    GraspField other = Load(paths[i]);
+    const GraspFieldInfo& b = other.info_;
+    auto same = [&](bool condition, const char* what) {
+      NGDF_CHECK_INPUT(condition, paths[i].string() << " cannot join an ensemble with " << paths[0].string() << ": "
+                                                    << what << " differs");
+    };
+    const MlpConfig &ca = field.layout_.config(), &cb = other.layout_.config();
+    same(ca.input_dim == cb.input_dim && ca.hidden_width == cb.hidden_width && ca.hidden_layers == cb.hidden_layers &&
+             ca.output_dim == cb.output_dim,
+         "the decoder's shape");
+    same(a.frame == b.frame, "frame");
+    same(a.cloud_axes == b.cloud_axes && a.axis_readout == b.axis_readout, "cloud_axes (or its fitted readout)");
+    same(a.held_out_clouds == b.held_out_clouds, "held_out_clouds");
+    same(a.latent == b.latent && a.latent_dim == b.latent_dim, "the latent");
+    same(a.rotation_encoding == b.rotation_encoding, "rotation_encoding");
+    same(a.tip_offset_m == b.tip_offset_m, "tip_offset_m");
+    same((field.encoder_ == nullptr) == (other.encoder_ == nullptr) && field.encoder_params_ == other.encoder_params_,
+         "the encoder (members must share one, so that one latent serves all)");
+    field.extra_members_.push_back(std::move(other.params_));
+  }
+  return field;
+}
+
 std::vector<float> GraspField::Embed(const float* points, int64_t count) const {
   NGDF_CHECK_INPUT(encoder_, "this model has no encoder (trained with latent: " << info_.latent << ")");
   VnEncoderWorkspace<float> workspace;
@@ -95,12 +123,17 @@ void GraspFieldEvaluator::SetLatent(const float* latent) {
   NGDF_CHECK(rest_, "the pose-gradient path needs at least one hidden layer");
   const LinearSlot& first = field_.layout().layers()[0];
   const int64_t pose = field_.pose_features(), latent_dim = first.in - pose;
-  const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
-      field_.params() + first.weight, first.out, first.in);
-  latent_bias_ = Eigen::Map<const Eigen::VectorXf>(field_.params() + first.bias, first.out);
   // Copied into aligned storage so the result does not depend on where the caller's array lives.
   const Eigen::VectorXf latent_vector = Eigen::Map<const Eigen::VectorXf>(latent, latent_dim);
-  if (latent_dim > 0) latent_bias_.noalias() += weight.rightCols(latent_dim) * latent_vector;
+  latent_biases_.resize(size_t(field_.members()));
+  for (int64_t m = 0; m < field_.members(); ++m) {
+    const float* params = field_.member_params(m);
+    const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
+        params + first.weight, first.out, first.in);
+    Eigen::VectorXf& bias = latent_biases_[size_t(m)];
+    bias = Eigen::Map<const Eigen::VectorXf>(params + first.bias, first.out);
+    if (latent_dim > 0) bias.noalias() += weight.rightCols(latent_dim) * latent_vector;
+  }
   have_latent_ = true;
 }
 
@@ -108,42 +141,79 @@ float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float
   NGDF_CHECK(have_latent_, "call SetLatent before MeanDistanceWithPoseGradient");
   const LinearSlot& first = field_.layout().layers()[0];
   const int64_t features = field_.pose_features();
-  const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
-      field_.params() + first.weight, first.out, first.in);
   pose_vector_ = Eigen::Map<const Eigen::VectorXf>(pose, features);
   const Eigen::VectorXf& pose_vector = pose_vector_;
-  first_preactivation_.noalias() = weight.leftCols(features) * pose_vector;
-  first_preactivation_ += latent_bias_;
-  rest_workspace_->input().col(0) = first_preactivation_.cwiseMax(0.0f);
-  const float* rest_params = field_.params() + rest_offset_;
-  MlpForward(*rest_, rest_params, *rest_workspace_, 1);
-  rest_workspace_->output_grad().col(0).setConstant(1.0f / float(rest_->config().output_dim));
-  MlpBackward<float>(*rest_, rest_params, *rest_workspace_, 1, nullptr, true);
-  const Eigen::VectorXf masked =
-      (first_preactivation_.array() > 0.0f).select(rest_workspace_->input_grad().col(0).array(), 0.0f).matrix();
-  Eigen::Map<Eigen::VectorXf>(pose_gradient, features).noalias() = weight.leftCols(features).transpose() * masked;
-  return rest_workspace_->output().col(0).mean();
+  Eigen::Map<Eigen::VectorXf> gradient(pose_gradient, features);
+  float distance = 0;
+  for (int64_t m = 0; m < field_.members(); ++m) {
+    const float* params = field_.member_params(m);
+    const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
+        params + first.weight, first.out, first.in);
+    first_preactivation_.noalias() = weight.leftCols(features) * pose_vector;
+    first_preactivation_ += latent_biases_[size_t(m)];
+    rest_workspace_->input().col(0) = first_preactivation_.cwiseMax(0.0f);
+    const float* rest_params = params + rest_offset_;
+    MlpForward(*rest_, rest_params, *rest_workspace_, 1);
+    rest_workspace_->output_grad().col(0).setConstant(1.0f / float(rest_->config().output_dim));
+    MlpBackward<float>(*rest_, rest_params, *rest_workspace_, 1, nullptr, true);
+    const Eigen::VectorXf masked =
+        (first_preactivation_.array() > 0.0f).select(rest_workspace_->input_grad().col(0).array(), 0.0f).matrix();
+    const float member_distance = rest_workspace_->output().col(0).mean();
+    if (m == 0) {
+      gradient.noalias() = weight.leftCols(features).transpose() * masked;
+      distance = member_distance;
+    } else {
+      member_gradient_.noalias() = weight.leftCols(features).transpose() * masked;
+      gradient += member_gradient_;
+      distance += member_distance;
+    }
+  }
+  if (field_.members() > 1) {
+    const float scale = 1.0f / float(field_.members());
+    gradient *= scale;
+    distance *= scale;
+  }
+  return distance;
 }
 
 void GraspFieldEvaluator::Evaluate(const float* inputs, int64_t n, float* distances) {
   const int64_t dim = field_.input_dim();
   const int64_t chunk_max = workspace_.max_batch();
+  const int64_t members = field_.members();
   for (int64_t begin = 0; begin < n; begin += chunk_max) {
     const int64_t count = std::min(chunk_max, n - begin);
-    std::copy_n(inputs + begin * dim, count * dim, workspace_.input().data());
-    MlpForward(field_.layout(), field_.params(), workspace_, count);
-    std::copy_n(workspace_.output().data(), count * 6, distances + begin * 6);
+    float* out = distances + begin * 6;
+    for (int64_t m = 0; m < members; ++m) {
+      std::copy_n(inputs + begin * dim, count * dim, workspace_.input().data());
+      MlpForward(field_.layout(), field_.member_params(m), workspace_, count);
+      const float* member = workspace_.output().data();
+      if (m == 0) std::copy_n(member, count * 6, out);
+      else for (int64_t i = 0; i < count * 6; ++i) out[i] += member[i];
+    }
+    if (members > 1)
+      for (int64_t i = 0; i < count * 6; ++i) out[i] *= 1.0f / float(members);
   }
 }
 
 float GraspFieldEvaluator::MeanDistanceWithGradient(const float* input, float* input_gradient) {
   const int64_t dim = field_.input_dim();
-  std::copy_n(input, dim, workspace_.input().data());
-  MlpForward(field_.layout(), field_.params(), workspace_, 1);
-  workspace_.output_grad().col(0).setConstant(1.0f / 6.0f);
-  MlpBackward<float>(field_.layout(), field_.params(), workspace_, 1, nullptr, true);
-  std::copy_n(workspace_.input_grad().data(), dim, input_gradient);
-  return workspace_.output().col(0).head(6).mean();
+  const int64_t members = field_.members();
+  float distance = 0;
+  for (int64_t m = 0; m < members; ++m) {
+    std::copy_n(input, dim, workspace_.input().data());
+    MlpForward(field_.layout(), field_.member_params(m), workspace_, 1);
+    workspace_.output_grad().col(0).setConstant(1.0f / 6.0f);
+    MlpBackward<float>(field_.layout(), field_.member_params(m), workspace_, 1, nullptr, true);
+    const float* member = workspace_.input_grad().data();
+    if (m == 0) std::copy_n(member, dim, input_gradient);
+    else for (int64_t i = 0; i < dim; ++i) input_gradient[i] += member[i];
+    distance += workspace_.output().col(0).head(6).mean();
+  }
+  if (members > 1) {
+    for (int64_t i = 0; i < dim; ++i) input_gradient[i] *= 1.0f / float(members);
+    distance *= 1.0f / float(members);
+  }
+  return distance;
 }
 
 }  // namespace ngdf

@@ -38,11 +38,20 @@ struct GraspFieldInfo {
 class GraspField {
  public:
   static GraspField Load(const std::filesystem::path& path);
+  // An ensemble: the mean of the fields in `paths` (the first one's info and encoder). Every
+  // file must have the same decoder shape, input encoding and frame, and the same encoder, so
+  // one latent serves every member; a difference names the file and what differs.
+  static GraspField LoadEnsemble(const std::vector<std::filesystem::path>& paths);
   GraspField(const MlpConfig& folded_config, ParameterVector<float> params, GraspFieldInfo info);
 
   const GraspFieldInfo& info() const { return info_; }
   const MlpLayout& layout() const { return layout_; }
   const float* params() const { return params_.data(); }
+  // Decoders averaged by the evaluator: 1 for a single field; member 0 is params().
+  int64_t members() const { return 1 + static_cast<int64_t>(extra_members_.size()); }
+  const float* member_params(int64_t member) const {
+    return member == 0 ? params_.data() : extra_members_[size_t(member - 1)].data();
+  }
   int64_t input_dim() const { return layout_.config().input_dim; }
   int64_t pose_features() const { return 3 + EncodingSize(info_.rotation_encoding); }
 
@@ -57,6 +66,7 @@ class GraspField {
  private:
   MlpLayout layout_;
   ParameterVector<float> params_;
+  std::vector<ParameterVector<float>> extra_members_;
   GraspFieldInfo info_;
   std::shared_ptr<const VnEncoderLayout> encoder_;
   std::vector<float> encoder_params_;
@@ -66,6 +76,7 @@ class GraspFieldEvaluator {
  public:
   explicit GraspFieldEvaluator(const GraspField& field, int64_t max_batch = 1);
 
+  // Every call returns the mean over the field's members (one unless an ensemble).
   // Distances (6 x n, column-major) for n inputs (input_dim x n, column-major).
   void Evaluate(const float* inputs, int64_t n, float* distances);
   // The mean of the 6 distances of one input, and its gradient with respect to the input.
@@ -85,7 +96,8 @@ class GraspFieldEvaluator {
   std::unique_ptr<MlpLayout> rest_;
   std::unique_ptr<MlpWorkspace<float>> rest_workspace_;
   int64_t rest_offset_ = 0;
-  Eigen::VectorXf latent_bias_, first_preactivation_, pose_vector_;
+  std::vector<Eigen::VectorXf> latent_biases_;  // per member
+  Eigen::VectorXf first_preactivation_, pose_vector_, member_gradient_;
   bool have_latent_ = false;
 };
 

@@ -34,6 +34,15 @@ fs::path ModelPath(const StageContext& context, const LevelSetStageOptions& opti
   return options.model.empty() ? context.StageDir("export") / "ngdf_model.h5" : fs::path(options.model.path);
 }
 
+std::vector<fs::path> EnsemblePaths(const StageContext& context, const LevelSetStageOptions& options) {
+  std::vector<fs::path> paths{ModelPath(context, options)};
+  for (const std::string& extra : options.ensemble) {
+    NGDF_CHECK_INPUT(fs::exists(extra), "stages.levelset.ensemble: " << extra << " does not exist");
+    paths.emplace_back(extra);
+  }
+  return paths;
+}
+
 std::vector<std::string> ModelObjects(const fs::path& model) {
   H5File file(model, H5File::Mode::kRead);
   std::vector<std::string> ids;
@@ -101,7 +110,12 @@ std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
   // The shake test's options come from the relabel section, which need not be upstream.
   RelabelOptions relabel = RecipeRelabelOptions(context);
   const std::string shake = OptionsToJson(relabel).dump();
-  for (auto& item : items) item.input_hash = Hasher().Add(item.input_hash).Add(HashFile(model)).Add(shake).Digest();
+  for (auto& item : items) {
+    Hasher hasher;
+    hasher.Add(item.input_hash).Add(HashFile(model)).Add(shake);
+    for (const std::string& extra : options_.ensemble) hasher.Add(HashFile(extra));
+    item.input_hash = hasher.Digest();
+  }
   return items;
 }
 
@@ -111,7 +125,7 @@ std::vector<fs::path> LevelSetStage::ItemOutputs(const StageContext& context, co
 
 nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageItem&) {
   const fs::path model_path = ModelPath(context, options_);
-  const GraspField field = GraspField::Load(model_path);
+  const GraspField field = GraspField::LoadEnsemble(EnsemblePaths(context, options_));
   const GraspFieldInfo& info = field.info();
   const bool cloud_frame = info.frame == "cloud";
   NGDF_CHECK_INPUT(cloud_frame || options_.descent.clearance_weight == 0,
@@ -254,6 +268,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     file.SetAttribute("", "schema", std::string("ngdf.levelset"));
     file.SetAttribute("", "schema_version", int64_t{1});
     file.SetAttribute("", "model", model_path.string());
+    if (!options_.ensemble.empty()) file.SetAttribute("", "ensemble", Join(options_.ensemble, "\n"));
     file.SetAttribute("", "frame", info.frame);
     file.SetAttribute("", "steps", options_.descent.steps);
     file.SetAttribute("", "clearance_weight", options_.descent.clearance_weight);

@@ -17,6 +17,7 @@ namespace ngdf {
 
 struct LevelSetStageOptions {
   PathOption model;                   // "" = export/ngdf_model.h5 of this workdir
+  std::vector<std::string> ensemble;  // further exported fields averaged with the model
   std::vector<std::string> objects;   // empty = the model's training objects
   int64_t samples = 50;               // start poses per object (the original: 50)
   int64_t seed = 0;                   // mixed with the recipe seed
@@ -26,6 +27,8 @@ struct LevelSetStageOptions {
 
   template <class V> void Visit(V& v) {
     v("model", model, "exported field to evaluate; empty = this workdir's export/ngdf_model.h5");
+    v("ensemble", ensemble,
+      "further exported fields (paths from the working directory) whose distances are averaged with the model's; same encoder and input encoding");
     v("objects", objects, "object ids to evaluate; empty = the model's training objects");
     v("samples", samples, "start poses per object (held-out queries, each with a held-out cloud)");
     v("seed", seed, "seed of the start poses and clouds (mixed with the recipe seed)");

@@ -306,6 +306,19 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   const std::string first = FileBytes(out / "levelset.h5");
   ASSERT_EQ(Ngdf(command, &log), 0) << log;
   EXPECT_EQ(FileBytes(out / "levelset.h5"), first);
+  // The same field twice as an ensemble: the mean of equal members is the field to the bit.
+  const std::string single_table = FileBytes(out / "table.md");
+  const auto single_finals = H5File(out / "levelset.h5", H5File::Mode::kRead).Read<double>("objects/Mug_fake0_0.001/object_from_wrist");
+  const std::string model = (dir_ / "work/export/ngdf_model.h5").string();
+  ASSERT_EQ(Ngdf("levelset " + model + " " + model + " " + recipe + " --samples 2 --steps 30 --seed 1 --no-physics", &log), 0) << log;
+  {
+    H5File pair(out / "levelset.h5", H5File::Mode::kRead);
+    EXPECT_EQ(pair.GetStringAttribute("", "ensemble"), model);
+    EXPECT_EQ(pair.Read<double>("objects/Mug_fake0_0.001/object_from_wrist"), single_finals);
+  }
+  EXPECT_EQ(FileBytes(out / "table.md"), single_table);
+  EXPECT_NE(Ngdf("levelset " + model + " " + (dir_ / "absent.h5").string() + " " + recipe, &log), 0);
+  EXPECT_NE(log.find("absent.h5: no such model file"), std::string::npos) << log;
   ASSERT_EQ(Ngdf(command + " --set stages.levelset.clearance_weight=100 --set stages.levelset.clearance_steps=0", &log), 0) << log;
   {
     H5File result(out / "levelset.h5", H5File::Mode::kRead);

@@ -564,6 +564,78 @@ TEST(GraspFieldTest, PosePathWithAFixedLatentMatchesTheFullGradient) {
   for (int k = 0; k < 7; ++k) EXPECT_NEAR(pose_gradient[k], gradient[k], 1e-5 * (1 + std::abs(gradient[k]))) << k;
 }
 
+TEST(GraspFieldTest, AnEnsembleIsTheMeanOfItsMembersAndItsGradientMatchesFiniteDifferences) {
+  const testing::ScratchDir scratch("grasp_field_ensemble");
+  TrainingSet data({SyntheticObject(200, 7, false)}, SamplerOptions{}, 0);
+  auto train_and_export = [&](const MlpConfig& model, uint64_t seed, const std::string& name) {
+    Trainer trainer(model, data, TinyTraining(30), seed, 1);
+    trainer.Run();
+    TrainingCheckpoint checkpoint = trainer.Snapshot("stamp");
+    checkpoint.objects = {"synthetic"};
+    WriteModelFile(scratch.path() / name, checkpoint);
+    return scratch.path() / name;
+  };
+  const auto a = train_and_export(TinyModel(7), 3, "a.h5"), b = train_and_export(TinyModel(7), 4, "b.h5");
+  const GraspField field_a = GraspField::Load(a), field_b = GraspField::Load(b);
+  const GraspField ensemble = GraspField::LoadEnsemble({a, b});
+  EXPECT_EQ(field_a.members(), 1);
+  EXPECT_EQ(ensemble.members(), 2);
+
+  const int64_t rows = 20;
+  std::vector<float> inputs(size_t(rows * 7)), targets(size_t(rows * 6));
+  data.FillValidation(0, rows, inputs.data(), targets.data());
+  std::vector<float> out_a(size_t(rows * 6)), out_b(out_a), out_mean(out_a), out_alone(out_a);
+  GraspFieldEvaluator eval_a(field_a, 8), eval_b(field_b, 8), eval_mean(ensemble, 8);
+  eval_a.Evaluate(inputs.data(), rows, out_a.data());
+  eval_b.Evaluate(inputs.data(), rows, out_b.data());
+  eval_mean.Evaluate(inputs.data(), rows, out_mean.data());
+  double largest_gap = 0;
+  for (size_t i = 0; i < out_a.size(); ++i) {
+    EXPECT_NEAR(out_mean[i], 0.5f * (out_a[i] + out_b[i]), 1e-6);
+    largest_gap = std::max(largest_gap, double(std::abs(out_a[i] - out_b[i])));
+  }
+  EXPECT_GT(largest_gap, 1e-3) << "two initialisations should give two different fields";
+  // A one-member ensemble is the field itself, to the bit.
+  const GraspField alone = GraspField::LoadEnsemble({a});
+  GraspFieldEvaluator eval_alone(alone, 8);
+  eval_alone.Evaluate(inputs.data(), rows, out_alone.data());
+  EXPECT_EQ(out_alone, out_a);
+
+  // The gradient of the mean, checked against central differences and against the pose path.
+  float input[7], gradient[7], unused[7], pose_gradient[7];
+  std::copy_n(inputs.data(), 7, input);
+  const float mean = eval_mean.MeanDistanceWithGradient(input, gradient);
+  float ga[7], gb[7];
+  EXPECT_NEAR(mean, 0.5f * (eval_a.MeanDistanceWithGradient(input, ga) + eval_b.MeanDistanceWithGradient(input, gb)), 1e-6);
+  for (int k = 0; k < 7; ++k) {
+    float up[7], down[7];
+    std::copy_n(input, 7, up);
+    std::copy_n(input, 7, down);
+    up[k] += 1e-3f;
+    down[k] -= 1e-3f;
+    const double numeric =
+        (eval_mean.MeanDistanceWithGradient(up, unused) - eval_mean.MeanDistanceWithGradient(down, unused)) / 2e-3;
+    EXPECT_NEAR(gradient[k], numeric, 2e-3 * (1 + std::abs(numeric))) << "input " << k;
+    EXPECT_NEAR(gradient[k], 0.5f * (ga[k] + gb[k]), 1e-6) << "input " << k;
+  }
+  eval_mean.SetLatent(input + 7);
+  EXPECT_NEAR(eval_mean.MeanDistanceWithPoseGradient(input, pose_gradient), mean, 1e-6);
+  for (int k = 0; k < 7; ++k) EXPECT_NEAR(pose_gradient[k], gradient[k], 1e-6 * (1 + std::abs(gradient[k]))) << k;
+
+  // A member of another shape is refused, naming both files.
+  MlpConfig wider = TinyModel(7);
+  wider.hidden_width = 48;
+  const auto c = train_and_export(wider, 3, "wider.h5");
+  try {
+    GraspField::LoadEnsemble({a, c});
+    FAIL() << "joined fields of two shapes";
+  } catch (const InputError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("wider.h5 cannot join an ensemble with"), std::string::npos) << message;
+    EXPECT_NE(message.find("the decoder's shape differs"), std::string::npos) << message;
+  }
+}
+
 TEST(GraspFieldTest, LoadNamesTheFileAndTheProblem) {
   const testing::ScratchDir scratch("grasp_field_bad");
   try {
