@@ -1,21 +1,28 @@
 #!/usr/bin/env bash
 # The level-set evaluation of one trained workdir at several seeds (other start poses and clouds).
-# Usage: scripts/levelset_seeds.sh RECIPE WORKDIR "SEEDS" [--set k=v ...]
+# Usage: scripts/levelset_seeds.sh RECIPE WORKDIR "SEEDS" [--model M.h5 ...] [--set k=v ...]
 #   e.g. scripts/levelset_seeds.sh recipes/acronym_perobj_mug.yaml work/acronym_perobj_mug_robust "0 1 2" \
 #          --set stages.filter.robust_offsets=8 --set stages.filter.robust_min_held=0.875 \
 #          --set stages.levelset.clearance_weight=100
 # Pass the same --set keys as the run that made WORKDIR, or the recipe will not match its stages.
+# --model (repeatable, before the --set keys) descends those exported fields, as their mean when
+# there are several, in place of WORKDIR/export/ngdf_model.h5; WORKDIR then only needs the
+# queries and clouds they were trained on.
 # Keeps each seed's table as WORKDIR/levelset/table_seed<S>.md and prints the rows and the total.
 set -euo pipefail
-[[ $# -ge 3 ]] || { echo "usage: $0 RECIPE WORKDIR \"SEEDS\" [--set k=v ...]" >&2; exit 2; }
+[[ $# -ge 3 ]] || { echo "usage: $0 RECIPE WORKDIR \"SEEDS\" [--model M.h5 ...] [--set k=v ...]" >&2; exit 2; }
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 recipe="$1"; workdir="$2"; seeds="$3"; shift 3
 ngdf="${NGDF:-$root/build/apps/ngdf}"
-model="$workdir/export/ngdf_model.h5"
-[[ -f "$model" ]] || { echo "$0: $model not found: run the recipe into $workdir first" >&2; exit 1; }
+models=()
+while [[ $# -ge 2 && "$1" == --model ]]; do models+=("$2"); shift 2; done
+[[ ${#models[@]} -gt 0 ]] || models=("$workdir/export/ngdf_model.h5")
+for model in "${models[@]}"; do
+  [[ -f "$model" ]] || { echo "$0: $model not found: run the recipe into its workdir first" >&2; exit 1; }
+done
 held=0; total=0
 for seed in $seeds; do
-  "$ngdf" levelset "$model" "$recipe" --workdir "$workdir" --seed "$seed" "$@" --log-level warning >/dev/null
+  "$ngdf" levelset "${models[@]}" "$recipe" --workdir "$workdir" --seed "$seed" "$@" --log-level warning >/dev/null
   table="$workdir/levelset/table.md"
   cp "$table" "$workdir/levelset/table_seed${seed}.md"
   grep '^| [A-Z]' "$table" | sed "s/^/seed $seed: /"
