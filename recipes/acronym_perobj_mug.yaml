@@ -8,6 +8,11 @@
 #   build/apps/ngdf run recipes/acronym_perobj_mug.yaml --set stages.queries.positives=relabel --workdir work/acronym_perobj_mug_nofilter
 # With the filter's robustness test (positives whose offset copies hold) and the clearance term:
 #   build/apps/ngdf run recipes/acronym_perobj_mug.yaml --workdir work/acronym_perobj_mug_robust --set stages.filter.robust_offsets=8 --set stages.filter.robust_min_held=0.875 --set stages.levelset.clearance_weight=100
+# The same with a cosine learning rate (add --set stages.train.learning_rate_schedule=cosine),
+# trained three times (--set stages.train.run_seed=0, 1, 2, each in its own workdir W0, W1, W2;
+# a copy of W0 rerun with --from train skips the stages before training), and the mean of the
+# three fields descended (an ensemble), with the same --set keys:
+#   build/apps/ngdf levelset W0/export/ngdf_model.h5 W1/export/ngdf_model.h5 W2/export/ngdf_model.h5 recipes/acronym_perobj_mug.yaml --workdir W0 --set ...
 # Results and wall times: docs/results.md ("Level-set evaluation").
 name: acronym_perobj_mug
 workdir: ../work/acronym_perobj_mug
