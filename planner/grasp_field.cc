@@ -9,8 +9,9 @@
 namespace ngdf {
 
 GraspField::GraspField(const MlpConfig& folded_config, ParameterVector<float> params, GraspFieldInfo info)
-    : layout_(folded_config), params_(std::move(params)), info_(std::move(info)) {
-  NGDF_CHECK(static_cast<int64_t>(params_.size()) == layout_.parameter_count(), "parameter count mismatch");
+    : layout_(folded_config), info_(std::move(info)) {
+  NGDF_CHECK(static_cast<int64_t>(params.size()) == layout_.parameter_count(), "parameter count mismatch");
+  members_.push_back(std::move(params));
 }
 
 GraspField GraspField::Load(const std::filesystem::path& path) {
@@ -84,7 +85,7 @@ GraspField GraspField::LoadEnsemble(const std::vector<std::filesystem::path>& pa
     same(a.tip_offset_m == b.tip_offset_m, "tip_offset_m");
     same((field.encoder_ == nullptr) == (other.encoder_ == nullptr) && field.encoder_params_ == other.encoder_params_,
          "the encoder (members must share one, so that one latent serves all)");
-    field.extra_members_.push_back(std::move(other.params_));
+    field.members_.push_back(std::move(other.members_[0]));
   }
   return field;
 }
@@ -144,6 +145,7 @@ float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float
   pose_vector_ = Eigen::Map<const Eigen::VectorXf>(pose, features);
   const Eigen::VectorXf& pose_vector = pose_vector_;
   Eigen::Map<Eigen::VectorXf> gradient(pose_gradient, features);
+  gradient.setZero();
   float distance = 0;
   for (int64_t m = 0; m < field_.members(); ++m) {
     const float* params = field_.member_params(m);
@@ -158,62 +160,48 @@ float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float
     MlpBackward<float>(*rest_, rest_params, *rest_workspace_, 1, nullptr, true);
     const Eigen::VectorXf masked =
         (first_preactivation_.array() > 0.0f).select(rest_workspace_->input_grad().col(0).array(), 0.0f).matrix();
-    const float member_distance = rest_workspace_->output().col(0).mean();
-    if (m == 0) {
-      gradient.noalias() = weight.leftCols(features).transpose() * masked;
-      distance = member_distance;
-    } else {
-      member_gradient_.noalias() = weight.leftCols(features).transpose() * masked;
-      gradient += member_gradient_;
-      distance += member_distance;
-    }
+    gradient.noalias() += weight.leftCols(features).transpose() * masked;
+    distance += rest_workspace_->output().col(0).mean();
   }
-  if (field_.members() > 1) {
-    const float scale = 1.0f / float(field_.members());
-    gradient *= scale;
-    distance *= scale;
-  }
-  return distance;
+  const float scale = 1.0f / float(field_.members());
+  gradient *= scale;
+  return distance * scale;
 }
 
 void GraspFieldEvaluator::Evaluate(const float* inputs, int64_t n, float* distances) {
   const int64_t dim = field_.input_dim();
   const int64_t chunk_max = workspace_.max_batch();
-  const int64_t members = field_.members();
+  const float scale = 1.0f / float(field_.members());
   for (int64_t begin = 0; begin < n; begin += chunk_max) {
     const int64_t count = std::min(chunk_max, n - begin);
     float* out = distances + begin * 6;
-    for (int64_t m = 0; m < members; ++m) {
+    std::fill_n(out, count * 6, 0.0f);
+    for (int64_t m = 0; m < field_.members(); ++m) {
       std::copy_n(inputs + begin * dim, count * dim, workspace_.input().data());
       MlpForward(field_.layout(), field_.member_params(m), workspace_, count);
       const float* member = workspace_.output().data();
-      if (m == 0) std::copy_n(member, count * 6, out);
-      else for (int64_t i = 0; i < count * 6; ++i) out[i] += member[i];
+      for (int64_t i = 0; i < count * 6; ++i) out[i] += member[i];
     }
-    if (members > 1)
-      for (int64_t i = 0; i < count * 6; ++i) out[i] *= 1.0f / float(members);
+    for (int64_t i = 0; i < count * 6; ++i) out[i] *= scale;
   }
 }
 
 float GraspFieldEvaluator::MeanDistanceWithGradient(const float* input, float* input_gradient) {
   const int64_t dim = field_.input_dim();
-  const int64_t members = field_.members();
+  const float scale = 1.0f / float(field_.members());
+  std::fill_n(input_gradient, dim, 0.0f);
   float distance = 0;
-  for (int64_t m = 0; m < members; ++m) {
+  for (int64_t m = 0; m < field_.members(); ++m) {
     std::copy_n(input, dim, workspace_.input().data());
     MlpForward(field_.layout(), field_.member_params(m), workspace_, 1);
     workspace_.output_grad().col(0).setConstant(1.0f / 6.0f);
     MlpBackward<float>(field_.layout(), field_.member_params(m), workspace_, 1, nullptr, true);
     const float* member = workspace_.input_grad().data();
-    if (m == 0) std::copy_n(member, dim, input_gradient);
-    else for (int64_t i = 0; i < dim; ++i) input_gradient[i] += member[i];
+    for (int64_t i = 0; i < dim; ++i) input_gradient[i] += member[i];
     distance += workspace_.output().col(0).head(6).mean();
   }
-  if (members > 1) {
-    for (int64_t i = 0; i < dim; ++i) input_gradient[i] *= 1.0f / float(members);
-    distance *= 1.0f / float(members);
-  }
-  return distance;
+  for (int64_t i = 0; i < dim; ++i) input_gradient[i] *= scale;
+  return distance * scale;
 }
 
 }  // namespace ngdf

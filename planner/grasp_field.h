@@ -46,12 +46,10 @@ class GraspField {
 
   const GraspFieldInfo& info() const { return info_; }
   const MlpLayout& layout() const { return layout_; }
-  const float* params() const { return params_.data(); }
+  const float* params() const { return members_[0].data(); }
   // Decoders averaged by the evaluator: 1 for a single field; member 0 is params().
-  int64_t members() const { return 1 + static_cast<int64_t>(extra_members_.size()); }
-  const float* member_params(int64_t member) const {
-    return member == 0 ? params_.data() : extra_members_[size_t(member - 1)].data();
-  }
+  int64_t members() const { return static_cast<int64_t>(members_.size()); }
+  const float* member_params(int64_t member) const { return members_[size_t(member)].data(); }
   int64_t input_dim() const { return layout_.config().input_dim; }
   int64_t pose_features() const { return 3 + EncodingSize(info_.rotation_encoding); }
 
@@ -65,8 +63,7 @@ class GraspField {
 
  private:
   MlpLayout layout_;
-  ParameterVector<float> params_;
-  std::vector<ParameterVector<float>> extra_members_;
+  std::vector<ParameterVector<float>> members_;
   GraspFieldInfo info_;
   std::shared_ptr<const VnEncoderLayout> encoder_;
   std::vector<float> encoder_params_;
@@ -97,7 +94,7 @@ class GraspFieldEvaluator {
   std::unique_ptr<MlpWorkspace<float>> rest_workspace_;
   int64_t rest_offset_ = 0;
   std::vector<Eigen::VectorXf> latent_biases_;  // per member
-  Eigen::VectorXf first_preactivation_, pose_vector_, member_gradient_;
+  Eigen::VectorXf first_preactivation_, pose_vector_;
   bool have_latent_ = false;
 };
 

@@ -110,10 +110,12 @@ std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
   // The shake test's options come from the relabel section, which need not be upstream.
   RelabelOptions relabel = RecipeRelabelOptions(context);
   const std::string shake = OptionsToJson(relabel).dump();
+  std::vector<uint64_t> member_hashes;  // the model's first, then the ensemble's
+  for (const fs::path& member : EnsemblePaths(context, options_)) member_hashes.push_back(HashFile(member));
   for (auto& item : items) {
     Hasher hasher;
-    hasher.Add(item.input_hash).Add(HashFile(model)).Add(shake);
-    for (const std::string& extra : options_.ensemble) hasher.Add(HashFile(extra));
+    hasher.Add(item.input_hash).Add(member_hashes[0]).Add(shake);
+    for (size_t i = 1; i < member_hashes.size(); ++i) hasher.Add(member_hashes[i]);
     item.input_hash = hasher.Digest();
   }
   return items;
