@@ -67,7 +67,7 @@ TrainingSet DummySet(int64_t rows) {
     q.validation.push_back(0);
   }
   SamplerOptions options;
-  options.latent = "zero";
+  options.latent = LatentSource::kZero;
   return TrainingSet({object}, options, 0);
 }
 
@@ -146,7 +146,7 @@ void PoseGradient(double min_seconds) {
   ParameterVector<float> params(layout.parameter_count());
   InitializeMlp(layout, 0, params.data());
   GraspFieldInfo info;
-  info.latent = "zero";
+  info.latent = LatentSource::kZero;
   info.latent_dim = 768;
   const GraspField field(FoldedConfig(config), FoldWeightNorm(layout, params.data()), info);
   GraspFieldEvaluator evaluator(field, 1);

@@ -100,13 +100,11 @@ int EncodingSize(RotationEncoding encoding) {
 }
 
 RotationEncoding ParseRotationEncoding(const std::string& name) {
-  if (name == "quaternion") return RotationEncoding::kQuaternion;
-  if (name == "two_column") return RotationEncoding::kTwoColumn;
-  throw InputError("rotation encoding '" + name + "' is not one of quaternion, two_column");
+  return ParseEnum<RotationEncoding>(name, "rotation encoding");
 }
 
 std::string ToString(RotationEncoding encoding) {
-  return encoding == RotationEncoding::kQuaternion ? "quaternion" : "two_column";
+  return EnumName(encoding);
 }
 
 void EncodeRotation(const Eigen::Matrix3d& rotation, RotationEncoding encoding, double* out) {

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <string>
 
+#include "core/enum_names.h"
 #include "core/random.h"
 
 namespace ngdf {
@@ -36,8 +37,13 @@ enum class RotationEncoding {
   kQuaternion,  // (w, x, y, z) with w >= 0: the paper's input, discontinuous at w = 0
   kTwoColumn,   // first two columns of R (Zhou et al. 2019): continuous
 };
+template <>
+struct EnumTable<RotationEncoding> {
+  static constexpr std::pair<RotationEncoding, const char*> kNames[] = {{RotationEncoding::kQuaternion, "quaternion"},
+                                                                        {RotationEncoding::kTwoColumn, "two_column"}};
+};
 int EncodingSize(RotationEncoding encoding);
-RotationEncoding ParseRotationEncoding(const std::string& name);  // "quaternion" | "two_column"
+RotationEncoding ParseRotationEncoding(const std::string& name);  // ParseEnum, named "rotation encoding"
 std::string ToString(RotationEncoding encoding);
 // Writes EncodingSize(encoding) values to `out`.
 void EncodeRotation(const Eigen::Matrix3d& rotation, RotationEncoding encoding, double* out);

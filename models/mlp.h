@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
+
 #include "models/thread_team.h"
 
 namespace ngdf {
@@ -25,6 +27,11 @@ using ParameterVector = std::vector<Scalar, Eigen::aligned_allocator<Scalar>>;
 inline constexpr int64_t kTensorAlignment = 16;
 
 enum class OutputActivation { kSoftplus, kNone };
+template <>
+struct EnumTable<OutputActivation> {
+  static constexpr std::pair<OutputActivation, const char*> kNames[] = {{OutputActivation::kSoftplus, "softplus"},
+                                                                        {OutputActivation::kNone, "none"}};
+};
 
 struct MlpConfig {
   int64_t input_dim = 775;

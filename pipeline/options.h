@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
+
 namespace ngdf {
 
 // A path option: written relative to the recipe file, held resolved (absolute, normalised).
@@ -44,6 +46,15 @@ class YamlOptionReader {
   void operator()(const char* key, PathOption& value, const char* doc);
   void operator()(const char* key, std::vector<std::string>& value, const char* doc);
   void operator()(const char* key, std::vector<double>& value, const char* doc);
+  // A mode: one of the enum's names (core/enum_names.h); any other lists the valid ones.
+  template <NamedEnum E>
+  void operator()(const char* key, E& value, const char* doc) {
+    std::string name = EnumName(value);
+    (*this)(key, name, doc);
+    const std::optional<E> parsed = FindEnum<E>(name);
+    if (!parsed) throw InputError("'" + FullKey(key) + "' must be " + EnumChoices<E>() + ", got '" + name + "'");
+    value = *parsed;
+  }
 
   // Throws InputError for any key of the node that no field read.
   void Finish() const;
@@ -66,6 +77,10 @@ class JsonOptionWriter {
     json_[key] = value;
   }
   void operator()(const char* key, const PathOption& value, const char* doc) { json_[key] = value.path; }
+  template <NamedEnum E>
+  void operator()(const char* key, const E& value, const char* doc) {
+    json_[key] = EnumName(value);
+  }
   const nlohmann::json& json() const { return json_; }
 
  private:
@@ -77,7 +92,10 @@ class OptionDocCollector {
  public:
   template <typename T>
   void operator()(const char* key, const T& value, const char* doc) {
-    docs_.emplace_back(key, doc);
+    if constexpr (NamedEnum<T>)
+      docs_.emplace_back(key, std::string(doc) + " (" + EnumChoices<T>() + ")");
+    else
+      docs_.emplace_back(key, doc);
   }
   const std::vector<std::pair<std::string, std::string>>& docs() const { return docs_; }
 

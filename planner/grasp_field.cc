@@ -3,8 +3,6 @@
 #include <algorithm>
 
 #include "core/error.h"
-#include "core/hdf5_file.h"
-#include "trainer/checkpoint.h"
 
 namespace ngdf {
 
@@ -14,53 +12,14 @@ GraspField::GraspField(const MlpConfig& folded_config, ParameterVector<float> pa
   members_.push_back(std::move(params));
 }
 
-GraspField GraspField::Load(const std::filesystem::path& path) {
-  NGDF_CHECK_INPUT(std::filesystem::exists(path), path.string() << ": no such model file (run the export stage)");
-  const H5File file(path, H5File::Mode::kRead);
-  NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kModelSchema,
-                   path.string() << ": not an ngdf model (attribute schema != " << kModelSchema << ")");
-  NGDF_CHECK_INPUT(file.GetIntAttribute("", "schema_version") == kModelSchemaVersion,
-                   path.string() << ": model schema version " << file.GetIntAttribute("", "schema_version")
-                                 << ", this build reads " << kModelSchemaVersion);
-  const MlpConfig config = ReadMlpConfig(file, "decoder/config");
-  NGDF_CHECK_INPUT(config.weight_norm_layers.empty(), path.string() << ": decoder weights must be folded");
-  GraspFieldInfo info;
-  info.frame = file.GetStringAttribute("", "frame");
-  info.latent = file.GetStringAttribute("", "latent");
-  if (file.HasAttribute("", "cloud_axes")) info.cloud_axes = file.GetStringAttribute("", "cloud_axes");
-  if (file.Exists("axis_readout")) info.axis_readout = file.Read<double>("axis_readout");
-  if (file.HasAttribute("", "held_out_clouds")) info.held_out_clouds = file.GetDoubleAttribute("", "held_out_clouds");
-  info.latent_dim = file.GetIntAttribute("", "latent_dim");
-  NGDF_CHECK_INPUT(info.cloud_axes != "latent_fit" || static_cast<int64_t>(info.axis_readout.size()) * 3 == info.latent_dim,
-                   path.string() << ": cloud_axes: latent_fit needs an axis_readout dataset of latent_dim / 3 weights, found "
-                                 << info.axis_readout.size());
-  info.rotation_encoding = ParseRotationEncoding(file.GetStringAttribute("", "rotation_encoding"));
-  info.tip_offset_m = file.GetDoubleAttribute("", "tip_offset_m");
-  info.trained_steps = file.GetIntAttribute("", "trained_steps");
-  info.validation_l1 = file.GetDoubleAttribute("", "validation_l1");
-  info.train_stamp = file.GetStringAttribute("", "train_stamp");
-  const int64_t expected = 3 + EncodingSize(info.rotation_encoding) + info.latent_dim;
-  NGDF_CHECK_INPUT(config.input_dim == expected, path.string() << ": decoder/config/input_dim is " << config.input_dim
-                                                               << ", the pose encoding and latent need " << expected);
-  GraspField field(config, ReadTensors(file, "decoder", MlpLayout(config).tensors()), info);
-  if (file.Exists("encoder/config/hidden")) {
-    VnEncoderConfig encoder;
-    encoder.neighbours = file.ReadScalar<int64_t>("encoder/config/neighbours");
-    encoder.input_scale = file.ReadScalar<double>("encoder/config/input_scale");
-    encoder.hidden = file.ReadScalar<int64_t>("encoder/config/hidden");
-    encoder.latent_channels = file.ReadScalar<int64_t>("encoder/config/latent_channels");
-    encoder.blocks = static_cast<int>(file.ReadScalar<int64_t>("encoder/config/blocks"));
-    encoder.conv_pos_slope = file.ReadScalar<double>("encoder/config/conv_pos_slope");
-    encoder.slope = file.ReadScalar<double>("encoder/config/slope");
-    NGDF_CHECK_INPUT(encoder.latent_dim() == info.latent_dim, path.string() << ": the encoder makes latents of "
-                                                                            << encoder.latent_dim() << ", the decoder takes "
-                                                                            << info.latent_dim);
-    field.encoder_ = std::make_shared<VnEncoderLayout>(encoder);
-    field.encoder_params_.assign(size_t(field.encoder_->parameter_count()), 0.0f);
-    ReadTensorsInto(file, "encoder", field.encoder_->tensors(), field.encoder_params_.data());
-  }
-  return field;
+GraspField::GraspField(ModelRecord record)
+    : GraspField(record.decoder, std::move(record.decoder_params), std::move(record.info)) {
+  if (!record.encoder) return;
+  encoder_ = std::make_shared<VnEncoderLayout>(*record.encoder);
+  encoder_params_ = std::move(record.encoder_params);
 }
+
+GraspField GraspField::Load(const std::filesystem::path& path) { return GraspField(ReadModelFile(path)); }
 
 GraspField GraspField::LoadEnsemble(const std::vector<std::filesystem::path>& paths) {
   NGDF_CHECK_INPUT(!paths.empty(), "an ensemble needs at least one model file");
@@ -91,7 +50,7 @@ GraspField GraspField::LoadEnsemble(const std::vector<std::filesystem::path>& pa
 }
 
 std::vector<float> GraspField::Embed(const float* points, int64_t count) const {
-  NGDF_CHECK_INPUT(encoder_, "this model has no encoder (trained with latent: " << info_.latent << ")");
+  NGDF_CHECK_INPUT(encoder_, "this model has no encoder (trained with latent: " << EnumName(info_.latent) << ")");
   VnEncoderWorkspace<float> workspace;
   std::vector<float> latent(size_t(encoder_->config().latent_dim()));
   VnEncodeInference(*encoder_, encoder_params_.data(), points, count, workspace, latent.data());

@@ -1,5 +1,5 @@
 // The planner's view of a trained grasp distance field: loads the exported checkpoint
-// (schema "ngdf.model", docs/formats.md) and evaluates the 6 control-point distances and their
+// (schema "ngdf.model", read by field/model_file.h) and evaluates the 6 control-point distances and their
 // gradient with respect to the network input (pose features first, then the latent).
 //
 // GraspField is constant and shared; each thread evaluates with its own GraspFieldEvaluator.
@@ -13,27 +13,14 @@
 #include <vector>
 
 #include "core/geometry.h"
+#include "field/model_file.h"
 #include "models/mlp.h"
 #include "models/vn_encoder.h"
 
 namespace ngdf {
 
-inline constexpr const char* kModelSchema = "ngdf.model";
-inline constexpr int kModelSchemaVersion = 1;
-
-struct GraspFieldInfo {
-  std::string frame;              // object | cloud: the frame the poses are expressed in
-  std::string cloud_axes = "world";  // cloud frame axes: world | object | latent | latent_fit (LatentAxes)
-  std::vector<double> axis_readout;  // latent_fit: the trainer's fitted readout (ReadAxis)
-  double held_out_clouds = 0;     // fraction of each object's clouds (the last ones) training never saw
-  std::string latent;             // none | zero | ...
-  int64_t latent_dim = 0;         // 0 for none
-  RotationEncoding rotation_encoding = RotationEncoding::kQuaternion;
-  double tip_offset_m = 0;        // the input pose is wrist * Translation(0, 0, tip_offset_m)
-  int64_t trained_steps = 0;
-  double validation_l1 = -1;      // the trainer's last validation loss
-  std::string train_stamp;
-};
+// The exported file's root attributes (field/model_file.h owns the schema).
+using GraspFieldInfo = ModelInfo;
 
 class GraspField {
  public:
@@ -43,6 +30,7 @@ class GraspField {
   // one latent serves every member; a difference names the file and what differs.
   static GraspField LoadEnsemble(const std::vector<std::filesystem::path>& paths);
   GraspField(const MlpConfig& folded_config, ParameterVector<float> params, GraspFieldInfo info);
+  explicit GraspField(ModelRecord record);
 
   const GraspFieldInfo& info() const { return info_; }
   const MlpLayout& layout() const { return layout_; }
@@ -51,7 +39,7 @@ class GraspField {
   int64_t members() const { return static_cast<int64_t>(members_.size()); }
   const float* member_params(int64_t member) const { return members_[size_t(member)].data(); }
   int64_t input_dim() const { return layout_.config().input_dim; }
-  int64_t pose_features() const { return 3 + EncodingSize(info_.rotation_encoding); }
+  int64_t pose_features() const { return info_.pose_features(); }
 
   // The pose features of a wrist (hand base) pose given in the field's frame.
   void EncodeWristPose(const Eigen::Isometry3d& frame_from_wrist, float* features) const;

@@ -6,4 +6,4 @@ ngdf_add_library(ngdf_trainer
     trainer.cc
     pretrain.cc
     pretrain_checkpoint.cc
-  PUBLIC_DEPS ngdf_models ngdf_core)
+  PUBLIC_DEPS ngdf_field ngdf_models ngdf_core)

@@ -1,76 +1,14 @@
 #include "trainer/checkpoint.h"
 
 #include <cstring>
+#include <type_traits>
 #include <sstream>
 
 #include "core/error.h"
 #include "core/hdf5_file.h"
+#include "field/tensor_io.h"
 
 namespace ngdf {
-
-void WriteTensors(H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
-                  const float* values) {
-  DatasetOptions raw;
-  raw.gzip_level = 0;
-  for (const auto& tensor : tensors) {
-    Shape shape(tensor.shape.begin(), tensor.shape.end());
-    file.Write<float>(group + "/" + tensor.name, values + tensor.offset, shape, raw);
-  }
-}
-
-void ReadTensorsInto(const H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
-                     float* values) {
-  for (const auto& tensor : tensors) {
-    const std::string name = group + "/" + tensor.name;
-    NGDF_CHECK_INPUT(file.Exists(name), file.path().string() << ": missing dataset " << name);
-    Shape shape;
-    const auto data = file.Read<float>(name, &shape);
-    const Shape expected(tensor.shape.begin(), tensor.shape.end());
-    NGDF_CHECK_INPUT(shape == expected, file.path().string() << ": dataset " << name << " has shape "
-                                                             << ShapeToString(shape) << ", expected " << ShapeToString(expected));
-    std::memcpy(values + tensor.offset, data.data(), data.size() * sizeof(float));
-  }
-}
-
-ParameterVector<float> ReadTensors(const H5File& file, const std::string& group,
-                                   const std::vector<ParameterTensor>& tensors) {
-  ParameterVector<float> values(LayoutLength(tensors), 0.0f);
-  ReadTensorsInto(file, group, tensors, values.data());
-  return values;
-}
-
-void WriteMlpConfig(H5File& file, const std::string& group, const MlpConfig& config) {
-  file.WriteScalar<int64_t>(group + "/input_dim", config.input_dim);
-  file.WriteScalar<int64_t>(group + "/hidden_width", config.hidden_width);
-  file.WriteScalar<int64_t>(group + "/hidden_layers", config.hidden_layers);
-  file.WriteScalar<int64_t>(group + "/output_dim", config.output_dim);
-  std::vector<int64_t> layers(config.weight_norm_layers.begin(), config.weight_norm_layers.end());
-  DatasetOptions raw;
-  raw.gzip_level = 0;
-  file.Write<int64_t>(group + "/weight_norm_layers", layers, {layers.size()}, raw);
-  file.WriteString(group + "/output_activation",
-                   config.output_activation == OutputActivation::kSoftplus ? "softplus" : "none");
-}
-
-MlpConfig ReadMlpConfig(const H5File& file, const std::string& group) {
-  NGDF_CHECK_INPUT(file.Exists(group + "/input_dim"), file.path().string() << ": missing group " << group
-                                                                           << " (the network's sizes)");
-  MlpConfig config;
-  config.input_dim = file.ReadScalar<int64_t>(group + "/input_dim");
-  config.hidden_width = file.ReadScalar<int64_t>(group + "/hidden_width");
-  config.hidden_layers = static_cast<int>(file.ReadScalar<int64_t>(group + "/hidden_layers"));
-  config.output_dim = file.ReadScalar<int64_t>(group + "/output_dim");
-  config.weight_norm_layers.clear();
-  if (file.DatasetShape(group + "/weight_norm_layers")[0] > 0)
-    for (int64_t layer : file.Read<int64_t>(group + "/weight_norm_layers")) config.weight_norm_layers.push_back(static_cast<int>(layer));
-  const std::string activation = file.ReadString(group + "/output_activation");
-  NGDF_CHECK_INPUT(activation == "softplus" || activation == "none",
-                   file.path().string() << ": " << group << "/output_activation is '" << activation << "', expected softplus or none");
-  config.output_activation = activation == "softplus" ? OutputActivation::kSoftplus : OutputActivation::kNone;
-  const std::string problem = config.Check();
-  NGDF_CHECK_INPUT(problem.empty(), file.path().string() << ": " << group << ": " << problem);
-  return config;
-}
 
 void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint& c) {
   H5File file(path, H5File::Mode::kCreate);
@@ -86,13 +24,13 @@ void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint
   for (const auto& id : c.objects) objects += id + "\n";
   file.WriteString("config/objects", objects);
   WriteMlpConfig(file, "config/model", c.model);
-  file.WriteString("config/sampler/frame", c.sampler.frame);
-  file.WriteString("config/sampler/latent", c.sampler.latent);
+  file.WriteString("config/sampler/frame", EnumName(c.sampler.frame));
+  file.WriteString("config/sampler/latent", EnumName(c.sampler.latent));
   file.WriteScalar<int64_t>("config/sampler/latent_dim", c.sampler.latent_dim);
   file.WriteScalar<double>("config/sampler/rotation_augmentation", c.sampler.rotation_augmentation);
-  file.WriteString("config/sampler/rotation_encoding", c.sampler.rotation_encoding);
+  file.WriteString("config/sampler/rotation_encoding", EnumName(c.sampler.rotation_encoding));
   file.WriteScalar<int64_t>("config/sampler/max_validation_rows", c.sampler.max_validation_rows);
-  file.WriteString("config/sampler/cloud_axes", c.sampler.cloud_axes);
+  file.WriteString("config/sampler/cloud_axes", EnumName(c.sampler.cloud_axes));
   file.WriteScalar<double>("config/sampler/held_out_clouds", c.sampler.held_out_clouds);
   file.WriteScalar<double>("config/sampler/latent_fit_ridge", c.sampler.latent_fit_ridge);
   if (!c.axis_readout.empty())
@@ -138,20 +76,23 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
   std::istringstream objects(file.ReadString("config/objects"));
   for (std::string id; std::getline(objects, id);)
     if (!id.empty()) c.objects.push_back(id);
-  c.sampler.frame = file.ReadString("config/sampler/frame");
-  c.sampler.latent = file.ReadString("config/sampler/latent");
+  const auto read_enum = [&](const std::string& name, auto& value) {
+    value = ParseEnum<std::decay_t<decltype(value)>>(file.ReadString(name), path.string() + ": " + name);
+  };
+  read_enum("config/sampler/frame", c.sampler.frame);
+  read_enum("config/sampler/latent", c.sampler.latent);
   c.sampler.latent_dim = file.ReadScalar<int64_t>("config/sampler/latent_dim");
   c.sampler.rotation_augmentation = file.ReadScalar<double>("config/sampler/rotation_augmentation");
-  c.sampler.rotation_encoding = file.ReadString("config/sampler/rotation_encoding");
+  read_enum("config/sampler/rotation_encoding", c.sampler.rotation_encoding);
   c.sampler.max_validation_rows = file.ReadScalar<int64_t>("config/sampler/max_validation_rows");
   // Checkpoints older than these keys used world axes and every cloud for training.
-  c.sampler.cloud_axes = file.Exists("config/sampler/cloud_axes") ? file.ReadString("config/sampler/cloud_axes") : "world";
+  if (file.Exists("config/sampler/cloud_axes")) read_enum("config/sampler/cloud_axes", c.sampler.cloud_axes);
   c.sampler.held_out_clouds =
       file.Exists("config/sampler/held_out_clouds") ? file.ReadScalar<double>("config/sampler/held_out_clouds") : 0.0;
   if (file.Exists("config/sampler/latent_fit_ridge"))
     c.sampler.latent_fit_ridge = file.ReadScalar<double>("config/sampler/latent_fit_ridge");
   if (file.Exists("sampler/axis_readout")) c.axis_readout = file.Read<double>("sampler/axis_readout");
-  NGDF_CHECK_INPUT(c.sampler.cloud_axes != "latent_fit" ||
+  NGDF_CHECK_INPUT(c.sampler.cloud_axes != CloudAxes::kLatentFit ||
                        static_cast<int64_t>(c.axis_readout.size()) * 3 == c.sampler.latent_dim,
                    path.string() << ": cloud_axes: latent_fit needs sampler/axis_readout of latent_dim / 3 weights");
   const MlpLayout layout(c.model);

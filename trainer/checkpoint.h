@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "models/mlp.h"
+#include "field/tensor_io.h"
 #include "trainer/training_set.h"
 
 namespace ngdf {
@@ -43,17 +44,5 @@ struct TrainingCheckpoint {
 
 void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint& checkpoint);
 TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path);
-
-// Writes the tensors of a flat layout from `values` under `group` (f32, uncompressed, torch
-// layout) and reads them back, checking each dataset's shape; shared by every network file.
-void WriteTensors(class H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
-                  const float* values);
-void ReadTensorsInto(const class H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
-                     float* values);
-ParameterVector<float> ReadTensors(const class H5File& file, const std::string& group,
-                                   const std::vector<ParameterTensor>& tensors);
-
-void WriteMlpConfig(class H5File& file, const std::string& group, const MlpConfig& config);
-MlpConfig ReadMlpConfig(const class H5File& file, const std::string& group);
 
 }  // namespace ngdf

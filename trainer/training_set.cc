@@ -15,23 +15,17 @@ namespace ngdf {
 
 std::string SamplerOptions::Check() const {
   std::ostringstream problem;
-  if (frame != "object" && frame != "cloud") problem << "frame must be object or cloud, got '" << frame << "'";
-  else if (latent != "none" && latent != "zero" && latent != "cached")
-    problem << "latent must be none, zero or cached, got '" << latent << "'";
-  else if (latent == "cached" && frame != "cloud")
+  const bool cloud = frame == PoseFrame::kCloud;
+  if (latent == LatentSource::kCached && !cloud)
     problem << "latent: cached needs frame: cloud (each latent belongs to one rendered cloud)";
-  else if (latent != "none" && latent_dim < 1) problem << "latent_dim must be >= 1, got " << latent_dim;
+  else if (latent != LatentSource::kNone && latent_dim < 1) problem << "latent_dim must be >= 1, got " << latent_dim;
   else if (!(rotation_augmentation >= 0 && rotation_augmentation <= 1))
     problem << "rotation_augmentation must be in [0, 1], got " << rotation_augmentation;
-  else if (rotation_augmentation > 0 && frame == "object")
+  else if (rotation_augmentation > 0 && !cloud)
     problem << "rotation_augmentation needs frame: cloud (in the object frame a rotated pose has no cloud to tell the network about the rotation)";
-  else if (rotation_encoding != "quaternion" && rotation_encoding != "two_column")
-    problem << "rotation_encoding must be quaternion or two_column, got '" << rotation_encoding << "'";
   else if (max_validation_rows < 1) problem << "max_validation_rows must be >= 1, got " << max_validation_rows;
-  else if (cloud_axes != "world" && cloud_axes != "object" && !AxesFromLatent())
-    problem << "cloud_axes must be world, object, latent or latent_fit, got '" << cloud_axes << "'";
-  else if (AxesFromLatent() && (latent != "cached" || frame != "cloud" || latent_dim % 3 != 0))
-    problem << "cloud_axes: " << cloud_axes
+  else if (AxesFromLatent() && (latent != LatentSource::kCached || !cloud || latent_dim % 3 != 0))
+    problem << "cloud_axes: " << EnumName(cloud_axes)
             << " reads the axes from each cloud's latent, so it needs frame: cloud, latent: cached "
                "and a latent_dim that is a multiple of 3";
   else if (!(latent_fit_ridge > 0)) problem << "latent_fit_ridge must be > 0, got " << latent_fit_ridge;
@@ -40,124 +34,9 @@ std::string SamplerOptions::Check() const {
   return problem.str();
 }
 
-int64_t SamplerOptions::PoseFeatures() const { return 3 + (rotation_encoding == "two_column" ? 6 : 4); }
-int64_t SamplerOptions::InputDim() const { return PoseFeatures() + (latent == "none" ? 0 : latent_dim); }
+int64_t SamplerOptions::PoseFeatures() const { return 3 + EncodingSize(rotation_encoding); }
+int64_t SamplerOptions::InputDim() const { return PoseFeatures() + (latent == LatentSource::kNone ? 0 : latent_dim); }
 
-int64_t SamplerOptions::TrainingClouds(int64_t clouds) const {
-  const int64_t held_out = static_cast<int64_t>(std::floor(held_out_clouds * double(clouds)));
-  return held_out >= clouds ? clouds : std::max<int64_t>(1, clouds - held_out);
-}
-
-int64_t SamplerOptions::FirstEvaluationCloud(int64_t clouds) const {
-  const int64_t training = TrainingClouds(clouds);
-  return training < clouds ? training : 0;
-}
-
-namespace {
-
-Eigen::Vector3d LatentVector(const float* latent, int64_t channel) {
-  return Eigen::Vector3d(latent[3 * channel], latent[3 * channel + 1], latent[3 * channel + 2]);
-}
-
-}  // namespace
-
-std::vector<double> FitAxisReadout(const std::vector<const float*>& latents,
-                                   const std::vector<Eigen::Vector3d>& object_z_in_world, int64_t latent_dim,
-                                   double ridge) {
-  NGDF_CHECK(latents.size() == object_z_in_world.size(), "one object axis per latent");
-  const int64_t channels = latent_dim / 3;
-  // Normal equations of sum_clouds |sum_c w_c z_c / |Z| - axis|^2 + ridge |w|^2.
-  Eigen::MatrixXd gram = ridge * Eigen::MatrixXd::Identity(channels, channels);
-  Eigen::VectorXd right = Eigen::VectorXd::Zero(channels);
-  Eigen::Matrix<double, 3, Eigen::Dynamic> vectors(3, channels);
-  for (size_t i = 0; i < latents.size(); ++i) {
-    for (int64_t c = 0; c < channels; ++c)
-      for (int k = 0; k < 3; ++k) vectors(k, c) = latents[i][3 * c + k];
-    const double norm = vectors.norm();
-    if (!(norm > 0)) continue;  // a zero latent says nothing about the axis
-    vectors /= norm;
-    gram.noalias() += vectors.transpose() * vectors;
-    right.noalias() += vectors.transpose() * object_z_in_world[i];
-  }
-  const Eigen::VectorXd weights = gram.ldlt().solve(right);
-  return std::vector<double>(weights.data(), weights.data() + channels);
-}
-
-Eigen::Vector3d ReadAxis(const float* latent, int64_t latent_dim, const std::vector<double>& axis_readout) {
-  NGDF_CHECK_INPUT(static_cast<int64_t>(axis_readout.size()) * 3 == latent_dim,
-                   "the axis readout has " << axis_readout.size() << " weights for a latent of " << latent_dim);
-  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
-  for (int64_t c = 0; c < latent_dim / 3; ++c) axis += axis_readout[size_t(c)] * LatentVector(latent, c);
-  const double norm = axis.norm();
-  return norm > 0 ? Eigen::Vector3d(axis / norm) : Eigen::Vector3d::Zero();
-}
-
-Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points,
-                           const std::vector<double>* axis_readout) {
-  Eigen::Vector3d z_axis;
-  if (axis_readout) {
-    z_axis = ReadAxis(latent, latent_dim, *axis_readout);
-    if (z_axis.isZero(0.0)) return Eigen::Matrix3d::Identity();
-  } else {
-    Eigen::Matrix3d second_moment = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (int64_t c = 0; c < latent_dim / 3; ++c) {
-      const Eigen::Vector3d z = LatentVector(latent, c);
-      second_moment += z * z.transpose();
-      sum += z;
-    }
-    if (!(second_moment.trace() > 0)) return Eigen::Matrix3d::Identity();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> latent_eigen(second_moment);
-    z_axis = latent_eigen.eigenvectors().col(2);
-    if (z_axis.dot(sum) < 0) z_axis = -z_axis;
-  }
-  // Across z, the latent of a partially trained encoder is often rank one; the cloud's own spread
-  // fixes the turn about z instead.
-  const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - z_axis * z_axis.transpose();
-  Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
-  for (int64_t i = 0; i < points.rows(); ++i) {
-    const Eigen::Vector3d q = across * points.row(i).transpose().cast<double>();
-    spread += q * q.transpose();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> cloud_eigen(spread);
-  Eigen::Vector3d x_axis = cloud_eigen.eigenvectors().col(2);
-  x_axis = (x_axis - x_axis.dot(z_axis) * z_axis).normalized();
-  double third_moment = 0;
-  for (int64_t i = 0; i < points.rows(); ++i) third_moment += std::pow(points.row(i).cast<double>().dot(x_axis), 3);
-  if (third_moment < 0) x_axis = -x_axis;
-  Eigen::Matrix3d axes;
-  axes.col(0) = x_axis;
-  axes.col(1) = z_axis.cross(x_axis);
-  axes.col(2) = z_axis;
-  return axes;
-}
-
-Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes, const float* latent,
-                                     int64_t latent_dim, const std::vector<double>* axis_readout) {
-  if (cloud_axes == "object") return cloud.world_from_object.linear().transpose();
-  if (AxesFromLatent(cloud_axes)) {
-    NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: " << cloud_axes << " needs the cloud's latent");
-    NGDF_CHECK_INPUT(cloud_axes == "latent" || axis_readout != nullptr,
-                     "cloud_axes: latent_fit needs the axis readout fitted by the trainer");
-    return LatentAxes(latent, latent_dim, cloud.points, cloud_axes == "latent" ? nullptr : axis_readout).transpose();
-  }
-  return Eigen::Matrix3d::Identity();
-}
-
-Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes, const float* latent,
-                                    int64_t latent_dim, const std::vector<double>* axis_readout) {
-  const Eigen::Isometry3d world_network = Translation(-cloud.cloud_mean) * cloud.world_from_object;
-  if (cloud_axes == "world") return world_network;
-  if (cloud_axes == "object")  // same origin, object axes: only the cloud mean's position in the object frame remains
-    return Translation(Eigen::Vector3d(-(cloud.world_from_object.inverse() * cloud.cloud_mean)));
-  return NetworkFromObject(cloud, NetworkFromCloudAxes(cloud, cloud_axes, latent, latent_dim, axis_readout));
-}
-
-Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const Eigen::Matrix3d& network_from_world_axes) {
-  Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
-  turn.linear() = network_from_world_axes;
-  return turn * Translation(-cloud.cloud_mean) * cloud.world_from_object;
-}
 
 Eigen::Matrix3d AugmentationRotation(Random& random) {
   const double a = random.Uniform(-M_PI, M_PI), b = random.Uniform(-M_PI, M_PI), c = random.Uniform(-M_PI, M_PI);
@@ -165,7 +44,7 @@ Eigen::Matrix3d AugmentationRotation(Random& random) {
 }
 
 TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptions& options, uint64_t seed)
-    : objects_(std::move(objects)), options_(options), encoding_(ParseRotationEncoding(options.rotation_encoding)),
+    : objects_(std::move(objects)), options_(options), encoding_(options.rotation_encoding),
       seed_(seed) {
   const std::string problem = options.Check();
   NGDF_CHECK_INPUT(problem.empty(), "sampler options: " << problem);
@@ -173,16 +52,16 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
   for (size_t o = 0; o < objects_.size(); ++o) {
     const QueriesRecord& q = objects_[o].queries;
     NGDF_CHECK_INPUT(!q.positives.empty(), "queries of " << q.object_id << " have no positives to learn from");
-    NGDF_CHECK_INPUT(options.frame == "object" || !objects_[o].clouds.empty(),
+    NGDF_CHECK_INPUT(options.frame == PoseFrame::kObject || !objects_[o].clouds.empty(),
                      "frame: cloud needs rendered clouds, and " << q.object_id << " has none");
-    NGDF_CHECK_INPUT(options.latent != "cached" ||
+    NGDF_CHECK_INPUT(options.latent != LatentSource::kCached ||
                          objects_[o].latents.size() == objects_[o].clouds.size() * size_t(options.latent_dim),
                      q.object_id << ": " << objects_[o].latents.size() << " cached latent values for "
                                  << objects_[o].clouds.size() << " clouds of latent_dim " << options.latent_dim);
     for (int64_t r = 0; r < q.rows(); ++r)
       (q.validation[r] ? all_validation : training_).push_back(RowRef{static_cast<int32_t>(o), r});
   }
-  if (options.cloud_axes == "latent_fit") {
+  if (options.cloud_axes == CloudAxes::kLatentFit) {
     // Fitted on the training clouds only: the held-out ones are seen as the planner would.
     std::vector<const float*> latents;
     std::vector<Eigen::Vector3d> object_z;
@@ -226,7 +105,7 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
   const QueriesRecord& q = item.queries;
   Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
   Eigen::Matrix3d latent_rotation = rotation;
-  if (options_.frame == "cloud") {
+  if (options_.frame == PoseFrame::kCloud) {
     const CloudSample& sample = item.clouds[static_cast<size_t>(cloud)];
     if (options_.AxesFromLatent()) {
       latent_rotation = latent_axes_[static_cast<size_t>(object)][static_cast<size_t>(cloud)];
@@ -249,7 +128,7 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
   const int rotation_size = EncodingSize(encoding_);
   for (int k = 0; k < rotation_size; ++k) input[3 + k] = static_cast<float>(encoded[k]);
   const int64_t pose_features = options_.PoseFeatures();
-  if (options_.latent == "cached") {
+  if (options_.latent == LatentSource::kCached) {
     // The encoder is equivariant: the rotated cloud's latent is each 3-vector rotated.
     const float* latent = item.latents.data() + size_t(cloud) * size_t(options_.latent_dim);
     for (int64_t c = 0; c < options_.latent_dim / 3; ++c) {
@@ -262,7 +141,7 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
   }
 
   const size_t r = static_cast<size_t>(row);
-  if (options_.frame == "object" && !rotated) {
+  if (options_.frame == PoseFrame::kObject && !rotated) {
     for (int k = 0; k < 6; ++k) target[k] = q.distances[6 * r + static_cast<size_t>(k)];
     return;
   }

@@ -4,7 +4,7 @@
 // Input of one row: the tip pose (wrist * wrist_from_tip) in the network frame, encoded as
 // position + rotation (quaternion w >= 0 or two columns), followed by the shape latent. The
 // target: the 6 per-control-point L1 distances to the row's nearest positive (m).
-// Frames: `object` uses the object frame of ngdf.object (one fixed object pose, no cloud);
+// Frames (field/network_frame.h): `object` uses the object frame of ngdf.object (one fixed object pose, no cloud);
 // `cloud` draws one of the object's training clouds per row and uses its network frame: origin at
 // the cloud mean, with world axes (the original's planner) or the object's axes (`cloud_axes:
 // object`, the original's training frame "pctr"; the cached latent is then rotated into the
@@ -29,20 +29,18 @@
 #include "core/clouds_file.h"
 #include "core/geometry.h"
 #include "core/queries_file.h"
+#include "field/network_frame.h"
 
 namespace ngdf {
 
-// cloud_axes values whose network frame is read from each cloud's latent: latent and latent_fit.
-inline bool AxesFromLatent(const std::string& cloud_axes) { return cloud_axes == "latent" || cloud_axes == "latent_fit"; }
-
 struct SamplerOptions {
-  std::string frame = "object";          // object | cloud
-  std::string latent = "none";           // none | zero (zeros of latent_dim) | cached (the embed stage's latents)
+  PoseFrame frame = PoseFrame::kObject;
+  LatentSource latent = LatentSource::kNone;
   int64_t latent_dim = 768;
   double rotation_augmentation = 0.0;    // probability per training row (the original: 0.7)
-  std::string rotation_encoding = "quaternion";  // quaternion | two_column
+  RotationEncoding rotation_encoding = RotationEncoding::kQuaternion;
   int64_t max_validation_rows = 20000;   // validation rows used (evenly spaced over all of them)
-  std::string cloud_axes = "world";      // world | object | latent | latent_fit: the axes of the cloud frame
+  CloudAxes cloud_axes = CloudAxes::kWorld;  // the axes of the cloud frame
   double held_out_clouds = 0.2;          // fraction of each object's clouds kept for validation (the original's 0.2)
   double latent_fit_ridge = 1e-3;        // cloud_axes: latent_fit: ridge weight of the readout's least squares
 
@@ -61,47 +59,10 @@ struct SamplerOptions {
   bool AxesFromLatent() const { return ngdf::AxesFromLatent(cloud_axes); }
   int64_t PoseFeatures() const;
   int64_t InputDim() const;
-  // Clouds [0, TrainingClouds(n)) feed training rows, the rest are held out (none held out when
-  // that would leave no training cloud).
-  int64_t TrainingClouds(int64_t clouds) const;
-  // The first cloud validation and evaluation draw from: the first held-out one, or 0 (every
-  // cloud) when none is held out.
-  int64_t FirstEvaluationCloud(int64_t clouds) const;
+  CloudSplit split() const { return CloudSplit{held_out_clouds}; }
+  int64_t TrainingClouds(int64_t clouds) const { return split().TrainingClouds(clouds); }
+  int64_t FirstEvaluationCloud(int64_t clouds) const { return split().FirstEvaluationCloud(clouds); }
 };
-
-// The network frame of a rendered cloud, as a transform from the object frame. `latent` is the
-// cloud's latent in world axes (latent_dim values), read only by cloud_axes: latent and
-// latent_fit; `axis_readout` (latent_dim / 3 weights) only by latent_fit.
-Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const std::string& cloud_axes,
-                                    const float* latent = nullptr, int64_t latent_dim = 0,
-                                    const std::vector<double>* axis_readout = nullptr);
-// The same for network axes given as a rotation from the world's axes.
-Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const Eigen::Matrix3d& network_from_world_axes);
-// The rotation from the cloud's stored points (world axes) to the network frame's axes.
-Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, const std::string& cloud_axes,
-                                     const float* latent = nullptr, int64_t latent_dim = 0,
-                                     const std::vector<double>* axis_readout = nullptr);
-// cloud_axes: latent. The axes (columns, in the axes of `latent` and `points`) that a cloud's
-// equivariant latent defines: z is the principal direction of its 3-vectors, signed toward their
-// sum; x is the principal direction of the centred points across z, signed by their third moment.
-// Rotating cloud and latent by R rotates the axes by R, so the network input no longer depends on
-// the cloud's orientation and rotation augmentation cancels. A zero latent gives the identity.
-// With `axis_readout`, z is the readout's combination of the 3-vectors instead (ReadAxis).
-Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points,
-                           const std::vector<double>* axis_readout = nullptr);
-
-// cloud_axes: latent_fit. A linear map from a latent to a direction, sum_c w_c z_c over its
-// 3-vectors z_c: rotating the latent rotates the direction, so it is as equivariant as the
-// encoder. FitAxisReadout chooses the weights w (latent_dim / 3) by ridge least squares so that,
-// over the given clouds, the direction read from each latent (scaled to unit norm) is the
-// object's z axis in that cloud's world axes: the clouds' poses are known while training, and
-// the readout needs only the latent at planning time. Why: the principal direction of a
-// partially trained latent is often not the object's axis (a bottle's swaps between two).
-std::vector<double> FitAxisReadout(const std::vector<const float*>& latents,
-                                   const std::vector<Eigen::Vector3d>& object_z_in_world, int64_t latent_dim,
-                                   double ridge);
-// The readout's unit direction for one latent (zero when the combination vanishes).
-Eigen::Vector3d ReadAxis(const float* latent, int64_t latent_dim, const std::vector<double>& axis_readout);
 
 struct TrainingObject {
   QueriesRecord queries;

@@ -4,10 +4,9 @@
 #include <memory>
 
 #include "core/atomic_file.h"
-#include "core/control_points.h"
 #include "core/error.h"
 #include "core/gripper.h"
-#include "core/hdf5_file.h"
+#include "field/model_file.h"
 #include "core/log.h"
 #include "planner/grasp_field.h"
 #include "stages/train/train.h"
@@ -16,70 +15,37 @@
 
 namespace ngdf {
 
-void WriteModelFile(const std::filesystem::path& path, const TrainingCheckpoint& c, const EncoderFile* encoder) {
-  const MlpLayout layout(c.model);
-  const ParameterVector<float> folded = FoldWeightNorm(layout, c.params.data());
-  const MlpConfig folded_config = FoldedConfig(c.model);
-  double validation = -1, train = -1;
+ModelRecord ModelFromCheckpoint(const TrainingCheckpoint& c, const EncoderFile* encoder) {
+  ModelRecord record;
+  ModelInfo& info = record.info;
+  info.frame = c.sampler.frame;
+  info.latent = c.sampler.latent;
+  info.cloud_axes = c.sampler.cloud_axes;
+  info.held_out_clouds = c.sampler.held_out_clouds;
+  info.axis_readout = c.axis_readout;
+  info.latent_dim = c.sampler.latent == LatentSource::kNone ? 0 : c.sampler.latent_dim;
+  info.rotation_encoding = c.sampler.rotation_encoding;
+  info.tip_offset_m = kTipOffset;
+  info.trained_steps = c.step;
+  info.batch_size = c.batch_size;
+  info.train_stamp = c.stamp;
+  info.objects = c.objects;
   for (const auto& row : c.history) {
-    if (row.validation_loss >= 0) validation = row.validation_loss;
-    if (row.train_loss >= 0) train = row.train_loss;
+    if (row.validation_loss >= 0) info.validation_l1 = row.validation_loss;
+    if (row.train_loss >= 0) info.train_l1 = row.train_loss;
+    info.history_step.push_back(row.step);
+    info.history_train_l1.push_back(row.train_loss);
+    info.history_validation_l1.push_back(row.validation_loss);
   }
-  H5File file(path, H5File::Mode::kCreate);
-  file.SetAttribute("", "schema", std::string(kModelSchema));
-  file.SetAttribute("", "schema_version", int64_t{kModelSchemaVersion});
-  file.SetAttribute("", "frame", c.sampler.frame);
-  file.SetAttribute("", "latent", c.sampler.latent);
-  file.SetAttribute("", "cloud_axes", c.sampler.cloud_axes);
-  file.SetAttribute("", "held_out_clouds", c.sampler.held_out_clouds);
-  if (!c.axis_readout.empty()) file.Write<double>("axis_readout", c.axis_readout, {c.axis_readout.size()});
-  file.SetAttribute("", "latent_dim", c.sampler.latent == "none" ? int64_t{0} : c.sampler.latent_dim);
-  file.SetAttribute("", "rotation_encoding", c.sampler.rotation_encoding);
-  file.SetAttribute("", "tip_offset_m", kTipOffset);
-  file.SetAttribute("", "input",
-                    std::string("tip pose (wrist * Translation(0, 0, tip_offset_m)) in the frame named by `frame`: "
-                                "x, y, z (m), then the rotation (quaternion w, x, y, z with w >= 0, or the first two "
-                                "columns of R), then the latent"));
-  file.SetAttribute("", "output", std::string("6 per-control-point L1 distances (m) to the nearest positive grasp; "
-                                              "control points in `control_points`, ACRONYM hand frame"));
-  file.SetAttribute("", "trained_steps", c.step);
-  file.SetAttribute("", "batch_size", c.batch_size);
-  file.SetAttribute("", "validation_l1", validation);
-  file.SetAttribute("", "train_l1", train);
-  file.SetAttribute("", "train_stamp", c.stamp);
-  std::string objects;
-  for (const auto& id : c.objects) objects += id + "\n";
-  file.WriteString("training/objects", objects);
-  std::vector<int64_t> steps;
-  std::vector<double> train_loss, validation_loss;
-  for (const auto& row : c.history) {
-    steps.push_back(row.step);
-    train_loss.push_back(row.train_loss);
-    validation_loss.push_back(row.validation_loss);
-  }
-  DatasetOptions raw;
-  raw.gzip_level = 0;
-  file.Write<int64_t>("training/history/step", steps, {steps.size()}, raw);
-  file.Write<double>("training/history/train_l1", train_loss, {steps.size()}, raw);
-  file.Write<double>("training/history/validation_l1", validation_loss, {steps.size()}, raw);
-  const ControlPoints& points = HandControlPoints();
-  std::vector<double> rows(18);
-  for (int i = 0; i < 6; ++i)
-    for (int k = 0; k < 3; ++k) rows[size_t(3 * i + k)] = points(i, k);
-  file.Write<double>("control_points", rows, {6, 3}, raw);
-  WriteMlpConfig(file, "decoder/config", folded_config);
-  WriteTensors(file, "decoder", MlpLayout(folded_config).tensors(), folded.data());
+  record.decoder = FoldedConfig(c.model);
+  record.decoder_params = FoldWeightNorm(MlpLayout(c.model), c.params.data());
   if (encoder) {
-    file.SetAttribute("", "encoder_stamp", encoder->stamp);
-    file.WriteScalar<int64_t>("encoder/config/neighbours", encoder->encoder.neighbours);
-    file.WriteScalar<double>("encoder/config/input_scale", encoder->encoder.input_scale);
-    file.WriteScalar<int64_t>("encoder/config/hidden", encoder->encoder.hidden);
-    file.WriteScalar<int64_t>("encoder/config/latent_channels", encoder->encoder.latent_channels);
-    file.WriteScalar<int64_t>("encoder/config/blocks", encoder->encoder.blocks);
-    file.WriteScalar<double>("encoder/config/conv_pos_slope", encoder->encoder.conv_pos_slope);
-    file.WriteScalar<double>("encoder/config/slope", encoder->encoder.slope);
-    WriteTensors(file, "encoder", VnEncoderLayout(encoder->encoder).tensors(), encoder->state.params.data());
+    info.encoder_stamp = encoder->stamp;
+    record.encoder = encoder->encoder;
+    const int64_t count = VnEncoderLayout(encoder->encoder).parameter_count();
+    record.encoder_params.assign(encoder->state.params.begin(), encoder->state.params.begin() + count);
   }
+  return record;
 }
 
 nlohmann::json ExportStage::RunItem(const StageContext& context, const StageItem& item) {
@@ -87,10 +53,10 @@ nlohmann::json ExportStage::RunItem(const StageContext& context, const StageItem
   const TrainingCheckpoint checkpoint = ReadCheckpoint(source);
   const std::filesystem::path target = context.stage_dir / "ngdf_model.h5";
   std::unique_ptr<EncoderFile> encoder;
-  if (checkpoint.sampler.latent == "cached")
+  if (checkpoint.sampler.latent == LatentSource::kCached)
     encoder = std::make_unique<EncoderFile>(ReadEncoderFile(context.StageDir("pretrain") / "encoder.h5", false));
   CommitFileAtomic(target, [&](const std::filesystem::path& temporary) {
-    WriteModelFile(temporary, checkpoint, encoder.get());
+    WriteModelFile(temporary, ModelFromCheckpoint(checkpoint, encoder.get()));
   });
   const GraspField field = GraspField::Load(target);
   nlohmann::json summary = {{"steps", checkpoint.step},

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "field/model_file.h"
 #include "pipeline/stage.h"
 
 namespace ngdf {
@@ -37,9 +38,9 @@ class ExportStage : public StageWithOptions<ExportOptions> {
 
 std::unique_ptr<Stage> MakeExportStage();
 
-// Writes the planner file for a training checkpoint; with an encoder (latent: cached) its
-// weights and sizes go in too, so the planner can embed a new cloud.
-void WriteModelFile(const std::filesystem::path& path, const struct TrainingCheckpoint& checkpoint,
-                    const struct EncoderFile* encoder = nullptr);
+// The planner file's content for a training checkpoint (field/model_file.h writes it): the
+// decoder's weight normalisation folded; with an encoder (latent: cached) its weights and sizes
+// too, so the planner can embed a new cloud.
+ModelRecord ModelFromCheckpoint(const struct TrainingCheckpoint& checkpoint, const struct EncoderFile* encoder = nullptr);
 
 }  // namespace ngdf

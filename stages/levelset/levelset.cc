@@ -22,7 +22,7 @@
 #include "pipeline/recipe.h"
 #include "stages/checkpoint_folder.h"
 #include "stages/relabel/relabel.h"
-#include "trainer/training_set.h"
+#include "field/network_frame.h"
 #include "viz/pose_paths.h"
 
 namespace ngdf {
@@ -129,14 +129,12 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
   const fs::path model_path = ModelPath(context, options_);
   const GraspField field = GraspField::LoadEnsemble(EnsemblePaths(context, options_));
   const GraspFieldInfo& info = field.info();
-  const bool cloud_frame = info.frame == "cloud";
+  const bool cloud_frame = info.frame == PoseFrame::kCloud;
   NGDF_CHECK_INPUT(cloud_frame || options_.descent.clearance_weight == 0,
                    "stages.levelset.clearance_weight: " << model_path.string()
                                                         << " works in the object frame, which has no cloud to keep clear of");
-  NGDF_CHECK_INPUT(info.latent != "cached" || field.has_encoder(),
+  NGDF_CHECK_INPUT(info.latent != LatentSource::kCached || field.has_encoder(),
                    model_path.string() << ": latent 'cached' but the file has no encoder to embed a new cloud");
-  NGDF_CHECK_INPUT(info.latent == "none" || info.latent == "zero" || info.latent == "cached",
-                   model_path.string() << ": unknown latent '" << info.latent << "'");
   // The relabel stage's test, so "success" means what a positive label means.
   const RelabelOptions relabel = RecipeRelabelOptions(context);
 
@@ -158,9 +156,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
                                                     << " (the render stage's clouds of " << data.id << ") is missing");
       data.clouds = ReadCloudsFile(clouds_path).samples;
       clouds = static_cast<int64_t>(data.clouds.size());
-      SamplerOptions split;
-      split.held_out_clouds = info.held_out_clouds;
-      first_held_out = split.FirstEvaluationCloud(clouds);
+      first_held_out = CloudSplit{info.held_out_clouds}.FirstEvaluationCloud(clouds);
       if (first_held_out == 0) {
         LOG_WARNING("levelset: " << data.id << ": the model held out none of its " << clouds
                                  << " clouds; the evaluation uses training clouds");
@@ -207,7 +203,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
       // Axes read from the latent itself are known only after embedding in world axes.
       const bool latent_axes = AxesFromLatent(info.cloud_axes);
       if (!latent_axes) network_from_object = NetworkFromObject(cloud, info.cloud_axes);
-      if (info.latent == "cached") {
+      if (info.latent == LatentSource::kCached) {
         // Embed the cloud as a new observation, in the network frame's axes.
         const Eigen::Matrix3f axes = latent_axes ? Eigen::Matrix3f(Eigen::Matrix3f::Identity())
                                                  : Eigen::Matrix3f(NetworkFromCloudAxes(cloud, info.cloud_axes).cast<float>());
@@ -271,7 +267,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
     file.SetAttribute("", "schema_version", int64_t{1});
     file.SetAttribute("", "model", model_path.string());
     if (!options_.ensemble.empty()) file.SetAttribute("", "ensemble", Join(options_.ensemble, "\n"));
-    file.SetAttribute("", "frame", info.frame);
+    file.SetAttribute("", "frame", std::string(EnumName(info.frame)));
     file.SetAttribute("", "steps", options_.descent.steps);
     file.SetAttribute("", "clearance_weight", options_.descent.clearance_weight);
     file.SetAttribute("", "clearance_margin_m", options_.descent.clearance_margin_m);

@@ -85,8 +85,8 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
   for (const auto& id : object_ids) {
     TrainingObject object;
     object.queries = ReadQueriesFile(context.UpstreamItemPath("queries", id));
-    if (sampler.frame == "cloud") object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
-    if (sampler.latent == "cached") {
+    if (sampler.frame == PoseFrame::kCloud) object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
+    if (sampler.latent == LatentSource::kCached) {
       LatentsRecord latents = ReadLatentsFile(context.UpstreamItemPath("embed", id));
       NGDF_CHECK_INPUT(latents.latent_dim == sampler.latent_dim,
                        "stages.train.latent_dim is " << sampler.latent_dim << " but the embed stage wrote latents of "

@@ -44,8 +44,8 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
  public:
   std::string name() const override { return "train"; }
   std::vector<std::string> dependencies() const override {
-    if (options_.sampler.latent == "cached") return {"queries", "render", "embed"};
-    if (options_.sampler.frame == "cloud") return {"queries", "render"};
+    if (options_.sampler.latent == LatentSource::kCached) return {"queries", "render", "embed"};
+    if (options_.sampler.frame == PoseFrame::kCloud) return {"queries", "render"};
     return {"queries"};
   }
   int schema_version() const override { return 1; }

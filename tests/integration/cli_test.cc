@@ -349,9 +349,9 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
     // The stage's start prediction is the field on the trainer's own encoding of that row and
     // cloud: both read the same network frame and latent.
     SamplerOptions sampler;
-    sampler.frame = "cloud";
-    sampler.cloud_axes = axes;
-    sampler.latent = "cached";
+    sampler.frame = PoseFrame::kCloud;
+    sampler.cloud_axes = ParseEnum<CloudAxes>(axes, "cloud_axes");
+    sampler.latent = LatentSource::kCached;
     sampler.latent_dim = 24;
     sampler.held_out_clouds = 0.34;
     TrainingObject object;

@@ -28,7 +28,7 @@ GraspField RandomField(RotationEncoding encoding, uint64_t seed) {
   ParameterVector<float> params(layout.parameter_count());
   InitializeMlp(layout, seed, params.data());
   GraspFieldInfo info;
-  info.latent = "zero";
+  info.latent = LatentSource::kZero;
   info.latent_dim = 4;
   info.rotation_encoding = encoding;
   return GraspField(config, params, info);

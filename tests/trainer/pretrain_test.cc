@@ -145,8 +145,8 @@ TEST(CachedLatentTest, AugmentationRotatesEveryLatentVector) {
   object.clouds = {cloud};
   object.latents = {1, 2, 3, -1, 0, 0.5};
   SamplerOptions options;
-  options.frame = "cloud";
-  options.latent = "cached";
+  options.frame = PoseFrame::kCloud;
+  options.latent = LatentSource::kCached;
   options.latent_dim = 6;
   TrainingSet data({object}, options, 0);
   const Eigen::Matrix3d rotation = RotationZ(0.5) * RotationY(1.0);
@@ -157,7 +157,7 @@ TEST(CachedLatentTest, AugmentationRotatesEveryLatentVector) {
     EXPECT_NEAR(input[7 + k], first[k], 1e-6);
     EXPECT_NEAR(input[10 + k], second[k], 1e-6);
   }
-  options.frame = "object";
+  options.frame = PoseFrame::kObject;
   EXPECT_NE(options.Check().find("latent: cached needs frame: cloud"), std::string::npos);
 }
 

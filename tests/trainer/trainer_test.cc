@@ -15,6 +15,7 @@
 #include "tests/test_util.h"
 #include "trainer/checkpoint.h"
 #include "trainer/trainer.h"
+#include "pipeline/options.h"
 #include "trainer/training_set.h"
 
 namespace ngdf {
@@ -89,8 +90,8 @@ TEST(TrainingSetTest, ObjectFrameRowsAreTheTipPoseAndTheStoredDistances) {
 
 TEST(TrainingSetTest, RotatedRowsRecomputeTheMetricInTheRotatedFrame) {
   SamplerOptions options;
-  options.frame = "cloud";
-  options.latent = "zero";
+  options.frame = PoseFrame::kCloud;
+  options.latent = LatentSource::kZero;
   options.latent_dim = 5;
   options.rotation_augmentation = 0.7;
   const TrainingObject object = SyntheticObject(40, 2, true);
@@ -120,9 +121,9 @@ TEST(TrainingSetTest, RotatedRowsRecomputeTheMetricInTheRotatedFrame) {
 
 TEST(TrainingSetTest, ObjectAxesFrameKeepsTheObjectsAxesAndRotatesTheCachedLatent) {
   SamplerOptions options;
-  options.frame = "cloud";
-  options.cloud_axes = "object";
-  options.latent = "cached";
+  options.frame = PoseFrame::kCloud;
+  options.cloud_axes = CloudAxes::kObject;
+  options.latent = LatentSource::kCached;
   options.latent_dim = 6;
   TrainingObject object = SyntheticObject(40, 3, true);
   Random random(4);
@@ -172,9 +173,9 @@ TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
   // Rows in these axes: the pose and latent are read in the latent's axes, and an augmentation
   // rotation changes nothing.
   SamplerOptions options;
-  options.frame = "cloud";
-  options.cloud_axes = "latent";
-  options.latent = "cached";
+  options.frame = PoseFrame::kCloud;
+  options.cloud_axes = CloudAxes::kLatent;
+  options.latent = LatentSource::kCached;
   options.latent_dim = 12;
   options.rotation_augmentation = 0.7;
   TrainingObject object = SyntheticObject(40, 6, true);
@@ -195,7 +196,7 @@ TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(plain[k], expected[k], 1e-6);
   const Eigen::Vector3d first = axes.transpose() * Eigen::Vector3d(latent[0], latent[1], latent[2]);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(plain[7 + k], first[k], 1e-5);
-  options.latent = "zero";
+  options.latent = LatentSource::kZero;
   EXPECT_NE(options.Check().find("cloud_axes: latent"), std::string::npos);
 }
 
@@ -251,9 +252,9 @@ TEST(TrainingSetTest, FittedAxisReadoutFindsTheObjectAxisOfUnseenClouds) {
 
 TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmentation) {
   SamplerOptions options;
-  options.frame = "cloud";
-  options.cloud_axes = "latent_fit";
-  options.latent = "cached";
+  options.frame = PoseFrame::kCloud;
+  options.cloud_axes = CloudAxes::kLatentFit;
+  options.latent = LatentSource::kCached;
   options.latent_dim = 12;
   options.rotation_augmentation = 0.7;
   options.held_out_clouds = 0.34;  // of 3 clouds: the last one is held out
@@ -279,7 +280,7 @@ TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmenta
   // The network frame's z is the object's z, read from the latent of the held-out cloud too.
   for (int c = 0; c < 3; ++c) {
     const Eigen::Isometry3d network_from_object =
-        NetworkFromObject(object.clouds[size_t(c)], "latent_fit", object.latents.data() + 12 * c, 12, &data.axis_readout());
+        NetworkFromObject(object.clouds[size_t(c)], CloudAxes::kLatentFit, object.latents.data() + 12 * c, 12, &data.axis_readout());
     EXPECT_LT((network_from_object.linear().col(2) - Eigen::Vector3d::UnitZ()).norm(), 1e-4) << c;  // the object z
   }
   float plain[19], plain_target[6], augmented[19], augmented_target[6];
@@ -288,18 +289,18 @@ TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmenta
   data.Encode(0, 4, 2, AugmentationRotation(augmentation), augmented, augmented_target);
   for (int k = 0; k < 19; ++k) EXPECT_EQ(plain[k], augmented[k]) << k;
   for (int k = 0; k < 6; ++k) EXPECT_EQ(plain_target[k], augmented_target[k]) << k;
-  EXPECT_THROW(NetworkFromCloudAxes(object.clouds[0], "latent_fit", object.latents.data(), 12), Error);
+  EXPECT_THROW(NetworkFromCloudAxes(object.clouds[0], CloudAxes::kLatentFit, object.latents.data(), 12), Error);
   options.latent_fit_ridge = 0;
   EXPECT_NE(options.Check().find("latent_fit_ridge must be > 0"), std::string::npos);
   options.latent_fit_ridge = 1e-3;
-  options.latent = "zero";
+  options.latent = LatentSource::kZero;
   EXPECT_NE(options.Check().find("cloud_axes: latent_fit"), std::string::npos);
 }
 
 TEST(TrainingSetTest, HeldOutCloudsNeverReachATrainingRow) {
   SamplerOptions options;
-  options.frame = "cloud";
-  options.latent = "cached";
+  options.frame = PoseFrame::kCloud;
+  options.latent = LatentSource::kCached;
   options.latent_dim = 3;
   options.held_out_clouds = 0.34;  // 1 of the 3 clouds
   EXPECT_EQ(options.TrainingClouds(3), 2);
@@ -322,7 +323,7 @@ TEST(TrainingSetTest, HeldOutCloudsNeverReachATrainingRow) {
 
 TEST(TrainingSetTest, BatchesDependOnlyOnTheStep) {
   SamplerOptions options;
-  options.frame = "cloud";
+  options.frame = PoseFrame::kCloud;
   options.rotation_augmentation = 0.7;
   TrainingSet a({SyntheticObject(100, 3, true)}, options, 5);
   TrainingSet b({SyntheticObject(100, 3, true)}, options, 5);
@@ -345,10 +346,19 @@ TEST(TrainingSetTest, OptionsNameTheirProblem) {
   SamplerOptions options;
   options.rotation_augmentation = 0.7;  // object frame: nothing tells the network about the rotation
   EXPECT_NE(options.Check().find("rotation_augmentation needs frame: cloud"), std::string::npos);
-  options.frame = "world";
-  EXPECT_NE(options.Check().find("frame must be object or cloud"), std::string::npos);
+  // A mode is an enum: an unknown name is refused while reading, with the valid names.
+  SamplerOptions read;
+  const PathContext paths;
+  try {
+    ReadOptions(YAML::Load("{frame: world}"), "stages.train", paths, read);
+    ADD_FAILURE() << "frame: world was accepted";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("'stages.train.frame' must be object or cloud, got 'world'"),
+              std::string::npos)
+        << error.what();
+  }
   SamplerOptions cloud;
-  cloud.frame = "cloud";
+  cloud.frame = PoseFrame::kCloud;
   EXPECT_THROW(TrainingSet({SyntheticObject(10, 1, false)}, cloud, 0), ngdf::InputError);
 }
 
@@ -385,7 +395,7 @@ TEST(TrainerTest, LearnsTheSyntheticField) {
 
 TEST(TrainerTest, KilledAndResumedTrainingEqualsTheUninterruptedRun) {
   SamplerOptions options;
-  options.frame = "cloud";
+  options.frame = PoseFrame::kCloud;
   options.rotation_augmentation = 0.7;
   const testing::ScratchDir scratch("trainer_resume");
   auto make_data = [&] { return TrainingSet({SyntheticObject(300, 5, true)}, options, 11); };
@@ -503,9 +513,9 @@ TEST(GraspFieldTest, ExportedFieldMatchesTheTrainerAndItsPoseGradientMatchesFini
   trainer.Run();
   TrainingCheckpoint checkpoint = trainer.Snapshot("stamp");
   checkpoint.objects = {"synthetic"};
-  WriteModelFile(scratch.path() / "ngdf_model.h5", checkpoint);
+  WriteModelFile(scratch.path() / "ngdf_model.h5", ModelFromCheckpoint(checkpoint));
   const GraspField field = GraspField::Load(scratch.path() / "ngdf_model.h5");
-  EXPECT_EQ(field.info().frame, "object");
+  EXPECT_EQ(field.info().frame, PoseFrame::kObject);
   EXPECT_EQ(field.info().trained_steps, 50);
   EXPECT_EQ(field.input_dim(), 7);
 
@@ -550,7 +560,7 @@ TEST(GraspFieldTest, PosePathWithAFixedLatentMatchesTheFullGradient) {
   ParameterVector<float> params(layout.parameter_count());
   InitializeMlp(layout, 4, params.data());
   GraspFieldInfo info;
-  info.latent = "zero";
+  info.latent = LatentSource::kZero;
   info.latent_dim = 5;
   const GraspField field(config, params, info);
   GraspFieldEvaluator evaluator(field, 1);
@@ -572,7 +582,7 @@ TEST(GraspFieldTest, AnEnsembleIsTheMeanOfItsMembersAndItsGradientMatchesFiniteD
     trainer.Run();
     TrainingCheckpoint checkpoint = trainer.Snapshot("stamp");
     checkpoint.objects = {"synthetic"};
-    WriteModelFile(scratch.path() / name, checkpoint);
+    WriteModelFile(scratch.path() / name, ModelFromCheckpoint(checkpoint));
     return scratch.path() / name;
   };
   const auto a = train_and_export(TinyModel(7), 3, "a.h5"), b = train_and_export(TinyModel(7), 4, "b.h5");

@@ -1,0 +1,128 @@
+#include "field/network_frame.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/geometry.h"
+
+namespace ngdf {
+
+int64_t CloudSplit::TrainingClouds(int64_t clouds) const {
+  const int64_t held_out = static_cast<int64_t>(std::floor(held_out_clouds * double(clouds)));
+  return held_out >= clouds ? clouds : std::max<int64_t>(1, clouds - held_out);
+}
+
+int64_t CloudSplit::FirstEvaluationCloud(int64_t clouds) const {
+  const int64_t training = TrainingClouds(clouds);
+  return training < clouds ? training : 0;
+}
+
+namespace {
+
+Eigen::Vector3d LatentVector(const float* latent, int64_t channel) {
+  return Eigen::Vector3d(latent[3 * channel], latent[3 * channel + 1], latent[3 * channel + 2]);
+}
+
+}  // namespace
+
+std::vector<double> FitAxisReadout(const std::vector<const float*>& latents,
+                                   const std::vector<Eigen::Vector3d>& object_z_in_world, int64_t latent_dim,
+                                   double ridge) {
+  NGDF_CHECK(latents.size() == object_z_in_world.size(), "one object axis per latent");
+  const int64_t channels = latent_dim / 3;
+  // Normal equations of sum_clouds |sum_c w_c z_c / |Z| - axis|^2 + ridge |w|^2.
+  Eigen::MatrixXd gram = ridge * Eigen::MatrixXd::Identity(channels, channels);
+  Eigen::VectorXd right = Eigen::VectorXd::Zero(channels);
+  Eigen::Matrix<double, 3, Eigen::Dynamic> vectors(3, channels);
+  for (size_t i = 0; i < latents.size(); ++i) {
+    for (int64_t c = 0; c < channels; ++c)
+      for (int k = 0; k < 3; ++k) vectors(k, c) = latents[i][3 * c + k];
+    const double norm = vectors.norm();
+    if (!(norm > 0)) continue;  // a zero latent says nothing about the axis
+    vectors /= norm;
+    gram.noalias() += vectors.transpose() * vectors;
+    right.noalias() += vectors.transpose() * object_z_in_world[i];
+  }
+  const Eigen::VectorXd weights = gram.ldlt().solve(right);
+  return std::vector<double>(weights.data(), weights.data() + channels);
+}
+
+Eigen::Vector3d ReadAxis(const float* latent, int64_t latent_dim, const std::vector<double>& axis_readout) {
+  NGDF_CHECK_INPUT(static_cast<int64_t>(axis_readout.size()) * 3 == latent_dim,
+                   "the axis readout has " << axis_readout.size() << " weights for a latent of " << latent_dim);
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  for (int64_t c = 0; c < latent_dim / 3; ++c) axis += axis_readout[size_t(c)] * LatentVector(latent, c);
+  const double norm = axis.norm();
+  return norm > 0 ? Eigen::Vector3d(axis / norm) : Eigen::Vector3d::Zero();
+}
+
+Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points,
+                           const std::vector<double>* axis_readout) {
+  Eigen::Vector3d z_axis;
+  if (axis_readout) {
+    z_axis = ReadAxis(latent, latent_dim, *axis_readout);
+    if (z_axis.isZero(0.0)) return Eigen::Matrix3d::Identity();
+  } else {
+    Eigen::Matrix3d second_moment = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int64_t c = 0; c < latent_dim / 3; ++c) {
+      const Eigen::Vector3d z = LatentVector(latent, c);
+      second_moment += z * z.transpose();
+      sum += z;
+    }
+    if (!(second_moment.trace() > 0)) return Eigen::Matrix3d::Identity();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> latent_eigen(second_moment);
+    z_axis = latent_eigen.eigenvectors().col(2);
+    if (z_axis.dot(sum) < 0) z_axis = -z_axis;
+  }
+  // Across z, the latent of a partially trained encoder is often rank one; the cloud's own spread
+  // fixes the turn about z instead.
+  const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - z_axis * z_axis.transpose();
+  Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
+  for (int64_t i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d q = across * points.row(i).transpose().cast<double>();
+    spread += q * q.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> cloud_eigen(spread);
+  Eigen::Vector3d x_axis = cloud_eigen.eigenvectors().col(2);
+  x_axis = (x_axis - x_axis.dot(z_axis) * z_axis).normalized();
+  double third_moment = 0;
+  for (int64_t i = 0; i < points.rows(); ++i) third_moment += std::pow(points.row(i).cast<double>().dot(x_axis), 3);
+  if (third_moment < 0) x_axis = -x_axis;
+  Eigen::Matrix3d axes;
+  axes.col(0) = x_axis;
+  axes.col(1) = z_axis.cross(x_axis);
+  axes.col(2) = z_axis;
+  return axes;
+}
+
+Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, CloudAxes cloud_axes, const float* latent,
+                                     int64_t latent_dim, const std::vector<double>* axis_readout) {
+  if (cloud_axes == CloudAxes::kObject) return cloud.world_from_object.linear().transpose();
+  if (AxesFromLatent(cloud_axes)) {
+    NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: " << EnumName(cloud_axes) << " needs the cloud's latent");
+    NGDF_CHECK_INPUT(cloud_axes == CloudAxes::kLatent || axis_readout != nullptr,
+                     "cloud_axes: latent_fit needs the axis readout fitted by the trainer");
+    return LatentAxes(latent, latent_dim, cloud.points, cloud_axes == CloudAxes::kLatent ? nullptr : axis_readout).transpose();
+  }
+  return Eigen::Matrix3d::Identity();
+}
+
+Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, CloudAxes cloud_axes, const float* latent,
+                                    int64_t latent_dim, const std::vector<double>* axis_readout) {
+  const Eigen::Isometry3d world_network = Translation(-cloud.cloud_mean) * cloud.world_from_object;
+  if (cloud_axes == CloudAxes::kWorld) return world_network;
+  if (cloud_axes == CloudAxes::kObject)  // same origin, object axes: only the cloud mean's position in the object frame remains
+    return Translation(Eigen::Vector3d(-(cloud.world_from_object.inverse() * cloud.cloud_mean)));
+  return NetworkFromObject(cloud, NetworkFromCloudAxes(cloud, cloud_axes, latent, latent_dim, axis_readout));
+}
+
+Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, const Eigen::Matrix3d& network_from_world_axes) {
+  Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+  turn.linear() = network_from_world_axes;
+  return turn * Translation(-cloud.cloud_mean) * cloud.world_from_object;
+}
+
+}  // namespace ngdf
