@@ -149,14 +149,25 @@ void WriteModelFile(const std::filesystem::path& path, const ModelRecord& record
   WriteTensors(file, "encoder", VnEncoderLayout(*record.encoder).tensors(), record.encoder_params.data());
 }
 
-ModelRecord ReadModelFile(const std::filesystem::path& path) {
+namespace {
+
+H5File OpenModelFile(const std::filesystem::path& path) {
   NGDF_CHECK_INPUT(std::filesystem::exists(path), path.string() << ": no such model file (run the export stage)");
-  const H5File file(path, H5File::Mode::kRead);
+  H5File file(path, H5File::Mode::kRead);
   NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kModelSchema,
                    path.string() << ": not an ngdf model (attribute schema != " << kModelSchema << ")");
   NGDF_CHECK_INPUT(file.GetIntAttribute("", "schema_version") == kModelSchemaVersion,
                    path.string() << ": model schema version " << file.GetIntAttribute("", "schema_version")
                                  << ", this build reads " << kModelSchemaVersion);
+  return file;
+}
+
+}  // namespace
+
+ModelInfo ReadModelInfo(const std::filesystem::path& path) { return ReadInfo(OpenModelFile(path)); }
+
+ModelRecord ReadModelFile(const std::filesystem::path& path) {
+  const H5File file = OpenModelFile(path);
   ModelRecord record;
   record.info = ReadInfo(file);
   record.decoder = ReadMlpConfig(file, "decoder/config");

@@ -57,5 +57,7 @@ struct ModelRecord {
 void WriteModelFile(const std::filesystem::path& path, const ModelRecord& record);
 // Reads and checks a model file; a problem names the file and what was expected.
 ModelRecord ReadModelFile(const std::filesystem::path& path);
+// The root attributes and training summary alone (no weights).
+ModelInfo ReadModelInfo(const std::filesystem::path& path);
 
 }  // namespace ngdf

@@ -112,6 +112,11 @@ Pipeline::Pipeline(const Recipe& recipe, const StageRegistry& registry) : recipe
     for (const auto& dep : stage->dependencies()) upstream[dep] = fingerprints_.at(dep);
     inputs["upstream"] = upstream;
     fingerprints_[name] = HexDigest(HashBytes(inputs.dump()));
+    std::set<std::string>& readable = readable_[name];
+    for (const auto& dep : stage->dependencies()) {
+      readable.insert(dep);
+      readable.insert(readable_.at(dep).begin(), readable_.at(dep).end());
+    }
     fingerprint_inputs_[name] = inputs;
     stages_[name] = std::move(stage);
   }
@@ -139,6 +144,7 @@ StageContext Pipeline::MakeContext(const std::string& name) const {
   context.threads = ResolveThreadCount(recipe_.threads);
   context.pool = pool_.get();
   context.cancel = &GlobalCancellation();
+  context.readable = &readable_.at(name);
   return context;
 }
 

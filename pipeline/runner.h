@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <map>
+#include <set>
 #include <memory>
 #include <string>
 #include <vector>
@@ -84,6 +85,7 @@ class Pipeline {
   std::vector<std::string> order_;
   std::map<std::string, std::unique_ptr<Stage>> stages_;
   std::map<std::string, std::string> fingerprints_;
+  std::map<std::string, std::set<std::string>> readable_;  // per stage: its dependencies, transitively
   std::map<std::string, nlohmann::json> fingerprint_inputs_;
   std::unique_ptr<class ThreadPool> pool_;
 };

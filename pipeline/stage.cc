@@ -7,6 +7,13 @@
 
 namespace ngdf {
 
+std::filesystem::path StageContext::StageDir(const std::string& stage) const {
+  NGDF_CHECK(readable == nullptr || stage == stage_dir.filename().string() || readable->count(stage) > 0,
+             "stage " << stage_dir.filename().string() << " reads the outputs of stage '" << stage
+                      << "' without declaring it among its dependencies");
+  return workdir / stage;
+}
+
 std::vector<StageItem> Stage::ListItems(const StageContext& context) {
   const std::vector<std::string> deps = dependencies();
   NGDF_CHECK(!deps.empty(), "stage " << name() << " has no dependency and must list its own items");

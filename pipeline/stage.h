@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -34,8 +35,13 @@ struct StageContext {
   int threads = 1;
   ThreadPool* pool = nullptr;  // for stages that parallelise inside an item
   const CancellationToken* cancel = nullptr;
+  // The stages this one may read: its declared dependencies and theirs, transitively (so every
+  // folder read is covered by the fingerprint's upstream chain). Set by the runner; null leaves
+  // reads unchecked (unit tests that build a context by hand).
+  const std::set<std::string>* readable = nullptr;
 
-  std::filesystem::path StageDir(const std::string& stage) const { return workdir / stage; }
+  // Another stage's folder; refuses (Error naming both stages) a stage this one did not declare.
+  std::filesystem::path StageDir(const std::string& stage) const;
   std::filesystem::path ItemPath(const std::string& id) const { return stage_dir / (id + ".h5"); }
   std::filesystem::path UpstreamItemPath(const std::string& stage, const std::string& id) const {
     return StageDir(stage) / (id + ".h5");
@@ -53,6 +59,8 @@ class Stage {
  public:
   virtual ~Stage() = default;
   virtual std::string name() const = 0;
+  // Every stage whose outputs this one reads (directly, or through a declared stage's own
+  // dependencies): the runner orders, fingerprints and refuses reads by this list.
   virtual std::vector<std::string> dependencies() const = 0;
   // Bump when the output format or meaning changes: it invalidates old outputs.
   virtual int schema_version() const = 0;

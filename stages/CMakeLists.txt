@@ -7,7 +7,7 @@ ngdf_add_library(ngdf_stages
     relabel/relabel.cc
     sample_grasps/sample_grasps.cc
     filter/filter.cc
-    render/depth_render.cc render/render.cc
+    render/render.cc
     occupancy/occupancy.cc
     pretrain/pretrain.cc
     embed/embed.cc

@@ -18,8 +18,6 @@ std::string TrainOptions::Check() const {
   else if (steps < 0) problem << "steps must be >= 0, got " << steps;
   else if (steps == 0 && !(epochs > 0)) problem << "epochs must be > 0 when steps is 0, got " << epochs;
   else if (!(learning_rate > 0)) problem << "learning_rate must be > 0, got " << learning_rate;
-  else if (learning_rate_schedule != "constant" && learning_rate_schedule != "cosine")
-    problem << "learning_rate_schedule must be constant or cosine, got '" << learning_rate_schedule << "'";
   else if (checkpoint_every < 1) problem << "checkpoint_every must be >= 1, got " << checkpoint_every;
   else if (log_every < 1) problem << "log_every must be >= 1, got " << log_every;
   else if (validate_every < 0) problem << "validate_every must be >= 0, got " << validate_every;
@@ -28,7 +26,7 @@ std::string TrainOptions::Check() const {
 }
 
 double TrainOptions::LearningRateScale(int64_t step, int64_t total_steps) const {
-  if (learning_rate_schedule == "constant" || total_steps <= 0) return 1.0;
+  if (learning_rate_schedule == LearningRateSchedule::kConstant || total_steps <= 0) return 1.0;
   // Cosine annealing to 0 (PyTorch's CosineAnnealingLR, eta_min 0, stepped per batch): a
   // function of the step alone, so a resumed run takes the same rates.
   return 0.5 * (1.0 + std::cos(M_PI * static_cast<double>(step) / static_cast<double>(total_steps)));
@@ -71,7 +69,7 @@ void Trainer::Restore(const TrainingCheckpoint& c) {
   same(c.batch_size == options_.batch_size, "batch_size");
   same(c.seed == seed_, "seed");
   // The schedule's rates depend on where training ends.
-  same(options_.learning_rate_schedule == "constant" || c.total_steps == total_steps_, "total_steps (under a learning-rate schedule)");
+  same(options_.learning_rate_schedule == LearningRateSchedule::kConstant || c.total_steps == total_steps_, "total_steps (under a learning-rate schedule)");
   same(c.axis_readout == data_.axis_readout(), "the fitted axis readout");
   same(static_cast<int64_t>(c.params.size()) == layout_.parameter_count(), "the parameter count");
   params_ = c.params;

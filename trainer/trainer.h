@@ -18,12 +18,22 @@
 
 namespace ngdf {
 
+// The learning rate over a run.
+enum class LearningRateSchedule {
+  kConstant,  // the original's
+  kCosine,    // half a cosine from the learning rate at the first step to 0 after the last
+};
+template <>
+struct EnumTable<LearningRateSchedule> {
+  static constexpr std::pair<LearningRateSchedule, const char*> kNames[] = {{LearningRateSchedule::kConstant, "constant"}, {LearningRateSchedule::kCosine, "cosine"}};
+};
+
 struct TrainOptions {
   int64_t batch_size = 20;         // the original's per-object experiments
   int64_t steps = 0;               // total optimiser steps; 0 = epochs x steps per epoch
   double epochs = 1.0;
   double learning_rate = 1e-4;
-  std::string learning_rate_schedule = "constant";  // the original's; or "cosine"
+  LearningRateSchedule learning_rate_schedule = LearningRateSchedule::kConstant;
   int64_t checkpoint_every = 5000; // steps
   int64_t log_every = 200;         // steps per history row
   int64_t validate_every = 0;      // steps; 0 = once per epoch (and always at the end)

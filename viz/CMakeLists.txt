@@ -7,6 +7,6 @@ target_include_directories(ngdf_plot SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 ngdf_add_library(ngdf_viz
   SOURCES previews.cc
-  PUBLIC_DEPS ngdf_stages ngdf_core
+  PUBLIC_DEPS ngdf_core
   PRIVATE_DEPS ${OpenCV_LIBS})
 target_include_directories(ngdf_viz SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

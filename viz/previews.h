@@ -7,7 +7,7 @@
 #include "core/clouds_file.h"
 #include "core/gripper.h"
 #include "core/mesh.h"
-#include "stages/render/depth_render.h"
+#include "core/depth_render.h"
 
 namespace ngdf {
 

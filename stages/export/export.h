@@ -26,7 +26,8 @@ struct ExportOptions {
 class ExportStage : public StageWithOptions<ExportOptions> {
  public:
   std::string name() const override { return "export"; }
-  std::vector<std::string> dependencies() const override { return {"train"}; }  // + the pretrain stage's encoder for cached latents
+  // The train stage's own dependencies reach embed and pretrain (the encoder, for latent: cached).
+  std::vector<std::string> dependencies() const override { return {"train"}; }
   int schema_version() const override { return 1; }
   std::string description() const override { return "planner checkpoint (weights folded, frames, summary)"; }
   bool parallel_items() const override { return false; }

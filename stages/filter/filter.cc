@@ -139,7 +139,7 @@ std::vector<StageItem> FilterStage::ListItems(const StageContext& context) {
 nlohmann::json FilterStage::RunItem(const StageContext& context, const StageItem& item) {
   ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
   const LabelsRecord labels = ReadLabelsFile(context.UpstreamItemPath("relabel", item.id));
-  UseGraspSource(context, labels.grasp_source, object);
+  UseGraspSource(context, labels, object);
   const MeshQueries mesh(object.mesh);
   ValidGraspsRecord record;
   record.object_id = item.id;

@@ -20,13 +20,11 @@ namespace ngdf {
 namespace fs = std::filesystem;
 
 std::string ObjectSourceOptions::Check() const {
-  if (source != "acronym" && source != "meshes" && source != "procedural")
-    return "'objects.source' must be acronym, meshes or procedural, not '" + source + "'";
-  if (source != "procedural" && root.empty()) return "'objects.root' is required for source " + source;
-  if (source != "acronym" && !categories.empty()) return "'objects.categories' applies to source acronym only";
+  if (source != ObjectSource::kProcedural && root.empty())
+    return std::string("'objects.root' is required for source ") + EnumName(source);
+  if (source != ObjectSource::kAcronym && !categories.empty()) return "'objects.categories' applies to source acronym only";
   if (limit < 0) return "'objects.limit' must be >= 0";
   if (!(scale > 0)) return "'objects.scale' must be > 0";
-  if (id_from != "stem" && id_from != "folder") return "'objects.id_from' must be stem or folder";
   if (count < 1) return "'objects.count' must be >= 1";
   if (segments < 8) return "'objects.segments' must be >= 8";
   for (const auto& kind : kinds)
@@ -72,14 +70,14 @@ std::string Capitalised(std::string word) {
 std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
   const ObjectSourceOptions& o = sources_;
   std::vector<SourceItem> items;
-  if (o.source == "procedural") {
+  if (o.source == ObjectSource::kProcedural) {
     for (const auto& kind : o.kinds)
       for (int i = 0; i < o.count; ++i) {
         char id[64];
         std::snprintf(id, sizeof(id), "procedural_%s_%03d", kind.c_str(), i);
         if (Selected(o, id)) items.push_back(SourceItem{id, "", kind, i});
       }
-  } else if (o.source == "acronym") {
+  } else if (o.source == ObjectSource::kAcronym) {
     const fs::path grasp_dir = fs::path(o.root) / "grasps";
     if (!fs::is_directory(grasp_dir))
       throw InputError("objects.root: " + o.root.path + " has no grasps/ folder (expected the ACRONYM layout)");
@@ -97,7 +95,7 @@ std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
       if (!entry.is_regular_file()) continue;
       const std::string relative = fs::relative(entry.path(), o.root.path).string();
       if (!GlobMatch(o.pattern, relative)) continue;
-      const std::string id = o.id_from == "folder" ? entry.path().parent_path().filename().string()
+      const std::string id = o.id_from == MeshId::kFolder ? entry.path().parent_path().filename().string()
                                                    : entry.path().stem().string();
       if (Selected(o, id)) items.push_back(SourceItem{id, entry.path().string(), "", 0});
     }
@@ -123,7 +121,7 @@ std::vector<StageItem> IngestStage::ListItems(const StageContext& context) {
     Hasher hasher;
     hasher.Add(source.id);
     if (!source.path.empty() && fs::exists(source.path)) hasher.Add(HashFile(source.path));
-    if (sources_.source == "acronym" && fs::exists(source.path)) {
+    if (sources_.source == ObjectSource::kAcronym && fs::exists(source.path)) {
       // The mesh a grasp file names is an input too. An unreadable file is reported by RunItem.
       try {
         H5File grasps(source.path, H5File::Mode::kRead);
@@ -150,12 +148,12 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
 
   ObjectRecord record;
   record.object_id = source.id;
-  record.source = sources_.source;
+  record.source = EnumName(sources_.source);
   record.friction = options_.default_friction;
   TriangleMesh mesh;
   std::vector<Eigen::Isometry3d> mesh_from_grasp;
 
-  if (sources_.source == "acronym") {
+  if (sources_.source == ObjectSource::kAcronym) {
     const fs::path grasp_path = source.path;
     const std::string file = grasp_path.string();
     H5File grasps(grasp_path, H5File::Mode::kRead);
@@ -198,7 +196,7 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
     MeshLoadResult loaded = LoadMesh(mesh_path, record.scale);
     for (const auto& warning : loaded.warnings) LOG_WARNING(warning);
     mesh = std::move(loaded.mesh);
-  } else if (sources_.source == "meshes") {
+  } else if (sources_.source == ObjectSource::kMeshes) {
     record.source_mesh = source.path;
     record.scale = sources_.scale;
     MeshLoadResult loaded = LoadMesh(source.path, sources_.scale);

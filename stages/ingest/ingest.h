@@ -12,9 +12,22 @@
 
 namespace ngdf {
 
+// Where objects come from.
+enum class ObjectSource { kAcronym, kMeshes, kProcedural };
+template <>
+struct EnumTable<ObjectSource> {
+  static constexpr std::pair<ObjectSource, const char*> kNames[] = {{ObjectSource::kAcronym, "acronym"}, {ObjectSource::kMeshes, "meshes"}, {ObjectSource::kProcedural, "procedural"}};
+};
+// How a bare mesh's object id is chosen.
+enum class MeshId { kStem, kFolder };
+template <>
+struct EnumTable<MeshId> {
+  static constexpr std::pair<MeshId, const char*> kNames[] = {{MeshId::kStem, "stem"}, {MeshId::kFolder, "folder"}};
+};
+
 // The recipe's `objects:` section.
 struct ObjectSourceOptions {
-  std::string source = "acronym";          // acronym | meshes | procedural
+  ObjectSource source = ObjectSource::kAcronym;
   PathOption root;                         // acronym: folder with grasps/ and meshes/; meshes: a folder
   std::vector<std::string> categories;     // acronym: e.g. [Bottle, Mug]; empty = all
   std::vector<std::string> include{"*"};   // globs on the object id
@@ -22,7 +35,7 @@ struct ObjectSourceOptions {
   int limit = 0;                           // take at most this many (after sorting); 0 = all
   std::string pattern = "*.obj";           // meshes: glob on the path below root
   double scale = 1.0;                      // meshes: file units -> metres
-  std::string id_from = "stem";            // meshes: "stem" (file name) or "folder" (parent folder)
+  MeshId id_from = MeshId::kStem;          // meshes: the file name or its parent folder
   PathOption mass_file;                    // meshes: JSON {id: kg}; optional
   std::vector<std::string> kinds{"mug", "bottle", "bowl"};  // procedural
   int count = 1;                           // procedural: objects per kind

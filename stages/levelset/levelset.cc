@@ -125,6 +125,19 @@ std::vector<fs::path> LevelSetStage::ItemOutputs(const StageContext& context, co
   return {context.stage_dir / "levelset.h5", context.stage_dir / "table.md", context.stage_dir / "table.csv"};
 }
 
+void LevelSetStage::Configure(const StageConfig& config) {
+  StageWithOptions::Configure(config);
+  given_model_in_cloud_frame_ = false;
+  if (!options_.model.empty() && fs::exists(options_.model.path))
+    given_model_in_cloud_frame_ = ReadModelInfo(options_.model.path).frame == PoseFrame::kCloud;
+}
+
+std::vector<std::string> LevelSetStage::dependencies() const {
+  if (options_.model.empty()) return {"export", "queries"};
+  if (given_model_in_cloud_frame_) return {"queries", "render"};
+  return {"queries"};
+}
+
 nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageItem&) {
   const fs::path model_path = ModelPath(context, options_);
   const GraspField field = GraspField::LoadEnsemble(EnsemblePaths(context, options_));

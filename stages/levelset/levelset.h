@@ -48,16 +48,20 @@ struct LevelSetStageOptions {
 class LevelSetStage : public StageWithOptions<LevelSetStageOptions> {
  public:
   std::string name() const override { return "levelset"; }
-  // The model's frame decides whether the render stage's clouds are read as well.
-  std::vector<std::string> dependencies() const override {
-    return options_.model.empty() ? std::vector<std::string>{"export", "queries"} : std::vector<std::string>{"queries"};
-  }
+  // This workdir's export (which reaches train, render and ingest), or a given model: then the
+  // queries (and ingest), and the render stage's clouds when the model works in the cloud frame.
+  std::vector<std::string> dependencies() const override;
+  // Reads a given model's frame, which decides whether the render stage is read.
+  void Configure(const StageConfig& config) override;
   int schema_version() const override { return 1; }
   std::string description() const override { return "level-set descent on the field and shake test of the result (Table I)"; }
   bool parallel_items() const override { return false; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+
+ private:
+  bool given_model_in_cloud_frame_ = false;
 };
 
 std::unique_ptr<Stage> MakeLevelSetStage();

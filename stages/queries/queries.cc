@@ -21,8 +21,6 @@ std::string QueriesOptions::Check() const {
   if (validation_fraction < 0 || validation_fraction >= 1) return "'validation_fraction' must be in [0, 1)";
   if (near_fraction < 0 || near_fraction > 1) return "'near_fraction' must be in [0, 1]";
   if (near_position_sigma_m < 0 || near_rotation_sigma_rad < 0) return "near-positive sigmas must be >= 0";
-  if (positives != "source" && positives != "relabel" && positives != "filter")
-    return "'positives' must be source (FleX labels), relabel (Bullet labels) or filter, not '" + positives + "'";
   return "";
 }
 
@@ -62,7 +60,7 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
   r.radius_m = options.radius_m;
   r.positives = SelectPositives(object, labels, &r.positive_source_index);
   if (r.positives.empty())
-    throw InputError(object.object_id + ": no positive grasps (stages.queries.positives = " + options.positives +
+    throw InputError(object.object_id + ": no positive grasps (stages.queries.positives = " + std::string(EnumName(options.positives)) +
                      ") to label queries against");
   const int64_t queries = options.count;
   const int64_t positives = options.include_positives ? int64_t(r.positives.size()) : 0;
@@ -147,11 +145,11 @@ nlohmann::json QueriesStage::RunItem(const StageContext& context, const StageIte
   const ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
   ObjectRecord positives_from = object;
   std::vector<int8_t> labels = object.source_labels;
-  if (options_.positives == "relabel" || options_.positives == "filter") {
+  if (options_.positives != PositivesSource::kSource) {
     const LabelsRecord relabelled = ReadLabelsFile(context.UpstreamItemPath("relabel", item.id));
-    UseGraspSource(context, relabelled.grasp_source, positives_from);
+    UseGraspSource(context, relabelled, positives_from);
     labels = relabelled.success;
-    if (options_.positives == "filter") {
+    if (options_.positives == PositivesSource::kFilter) {
       labels.assign(labels.size(), 0);
       for (int32_t g : ReadValidGraspsFile(context.UpstreamItemPath("filter", item.id)).grasp_index) labels[size_t(g)] = 1;
     }

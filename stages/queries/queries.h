@@ -12,6 +12,17 @@
 
 namespace ngdf {
 
+// Which grasps are an object's positives.
+enum class PositivesSource {
+  kSource,   // the ingested (FleX) labels
+  kRelabel,  // the relabel stage's Bullet labels
+  kFilter,   // the Bullet positives that pass the filter stage
+};
+template <>
+struct EnumTable<PositivesSource> {
+  static constexpr std::pair<PositivesSource, const char*> kNames[] = {{PositivesSource::kSource, "source"}, {PositivesSource::kRelabel, "relabel"}, {PositivesSource::kFilter, "filter"}};
+};
+
 struct QueriesOptions {
   int64_t count = 1000000;              // query poses per object
   double radius_m = 0.5;                // positions uniform in this ball around the object origin
@@ -21,7 +32,7 @@ struct QueriesOptions {
   double near_fraction = 0.0;           // share of queries drawn near positives instead
   double near_position_sigma_m = 0.02;  // their Gaussian position spread
   double near_rotation_sigma_rad = 0.2; // their Gaussian rotation spread (axis-angle)
-  std::string positives = "source";     // where positives come from: source (FleX), relabel (Bullet) or filter
+  PositivesSource positives = PositivesSource::kSource;
 
   template <class V> void Visit(V& v) {
     v("count", count, "query poses per object");
@@ -51,8 +62,8 @@ class QueriesStage : public StageWithOptions<QueriesOptions> {
  public:
   std::string name() const override { return "queries"; }
   std::vector<std::string> dependencies() const override {
-    if (options_.positives == "relabel") return {"ingest", "relabel"};
-    if (options_.positives == "filter") return {"ingest", "filter"};
+    if (options_.positives == PositivesSource::kRelabel) return {"ingest", "relabel"};
+    if (options_.positives == PositivesSource::kFilter) return {"ingest", "filter"};
     return {"ingest"};
   }
   int schema_version() const override { return 1; }

@@ -32,7 +32,6 @@ std::string RelabelOptions::Check() const {
     return "'min_opening_m' must be >= 0, 'max_slip_m' and 'max_angular_slip_rad' > 0";
   if (s.hand_position_gain < 0 || s.hand_position_gain > 1) return "'hand_position_gain' must be in [0, 1]";
   if (checkpoint_every < 1) return "'checkpoint_every' must be >= 1";
-  if (grasps != "ingest" && grasps != "sample_grasps") return "'grasps' must be ingest or sample_grasps, not '" + grasps + "'";
   return "";
 }
 
@@ -133,7 +132,7 @@ nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageIte
   LabelsRecord labels =
       RelabelObject(object, options_.shake, *context.pool, std::move(resumed), options_.checkpoint_every, save_partial,
                     context.cancel);
-  labels.grasp_source = options_.grasps;
+  labels.grasp_source = EnumName(options_.grasps);
   CommitFileAtomic(context.ItemPath(item.id), [&](const fs::path& temporary) { WriteLabelsFile(temporary, labels); });
   std::error_code ignored;
   fs::remove(partial_path, ignored);

@@ -9,13 +9,14 @@
 #include "core/labels_file.h"
 #include "physics/shake_test.h"
 #include "pipeline/stage.h"
+#include "stages/sample_grasps/sample_grasps.h"
 
 namespace ngdf {
 
 struct RelabelOptions {
   ShakeTestOptions shake;
   int checkpoint_every = 400;  // grasps between partial saves inside an object
-  std::string grasps = "ingest";  // whose grasps to test: ingest, or sample_grasps (bare meshes)
+  GraspSet grasps = GraspSet::kIngest;  // whose grasps to test (sample_grasps for bare meshes)
 
   template <class V> void Visit(V& v) {
     v("object_mass_kg", shake.object_mass_kg, "object mass during the test (reference 0.5)");
@@ -61,7 +62,7 @@ class RelabelStage : public StageWithOptions<RelabelOptions> {
  public:
   std::string name() const override { return "relabel"; }
   std::vector<std::string> dependencies() const override {
-    return options_.grasps == "sample_grasps" ? std::vector<std::string>{"sample_grasps", "ingest"}
+    return options_.grasps == GraspSet::kSampleGrasps ? std::vector<std::string>{"sample_grasps", "ingest"}
                                               : std::vector<std::string>{"ingest"};
   }
   int schema_version() const override { return 1; }

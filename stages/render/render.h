@@ -9,7 +9,7 @@
 #include "core/clouds_file.h"
 #include "core/object_file.h"
 #include "pipeline/stage.h"
-#include "stages/render/depth_render.h"
+#include "core/depth_render.h"
 
 namespace ngdf {
 

@@ -106,9 +106,13 @@ nlohmann::json SampleGraspsStage::RunItem(const StageContext& context, const Sta
 
 std::unique_ptr<Stage> MakeSampleGraspsStage() { return std::make_unique<SampleGraspsStage>(); }
 
-void UseGraspSource(const StageContext& context, const std::string& source, ObjectRecord& object) {
-  if (source == "ingest") return;
-  NGDF_CHECK(source == "sample_grasps", "unknown grasp source " << source);
+void UseGraspSource(const StageContext& context, const LabelsRecord& labels, ObjectRecord& object) {
+  UseGraspSource(context, ParseEnum<GraspSet>(labels.grasp_source, "the relabel stage's grasp_source of " + object.object_id),
+                 object);
+}
+
+void UseGraspSource(const StageContext& context, GraspSet source, ObjectRecord& object) {
+  if (source == GraspSet::kIngest) return;
   const GraspsRecord grasps = ReadGraspsFile(context.UpstreamItemPath("sample_grasps", object.object_id));
   if (grasps.source == "ingest") return;  // the object had its own grasps and labels
   object.object_from_grasp = grasps.object_from_grasp;

@@ -7,10 +7,19 @@
 #include <vector>
 
 #include "core/grasps_file.h"
+#include "core/labels_file.h"
 #include "core/object_file.h"
 #include "pipeline/stage.h"
 
 namespace ngdf {
+
+// Whose grasps a shake test relabels: the ingested ones, or the sample_grasps stage's candidates.
+enum class GraspSet { kIngest, kSampleGrasps };
+template <>
+struct EnumTable<GraspSet> {
+  static constexpr std::pair<GraspSet, const char*> kNames[] = {{GraspSet::kIngest, "ingest"}, {GraspSet::kSampleGrasps, "sample_grasps"}};
+};
+
 
 struct SampleGraspsOptions {
   int candidates = 2000;            // per object (ACRONYM has 2000)
@@ -48,6 +57,8 @@ std::unique_ptr<Stage> MakeSampleGraspsStage();
 
 // The grasps a later stage works on: the ingested ones, or those of sample_grasps. Replaces
 // object.object_from_grasp (and drops the FleX labels, which belong to the ingested set).
-void UseGraspSource(const StageContext& context, const std::string& source, ObjectRecord& object);
+void UseGraspSource(const StageContext& context, GraspSet source, ObjectRecord& object);
+// The same for a labels file's grasp_source attribute (its name; a bad one names the file).
+void UseGraspSource(const StageContext& context, const LabelsRecord& labels, ObjectRecord& object);
 
 }  // namespace ngdf

@@ -305,3 +305,58 @@ TEST_F(RunnerTest, OutputsDoNotDependOnThreadCount) {
 
 }  // namespace
 }  // namespace ngdf
+
+namespace ngdf {
+namespace {
+
+// Reads `source` through its declared dependency `doubled` (allowed: the fingerprint chain covers
+// it) and, with reach_summed, the folder of a stage it never declared.
+struct PeekOptions {
+  bool reach_summed = false;
+  template <class V> void Visit(V& v) { v("reach_summed", reach_summed, "read an undeclared stage"); }
+  std::string Check() const { return ""; }
+};
+
+class PeekStage : public StageWithOptions<PeekOptions> {
+ public:
+  std::string name() const override { return "peek"; }
+  std::vector<std::string> dependencies() const override { return {"doubled"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "fake reader"; }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override {
+    const std::string source = ReadFileToString(context.UpstreamItemPath("source", item.id));
+    if (options_.reach_summed) (void)context.StageDir("summed");
+    WriteFileAtomic(context.ItemPath(item.id), source);
+    return nlohmann::json::object();
+  }
+};
+
+TEST(DeclaredInputsTest, AStageReadsItsDependenciesTransitivelyAndNothingElse) {
+  SetLogLevel(LogLevel::kError);
+  StageRegistry registry;
+  registry.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<SourceStage>(); });
+  registry.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<DoubledStage>(); });
+  registry.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<SummedStage>(); });
+  registry.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<PeekStage>(); });
+  testing::ScratchDir dir("declared");
+  auto run = [&](const std::string& peek) {
+    std::ofstream(dir.path() / "r.yaml") << "workdir: work\nthreads: 1\nstages:\n  source: {count: 2}\n"
+                                         << "  doubled: {}\n  summed: {}\n  peek: " << peek << "\n";
+    Pipeline pipeline(LoadRecipe(dir.path() / "r.yaml"), registry);
+    return pipeline.Run(RunOptions{});
+  };
+  EXPECT_TRUE(run("{}").ok());
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "work" / "peek" / "item_1.h5"));
+  const RunSummary undeclared = run("{reach_summed: true}");
+  EXPECT_EQ(undeclared.failed_items(), 2);
+  const Manifest manifest = ReadManifest(ManifestPath(dir.path() / "work" / "peek"));
+  ASSERT_EQ(manifest.items.count("item_0"), 1u);
+  EXPECT_EQ(manifest.items.at("item_0").status, ItemStatus::kFailed);
+  EXPECT_NE(manifest.items.at("item_0").error.find("reads the outputs of stage 'summed' without declaring it"),
+            std::string::npos)
+      << manifest.items.at("item_0").error;
+  SetLogLevel(LogLevel::kInfo);
+}
+
+}  // namespace
+}  // namespace ngdf

@@ -436,7 +436,7 @@ TEST(TrainerTest, KilledAndResumedTrainingEqualsTheUninterruptedRun) {
 TEST(TrainerTest, CosineScheduleAnnealsFromTheRateToZeroAndNamesABadSchedule) {
   TrainOptions options = TinyTraining(100);
   EXPECT_EQ(options.LearningRateScale(37, 100), 1.0) << "constant is the default";
-  options.learning_rate_schedule = "cosine";
+  options.learning_rate_schedule = LearningRateSchedule::kCosine;
   EXPECT_EQ(options.LearningRateScale(0, 100), 1.0);
   EXPECT_NEAR(options.LearningRateScale(50, 100), 0.5, 1e-15);
   EXPECT_NEAR(options.LearningRateScale(25, 100), 0.5 * (1 + std::sqrt(0.5)), 1e-15);
@@ -444,15 +444,20 @@ TEST(TrainerTest, CosineScheduleAnnealsFromTheRateToZeroAndNamesABadSchedule) {
   EXPECT_LT(options.LearningRateScale(99, 100), 1e-3);
   for (int64_t step = 1; step < 100; ++step)
     EXPECT_LT(options.LearningRateScale(step, 100), options.LearningRateScale(step - 1, 100)) << step;
-  options.learning_rate_schedule = "linear";
-  EXPECT_NE(options.Check().find("learning_rate_schedule must be constant or cosine, got 'linear'"), std::string::npos)
-      << options.Check();
+  try {
+    ReadOptions(YAML::Load("{learning_rate_schedule: linear}"), "stages.train", PathContext{}, options);
+    ADD_FAILURE() << "a linear schedule was accepted";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("'stages.train.learning_rate_schedule' must be constant or cosine, got 'linear'"),
+              std::string::npos)
+        << error.what();
+  }
 }
 
 TEST(TrainerTest, CosineTrainingTakesSmallerStepsAndResumesBitExactly) {
   auto make_data = [] { return TrainingSet({SyntheticObject(300, 5, false)}, SamplerOptions{}, 3); };
   TrainOptions cosine = TinyTraining(60);
-  cosine.learning_rate_schedule = "cosine";
+  cosine.learning_rate_schedule = LearningRateSchedule::kCosine;
   TrainingSet constant_data = make_data(), straight_data = make_data();
   Trainer constant(TinyModel(7), constant_data, TinyTraining(60), 3, 2);
   Trainer straight(TinyModel(7), straight_data, cosine, 3, 2);

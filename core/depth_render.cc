@@ -1,4 +1,4 @@
-#include "stages/render/depth_render.h"
+#include "core/depth_render.h"
 
 #include <algorithm>
 #include <cmath>
