@@ -156,49 +156,82 @@ ShakeTester::ShakeTester(const TriangleMesh& mesh, const FrankaHand& hand, const
 ShakeTester::~ShakeTester() = default;
 int64_t ShakeTester::shell_boxes() const { return static_cast<int64_t>(impl_->shell.size()); }
 
-ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
-  const Impl& m = *impl_;
-  const ShakeTestOptions& o = m.options;
-  // The world is the hand's starting frame.
+// The world is the hand's starting frame; the object is placed at the grasp's inverse.
+struct ShakeTester::Scene {
+  const Impl& m;
+  const ShakeTestOptions& o;
   btDefaultCollisionConfiguration configuration;
-  btCollisionDispatcher dispatcher(&configuration);
+  btCollisionDispatcher dispatcher{&configuration};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
-  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &configuration);
-  world.setGravity(btVector3(0, 0, 0));
-  world.getSolverInfo().m_numIterations = o.solver_iterations;
-
-  const btTransform world_from_object = ToBt(object_from_grasp.inverse());
-  btDefaultMotionState object_motion(world_from_object * m.object_from_com);
-  btRigidBody::btRigidBodyConstructionInfo object_info(btScalar(o.object_mass_kg), &object_motion,
-                                                       m.object_shape.get(), m.object_inertia);
-  object_info.m_friction = btScalar(o.object_friction);
-  object_info.m_restitution = btScalar(o.restitution);
-  object_info.m_linearDamping = 0;
-  object_info.m_angularDamping = 0;
-  btRigidBody object(object_info);
-  object.setActivationState(DISABLE_DEACTIVATION);
-  // Bullet combines spinning and rolling friction as a.spin * b.friction + b.spin * a.friction.
-  object.setSpinningFriction(btScalar(o.object_spinning_friction));
-  object.setRollingFriction(btScalar(o.object_rolling_friction));
-
-  btTransform identity;
-  identity.setIdentity();
+  btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &configuration};
+  btDefaultMotionState object_motion;
+  std::unique_ptr<btRigidBody> object;
   btTransform palm_pose;
-  palm_pose.setIdentity();
-  palm_pose.setOrigin(ToBt(m.hand.palm.center));
-  btDefaultMotionState palm_motion(palm_pose);
-  btRigidBody palm(btRigidBody::btRigidBodyConstructionInfo(0, &palm_motion, const_cast<btBoxShape*>(&m.palm_shape)));
-  palm.setCollisionFlags(palm.getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
-  palm.setActivationState(DISABLE_DEACTIVATION);
-  palm.setFriction(btScalar(o.pad_friction));
-
-  btVector3 finger_inertia;
-  const_cast<btBoxShape&>(m.finger_shape).calculateLocalInertia(btScalar(o.finger_mass_kg), finger_inertia);
+  btDefaultMotionState palm_motion;
+  std::unique_ptr<btRigidBody> palm;
   std::vector<std::unique_ptr<btDefaultMotionState>> finger_motion;
   std::vector<std::unique_ptr<btRigidBody>> fingers;
   std::vector<std::unique_ptr<btSliderConstraint>> sliders;
-  for (int side : {+1, -1}) {
+  Eigen::Isometry3d palm_start = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d hand_from_object_after_close = Eigen::Isometry3d::Identity();
+
+  Scene(const Impl& impl, const Eigen::Isometry3d& object_from_grasp)
+      : m(impl), o(impl.options), object_motion(ToBt(object_from_grasp.inverse()) * impl.object_from_com),
+        palm_pose(PalmPose(impl)), palm_motion(palm_pose) {
+    world.setGravity(btVector3(0, 0, 0));
+    world.getSolverInfo().m_numIterations = o.solver_iterations;
+    AddObject();
+    AddPalm();
+    for (int side : {+1, -1}) AddFinger(side);
+    world.addRigidBody(object.get());
+    world.addRigidBody(palm.get());
+    for (auto& finger : fingers) world.addRigidBody(finger.get());
+    for (auto& slider : sliders) world.addConstraint(slider.get(), true);
+    palm_start = FromBt(palm_pose);
+  }
+  ~Scene() {
+    for (auto& slider : sliders) world.removeConstraint(slider.get());
+    for (auto& finger : fingers) world.removeRigidBody(finger.get());
+    world.removeRigidBody(palm.get());
+    world.removeRigidBody(object.get());
+  }
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  static btTransform PalmPose(const Impl& impl) {
+    btTransform pose;
+    pose.setIdentity();
+    pose.setOrigin(ToBt(impl.hand.palm.center));
+    return pose;
+  }
+
+  void AddObject() {
+    btRigidBody::btRigidBodyConstructionInfo info(btScalar(o.object_mass_kg), &object_motion, m.object_shape.get(),
+                                                  m.object_inertia);
+    info.m_friction = btScalar(o.object_friction);
+    info.m_restitution = btScalar(o.restitution);
+    info.m_linearDamping = 0;
+    info.m_angularDamping = 0;
+    object = std::make_unique<btRigidBody>(info);
+    object->setActivationState(DISABLE_DEACTIVATION);
+    // Bullet combines spinning and rolling friction as a.spin * b.friction + b.spin * a.friction.
+    object->setSpinningFriction(btScalar(o.object_spinning_friction));
+    object->setRollingFriction(btScalar(o.object_rolling_friction));
+  }
+
+  void AddPalm() {
+    palm = std::make_unique<btRigidBody>(
+        btRigidBody::btRigidBodyConstructionInfo(0, &palm_motion, const_cast<btBoxShape*>(&m.palm_shape)));
+    palm->setCollisionFlags(palm->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+    palm->setActivationState(DISABLE_DEACTIVATION);
+    palm->setFriction(btScalar(o.pad_friction));
+  }
+
+  // A finger on a slider along the hand's x axis, open, its motor off until Close().
+  void AddFinger(int side) {
+    btVector3 finger_inertia;
+    const_cast<btBoxShape&>(m.finger_shape).calculateLocalInertia(btScalar(o.finger_mass_kg), finger_inertia);
     const Box open = m.hand.Finger(side, m.hand.max_opening);
     btTransform pose;
     pose.setIdentity();
@@ -213,7 +246,7 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
     fingers.back()->setActivationState(DISABLE_DEACTIVATION);
     fingers.back()->setSpinningFriction(btScalar(o.torsional_friction_m));
     fingers.back()->setRollingFriction(btScalar(o.pad_rolling_friction));
-    // Slider along the hand's x axis: frames at the open finger position, x pointing to the centre.
+    // Slider frames at the open finger position, x pointing to the centre.
     btTransform in_palm, in_finger;
     in_palm.setIdentity();
     in_finger.setIdentity();
@@ -222,7 +255,7 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
       in_finger.setBasis(btMatrix3x3(-1, 0, 0, 0, -1, 0, 0, 0, 1));
     }
     in_palm.setOrigin(ToBt(Eigen::Vector3d(open.center - m.hand.palm.center)));
-    sliders.push_back(std::make_unique<btSliderConstraint>(palm, *fingers.back(), in_palm, in_finger, true));
+    sliders.push_back(std::make_unique<btSliderConstraint>(*palm, *fingers.back(), in_palm, in_finger, true));
     btSliderConstraint& slider = *sliders.back();
     // Travel from open (0) to the centre (-max_opening / 2) along the slider's x.
     slider.setLowerLinLimit(btScalar(-0.5 * m.hand.max_opening));
@@ -234,85 +267,91 @@ ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
     slider.setTargetLinMotorVelocity(btScalar(-o.closing_speed_mps));
   }
 
-  world.addRigidBody(&object);
-  world.addRigidBody(&palm);
-  for (auto& finger : fingers) world.addRigidBody(finger.get());
-  for (auto& slider : sliders) world.addConstraint(slider.get(), true);
-
-  ShakeResult result;
-  auto opening = [&] {
+  double Opening() const {
     const btVector3 a = fingers[0]->getCenterOfMassPosition(), b = fingers[1]->getCenterOfMassPosition();
-    const btTransform palm_now = palm.getWorldTransform();
-    const btVector3 x = palm_now.getBasis().getColumn(0);
+    const btVector3 x = palm->getWorldTransform().getBasis().getColumn(0);
     return double((a - b).dot(x)) - 2 * m.hand.pad_half_extents.x();
-  };
-
-  // 1. The open hand must not already be inside the object (up to one voxel of the shell).
-  for (btRigidBody* part : {&palm, fingers[0].get(), fingers[1].get()}) {
-    AnyContact contact;
-    world.contactPairTest(part, &object, contact);
-    if (contact.touching && contact.deepest < -btScalar(o.voxel_m)) {
-      result.phase = ShakePhase::kCollision;
-      result.opening_m = m.hand.max_opening;
-      return result;
-    }
   }
 
-  const Eigen::Isometry3d palm_start = FromBt(palm_pose);
-  auto set_hand = [&](const Eigen::Isometry3d& world_from_hand) {
-    palm_motion.setWorldTransform(ToBt(world_from_hand * palm_start));
-  };
-  auto step = [&] { world.stepSimulation(btScalar(o.timestep_s), 1, btScalar(o.timestep_s)); };
-  Eigen::Isometry3d hand_from_object_after_close = Eigen::Isometry3d::Identity();
-  auto hand_from_object = [&] {
-    const Eigen::Isometry3d world_from_hand = FromBt(palm.getWorldTransform()) * palm_start.inverse();
-    return Eigen::Isometry3d(world_from_hand.inverse() * FromBt(object.getWorldTransform() * m.object_from_com.inverse()));
-  };
-  // Held: pads apart and the object still in the space between them, not far from where it was.
-  auto held = [&](bool check_slip) {
-    result.opening_m = opening();
+  Eigen::Isometry3d HandFromObject() const {
+    const Eigen::Isometry3d world_from_hand = FromBt(palm->getWorldTransform()) * palm_start.inverse();
+    return Eigen::Isometry3d(world_from_hand.inverse() *
+                             FromBt(object->getWorldTransform() * m.object_from_com.inverse()));
+  }
+
+  void Step() { world.stepSimulation(btScalar(o.timestep_s), 1, btScalar(o.timestep_s)); }
+
+  // Phase 1: the open hand must not already be inside the object (up to one voxel of the shell).
+  bool OpenHandCollides() {
+    for (btRigidBody* part : {palm.get(), fingers[0].get(), fingers[1].get()}) {
+      AnyContact contact;
+      world.contactPairTest(part, object.get(), contact);
+      if (contact.touching && contact.deepest < -btScalar(o.voxel_m)) return true;
+    }
+    return false;
+  }
+
+  // Held: pads apart and the object still in the space between them, not far from where it was
+  // after closing (check_slip).
+  bool Held(bool check_slip, ShakeResult& result) {
+    result.opening_m = Opening();
     if (result.opening_m < o.min_opening_m) return false;
     btCollisionObject region;
     region.setCollisionShape(const_cast<btBoxShape*>(&m.region_shape));
     btTransform offset;
     offset.setIdentity();
     offset.setOrigin(ToBt(Eigen::Vector3d(Eigen::Vector3d(0, 0, m.hand.pad_box_center_z) - m.hand.palm.center)));
-    const btTransform region_pose = palm.getWorldTransform() * offset;
-    region.setWorldTransform(region_pose);
+    region.setWorldTransform(palm->getWorldTransform() * offset);
     AnyContact between;
-    world.contactPairTest(&region, &object, between);
+    world.contactPairTest(&region, object.get(), between);
     if (!between.touching) return false;
-    if (check_slip) {
-      const Eigen::Isometry3d now = hand_from_object();
-      result.slip_m = (now.translation() - hand_from_object_after_close.translation()).norm();
-      const double turn =
-          Eigen::AngleAxisd(hand_from_object_after_close.linear().transpose() * now.linear()).angle();
-      result.angular_slip_rad = std::max(result.angular_slip_rad, turn);
-      if (result.slip_m > o.max_slip_m || result.angular_slip_rad > o.max_angular_slip_rad) return false;
-    }
-    return true;
-  };
+    if (!check_slip) return true;
+    const Eigen::Isometry3d now = HandFromObject();
+    result.slip_m = (now.translation() - hand_from_object_after_close.translation()).norm();
+    const double turn = Eigen::AngleAxisd(hand_from_object_after_close.linear().transpose() * now.linear()).angle();
+    result.angular_slip_rad = std::max(result.angular_slip_rad, turn);
+    return result.slip_m <= o.max_slip_m && result.angular_slip_rad <= o.max_angular_slip_rad;
+  }
 
-  // 2. Close.
-  for (auto& slider : sliders) slider->setPoweredLinMotor(true);
-  for (int s = 0; s < o.close_steps; ++s) step();
-  if (!held(false)) {
+  // Phase 2: power the finger motors for close_steps; then remember where the object sits.
+  bool Close(ShakeResult& result) {
+    for (auto& slider : sliders) slider->setPoweredLinMotor(true);
+    for (int s = 0; s < o.close_steps; ++s) Step();
+    if (!Held(false, result)) return false;
+    hand_from_object_after_close = HandFromObject();
+    return true;
+  }
+
+  // Phases 3-5: the hand follows the shake path's steps [begin, end).
+  void Follow(const ShakePath& path, size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const Eigen::Isometry3d world_from_hand =
+          Eigen::Translation3d(0, 0, path.depth[i]) * Eigen::AngleAxisd(path.angle[i], Eigen::Vector3d::UnitZ());
+      palm_motion.setWorldTransform(ToBt(world_from_hand * palm_start));
+      Step();
+    }
+  }
+};
+
+ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
+  Scene scene(*impl_, object_from_grasp);
+  ShakeResult result;
+  if (scene.OpenHandCollides()) {
+    result.phase = ShakePhase::kCollision;
+    result.opening_m = impl_->hand.max_opening;
+    return result;
+  }
+  if (!scene.Close(result)) {
     result.phase = ShakePhase::kClosing;
     return result;
   }
-  hand_from_object_after_close = hand_from_object();
-
-  // 3-5. The shakes, with a check after each.
-  const ShakePath path = PlanShakePath(o);
+  const ShakePath path = PlanShakePath(impl_->options);
   const ShakePhase phases[] = {ShakePhase::kLinear, ShakePhase::kRotational, ShakePhase::kLinear2};
   size_t next = 0;
   for (int p = 0; p < 3; ++p) {
-    for (; next < path.phase_end[size_t(p)]; ++next) {
-      set_hand(Eigen::Translation3d(0, 0, path.depth[next]) *
-               Eigen::AngleAxisd(path.angle[next], Eigen::Vector3d::UnitZ()));
-      step();
-    }
-    if (!held(true)) {
+    scene.Follow(path, next, path.phase_end[size_t(p)]);
+    next = std::max(next, path.phase_end[size_t(p)]);
+    if (!scene.Held(true, result)) {
       result.phase = phases[p];
       return result;
     }

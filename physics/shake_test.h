@@ -98,7 +98,8 @@ class ShakeTester {
   int64_t shell_boxes() const;
 
  private:
-  struct Impl;
+  struct Impl;   // the object's shell and the hand's shapes, built once
+  struct Scene;  // one grasp's Bullet world: the test's phases are its methods
   std::unique_ptr<Impl> impl_;
 };
 

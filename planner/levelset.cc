@@ -1,6 +1,7 @@
 #include "planner/levelset.h"
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -17,6 +18,7 @@ std::string LevelSetOptions::Check() const {
   else if (!(clearance_weight >= 0)) problem << "clearance_weight must be >= 0, got " << clearance_weight;
   else if (!(clearance_margin_m >= 0)) problem << "clearance_margin_m must be >= 0, got " << clearance_margin_m;
   else if (clearance_steps < 0) problem << "clearance_steps must be >= 0, got " << clearance_steps;
+  else if (!(tolerance_m >= 0) || !std::isfinite(tolerance_m)) problem << "tolerance_m must be >= 0, got " << tolerance_m;
   return problem.str();
 }
 
@@ -160,42 +162,76 @@ double LevelSetLoss(GraspFieldEvaluator& evaluator, const GraspField& field, con
   return loss;
 }
 
-LevelSetPath DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField& field,
-                               const Eigen::Isometry3d& frame_from_tip, const LevelSetOptions& options,
-                               const std::vector<Eigen::Vector3d>* cloud) {
+std::string LevelSetSummary::BriefReport() const {
+  std::ostringstream out;
+  out << "level-set descent: " << EnumName(status) << " after " << iterations << " steps, predicted distance "
+      << start_distance << " -> " << final_distance << " m, " << total_seconds << " s (field " << field_seconds
+      << " s, clearance " << clearance_seconds << " s)";
+  return out.str();
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// One Adam step on the 7 parameters, then the quaternion back onto the unit sphere.
+void AdamStep(const LevelSetOptions& options, int64_t step, const double* g, double* m, double* v, double* p) {
+  const double t = double(step + 1);
+  const double correction1 = 1 - std::pow(options.beta1, t), correction2 = 1 - std::pow(options.beta2, t);
+  for (int k = 0; k < 7; ++k) {
+    m[k] = options.beta1 * m[k] + (1 - options.beta1) * g[k];
+    v[k] = options.beta2 * v[k] + (1 - options.beta2) * g[k] * g[k];
+    const double denominator = std::sqrt(v[k]) / std::sqrt(correction2) + options.epsilon;
+    p[k] -= options.learning_rate / correction1 * m[k] / denominator;
+  }
+  const double norm = std::sqrt(p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6]);
+  for (int k = 3; k < 7; ++k) p[k] /= norm;
+}
+
+}  // namespace
+
+LevelSetSummary DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField& field,
+                                  const Eigen::Isometry3d& frame_from_tip, const LevelSetOptions& options,
+                                  const std::vector<Eigen::Vector3d>* cloud, const CancellationToken* cancel) {
   const std::string problem = options.Check();
   NGDF_CHECK_INPUT(problem.empty(), "level-set options: " << problem);
+  const Clock::time_point begin = Clock::now();
   const Eigen::Quaterniond start_rotation = QuaternionFromMatrix(frame_from_tip.linear());
   double p[7] = {frame_from_tip.translation().x(), frame_from_tip.translation().y(), frame_from_tip.translation().z(),
                  start_rotation.w(), start_rotation.x(), start_rotation.y(), start_rotation.z()};
   double m[7] = {0}, v[7] = {0}, g[7];
-  LevelSetPath result;
+  LevelSetSummary result;
   result.start = PoseFromParameters(p);
   const FrankaHand& hand = DefaultFrankaHand();
   const int64_t record_every = std::max<int64_t>(1, options.steps / (options.path_points - 1));
-  double loss = 0;
   for (int64_t step = 0; step < options.steps; ++step) {
-    loss = LevelSetLoss(evaluator, field, p, g);
-    const bool clearance = cloud && (options.clearance_steps == 0 || step >= options.steps - options.clearance_steps);
-    if (clearance) ClearanceLoss(*cloud, hand, options.clearance_weight, options.clearance_margin_m, p, g);
-    if (step == 0) result.start_distance = loss;
-    if (step % record_every == 0) result.path.push_back(PoseFromParameters(p));
-    const double t = double(step + 1);
-    const double correction1 = 1 - std::pow(options.beta1, t), correction2 = 1 - std::pow(options.beta2, t);
-    for (int k = 0; k < 7; ++k) {
-      m[k] = options.beta1 * m[k] + (1 - options.beta1) * g[k];
-      v[k] = options.beta2 * v[k] + (1 - options.beta2) * g[k] * g[k];
-      const double denominator = std::sqrt(v[k]) / std::sqrt(correction2) + options.epsilon;
-      p[k] -= options.learning_rate / correction1 * m[k] / denominator;
+    if (cancel && cancel->IsCancelled()) {
+      result.status = DescentStatus::kCancelled;
+      break;
     }
-    const double norm = std::sqrt(p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6]);
-    for (int k = 3; k < 7; ++k) p[k] /= norm;
+    Clock::time_point phase = Clock::now();
+    const double loss = LevelSetLoss(evaluator, field, p, g);
+    result.field_seconds += SecondsSince(phase);
+    if (step == 0) result.start_distance = loss;
+    if (options.tolerance_m > 0 && loss <= options.tolerance_m) {
+      result.status = DescentStatus::kConverged;
+      break;
+    }
+    const bool clearance = cloud && (options.clearance_steps == 0 || step >= options.steps - options.clearance_steps);
+    phase = Clock::now();
+    if (clearance) ClearanceLoss(*cloud, hand, options.clearance_weight, options.clearance_margin_m, p, g);
+    result.clearance_seconds += SecondsSince(phase);
+    if (step % record_every == 0) result.path.push_back(PoseFromParameters(p));
+    AdamStep(options, step, g, m, v, p);
+    ++result.iterations;
   }
   result.final_distance = LevelSetLoss(evaluator, field, p, g);
-  if (options.steps == 0) result.start_distance = result.final_distance;
+  if (result.iterations == 0) result.start_distance = result.final_distance;
   result.final = PoseFromParameters(p);
   result.path.push_back(result.final);
   if (cloud) result.final_points_in_hand = PointsInOpenHand(*cloud, hand, result.final);
+  result.total_seconds = SecondsSince(begin);
   return result;
 }
 

@@ -15,7 +15,9 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/gripper.h"
+#include "core/thread_pool.h"
 #include "planner/grasp_field.h"
 
 namespace ngdf {
@@ -30,16 +32,40 @@ struct LevelSetOptions {
   // The clearance term acts in the last clearance_steps steps only (0 = all): from far away it
   // would hold the hand outside the seen surface instead of letting it reach the grasp.
   int64_t clearance_steps = 500;
+  // Termination besides the step limit: stop once the predicted mean distance is at most this
+  // (m); 0 = never, every start runs all steps (the paper's protocol).
+  double tolerance_m = 0.0;
   std::string Check() const;
 };
 
-struct LevelSetPath {
+// Why a descent stopped.
+enum class DescentStatus {
+  kStepLimit,  // ran options.steps steps
+  kConverged,  // the predicted distance reached options.tolerance_m
+  kCancelled,  // the cancellation token was set; the result is the pose reached so far
+};
+template <>
+struct EnumTable<DescentStatus> {
+  static constexpr std::pair<DescentStatus, const char*> kNames[] = {{DescentStatus::kStepLimit, "step_limit"},
+                                                                     {DescentStatus::kConverged, "converged"},
+                                                                     {DescentStatus::kCancelled, "cancelled"}};
+};
+
+// What a descent did (Options in, Summary out).
+struct LevelSetSummary {
+  DescentStatus status = DescentStatus::kStepLimit;
+  int64_t iterations = 0;      // Adam steps taken
   Eigen::Isometry3d start = Eigen::Isometry3d::Identity();   // tip pose in the field's frame
   Eigen::Isometry3d final = Eigen::Isometry3d::Identity();
   double start_distance = 0;   // predicted mean distance (m)
   double final_distance = 0;
   std::vector<Eigen::Isometry3d> path;  // tip poses, evenly spaced in steps
   int64_t final_points_in_hand = -1;    // cloud points inside the open hand's boxes at the end (-1: no cloud)
+  double field_seconds = 0;      // in the field's distance and gradient
+  double clearance_seconds = 0;  // in the clearance term
+  double total_seconds = 0;
+  // One line: status, iterations, distances and timings.
+  std::string BriefReport() const;
 };
 
 // The clearance term at the 7 parameters (as LevelSetLoss) for `points` in the field's frame; adds
@@ -57,8 +83,10 @@ double LevelSetLoss(GraspFieldEvaluator& evaluator, const GraspField& field, con
 
 // Runs the descent from `frame_from_tip` (the field's frame; the evaluator's latent set). `cloud`
 // (the observed points in the field's frame) is read by the clearance term and the final count.
-LevelSetPath DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField& field,
-                               const Eigen::Isometry3d& frame_from_tip, const LevelSetOptions& options,
-                               const std::vector<Eigen::Vector3d>* cloud = nullptr);
+// `cancel`, when set, is polled every step.
+LevelSetSummary DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspField& field,
+                                  const Eigen::Isometry3d& frame_from_tip, const LevelSetOptions& options,
+                                  const std::vector<Eigen::Vector3d>* cloud = nullptr,
+                                  const CancellationToken* cancel = nullptr);
 
 }  // namespace ngdf

@@ -23,6 +23,7 @@
 #include "stages/checkpoint_folder.h"
 #include "stages/relabel/relabel.h"
 #include "field/network_frame.h"
+#include "planner/observation.h"
 #include "viz/pose_paths.h"
 
 namespace ngdf {
@@ -57,7 +58,7 @@ struct Sample {
   int64_t query_row = 0;
   int cloud = -1;  // -1 in the object frame
   Eigen::Isometry3d object_from_network = Eigen::Isometry3d::Identity();
-  LevelSetPath path;
+  LevelSetSummary path;
   Eigen::Isometry3d object_from_wrist_start = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d object_from_wrist = Eigen::Isometry3d::Identity();
   double train_set_error = 0;  // min over training positives of the mean control-point L1 (m)
@@ -72,6 +73,7 @@ struct ObjectData {
   ObjectRecord object;
   QueriesRecord queries;
   std::vector<CloudSample> clouds;
+  int64_t first_held_out = 0;                    // the first cloud a sample may draw
   std::unique_ptr<NearestGraspIndex> positives;  // the training labels' metric, half turn as labelled
 };
 
@@ -86,6 +88,205 @@ Stats MeanStd(const std::vector<double>& values) {
   for (double v : values) s.std += (v - s.mean) * (v - s.mean);
   s.std = std::sqrt(s.std / double(values.size()));  // population std, as numpy's default
   return s;
+}
+
+// An object's ingested mesh, labelled queries and (in the cloud frame) its rendered clouds.
+ObjectData LoadObject(const StageContext& context, const std::string& id, const GraspFieldInfo& info) {
+  ObjectData data;
+  data.id = id;
+  data.object = ReadObjectFile(context.UpstreamItemPath("ingest", id));
+  data.queries = ReadQueriesFile(context.UpstreamItemPath("queries", id));
+  NGDF_CHECK_INPUT(!data.queries.positives.empty(), id << ": the queries stage has no positives to compare with");
+  data.positives = std::make_unique<NearestGraspIndex>(data.queries.positives, data.queries.symmetric);
+  if (info.frame != PoseFrame::kCloud) return data;
+  const fs::path clouds_path = context.UpstreamItemPath("render", id);
+  NGDF_CHECK_INPUT(fs::exists(clouds_path), "the model works in the cloud frame, but " << clouds_path.string()
+                                                << " (the render stage's clouds of " << id << ") is missing");
+  data.clouds = ReadCloudsFile(clouds_path).samples;
+  const int64_t clouds = static_cast<int64_t>(data.clouds.size());
+  data.first_held_out = CloudSplit{info.held_out_clouds}.FirstEvaluationCloud(clouds);
+  if (data.first_held_out == 0)
+    LOG_WARNING("levelset: " << id << ": the model held out none of its " << clouds
+                             << " clouds; the evaluation uses training clouds");
+  return data;
+}
+
+// `count` starts for object `o`: held-out query rows (never a training row) of the uniform draw,
+// in a seeded order (rows drawn near a positive would start the descent next to its answer), each
+// with a held-out cloud in the cloud frame.
+void DrawSamples(const ObjectData& data, int o, int64_t count, uint64_t seed, std::vector<Sample>& samples) {
+  if (data.queries.near_rows < 0)
+    LOG_WARNING("levelset: " << data.id << ": the queries file predates near_rows; if it was made with "
+                             "near_fraction > 0, some starts lie near a positive (rerun the queries stage)");
+  std::vector<int64_t> candidates;
+  for (int64_t r = std::max<int64_t>(0, data.queries.near_rows); r < data.queries.rows(); ++r)
+    if (data.queries.validation[size_t(r)] && !data.queries.is_positive[size_t(r)]) candidates.push_back(r);
+  NGDF_CHECK_INPUT(!candidates.empty(), data.id << ": no held-out query rows to start from");
+  Random random(MixSeed(seed, HashBytes(data.id)));
+  const std::vector<int64_t> order = ShuffledIndices(candidates.size(), random);
+  const int64_t clouds = static_cast<int64_t>(data.clouds.size());
+  for (int64_t s = 0; s < count; ++s) {
+    Sample sample;
+    sample.object = o;
+    sample.query_row = candidates[size_t(order[size_t(s % int64_t(order.size()))])];
+    if (clouds > 0)
+      sample.cloud = static_cast<int>(data.first_held_out + int64_t(random.UniformInt(uint64_t(clouds - data.first_held_out))));
+    samples.push_back(sample);
+  }
+}
+
+// Descends one sample's start to the level set and measures the result against the training
+// positives (and, with a tester, the relabel stage's shake test).
+void RunSample(Sample& sample, const ObjectData& data, const GraspField& field, GraspFieldEvaluator& evaluator,
+               const LevelSetOptions& descent, ShakeTester* tester, const CancellationToken* cancel) {
+  const CloudObservation seen = ObserveCloud(field, sample.cloud >= 0 ? &data.clouds[size_t(sample.cloud)] : nullptr);
+  const Eigen::Isometry3d tip_from_wrist = Translation(Eigen::Vector3d(0, 0, -field.info().tip_offset_m));
+  evaluator.SetLatent(seen.latent.data());
+  sample.object_from_wrist_start = data.queries.Pose(sample.query_row);
+  const Eigen::Isometry3d network_from_tip =
+      seen.network_from_object * sample.object_from_wrist_start * tip_from_wrist.inverse();
+  const bool cloud_frame = sample.cloud >= 0;
+  sample.path = DescendToLevelSet(evaluator, field, network_from_tip, descent, cloud_frame ? &seen.points : nullptr, cancel);
+  if (sample.path.status == DescentStatus::kCancelled) throw Cancelled();
+  for (const Eigen::Vector3d& point : seen.points) {
+    const double d = (point - sample.path.final.translation()).norm();
+    if (sample.tip_to_cloud < 0 || d < sample.tip_to_cloud) sample.tip_to_cloud = d;
+  }
+  sample.object_from_network = seen.network_from_object.inverse();
+  sample.object_from_wrist = sample.object_from_network * sample.path.final * tip_from_wrist;
+  const NearestGrasp nearest = data.positives->Find(sample.object_from_wrist);
+  sample.train_set_error = nearest.mean();
+  sample.nearest_positive = nearest.index;
+  if (tester) {
+    // Gravity is off in the test, so the object's own frame is where the cloud saw it, up to a
+    // rigid motion of the whole scene.
+    sample.shake = tester->Test(sample.object_from_wrist);
+    sample.tested = true;
+  }
+}
+
+// One object's samples as columns, and its row of the tables.
+struct ObjectResult {
+  std::vector<double> start_predicted, predicted, errors, starts, finals, tip_to_cloud;
+  std::vector<int64_t> rows, clouds, nearest, in_hand;
+  std::vector<int8_t> phases;
+  int successes = 0, tested = 0;
+  int failures[6] = {0, 0, 0, 0, 0, 0};  // by ShakePhase
+  std::vector<PosePath> plotted;
+};
+
+ObjectResult CollectObject(const std::vector<Sample>& samples, int o, int64_t plotted_paths,
+                           const Eigen::Isometry3d& tip_from_wrist) {
+  ObjectResult r;
+  for (const Sample& s : samples) {
+    if (s.object != o) continue;
+    r.start_predicted.push_back(s.path.start_distance);
+    r.predicted.push_back(s.path.final_distance);
+    r.errors.push_back(s.train_set_error);
+    r.rows.push_back(s.query_row);
+    r.clouds.push_back(s.cloud);
+    r.nearest.push_back(s.nearest_positive);
+    r.in_hand.push_back(s.path.final_points_in_hand);
+    r.tip_to_cloud.push_back(s.tip_to_cloud);
+    r.phases.push_back(static_cast<int8_t>(s.tested ? int(s.shake.phase) : -1));
+    r.starts.resize(r.starts.size() + 16);
+    IsometryToRowMajor(s.object_from_wrist_start, &r.starts[r.starts.size() - 16]);
+    r.finals.resize(r.finals.size() + 16);
+    IsometryToRowMajor(s.object_from_wrist, &r.finals[r.finals.size() - 16]);
+    r.tested += s.tested;
+    r.successes += s.tested && s.shake.success();
+    if (s.tested) ++r.failures[int(s.shake.phase)];
+    if (int64_t(r.plotted.size()) < plotted_paths) {
+      PosePath p;
+      for (const auto& tip : s.path.path) p.object_from_wrist.push_back(s.object_from_network * tip * tip_from_wrist);
+      p.success = s.tested && s.shake.success();
+      r.plotted.push_back(std::move(p));
+    }
+  }
+  return r;
+}
+
+void WriteObjectGroup(H5File& file, const std::string& id, const ObjectResult& r) {
+  const size_t n = r.predicted.size();
+  const std::string group = "objects/" + id + "/";
+  file.Write<int64_t>(group + "query_row", r.rows, {n});
+  file.Write<int64_t>(group + "cloud", r.clouds, {n});
+  file.Write<double>(group + "start_predicted_m", r.start_predicted, {n});
+  file.Write<double>(group + "final_predicted_m", r.predicted, {n});
+  file.Write<double>(group + "train_set_error_m", r.errors, {n});
+  file.Write<int64_t>(group + "nearest_positive", r.nearest, {n});
+  file.Write<int64_t>(group + "cloud_points_in_hand", r.in_hand, {n});
+  file.Write<double>(group + "tip_to_cloud_m", r.tip_to_cloud, {n});
+  file.Write<int8_t>(group + "shake_phase", r.phases, {n});
+  file.Write<double>(group + "object_from_wrist_start", r.starts, {n, 4, 4});
+  file.Write<double>(group + "object_from_wrist", r.finals, {n, 4, 4});
+}
+
+// Appends the object's rows to table.md and table.csv; returns its manifest summary.
+nlohmann::json TableRows(const std::string& id, const ObjectResult& r, std::ostringstream& md, std::ostringstream& csv) {
+  const size_t n = r.predicted.size();
+  const Stats error = MeanStd(r.errors), start = MeanStd(r.start_predicted), final_distance = MeanStd(r.predicted);
+  const double success = r.tested > 0 ? double(r.successes) / double(r.tested) : -1;
+  char line[512];
+  const std::string failure_counts =
+      r.tested > 0 ? std::to_string(r.failures[1]) + " / " + std::to_string(r.failures[2]) + " / " +
+                         std::to_string(r.failures[3]) + " / " + std::to_string(r.failures[4]) + " / " +
+                         std::to_string(r.failures[5])
+                   : "";
+  std::snprintf(line, sizeof(line), "| %s | %zu | %.4f -> %.4f | %.4f +- %.4f | %s | %s |\n", id.c_str(), n, start.mean,
+                final_distance.mean, error.mean, error.std,
+                r.tested > 0 ? (std::to_string(r.successes) + "/" + std::to_string(r.tested) + " = " +
+                                std::to_string(success).substr(0, 5)).c_str()
+                             : "not tested",
+                failure_counts.c_str());
+  md << line;
+  csv << id << ',' << n << ',' << start.mean << ',' << final_distance.mean << ',' << error.mean << ',' << error.std << ','
+      << success;
+  for (int phase = 1; phase <= 5; ++phase) csv << ',' << (r.tested > 0 ? r.failures[phase] : -1);
+  csv << '\n';
+  return {{"train_set_error_mean_m", error.mean},
+          {"train_set_error_std_m", error.std},
+          {"final_predicted_m", final_distance.mean},
+          {"grasp_success", success}};
+}
+
+// levelset.h5, table.md, table.csv and the path pictures; returns the manifest summary.
+nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOptions& options, const fs::path& model_path,
+                            const GraspFieldInfo& info, const std::vector<ObjectData>& objects,
+                            const std::vector<Sample>& samples) {
+  std::ostringstream md, csv;
+  md << "| object | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success | "
+        "failures: collision / closing / linear / rotational / linear2 |\n"
+     << "|---|---|---|---|---|---|\n";
+  csv << "object,samples,start_predicted_m,final_predicted_m,train_set_error_mean_m,train_set_error_std_m,"
+         "grasp_success,collision,closing,linear,rotational,linear2\n";
+  const Eigen::Isometry3d tip_from_wrist = Translation(Eigen::Vector3d(0, 0, -info.tip_offset_m));
+  nlohmann::json summary = nlohmann::json::object();
+  CommitFileAtomic(context.stage_dir / "levelset.h5", [&](const fs::path& temporary) {
+    H5File file(temporary, H5File::Mode::kCreate);
+    file.SetAttribute("", "schema", std::string("ngdf.levelset"));
+    file.SetAttribute("", "schema_version", int64_t{1});
+    file.SetAttribute("", "model", model_path.string());
+    if (!options.ensemble.empty()) file.SetAttribute("", "ensemble", Join(options.ensemble, "\n"));
+    file.SetAttribute("", "frame", std::string(EnumName(info.frame)));
+    file.SetAttribute("", "steps", options.descent.steps);
+    file.SetAttribute("", "clearance_weight", options.descent.clearance_weight);
+    file.SetAttribute("", "clearance_margin_m", options.descent.clearance_margin_m);
+    file.SetAttribute("", "clearance_steps", options.descent.clearance_steps);
+    for (size_t o = 0; o < objects.size(); ++o) {
+      const ObjectResult result = CollectObject(samples, static_cast<int>(o), options.plotted_paths, tip_from_wrist);
+      const std::string& id = objects[o].id;
+      WriteObjectGroup(file, id, result);
+      summary[id] = TableRows(id, result, md, csv);
+      WritePosePathsPng(context.stage_dir / ("paths_" + id + ".png"), id + ": level-set descent paths",
+                        objects[o].object.mesh, result.plotted);
+    }
+  });
+  WriteFileAtomic(context.stage_dir / "table.csv", csv.str());
+  WriteFileAtomic(context.stage_dir / "table.md", md.str());
+  LOG_INFO("levelset (" << options.descent.steps << " Adam steps from held-out queries"
+                        << (info.frame == PoseFrame::kCloud ? ", held-out clouds" : "") << "):\n" << md.str());
+  return summary;
 }
 
 }  // namespace
@@ -150,218 +351,30 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
                    model_path.string() << ": latent 'cached' but the file has no encoder to embed a new cloud");
   // The relabel stage's test, so "success" means what a positive label means.
   const RelabelOptions relabel = RecipeRelabelOptions(context);
-
   const std::vector<std::string> ids = options_.objects.empty() ? ModelObjects(model_path) : options_.objects;
-  std::vector<ObjectData> objects(ids.size());
+  std::vector<ObjectData> objects;
   std::vector<Sample> samples;
   const uint64_t seed = MixSeed(context.seed, 0x6c65766c00000000ULL + static_cast<uint64_t>(options_.seed));
   for (size_t o = 0; o < ids.size(); ++o) {
-    ObjectData& data = objects[o];
-    data.id = ids[o];
-    data.object = ReadObjectFile(context.UpstreamItemPath("ingest", data.id));
-    data.queries = ReadQueriesFile(context.UpstreamItemPath("queries", data.id));
-    NGDF_CHECK_INPUT(!data.queries.positives.empty(), data.id << ": the queries stage has no positives to compare with");
-    data.positives = std::make_unique<NearestGraspIndex>(data.queries.positives, data.queries.symmetric);
-    int64_t first_held_out = 0, clouds = 0;
-    if (cloud_frame) {
-      const fs::path clouds_path = context.UpstreamItemPath("render", data.id);
-      NGDF_CHECK_INPUT(fs::exists(clouds_path), "the model works in the cloud frame, but " << clouds_path.string()
-                                                    << " (the render stage's clouds of " << data.id << ") is missing");
-      data.clouds = ReadCloudsFile(clouds_path).samples;
-      clouds = static_cast<int64_t>(data.clouds.size());
-      first_held_out = CloudSplit{info.held_out_clouds}.FirstEvaluationCloud(clouds);
-      if (first_held_out == 0) {
-        LOG_WARNING("levelset: " << data.id << ": the model held out none of its " << clouds
-                                 << " clouds; the evaluation uses training clouds");
-      }
-    }
-    // Held-out query rows (never a training row) of the uniform draw, in a seeded order: rows
-    // drawn near a positive would start the descent next to its answer.
-    if (data.queries.near_rows < 0)
-      LOG_WARNING("levelset: " << data.id << ": the queries file predates near_rows; if it was made with "
-                               "near_fraction > 0, some starts lie near a positive (rerun the queries stage)");
-    std::vector<int64_t> candidates;
-    for (int64_t r = std::max<int64_t>(0, data.queries.near_rows); r < data.queries.rows(); ++r)
-      if (data.queries.validation[size_t(r)] && !data.queries.is_positive[size_t(r)]) candidates.push_back(r);
-    NGDF_CHECK_INPUT(!candidates.empty(), data.id << ": no held-out query rows to start from");
-    Random random(MixSeed(seed, HashBytes(data.id)));
-    const std::vector<int64_t> order = ShuffledIndices(candidates.size(), random);
-    for (int64_t s = 0; s < options_.samples; ++s) {
-      Sample sample;
-      sample.object = static_cast<int>(o);
-      sample.query_row = candidates[size_t(order[size_t(s % int64_t(order.size()))])];
-      if (cloud_frame) {
-        sample.cloud = static_cast<int>(first_held_out + int64_t(random.UniformInt(uint64_t(clouds - first_held_out))));
-      }
-      samples.push_back(sample);
-    }
+    objects.push_back(LoadObject(context, ids[o], info));
+    DrawSamples(objects.back(), static_cast<int>(o), options_.samples, seed, samples);
   }
-
   // Every sample on its own: its own evaluator and latent, a shake tester per worker and object.
   const int workers = context.pool->size();
   std::vector<std::unique_ptr<GraspFieldEvaluator>> evaluators(static_cast<size_t>(workers));
   std::vector<std::vector<std::unique_ptr<ShakeTester>>> testers(static_cast<size_t>(workers));
   for (auto& per_worker : testers) per_worker.resize(objects.size());
-  const Eigen::Isometry3d tip_from_wrist = Translation(Eigen::Vector3d(0, 0, -info.tip_offset_m));
   context.pool->ParallelFor(static_cast<int64_t>(samples.size()), [&](int64_t index, int worker) {
     Sample& sample = samples[size_t(index)];
     const ObjectData& data = objects[size_t(sample.object)];
     auto& evaluator = evaluators[size_t(worker)];
     if (!evaluator) evaluator = std::make_unique<GraspFieldEvaluator>(field);
-    Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
-    std::vector<float> latent(size_t(info.latent_dim), 0.0f);
-    std::vector<Eigen::Vector3d> seen;  // the observed points in the field's frame (clearance, final counts)
-    if (cloud_frame) {
-      const CloudSample& cloud = data.clouds[size_t(sample.cloud)];
-      // Axes read from the latent itself are known only after embedding in world axes.
-      const bool latent_axes = AxesFromLatent(info.cloud_axes);
-      if (!latent_axes) network_from_object = NetworkFromObject(cloud, info.cloud_axes);
-      if (info.latent == LatentSource::kCached) {
-        // Embed the cloud as a new observation, in the network frame's axes.
-        const Eigen::Matrix3f axes = latent_axes ? Eigen::Matrix3f(Eigen::Matrix3f::Identity())
-                                                 : Eigen::Matrix3f(NetworkFromCloudAxes(cloud, info.cloud_axes).cast<float>());
-        std::vector<float> points(size_t(cloud.points.rows()) * 3);
-        for (int64_t p = 0; p < cloud.points.rows(); ++p) {
-          const Eigen::Vector3f q = axes * Eigen::Vector3f(cloud.points(p, 0), cloud.points(p, 1), cloud.points(p, 2));
-          for (int k = 0; k < 3; ++k) points[size_t(3 * p + k)] = q[k];
-        }
-        latent = field.Embed(points.data(), cloud.points.rows());
-        if (latent_axes) {
-          const Eigen::Matrix3d turn =
-              NetworkFromCloudAxes(cloud, info.cloud_axes, latent.data(), info.latent_dim, &info.axis_readout);
-          network_from_object = NetworkFromObject(cloud, turn);
-          for (int64_t c = 0; c < info.latent_dim / 3; ++c) {
-            const Eigen::Vector3d z = turn * Eigen::Vector3d(latent[size_t(3 * c)], latent[size_t(3 * c + 1)],
-                                                             latent[size_t(3 * c + 2)]);
-            for (int k = 0; k < 3; ++k) latent[size_t(3 * c + k)] = static_cast<float>(z[k]);
-          }
-        }
-      }
-      const Eigen::Isometry3d network_from_world = network_from_object * cloud.world_from_object.inverse();
-      seen.reserve(size_t(cloud.points.rows()));
-      for (int64_t p = 0; p < cloud.points.rows(); ++p)
-        seen.push_back(network_from_world *
-                       (cloud.cloud_mean + Eigen::Vector3d(cloud.points(p, 0), cloud.points(p, 1), cloud.points(p, 2))));
-    }
-    evaluator->SetLatent(latent.data());
-    sample.object_from_wrist_start = data.queries.Pose(sample.query_row);
-    const Eigen::Isometry3d network_from_tip = network_from_object * sample.object_from_wrist_start * tip_from_wrist.inverse();
-    sample.path = DescendToLevelSet(*evaluator, field, network_from_tip, options_.descent, cloud_frame ? &seen : nullptr);
-    for (const Eigen::Vector3d& point : seen) {
-      const double d = (point - sample.path.final.translation()).norm();
-      if (sample.tip_to_cloud < 0 || d < sample.tip_to_cloud) sample.tip_to_cloud = d;
-    }
-    sample.object_from_network = network_from_object.inverse();
-    sample.object_from_wrist = sample.object_from_network * sample.path.final * tip_from_wrist;
-    const NearestGrasp nearest = data.positives->Find(sample.object_from_wrist);
-    sample.train_set_error = nearest.mean();
-    sample.nearest_positive = nearest.index;
-    if (options_.physics) {
-      // Gravity is off in the test, so the object's own frame is where the cloud saw it, up to a
-      // rigid motion of the whole scene.
-      auto& tester = testers[size_t(worker)][size_t(sample.object)];
-      if (!tester) tester = std::make_unique<ShakeTester>(data.object.mesh, DefaultFrankaHand(), relabel.shake);
-      sample.shake = tester->Test(sample.object_from_wrist);
-      sample.tested = true;
-    }
+    auto& tester = testers[size_t(worker)][size_t(sample.object)];
+    if (options_.physics && !tester)
+      tester = std::make_unique<ShakeTester>(data.object.mesh, DefaultFrankaHand(), relabel.shake);
+    RunSample(sample, data, field, *evaluator, options_.descent, tester.get(), context.cancel);
   }, context.cancel);
-
-  // Per-object table, and every sample in levelset.h5.
-  std::ostringstream md, csv;
-  md << "| object | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success | "
-        "failures: collision / closing / linear / rotational / linear2 |\n"
-     << "|---|---|---|---|---|---|\n";
-  csv << "object,samples,start_predicted_m,final_predicted_m,train_set_error_mean_m,train_set_error_std_m,"
-         "grasp_success,collision,closing,linear,rotational,linear2\n";
-  nlohmann::json summary = nlohmann::json::object();
-  CommitFileAtomic(context.stage_dir / "levelset.h5", [&](const fs::path& temporary) {
-    H5File file(temporary, H5File::Mode::kCreate);
-    file.SetAttribute("", "schema", std::string("ngdf.levelset"));
-    file.SetAttribute("", "schema_version", int64_t{1});
-    file.SetAttribute("", "model", model_path.string());
-    if (!options_.ensemble.empty()) file.SetAttribute("", "ensemble", Join(options_.ensemble, "\n"));
-    file.SetAttribute("", "frame", std::string(EnumName(info.frame)));
-    file.SetAttribute("", "steps", options_.descent.steps);
-    file.SetAttribute("", "clearance_weight", options_.descent.clearance_weight);
-    file.SetAttribute("", "clearance_margin_m", options_.descent.clearance_margin_m);
-    file.SetAttribute("", "clearance_steps", options_.descent.clearance_steps);
-    for (size_t o = 0; o < objects.size(); ++o) {
-      std::vector<double> start_predicted, predicted, errors, starts, finals, tip_to_cloud;
-      std::vector<int64_t> rows, clouds, nearest, in_hand;
-      std::vector<int8_t> phases;
-      int successes = 0, tested = 0;
-      int failures[6] = {0, 0, 0, 0, 0, 0};  // by ShakePhase
-      std::vector<PosePath> plotted;
-      for (const Sample& s : samples) {
-        if (s.object != int(o)) continue;
-        start_predicted.push_back(s.path.start_distance);
-        predicted.push_back(s.path.final_distance);
-        errors.push_back(s.train_set_error);
-        rows.push_back(s.query_row);
-        clouds.push_back(s.cloud);
-        nearest.push_back(s.nearest_positive);
-        in_hand.push_back(s.path.final_points_in_hand);
-        tip_to_cloud.push_back(s.tip_to_cloud);
-        phases.push_back(static_cast<int8_t>(s.tested ? int(s.shake.phase) : -1));
-        starts.resize(starts.size() + 16);
-        IsometryToRowMajor(s.object_from_wrist_start, &starts[starts.size() - 16]);
-        finals.resize(finals.size() + 16);
-        IsometryToRowMajor(s.object_from_wrist, &finals[finals.size() - 16]);
-        tested += s.tested;
-        successes += s.tested && s.shake.success();
-        if (s.tested) ++failures[int(s.shake.phase)];
-        if (int64_t(plotted.size()) < options_.plotted_paths) {
-          PosePath p;
-          for (const auto& tip : s.path.path) p.object_from_wrist.push_back(s.object_from_network * tip * tip_from_wrist);
-          p.success = s.tested && s.shake.success();
-          plotted.push_back(std::move(p));
-        }
-      }
-      const std::string& id = objects[o].id;
-      const size_t n = predicted.size();
-      const std::string group = "objects/" + id + "/";
-      file.Write<int64_t>(group + "query_row", rows, {n});
-      file.Write<int64_t>(group + "cloud", clouds, {n});
-      file.Write<double>(group + "start_predicted_m", start_predicted, {n});
-      file.Write<double>(group + "final_predicted_m", predicted, {n});
-      file.Write<double>(group + "train_set_error_m", errors, {n});
-      file.Write<int64_t>(group + "nearest_positive", nearest, {n});
-      file.Write<int64_t>(group + "cloud_points_in_hand", in_hand, {n});
-      file.Write<double>(group + "tip_to_cloud_m", tip_to_cloud, {n});
-      file.Write<int8_t>(group + "shake_phase", phases, {n});
-      file.Write<double>(group + "object_from_wrist_start", starts, {n, 4, 4});
-      file.Write<double>(group + "object_from_wrist", finals, {n, 4, 4});
-      const Stats error = MeanStd(errors), start = MeanStd(start_predicted), final_distance = MeanStd(predicted);
-      const double success = tested > 0 ? double(successes) / double(tested) : -1;
-      char line[512];
-      const std::string failure_counts =
-          tested > 0 ? std::to_string(failures[1]) + " / " + std::to_string(failures[2]) + " / " + std::to_string(failures[3]) +
-                           " / " + std::to_string(failures[4]) + " / " + std::to_string(failures[5])
-                     : "";
-      std::snprintf(line, sizeof(line), "| %s | %zu | %.4f -> %.4f | %.4f +- %.4f | %s | %s |\n", id.c_str(), n, start.mean,
-                    final_distance.mean, error.mean, error.std,
-                    tested > 0 ? (std::to_string(successes) + "/" + std::to_string(tested) + " = " +
-                                  std::to_string(success).substr(0, 5)).c_str()
-                               : "not tested",
-                    failure_counts.c_str());
-      md << line;
-      csv << id << ',' << n << ',' << start.mean << ',' << final_distance.mean << ',' << error.mean << ',' << error.std
-          << ',' << success;
-      for (int phase = 1; phase <= 5; ++phase) csv << ',' << (tested > 0 ? failures[phase] : -1);
-      csv << '\n';
-      summary[id] = {{"train_set_error_mean_m", error.mean},
-                     {"train_set_error_std_m", error.std},
-                     {"final_predicted_m", final_distance.mean},
-                     {"grasp_success", success}};
-      WritePosePathsPng(context.stage_dir / ("paths_" + id + ".png"),
-                        id + ": level-set descent paths", objects[o].object.mesh, plotted);
-    }
-  });
-  WriteFileAtomic(context.stage_dir / "table.csv", csv.str());
-  WriteFileAtomic(context.stage_dir / "table.md", md.str());
-  LOG_INFO("levelset (" << options_.descent.steps << " Adam steps from held-out queries"
-                        << (cloud_frame ? ", held-out clouds" : "") << "):\n" << md.str());
-  return summary;
+  return WriteResults(context, options_, model_path, info, objects, samples);
 }
 
 std::unique_ptr<Stage> MakeLevelSetStage() { return std::make_unique<LevelSetStage>(); }

@@ -33,6 +33,7 @@ struct LevelSetStageOptions {
     v("samples", samples, "start poses per object (held-out queries, each with a held-out cloud)");
     v("seed", seed, "seed of the start poses and clouds (mixed with the recipe seed)");
     v("steps", descent.steps, "Adam steps per start pose");
+    v("tolerance_m", descent.tolerance_m, "stop a descent once its predicted distance is at most this (m); 0 = run every step (the paper's protocol)");
     v("learning_rate", descent.learning_rate, "Adam learning rate of the pose descent");
     v("path_points", descent.path_points, "poses recorded along each path");
     v("clearance_weight", descent.clearance_weight,

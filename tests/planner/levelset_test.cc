@@ -102,7 +102,7 @@ TEST(LevelSetTest, DescentReachesTheMinimumOfAKnownField) {
   const Eigen::Isometry3d start = MakeIsometry(RotationX(0.6) * RotationZ(-0.9), Eigen::Vector3d(0.3, 0.2, -0.1));
   LevelSetOptions options;
   options.steps = 3000;
-  const LevelSetPath path = DescendToLevelSet(evaluator, field, start, options);
+  const LevelSetSummary path = DescendToLevelSet(evaluator, field, start, options);
   EXPECT_LT((path.final.translation() - target).norm(), 5e-3);
   EXPECT_LT(Eigen::AngleAxisd(path.final.linear()).angle(), 0.05);
   EXPECT_NEAR(path.final_distance, std::log(2.0), 0.02);  // softplus(0)
@@ -110,6 +110,35 @@ TEST(LevelSetTest, DescentReachesTheMinimumOfAKnownField) {
   ASSERT_EQ(int64_t(path.path.size()), options.path_points);
   EXPECT_TRUE(path.path.front().isApprox(start, 1e-6));
   EXPECT_TRUE(path.path.back().isApprox(path.final));
+  EXPECT_EQ(path.status, DescentStatus::kStepLimit);
+  EXPECT_EQ(path.iterations, 3000);
+  EXPECT_GE(path.total_seconds, path.field_seconds);
+  EXPECT_GT(path.field_seconds, 0.0);
+  EXPECT_NE(path.BriefReport().find("step_limit after 3000 steps"), std::string::npos) << path.BriefReport();
+}
+
+TEST(LevelSetTest, DescentStopsAtTheToleranceOrWhenCancelled) {
+  const Eigen::Vector3d target(0.05, -0.02, 0.1);
+  const GraspField field = KnownField(target);
+  GraspFieldEvaluator evaluator(field);
+  evaluator.SetLatent(nullptr);
+  const Eigen::Isometry3d start = MakeIsometry(RotationX(0.6) * RotationZ(-0.9), Eigen::Vector3d(0.3, 0.2, -0.1));
+  LevelSetOptions options;
+  options.steps = 3000;
+  options.tolerance_m = std::log(2.0) + 0.05;  // 0.05 above the known field's minimum
+  const LevelSetSummary converged = DescendToLevelSet(evaluator, field, start, options);
+  EXPECT_EQ(converged.status, DescentStatus::kConverged);
+  EXPECT_GT(converged.iterations, 0);
+  EXPECT_LT(converged.iterations, 3000);
+  EXPECT_LE(converged.final_distance, options.tolerance_m);
+  CancellationToken cancel;
+  cancel.RequestCancel();
+  const LevelSetSummary cancelled = DescendToLevelSet(evaluator, field, start, options, nullptr, &cancel);
+  EXPECT_EQ(cancelled.status, DescentStatus::kCancelled);
+  EXPECT_EQ(cancelled.iterations, 0);
+  EXPECT_TRUE(cancelled.final.isApprox(start, 1e-9));
+  options.tolerance_m = -1;
+  EXPECT_NE(options.Check().find("tolerance_m must be >= 0"), std::string::npos);
 }
 
 // Points scattered over the open hand, so that many lie inside a grown box, in the frame of a
@@ -156,11 +185,11 @@ TEST(LevelSetTest, ClearancePushesTheHandOffAWallItWouldEndIn) {
   // Approaching from -x, the +x finger meets the wall with its outer face.
   const Eigen::Isometry3d start = MakeIsometry(RotationX(0.3), target + Eigen::Vector3d(-0.15, 0.05, 0.0));
   LevelSetOptions options;
-  const LevelSetPath field_alone = DescendToLevelSet(evaluator, field, start, options, &wall);
+  const LevelSetSummary field_alone = DescendToLevelSet(evaluator, field, start, options, &wall);
   EXPECT_GT(field_alone.final_points_in_hand, 0) << "without clearance the descent ends in the wall";
   EXPECT_LT((field_alone.final.translation() - target).norm(), 5e-3);
   options.clearance_weight = 100.0;
-  const LevelSetPath clear = DescendToLevelSet(evaluator, field, start, options, &wall);
+  const LevelSetSummary clear = DescendToLevelSet(evaluator, field, start, options, &wall);
   EXPECT_EQ(clear.final_points_in_hand, 0);
   // It gives way by about the penetration plus the margin (5 mm), not more.
   EXPECT_LT((clear.final.translation() - target).norm(), 0.008) << (clear.final.translation() - target).transpose() << " angle " << Eigen::AngleAxisd(clear.final.linear()).angle();
