@@ -61,8 +61,11 @@ void YamlOptionReader::operator()(const char* key, PathOption& value, const char
   }
   fs::path path(text);
   if (path.is_relative()) {
-    const bool from_command_line = paths_.command_line_keys.count(FullKey(key)) > 0;
-    path = (from_command_line ? fs::current_path() : paths_.recipe_dir) / path;
+    const std::string full = FullKey(key);
+    const auto origin = paths_.key_dirs.find(full);
+    if (paths_.command_line_keys.count(full) > 0) path = fs::current_path() / path;
+    else if (origin != paths_.key_dirs.end()) path = origin->second / path;
+    else path = paths_.recipe_dir / path;
   }
   value.path = path.lexically_normal().string();
 }

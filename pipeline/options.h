@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -30,6 +31,9 @@ struct PathOption {
 struct PathContext {
   std::filesystem::path recipe_dir;
   std::set<std::string> command_line_keys;  // full dotted keys
+  // Full dotted key -> the folder of the recipe file that set it (a key from a `base:` recipe
+  // resolves relative to that file); keys absent here resolve relative to recipe_dir.
+  std::map<std::string, std::filesystem::path> key_dirs;
 };
 
 class YamlOptionReader {

@@ -24,6 +24,64 @@ struct TopLevelOptions {
   std::string Check() const { return threads < 0 ? "'threads' must be >= 0" : ""; }
 };
 
+// Every leaf key of `node` under `prefix` ("stages.render.points"), mapped to `dir`.
+void RecordKeyDirs(const YAML::Node& node, const std::string& prefix, const fs::path& dir,
+                   std::map<std::string, fs::path>& key_dirs) {
+  for (const auto& entry : node) {
+    const std::string key = prefix.empty() ? entry.first.as<std::string>() : prefix + "." + entry.first.as<std::string>();
+    if (entry.second.IsMap() && entry.second.size() > 0) RecordKeyDirs(entry.second, key, dir, key_dirs);
+    else key_dirs[key] = dir;
+  }
+}
+
+// `over` merged onto a copy of `under`: maps key by key, anything else replaced.
+YAML::Node Merge(const YAML::Node& under, const YAML::Node& over) {
+  if (!under.IsMap() || !over.IsMap()) return YAML::Clone(over);
+  YAML::Node merged = YAML::Clone(under);
+  for (const auto& entry : over) {
+    const std::string key = entry.first.as<std::string>();
+    merged[key] = merged[key] ? Merge(merged[key], entry.second) : YAML::Clone(entry.second);
+  }
+  return merged;
+}
+
+YAML::Node ParseRecipeFile(const fs::path& file) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file.string());
+  } catch (const YAML::Exception& e) {
+    throw InputError(file.string() + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ": " + e.msg + ")");
+  }
+  if (!root.IsMap()) throw InputError(file.string() + ": a recipe must be a YAML mapping");
+  return root;
+}
+
+// The recipe at `file` with its bases merged under it; `chain` lists the files already open (a
+// base that reaches one of them again is a cycle).
+YAML::Node LoadComposed(const fs::path& file, std::vector<fs::path>& chain, std::vector<fs::path>& bases,
+                        std::map<std::string, fs::path>& key_dirs) {
+  const YAML::Node root = ParseRecipeFile(file);
+  chain.push_back(file);
+  if (!root["base"]) {
+    RecordKeyDirs(root, "", file.parent_path(), key_dirs);
+    return root;
+  }
+  if (!root["base"].IsScalar() || root["base"].Scalar().empty())
+    throw InputError(file.string() + ": 'base' must be the path of another recipe file");
+  const fs::path base = (file.parent_path() / root["base"].Scalar()).lexically_normal();
+  if (!fs::exists(base))
+    throw InputError(file.string() + ": base recipe " + base.string() + " does not exist");
+  for (const auto& open : chain)
+    if (fs::equivalent(open, base)) throw InputError(file.string() + ": base recipe " + base.string() + " is a cycle");
+  bases.push_back(base);
+  const YAML::Node under = LoadComposed(base, chain, bases, key_dirs);
+  YAML::Node own = YAML::Clone(root);
+  own.remove("base");
+  // Assigning to a yaml-cpp node writes through to the node it refers to: merge into a new one.
+  RecordKeyDirs(own, "", file.parent_path(), key_dirs);
+  return Merge(under, own);
+}
+
 }  // namespace
 
 void ApplyOverride(YAML::Node& root, const std::string& assignment, std::string* key_out) {
@@ -60,13 +118,9 @@ Recipe LoadRecipe(const fs::path& file, const RecipeOverrides& overrides) {
   Recipe recipe;
   recipe.file = fs::absolute(file).lexically_normal();
   recipe.paths.recipe_dir = recipe.file.parent_path();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(recipe.file.string());
-  } catch (const YAML::Exception& e) {
-    throw InputError(file.string() + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ": " + e.msg + ")");
-  }
-  if (!root.IsMap()) throw InputError(file.string() + ": a recipe must be a YAML mapping");
+  std::vector<fs::path> chain;
+  YAML::Node root = LoadComposed(recipe.file, chain, recipe.bases, recipe.paths.key_dirs);
+  root.remove("base");
   for (const auto& assignment : overrides.set) {
     std::string key;
     ApplyOverride(root, assignment, &key);

@@ -22,6 +22,7 @@ struct Recipe {
   YAML::Node objects;             // the `objects:` section, read by source stages
   std::vector<std::string> stage_order;            // as written in the file
   std::map<std::string, YAML::Node> stage_sections;  // `stages:` entries
+  std::vector<std::filesystem::path> bases;          // `base:` recipes merged under this one, nearest first
   PathContext paths;
 };
 
@@ -33,6 +34,9 @@ struct RecipeOverrides {
 
 // Parses and validates the top level (unknown keys name the nearest valid one). Stage sections
 // are validated later by the stages themselves. Throws InputError.
+// Composition: `base: FILE` (relative to the recipe) loads that recipe first (itself possibly
+// with a base), then merges this file's keys over it: maps merge key by key, any other value
+// (a scalar, a list) replaces the base's. Paths keep resolving relative to the file that wrote them.
 Recipe LoadRecipe(const std::filesystem::path& file, const RecipeOverrides& overrides = {});
 
 // Applies "a.b.c=value" to a YAML tree (creating maps on the way). Throws InputError on syntax.

@@ -206,9 +206,9 @@ void Pipeline::WriteResolvedRecipe() const {
   YAML::Emitter out;
   EmitYaml(out, resolved);
   fs::create_directories(recipe_.workdir);
-  WriteFileAtomic(recipe_.workdir / "recipe.resolved.yaml",
-                  "# written by ngdf " + std::string(VersionString()) + " from " + recipe_.file.string() + "\n" +
-                      out.c_str() + "\n");
+  std::string header = "# written by ngdf " + std::string(VersionString()) + " from " + recipe_.file.string() + "\n";
+  for (const auto& base : recipe_.bases) header += "# merged over base recipe " + base.string() + "\n";
+  WriteFileAtomic(recipe_.workdir / "recipe.resolved.yaml", header + out.c_str() + "\n");
 }
 
 RunSummary Pipeline::Run(const RunOptions& options) {

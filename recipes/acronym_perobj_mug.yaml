@@ -1,70 +1,18 @@
 # Table I for one shared ACRONYM mug (Mug_d309d5f8038df4121198791a5b8655c_0.0006966963658794552,
 # a short mug with a handle; picked by recipes/screen_mugs.yaml, see docs/results.md):
-# Bullet relabel, contact filter, 100 clouds, 1M queries, an encoder pretrained on this object's
-# clouds, the full-size field (8 x 512) in the cloud frame with cached latents, and the level-set
-# evaluation from 50 held-out queries with held-out clouds.
+# The settings are acronym_perobj_base.yaml's (relabel, filter, 100 clouds, 1M queries, a
+# pretrained encoder, the 8 x 512 field in the cloud frame, the level-set evaluation).
 #   build/apps/ngdf run recipes/acronym_perobj_mug.yaml
 # Without the contact filter (positives = every Bullet success), in its own workdir:
 #   build/apps/ngdf run recipes/acronym_perobj_mug.yaml --set stages.queries.positives=relabel --workdir work/acronym_perobj_mug_nofilter
 # With the filter's robustness test (positives whose offset copies hold) and the clearance term:
 #   build/apps/ngdf run recipes/acronym_perobj_mug.yaml --workdir work/acronym_perobj_mug_robust --set stages.filter.robust_offsets=8 --set stages.filter.robust_min_held=0.875 --set stages.levelset.clearance_weight=100
-# The same with a cosine learning rate (add --set stages.train.learning_rate_schedule=cosine),
-# trained three times (--set stages.train.run_seed=0, 1, 2, each in its own workdir W0, W1, W2;
-# a copy of W0 rerun with --from train skips the stages before training), and the mean of the
-# three fields descended (an ensemble), with the same --set keys:
-#   build/apps/ngdf levelset W0/export/ngdf_model.h5 W1/export/ngdf_model.h5 W2/export/ngdf_model.h5 recipes/acronym_perobj_mug.yaml --workdir W0 --set ...
+# The headline protocol (robust filter, clearance term, cosine rate, a three-member ensemble) in
+# one command: build/apps/ngdf run recipes/table1_mug.yaml
 # Results and wall times: docs/results.md ("Level-set evaluation").
+base: acronym_perobj_base.yaml
 name: acronym_perobj_mug
 workdir: ../work/acronym_perobj_mug
-seed: 0
-threads: 0
-
 objects:
-  source: acronym
-  root: ../../shared/data/acronym
   categories: [Mug]
   include: ["Mug_d309d5f8038df4121198791a5b8655c_0.0006966963658794552"]
-
-stages:
-  ingest:
-    require_watertight: false
-  relabel: {}                        # the Bullet shake test of all 2000 grasps
-  filter:
-    max_cosine: -0.98
-  render:
-    clouds_per_object: 100
-    points: 1500
-  queries:
-    count: 1000000
-    positives: filter                # the switch: relabel = without the contact filter
-    near_fraction: 0.5               # half the queries near positives (2 cm, 0.2 rad): data for the zero level set
-  occupancy:
-    points: 10000
-  pretrain:                          # NDF's encoder at full size, on this object's 80 training clouds
-    batch_size: 8
-    epochs: 6
-    learning_rate: 0.0005
-    points_per_sample: 1500
-    held_out_fraction: 0
-    clouds_per_object: 80            # the training clouds only: the last 20 are held out for the evaluation
-    checkpoint_every: 20
-    log_every: 5
-  embed: {}
-  train:
-    frame: cloud
-    cloud_axes: object               # the original's training frame: cloud mean, object axes
-    held_out_clouds: 0.2             # the original's 80/20 cloud split; the evaluation uses the 20
-    latent: cached
-    latent_dim: 768
-    rotation_augmentation: 0         # the evaluation never rotates; the original trains with 0.7
-    batch_size: 64
-    epochs: 3
-    learning_rate: 0.0003
-    checkpoint_every: 5000
-    log_every: 1000
-  export: {}
-  levelset:
-    samples: 50
-    steps: 3000
-    learning_rate: 0.001
-    clearance_weight: 0              # the paper's protocol; 100 keeps the hand off the seen cloud in the last 500 steps

@@ -1,5 +1,6 @@
 #include "stages/export/export.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -8,6 +9,7 @@
 #include "core/gripper.h"
 #include "field/model_file.h"
 #include "core/log.h"
+#include "pipeline/manifest.h"
 #include "planner/grasp_field.h"
 #include "stages/train/train.h"
 #include "trainer/checkpoint.h"
@@ -48,10 +50,30 @@ ModelRecord ModelFromCheckpoint(const TrainingCheckpoint& c, const EncoderFile* 
   return record;
 }
 
+std::filesystem::path ExportedModelPath(const std::filesystem::path& export_dir, const std::string& item_id) {
+  return export_dir / (item_id == "model" ? std::string("ngdf_model.h5") : "ngdf_model_" + item_id + ".h5");
+}
+
+std::vector<std::filesystem::path> ExportedModels(const StageContext& context) {
+  const std::filesystem::path dir = context.StageDir("export");
+  if (!std::filesystem::exists(ManifestPath(dir))) return {};
+  const Manifest manifest = ReadManifest(ManifestPath(dir));
+  std::vector<std::pair<int64_t, std::filesystem::path>> members;
+  for (const auto& [id, record] : manifest.items) {
+    if (record.status != ItemStatus::kDone) continue;
+    const int64_t index = id == "model" ? 0 : std::stoll(id.substr(id.rfind('_') + 1));
+    members.emplace_back(index, ExportedModelPath(dir, id));
+  }
+  std::sort(members.begin(), members.end());
+  std::vector<std::filesystem::path> paths;
+  for (const auto& [index, path] : members) paths.push_back(path);
+  return paths;
+}
+
 nlohmann::json ExportStage::RunItem(const StageContext& context, const StageItem& item) {
   const std::filesystem::path source = context.UpstreamItemPath("train", item.id);
   const TrainingCheckpoint checkpoint = ReadCheckpoint(source);
-  const std::filesystem::path target = context.stage_dir / "ngdf_model.h5";
+  const std::filesystem::path target = ExportedModelPath(context.stage_dir, item.id);
   std::unique_ptr<EncoderFile> encoder;
   if (checkpoint.sampler.latent == LatentSource::kCached)
     encoder = std::make_unique<EncoderFile>(ReadEncoderFile(context.StageDir("pretrain") / "encoder.h5", false));

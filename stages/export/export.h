@@ -1,5 +1,5 @@
 // Stage "export": turns the trained checkpoint into the one file the planner loads
-// (export/ngdf_model.h5, schema "ngdf.model", docs/formats.md): weight normalisation folded into
+// (export/ngdf_model.h5, schema "ngdf.model", docs/formats.md; one more file per ensemble member): weight normalisation folded into
 // plain weights, the input encoding, frames, control points and the training summary. It reloads
 // the written file with the planner's loader and re-evaluates the validation rows, so the
 // manifest shows that the exported field reproduces the trainer's validation loss.
@@ -23,6 +23,10 @@ struct ExportOptions {
   std::string Check() const { return ""; }
 };
 
+// The exported file of one trained member: export/ngdf_model.h5 for the train stage's item
+// "model", export/ngdf_model_<item>.h5 for an ensemble's item "member_<k>".
+std::filesystem::path ExportedModelPath(const std::filesystem::path& export_dir, const std::string& item_id);
+
 class ExportStage : public StageWithOptions<ExportOptions> {
  public:
   std::string name() const override { return "export"; }
@@ -32,12 +36,16 @@ class ExportStage : public StageWithOptions<ExportOptions> {
   std::string description() const override { return "planner checkpoint (weights folded, frames, summary)"; }
   bool parallel_items() const override { return false; }
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override {
-    return {context.stage_dir / "ngdf_model.h5"};
+    return {ExportedModelPath(context.stage_dir, item.id)};
   }
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
 };
 
 std::unique_ptr<Stage> MakeExportStage();
+
+// This workdir's exported fields in member order (the model first): the done items of the
+// export stage's manifest; empty when there is none.
+std::vector<std::filesystem::path> ExportedModels(const StageContext& context);
 
 // The planner file's content for a training checkpoint (field/model_file.h writes it): the
 // decoder's weight normalisation folded; with an encoder (latent: cached) its weights and sizes

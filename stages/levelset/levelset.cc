@@ -21,6 +21,7 @@
 #include "physics/shake_test.h"
 #include "pipeline/recipe.h"
 #include "stages/checkpoint_folder.h"
+#include "stages/export/export.h"
 #include "stages/relabel/relabel.h"
 #include "field/network_frame.h"
 #include "planner/observation.h"
@@ -35,8 +36,14 @@ fs::path ModelPath(const StageContext& context, const LevelSetStageOptions& opti
   return options.model.empty() ? context.StageDir("export") / "ngdf_model.h5" : fs::path(options.model.path);
 }
 
+// The given model, or this workdir's exported members (an ensemble when the train stage made
+// several), then the further fields of stages.levelset.ensemble.
 std::vector<fs::path> EnsemblePaths(const StageContext& context, const LevelSetStageOptions& options) {
   std::vector<fs::path> paths{ModelPath(context, options)};
+  if (options.model.empty()) {
+    const std::vector<fs::path> members = ExportedModels(context);
+    if (!members.empty()) paths = members;
+  }
   for (const std::string& extra : options.ensemble) {
     NGDF_CHECK_INPUT(fs::exists(extra), "stages.levelset.ensemble: " << extra << " does not exist");
     paths.emplace_back(extra);
@@ -251,7 +258,8 @@ nlohmann::json TableRows(const std::string& id, const ObjectResult& r, std::ostr
 }
 
 // levelset.h5, table.md, table.csv and the path pictures; returns the manifest summary.
-nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOptions& options, const fs::path& model_path,
+nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOptions& options,
+                            const std::vector<fs::path>& members,
                             const GraspFieldInfo& info, const std::vector<ObjectData>& objects,
                             const std::vector<Sample>& samples) {
   std::ostringstream md, csv;
@@ -266,7 +274,10 @@ nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOpti
     H5File file(temporary, H5File::Mode::kCreate);
     file.SetAttribute("", "schema", std::string("ngdf.levelset"));
     file.SetAttribute("", "schema_version", int64_t{1});
-    file.SetAttribute("", "model", model_path.string());
+    file.SetAttribute("", "model", members.front().string());
+    std::string member_list;
+    for (const fs::path& member : members) member_list += member.string() + "\n";
+    file.SetAttribute("", "members", member_list);
     if (!options.ensemble.empty()) file.SetAttribute("", "ensemble", Join(options.ensemble, "\n"));
     file.SetAttribute("", "frame", std::string(EnumName(info.frame)));
     file.SetAttribute("", "steps", options.descent.steps);
@@ -341,7 +352,8 @@ std::vector<std::string> LevelSetStage::dependencies() const {
 
 nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageItem&) {
   const fs::path model_path = ModelPath(context, options_);
-  const GraspField field = GraspField::LoadEnsemble(EnsemblePaths(context, options_));
+  const std::vector<fs::path> members = EnsemblePaths(context, options_);
+  const GraspField field = GraspField::LoadEnsemble(members);
   const GraspFieldInfo& info = field.info();
   const bool cloud_frame = info.frame == PoseFrame::kCloud;
   NGDF_CHECK_INPUT(cloud_frame || options_.descent.clearance_weight == 0,
@@ -374,7 +386,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
       tester = std::make_unique<ShakeTester>(data.object.mesh, DefaultFrankaHand(), relabel.shake);
     RunSample(sample, data, field, *evaluator, options_.descent, tester.get(), context.cancel);
   }, context.cancel);
-  return WriteResults(context, options_, model_path, info, objects, samples);
+  return WriteResults(context, options_, members, info, objects, samples);
 }
 
 std::unique_ptr<Stage> MakeLevelSetStage() { return std::make_unique<LevelSetStage>(); }

@@ -59,6 +59,7 @@ std::string TrainStageOptions::Check() const {
     if (layer != std::floor(layer) || layer < 0 || layer > double(hidden_layers))
       return "weight_norm_layers: " + std::to_string(layer) + " is not a layer index in 0.." + std::to_string(hidden_layers);
   if (run_seed < 0) return "run_seed must be >= 0, got " + std::to_string(run_seed);
+  if (ensemble < 1 || ensemble > 64) return "ensemble must be in 1..64, got " + std::to_string(ensemble);
   std::string problem = sampler.Check();
   if (!problem.empty()) return problem;
   return training.Check();
@@ -75,9 +76,26 @@ MlpConfig TrainStageOptions::Model() const {
   return config;
 }
 
-uint64_t TrainStageOptions::TrainingSeed(uint64_t recipe_seed) const {
-  return run_seed == 0 ? recipe_seed : MixSeed(recipe_seed, 0x72756e0000000000ULL + static_cast<uint64_t>(run_seed));
+uint64_t TrainStageOptions::TrainingSeed(uint64_t recipe_seed, int64_t member) const {
+  const int64_t seed = run_seed + member;
+  return seed == 0 ? recipe_seed : MixSeed(recipe_seed, 0x72756e0000000000ULL + static_cast<uint64_t>(seed));
 }
+
+namespace {
+
+// Member 0 is the item "model"; member k the item "member_<k>".
+int64_t MemberIndex(const std::string& item_id) {
+  if (item_id == "model") return 0;
+  NGDF_CHECK(item_id.rfind("member_", 0) == 0, "train: unknown item " << item_id);
+  return std::stoll(item_id.substr(7));
+}
+
+// Where a member's log, plot and checkpoints go.
+fs::path MemberDir(const fs::path& stage_dir, const std::string& item_id) {
+  return item_id == "model" ? stage_dir : stage_dir / item_id;
+}
+
+}  // namespace
 
 TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
                             const SamplerOptions& sampler, uint64_t seed) {
@@ -99,22 +117,34 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
 }
 
 std::vector<StageItem> TrainStage::ListItems(const StageContext& context) {
-  return SingleItemOver(context, dependencies(), options_.objects, "stages.train.objects", "model");
+  std::vector<StageItem> items =
+      SingleItemOver(context, dependencies(), options_.objects, "stages.train.objects", "model");
+  if (items.empty()) return items;
+  const uint64_t inputs = items[0].input_hash;
+  for (int64_t member = 1; member < options_.ensemble; ++member) {
+    Hasher hasher;
+    hasher.Add(inputs).Add(static_cast<uint64_t>(member));
+    items.push_back(StageItem{"member_" + std::to_string(member), hasher.Digest()});
+  }
+  return items;
 }
 
 std::vector<fs::path> TrainStage::ItemOutputs(const StageContext& context, const StageItem& item) const {
-  return {context.stage_dir / "model.h5", context.stage_dir / "log.csv"};
+  return {context.ItemPath(item.id), MemberDir(context.stage_dir, item.id) / "log.csv"};
 }
 
 nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem& item) {
   const std::vector<std::string> ids =
       ObjectsDoneInStages(context, dependencies(), options_.objects, "stages.train.objects");
-  const uint64_t seed = options_.TrainingSeed(context.seed);
+  const int64_t member = MemberIndex(item.id);
+  const fs::path member_dir = MemberDir(context.stage_dir, item.id);
+  fs::create_directories(member_dir);
+  const uint64_t seed = options_.TrainingSeed(context.seed, member);
   TrainingSet data = LoadTrainingSet(context, ids, options_.sampler, seed);
   const MlpConfig model = options_.Model();
   Trainer trainer(model, data, options_.training, seed, context.threads);
   const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
-  CheckpointFolder checkpoints(context.stage_dir, options_.training.keep_checkpoints);
+  CheckpointFolder checkpoints(member_dir, options_.training.keep_checkpoints);
 
   std::vector<LogLine> log;
   bool resumed = false;
@@ -157,7 +187,7 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
     snapshot.stamp = stamp;
     snapshot.objects = ids;
     checkpoints.Commit(snapshot.step, [&](const fs::path& temporary) { WriteCheckpoint(temporary, snapshot); });
-    WriteFileAtomic(context.stage_dir / "log.csv", FormatCsv(log));
+    WriteFileAtomic(member_dir / "log.csv", FormatCsv(log));
     FaultPoint("checkpoint");
   };
   const CancellationToken* cancel = context.cancel;
@@ -168,15 +198,16 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
 
   TrainingCheckpoint final_state = trainer.Snapshot(stamp);
   final_state.objects = ids;
-  CommitFileAtomic(context.stage_dir / "model.h5", [&](const fs::path& temporary) { WriteCheckpoint(temporary, final_state); });
-  WriteFileAtomic(context.stage_dir / "log.csv", FormatCsv(log));
-  WriteLossPlot(context.stage_dir / "loss.png", trainer.history());
+  CommitFileAtomic(context.ItemPath(item.id), [&](const fs::path& temporary) { WriteCheckpoint(temporary, final_state); });
+  WriteFileAtomic(member_dir / "log.csv", FormatCsv(log));
+  WriteLossPlot(member_dir / "loss.png", trainer.history());
   double last_validation = -1, last_train = -1;
   for (const auto& row : trainer.history()) {
     if (row.validation_loss >= 0) last_validation = row.validation_loss;
     if (row.train_loss >= 0) last_train = row.train_loss;
   }
   return {{"objects", ids},
+          {"member", member},
           {"steps", trainer.step()},
           {"resumed", resumed},
           {"training_rows", data.training_rows()},

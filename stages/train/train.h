@@ -3,6 +3,10 @@
 // file `latest`; a rerun resumes from the newest checkpoint whose stamp (stage fingerprint + input
 // hash) matches and reproduces the uninterrupted run byte for byte (same thread count).
 // Outputs: train/model.h5 (the final checkpoint), train/log.csv, train/loss.png.
+// An ensemble (`ensemble: N`) trains N independent members of the same data, one item each:
+// member 0 is the item "model" above; member k >= 1 is the item "member_<k>" with run seed
+// run_seed + k, its final checkpoint train/member_<k>.h5 and its log, plot and checkpoints under
+// train/member_<k>/. The export stage exports every member; the level-set stage averages them.
 #pragma once
 
 #include <memory>
@@ -22,6 +26,7 @@ struct TrainStageOptions {
   int64_t hidden_layers = 8;
   std::vector<double> weight_norm_layers = {1, 2, 3, 4, 5, 6, 7, 8};
   int64_t run_seed = 0;  // another training of the same data: 0 = the recipe seed, else mixed with it
+  int64_t ensemble = 1;  // independent members trained (run seeds run_seed, run_seed + 1, ...)
   SamplerOptions sampler;
   TrainOptions training;
 
@@ -32,12 +37,15 @@ struct TrainStageOptions {
     v("weight_norm_layers", weight_norm_layers, "linear layers (0 = first) with weight normalisation");
     v("run_seed", run_seed,
       "0 = initialise and order batches from the recipe seed; another value mixes it in, for an independent training run of the same data");
+    v("ensemble", ensemble,
+      "independent trainings of the same data (member k with run_seed + k), exported together; the level-set stage descends their mean");
     sampler.Visit(v);
     training.Visit(v);
   }
   std::string Check() const;
   MlpConfig Model() const;
-  uint64_t TrainingSeed(uint64_t recipe_seed) const;
+  // The seed of member `member` (0 for a single field).
+  uint64_t TrainingSeed(uint64_t recipe_seed, int64_t member = 0) const;
 };
 
 class TrainStage : public StageWithOptions<TrainStageOptions> {

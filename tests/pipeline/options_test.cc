@@ -42,7 +42,7 @@ std::string ErrorOf(const std::string& yaml, const PathContext& paths = {}) {
 }
 
 TEST(Options, ReadsEveryTypeAndKeepsDefaults) {
-  PathContext paths{"/recipes", {}};
+  PathContext paths{"/recipes", {}, {}};
   SampleOptions options;
   ReadOptions(YAML::Load("{count: 7, symmetric: false, names: [x, y], root: ../data}"), "stages.sample", paths, options);
   EXPECT_EQ(options.count, 7);
@@ -116,6 +116,52 @@ TEST(Recipe, CommandLinePathsResolveAgainstTheWorkingDirectory) {
   SampleOptions options;
   ReadOptions(recipe.stage_sections.at("s"), "stages.s", recipe.paths, options);
   EXPECT_EQ(options.root.path, (std::filesystem::current_path() / "from_cli").lexically_normal().string());
+}
+
+TEST(Recipe, BaseRecipesMergeUnderTheFileAndKeepTheirPathsRelativeToThemselves) {
+  ScratchDir dir("recipe_base");
+  std::filesystem::create_directories(dir / "shared");
+  std::ofstream(dir / "shared" / "grand.yaml") << "seed: 5\nthreads: 1\nstages: {s: {count: 1, radius_m: 0.25}}\n";
+  std::ofstream(dir / "shared" / "base.yaml")
+      << "base: grand.yaml\nseed: 7\nstages:\n  s: {count: 2, names: [x, y], root: data}\n  t: {count: 9}\n";
+  std::ofstream(dir / "r.yaml") << "base: shared/base.yaml\nstages:\n  s: {names: [z]}\n";
+  const Recipe recipe = LoadRecipe(dir / "r.yaml");
+  EXPECT_EQ(recipe.seed, 7u);    // the nearer base wins over its own base
+  EXPECT_EQ(recipe.threads, 1);  // kept from the farthest base
+  ASSERT_EQ(recipe.bases.size(), 2u);
+  EXPECT_EQ(recipe.bases[0].filename(), "base.yaml");
+  EXPECT_EQ(recipe.bases[1].filename(), "grand.yaml");
+  SampleOptions s, t;
+  ReadOptions(recipe.stage_sections.at("s"), "stages.s", recipe.paths, s);
+  ReadOptions(recipe.stage_sections.at("t"), "stages.t", recipe.paths, t);
+  EXPECT_EQ(s.count, 2);                                 // base over grand
+  EXPECT_EQ(s.radius_m, 0.25);                           // grand, untouched by the others
+  EXPECT_EQ(s.names, std::vector<std::string>{"z"});     // a list is replaced, not appended
+  EXPECT_EQ(s.root.path, (dir.path() / "shared" / "data").lexically_normal().string());  // relative to base.yaml
+  EXPECT_EQ(t.count, 9);
+  // The recipe's own path keys resolve against the recipe.
+  std::ofstream(dir / "own.yaml") << "base: shared/base.yaml\nstages: {s: {root: mine}}\n";
+  ReadOptions(LoadRecipe(dir / "own.yaml").stage_sections.at("s"), "stages.s", LoadRecipe(dir / "own.yaml").paths, s);
+  EXPECT_EQ(s.root.path, (dir.path() / "mine").lexically_normal().string());
+}
+
+TEST(Recipe, BadBasesNameTheFile) {
+  ScratchDir dir("recipe_bad_base");
+  std::ofstream(dir / "missing.yaml") << "base: nowhere.yaml\nstages: {}\n";
+  std::ofstream(dir / "a.yaml") << "base: b.yaml\nstages: {}\n";
+  std::ofstream(dir / "b.yaml") << "base: a.yaml\nstages: {}\n";
+  std::ofstream(dir / "list.yaml") << "base: [a.yaml]\nstages: {}\n";
+  auto message = [&](const char* name) {
+    try {
+      LoadRecipe(dir / name);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("missing.yaml").find("nowhere.yaml does not exist"), std::string::npos) << message("missing.yaml");
+  EXPECT_NE(message("a.yaml").find("is a cycle"), std::string::npos) << message("a.yaml");
+  EXPECT_NE(message("list.yaml").find("'base' must be the path of another recipe file"), std::string::npos);
 }
 
 }  // namespace
