@@ -7,6 +7,8 @@ endif()
 
 option(NGDF_BUILD_TESTS "Build the gtest suite" ON)
 option(NGDF_BUILD_BENCHMARKS "Build the benchmarks under bench/" OFF)
+option(NGDF_BUILD_PYTHON "Build the ngdf Python module (pybind11)" ON)
+option(NGDF_WERROR "Treat compiler warnings as errors (CI)" OFF)
 option(NGDF_NATIVE_ARCH "Compile with -march=native (the network's GEMMs need AVX2/AVX-512; turn off for portable binaries)" ON)
 set(NGDF_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address' (address+undefined) or 'thread'")
 set_property(CACHE NGDF_SANITIZE PROPERTY STRINGS "" address thread)
@@ -32,6 +34,20 @@ add_subdirectory(planner)
 add_subdirectory(stages)
 add_subdirectory(viz)
 add_subdirectory(apps)
+if(NGDF_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
+# The installed package: headers, static libraries, the ngdf binary, and a CMake config so that
+# find_package(ngdf) gives ngdf::core, ngdf::field, ngdf::planner and the rest.
+include(CMakePackageConfigHelpers)
+install(EXPORT ngdfTargets NAMESPACE ngdf:: DESTINATION ${NGDF_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/ngdfConfig.cmake.in ${PROJECT_BINARY_DIR}/ngdfConfig.cmake
+                              INSTALL_DESTINATION ${NGDF_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/ngdfConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/ngdfConfig.cmake ${PROJECT_BINARY_DIR}/ngdfConfigVersion.cmake
+        DESTINATION ${NGDF_INSTALL_CMAKEDIR})
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/ngdf)
 
 if(NGDF_BUILD_TESTS)
   enable_testing()

@@ -4,3 +4,4 @@ ngdf_add_library(ngdf_apps
 
 add_executable(ngdf main.cc)
 target_link_libraries(ngdf PRIVATE ngdf_apps ngdf_stages ngdf_pipeline ngdf_core)
+install(TARGETS ngdf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

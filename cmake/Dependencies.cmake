@@ -22,16 +22,29 @@ endforeach()
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_library(XXHASH_LIBRARY xxhash REQUIRED)
 add_library(ngdf_xxhash INTERFACE)
-target_include_directories(ngdf_xxhash INTERFACE ${XXHASH_INCLUDE_DIR})
+target_include_directories(ngdf_xxhash INTERFACE $<BUILD_INTERFACE:${XXHASH_INCLUDE_DIR}>)
 target_link_libraries(ngdf_xxhash INTERFACE ${XXHASH_LIBRARY})
 
 add_library(ngdf_hdf5 INTERFACE)
-target_include_directories(ngdf_hdf5 INTERFACE ${HDF5_INCLUDE_DIRS})
+target_include_directories(ngdf_hdf5 INTERFACE $<BUILD_INTERFACE:${HDF5_INCLUDE_DIRS}>)
 target_link_libraries(ngdf_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
 target_compile_definitions(ngdf_hdf5 INTERFACE ${HDF5_DEFINITIONS})
 
+# The link-only wrappers above travel with the installed static libraries.
+install(TARGETS ngdf_hdf5 ngdf_xxhash EXPORT ngdfTargets)
+
 if(NGDF_BUILD_TESTS)
   find_package(GTest REQUIRED)
+endif()
+
+# The Python module (python/): pybind11 and numpy from Debian, for Debian's own python3.
+if(NGDF_BUILD_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
 endif()
 if(NGDF_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

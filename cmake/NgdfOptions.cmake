@@ -1,5 +1,8 @@
 # Compiler flags shared by every target: warnings, native arch, sanitizers.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(NGDF_WERROR)
+  add_compile_options(-Werror)
+endif()
 
 if(NGDF_NATIVE_ARCH)
   # GCC 12 reports false maybe-uninitialized warnings inside its own AVX-512 intrinsics (Eigen).

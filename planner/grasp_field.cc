@@ -127,6 +127,37 @@ float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float
   return distance * scale;
 }
 
+double GraspFieldEvaluator::MeanDistanceWithWristGradient(const Eigen::Isometry3d& frame_from_wrist,
+                                                          Eigen::Matrix<double, 6, 1>* twist_gradient) {
+  float features[9], feature_gradient[9];
+  field_.EncodeWristPose(frame_from_wrist, features);
+  const double distance = MeanDistanceWithPoseGradient(features, feature_gradient);
+  const Eigen::Vector3d tip(features[0], features[1], features[2]);
+  const Eigen::Vector3d position_gradient(feature_gradient[0], feature_gradient[1], feature_gradient[2]);
+  // A left turn w moves the tip by w x tip and turns the rotation: R' = (I + [w]x) R.
+  Eigen::Vector3d turn_gradient = tip.cross(position_gradient);
+  if (field_.info().rotation_encoding == RotationEncoding::kTwoColumn) {
+    // Features: columns c0, c1 of R; dc = w x c, so g . dc = w . (c x g).
+    for (int column = 0; column < 2; ++column) {
+      const Eigen::Vector3d c(features[3 + 3 * column], features[4 + 3 * column], features[5 + 3 * column]);
+      const Eigen::Vector3d g(feature_gradient[3 + 3 * column], feature_gradient[4 + 3 * column],
+                              feature_gradient[5 + 3 * column]);
+      turn_gradient += c.cross(g);
+    }
+  } else {
+    // Features: the quaternion (w, v) as fed; (1, w/2) * q changes it by (-(w . v) / 2, (s w + w x v) / 2).
+    const double s = features[3], gs = feature_gradient[3];
+    const Eigen::Vector3d v(features[4], features[5], features[6]);
+    const Eigen::Vector3d gv(feature_gradient[4], feature_gradient[5], feature_gradient[6]);
+    turn_gradient += 0.5 * (s * gv - gs * v + v.cross(gv));
+  }
+  if (twist_gradient) {
+    twist_gradient->head<3>() = position_gradient;
+    twist_gradient->tail<3>() = turn_gradient;
+  }
+  return distance;
+}
+
 void GraspFieldEvaluator::Evaluate(const float* inputs, int64_t n, float* distances) {
   const int64_t dim = field_.input_dim();
   const int64_t chunk_max = workspace_.max_batch();

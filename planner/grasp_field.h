@@ -73,6 +73,11 @@ class GraspFieldEvaluator {
   // ...and each pose then costs the pose columns of the first layer plus the rest of the network.
   // Returns the mean distance; writes d mean / d pose features (pose_features() values).
   float MeanDistanceWithPoseGradient(const float* pose, float* pose_gradient);
+  // The same for a wrist (hand base) pose in the field's frame: the mean distance, and its
+  // gradient with respect to a left perturbation of that pose, frame_from_wrist' =
+  // exp([v; w]) frame_from_wrist, as [d/dv; d/dw] (what a planner chains through its kinematics).
+  double MeanDistanceWithWristGradient(const Eigen::Isometry3d& frame_from_wrist,
+                                       Eigen::Matrix<double, 6, 1>* twist_gradient);
 
  private:
   const GraspField& field_;

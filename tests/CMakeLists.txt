@@ -27,3 +27,20 @@ ngdf_add_test(trainer_test
 ngdf_add_test(planner_test
   SOURCES planner/levelset_test.cc
   DEPS ngdf_test_util ngdf_planner LABELS unit)
+
+# The exported-field probe, the installed-package consumer test and the Python module's test.
+add_executable(field_probe tools/field_probe.cc)
+target_link_libraries(field_probe PRIVATE ngdf_planner ngdf_field)
+add_test(NAME InstalledPackage.ConsumerProjectMatchesTheInTreeBuild
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(InstalledPackage.ConsumerProjectMatchesTheInTreeBuild PROPERTIES LABELS integration
+                     PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
+# Every library and the ngdf binary must be built before the install runs.
+add_dependencies(field_probe ngdf)
+if(NGDF_BUILD_PYTHON)
+  add_dependencies(field_probe ngdf_python)
+  add_test(NAME Python.FieldMatchesThePlanner
+           COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_field.py ${PROJECT_BINARY_DIR})
+  set_tests_properties(Python.FieldMatchesThePlanner PROPERTIES LABELS unit
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+endif()

@@ -211,3 +211,46 @@ TEST(LevelSetTest, OptionsNameTheirProblem) {
 
 }  // namespace
 }  // namespace ngdf
+
+namespace ngdf {
+namespace {
+
+// exp([v; w]) as an isometry (rotation by the angle-axis w).
+Eigen::Isometry3d TwistExp(const Eigen::Matrix<double, 6, 1>& twist) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  const double angle = twist.tail<3>().norm();
+  if (angle > 0) out.linear() = Eigen::AngleAxisd(angle, twist.tail<3>() / angle).toRotationMatrix();
+  out.translation() = twist.head<3>();
+  return out;
+}
+
+TEST(GraspFieldTest, WristGradientMatchesCentralDifferencesForBothEncodings) {
+  for (RotationEncoding encoding : {RotationEncoding::kQuaternion, RotationEncoding::kTwoColumn}) {
+    const GraspField field = RandomField(encoding, 5);
+    GraspFieldEvaluator evaluator(field);
+    const float latent[4] = {0.1f, 0.4f, -0.3f, 0.2f};
+    evaluator.SetLatent(latent);
+    Random random(17);
+    for (int trial = 0; trial < 4; ++trial) {
+      const Eigen::Isometry3d wrist =
+          MakeIsometry(UniformRotation(random), Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal()) * 0.2);
+      Eigen::Matrix<double, 6, 1> gradient;
+      const double distance = evaluator.MeanDistanceWithWristGradient(wrist, &gradient);
+      float features[9], unused[9];
+      field.EncodeWristPose(wrist, features);
+      EXPECT_NEAR(distance, evaluator.MeanDistanceWithPoseGradient(features, unused), 1e-6);
+      const double h = 2e-3;
+      for (int k = 0; k < 6; ++k) {
+        Eigen::Matrix<double, 6, 1> step = Eigen::Matrix<double, 6, 1>::Zero();
+        step[k] = h;
+        const double plus = evaluator.MeanDistanceWithWristGradient(TwistExp(step) * wrist, nullptr);
+        const double minus = evaluator.MeanDistanceWithWristGradient(TwistExp(-step) * wrist, nullptr);
+        EXPECT_NEAR(gradient[k], (plus - minus) / (2 * h), 2e-3 + 2e-2 * std::abs(gradient[k]))
+            << ToString(encoding) << " trial " << trial << " component " << k;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace ngdf

@@ -1,0 +1,125 @@
+// The ngdf Python module (pybind11): an exported grasp distance field (or an ensemble of them),
+// its encoder, and distances with their pose gradients for batches of poses.
+//
+//   import ngdf, numpy as np
+//   field = ngdf.Field("work/demo/export/ngdf_model.h5")      # or ngdf.Field([a, b, c])
+//   latent = field.embed(cloud - cloud.mean(0))                # (N, 3) in the network frame
+//   d = field.distances(poses, latent)                         # (n, 4, 4) wrist poses -> (n,)
+//   d, g = field.distances_and_gradients(poses, latent)        # g: (n, 6), [d/dv, d/dw]
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/enum_names.h"
+#include "core/error.h"
+#include "core/version.h"
+#include "planner/grasp_field.h"
+
+namespace py = pybind11;
+
+namespace ngdf {
+namespace {
+
+using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+class PyField {
+ public:
+  explicit PyField(const std::vector<std::string>& paths)
+      : field_(GraspField::LoadEnsemble(std::vector<std::filesystem::path>(paths.begin(), paths.end()))) {}
+
+  py::dict Info() const {
+    const GraspFieldInfo& info = field_.info();
+    py::dict out;
+    out["frame"] = EnumName(info.frame);
+    out["cloud_axes"] = EnumName(info.cloud_axes);
+    out["latent"] = EnumName(info.latent);
+    out["latent_dim"] = info.latent_dim;
+    out["rotation_encoding"] = EnumName(info.rotation_encoding);
+    out["tip_offset_m"] = info.tip_offset_m;
+    out["members"] = field_.members();
+    out["trained_steps"] = info.trained_steps;
+    out["validation_l1"] = info.validation_l1;
+    out["objects"] = info.objects;
+    out["has_encoder"] = field_.has_encoder();
+    return out;
+  }
+
+  py::array_t<float> Embed(const FloatArray& points) const {
+    NGDF_CHECK_INPUT(points.ndim() == 2 && points.shape(1) == 3, "embed: points must be an (N, 3) array");
+    const std::vector<float> latent = field_.Embed(points.data(), points.shape(0));
+    py::array_t<float> out(static_cast<py::ssize_t>(latent.size()));
+    std::copy(latent.begin(), latent.end(), out.mutable_data());
+    return out;
+  }
+
+  py::array_t<double> Distances(const DoubleArray& poses, const py::object& latent) const {
+    return Run(poses, latent, false).first;
+  }
+  py::tuple DistancesAndGradients(const DoubleArray& poses, const py::object& latent) const {
+    auto [distances, gradients] = Run(poses, latent, true);
+    return py::make_tuple(distances, gradients);
+  }
+
+ private:
+  // Mean distances (n) and, with gradients, the (n, 6) twist gradients of (n, 4, 4) wrist poses.
+  std::pair<py::array_t<double>, py::array_t<double>> Run(const DoubleArray& poses, const py::object& latent_object,
+                                                          bool gradients) const {
+    NGDF_CHECK_INPUT(poses.ndim() == 3 && poses.shape(1) == 4 && poses.shape(2) == 4,
+                     "poses must be an (n, 4, 4) array of wrist poses in the field's frame");
+    const int64_t dim = field_.info().latent_dim;
+    std::vector<float> latent(size_t(dim), 0.0f);
+    if (!latent_object.is_none()) {
+      const FloatArray given = latent_object.cast<FloatArray>();
+      NGDF_CHECK_INPUT(given.size() == dim, "the latent has " << given.size() << " values, the field takes " << dim);
+      std::copy(given.data(), given.data() + dim, latent.begin());
+    }
+    GraspFieldEvaluator evaluator(field_);
+    evaluator.SetLatent(latent.data());
+    const py::ssize_t n = poses.shape(0);
+    py::array_t<double> distances(n), twist(std::vector<py::ssize_t>{n, 6});
+    const double* p = poses.data();
+    for (py::ssize_t i = 0; i < n; ++i) {
+      Eigen::Matrix4d m;
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) m(r, c) = p[16 * i + 4 * r + c];
+      Eigen::Isometry3d wrist(m);
+      Eigen::Matrix<double, 6, 1> g;
+      distances.mutable_data()[i] = evaluator.MeanDistanceWithWristGradient(wrist, gradients ? &g : nullptr);
+      if (gradients)
+        for (int k = 0; k < 6; ++k) twist.mutable_data()[6 * i + k] = g[k];
+    }
+    return {distances, twist};
+  }
+
+  GraspField field_;
+};
+
+}  // namespace
+}  // namespace ngdf
+
+PYBIND11_MODULE(ngdf, m) {
+  using ngdf::PyField;
+  m.doc() = "ngdf: exported grasp distance fields (distances, pose gradients, the cloud encoder)";
+  m.attr("__version__") = ngdf::VersionString();
+  py::register_exception<ngdf::InputError>(m, "InputError", PyExc_ValueError);
+  py::class_<PyField>(m, "Field")
+      .def(py::init([](const std::string& path) { return PyField({path}); }), py::arg("path"),
+           "load an exported field (export/ngdf_model.h5)")
+      .def(py::init<const std::vector<std::string>&>(), py::arg("paths"),
+           "load an ensemble: the mean of several fields trained on the same data and encoder")
+      .def_property_readonly("info", &PyField::Info, "what the field's inputs mean (frame, latent, encoding, ...)")
+      .def("embed", &PyField::Embed, py::arg("points"),
+           "the latent of an (N, 3) cloud given in its network frame (centred on its mean); needs a field with "
+           "an encoder (latent: cached)")
+      .def("distances", &PyField::Distances, py::arg("poses"), py::arg("latent") = py::none(),
+           "mean control-point distances (m) of (n, 4, 4) wrist poses in the field's frame")
+      .def("distances_and_gradients", &PyField::DistancesAndGradients, py::arg("poses"),
+           py::arg("latent") = py::none(),
+           "distances (n,) and their gradients (n, 6) with respect to a left perturbation exp([v; w]) of each "
+           "wrist pose: [d/dv, d/dw]");
+}

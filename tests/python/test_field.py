@@ -1,0 +1,72 @@
+"""The ngdf Python module against the C++ planner's values (tests/tools/field_probe.cc).
+
+  PYTHONPATH=BUILD/python /usr/bin/python3 tests/python/test_field.py BUILD
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+import ngdf
+
+BUILD = sys.argv.pop(1) if len(sys.argv) > 1 else "build"
+
+
+def probe_cloud():
+    i = np.arange(64, dtype=np.float32)
+    return np.stack([0.05 * np.cos(i), 0.05 * np.sin(np.float32(1.3) * i), 0.08 * np.cos(np.float32(0.7) * i)], 1)
+
+
+class FieldTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory()
+        cls.model = os.path.join(cls.dir.name, "model.h5")
+        probe = os.path.join(BUILD, "tests", "field_probe")
+        subprocess.run([probe, "write", cls.model], check=True)
+        cls.reference = json.loads(subprocess.run([probe, "eval", cls.model], check=True, capture_output=True,
+                                                  text=True).stdout)
+
+    def test_info(self):
+        field = ngdf.Field(self.model)
+        self.assertEqual(field.info["frame"], "cloud")
+        self.assertEqual(field.info["latent"], "cached")
+        self.assertTrue(field.info["has_encoder"])
+        self.assertEqual(field.info["latent_dim"], 12)
+
+    def test_embed_distances_and_gradients_match_the_planner(self):
+        field = ngdf.Field(self.model)
+        latent = field.embed(probe_cloud())
+        np.testing.assert_allclose(latent, self.reference["latent"], rtol=1e-5, atol=1e-6)
+        poses = np.array(self.reference["poses"]).reshape(-1, 4, 4)
+        distances, gradients = field.distances_and_gradients(poses, latent)
+        np.testing.assert_allclose(distances, self.reference["distances"], rtol=1e-6, atol=1e-7)
+        np.testing.assert_allclose(gradients, self.reference["gradients"], rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(field.distances(poses, latent), distances)
+
+    def test_an_ensemble_of_one_field_twice_is_that_field(self):
+        one, two = ngdf.Field(self.model), ngdf.Field([self.model, self.model])
+        poses = np.array(self.reference["poses"]).reshape(-1, 4, 4)
+        latent = one.embed(probe_cloud())
+        self.assertEqual(two.info["members"], 2)
+        np.testing.assert_allclose(two.distances(poses, latent), one.distances(poses, latent), rtol=1e-6)
+
+    def test_bad_input_names_the_problem(self):
+        field = ngdf.Field(self.model)
+        with self.assertRaisesRegex(ValueError, r"\(n, 4, 4\)"):
+            field.distances(np.zeros((3, 3)))
+        with self.assertRaisesRegex(ValueError, "the latent has 2 values"):
+            field.distances(np.tile(np.eye(4), (1, 1, 1)), np.zeros(2, np.float32))
+        with self.assertRaisesRegex(ValueError, "no such model file"):
+            ngdf.Field(os.path.join(self.dir.name, "absent.h5"))
+
+
+if __name__ == "__main__":
+    result = unittest.main(exit=False, verbosity=2).result
+    failed = len(result.failures) + len(result.errors)
+    print("%d passed, %d failed" % (result.testsRun - failed, failed))
+    sys.exit(1 if failed else 0)

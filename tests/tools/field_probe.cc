@@ -1,0 +1,118 @@
+// A small exported field with an encoder, and the planner's values on it, for the tests of the
+// installed package (tests/consumer) and of the Python module (tests/python):
+//   field_probe write MODEL.h5   writes a cloud-frame field (latent: cached, a 2-block VN encoder)
+//   field_probe eval MODEL.h5    prints the probe cloud's latent and the values of ProbePoses
+// as one JSON object: {"latent": [...], "poses": [[16 row-major]...], "distances": [...],
+// "gradients": [[6]...]}. The probe cloud and poses are the formulas below, which
+// tests/consumer/consumer.cc repeats.
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "field/model_file.h"
+#include "planner/grasp_field.h"
+
+namespace {
+
+using namespace ngdf;
+
+std::vector<float> ProbeCloud() {
+  std::vector<float> points;
+  for (int i = 0; i < 64; ++i) {
+    points.push_back(0.05f * std::cos(float(i)));
+    points.push_back(0.05f * std::sin(1.3f * float(i)));
+    points.push_back(0.08f * std::cos(0.7f * float(i)));
+  }
+  return points;
+}
+
+std::vector<Eigen::Isometry3d> ProbePoses() {
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < 4; ++i) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = Eigen::AngleAxisd(0.4 * i + 0.2, Eigen::Vector3d(1, 0.5 * i, -0.3).normalized()).toRotationMatrix();
+    pose.translation() = Eigen::Vector3d(0.02 * i, -0.01 * i, 0.15 - 0.03 * i);
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+int Write(const std::string& path) {
+  ModelRecord record;
+  record.info.frame = PoseFrame::kCloud;
+  record.info.latent = LatentSource::kCached;
+  record.info.rotation_encoding = RotationEncoding::kTwoColumn;
+  record.info.tip_offset_m = 0.10527314245700836;
+  VnEncoderConfig encoder;
+  encoder.neighbours = 8;
+  encoder.hidden = 8;
+  encoder.latent_channels = 4;
+  encoder.blocks = 2;
+  record.encoder = encoder;
+  const VnEncoderLayout encoder_layout(encoder);
+  record.encoder_params.assign(size_t(encoder_layout.parameter_count()), 0.0f);
+  InitializeVnEncoder(encoder_layout, 7, record.encoder_params.data());
+  record.info.latent_dim = encoder.latent_dim();
+  record.decoder.input_dim = record.info.input_dim();
+  record.decoder.hidden_width = 32;
+  record.decoder.hidden_layers = 3;
+  record.decoder.weight_norm_layers.clear();
+  const MlpLayout layout(record.decoder);
+  record.decoder_params.assign(size_t(layout.parameter_count()), 0.0f);
+  InitializeMlp(layout, 11, record.decoder_params.data());
+  WriteModelFile(path, record);
+  return 0;
+}
+
+int Eval(const std::string& path) {
+  const GraspField field = GraspField::Load(path);
+  const std::vector<float> cloud = ProbeCloud();
+  const std::vector<float> latent = field.Embed(cloud.data(), int64_t(cloud.size() / 3));
+  GraspFieldEvaluator evaluator(field);
+  evaluator.SetLatent(latent.data());
+  std::cout << std::setprecision(17) << "{\"latent\": [";
+  for (size_t i = 0; i < latent.size(); ++i) std::cout << (i ? ", " : "") << latent[i];
+  std::cout << "], \"poses\": [";
+  std::string distances, gradients;
+  const std::vector<Eigen::Isometry3d> poses = ProbePoses();
+  for (size_t p = 0; p < poses.size(); ++p) {
+    std::cout << (p ? ", " : "") << "[";
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) std::cout << (r + c ? ", " : "") << poses[p].matrix()(r, c);
+    std::cout << "]";
+  }
+  std::cout << "], \"distances\": [";
+  std::vector<Eigen::Matrix<double, 6, 1>> g(poses.size());
+  for (size_t p = 0; p < poses.size(); ++p)
+    std::cout << (p ? ", " : "") << evaluator.MeanDistanceWithWristGradient(poses[p], &g[p]);
+  std::cout << "], \"gradients\": [";
+  for (size_t p = 0; p < poses.size(); ++p) {
+    std::cout << (p ? ", " : "") << "[";
+    for (int k = 0; k < 6; ++k) std::cout << (k ? ", " : "") << g[p][k];
+    std::cout << "]";
+  }
+  std::cout << "]}\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string usage = "usage: field_probe write|eval MODEL.h5\n";
+  if (argc != 3) {
+    std::cerr << usage;
+    return 2;
+  }
+  try {
+    const std::string command = argv[1];
+    if (command == "write") return Write(argv[2]);
+    if (command == "eval") return Eval(argv[2]);
+  } catch (const std::exception& e) {
+    std::cerr << "field_probe: " << e.what() << "\n";
+    return 1;
+  }
+  std::cerr << usage;
+  return 2;
+}
