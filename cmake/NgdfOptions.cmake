@@ -5,8 +5,8 @@ if(NGDF_WERROR)
 endif()
 
 if(NGDF_NATIVE_ARCH)
-  # GCC 12 reports false maybe-uninitialized warnings inside its own AVX-512 intrinsics (Eigen).
-  add_compile_options(-march=native -Wno-maybe-uninitialized)
+  # GCC 12 reports false (maybe-)uninitialized warnings inside its own AVX-512 intrinsics (Eigen).
+  add_compile_options(-march=native -Wno-maybe-uninitialized -Wno-uninitialized)
 endif()
 
 if(NGDF_SANITIZE STREQUAL "address")
