@@ -8,17 +8,17 @@
 
 #include "core/atomic_file.h"
 #include "core/clouds_file.h"
-#include "core/geometry.h"
-#include "core/point_cloud_io.h"
-#include "core/labels_file.h"
-#include "core/queries_file.h"
-#include "stages/render/render.h"
-#include "viz/previews.h"
 #include "core/error.h"
+#include "core/geometry.h"
 #include "core/hdf5_file.h"
+#include "core/labels_file.h"
 #include "core/mesh_io.h"
 #include "core/object_file.h"
+#include "core/point_cloud_io.h"
+#include "core/queries_file.h"
 #include "pipeline/manifest.h"
+#include "stages/render/render.h"
+#include "viz/previews.h"
 
 namespace ngdf {
 namespace fs = std::filesystem;
@@ -74,7 +74,8 @@ void InspectAcronym(const H5File& file, std::ostream& out) {
     out << "  FleX labels  " << positives << " positive, " << labels.size() - positives << " negative\n";
   }
   if (file.Exists("object/file")) out << "  mesh         " << file.ReadString("object/file") << "\n";
-  if (file.Exists("object/scale")) out << "  scale        " << std::setprecision(10) << file.ReadScalar<double>("object/scale") << "\n";
+  if (file.Exists("object/scale"))
+    out << "  scale        " << std::setprecision(10) << file.ReadScalar<double>("object/scale") << "\n";
   if (file.Exists("object/mass")) out << "  mass         " << file.ReadScalar<double>("object/mass") << " kg\n";
 }
 
@@ -95,11 +96,15 @@ void ListTree(const H5File& file, const std::string& group, std::ostream& out, i
 void PrintFlexTable(const std::string& title, const int64_t t[2][2], std::ostream& out) {
   const int64_t flex_success = t[1][0] + t[1][1], flex_fail = t[0][0] + t[0][1];
   char line[256];
-  std::snprintf(line, sizeof(line), "  %-8s FleX success: %6lld bullet success, %6lld bullet fail; FleX fail: %6lld bullet success, %6lld bullet fail\n",
+  std::snprintf(line, sizeof(line),
+                "  %-8s FleX success: %6lld bullet success, %6lld bullet fail; FleX fail: %6lld bullet success, %6lld "
+                "bullet fail\n",
                 title.c_str(), (long long)t[1][1], (long long)t[1][0], (long long)t[0][1], (long long)t[0][0]);
   out << line;
-  std::snprintf(line, sizeof(line), "  %-8s P(bullet success | FleX success) = %.3f, P(bullet success | FleX failure) = %.3f\n", "",
-                flex_success ? double(t[1][1]) / double(flex_success) : 0.0, flex_fail ? double(t[0][1]) / double(flex_fail) : 0.0);
+  std::snprintf(line, sizeof(line),
+                "  %-8s P(bullet success | FleX success) = %.3f, P(bullet success | FleX failure) = %.3f\n", "",
+                flex_success ? double(t[1][1]) / double(flex_success) : 0.0,
+                flex_fail ? double(t[0][1]) / double(flex_fail) : 0.0);
   out << line;
 }
 
@@ -150,8 +155,9 @@ void InspectManifest(const fs::path& path, std::ostream& out) {
   for (const auto& [id, item] : m.items) {
     if (!item.summary.is_object() || !item.summary.contains("flex_table")) continue;
     const auto& t = item.summary["flex_table"];
-    const std::array<int64_t, 4> cells{t.value("flex_fail_bullet_fail", int64_t{0}), t.value("flex_fail_bullet_success", int64_t{0}),
-                                       t.value("flex_success_bullet_fail", int64_t{0}), t.value("flex_success_bullet_success", int64_t{0})};
+    const std::array<int64_t, 4> cells{
+        t.value("flex_fail_bullet_fail", int64_t{0}), t.value("flex_fail_bullet_success", int64_t{0}),
+        t.value("flex_success_bullet_fail", int64_t{0}), t.value("flex_success_bullet_success", int64_t{0})};
     for (const std::string& key : {id.substr(0, id.find('_')), std::string("overall")})
       for (int c = 0; c < 4; ++c) tables[key][size_t(c)] += cells[size_t(c)];
   }
@@ -172,8 +178,9 @@ void InspectManifest(const fs::path& path, std::ostream& out) {
   }
   for (const auto& [key, p] : passes) {
     char line[260];
-    std::snprintf(line, sizeof(line), "  %-14s %7lld Bullet positives, %7lld pass the filter (%.3f), %lld without pad contact",
-                  key.c_str(), (long long)p[0], (long long)p[1], p[0] ? double(p[1]) / double(p[0]) : 0.0, (long long)p[2]);
+    std::snprintf(line, sizeof(line),
+                  "  %-14s %7lld Bullet positives, %7lld pass the filter (%.3f), %lld without pad contact", key.c_str(),
+                  (long long)p[0], (long long)p[1], p[0] ? double(p[1]) / double(p[0]) : 0.0, (long long)p[2]);
     out << line;
     if (p[3] > 0) out << ", " << p[3] << " dropped by the robustness test";
     out << "\n";
@@ -187,13 +194,15 @@ void InspectClouds(const fs::path& path, std::ostream& out, const InspectOptions
   out << path.string() << ": ngdf.clouds v" << kCloudsSchemaVersion << "\n";
   out << "  object_id    " << r.object_id << " (mesh: " << r.object_file << ")\n";
   const size_t points = r.samples.empty() ? 0 : size_t(r.samples[0].points.rows());
-  out << "  clouds       " << r.samples.size() << " of " << points << " points (network frame: cloud mean, world axes)\n";
+  out << "  clouds       " << r.samples.size() << " of " << points
+      << " points (network frame: cloud mean, world axes)\n";
   out << "  cameras      " << r.cameras.size();
   if (!r.cameras.empty())
     out << ", " << r.cameras[0].width << "x" << r.cameras[0].height << ", fx " << r.cameras[0].fx << ", near "
         << r.cameras[0].near_m << " m, far " << r.cameras[0].far_m << " m";
   out << "\n";
-  for (size_t c = 0; c < r.cameras.size(); ++c) out << "    camera " << c << " at " << Vec(r.cameras[c].world_from_camera.translation()) << "\n";
+  for (size_t c = 0; c < r.cameras.size(); ++c)
+    out << "    camera " << c << " at " << Vec(r.cameras[c].world_from_camera.translation()) << "\n";
   int redraws = 0;
   double merged = 0;
   std::vector<int> per_camera(r.cameras.size(), 0);
@@ -202,7 +211,8 @@ void InspectClouds(const fs::path& path, std::ostream& out, const InspectOptions
     merged += s.merged_points;
     for (int8_t c : s.camera_index) per_camera[size_t(c)] += 1;
   }
-  out << "  merged       " << (r.samples.empty() ? 0.0 : merged / double(r.samples.size())) << " points per cloud before sampling on average\n";
+  out << "  merged       " << (r.samples.empty() ? 0.0 : merged / double(r.samples.size()))
+      << " points per cloud before sampling on average\n";
   out << "  redraws      " << redraws << " (samples drawn again for seeing too few points)\n";
   out << "  points by camera:";
   for (int n : per_camera) out << " " << n;
@@ -220,7 +230,8 @@ void InspectClouds(const fs::path& path, std::ostream& out, const InspectOptions
     fs::create_directories(options.png_dir);
     const std::string stem = path.stem().string() + "_sample" + std::to_string(options.sample);
     const ObjectRecord object = ReadObjectFile(path.parent_path() / r.object_file);
-    WriteDepthPreview(RenderViews(object.mesh, sample.world_from_object, r.cameras), options.png_dir / (stem + "_depth.png"));
+    WriteDepthPreview(RenderViews(object.mesh, sample.world_from_object, r.cameras),
+                      options.png_dir / (stem + "_depth.png"));
     WriteCloudPreview(sample.points, sample.camera_index, options.png_dir / (stem + "_cloud.png"));
     out << "  wrote " << (options.png_dir / (stem + "_depth.png")).string() << " and " << stem << "_cloud.png\n";
   }
@@ -236,10 +247,10 @@ void InspectQueries(const fs::path& path, std::ostream& out) {
   }
   out << path.string() << ": ngdf.queries v" << kQueriesSchemaVersion << "\n";
   out << "  object_id    " << r.object_id << "\n";
-  out << "  rows         " << r.rows() << " (" << r.rows() - positives << " queries within " << r.radius_m
-      << " m, " << positives << " positives at distance 0)\n";
-  out << "  positives    " << r.positives.size() << " grasps labelled against, symmetric " << (r.symmetric ? "yes" : "no")
-      << " (" << flipped << " rows nearest to a half-turned grasp)\n";
+  out << "  rows         " << r.rows() << " (" << r.rows() - positives << " queries within " << r.radius_m << " m, "
+      << positives << " positives at distance 0)\n";
+  out << "  positives    " << r.positives.size() << " grasps labelled against, symmetric "
+      << (r.symmetric ? "yes" : "no") << " (" << flipped << " rows nearest to a half-turned grasp)\n";
   out << "  validation   " << validation << " rows\n";
   out << "  mean control-point distance to the nearest positive:\n";
   int64_t peak = 1;

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "apps/inspect.h"
 #include "core/allocator.h"
 #include "core/atomic_file.h"
-#include "apps/inspect.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "core/strings.h"
@@ -65,9 +65,12 @@ Arguments Parse(int argc, char** argv, int first) {
   };
   for (int i = first; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "-h" || arg == "--help") args.help = true;
-    else if (arg == "--workdir") args.overrides.workdir = value(i, arg);
-    else if (arg == "--set") args.overrides.set.push_back(value(i, arg));
+    if (arg == "-h" || arg == "--help")
+      args.help = true;
+    else if (arg == "--workdir")
+      args.overrides.workdir = value(i, arg);
+    else if (arg == "--set")
+      args.overrides.set.push_back(value(i, arg));
     else if (arg == "--threads") {
       const std::string v = value(i, arg);
       try {
@@ -76,18 +79,28 @@ Arguments Parse(int argc, char** argv, int first) {
         throw InputError("--threads needs a number, got '" + v + "'");
       }
       if (args.overrides.threads < 0) throw InputError("--threads must be >= 0");
-    } else if (arg == "--log-level") SetLogLevel(ParseLogLevel(value(i, arg)));
+    } else if (arg == "--log-level")
+      SetLogLevel(ParseLogLevel(value(i, arg)));
     else if (arg == "--only") {
       for (const auto& s : Split(value(i, arg), ',')) args.run.only.push_back(s);
-    } else if (arg == "--from") args.run.from = value(i, arg);
-    else if (arg == "--force") args.run.force = true;
-    else if (arg == "--png") args.inspect.png_dir = value(i, arg);
-    else if (arg == "--objects") args.levelset.emplace_back("[" + value(i, arg) + "]", "objects");
-    else if (arg == "--samples") args.levelset.emplace_back(value(i, arg), "samples");
-    else if (arg == "--steps") args.levelset.emplace_back(value(i, arg), "steps");
-    else if (arg == "--seed") args.levelset.emplace_back(value(i, arg), "seed");
-    else if (arg == "--no-physics") args.levelset.emplace_back("false", "physics");
-    else if (arg == "--export") args.inspect.export_path = value(i, arg);
+    } else if (arg == "--from")
+      args.run.from = value(i, arg);
+    else if (arg == "--force")
+      args.run.force = true;
+    else if (arg == "--png")
+      args.inspect.png_dir = value(i, arg);
+    else if (arg == "--objects")
+      args.levelset.emplace_back("[" + value(i, arg) + "]", "objects");
+    else if (arg == "--samples")
+      args.levelset.emplace_back(value(i, arg), "samples");
+    else if (arg == "--steps")
+      args.levelset.emplace_back(value(i, arg), "steps");
+    else if (arg == "--seed")
+      args.levelset.emplace_back(value(i, arg), "seed");
+    else if (arg == "--no-physics")
+      args.levelset.emplace_back("false", "physics");
+    else if (arg == "--export")
+      args.inspect.export_path = value(i, arg);
     else if (arg == "--sample") {
       const std::string v = value(i, arg);
       try {
@@ -95,8 +108,7 @@ Arguments Parse(int argc, char** argv, int first) {
       } catch (...) {
         throw InputError("--sample needs a number, got '" + v + "'");
       }
-    }
-    else if (arg == "--shard") {
+    } else if (arg == "--shard") {
       const std::string v = value(i, arg);
       const auto parts = Split(v, '/');
       try {
@@ -216,10 +228,10 @@ int CommandLevelSet(Arguments args) {
   }
   args.overrides.set.insert(args.overrides.set.begin(), "stages.levelset.model=" + models[0]);
   if (models.size() > 1)
-    args.overrides.set.insert(args.overrides.set.begin() + 1,
-                              "stages.levelset.ensemble=[" + Join(std::vector<std::string>(models.begin() + 1, models.end()), ",") + "]");
-  for (const auto& [flag, key] : args.levelset)
-    args.overrides.set.push_back("stages.levelset." + key + "=" + flag);
+    args.overrides.set.insert(
+        args.overrides.set.begin() + 1,
+        "stages.levelset.ensemble=[" + Join(std::vector<std::string>(models.begin() + 1, models.end()), ",") + "]");
+  for (const auto& [flag, key] : args.levelset) args.overrides.set.push_back("stages.levelset." + key + "=" + flag);
   const Recipe recipe = LoadRecipe(args.positional.back(), args.overrides);
   Pipeline pipeline(recipe, Registry());
   RunOptions run;
@@ -267,7 +279,8 @@ int Main(int argc, char** argv) {
   if (command == "levelset") return CommandLevelSet(args);
   if (command == "stages") return CommandStages();
   throw InputError("unknown command '" + command + "'; did you mean '" +
-                   NearestWord(command, {"run", "status", "clean", "inspect", "levelset", "stages"}) + "'? (ngdf --help)");
+                   NearestWord(command, {"run", "status", "clean", "inspect", "levelset", "stages"}) +
+                   "'? (ngdf --help)");
 }
 
 }  // namespace

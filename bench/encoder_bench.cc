@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <vector>
 
-#include "core/geometry.h"
 #include "core/allocator.h"
+#include "core/geometry.h"
 #include "core/random.h"
 #include "models/thread_team.h"
 #include "models/vn_encoder.h"
@@ -38,10 +38,11 @@ int main(int argc, char** argv) {
     team.Run([&](int member) {
       for (int c = member; c < clouds; c += threads)
         VnEncodeInference(layout, params.data(), inputs[size_t(c)].data(), points, workspaces[size_t(member)],
-                        latents.data() + size_t(c) * size_t(layout.config().latent_dim()));
+                          latents.data() + size_t(c) * size_t(layout.config().latent_dim()));
     });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("INFO %d threads: %.1f GFLOP/s\n", threads, 2.0 * double(layout.ForwardMacs(points)) * clouds / seconds / 1e9);
+    std::printf("INFO %d threads: %.1f GFLOP/s\n", threads,
+                2.0 * double(layout.ForwardMacs(points)) * clouds / seconds / 1e9);
     std::printf("RESULT embed_%dclouds_t%d_ngdf %.4g s\n", clouds, threads, seconds);
   }
   return 0;

@@ -44,9 +44,9 @@ int main() {
     std::printf("RESULT gemm_eigen_%dx%dx%d_t1 %.4g GFLOP/s\n", out, in, batch, eigen);
 #ifdef NGDF_HAVE_OPENBLAS
     const double blas = gflop / Seconds([&] {
-      cblas_sgemm(CblasColMajor, CblasTrans, CblasNoTrans, out, batch, in, 1.0f, w.data(), in, x.data(), in, 0.0f,
-                  y.data(), out);
-    });
+                          cblas_sgemm(CblasColMajor, CblasTrans, CblasNoTrans, out, batch, in, 1.0f, w.data(), in,
+                                      x.data(), in, 0.0f, y.data(), out);
+                        });
     std::printf("RESULT gemm_openblas_%dx%dx%d_t1 %.4g GFLOP/s\n", out, in, batch, blas);
 #endif
   }

@@ -52,10 +52,11 @@ int main(int argc, char** argv) {
       }
       struct rusage usage;
       getrusage(RUSAGE_SELF, &usage);
-      std::printf("%s threads=%d: %.3f s, %.0f queries/s; first %d: index agreement %.4f, max |d - d_ref| %.2g; "
-                  "%lld exact rechecks; peak RSS %.0f MiB\n",
-                  symmetric ? "symmetric" : "plain    ", threads, seconds, count / seconds, check, agree / double(check),
-                  worst, static_cast<long long>(index.exact_rechecks()), usage.ru_maxrss / 1024.0);
+      std::printf(
+          "%s threads=%d: %.3f s, %.0f queries/s; first %d: index agreement %.4f, max |d - d_ref| %.2g; "
+          "%lld exact rechecks; peak RSS %.0f MiB\n",
+          symmetric ? "symmetric" : "plain    ", threads, seconds, count / seconds, check, agree / double(check), worst,
+          static_cast<long long>(index.exact_rechecks()), usage.ru_maxrss / 1024.0);
       std::printf("RESULT nnlabel_ngdf_%s_Q%lld_G%zu_t%d %.6g queries/s\n", symmetric ? "symmetric" : "plain",
                   static_cast<long long>(count), positives.size(), threads, count / seconds);
     }

@@ -57,12 +57,13 @@ int main(int argc, char** argv) {
     });
     double mean_distance = 0;
     int held = 0;
-    for (int64_t i = 0; i < count; ++i) mean_distance += distance[size_t(i)] / double(count), held += success[size_t(i)];
+    for (int64_t i = 0; i < count; ++i)
+      mean_distance += distance[size_t(i)] / double(count), held += success[size_t(i)];
     std::printf("offset sigma %.1f mm / %.1f deg: mean control-point distance %.4f m, %d/%lld hold = %.3f (%.1f s)\n",
                 level[0] * 1000, level[1] * 180 / M_PI, mean_distance, held, static_cast<long long>(count),
                 double(held) / double(count), bench::Now() - start);
-    std::printf("RESULT positive_robustness %s sigma_mm=%.1f success=%.3f distance_m=%.4f\n", id.c_str(), level[0] * 1000,
-                double(held) / double(count), mean_distance);
+    std::printf("RESULT positive_robustness %s sigma_mm=%.1f success=%.3f distance_m=%.4f\n", id.c_str(),
+                level[0] * 1000, double(held) / double(count), mean_distance);
   }
   return 0;
 }

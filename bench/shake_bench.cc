@@ -20,10 +20,11 @@ int main(int argc, char** argv) {
   const std::filesystem::path root =
       argc > 1 && argv[1][0] != 0 ? std::filesystem::path(argv[1]) : bench::DefaultAcronymRoot();
   const int grasps = argc > 2 ? std::atoi(argv[2]) : 200;
-  const std::string stem = argc > 3 && argv[3][0] ? argv[3] : "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903";
+  const std::string stem =
+      argc > 3 && argv[3][0] ? argv[3] : "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903";
   ShakeTestOptions options;
   std::vector<int> thread_counts{1, 2};
-  std::string dump_path;  // per grasp: FleX label, phase, slip (m), angular slip (rad), offset copies held
+  std::string dump_path;     // per grasp: FleX label, phase, slip (m), angular slip (rad), offset copies held
   FilterOptions robustness;  // robust_offsets 0: no offset copies unless asked
   for (int i = 4; i < argc; ++i) {
     const std::string kv = argv[i];
@@ -34,21 +35,31 @@ int main(int argc, char** argv) {
       continue;
     }
     const double value = std::atof(kv.c_str() + eq + 1);
-    if (key == "offsets") robustness.robust_offsets = int(value);
+    if (key == "offsets")
+      robustness.robust_offsets = int(value);
     else if (key == "offset_mm") {
       robustness.robust_position_sigma_m = value / 1000;
       robustness.robust_rotation_sigma_rad = value / 100;
-    }
-    else if (key == "force") options.finger_force_n = value;
-    else if (key == "finger_mass") options.finger_mass_kg = value;
-    else if (key == "voxel") options.voxel_m = value;
-    else if (key == "iterations") options.solver_iterations = int(value);
-    else if (key == "mass") options.object_mass_kg = value;
-    else if (key == "speed") options.closing_speed_mps = value;
-    else if (key == "slip") options.max_slip_m = value;
-    else if (key == "gain") options.hand_position_gain = value;
-    else if (key == "angular_slip") options.max_angular_slip_rad = value;
-    else if (key == "threads") thread_counts = {int(value)};
+    } else if (key == "force")
+      options.finger_force_n = value;
+    else if (key == "finger_mass")
+      options.finger_mass_kg = value;
+    else if (key == "voxel")
+      options.voxel_m = value;
+    else if (key == "iterations")
+      options.solver_iterations = int(value);
+    else if (key == "mass")
+      options.object_mass_kg = value;
+    else if (key == "speed")
+      options.closing_speed_mps = value;
+    else if (key == "slip")
+      options.max_slip_m = value;
+    else if (key == "gain")
+      options.hand_position_gain = value;
+    else if (key == "angular_slip")
+      options.max_angular_slip_rad = value;
+    else if (key == "threads")
+      thread_counts = {int(value)};
     else if (key == "dt") {
       const double scale = options.timestep_s / value;
       options.timestep_s = value;
@@ -56,15 +67,22 @@ int main(int argc, char** argv) {
       options.linear_steps = int(options.linear_steps * scale);
       options.linear2_steps = int(options.linear2_steps * scale);
       options.rotational_steps = int(options.rotational_steps * scale);
-    }
-    else if (key == "lin_steps") options.linear_steps = int(value), options.linear2_steps = 2 * int(value);
-    else if (key == "rot_steps") options.rotational_steps = int(value);
-    else if (key == "close_steps") options.close_steps = int(value);
-    else if (key == "friction") options.object_friction = value;
-    else if (key == "torsion") options.torsional_friction_m = value;
-    else if (key == "rolling") options.pad_rolling_friction = value;
-    else if (key == "object_rolling") options.object_rolling_friction = value;
-    else if (key == "object_spinning") options.object_spinning_friction = value;
+    } else if (key == "lin_steps")
+      options.linear_steps = int(value), options.linear2_steps = 2 * int(value);
+    else if (key == "rot_steps")
+      options.rotational_steps = int(value);
+    else if (key == "close_steps")
+      options.close_steps = int(value);
+    else if (key == "friction")
+      options.object_friction = value;
+    else if (key == "torsion")
+      options.torsional_friction_m = value;
+    else if (key == "rolling")
+      options.pad_rolling_friction = value;
+    else if (key == "object_rolling")
+      options.object_rolling_friction = value;
+    else if (key == "object_spinning")
+      options.object_spinning_friction = value;
     else {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
       return 2;

@@ -85,10 +85,12 @@ void TrainThroughput(int64_t batch, int threads, double min_seconds) {
     for (int64_t i = 0; i < 6 * batch; ++i) targets[b].push_back(static_cast<float>(random.Uniform()));
   }
   int next = 0;
-  const double seconds = MedianSeconds([&] {
-    trainer.StepOnBatch(inputs[next & 7].data(), targets[next & 7].data());
-    ++next;
-  }, min_seconds);
+  const double seconds = MedianSeconds(
+      [&] {
+        trainer.StepOnBatch(inputs[next & 7].data(), targets[next & 7].data());
+        ++next;
+      },
+      min_seconds);
   const double samples = double(batch) / seconds;
   const double gflops = samples * 6.0 * double(trainer.layout().forward_macs()) / 1e9;
   std::printf("INFO train batch %lld threads %d: %.3f ms/step, %.1f GFLOP/s (3 x forward FLOPs)\n",
@@ -116,26 +118,28 @@ void DataParallelThroughput(int64_t batch, double min_seconds) {
   for (int64_t i = 0; i < inputs.size(); ++i) inputs.data()[i] = static_cast<float>(random.Normal());
   for (int64_t i = 0; i < targets.size(); ++i) targets.data()[i] = static_cast<float>(random.Uniform());
   int64_t step = 0;
-  const double seconds = MedianSeconds([&] {
-    ++step;
-    team.Run([&](int member) {
-      const auto [c0, c1] = SplitRows(batch, member, threads, 1);
-      MlpWorkspace<float>& ws = *workspaces[size_t(member)];
-      const int64_t count = c1 - c0;
-      ws.input().leftCols(count) = inputs.middleCols(c0, count);
-      MlpForward(layout, params.data(), ws, count);
-      const float scale = 1.0f / float(6 * batch);
-      ws.output_grad().leftCols(count) =
-          (ws.output().leftCols(count) - targets.middleCols(c0, count)).unaryExpr([scale](float d) {
-            return d > 0 ? scale : (d < 0 ? -scale : 0.0f);
-          });
-      MlpBackward(layout, params.data(), ws, count, grads[size_t(member)].data(), false);
-      team.Sync();
-      const auto [p0, p1] = SplitRows(layout.parameter_count(), member, threads, kTensorAlignment);
-      for (int64_t i = p0; i < p1; ++i) grads[0][size_t(i)] += grads[1][size_t(i)];
-      adam.Update(params.data(), grads[0].data(), p0, p1, step);
-    });
-  }, min_seconds);
+  const double seconds = MedianSeconds(
+      [&] {
+        ++step;
+        team.Run([&](int member) {
+          const auto [c0, c1] = SplitRows(batch, member, threads, 1);
+          MlpWorkspace<float>& ws = *workspaces[size_t(member)];
+          const int64_t count = c1 - c0;
+          ws.input().leftCols(count) = inputs.middleCols(c0, count);
+          MlpForward(layout, params.data(), ws, count);
+          const float scale = 1.0f / float(6 * batch);
+          ws.output_grad().leftCols(count) =
+              (ws.output().leftCols(count) - targets.middleCols(c0, count)).unaryExpr([scale](float d) {
+                return d > 0 ? scale : (d < 0 ? -scale : 0.0f);
+              });
+          MlpBackward(layout, params.data(), ws, count, grads[size_t(member)].data(), false);
+          team.Sync();
+          const auto [p0, p1] = SplitRows(layout.parameter_count(), member, threads, kTensorAlignment);
+          for (int64_t i = p0; i < p1; ++i) grads[0][size_t(i)] += grads[1][size_t(i)];
+          adam.Update(params.data(), grads[0].data(), p0, p1, step);
+        });
+      },
+      min_seconds);
   std::printf("RESULT train_dataparallel_b%lld_t2_ngdf %.6g samples/s\n", static_cast<long long>(batch),
               double(batch) / seconds);
 }
@@ -153,18 +157,22 @@ void PoseGradient(double min_seconds) {
   std::vector<float> input(775, 0.0f), gradient(775);
   Random random(2);
   for (auto& value : input) value = static_cast<float>(random.Normal());
-  const double full = MedianSeconds([&] {
-    evaluator.MeanDistanceWithGradient(input.data(), gradient.data());
-    for (int k = 0; k < 7; ++k) input[size_t(k)] -= 1e-4f * gradient[size_t(k)];  // like a planner step
-  }, min_seconds);
+  const double full = MedianSeconds(
+      [&] {
+        evaluator.MeanDistanceWithGradient(input.data(), gradient.data());
+        for (int k = 0; k < 7; ++k) input[size_t(k)] -= 1e-4f * gradient[size_t(k)];  // like a planner step
+      },
+      min_seconds);
   std::printf("INFO pose gradient through the whole input (latent included): %.1f us/call\n", full * 1e6);
   // The planner's call: the object's latent is fixed while the pose moves.
   evaluator.SetLatent(input.data() + 7);
   std::vector<float> pose(input.begin(), input.begin() + 7), pose_gradient(7);
-  const double seconds = MedianSeconds([&] {
-    evaluator.MeanDistanceWithPoseGradient(pose.data(), pose_gradient.data());
-    for (int k = 0; k < 7; ++k) pose[size_t(k)] -= 1e-4f * pose_gradient[size_t(k)];
-  }, min_seconds);
+  const double seconds = MedianSeconds(
+      [&] {
+        evaluator.MeanDistanceWithPoseGradient(pose.data(), pose_gradient.data());
+        for (int k = 0; k < 7; ++k) pose[size_t(k)] -= 1e-4f * pose_gradient[size_t(k)];
+      },
+      min_seconds);
   std::printf("RESULT posegrad_folded_b1_t1_ngdf %.6g us/call\n", seconds * 1e6);
 }
 
@@ -174,12 +182,14 @@ void GemmRate(int threads, double min_seconds) {
   const RowMatrix a = RowMatrix::Random(n, n), b = RowMatrix::Random(n, n);
   RowMatrix c(n, n);
   ThreadTeam team(threads);
-  const double seconds = MedianSeconds([&] {
-    team.Run([&](int member) {
-      const auto [r0, r1] = SplitRows(n, member, team.size());
-      c.middleRows(r0, r1 - r0).noalias() = a.middleRows(r0, r1 - r0) * b;
-    });
-  }, min_seconds);
+  const double seconds = MedianSeconds(
+      [&] {
+        team.Run([&](int member) {
+          const auto [r0, r1] = SplitRows(n, member, team.size());
+          c.middleRows(r0, r1 - r0).noalias() = a.middleRows(r0, r1 - r0) * b;
+        });
+      },
+      min_seconds);
   std::printf("RESULT gemm_eigen_fp32_n2048_t%d %.4g GFLOP/s\n", threads, 2.0 * n * n * n / seconds / 1e9);
 }
 

@@ -32,8 +32,7 @@ void FsyncPath(const fs::path& path, bool directory) {
 
 fs::path TemporaryPathFor(const fs::path& target) {
   static std::atomic<int> counter{0};
-  return fs::path(target.string() + ".tmp." + std::to_string(::getpid()) + "." +
-                  std::to_string(counter.fetch_add(1)));
+  return fs::path(target.string() + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter.fetch_add(1)));
 }
 
 void CommitFileAtomic(const fs::path& target, const std::function<void(const fs::path&)>& write) {

@@ -24,18 +24,18 @@ struct CameraModel {
 };
 
 struct CloudSample {
-  PointsF points;                      // (P, 3), network frame: origin at the cloud mean, world axes
-  std::vector<int8_t> camera_index;    // which camera saw each point
+  PointsF points;                    // (P, 3), network frame: origin at the cloud mean, world axes
+  std::vector<int8_t> camera_index;  // which camera saw each point
   Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();
   Eigen::Vector3d cloud_mean = Eigen::Vector3d::Zero();  // in the world (= world_from_network)
-  int attempts = 1;                    // draws needed to see enough points
-  int merged_points = 0;               // points of the 4 views before sampling
-  PointsF full_cloud;                  // merged cloud in the world; empty unless kept
+  int attempts = 1;                                      // draws needed to see enough points
+  int merged_points = 0;                                 // points of the 4 views before sampling
+  PointsF full_cloud;                                    // merged cloud in the world; empty unless kept
 };
 
 struct CloudsRecord {
   std::string object_id;
-  std::string object_file;             // the ingest output rendered, relative to this file's folder
+  std::string object_file;  // the ingest output rendered, relative to this file's folder
   std::vector<CameraModel> cameras;
   std::vector<CloudSample> samples;
 };

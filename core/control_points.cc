@@ -9,12 +9,7 @@ const ControlPoints& HandControlPoints() {
     const double xb = 0.05268743261694908, yb = -5.9955313190585e-05;
     const double z_low = 0.07527314126491547, z_high = 0.10527314245700836;
     ControlPoints p;
-    p << 0, 0, 0,
-         0, 0, 0,
-         yb, -xb, z_low,
-        -yb, xb, z_low,
-         yb, -xb, z_high,
-        -yb, xb, z_high;
+    p << 0, 0, 0, 0, 0, 0, yb, -xb, z_low, -yb, xb, z_low, yb, -xb, z_high, -yb, xb, z_high;
     return p;
   }();
   return points;
@@ -27,16 +22,14 @@ ControlPoints TransformControlPoints(const Eigen::Isometry3d& a_from_hand) {
   return out;
 }
 
-ControlDistances ControlPointDistances(const Eigen::Isometry3d& a_from_query,
-                                       const Eigen::Isometry3d& a_from_grasp) {
+ControlDistances ControlPointDistances(const Eigen::Isometry3d& a_from_query, const Eigen::Isometry3d& a_from_grasp) {
   const ControlPoints q = TransformControlPoints(a_from_query);
   const ControlPoints g = TransformControlPoints(a_from_grasp);
   return (q - g).cwiseAbs().rowwise().sum();
 }
 
 ControlDistances SymmetricControlPointDistances(const Eigen::Isometry3d& a_from_query,
-                                                const Eigen::Isometry3d& a_from_grasp,
-                                                bool* flipped) {
+                                                const Eigen::Isometry3d& a_from_grasp, bool* flipped) {
   const ControlDistances direct = ControlPointDistances(a_from_query, a_from_grasp);
   Eigen::Isometry3d turned = a_from_grasp;
   turned.linear() = a_from_grasp.linear() * Eigen::Vector3d(-1, -1, 1).asDiagonal();

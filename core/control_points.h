@@ -15,14 +15,12 @@ using ControlDistances = Eigen::Matrix<double, 6, 1>;
 const ControlPoints& HandControlPoints();
 
 // Per-point L1 distances sum_xyz |a_from_q c_k - a_from_g c_k| for k = 0..5 (wrist poses).
-ControlDistances ControlPointDistances(const Eigen::Isometry3d& a_from_query,
-                                       const Eigen::Isometry3d& a_from_grasp);
+ControlDistances ControlPointDistances(const Eigen::Isometry3d& a_from_query, const Eigen::Isometry3d& a_from_grasp);
 
 // As above, but also against a_from_grasp * Rz(pi) (the hand's half-turn symmetry) and returns
 // the one of the two with the smaller mean. `flipped` tells which won.
 ControlDistances SymmetricControlPointDistances(const Eigen::Isometry3d& a_from_query,
-                                                const Eigen::Isometry3d& a_from_grasp,
-                                                bool* flipped = nullptr);
+                                                const Eigen::Isometry3d& a_from_grasp, bool* flipped = nullptr);
 
 // The control points of a pose, as rows (for vectorised nearest-neighbour search).
 ControlPoints TransformControlPoints(const Eigen::Isometry3d& a_from_hand);

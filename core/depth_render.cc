@@ -6,8 +6,9 @@
 namespace ngdf {
 
 Eigen::Isometry3d LookAtCamera(const Eigen::Vector3d& target, double distance, double yaw_rad, double pitch_rad) {
-  const Eigen::Matrix3d turn = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
-                                Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  const Eigen::Matrix3d turn =
+      (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   const Eigen::Vector3d eye = target + turn * Eigen::Vector3d(0, -distance, 0);
   const Eigen::Vector3d up = turn * Eigen::Vector3d::UnitZ();
   const Eigen::Vector3d forward = (target - eye).normalized();

@@ -17,10 +17,10 @@ Eigen::Isometry3d LookAtCamera(const Eigen::Vector3d& target, double distance, d
 // A depth image stored only over the window the object projects into (the rest is empty), so a
 // small object in a large image costs little.
 struct DepthImage {
-  int width = 0, height = 0;                   // the full image
+  int width = 0, height = 0;                       // the full image
   int u0 = 0, v0 = 0, window_w = 0, window_h = 0;  // the stored window
-  std::vector<float> depth;     // window, row-major: z in the camera frame (m); 0 = nothing hit
-  std::vector<int32_t> face;    // window: the face seen at each pixel, -1 where none
+  std::vector<float> depth;                        // window, row-major: z in the camera frame (m); 0 = nothing hit
+  std::vector<int32_t> face;                       // window: the face seen at each pixel, -1 where none
   size_t Index(int u, int v) const { return size_t(v - v0) * size_t(window_w) + size_t(u - u0); }
   bool InWindow(int u, int v) const { return u >= u0 && v >= v0 && u < u0 + window_w && v < v0 + window_h; }
   float at(int u, int v) const { return InWindow(u, v) ? depth[Index(u, v)] : 0.0f; }
@@ -33,9 +33,9 @@ struct DepthImage {
 DepthImage RenderDepth(const TriangleMesh& mesh, const CameraModel& camera);
 
 struct SensorEffects {
-  double depth_noise_m = 0.0;     // Gaussian sigma added to depth
-  double dropout = 0.0;           // probability a valid pixel is lost
-  double flying_pixel_m = 0.0;    // drop pixels whose 4-neighbour depth differs by more; 0 = off
+  double depth_noise_m = 0.0;   // Gaussian sigma added to depth
+  double dropout = 0.0;         // probability a valid pixel is lost
+  double flying_pixel_m = 0.0;  // drop pixels whose 4-neighbour depth differs by more; 0 = off
 };
 void ApplySensorEffects(DepthImage& image, const SensorEffects& effects, Random& random);
 

@@ -22,7 +22,9 @@ template <class E>
 struct EnumTable;
 
 template <class E>
-concept NamedEnum = requires { EnumTable<E>::kNames; };
+concept NamedEnum = requires {
+  EnumTable<E>::kNames;
+};
 
 template <NamedEnum E>
 const char* EnumName(E value) {

@@ -32,21 +32,21 @@ namespace detail {
 
 }  // namespace ngdf
 
-#define NGDF_CHECK(cond, msg)                                                  \
-  do {                                                                         \
-    if (!(cond)) {                                                             \
-      std::ostringstream ngdf_check_stream_;                                   \
-      ngdf_check_stream_ << msg;                                               \
+#define NGDF_CHECK(cond, msg)                                                                 \
+  do {                                                                                        \
+    if (!(cond)) {                                                                            \
+      std::ostringstream ngdf_check_stream_;                                                  \
+      ngdf_check_stream_ << msg;                                                              \
       ::ngdf::detail::ThrowCheckFailure(#cond, __FILE__, __LINE__, ngdf_check_stream_.str()); \
-    }                                                                          \
+    }                                                                                         \
   } while (0)
 
 // Throws InputError(msg) unless cond: for problems the user can fix.
-#define NGDF_CHECK_INPUT(cond, msg)                                            \
-  do {                                                                         \
-    if (!(cond)) {                                                             \
-      std::ostringstream ngdf_check_stream_;                                   \
-      ngdf_check_stream_ << msg;                                               \
-      throw ::ngdf::InputError(ngdf_check_stream_.str());                      \
-    }                                                                          \
+#define NGDF_CHECK_INPUT(cond, msg)                       \
+  do {                                                    \
+    if (!(cond)) {                                        \
+      std::ostringstream ngdf_check_stream_;              \
+      ngdf_check_stream_ << msg;                          \
+      throw ::ngdf::InputError(ngdf_check_stream_.str()); \
+    }                                                     \
   } while (0)

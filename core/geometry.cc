@@ -19,9 +19,15 @@ Eigen::Isometry3d Translation(const Eigen::Vector3d& translation) {
   return MakeIsometry(Eigen::Matrix3d::Identity(), translation);
 }
 
-Eigen::Matrix3d RotationX(double angle) { return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
-Eigen::Matrix3d RotationY(double angle) { return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
-Eigen::Matrix3d RotationZ(double angle) { return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+Eigen::Matrix3d RotationX(double angle) {
+  return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitX()).toRotationMatrix();
+}
+Eigen::Matrix3d RotationY(double angle) {
+  return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY()).toRotationMatrix();
+}
+Eigen::Matrix3d RotationZ(double angle) {
+  return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
 
 std::string RigidTransformProblem(const Eigen::Matrix4d& m, double tolerance) {
   if (!m.allFinite()) return "not finite";
@@ -95,17 +101,13 @@ Eigen::Matrix3d MatrixFromQuaternion(const Eigen::Quaterniond& q) {
   return Eigen::Quaterniond(q.coeffs() / norm).toRotationMatrix();
 }
 
-int EncodingSize(RotationEncoding encoding) {
-  return encoding == RotationEncoding::kQuaternion ? 4 : 6;
-}
+int EncodingSize(RotationEncoding encoding) { return encoding == RotationEncoding::kQuaternion ? 4 : 6; }
 
 RotationEncoding ParseRotationEncoding(const std::string& name) {
   return ParseEnum<RotationEncoding>(name, "rotation encoding");
 }
 
-std::string ToString(RotationEncoding encoding) {
-  return EnumName(encoding);
-}
+std::string ToString(RotationEncoding encoding) { return EnumName(encoding); }
 
 void EncodeRotation(const Eigen::Matrix3d& rotation, RotationEncoding encoding, double* out) {
   if (encoding == RotationEncoding::kQuaternion) {
@@ -143,8 +145,8 @@ Eigen::Matrix3d DecodeRotation(const double* encoded, RotationEncoding encoding)
 Eigen::Matrix3d UniformRotation(Random& random) {
   const double u1 = random.Uniform(), u2 = random.Uniform(), u3 = random.Uniform();
   const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
-  const Eigen::Quaterniond q(b * std::cos(2 * M_PI * u3), a * std::sin(2 * M_PI * u2),
-                             a * std::cos(2 * M_PI * u2), b * std::sin(2 * M_PI * u3));
+  const Eigen::Quaterniond q(b * std::cos(2 * M_PI * u3), a * std::sin(2 * M_PI * u2), a * std::cos(2 * M_PI * u2),
+                             b * std::sin(2 * M_PI * u3));
   return q.normalized().toRotationMatrix();
 }
 

@@ -17,11 +17,11 @@ struct Box {
 };
 
 struct FrankaHand {
-  double max_opening = 0.08;         // m between the pads, fingers fully open
-  double tip_offset = kTipOffset;    // m along z, hand base -> TCP
-  double finger_joint_z = 0.0584;    // m, where the prismatic finger joints sit
-  double pad_center_z = 0.1034;      // m, contact_graspnet pad centre
-  double finger_tip_z = 0.112204;    // m
+  double max_opening = 0.08;       // m between the pads, fingers fully open
+  double tip_offset = kTipOffset;  // m along z, hand base -> TCP
+  double finger_joint_z = 0.0584;  // m, where the prismatic finger joints sit
+  double pad_center_z = 0.1034;    // m, contact_graspnet pad centre
+  double finger_tip_z = 0.112204;  // m
   double hand_mass_kg = 0.68;
   double finger_mass_kg = 0.01;
   double finger_effort_n = 20.0;     // per finger, URDF effort limit

@@ -35,9 +35,7 @@ std::string HexDigest(uint64_t hash) {
   return buf;
 }
 
-Hasher::Hasher() : state_(XXH3_createState()) {
-  XXH3_64bits_reset(static_cast<XXH3_state_t*>(state_));
-}
+Hasher::Hasher() : state_(XXH3_createState()) { XXH3_64bits_reset(static_cast<XXH3_state_t*>(state_)); }
 Hasher::~Hasher() { XXH3_freeState(static_cast<XXH3_state_t*>(state_)); }
 
 Hasher& Hasher::Add(std::string_view piece) {

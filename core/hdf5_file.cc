@@ -20,22 +20,60 @@ std::recursive_mutex& HdfMutex() {
   return mutex;
 }
 
-template <typename T> const H5::PredType& MemType();
-template <> const H5::PredType& MemType<double>() { return H5::PredType::NATIVE_DOUBLE; }
-template <> const H5::PredType& MemType<float>() { return H5::PredType::NATIVE_FLOAT; }
-template <> const H5::PredType& MemType<int8_t>() { return H5::PredType::NATIVE_INT8; }
-template <> const H5::PredType& MemType<uint8_t>() { return H5::PredType::NATIVE_UINT8; }
-template <> const H5::PredType& MemType<int32_t>() { return H5::PredType::NATIVE_INT32; }
-template <> const H5::PredType& MemType<int64_t>() { return H5::PredType::NATIVE_INT64; }
+template <typename T>
+const H5::PredType& MemType();
+template <>
+const H5::PredType& MemType<double>() {
+  return H5::PredType::NATIVE_DOUBLE;
+}
+template <>
+const H5::PredType& MemType<float>() {
+  return H5::PredType::NATIVE_FLOAT;
+}
+template <>
+const H5::PredType& MemType<int8_t>() {
+  return H5::PredType::NATIVE_INT8;
+}
+template <>
+const H5::PredType& MemType<uint8_t>() {
+  return H5::PredType::NATIVE_UINT8;
+}
+template <>
+const H5::PredType& MemType<int32_t>() {
+  return H5::PredType::NATIVE_INT32;
+}
+template <>
+const H5::PredType& MemType<int64_t>() {
+  return H5::PredType::NATIVE_INT64;
+}
 
 // Little-endian file types so files are the same on every machine.
-template <typename T> const H5::PredType& FileType();
-template <> const H5::PredType& FileType<double>() { return H5::PredType::IEEE_F64LE; }
-template <> const H5::PredType& FileType<float>() { return H5::PredType::IEEE_F32LE; }
-template <> const H5::PredType& FileType<int8_t>() { return H5::PredType::STD_I8LE; }
-template <> const H5::PredType& FileType<uint8_t>() { return H5::PredType::STD_U8LE; }
-template <> const H5::PredType& FileType<int32_t>() { return H5::PredType::STD_I32LE; }
-template <> const H5::PredType& FileType<int64_t>() { return H5::PredType::STD_I64LE; }
+template <typename T>
+const H5::PredType& FileType();
+template <>
+const H5::PredType& FileType<double>() {
+  return H5::PredType::IEEE_F64LE;
+}
+template <>
+const H5::PredType& FileType<float>() {
+  return H5::PredType::IEEE_F32LE;
+}
+template <>
+const H5::PredType& FileType<int8_t>() {
+  return H5::PredType::STD_I8LE;
+}
+template <>
+const H5::PredType& FileType<uint8_t>() {
+  return H5::PredType::STD_U8LE;
+}
+template <>
+const H5::PredType& FileType<int32_t>() {
+  return H5::PredType::STD_I32LE;
+}
+template <>
+const H5::PredType& FileType<int64_t>() {
+  return H5::PredType::STD_I64LE;
+}
 
 std::string Normalize(const std::string& name) {
   if (name.empty()) return "/";
@@ -117,12 +155,12 @@ struct H5File::Impl {
 
 #define NGDF_H5_GUARD std::lock_guard<std::recursive_mutex> h5_lock(HdfMutex())
 #define NGDF_H5_TRY try {
-#define NGDF_H5_CATCH(what)                                                               \
-  }                                                                                       \
-  catch (const H5::Exception& e) {                                                        \
-    std::ostringstream msg;                                                               \
-    msg << path_.string() << ": " << what << " (" << e.getDetailMsg() << ")";             \
-    throw InputError(msg.str());                                                          \
+#define NGDF_H5_CATCH(what)                                                   \
+  }                                                                           \
+  catch (const H5::Exception& e) {                                            \
+    std::ostringstream msg;                                                   \
+    msg << path_.string() << ": " << what << " (" << e.getDetailMsg() << ")"; \
+    throw InputError(msg.str());                                              \
   }
 
 H5File::H5File(const fs::path& path, Mode mode) : path_(path), impl_(std::make_unique<Impl>()) {
@@ -147,8 +185,7 @@ H5File::H5File(const fs::path& path, Mode mode) : path_(path), impl_(std::make_u
 H5File::~H5File() {
   try {
     Close();
-  } catch (...) {
-  }
+  } catch (...) {}
 }
 
 H5File::H5File(H5File&&) noexcept = default;
@@ -286,8 +323,7 @@ std::string H5File::ReadString(const std::string& name) const {
   if (!IsDataset(name)) throw InputError(path_.string() + ": dataset '" + name + "' is missing");
   NGDF_H5_TRY
   H5::DataSet ds = impl_->file->openDataSet(Normalize(name));
-  if (ds.getTypeClass() != H5T_STRING)
-    throw InputError(path_.string() + ": dataset '" + name + "' is not a string");
+  if (ds.getTypeClass() != H5T_STRING) throw InputError(path_.string() + ": dataset '" + name + "' is not a string");
   H5::StrType type = ds.getStrType();
   std::string value;
   ds.read(value, type);
@@ -302,8 +338,8 @@ void H5File::CreateAppendable(const std::string& name, const Shape& row_shape, c
   impl_->EnsureParents(name);
   std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk{0};
   const uint64_t row_elements = std::max<uint64_t>(1, ElementCount(row_shape));
-  chunk[0] = options.chunk_rows > 0 ? options.chunk_rows
-                                    : std::max<uint64_t>(1, (1u << 20) / (sizeof(T) * row_elements));
+  chunk[0] =
+      options.chunk_rows > 0 ? options.chunk_rows : std::max<uint64_t>(1, (1u << 20) / (sizeof(T) * row_elements));
   for (uint64_t d : row_shape) {
     dims.push_back(d);
     max_dims.push_back(d);
@@ -391,8 +427,7 @@ std::string H5File::GetStringAttribute(const std::string& object, const std::str
   NGDF_H5_TRY
   ObjectHolder holder;
   H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
-  if (attr.getTypeClass() != H5T_STRING)
-    throw InputError(path_.string() + ": attribute '" + key + "' is not a string");
+  if (attr.getTypeClass() != H5T_STRING) throw InputError(path_.string() + ": attribute '" + key + "' is not a string");
   std::string value;
   attr.read(attr.getStrType(), value);
   return value;
@@ -438,11 +473,11 @@ std::vector<std::string> H5File::AttributeNames(const std::string& object) const
   NGDF_H5_CATCH("cannot list attributes of '" << object << "'")
 }
 
-#define NGDF_H5_INSTANTIATE(T)                                                                      \
-  template void H5File::Write<T>(const std::string&, const T*, const Shape&, const DatasetOptions&); \
-  template void H5File::WriteScalar<T>(const std::string&, T);                                      \
-  template std::vector<T> H5File::Read<T>(const std::string&, Shape*) const;                        \
-  template T H5File::ReadScalar<T>(const std::string&) const;                                       \
+#define NGDF_H5_INSTANTIATE(T)                                                                        \
+  template void H5File::Write<T>(const std::string&, const T*, const Shape&, const DatasetOptions&);  \
+  template void H5File::WriteScalar<T>(const std::string&, T);                                        \
+  template std::vector<T> H5File::Read<T>(const std::string&, Shape*) const;                          \
+  template T H5File::ReadScalar<T>(const std::string&) const;                                         \
   template void H5File::CreateAppendable<T>(const std::string&, const Shape&, const DatasetOptions&); \
   template void H5File::Append<T>(const std::string&, const T*, uint64_t);
 

@@ -14,8 +14,8 @@ namespace ngdf {
 using Shape = std::vector<uint64_t>;
 
 struct DatasetOptions {
-  int gzip_level = 4;         // 0 = no compression
-  uint64_t chunk_rows = 0;    // 0 = automatic (about 1 MiB chunks) when compressing
+  int gzip_level = 4;       // 0 = no compression
+  uint64_t chunk_rows = 0;  // 0 = automatic (about 1 MiB chunks) when compressing
 };
 
 // Element types the wrapper reads and writes (explicitly instantiated in the .cc).

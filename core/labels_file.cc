@@ -31,7 +31,8 @@ void WriteLabelsFile(const std::filesystem::path& path, const LabelsRecord& r,
   file.Close();
 }
 
-LabelsRecord ReadLabelsFile(const std::filesystem::path& path, std::vector<std::pair<std::string, std::string>>* attributes) {
+LabelsRecord ReadLabelsFile(const std::filesystem::path& path,
+                            std::vector<std::pair<std::string, std::string>>* attributes) {
   H5File file(path, H5File::Mode::kRead);
   CheckSchema(file, kLabelsSchema, kLabelsSchemaVersion);
   LabelsRecord r;

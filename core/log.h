@@ -19,13 +19,13 @@ void SetLogLineHook(void (*before_line)());
 
 }  // namespace ngdf
 
-#define NGDF_LOG_AT(level, expr)                               \
-  do {                                                         \
+#define NGDF_LOG_AT(level, expr)                                              \
+  do {                                                                        \
     if (static_cast<int>(level) >= static_cast<int>(::ngdf::GetLogLevel())) { \
-      std::ostringstream ngdf_log_stream_;                     \
-      ngdf_log_stream_ << expr;                                \
-      ::ngdf::LogMessage(level, ngdf_log_stream_.str());       \
-    }                                                          \
+      std::ostringstream ngdf_log_stream_;                                    \
+      ngdf_log_stream_ << expr;                                               \
+      ::ngdf::LogMessage(level, ngdf_log_stream_.str());                      \
+    }                                                                         \
   } while (0)
 
 #define LOG_DEBUG(expr) NGDF_LOG_AT(::ngdf::LogLevel::kDebug, expr)

@@ -14,8 +14,8 @@ std::string WatertightReport::Describe() const {
   if (watertight()) {
     out << "watertight";
   } else {
-    out << "not watertight (" << boundary_edges << " boundary, " << nonmanifold_edges
-        << " non-manifold, " << misoriented_edges << " misoriented edges)";
+    out << "not watertight (" << boundary_edges << " boundary, " << nonmanifold_edges << " non-manifold, "
+        << misoriented_edges << " misoriented edges)";
   }
   if (degenerate_faces > 0) out << ", " << degenerate_faces << " degenerate faces";
   return out.str();
@@ -50,9 +50,12 @@ WatertightReport CheckWatertight(const TriangleMesh& mesh) {
       ++j;
     }
     const size_t uses = j - i;
-    if (uses == 1) ++report.boundary_edges;
-    else if (uses > 2) ++report.nonmanifold_edges;
-    else if (forward != 1) ++report.misoriented_edges;
+    if (uses == 1)
+      ++report.boundary_edges;
+    else if (uses > 2)
+      ++report.nonmanifold_edges;
+    else if (forward != 1)
+      ++report.misoriented_edges;
     i = j;
   }
   return report;

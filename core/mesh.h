@@ -20,13 +20,11 @@ struct TriangleMesh {
 // Edge topology of a mesh. Watertight = closed (no boundary edge), edge-manifold (no edge on
 // more than two faces) and consistently oriented (each edge traversed once in each direction).
 struct WatertightReport {
-  int64_t boundary_edges = 0;      // used by one face
-  int64_t nonmanifold_edges = 0;   // used by three or more faces
-  int64_t misoriented_edges = 0;   // two faces traverse it in the same direction
-  int64_t degenerate_faces = 0;    // zero area or repeated vertex
-  bool watertight() const {
-    return boundary_edges == 0 && nonmanifold_edges == 0 && misoriented_edges == 0;
-  }
+  int64_t boundary_edges = 0;     // used by one face
+  int64_t nonmanifold_edges = 0;  // used by three or more faces
+  int64_t misoriented_edges = 0;  // two faces traverse it in the same direction
+  int64_t degenerate_faces = 0;   // zero area or repeated vertex
+  bool watertight() const { return boundary_edges == 0 && nonmanifold_edges == 0 && misoriented_edges == 0; }
   std::string Describe() const;
 };
 

@@ -57,8 +57,7 @@ void AppendNode(const aiScene* scene, const aiNode* node, std::vector<double>& p
 
 MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   if (!fs::exists(path)) throw InputError(path.string() + ": mesh file does not exist");
-  if (!(scale > 0) || !std::isfinite(scale))
-    throw InputError(path.string() + ": mesh scale must be a positive number");
+  if (!(scale > 0) || !std::isfinite(scale)) throw InputError(path.string() + ": mesh scale must be a positive number");
   MeshLoadResult result;
   std::string extension = path.extension().string();
   for (auto& ch : extension) ch = static_cast<char>(std::tolower(ch));
@@ -70,13 +69,12 @@ MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   std::lock_guard<std::mutex> lock(assimp_mutex);
   Assimp::Importer importer;
   // Normals, UVs and colours are dropped so that JoinIdenticalVertices merges by position.
-  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS |
-                                                          aiComponent_COLORS | aiComponent_TANGENTS_AND_BITANGENTS |
-                                                          aiComponent_MATERIALS);
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS | aiComponent_COLORS |
+                                                          aiComponent_TANGENTS_AND_BITANGENTS | aiComponent_MATERIALS);
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(
-      path.string(), aiProcess_RemoveComponent | aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_RemoveComponent | aiProcess_Triangulate |
+                                                              aiProcess_JoinIdenticalVertices |
+                                                              aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (scene == nullptr || scene->mRootNode == nullptr)
     throw InputError(path.string() + ": assimp cannot read this mesh (" + importer.GetErrorString() + ")");
 

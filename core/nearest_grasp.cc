@@ -159,7 +159,8 @@ NearestGrasp NearestGraspIndex::Finish(const Eigen::Isometry3d& query, int64_t c
   return result;
 }
 
-NearestGrasp NearestGraspIndex::Exact(const Eigen::Isometry3d& query, const float* query_points, float threshold) const {
+NearestGrasp NearestGraspIndex::Exact(const Eigen::Isometry3d& query, const float* query_points,
+                                      float threshold) const {
   std::vector<int64_t> close;
   CollectBelow(coordinates_.data(), padded_, query_points, 0, padded_, threshold, close);
   NGDF_CHECK(!close.empty(), "the float winner must be among the close candidates");
@@ -237,7 +238,8 @@ void NearestGraspIndex::FindAll(const std::vector<Eigen::Isometry3d>& queries, s
     const int64_t n = std::min<int64_t>(kChunk, static_cast<int64_t>(queries.size()) - begin);
     FindBlock(queries.data() + begin, n, results.data() + begin);
   };
-  if (pool) pool->ParallelFor(chunks, run);
+  if (pool)
+    pool->ParallelFor(chunks, run);
   else
     for (int64_t c = 0; c < chunks; ++c) run(c, 0);
 }

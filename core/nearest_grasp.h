@@ -44,8 +44,8 @@ class NearestGraspIndex {
   std::vector<Eigen::Isometry3d> grasps_;
   int64_t num_grasps_ = 0;
   bool symmetric_ = true;
-  int64_t candidates_ = 0;         // grasps, or twice that with the half-turned copies
-  int64_t padded_ = 0;             // candidates rounded up to the SIMD width
+  int64_t candidates_ = 0;          // grasps, or twice that with the half-turned copies
+  int64_t padded_ = 0;              // candidates rounded up to the SIMD width
   std::vector<float> coordinates_;  // 15 rows of padded_ floats: origin xyz, points 2..5 xyz
   mutable int64_t exact_rechecks_ = 0;
 };

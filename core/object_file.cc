@@ -10,8 +10,7 @@ void CheckSchema(const H5File& file, const std::string& schema, int max_version)
   if (!file.HasAttribute("", "schema"))
     throw InputError(file.path().string() + ": has no 'schema' attribute; expected a " + schema + " file");
   const std::string found = file.GetStringAttribute("", "schema");
-  if (found != schema)
-    throw InputError(file.path().string() + ": is a " + found + " file, expected " + schema);
+  if (found != schema) throw InputError(file.path().string() + ": is a " + found + " file, expected " + schema);
   const int64_t version = file.GetIntAttribute("", "schema_version");
   if (version > max_version)
     throw InputError(file.path().string() + ": " + schema + " version " + std::to_string(version) +
@@ -92,7 +91,8 @@ ObjectRecord ReadObjectFile(const std::filesystem::path& path) {
 
   const auto grasps = file.Read<double>("grasps/object_from_grasp", &shape);
   r.object_from_grasp.resize(shape.at(0));
-  for (size_t g = 0; g < r.object_from_grasp.size(); ++g) r.object_from_grasp[g] = IsometryFromRowMajor(&grasps[16 * g]);
+  for (size_t g = 0; g < r.object_from_grasp.size(); ++g)
+    r.object_from_grasp[g] = IsometryFromRowMajor(&grasps[16 * g]);
   if (file.Exists("grasps/source_labels")) r.source_labels = file.Read<int8_t>("grasps/source_labels");
   return r;
 }

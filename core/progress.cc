@@ -18,9 +18,12 @@ void ClearBar() {
 
 std::string FormatSeconds(double s) {
   char buf[32];
-  if (s < 60) std::snprintf(buf, sizeof(buf), "%.0fs", s);
-  else if (s < 3600) std::snprintf(buf, sizeof(buf), "%dm%02ds", int(s) / 60, int(s) % 60);
-  else std::snprintf(buf, sizeof(buf), "%dh%02dm", int(s) / 3600, (int(s) % 3600) / 60);
+  if (s < 60)
+    std::snprintf(buf, sizeof(buf), "%.0fs", s);
+  else if (s < 3600)
+    std::snprintf(buf, sizeof(buf), "%dm%02ds", int(s) / 60, int(s) % 60);
+  else
+    std::snprintf(buf, sizeof(buf), "%dh%02dm", int(s) / 3600, (int(s) % 3600) / 60);
   return buf;
 }
 
@@ -62,14 +65,13 @@ void Progress::Finish() {
 }
 
 void Progress::Draw(bool final_line) {
-  const double elapsed =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   const int64_t done = count_.load();
   const double rate = elapsed > 0 ? done / elapsed : 0.0;
   char line[256];
   if (final_line) {
-    std::snprintf(line, sizeof(line), "%s: %lld done in %s (%.1f/s)", label_.c_str(),
-                  static_cast<long long>(done), FormatSeconds(elapsed).c_str(), rate);
+    std::snprintf(line, sizeof(line), "%s: %lld done in %s (%.1f/s)", label_.c_str(), static_cast<long long>(done),
+                  FormatSeconds(elapsed).c_str(), rate);
     if (terminal_) ClearBar();
     LogMessage(LogLevel::kInfo, line);
     return;
@@ -81,14 +83,12 @@ void Progress::Draw(bool final_line) {
     std::string bar(static_cast<size_t>(filled), '#');
     bar.resize(width, '.');
     std::fprintf(stderr, "\r\033[K%s [%s] %lld/%lld %.1f/s ETA %s", label_.c_str(), bar.c_str(),
-                 static_cast<long long>(done), static_cast<long long>(total_), rate,
-                 FormatSeconds(eta).c_str());
+                 static_cast<long long>(done), static_cast<long long>(total_), rate, FormatSeconds(eta).c_str());
     std::fflush(stderr);
     g_bar_on_screen = true;
   } else {
-    std::snprintf(line, sizeof(line), "%s: %lld/%lld, %.1f/s, ETA %s", label_.c_str(),
-                  static_cast<long long>(done), static_cast<long long>(total_), rate,
-                  FormatSeconds(eta).c_str());
+    std::snprintf(line, sizeof(line), "%s: %lld/%lld, %.1f/s, ETA %s", label_.c_str(), static_cast<long long>(done),
+                  static_cast<long long>(total_), rate, FormatSeconds(eta).c_str());
     LogMessage(LogLevel::kInfo, line);
   }
 }

@@ -9,8 +9,10 @@ namespace ngdf {
 
 Eigen::Isometry3d QueriesRecord::Pose(int64_t row) const {
   const size_t r = static_cast<size_t>(row);
-  const Eigen::Quaterniond q(quaternions[4 * r], quaternions[4 * r + 1], quaternions[4 * r + 2], quaternions[4 * r + 3]);
-  return MakeIsometry(MatrixFromQuaternion(q), Eigen::Vector3d(positions[3 * r], positions[3 * r + 1], positions[3 * r + 2]));
+  const Eigen::Quaterniond q(quaternions[4 * r], quaternions[4 * r + 1], quaternions[4 * r + 2],
+                             quaternions[4 * r + 3]);
+  return MakeIsometry(MatrixFromQuaternion(q),
+                      Eigen::Vector3d(positions[3 * r], positions[3 * r + 1], positions[3 * r + 2]));
 }
 
 void WriteQueriesFile(const std::filesystem::path& path, const QueriesRecord& r) {
@@ -45,7 +47,8 @@ QueriesRecord ReadQueriesFile(const std::filesystem::path& path) {
   r.object_id = file.GetStringAttribute("", "object_id");
   r.symmetric = file.GetIntAttribute("", "symmetric") != 0;
   r.radius_m = file.GetDoubleAttribute("", "radius_m");
-  r.near_rows = file.HasAttribute("", "near_rows") ? file.GetIntAttribute("", "near_rows") : -1;  // older files: unknown
+  r.near_rows =
+      file.HasAttribute("", "near_rows") ? file.GetIntAttribute("", "near_rows") : -1;  // older files: unknown
   Shape shape;
   const auto positives = file.Read<double>("positives/object_from_grasp", &shape);
   for (size_t g = 0; g < shape.at(0); ++g) r.positives.push_back(IsometryFromRowMajor(&positives[16 * g]));

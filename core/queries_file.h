@@ -17,19 +17,20 @@ struct QueriesRecord {
   std::string object_id;
   bool symmetric = true;
   double radius_m = 0.5;
-  int64_t near_rows = 0;  // the first near_rows rows were drawn near positives, the other queries uniformly (-1: not recorded)
+  int64_t near_rows =
+      0;  // the first near_rows rows were drawn near positives, the other queries uniformly (-1: not recorded)
   // The positives labelled against (object frame, wrist poses), and their index in the source.
   std::vector<Eigen::Isometry3d> positives;
   std::vector<int32_t> positive_source_index;
   // Rows: queries first, then (when included) the positives themselves at distance 0.
-  std::vector<float> positions;     // (N, 3) object frame, wrist (hand base) position
-  std::vector<float> quaternions;   // (N, 4) w, x, y, z, unit, w >= 0
-  std::vector<int32_t> nearest;     // (N,) index into positives
-  std::vector<int8_t> flipped;      // (N,) nearest is the half-turned positive
-  std::vector<float> distances;     // (N, 6) per-point L1 distances (m)
-  std::vector<int8_t> is_positive;  // (N,)
-  std::vector<int8_t> validation;   // (N,) 1 = validation split
-  std::vector<double> histogram_edges;   // mean-distance histogram of the non-positive rows
+  std::vector<float> positions;         // (N, 3) object frame, wrist (hand base) position
+  std::vector<float> quaternions;       // (N, 4) w, x, y, z, unit, w >= 0
+  std::vector<int32_t> nearest;         // (N,) index into positives
+  std::vector<int8_t> flipped;          // (N,) nearest is the half-turned positive
+  std::vector<float> distances;         // (N, 6) per-point L1 distances (m)
+  std::vector<int8_t> is_positive;      // (N,)
+  std::vector<int8_t> validation;       // (N,) 1 = validation split
+  std::vector<double> histogram_edges;  // mean-distance histogram of the non-positive rows
   std::vector<int64_t> histogram_counts;
 
   int64_t rows() const { return static_cast<int64_t>(nearest.size()); }

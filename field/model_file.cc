@@ -41,10 +41,11 @@ void CheckRecord(const std::filesystem::path& path, const ModelRecord& r) {
                    path.string() << ": the decoder has " << r.decoder_params.size() << " parameters, its layout "
                                  << MlpLayout(r.decoder).parameter_count());
   NGDF_CHECK_INPUT(AllFinite(r.decoder_params), path.string() << ": the decoder has non-finite weights");
-  NGDF_CHECK_INPUT(r.info.cloud_axes != CloudAxes::kLatentFit ||
-                       static_cast<int64_t>(r.info.axis_readout.size()) * 3 == r.info.latent_dim,
-                   path.string() << ": cloud_axes: latent_fit needs an axis_readout dataset of latent_dim / 3 weights, found "
-                                 << r.info.axis_readout.size());
+  NGDF_CHECK_INPUT(
+      r.info.cloud_axes != CloudAxes::kLatentFit ||
+          static_cast<int64_t>(r.info.axis_readout.size()) * 3 == r.info.latent_dim,
+      path.string() << ": cloud_axes: latent_fit needs an axis_readout dataset of latent_dim / 3 weights, found "
+                    << r.info.axis_readout.size());
   if (!r.encoder) return;
   NGDF_CHECK_INPUT(r.encoder->latent_dim() == r.info.latent_dim,
                    path.string() << ": the encoder makes latents of " << r.encoder->latent_dim()

@@ -105,7 +105,8 @@ Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, CloudAxes cloud_a
     NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: " << EnumName(cloud_axes) << " needs the cloud's latent");
     NGDF_CHECK_INPUT(cloud_axes == CloudAxes::kLatent || axis_readout != nullptr,
                      "cloud_axes: latent_fit needs the axis readout fitted by the trainer");
-    return LatentAxes(latent, latent_dim, cloud.points, cloud_axes == CloudAxes::kLatent ? nullptr : axis_readout).transpose();
+    return LatentAxes(latent, latent_dim, cloud.points, cloud_axes == CloudAxes::kLatent ? nullptr : axis_readout)
+        .transpose();
   }
   return Eigen::Matrix3d::Identity();
 }
@@ -114,7 +115,8 @@ Eigen::Isometry3d NetworkFromObject(const CloudSample& cloud, CloudAxes cloud_ax
                                     int64_t latent_dim, const std::vector<double>* axis_readout) {
   const Eigen::Isometry3d world_network = Translation(-cloud.cloud_mean) * cloud.world_from_object;
   if (cloud_axes == CloudAxes::kWorld) return world_network;
-  if (cloud_axes == CloudAxes::kObject)  // same origin, object axes: only the cloud mean's position in the object frame remains
+  if (cloud_axes ==
+      CloudAxes::kObject)  // same origin, object axes: only the cloud mean's position in the object frame remains
     return Translation(Eigen::Vector3d(-(cloud.world_from_object.inverse() * cloud.cloud_mean)));
   return NetworkFromObject(cloud, NetworkFromCloudAxes(cloud, cloud_axes, latent, latent_dim, axis_readout));
 }

@@ -33,9 +33,9 @@ void ReadTensorsInto(const H5File& file, const std::string& group, const std::ve
     Shape shape;
     const auto data = file.Read<float>(name, &shape);
     const Shape expected(tensor.shape.begin(), tensor.shape.end());
-    NGDF_CHECK_INPUT(shape == expected, file.path().string() << ": dataset " << name << " has shape "
-                                                             << ShapeToString(shape) << ", expected "
-                                                             << ShapeToString(expected));
+    NGDF_CHECK_INPUT(shape == expected, file.path().string()
+                                            << ": dataset " << name << " has shape " << ShapeToString(shape)
+                                            << ", expected " << ShapeToString(expected));
     std::memcpy(values + tensor.offset, data.data(), data.size() * sizeof(float));
   }
 }
@@ -58,8 +58,8 @@ void WriteMlpConfig(H5File& file, const std::string& group, const MlpConfig& con
 }
 
 MlpConfig ReadMlpConfig(const H5File& file, const std::string& group) {
-  NGDF_CHECK_INPUT(file.Exists(group + "/input_dim"), file.path().string() << ": missing group " << group
-                                                                           << " (the network's sizes)");
+  NGDF_CHECK_INPUT(file.Exists(group + "/input_dim"), file.path().string()
+                                                          << ": missing group " << group << " (the network's sizes)");
   MlpConfig config;
   config.input_dim = file.ReadScalar<int64_t>(group + "/input_dim");
   config.hidden_width = file.ReadScalar<int64_t>(group + "/hidden_width");
@@ -87,8 +87,8 @@ void WriteVnEncoderConfig(H5File& file, const std::string& group, const VnEncode
 }
 
 VnEncoderConfig ReadVnEncoderConfig(const H5File& file, const std::string& group) {
-  NGDF_CHECK_INPUT(file.Exists(group + "/hidden"), file.path().string() << ": missing group " << group
-                                                                        << " (the encoder's sizes)");
+  NGDF_CHECK_INPUT(file.Exists(group + "/hidden"), file.path().string()
+                                                       << ": missing group " << group << " (the encoder's sizes)");
   VnEncoderConfig config;
   config.neighbours = file.ReadScalar<int64_t>(group + "/neighbours");
   config.input_scale = file.ReadScalar<double>(group + "/input_scale");

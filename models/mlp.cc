@@ -45,10 +45,14 @@ bool MlpConfig::WeightNorm(int layer) const {
 
 std::string MlpConfig::Check() const {
   std::ostringstream problem;
-  if (input_dim < 1) problem << "input_dim must be >= 1, got " << input_dim;
-  else if (hidden_width < 1) problem << "hidden_width must be >= 1, got " << hidden_width;
-  else if (hidden_layers < 0) problem << "hidden_layers must be >= 0, got " << hidden_layers;
-  else if (output_dim < 1) problem << "output_dim must be >= 1, got " << output_dim;
+  if (input_dim < 1)
+    problem << "input_dim must be >= 1, got " << input_dim;
+  else if (hidden_width < 1)
+    problem << "hidden_width must be >= 1, got " << hidden_width;
+  else if (hidden_layers < 0)
+    problem << "hidden_layers must be >= 0, got " << hidden_layers;
+  else if (output_dim < 1)
+    problem << "output_dim must be >= 1, got " << output_dim;
   for (int layer : weight_norm_layers) {
     if (!problem.str().empty()) break;
     if (layer < 0 || layer > hidden_layers)
@@ -75,7 +79,9 @@ int64_t AppendTensor(std::vector<ParameterTensor>& tensors, const std::string& n
 }
 
 MlpLayout::MlpLayout(const MlpConfig& config) : config_(config) {
-  auto add = [&](const std::string& name, std::vector<int64_t> shape) { return AppendTensor(tensors_, name, std::move(shape)); };
+  auto add = [&](const std::string& name, std::vector<int64_t> shape) {
+    return AppendTensor(tensors_, name, std::move(shape));
+  };
   for (int l = 0; l < config.linear_layers(); ++l) {
     LinearSlot slot;
     slot.in = config.LayerInput(l);
@@ -141,8 +147,8 @@ MlpWorkspace<S>::MlpWorkspace(const MlpLayout& layout, int64_t max_batch) : max_
 }
 
 template <typename S>
-void MlpForwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>& ws, int64_t batch,
-                      ThreadTeam* team, int member) {
+void MlpForwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>& ws, int64_t batch, ThreadTeam* team,
+                      int member) {
   const auto& layers = layout.layers();
   const int parts = Parts(team);
   const int last = static_cast<int>(layers.size()) - 1;
@@ -185,8 +191,8 @@ void MlpForwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>&
 }
 
 template <typename S>
-void MlpBackwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>& ws, int64_t batch,
-                       S* param_grads, bool want_input_grad, ThreadTeam* team, int member) {
+void MlpBackwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>& ws, int64_t batch, S* param_grads,
+                       bool want_input_grad, ThreadTeam* team, int member) {
   const auto& layers = layout.layers();
   const int parts = Parts(team);
   const int last = static_cast<int>(layers.size()) - 1;
@@ -200,8 +206,8 @@ void MlpBackwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>
       auto g = upstream->block(r0, 0, rows, batch);
       if (l == last) {
         if (layout.config().output_activation == OutputActivation::kSoftplus)
-          g = g.cwiseProduct(ws.output_preactivation_.block(r0, 0, rows, batch).unaryExpr(
-              [](S x) { return SoftplusDerivative(x); }));
+          g = g.cwiseProduct(
+              ws.output_preactivation_.block(r0, 0, rows, batch).unaryExpr([](S x) { return SoftplusDerivative(x); }));
       } else {
         const auto a = ws.activations_[l + 1].block(r0, 0, rows, batch);
         g = (a.array() > S(0)).select(g, S(0));
@@ -238,7 +244,8 @@ void MlpBackwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>
         if (slot.weight_norm)
           out_rows.noalias() = ws.effective_weights_[l].middleCols(c0, c1 - c0).transpose() * g_all;
         else
-          out_rows.noalias() = RowMap<S>(params + slot.weight, slot.out, slot.in).middleCols(c0, c1 - c0).transpose() * g_all;
+          out_rows.noalias() =
+              RowMap<S>(params + slot.weight, slot.out, slot.in).middleCols(c0, c1 - c0).transpose() * g_all;
       }
       upstream = &downstream;
       Sync(team);
@@ -257,9 +264,8 @@ void MlpBackward(const MlpLayout& layout, const S* params, MlpWorkspace<S>& ws, 
                  bool want_input_grad, ThreadTeam* team) {
   if (!team || team->size() == 1)
     return MlpBackwardMember(layout, params, ws, batch, param_grads, want_input_grad, nullptr, 0);
-  team->Run([&](int member) {
-    MlpBackwardMember(layout, params, ws, batch, param_grads, want_input_grad, team, member);
-  });
+  team->Run(
+      [&](int member) { MlpBackwardMember(layout, params, ws, batch, param_grads, want_input_grad, team, member); });
 }
 
 template <typename S>
@@ -305,16 +311,16 @@ ParameterVector<S> FoldWeightNorm(const MlpLayout& layout, const S* params) {
   return folded;
 }
 
-#define NGDF_INSTANTIATE_MLP(S)                                                                                  \
-  template void InitializeMlp<S>(const MlpLayout&, uint64_t, S*);                                                \
-  template class MlpWorkspace<S>;                                                                                \
-  template void MlpForwardMember<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, ThreadTeam*, int);    \
-  template void MlpBackwardMember<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool,            \
-                                     ThreadTeam*, int);                                                          \
-  template void MlpForward<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, ThreadTeam*);               \
-  template void MlpBackward<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool, ThreadTeam*);    \
-  template double L1Loss<S>(const Eigen::Matrix<S, Dynamic, Dynamic>&, const Eigen::Matrix<S, Dynamic, Dynamic>&, \
-                            int64_t, Eigen::Matrix<S, Dynamic, Dynamic>*);                                      \
+#define NGDF_INSTANTIATE_MLP(S)                                                                                    \
+  template void InitializeMlp<S>(const MlpLayout&, uint64_t, S*);                                                  \
+  template class MlpWorkspace<S>;                                                                                  \
+  template void MlpForwardMember<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, ThreadTeam*, int);      \
+  template void MlpBackwardMember<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool, ThreadTeam*, \
+                                     int);                                                                         \
+  template void MlpForward<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, ThreadTeam*);                 \
+  template void MlpBackward<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool, ThreadTeam*);      \
+  template double L1Loss<S>(const Eigen::Matrix<S, Dynamic, Dynamic>&, const Eigen::Matrix<S, Dynamic, Dynamic>&,  \
+                            int64_t, Eigen::Matrix<S, Dynamic, Dynamic>*);                                         \
   template ParameterVector<S> FoldWeightNorm<S>(const MlpLayout&, const S*);
 
 NGDF_INSTANTIATE_MLP(float)

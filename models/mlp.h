@@ -104,10 +104,10 @@ class MlpWorkspace {
   MlpWorkspace(const MlpLayout& layout, int64_t max_batch);
   int64_t max_batch() const { return max_batch_; }
 
-  Matrix& input() { return activations_[0]; }                       // (input_dim x max_batch)
-  const Matrix& output() const { return activations_.back(); }      // (output_dim x max_batch)
-  Matrix& output_grad() { return output_grad_; }                     // d loss / d output, set by the caller
-  const Matrix& input_grad() const { return input_grad_; }          // d loss / d input after Backward
+  Matrix& input() { return activations_[0]; }                   // (input_dim x max_batch)
+  const Matrix& output() const { return activations_.back(); }  // (output_dim x max_batch)
+  Matrix& output_grad() { return output_grad_; }                // d loss / d output, set by the caller
+  const Matrix& input_grad() const { return input_grad_; }      // d loss / d input after Backward
   // The weights the forward pass used (weight normalisation applied), row-major (out x in).
   const RowMatrix& effective_weight(int layer) const { return effective_weights_[layer]; }
 
@@ -118,13 +118,13 @@ class MlpWorkspace {
   friend void MlpBackwardMember(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool, ThreadTeam*, int);
 
   int64_t max_batch_;
-  std::vector<Matrix> activations_;        // [0] input, [l+1] output of layer l after its activation
-  Matrix output_preactivation_;            // last layer before softplus
+  std::vector<Matrix> activations_;           // [0] input, [l+1] output of layer l after its activation
+  Matrix output_preactivation_;               // last layer before softplus
   std::vector<RowMatrix> effective_weights_;  // only for normalised layers
   std::vector<Vector> inverse_norms_;         // 1 / ||v_i|| per row, normalised layers
   Matrix gradient_a_, gradient_b_;            // ping-pong buffers of the backward pass
   Matrix output_grad_, input_grad_;
-  RowMatrix weight_grad_scratch_;             // dL/dW before the weight-norm chain rule
+  RowMatrix weight_grad_scratch_;  // dL/dW before the weight-norm chain rule
 };
 
 // Forward over the first `batch` columns of ws.input(). With a team, every member must call the

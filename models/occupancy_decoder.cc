@@ -25,8 +25,8 @@ void LinearForward(const OccupancyDecoderLayout::Linear& slot, const S* params, 
 
 // Accumulates dW, db; writes dx.
 template <typename S, typename In, typename Grad, typename Out>
-void LinearBackward(const OccupancyDecoderLayout::Linear& slot, const S* params, const In& x, const Grad& dy,
-                    S* grads, Out& dx) {
+void LinearBackward(const OccupancyDecoderLayout::Linear& slot, const S* params, const In& x, const Grad& dy, S* grads,
+                    Out& dx) {
   MutableRowMap<S>(grads + slot.weight, slot.out, slot.in).noalias() += dy * x.transpose();
   MutableVectorMap<S>(grads + slot.bias, slot.out) += dy.rowwise().sum();
   dx.noalias() = RowMap<S>(params + slot.weight, slot.out, slot.in).transpose() * dy;
@@ -38,14 +38,19 @@ constexpr double kLeakySlope = 0.2;
 
 std::string OccupancyDecoderConfig::Check() const {
   std::ostringstream problem;
-  if (latent_channels < 1 || width < 1) problem << "latent_channels and width must be >= 1";
-  else if (blocks < 0) problem << "blocks must be >= 0";
-  else if (!(input_scale > 0)) problem << "input_scale must be > 0";
+  if (latent_channels < 1 || width < 1)
+    problem << "latent_channels and width must be >= 1";
+  else if (blocks < 0)
+    problem << "blocks must be >= 0";
+  else if (!(input_scale > 0))
+    problem << "input_scale must be > 0";
   return problem.str();
 }
 
 OccupancyDecoderLayout::OccupancyDecoderLayout(const OccupancyDecoderConfig& config) : config_(config) {
-  auto add = [&](const std::string& name, std::vector<int64_t> shape) { return AppendTensor(tensors_, name, std::move(shape)); };
+  auto add = [&](const std::string& name, std::vector<int64_t> shape) {
+    return AppendTensor(tensors_, name, std::move(shape));
+  };
   auto linear = [&](const std::string& name, int64_t in, int64_t out) {
     Linear slot;
     slot.in = in;
@@ -158,13 +163,13 @@ double BinaryCrossEntropyWithLogits(const S* logits, const int8_t* labels, int64
   return sum / double(count);
 }
 
-#define NGDF_INSTANTIATE_OCCUPANCY(S)                                                                       \
-  template void InitializeOccupancyDecoder<S>(const OccupancyDecoderLayout&, uint64_t, S*);                 \
-  template struct OccupancyDecoderWorkspace<S>;                                                             \
-  template void OccupancyForward<S>(const OccupancyDecoderLayout&, const S*, const S*, const S*, int64_t,   \
-                                    OccupancyDecoderWorkspace<S>&, S*);                                     \
-  template void OccupancyBackward<S>(const OccupancyDecoderLayout&, const S*, OccupancyDecoderWorkspace<S>&, \
-                                     const S*, S*, S*);                                                     \
+#define NGDF_INSTANTIATE_OCCUPANCY(S)                                                                                  \
+  template void InitializeOccupancyDecoder<S>(const OccupancyDecoderLayout&, uint64_t, S*);                            \
+  template struct OccupancyDecoderWorkspace<S>;                                                                        \
+  template void OccupancyForward<S>(const OccupancyDecoderLayout&, const S*, const S*, const S*, int64_t,              \
+                                    OccupancyDecoderWorkspace<S>&, S*);                                                \
+  template void OccupancyBackward<S>(const OccupancyDecoderLayout&, const S*, OccupancyDecoderWorkspace<S>&, const S*, \
+                                     S*, S*);                                                                          \
   template double BinaryCrossEntropyWithLogits<S>(const S*, const int8_t*, int64_t, S*);
 
 NGDF_INSTANTIATE_OCCUPANCY(float)

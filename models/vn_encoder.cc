@@ -65,7 +65,8 @@ void ConvPosForward(const VnEncoderLayout& layout, const S* params, VnEncoderWor
     EdgeFeatures(ws, k, first, last, ws.edges);
     ws.edge_feat.noalias() = feat_w * ws.edges;
     ws.edge_dir.noalias() = dir_w * ws.edges;
-    VnLeakyForward(ws.edge_feat, ws.edge_dir, S(layout.config().conv_pos_slope), ws.edge_act, ws.edge_dot, ws.edge_norm);
+    VnLeakyForward(ws.edge_feat, ws.edge_dir, S(layout.config().conv_pos_slope), ws.edge_act, ws.edge_dot,
+                   ws.edge_norm);
     for (int64_t n = first; n < last; ++n) {
       auto out = ws.conv_pos_out.middleCols(3 * n, 3);
       out = ws.edge_act.middleCols(3 * (n - first) * k, 3);
@@ -90,10 +91,14 @@ void LatentHead(const VnEncoderLayout& layout, const S* params, VnEncoderWorkspa
 
 std::string VnEncoderConfig::Check() const {
   std::ostringstream problem;
-  if (neighbours < 1) problem << "neighbours must be >= 1, got " << neighbours;
-  else if (!(input_scale > 0)) problem << "input_scale must be > 0, got " << input_scale;
-  else if (hidden < 1 || latent_channels < 1) problem << "hidden and latent_channels must be >= 1";
-  else if (blocks < 1) problem << "blocks must be >= 1, got " << blocks;
+  if (neighbours < 1)
+    problem << "neighbours must be >= 1, got " << neighbours;
+  else if (!(input_scale > 0))
+    problem << "input_scale must be > 0, got " << input_scale;
+  else if (hidden < 1 || latent_channels < 1)
+    problem << "hidden and latent_channels must be >= 1";
+  else if (blocks < 1)
+    problem << "blocks must be >= 1, got " << blocks;
   return problem.str();
 }
 
@@ -133,7 +138,8 @@ void InitializeVnEncoder(const VnEncoderLayout& layout, uint64_t seed, S* params
   for (const auto& tensor : layout.tensors()) {
     const bool zero = tensor.name.find(".fc_1.") != std::string::npos;
     const double bound = 1.0 / std::sqrt(double(tensor.shape[1]));
-    for (int64_t i = 0; i < tensor.size(); ++i) params[tensor.offset + i] = zero ? S(0) : S(random.Uniform(-bound, bound));
+    for (int64_t i = 0; i < tensor.size(); ++i)
+      params[tensor.offset + i] = zero ? S(0) : S(random.Uniform(-bound, bound));
   }
 }
 
@@ -268,7 +274,7 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
 
   // d output of the last block: the mean spreads evenly over the points.
   VnMatrix<S>&d_output = ws.d_output, &d_input = ws.d_input, &d_hidden = ws.d_hidden, &d_tmp = ws.d_tmp,
-             &d_dir = ws.d_dir;
+  &d_dir = ws.d_dir;
   d_output.resize(h, 3 * count);
   for (int64_t n = 0; n < count; ++n) d_output.middleCols(3 * n, 3) = d_pooled / S(count);
   for (int64_t b = int64_t(layout.blocks.size()) - 1; b >= 0; --b) {
@@ -310,7 +316,7 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
   auto feat_grad = Grads(param_grads, layout.conv_pos_feat, h, 3);
   auto dir_grad = Grads(param_grads, layout.conv_pos_dir, h, 3);
   VnMatrix<S>&edges = ws.edges, &feat = ws.edge_feat, &dir = ws.edge_dir, &act = ws.edge_act, &dot = ws.edge_dot,
-             &norm = ws.edge_norm, &d_act_edges = ws.edge_grad;
+  &norm = ws.edge_norm, &d_act_edges = ws.edge_grad;
   for (int64_t first = 0; first < count; first += kConvChunk) {
     const int64_t last = std::min(count, first + kConvChunk);
     EdgeFeatures(ws, k, first, last, edges);
@@ -327,14 +333,12 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
   }
 }
 
-#define NGDF_INSTANTIATE_VN_ENCODER(S)                                                                       \
-  template void InitializeVnEncoder<S>(const VnEncoderLayout&, uint64_t, S*);                                \
-  template struct VnEncoderWorkspace<S>;                                                                     \
-  template void NearestNeighbours<S>(const S*, int64_t, int64_t, int32_t*);                                  \
-  template void VnEncodeForward<S>(const VnEncoderLayout&, const S*, const S*, int64_t, VnEncoderWorkspace<S>&, \
-                                   S*);                                                                      \
-  template void VnEncodeInference<S>(const VnEncoderLayout&, const S*, const S*, int64_t, VnEncoderWorkspace<S>&, \
-                                     S*);                                                                    \
+#define NGDF_INSTANTIATE_VN_ENCODER(S)                                                                                 \
+  template void InitializeVnEncoder<S>(const VnEncoderLayout&, uint64_t, S*);                                          \
+  template struct VnEncoderWorkspace<S>;                                                                               \
+  template void NearestNeighbours<S>(const S*, int64_t, int64_t, int32_t*);                                            \
+  template void VnEncodeForward<S>(const VnEncoderLayout&, const S*, const S*, int64_t, VnEncoderWorkspace<S>&, S*);   \
+  template void VnEncodeInference<S>(const VnEncoderLayout&, const S*, const S*, int64_t, VnEncoderWorkspace<S>&, S*); \
   template void VnEncodeBackward<S>(const VnEncoderLayout&, const S*, VnEncoderWorkspace<S>&, const S*, S*);
 
 NGDF_INSTANTIATE_VN_ENCODER(float)

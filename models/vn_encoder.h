@@ -21,13 +21,13 @@
 namespace ngdf {
 
 struct VnEncoderConfig {
-  int64_t neighbours = 20;       // k of the kNN graph (includes the point itself)
-  double input_scale = 10.0;     // NDF multiplies the centred cloud by 10
+  int64_t neighbours = 20;    // k of the kNN graph (includes the point itself)
+  double input_scale = 10.0;  // NDF multiplies the centred cloud by 10
   int64_t hidden = 128;
-  int64_t latent_channels = 256; // latent = 3 x latent_channels numbers
+  int64_t latent_channels = 256;  // latent = 3 x latent_channels numbers
   int blocks = 5;
-  double conv_pos_slope = 0.0;   // leaky slope of conv_pos
-  double slope = 0.2;            // leaky slope of the other VN nonlinearities
+  double conv_pos_slope = 0.0;  // leaky slope of conv_pos
+  double slope = 0.2;           // leaky slope of the other VN nonlinearities
 
   int64_t latent_dim() const { return 3 * latent_channels; }
   std::string Check() const;

@@ -8,8 +8,7 @@ namespace {
 template <typename S>
 using CoordinateView = Eigen::Map<Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>;
 template <typename S>
-using ConstCoordinateView =
-    Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>;
+using ConstCoordinateView = Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>;
 
 template <typename S>
 ConstCoordinateView<S> Coordinate(const VnMatrix<S>& x, int k) {
@@ -82,11 +81,11 @@ VnMatrix<S> VnMeanOverPoints(const VnMatrix<S>& x) {
   return mean / S(points);
 }
 
-#define NGDF_INSTANTIATE_VN(S)                                                                                    \
-  template void VnLeakyForward<S>(const VnMatrix<S>&, const VnMatrix<S>&, S, VnMatrix<S>&, VnMatrix<S>&,          \
-                                  VnMatrix<S>&);                                                                  \
-  template void VnLeakyBackward<S>(const VnMatrix<S>&, const VnMatrix<S>&, const VnMatrix<S>&, const VnMatrix<S>&, \
-                                   S, const VnMatrix<S>&, VnMatrix<S>&, VnMatrix<S>&);                            \
+#define NGDF_INSTANTIATE_VN(S)                                                                                        \
+  template void VnLeakyForward<S>(const VnMatrix<S>&, const VnMatrix<S>&, S, VnMatrix<S>&, VnMatrix<S>&,              \
+                                  VnMatrix<S>&);                                                                      \
+  template void VnLeakyBackward<S>(const VnMatrix<S>&, const VnMatrix<S>&, const VnMatrix<S>&, const VnMatrix<S>&, S, \
+                                   const VnMatrix<S>&, VnMatrix<S>&, VnMatrix<S>&);                                   \
   template VnMatrix<S> VnMeanOverPoints<S>(const VnMatrix<S>&);
 
 NGDF_INSTANTIATE_VN(float)

@@ -26,8 +26,8 @@ struct NearestHit : btTriangleRaycastCallback {
 };
 
 // Moller-Trumbore on one triangle, in double; returns t or -1.
-double RayTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                   const Eigen::Vector3d& c) {
+double RayTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& a,
+                   const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
   const Eigen::Vector3d e1 = b - a, e2 = c - a, p = d.cross(e2);
   const double det = e1.dot(p);
   if (std::abs(det) < 1e-18) return -1;
@@ -48,7 +48,8 @@ struct MeshQueries::Impl {
   Eigen::Vector3d low, high;
 };
 
-MeshQueries::MeshQueries(const TriangleMesh& mesh) : mesh_(mesh), normals_(FaceNormals(mesh)), impl_(std::make_unique<Impl>()) {
+MeshQueries::MeshQueries(const TriangleMesh& mesh)
+    : mesh_(mesh), normals_(FaceNormals(mesh)), impl_(std::make_unique<Impl>()) {
   NGDF_CHECK(mesh.num_faces() > 0, "mesh queries need a non-empty mesh");
   for (int64_t f = 0; f < mesh.num_faces(); ++f) {
     btVector3 v[3];
@@ -75,8 +76,8 @@ RayHit MeshQueries::Cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& d
   if (callback.best_triangle < 0) return hit;
   // Refine in double on the triangle Bullet found (float BVH, double answer).
   const int64_t f = callback.best_triangle;
-  const double t = RayTriangle(origin, direction, mesh_.vertices.row(mesh_.faces(f, 0)), mesh_.vertices.row(mesh_.faces(f, 1)),
-                               mesh_.vertices.row(mesh_.faces(f, 2)));
+  const double t = RayTriangle(origin, direction, mesh_.vertices.row(mesh_.faces(f, 0)),
+                               mesh_.vertices.row(mesh_.faces(f, 1)), mesh_.vertices.row(mesh_.faces(f, 2)));
   hit.hit = true;
   hit.distance = t >= 0 ? t : double(callback.best_fraction) * max_distance;
   hit.point = origin + hit.distance * direction;

@@ -12,12 +12,18 @@ namespace ngdf {
 
 const char* ToString(ShakePhase phase) {
   switch (phase) {
-    case ShakePhase::kSuccess: return "success";
-    case ShakePhase::kCollision: return "collision";
-    case ShakePhase::kClosing: return "closing";
-    case ShakePhase::kLinear: return "linear";
-    case ShakePhase::kRotational: return "rotational";
-    default: return "linear2";
+    case ShakePhase::kSuccess:
+      return "success";
+    case ShakePhase::kCollision:
+      return "collision";
+    case ShakePhase::kClosing:
+      return "closing";
+    case ShakePhase::kLinear:
+      return "linear";
+    case ShakePhase::kRotational:
+      return "rotational";
+    default:
+      return "linear2";
   }
 }
 
@@ -177,8 +183,11 @@ struct ShakeTester::Scene {
   Eigen::Isometry3d hand_from_object_after_close = Eigen::Isometry3d::Identity();
 
   Scene(const Impl& impl, const Eigen::Isometry3d& object_from_grasp)
-      : m(impl), o(impl.options), object_motion(ToBt(object_from_grasp.inverse()) * impl.object_from_com),
-        palm_pose(PalmPose(impl)), palm_motion(palm_pose) {
+      : m(impl),
+        o(impl.options),
+        object_motion(ToBt(object_from_grasp.inverse()) * impl.object_from_com),
+        palm_pose(PalmPose(impl)),
+        palm_motion(palm_pose) {
     world.setGravity(btVector3(0, 0, 0));
     world.getSolverInfo().m_numIterations = o.solver_iterations;
     AddObject();

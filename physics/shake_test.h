@@ -27,9 +27,9 @@ enum class ShakePhase : int8_t {
 const char* ToString(ShakePhase phase);
 
 struct ShakeTestOptions {
-  double object_mass_kg = 0.5;         // reference: changeDynamics mass 0.5
-  double object_friction = 0.9;        // reference lateral friction of the object
-  double pad_friction = 1.0;           // reference finger lateral friction
+  double object_mass_kg = 0.5;   // reference: changeDynamics mass 0.5
+  double object_friction = 0.9;  // reference lateral friction of the object
+  double pad_friction = 1.0;     // reference finger lateral friction
   double restitution = 0.1;
   // Torsional friction of a pad contact, as the radius of its contact patch (m): Bullet's point
   // contacts otherwise let an off-centre object spin freely about the line between the pads.
@@ -44,34 +44,34 @@ struct ShakeTestOptions {
   double object_rolling_friction = 1.0;
   double object_spinning_friction = 1.0;
   // Force, finger mass and iterations chosen by measurement against FleX (docs/results.md).
-  double finger_force_n = 250.0;       // motor force limit per finger (the reference drives every joint with 250)
-  double finger_mass_kg = 2.0;         // a heavy finger keeps the slider stiff against a 0.5 kg object
-  double closing_speed_mps = 0.5;      // per finger
-  double timestep_s = 0.001;           // reference: 1 ms
+  double finger_force_n = 250.0;   // motor force limit per finger (the reference drives every joint with 250)
+  double finger_mass_kg = 2.0;     // a heavy finger keeps the slider stiff against a 0.5 kg object
+  double closing_speed_mps = 0.5;  // per finger
+  double timestep_s = 0.001;       // reference: 1 ms
   int solver_iterations = 10;
-  int close_steps = 130;               // reference: one env.step of 130 simulation steps
-  double linear_shake_m = 0.15;        // along the approach axis, and back
-  int linear_steps = 150;              // each way
-  double rotational_shake_deg = 180;   // about the approach axis, and back
-  int rotational_steps = 150;          // each way
-  int linear2_steps = 300;             // each way: the half-speed repeat
+  int close_steps = 130;              // reference: one env.step of 130 simulation steps
+  double linear_shake_m = 0.15;       // along the approach axis, and back
+  int linear_steps = 150;             // each way
+  double rotational_shake_deg = 180;  // about the approach axis, and back
+  int rotational_steps = 150;         // each way
+  int linear2_steps = 300;            // each way: the half-speed repeat
   // How the hand follows the shake path. 0: exactly, along minimum-jerk paths. > 0: as the
   // reference's position-controlled arm does: the targets advance at constant speed and each step
   // the hand closes this fraction of its distance to the target (pybullet's POSITION_CONTROL with
   // positionGain 0.01 and velocityGain 1 makes the joint velocity gain * error / dt, a first-order
   // lag of dt / gain = 0.1 s at 1 ms steps); a half that turns back starts from where the hand is.
   double hand_position_gain = 0.0;
-  double voxel_m = 0.003;              // edge of the shell voxels of the object's collision model
-  double min_opening_m = 0.002;        // pads closer than this = closed on nothing
-  double max_slip_m = 0.03;            // object moved farther than this relative to the hand = lost
-  double max_angular_slip_rad = 1e9;   // object turned farther than this relative to the hand = lost
+  double voxel_m = 0.003;             // edge of the shell voxels of the object's collision model
+  double min_opening_m = 0.002;       // pads closer than this = closed on nothing
+  double max_slip_m = 0.03;           // object moved farther than this relative to the hand = lost
+  double max_angular_slip_rad = 1e9;  // object turned farther than this relative to the hand = lost
 };
 
 struct ShakeResult {
   ShakePhase phase = ShakePhase::kSuccess;
-  double slip_m = 0.0;     // how far the object moved relative to the hand after closing
+  double slip_m = 0.0;            // how far the object moved relative to the hand after closing
   double angular_slip_rad = 0.0;  // the largest turn relative to the hand after closing, over the checks
-  double opening_m = 0.0;  // pad distance at the end
+  double opening_m = 0.0;         // pad distance at the end
   bool success() const { return phase == ShakePhase::kSuccess; }
 };
 

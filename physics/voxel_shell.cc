@@ -58,8 +58,9 @@ std::vector<ShellBox> VoxelShell(const TriangleMesh& mesh, double voxel_m) {
     for (const Run& r : items) {
       if (!merged.empty()) {
         Run& last = merged.back();
-        const bool same = along_y ? (last.z0 == r.z0 && last.z1 == r.z1 && last.x0 == r.x0 && last.x1 == r.x1 && last.y1 + 1 == r.y0)
-                                  : (last.y0 == r.y0 && last.y1 == r.y1 && last.x0 == r.x0 && last.x1 == r.x1 && last.z1 + 1 == r.z0);
+        const bool same =
+            along_y ? (last.z0 == r.z0 && last.z1 == r.z1 && last.x0 == r.x0 && last.x1 == r.x1 && last.y1 + 1 == r.y0)
+                    : (last.y0 == r.y0 && last.y1 == r.y1 && last.x0 == r.x0 && last.x1 == r.x1 && last.z1 + 1 == r.z0);
         if (same) {
           (along_y ? last.y1 : last.z1) = along_y ? r.y1 : r.z1;
           continue;
@@ -78,7 +79,8 @@ std::vector<ShellBox> VoxelShell(const TriangleMesh& mesh, double voxel_m) {
   }
   // A stable order independent of the merge's sorting.
   std::sort(boxes.begin(), boxes.end(), [](const ShellBox& a, const ShellBox& b) {
-    return std::make_tuple(a.center.z(), a.center.y(), a.center.x()) < std::make_tuple(b.center.z(), b.center.y(), b.center.x());
+    return std::make_tuple(a.center.z(), a.center.y(), a.center.x()) <
+           std::make_tuple(b.center.z(), b.center.y(), b.center.x());
   });
   return boxes;
 }

@@ -15,7 +15,7 @@ struct ItemRecord {
   ItemStatus status = ItemStatus::kDone;
   uint64_t input_hash = 0;
   double seconds = 0.0;
-  std::string error;      // for failed items
+  std::string error;       // for failed items
   nlohmann::json summary;  // stage-specific counts
   int attempts = 1;
 };

@@ -16,9 +16,7 @@ YamlOptionReader::YamlOptionReader(const YAML::Node& node, std::string section, 
     throw InputError("'" + section_ + "' must be a mapping of keys to values");
 }
 
-std::string YamlOptionReader::FullKey(const char* key) const {
-  return section_.empty() ? key : section_ + "." + key;
-}
+std::string YamlOptionReader::FullKey(const char* key) const { return section_.empty() ? key : section_ + "." + key; }
 
 template <typename T>
 void YamlOptionReader::ReadScalar(const char* key, T& value, const char* type_name) {
@@ -63,9 +61,12 @@ void YamlOptionReader::operator()(const char* key, PathOption& value, const char
   if (path.is_relative()) {
     const std::string full = FullKey(key);
     const auto origin = paths_.key_dirs.find(full);
-    if (paths_.command_line_keys.count(full) > 0) path = fs::current_path() / path;
-    else if (origin != paths_.key_dirs.end()) path = origin->second / path;
-    else path = paths_.recipe_dir / path;
+    if (paths_.command_line_keys.count(full) > 0)
+      path = fs::current_path() / path;
+    else if (origin != paths_.key_dirs.end())
+      path = origin->second / path;
+    else
+      path = paths_.recipe_dir / path;
   }
   value.path = path.lexically_normal().string();
 }

@@ -14,7 +14,8 @@ struct TopLevelOptions {
   PathOption workdir{"work"};
   uint64_t seed = 0;
   int threads = 0;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("name", name, "a name for logs");
     v("description", description, "free text");
     v("workdir", workdir, "where stage outputs go, relative to the recipe");
@@ -28,9 +29,12 @@ struct TopLevelOptions {
 void RecordKeyDirs(const YAML::Node& node, const std::string& prefix, const fs::path& dir,
                    std::map<std::string, fs::path>& key_dirs) {
   for (const auto& entry : node) {
-    const std::string key = prefix.empty() ? entry.first.as<std::string>() : prefix + "." + entry.first.as<std::string>();
-    if (entry.second.IsMap() && entry.second.size() > 0) RecordKeyDirs(entry.second, key, dir, key_dirs);
-    else key_dirs[key] = dir;
+    const std::string key =
+        prefix.empty() ? entry.first.as<std::string>() : prefix + "." + entry.first.as<std::string>();
+    if (entry.second.IsMap() && entry.second.size() > 0)
+      RecordKeyDirs(entry.second, key, dir, key_dirs);
+    else
+      key_dirs[key] = dir;
   }
 }
 
@@ -69,8 +73,7 @@ YAML::Node LoadComposed(const fs::path& file, std::vector<fs::path>& chain, std:
   if (!root["base"].IsScalar() || root["base"].Scalar().empty())
     throw InputError(file.string() + ": 'base' must be the path of another recipe file");
   const fs::path base = (file.parent_path() / root["base"].Scalar()).lexically_normal();
-  if (!fs::exists(base))
-    throw InputError(file.string() + ": base recipe " + base.string() + " does not exist");
+  if (!fs::exists(base)) throw InputError(file.string() + ": base recipe " + base.string() + " does not exist");
   for (const auto& open : chain)
     if (fs::equivalent(open, base)) throw InputError(file.string() + ": base recipe " + base.string() + " is a cycle");
   bases.push_back(base);
@@ -133,7 +136,8 @@ Recipe LoadRecipe(const fs::path& file, const RecipeOverrides& overrides) {
     bool known = false;
     for (const auto& k : top_keys) known = known || k == key;
     if (!known)
-      throw InputError(file.string() + ": unknown key '" + key + "'; did you mean '" + NearestWord(key, top_keys) + "'?");
+      throw InputError(file.string() + ": unknown key '" + key + "'; did you mean '" + NearestWord(key, top_keys) +
+                       "'?");
   }
 
   TopLevelOptions top;

@@ -17,10 +17,10 @@ struct Recipe {
   std::filesystem::path file;     // absolute path of the recipe
   std::filesystem::path workdir;  // absolute
   uint64_t seed = 0;
-  int threads = 0;                // 0 = all cores
+  int threads = 0;  // 0 = all cores
   std::string name;
-  YAML::Node objects;             // the `objects:` section, read by source stages
-  std::vector<std::string> stage_order;            // as written in the file
+  YAML::Node objects;                                // the `objects:` section, read by source stages
+  std::vector<std::string> stage_order;              // as written in the file
   std::map<std::string, YAML::Node> stage_sections;  // `stages:` entries
   std::vector<std::filesystem::path> bases;          // `base:` recipes merged under this one, nearest first
   PathContext paths;

@@ -61,10 +61,14 @@ void EmitYaml(YAML::Emitter& out, const nlohmann::json& json) {
 
 const char* ToString(StageState state) {
   switch (state) {
-    case StageState::kFresh: return "fresh";
-    case StageState::kIncomplete: return "incomplete";
-    case StageState::kStale: return "stale";
-    default: return "missing";
+    case StageState::kFresh:
+      return "fresh";
+    case StageState::kIncomplete:
+      return "incomplete";
+    case StageState::kStale:
+      return "stale";
+    default:
+      return "missing";
   }
 }
 
@@ -96,8 +100,8 @@ Pipeline::Pipeline(const Recipe& recipe, const StageRegistry& registry) : recipe
     // After Configure: a stage's options may choose its upstream.
     for (const auto& dep : stage->dependencies()) {
       if (!recipe.stage_sections.count(dep))
-        throw InputError(recipe.file.string() + ": stage '" + name + "' needs stage '" + dep +
-                         "'; add a 'stages." + dep + "' section (it may be empty: " + dep + ": {})");
+        throw InputError(recipe.file.string() + ": stage '" + name + "' needs stage '" + dep + "'; add a 'stages." +
+                         dep + "' section (it may be empty: " + dep + ": {})");
       if (registry.Order(dep) >= registry.Order(name))
         throw Error("stage " + name + " depends on " + dep + ", which is registered after it");
     }
@@ -127,8 +131,8 @@ Pipeline::~Pipeline() = default;
 const Stage& Pipeline::stage(const std::string& name) const {
   const auto it = stages_.find(name);
   if (it == stages_.end())
-    throw InputError("stage '" + name + "' is not in recipe " + recipe_.file.string() + " (stages: " +
-                     Join(order_, ", ") + ")");
+    throw InputError("stage '" + name + "' is not in recipe " + recipe_.file.string() +
+                     " (stages: " + Join(order_, ", ") + ")");
   return *it->second;
 }
 
@@ -296,9 +300,10 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
 
   fs::create_directories(context.stage_dir);
   const int stale_temporaries = RemoveStaleTemporaries(context.stage_dir);
-  if (stale_temporaries > 0) LOG_INFO(name << ": removed " << stale_temporaries << " half-written files of an earlier run");
-  LOG_INFO("== " << name << ": " << pending.size() << " of " << items.size() << " items to do ("
-                 << stage.description() << ")");
+  if (stale_temporaries > 0)
+    LOG_INFO(name << ": removed " << stale_temporaries << " half-written files of an earlier run");
+  LOG_INFO("== " << name << ": " << pending.size() << " of " << items.size() << " items to do (" << stage.description()
+                 << ")");
 
   std::mutex manifest_mutex;
   Progress progress(name, static_cast<int64_t>(pending.size()));
@@ -326,7 +331,8 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
     if (record.status == ItemStatus::kDone) {
       ++result.items_done;
       const std::string details = FormatSummary(record.summary);
-      LOG_INFO(name << ": " << item.id << " done in " << record.seconds << " s" << (details.empty() ? "" : " (" + details + ")"));
+      LOG_INFO(name << ": " << item.id << " done in " << record.seconds << " s"
+                    << (details.empty() ? "" : " (" + details + ")"));
     } else {
       ++result.items_failed;
       result.failures.emplace_back(item.id, record.error);
@@ -392,7 +398,8 @@ std::vector<StageStatus> Pipeline::Status() const {
       const std::vector<StageItem> items = stage.ListItems(context);
       status.items_total = static_cast<int>(items.size());
       for (const auto& item : items) {
-        if (ItemValid(stage, context, item, manifest)) ++status.items_done;
+        if (ItemValid(stage, context, item, manifest))
+          ++status.items_done;
         else if (manifest.items.count(item.id) && manifest.items.at(item.id).status == ItemStatus::kFailed)
           ++status.items_failed;
       }

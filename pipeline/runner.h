@@ -4,8 +4,8 @@
 
 #include <filesystem>
 #include <map>
-#include <set>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -47,10 +47,10 @@ struct StageStatus {
   std::string stage;
   StageState state = StageState::kMissing;
   std::string fingerprint;
-  int items_total = 0;   // items the stage would produce now
-  int items_done = 0;    // done and valid
+  int items_total = 0;  // items the stage would produce now
+  int items_done = 0;   // done and valid
   int items_failed = 0;
-  std::string reason;    // why not fresh
+  std::string reason;  // why not fresh
 };
 
 class Pipeline {

@@ -58,8 +58,7 @@ int StageRegistry::Order(const std::string& name) const {
 
 std::unique_ptr<Stage> StageRegistry::Create(const std::string& name) const {
   const int order = Order(name);
-  if (order < 0)
-    throw InputError("unknown stage '" + name + "'; did you mean '" + NearestWord(name, Names()) + "'?");
+  if (order < 0) throw InputError("unknown stage '" + name + "'; did you mean '" + NearestWord(name, Names()) + "'?");
   return factories_[static_cast<size_t>(order)].second();
 }
 

@@ -12,13 +12,20 @@ namespace ngdf {
 
 std::string LevelSetOptions::Check() const {
   std::ostringstream problem;
-  if (steps < 0) problem << "steps must be >= 0, got " << steps;
-  else if (!(learning_rate > 0)) problem << "learning_rate must be > 0, got " << learning_rate;
-  else if (path_points < 2) problem << "path_points must be >= 2, got " << path_points;
-  else if (!(clearance_weight >= 0)) problem << "clearance_weight must be >= 0, got " << clearance_weight;
-  else if (!(clearance_margin_m >= 0)) problem << "clearance_margin_m must be >= 0, got " << clearance_margin_m;
-  else if (clearance_steps < 0) problem << "clearance_steps must be >= 0, got " << clearance_steps;
-  else if (!(tolerance_m >= 0) || !std::isfinite(tolerance_m)) problem << "tolerance_m must be >= 0, got " << tolerance_m;
+  if (steps < 0)
+    problem << "steps must be >= 0, got " << steps;
+  else if (!(learning_rate > 0))
+    problem << "learning_rate must be > 0, got " << learning_rate;
+  else if (path_points < 2)
+    problem << "path_points must be >= 2, got " << path_points;
+  else if (!(clearance_weight >= 0))
+    problem << "clearance_weight must be >= 0, got " << clearance_weight;
+  else if (!(clearance_margin_m >= 0))
+    problem << "clearance_margin_m must be >= 0, got " << clearance_margin_m;
+  else if (clearance_steps < 0)
+    problem << "clearance_steps must be >= 0, got " << clearance_steps;
+  else if (!(tolerance_m >= 0) || !std::isfinite(tolerance_m))
+    problem << "tolerance_m must be >= 0, got " << tolerance_m;
   return problem.str();
 }
 
@@ -70,8 +77,8 @@ double DepthInBox(const Eigen::Vector3d& q, const Box& box, double margin, int* 
 
 }  // namespace
 
-double ClearanceLoss(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand, double weight,
-                     double margin_m, const double* p, double* gradient) {
+double ClearanceLoss(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand, double weight, double margin_m,
+                     const double* p, double* gradient) {
   if (weight <= 0 || points.empty()) return 0.0;
   const Eigen::Vector4d q(p[3], p[4], p[5], p[6]);
   const double norm = q.norm();
@@ -198,8 +205,13 @@ LevelSetSummary DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspFie
   NGDF_CHECK_INPUT(problem.empty(), "level-set options: " << problem);
   const Clock::time_point begin = Clock::now();
   const Eigen::Quaterniond start_rotation = QuaternionFromMatrix(frame_from_tip.linear());
-  double p[7] = {frame_from_tip.translation().x(), frame_from_tip.translation().y(), frame_from_tip.translation().z(),
-                 start_rotation.w(), start_rotation.x(), start_rotation.y(), start_rotation.z()};
+  double p[7] = {frame_from_tip.translation().x(),
+                 frame_from_tip.translation().y(),
+                 frame_from_tip.translation().z(),
+                 start_rotation.w(),
+                 start_rotation.x(),
+                 start_rotation.y(),
+                 start_rotation.z()};
   double m[7] = {0}, v[7] = {0}, g[7];
   LevelSetSummary result;
   result.start = PoseFromParameters(p);

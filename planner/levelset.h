@@ -23,12 +23,12 @@
 namespace ngdf {
 
 struct LevelSetOptions {
-  int64_t steps = 3000;          // the original: 3000
-  double learning_rate = 1e-3;   // the original: 1e-3
+  int64_t steps = 3000;         // the original: 3000
+  double learning_rate = 1e-3;  // the original: 1e-3
   double beta1 = 0.9, beta2 = 0.999, epsilon = 1e-8;
-  int64_t path_points = 31;      // poses kept along the way (start and end included)
-  double clearance_weight = 0.0;     // 1/m^2 per point; 0 = the field alone (the paper's protocol)
-  double clearance_margin_m = 0.003; // growth of the hand's boxes for the clearance term
+  int64_t path_points = 31;           // poses kept along the way (start and end included)
+  double clearance_weight = 0.0;      // 1/m^2 per point; 0 = the field alone (the paper's protocol)
+  double clearance_margin_m = 0.003;  // growth of the hand's boxes for the clearance term
   // The clearance term acts in the last clearance_steps steps only (0 = all): from far away it
   // would hold the hand outside the seen surface instead of letting it reach the grasp.
   int64_t clearance_steps = 500;
@@ -54,15 +54,15 @@ struct EnumTable<DescentStatus> {
 // What a descent did (Options in, Summary out).
 struct LevelSetSummary {
   DescentStatus status = DescentStatus::kStepLimit;
-  int64_t iterations = 0;      // Adam steps taken
-  Eigen::Isometry3d start = Eigen::Isometry3d::Identity();   // tip pose in the field's frame
+  int64_t iterations = 0;                                   // Adam steps taken
+  Eigen::Isometry3d start = Eigen::Isometry3d::Identity();  // tip pose in the field's frame
   Eigen::Isometry3d final = Eigen::Isometry3d::Identity();
-  double start_distance = 0;   // predicted mean distance (m)
+  double start_distance = 0;  // predicted mean distance (m)
   double final_distance = 0;
   std::vector<Eigen::Isometry3d> path;  // tip poses, evenly spaced in steps
   int64_t final_points_in_hand = -1;    // cloud points inside the open hand's boxes at the end (-1: no cloud)
-  double field_seconds = 0;      // in the field's distance and gradient
-  double clearance_seconds = 0;  // in the clearance term
+  double field_seconds = 0;             // in the field's distance and gradient
+  double clearance_seconds = 0;         // in the clearance term
   double total_seconds = 0;
   // One line: status, iterations, distances and timings.
   std::string BriefReport() const;
@@ -70,8 +70,8 @@ struct LevelSetSummary {
 
 // The clearance term at the 7 parameters (as LevelSetLoss) for `points` in the field's frame; adds
 // its gradient to `gradient`. The hand is open (max_opening).
-double ClearanceLoss(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand, double weight,
-                     double margin_m, const double* parameters, double* gradient);
+double ClearanceLoss(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand, double weight, double margin_m,
+                     const double* parameters, double* gradient);
 // How many of `points` (the field's frame) lie inside the open hand at tip pose `frame_from_tip`.
 int64_t PointsInOpenHand(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand,
                          const Eigen::Isometry3d& frame_from_tip);

@@ -38,8 +38,9 @@ CloudObservation ObserveCloud(const GraspField& field, const CloudSample* cloud)
   if (!latent_axes) seen.network_from_object = NetworkFromObject(*cloud, info.cloud_axes);
   if (info.latent == LatentSource::kCached) {
     // Embed the cloud as a new observation, in the network frame's axes.
-    const Eigen::Matrix3f axes = latent_axes ? Eigen::Matrix3f(Eigen::Matrix3f::Identity())
-                                             : Eigen::Matrix3f(NetworkFromCloudAxes(*cloud, info.cloud_axes).cast<float>());
+    const Eigen::Matrix3f axes = latent_axes
+                                     ? Eigen::Matrix3f(Eigen::Matrix3f::Identity())
+                                     : Eigen::Matrix3f(NetworkFromCloudAxes(*cloud, info.cloud_axes).cast<float>());
     const std::vector<float> points = TurnedPoints(*cloud, axes);
     seen.latent = field.Embed(points.data(), cloud->points.rows());
     if (latent_axes) {
@@ -54,8 +55,9 @@ CloudObservation ObserveCloud(const GraspField& field, const CloudSample* cloud)
   seen.network_from_world = seen.network_from_object * cloud->world_from_object.inverse();
   seen.points.reserve(size_t(cloud->points.rows()));
   for (int64_t p = 0; p < cloud->points.rows(); ++p)
-    seen.points.push_back(seen.network_from_world *
-                          (cloud->cloud_mean + Eigen::Vector3d(cloud->points(p, 0), cloud->points(p, 1), cloud->points(p, 2))));
+    seen.points.push_back(
+        seen.network_from_world *
+        (cloud->cloud_mean + Eigen::Vector3d(cloud->points(p, 0), cloud->points(p, 1), cloud->points(p, 2))));
   return seen;
 }
 

@@ -17,8 +17,8 @@ struct CloudObservation {
   // field itself reads only network_from_world's rotation, which the cloud alone fixes.
   Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d network_from_world = Eigen::Isometry3d::Identity();
-  std::vector<float> latent;             // latent_dim values (zeros for latent: zero)
-  std::vector<Eigen::Vector3d> points;   // the cloud in the network frame (empty in the object frame)
+  std::vector<float> latent;            // latent_dim values (zeros for latent: zero)
+  std::vector<Eigen::Vector3d> points;  // the cloud in the network frame (empty in the object frame)
 };
 
 // `cloud` may be null only for a field in the object frame. Cloud-axes fields read their axes

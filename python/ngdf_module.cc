@@ -118,8 +118,7 @@ PYBIND11_MODULE(ngdf, m) {
            "an encoder (latent: cached)")
       .def("distances", &PyField::Distances, py::arg("poses"), py::arg("latent") = py::none(),
            "mean control-point distances (m) of (n, 4, 4) wrist poses in the field's frame")
-      .def("distances_and_gradients", &PyField::DistancesAndGradients, py::arg("poses"),
-           py::arg("latent") = py::none(),
+      .def("distances_and_gradients", &PyField::DistancesAndGradients, py::arg("poses"), py::arg("latent") = py::none(),
            "distances (n,) and their gradients (n, 6) with respect to a left perturbation exp([v; w]) of each "
            "wrist pose: [d/dv, d/dw]");
 }

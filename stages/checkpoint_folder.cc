@@ -12,7 +12,8 @@ namespace ngdf {
 
 namespace fs = std::filesystem;
 
-CheckpointFolder::CheckpointFolder(const fs::path& stage_dir, int keep) : folder_(stage_dir / "checkpoints"), keep_(keep) {
+CheckpointFolder::CheckpointFolder(const fs::path& stage_dir, int keep)
+    : folder_(stage_dir / "checkpoints"), keep_(keep) {
   fs::create_directories(folder_);
   RemoveStaleTemporaries(folder_);
   for (const auto& entry : fs::directory_iterator(folder_))

@@ -10,8 +10,8 @@
 #include "stages/pretrain/pretrain.h"
 #include "stages/queries/queries.h"
 #include "stages/relabel/relabel.h"
-#include "stages/sample_grasps/sample_grasps.h"
 #include "stages/render/render.h"
+#include "stages/sample_grasps/sample_grasps.h"
 #include "stages/train/train.h"
 
 namespace ngdf {

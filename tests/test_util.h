@@ -28,13 +28,13 @@ class ScratchDir {
 };
 
 struct FakeAcronymObject {
-  std::string stem;                 // e.g. "Mug_fake0_0.001"
-  std::string mesh_file;            // relative to root, e.g. "meshes/Mug/fake0.obj"
-  double scale = 0.001;             // mesh units are mm
+  std::string stem;       // e.g. "Mug_fake0_0.001"
+  std::string mesh_file;  // relative to root, e.g. "meshes/Mug/fake0.obj"
+  double scale = 0.001;   // mesh units are mm
   int grasps = 20;
-  bool nan_transform = false;       // grasp 3 gets a NaN
-  bool truncate = false;            // cut the file in half after writing
-  bool missing_mesh = false;        // do not write the mesh
+  bool nan_transform = false;  // grasp 3 gets a NaN
+  bool truncate = false;       // cut the file in half after writing
+  bool missing_mesh = false;   // do not write the mesh
 };
 
 // Writes root/grasps/<stem>.h5 in the ACRONYM schema and root/<mesh_file> (a procedural shape in

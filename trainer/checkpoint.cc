@@ -1,8 +1,8 @@
 #include "trainer/checkpoint.h"
 
 #include <cstring>
-#include <type_traits>
 #include <sstream>
+#include <type_traits>
 
 #include "core/error.h"
 #include "core/hdf5_file.h"
@@ -33,8 +33,7 @@ void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint
   file.WriteString("config/sampler/cloud_axes", EnumName(c.sampler.cloud_axes));
   file.WriteScalar<double>("config/sampler/held_out_clouds", c.sampler.held_out_clouds);
   file.WriteScalar<double>("config/sampler/latent_fit_ridge", c.sampler.latent_fit_ridge);
-  if (!c.axis_readout.empty())
-    file.Write<double>("sampler/axis_readout", c.axis_readout, {c.axis_readout.size()});
+  if (!c.axis_readout.empty()) file.Write<double>("sampler/axis_readout", c.axis_readout, {c.axis_readout.size()});
   const MlpLayout layout(c.model);
   WriteTensors(file, "model", layout.tensors(), c.params.data());
   WriteTensors(file, "optimizer/exp_avg", layout.tensors(), c.first_moment.data());
@@ -106,7 +105,8 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
     const auto epochs = file.Read<double>("history/epoch");
     const auto train = file.Read<double>("history/train_loss");
     const auto validation = file.Read<double>("history/validation_loss");
-    for (size_t i = 0; i < steps.size(); ++i) c.history.push_back(HistoryRow{steps[i], epochs[i], train[i], validation[i]});
+    for (size_t i = 0; i < steps.size(); ++i)
+      c.history.push_back(HistoryRow{steps[i], epochs[i], train[i], validation[i]});
   }
   return c;
 }

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "models/mlp.h"
 #include "field/tensor_io.h"
+#include "models/mlp.h"
 #include "trainer/training_set.h"
 
 namespace ngdf {
@@ -19,10 +19,10 @@ inline constexpr const char* kCheckpointSchema = "ngdf.checkpoint";
 inline constexpr int kCheckpointSchemaVersion = 1;
 
 struct HistoryRow {
-  int64_t step = 0;            // steps done when the row was logged
-  double epoch = 0;            // fractional epochs done
-  double train_loss = 0;       // mean training L1 since the previous row
-  double validation_loss = -1; // mean validation L1 at this step; -1 when not evaluated
+  int64_t step = 0;             // steps done when the row was logged
+  double epoch = 0;             // fractional epochs done
+  double train_loss = 0;        // mean training L1 since the previous row
+  double validation_loss = -1;  // mean validation L1 at this step; -1 when not evaluated
 };
 
 struct TrainingCheckpoint {

@@ -13,15 +13,24 @@ namespace ngdf {
 
 std::string PretrainOptions::Check() const {
   std::ostringstream problem;
-  if (batch_size < 1) problem << "batch_size must be >= 1, got " << batch_size;
-  else if (steps < 0) problem << "steps must be >= 0";
-  else if (steps == 0 && !(epochs > 0)) problem << "epochs must be > 0 when steps is 0";
-  else if (!(learning_rate > 0)) problem << "learning_rate must be > 0";
-  else if (points_per_sample < 1) problem << "points_per_sample must be >= 1";
-  else if (clouds_per_object < 0) problem << "clouds_per_object must be >= 0";
-  else if (!(held_out_fraction >= 0 && held_out_fraction < 1)) problem << "held_out_fraction must be in [0, 1)";
-  else if (validation_clouds < 1) problem << "validation_clouds must be >= 1";
-  else if (checkpoint_every < 1 || log_every < 1 || validate_every < 0) problem << "checkpoint_every and log_every must be >= 1";
+  if (batch_size < 1)
+    problem << "batch_size must be >= 1, got " << batch_size;
+  else if (steps < 0)
+    problem << "steps must be >= 0";
+  else if (steps == 0 && !(epochs > 0))
+    problem << "epochs must be > 0 when steps is 0";
+  else if (!(learning_rate > 0))
+    problem << "learning_rate must be > 0";
+  else if (points_per_sample < 1)
+    problem << "points_per_sample must be >= 1";
+  else if (clouds_per_object < 0)
+    problem << "clouds_per_object must be >= 0";
+  else if (!(held_out_fraction >= 0 && held_out_fraction < 1))
+    problem << "held_out_fraction must be in [0, 1)";
+  else if (validation_clouds < 1)
+    problem << "validation_clouds must be >= 1";
+  else if (checkpoint_every < 1 || log_every < 1 || validate_every < 0)
+    problem << "checkpoint_every and log_every must be >= 1";
   return problem.str();
 }
 
@@ -56,10 +65,11 @@ Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderCon
     for (int64_t c = 0; c < clouds; ++c) samples_.push_back(Sample{int32_t(o), int32_t(c)});
   }
   steps_per_epoch_ = static_cast<int64_t>(samples_.size()) / options.batch_size;
-  NGDF_CHECK_INPUT(steps_per_epoch_ > 0, "pretraining has " << samples_.size() << " training clouds, fewer than batch_size "
-                                                           << options.batch_size);
-  total_steps_ = options.steps > 0 ? options.steps
-                                   : std::max<int64_t>(1, std::llround(options.epochs * double(steps_per_epoch_)));
+  NGDF_CHECK_INPUT(steps_per_epoch_ > 0, "pretraining has " << samples_.size()
+                                                            << " training clouds, fewer than batch_size "
+                                                            << options.batch_size);
+  total_steps_ =
+      options.steps > 0 ? options.steps : std::max<int64_t>(1, std::llround(options.epochs * double(steps_per_epoch_)));
 }
 
 PretrainState Pretrainer::Snapshot() const {
@@ -75,8 +85,9 @@ PretrainState Pretrainer::Snapshot() const {
 }
 
 void Pretrainer::Restore(const PretrainState& state) {
-  NGDF_CHECK_INPUT(state.params.size() == params_.size(), "pretraining checkpoint has " << state.params.size()
-                                                                 << " parameters, this configuration " << params_.size());
+  NGDF_CHECK_INPUT(state.params.size() == params_.size(), "pretraining checkpoint has "
+                                                              << state.params.size()
+                                                              << " parameters, this configuration " << params_.size());
   step_ = state.step;
   params_ = state.params;
   adam_.first_moment() = state.first_moment;
@@ -101,8 +112,9 @@ void Pretrainer::NetworkPoints(const PretrainObject& object, const CloudSample& 
   labels.resize(indices.size());
   for (size_t i = 0; i < indices.size(); ++i) {
     const size_t r = size_t(indices[i]);
-    const Eigen::Vector3d p = network_from_object * Eigen::Vector3d(object.occupancy.points[3 * r], object.occupancy.points[3 * r + 1],
-                                                                    object.occupancy.points[3 * r + 2]);
+    const Eigen::Vector3d p =
+        network_from_object * Eigen::Vector3d(object.occupancy.points[3 * r], object.occupancy.points[3 * r + 1],
+                                              object.occupancy.points[3 * r + 2]);
     for (int k = 0; k < 3; ++k) points[3 * i + size_t(k)] = float(p[k]);
     labels[i] = object.occupancy.inside[r];
   }
@@ -119,7 +131,8 @@ double Pretrainer::Step() {
     auto& grads = member_grads_[size_t(member)];
     std::fill(grads.begin(), grads.end(), 0.0f);
     std::vector<int64_t> indices(size_t(options_.points_per_sample));
-    std::vector<float> points, logits, logit_grads, latent(size_t(encoder_.config().latent_dim())), latent_grad(latent.size());
+    std::vector<float> points, logits, logit_grads, latent(size_t(encoder_.config().latent_dim())),
+        latent_grad(latent.size());
     std::vector<int8_t> labels;
     for (int64_t b = member; b < batch; b += team_.size()) {
       const Sample sample = samples_[size_t(permutation_[size_t(start + b)])];
@@ -132,10 +145,11 @@ double Pretrainer::Step() {
                       encoder_ws_[size_t(member)], latent.data());
       logits.resize(indices.size());
       logit_grads.resize(indices.size());
-      OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(), int64_t(indices.size()),
-                       decoder_ws_[size_t(member)], logits.data());
+      OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(),
+                       int64_t(indices.size()), decoder_ws_[size_t(member)], logits.data());
       member_loss[size_t(member)] +=
-          BinaryCrossEntropyWithLogits(logits.data(), labels.data(), int64_t(indices.size()), logit_grads.data()) / double(batch);
+          BinaryCrossEntropyWithLogits(logits.data(), labels.data(), int64_t(indices.size()), logit_grads.data()) /
+          double(batch);
       for (auto& g : logit_grads) g /= float(batch);
       OccupancyBackward(decoder_, params_.data() + decoder_offset_, decoder_ws_[size_t(member)], logit_grads.data(),
                         grads.data() + decoder_offset_, latent_grad.data());
@@ -175,8 +189,8 @@ OccupancyScore Pretrainer::Validate() {
       VnEncodeInference(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),
                         encoder_ws_[size_t(member)], latent.data());
       logits.resize(indices.size());
-      OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(), int64_t(indices.size()),
-                       decoder_ws_[size_t(member)], logits.data());
+      OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(),
+                       int64_t(indices.size()), decoder_ws_[size_t(member)], logits.data());
       bce[w] = BinaryCrossEntropyWithLogits<float>(logits.data(), labels.data(), int64_t(indices.size()), nullptr);
       for (size_t i = 0; i < indices.size(); ++i) {
         const bool predicted = logits[i] > 0, actual = labels[i] != 0;

@@ -29,19 +29,20 @@ struct PretrainObject {
 };
 
 struct PretrainOptions {
-  int64_t batch_size = 16;          // NDF's
-  int64_t steps = 0;                // 0 = epochs x (training samples / batch_size)
+  int64_t batch_size = 16;  // NDF's
+  int64_t steps = 0;        // 0 = epochs x (training samples / batch_size)
   double epochs = 1.0;
   double learning_rate = 1e-4;
-  int64_t points_per_sample = 1500; // occupancy points per cloud (NDF: 1500)
-  int64_t clouds_per_object = 0;    // clouds used per object; 0 = all
-  double held_out_fraction = 0.1;   // objects kept for validation (NDF: 90/10)
-  int64_t validation_clouds = 2;    // clouds per held-out object in a validation pass
+  int64_t points_per_sample = 1500;  // occupancy points per cloud (NDF: 1500)
+  int64_t clouds_per_object = 0;     // clouds used per object; 0 = all
+  double held_out_fraction = 0.1;    // objects kept for validation (NDF: 90/10)
+  int64_t validation_clouds = 2;     // clouds per held-out object in a validation pass
   int64_t checkpoint_every = 200;
   int64_t log_every = 10;
-  int64_t validate_every = 0;       // 0 = once per epoch and at the end
+  int64_t validate_every = 0;  // 0 = once per epoch and at the end
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("batch_size", batch_size, "clouds per optimiser step");
     v("steps", steps, "total optimiser steps; 0 = epochs x (training clouds / batch_size)");
     v("epochs", epochs, "passes over the training clouds when steps is 0");

@@ -14,14 +14,22 @@ constexpr int64_t kValidationBatch = 256;
 
 std::string TrainOptions::Check() const {
   std::ostringstream problem;
-  if (batch_size < 1) problem << "batch_size must be >= 1, got " << batch_size;
-  else if (steps < 0) problem << "steps must be >= 0, got " << steps;
-  else if (steps == 0 && !(epochs > 0)) problem << "epochs must be > 0 when steps is 0, got " << epochs;
-  else if (!(learning_rate > 0)) problem << "learning_rate must be > 0, got " << learning_rate;
-  else if (checkpoint_every < 1) problem << "checkpoint_every must be >= 1, got " << checkpoint_every;
-  else if (log_every < 1) problem << "log_every must be >= 1, got " << log_every;
-  else if (validate_every < 0) problem << "validate_every must be >= 0, got " << validate_every;
-  else if (keep_checkpoints < 1) problem << "keep_checkpoints must be >= 1, got " << keep_checkpoints;
+  if (batch_size < 1)
+    problem << "batch_size must be >= 1, got " << batch_size;
+  else if (steps < 0)
+    problem << "steps must be >= 0, got " << steps;
+  else if (steps == 0 && !(epochs > 0))
+    problem << "epochs must be > 0 when steps is 0, got " << epochs;
+  else if (!(learning_rate > 0))
+    problem << "learning_rate must be > 0, got " << learning_rate;
+  else if (checkpoint_every < 1)
+    problem << "checkpoint_every must be >= 1, got " << checkpoint_every;
+  else if (log_every < 1)
+    problem << "log_every must be >= 1, got " << log_every;
+  else if (validate_every < 0)
+    problem << "validate_every must be >= 0, got " << validate_every;
+  else if (keep_checkpoints < 1)
+    problem << "keep_checkpoints must be >= 1, got " << keep_checkpoints;
   return problem.str();
 }
 
@@ -49,12 +57,14 @@ Trainer::Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& 
   NGDF_CHECK_INPUT(problem.empty(), "training options: " << problem);
   NGDF_CHECK_INPUT(model.input_dim == data.input_dim(),
                    "the network takes " << model.input_dim << " inputs but the sampler makes " << data.input_dim());
-  NGDF_CHECK_INPUT(model.output_dim == 6, "the network must have 6 outputs (one per control point), not " << model.output_dim);
+  NGDF_CHECK_INPUT(model.output_dim == 6,
+                   "the network must have 6 outputs (one per control point), not " << model.output_dim);
   steps_per_epoch_ = data.steps_per_epoch(options.batch_size);
-  NGDF_CHECK_INPUT(steps_per_epoch_ > 0, "batch_size " << options.batch_size << " exceeds the "
-                                                        << data.training_rows() << " training rows");
-  total_steps_ = options.steps > 0 ? options.steps
-                                   : std::max<int64_t>(1, std::llround(options.epochs * static_cast<double>(steps_per_epoch_)));
+  NGDF_CHECK_INPUT(steps_per_epoch_ > 0,
+                   "batch_size " << options.batch_size << " exceeds the " << data.training_rows() << " training rows");
+  total_steps_ = options.steps > 0
+                     ? options.steps
+                     : std::max<int64_t>(1, std::llround(options.epochs * static_cast<double>(steps_per_epoch_)));
   InitializeMlp(layout_, seed, params_.data());
 }
 
@@ -69,7 +79,8 @@ void Trainer::Restore(const TrainingCheckpoint& c) {
   same(c.batch_size == options_.batch_size, "batch_size");
   same(c.seed == seed_, "seed");
   // The schedule's rates depend on where training ends.
-  same(options_.learning_rate_schedule == LearningRateSchedule::kConstant || c.total_steps == total_steps_, "total_steps (under a learning-rate schedule)");
+  same(options_.learning_rate_schedule == LearningRateSchedule::kConstant || c.total_steps == total_steps_,
+       "total_steps (under a learning-rate schedule)");
   same(c.axis_readout == data_.axis_readout(), "the fitted axis readout");
   same(static_cast<int64_t>(c.params.size()) == layout_.parameter_count(), "the parameter count");
   params_ = c.params;
@@ -183,7 +194,8 @@ TrainSummary Trainer::Run(const TrainCallbacks& callbacks) {
       history_.push_back(row);
       pending_loss_sum_ = 0;
       pending_loss_count_ = 0;
-      if (callbacks.log) callbacks.log(row, interval_seconds > 0 ? static_cast<double>(interval_samples) / interval_seconds : 0);
+      if (callbacks.log)
+        callbacks.log(row, interval_seconds > 0 ? static_cast<double>(interval_samples) / interval_seconds : 0);
       interval_seconds = 0;
       interval_samples = 0;
     }
@@ -193,7 +205,8 @@ TrainSummary Trainer::Run(const TrainCallbacks& callbacks) {
   summary.finished = step_ >= total_steps_;
   for (auto it = history_.rbegin(); it != history_.rend(); ++it) {
     if (summary.final_train_loss < 0 && it->train_loss >= 0) summary.final_train_loss = it->train_loss;
-    if (summary.final_validation_loss < 0 && it->validation_loss >= 0) summary.final_validation_loss = it->validation_loss;
+    if (summary.final_validation_loss < 0 && it->validation_loss >= 0)
+      summary.final_validation_loss = it->validation_loss;
   }
   summary.seconds = std::chrono::duration<double>(Clock::now() - started).count();
   summary.samples_per_second =

@@ -25,21 +25,23 @@ enum class LearningRateSchedule {
 };
 template <>
 struct EnumTable<LearningRateSchedule> {
-  static constexpr std::pair<LearningRateSchedule, const char*> kNames[] = {{LearningRateSchedule::kConstant, "constant"}, {LearningRateSchedule::kCosine, "cosine"}};
+  static constexpr std::pair<LearningRateSchedule, const char*> kNames[] = {
+      {LearningRateSchedule::kConstant, "constant"}, {LearningRateSchedule::kCosine, "cosine"}};
 };
 
 struct TrainOptions {
-  int64_t batch_size = 20;         // the original's per-object experiments
-  int64_t steps = 0;               // total optimiser steps; 0 = epochs x steps per epoch
+  int64_t batch_size = 20;  // the original's per-object experiments
+  int64_t steps = 0;        // total optimiser steps; 0 = epochs x steps per epoch
   double epochs = 1.0;
   double learning_rate = 1e-4;
   LearningRateSchedule learning_rate_schedule = LearningRateSchedule::kConstant;
-  int64_t checkpoint_every = 5000; // steps
-  int64_t log_every = 200;         // steps per history row
-  int64_t validate_every = 0;      // steps; 0 = once per epoch (and always at the end)
-  int keep_checkpoints = 2;        // newest checkpoint files kept besides the final model
+  int64_t checkpoint_every = 5000;  // steps
+  int64_t log_every = 200;          // steps per history row
+  int64_t validate_every = 0;       // steps; 0 = once per epoch (and always at the end)
+  int keep_checkpoints = 2;         // newest checkpoint files kept besides the final model
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("batch_size", batch_size, "samples per optimiser step");
     v("steps", steps, "total optimiser steps; 0 = epochs x (training rows / batch_size)");
     v("epochs", epochs, "passes over the training rows when steps is 0");
@@ -57,10 +59,10 @@ struct TrainOptions {
 };
 
 struct TrainSummary {
-  int64_t steps_done = 0;         // steps run by this call
-  int64_t step = 0;               // where training stands
-  bool finished = false;          // reached total_steps
-  double final_train_loss = -1;   // mean of the last history row
+  int64_t steps_done = 0;        // steps run by this call
+  int64_t step = 0;              // where training stands
+  bool finished = false;         // reached total_steps
+  double final_train_loss = -1;  // mean of the last history row
   double final_validation_loss = -1;
   double samples_per_second = 0;  // this call's training throughput (validation excluded)
   double seconds = 0;
@@ -69,7 +71,7 @@ struct TrainSummary {
 struct TrainCallbacks {
   std::function<void(const TrainingCheckpoint&)> checkpoint;  // every checkpoint_every steps
   std::function<void(const HistoryRow&, double samples_per_second)> log;
-  std::function<bool()> should_stop;                          // polled every step
+  std::function<bool()> should_stop;  // polled every step
 };
 
 class Trainer {

@@ -18,17 +18,21 @@ std::string SamplerOptions::Check() const {
   const bool cloud = frame == PoseFrame::kCloud;
   if (latent == LatentSource::kCached && !cloud)
     problem << "latent: cached needs frame: cloud (each latent belongs to one rendered cloud)";
-  else if (latent != LatentSource::kNone && latent_dim < 1) problem << "latent_dim must be >= 1, got " << latent_dim;
+  else if (latent != LatentSource::kNone && latent_dim < 1)
+    problem << "latent_dim must be >= 1, got " << latent_dim;
   else if (!(rotation_augmentation >= 0 && rotation_augmentation <= 1))
     problem << "rotation_augmentation must be in [0, 1], got " << rotation_augmentation;
   else if (rotation_augmentation > 0 && !cloud)
-    problem << "rotation_augmentation needs frame: cloud (in the object frame a rotated pose has no cloud to tell the network about the rotation)";
-  else if (max_validation_rows < 1) problem << "max_validation_rows must be >= 1, got " << max_validation_rows;
+    problem << "rotation_augmentation needs frame: cloud (in the object frame a rotated pose has no cloud to tell the "
+               "network about the rotation)";
+  else if (max_validation_rows < 1)
+    problem << "max_validation_rows must be >= 1, got " << max_validation_rows;
   else if (AxesFromLatent() && (latent != LatentSource::kCached || !cloud || latent_dim % 3 != 0))
     problem << "cloud_axes: " << EnumName(cloud_axes)
             << " reads the axes from each cloud's latent, so it needs frame: cloud, latent: cached "
                "and a latent_dim that is a multiple of 3";
-  else if (!(latent_fit_ridge > 0)) problem << "latent_fit_ridge must be > 0, got " << latent_fit_ridge;
+  else if (!(latent_fit_ridge > 0))
+    problem << "latent_fit_ridge must be > 0, got " << latent_fit_ridge;
   else if (!(held_out_clouds >= 0 && held_out_clouds < 1))
     problem << "held_out_clouds must be in [0, 1), got " << held_out_clouds;
   return problem.str();
@@ -37,15 +41,13 @@ std::string SamplerOptions::Check() const {
 int64_t SamplerOptions::PoseFeatures() const { return 3 + EncodingSize(rotation_encoding); }
 int64_t SamplerOptions::InputDim() const { return PoseFeatures() + (latent == LatentSource::kNone ? 0 : latent_dim); }
 
-
 Eigen::Matrix3d AugmentationRotation(Random& random) {
   const double a = random.Uniform(-M_PI, M_PI), b = random.Uniform(-M_PI, M_PI), c = random.Uniform(-M_PI, M_PI);
   return RotationX(a) * RotationY(b) * RotationZ(c);
 }
 
 TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptions& options, uint64_t seed)
-    : objects_(std::move(objects)), options_(options), encoding_(options.rotation_encoding),
-      seed_(seed) {
+    : objects_(std::move(objects)), options_(options), encoding_(options.rotation_encoding), seed_(seed) {
   const std::string problem = options.Check();
   NGDF_CHECK_INPUT(problem.empty(), "sampler options: " << problem);
   std::vector<RowRef> all_validation;
@@ -77,8 +79,8 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
       std::vector<Eigen::Matrix3d>& axes = latent_axes_.emplace_back();
       for (size_t c = 0; c < object.clouds.size(); ++c)
         axes.push_back(NetworkFromCloudAxes(object.clouds[c], options.cloud_axes,
-                                            object.latents.data() + c * size_t(options.latent_dim),
-                                            options.latent_dim, &axis_readout_));
+                                            object.latents.data() + c * size_t(options.latent_dim), options.latent_dim,
+                                            &axis_readout_));
     }
   }
   NGDF_CHECK_INPUT(!training_.empty(), "the training set is empty (no query rows outside the validation split)");
@@ -89,7 +91,8 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
 
 void TrainingSet::PrepareBatch(int64_t step, int64_t batch) {
   const int64_t per_epoch = steps_per_epoch(batch);
-  NGDF_CHECK_INPUT(per_epoch > 0, "batch size " << batch << " is larger than the training set (" << training_rows() << " rows)");
+  NGDF_CHECK_INPUT(per_epoch > 0,
+                   "batch size " << batch << " is larger than the training set (" << training_rows() << " rows)");
   const int64_t epoch = step / per_epoch;
   if (permutation_epoch_ == epoch) return;
   Random random(MixSeed(seed_, 0x7065726d00000000ULL + static_cast<uint64_t>(epoch)));
@@ -161,10 +164,12 @@ void TrainingSet::FillTrainingBatch(int64_t step, int64_t batch, int64_t first, 
   const int64_t dim = input_dim();
   for (int64_t c = first; c < last; ++c) {
     const RowRef ref = training_[static_cast<size_t>(permutation_[static_cast<size_t>(start + c)])];
-    Random random(MixSeed(seed_ ^ (static_cast<uint64_t>(epoch) << 40), static_cast<uint64_t>(ref.object) << 40 ^ static_cast<uint64_t>(ref.row)));
+    Random random(MixSeed(seed_ ^ (static_cast<uint64_t>(epoch) << 40),
+                          static_cast<uint64_t>(ref.object) << 40 ^ static_cast<uint64_t>(ref.row)));
     const auto& clouds = objects_[static_cast<size_t>(ref.object)].clouds;
     const int cloud =
-        clouds.empty() ? 0 : static_cast<int>(random.UniformInt(uint64_t(options_.TrainingClouds(int64_t(clouds.size())))));
+        clouds.empty() ? 0
+                       : static_cast<int>(random.UniformInt(uint64_t(options_.TrainingClouds(int64_t(clouds.size())))));
     Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
     if (options_.rotation_augmentation > 0 && random.Uniform() < options_.rotation_augmentation)
       rotation = AugmentationRotation(random);
@@ -180,7 +185,8 @@ void TrainingSet::FillValidation(int64_t begin, int64_t end, float* inputs, floa
     const int64_t clouds = static_cast<int64_t>(objects_[static_cast<size_t>(ref.object)].clouds.size());
     const int64_t first = options_.FirstEvaluationCloud(clouds);
     const int cloud = clouds == 0 ? 0 : static_cast<int>(first + ref.row % (clouds - first));
-    Encode(ref.object, ref.row, cloud, Eigen::Matrix3d::Identity(), inputs + (i - begin) * dim, targets + (i - begin) * 6);
+    Encode(ref.object, ref.row, cloud, Eigen::Matrix3d::Identity(), inputs + (i - begin) * dim,
+           targets + (i - begin) * 6);
   }
 }
 

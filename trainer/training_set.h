@@ -37,23 +37,33 @@ struct SamplerOptions {
   PoseFrame frame = PoseFrame::kObject;
   LatentSource latent = LatentSource::kNone;
   int64_t latent_dim = 768;
-  double rotation_augmentation = 0.0;    // probability per training row (the original: 0.7)
+  double rotation_augmentation = 0.0;  // probability per training row (the original: 0.7)
   RotationEncoding rotation_encoding = RotationEncoding::kQuaternion;
-  int64_t max_validation_rows = 20000;   // validation rows used (evenly spaced over all of them)
+  int64_t max_validation_rows = 20000;       // validation rows used (evenly spaced over all of them)
   CloudAxes cloud_axes = CloudAxes::kWorld;  // the axes of the cloud frame
-  double held_out_clouds = 0.2;          // fraction of each object's clouds kept for validation (the original's 0.2)
-  double latent_fit_ridge = 1e-3;        // cloud_axes: latent_fit: ridge weight of the readout's least squares
+  double held_out_clouds = 0.2;    // fraction of each object's clouds kept for validation (the original's 0.2)
+  double latent_fit_ridge = 1e-3;  // cloud_axes: latent_fit: ridge weight of the readout's least squares
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("frame", frame, "pose frame: object (fixed object pose, no clouds) or cloud (network frame of a rendered cloud)");
-    v("latent", latent, "shape input: none, zero (a zero latent of latent_dim, the encoder-free ablation) or cached (the embed stage's latent of the row's cloud; needs frame: cloud)");
+    v("latent", latent,
+      "shape input: none, zero (a zero latent of latent_dim, the encoder-free ablation) or cached (the embed stage's "
+      "latent of the row's cloud; needs frame: cloud)");
     v("latent_dim", latent_dim, "latent size when latent is not none");
-    v("rotation_augmentation", rotation_augmentation, "probability of the original's random rotation per training row (needs frame: cloud)");
+    v("rotation_augmentation", rotation_augmentation,
+      "probability of the original's random rotation per training row (needs frame: cloud)");
     v("rotation_encoding", rotation_encoding, "network rotation input: quaternion (w >= 0, the paper's) or two_column");
     v("max_validation_rows", max_validation_rows, "validation rows used per evaluation (evenly spaced)");
-    v("cloud_axes", cloud_axes, "axes of the cloud frame: world (as the planner sees a cloud), object (the original's training frame), latent (read from the cloud's latent) or latent_fit (z read from the latent by a readout fitted to the training clouds' object z)");
-    v("held_out_clouds", held_out_clouds, "fraction of each object's clouds (the last ones) held out of training, for validation and the level-set evaluation");
-    v("latent_fit_ridge", latent_fit_ridge, "cloud_axes: latent_fit: ridge weight of the readout's least squares (latents scaled to unit norm)");
+    v("cloud_axes", cloud_axes,
+      "axes of the cloud frame: world (as the planner sees a cloud), object (the original's training frame), latent "
+      "(read from the cloud's latent) or latent_fit (z read from the latent by a readout fitted to the training "
+      "clouds' object z)");
+    v("held_out_clouds", held_out_clouds,
+      "fraction of each object's clouds (the last ones) held out of training, for validation and the level-set "
+      "evaluation");
+    v("latent_fit_ridge", latent_fit_ridge,
+      "cloud_axes: latent_fit: ridge weight of the readout's least squares (latents scaled to unit norm)");
   }
   std::string Check() const;
   bool AxesFromLatent() const { return ngdf::AxesFromLatent(cloud_axes); }

@@ -59,10 +59,12 @@ void WriteLogPlotPng(const std::filesystem::path& path, const std::string& title
       if (series[s].y[i] > 0 && std::isfinite(series[s].y[i]))
         points.emplace_back(px(series[s].x[i]), py(std::log10(series[s].y[i])));
     if (points.size() > 1) cv::polylines(image, points, false, color, 2, cv::LINE_AA);
-    for (const auto& p : points) if (points.size() < 60) cv::circle(image, p, 3, color, cv::FILLED, cv::LINE_AA);
-    cv::line(image, {width - right - 170, top + 20 + 22 * static_cast<int>(s)}, {width - right - 140, top + 20 + 22 * static_cast<int>(s)}, color, 2);
-    cv::putText(image, series[s].label, {width - right - 132, top + 25 + 22 * static_cast<int>(s)}, cv::FONT_HERSHEY_SIMPLEX,
-                0.5, black, 1, cv::LINE_AA);
+    for (const auto& p : points)
+      if (points.size() < 60) cv::circle(image, p, 3, color, cv::FILLED, cv::LINE_AA);
+    cv::line(image, {width - right - 170, top + 20 + 22 * static_cast<int>(s)},
+             {width - right - 140, top + 20 + 22 * static_cast<int>(s)}, color, 2);
+    cv::putText(image, series[s].label, {width - right - 132, top + 25 + 22 * static_cast<int>(s)},
+                cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1, cv::LINE_AA);
   }
   std::vector<uchar> png;
   NGDF_CHECK(cv::imencode(".png", image, png), "PNG encoding failed for " << path);

@@ -57,9 +57,10 @@ void WritePosePathsPng(const std::filesystem::path& path, const std::string& tit
   for (int view_index = 0; view_index < 3; ++view_index) {
     const View& view = views[view_index];
     const int x0 = view_index * panel;
-    const Eigen::Vector3d centre = view.close_up ? Eigen::Vector3d(0.5 * (mesh_low + mesh_high)) : Eigen::Vector3d(0.5 * (low + high));
-    const double extent = view.close_up ? (mesh_high - mesh_low).maxCoeff() + 0.25
-                                        : std::max(0.05, (high - low).maxCoeff() * 1.15 + 0.1);
+    const Eigen::Vector3d centre =
+        view.close_up ? Eigen::Vector3d(0.5 * (mesh_low + mesh_high)) : Eigen::Vector3d(0.5 * (low + high));
+    const double extent =
+        view.close_up ? (mesh_high - mesh_low).maxCoeff() + 0.25 : std::max(0.05, (high - low).maxCoeff() * 1.15 + 0.1);
     const double pixels_per_m = (panel - 2 * margin) / extent;
     auto project = [&](const Eigen::Vector3d& p) {
       return cv::Point(panel / 2 + int(std::lround((p[view.horizontal] - centre[view.horizontal]) * pixels_per_m)),
@@ -67,8 +68,7 @@ void WritePosePathsPng(const std::filesystem::path& path, const std::string& tit
     };
     // Each view draws into its own panel, so lines leaving it are clipped there.
     cv::Mat canvas = image(cv::Rect(x0, header, panel, panel));
-    cv::putText(canvas, view.name, {10, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1,
-                cv::LINE_AA);
+    cv::putText(canvas, view.name, {10, 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
     // Faces far to near, shaded by how much they face the viewer.
     auto vertex = [&](int64_t f, int k) { return Eigen::Vector3d(mesh.vertices.row(mesh.faces(f, k)).transpose()); };
     std::vector<double> depth(size_t(mesh.num_faces()));
@@ -101,7 +101,8 @@ void WritePosePathsPng(const std::filesystem::path& path, const std::string& tit
       draw_hand(p.object_from_wrist.back(), p.success ? cv::Scalar(40, 160, 40) : cv::Scalar(40, 40, 220), 2);
     }
   }
-  for (int k = 1; k < 3; ++k) cv::line(image, {k * panel, header}, {k * panel, header + panel}, cv::Scalar(200, 200, 200), 1);
+  for (int k = 1; k < 3; ++k)
+    cv::line(image, {k * panel, header}, {k * panel, header + panel}, cv::Scalar(200, 200, 200), 1);
   std::vector<uchar> png;
   NGDF_CHECK(cv::imencode(".png", image, png), "PNG encoding failed for " << path);
   WriteFileAtomic(path, std::string(png.begin(), png.end()));

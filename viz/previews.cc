@@ -19,8 +19,8 @@ void WritePng(const cv::Mat& image, const std::filesystem::path& png) {
   WriteFileAtomic(png, std::string(bytes.begin(), bytes.end()));
 }
 
-const cv::Scalar kCameraColours[] = {{60, 60, 230}, {60, 200, 60}, {230, 120, 40}, {40, 200, 230},
-                                     {200, 60, 200}, {200, 200, 60}};
+const cv::Scalar kCameraColours[] = {{60, 60, 230},  {60, 200, 60},  {230, 120, 40},
+                                     {40, 200, 230}, {200, 60, 200}, {200, 200, 60}};
 
 }  // namespace
 
@@ -47,7 +47,8 @@ void WriteDepthPreview(const std::vector<DepthImage>& views, const std::filesyst
   WritePng(row, png);
 }
 
-void WriteCloudPreview(const PointsF& points, const std::vector<int8_t>& camera_index, const std::filesystem::path& png) {
+void WriteCloudPreview(const PointsF& points, const std::vector<int8_t>& camera_index,
+                       const std::filesystem::path& png) {
   const int size = 400;
   const float extent = std::max(1e-3f, points.cwiseAbs().maxCoeff()) * 1.1f;
   const int axes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
@@ -77,8 +78,8 @@ void WriteGraspPreview(const TriangleMesh& mesh, const std::vector<Eigen::Isomet
   std::vector<std::array<Eigen::Vector3d, 8>> boxes;
   std::vector<cv::Scalar> colours;
   for (size_t g = 0; g < object_from_grasp.size(); ++g) {
-    const cv::Scalar colour = success.empty() ? cv::Scalar(120, 120, 120)
-                                              : (success[g] ? cv::Scalar(40, 170, 40) : cv::Scalar(40, 40, 220));
+    const cv::Scalar colour =
+        success.empty() ? cv::Scalar(120, 120, 120) : (success[g] ? cv::Scalar(40, 170, 40) : cv::Scalar(40, 40, 220));
     for (const Box& box : hand.CollisionBoxes(hand.max_opening)) {
       std::array<Eigen::Vector3d, 8> corners;
       for (int c = 0; c < 8; ++c) {
@@ -96,7 +97,8 @@ void WriteGraspPreview(const TriangleMesh& mesh, const std::vector<Eigen::Isomet
   for (const auto& axis : axes) {
     cv::Mat tile(size, size, CV_8UC3, cv::Scalar(255, 255, 255));
     auto project = [&](const Eigen::Vector3d& p) {
-      return cv::Point(int((p[axis[0]] / extent * 0.5 + 0.5) * (size - 1)), int((0.5 - p[axis[1]] / extent * 0.5) * (size - 1)));
+      return cv::Point(int((p[axis[0]] / extent * 0.5 + 0.5) * (size - 1)),
+                       int((0.5 - p[axis[1]] / extent * 0.5) * (size - 1)));
     };
     // Faces back to front, shaded by how much they face the viewer.
     std::vector<std::pair<double, int64_t>> order;
@@ -113,9 +115,11 @@ void WriteGraspPreview(const TriangleMesh& mesh, const std::vector<Eigen::Isomet
       const int shade = int(140 + 100 * std::abs(normals(f, axis[2])));
       cv::fillConvexPoly(tile, points, 3, cv::Scalar(shade, shade, shade), cv::LINE_AA);
     }
-    static const int edges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+    static const int edges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
+                                     {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
     for (size_t b = 0; b < boxes.size(); ++b)
-      for (const auto& e : edges) cv::line(tile, project(boxes[b][size_t(e[0])]), project(boxes[b][size_t(e[1])]), colours[b], 1, cv::LINE_AA);
+      for (const auto& e : edges)
+        cv::line(tile, project(boxes[b][size_t(e[0])]), project(boxes[b][size_t(e[1])]), colours[b], 1, cv::LINE_AA);
     cv::rectangle(tile, cv::Rect(0, 0, size, size), cv::Scalar(150, 150, 150));
     tiles.push_back(tile);
   }

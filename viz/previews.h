@@ -5,9 +5,9 @@
 #include <vector>
 
 #include "core/clouds_file.h"
+#include "core/depth_render.h"
 #include "core/gripper.h"
 #include "core/mesh.h"
-#include "core/depth_render.h"
 
 namespace ngdf {
 
@@ -15,7 +15,8 @@ namespace ngdf {
 void WriteDepthPreview(const std::vector<DepthImage>& views, const std::filesystem::path& png);
 
 // Three orthographic projections (top x-y, front x-z, side y-z) of a cloud, coloured by camera.
-void WriteCloudPreview(const PointsF& points, const std::vector<int8_t>& camera_index, const std::filesystem::path& png);
+void WriteCloudPreview(const PointsF& points, const std::vector<int8_t>& camera_index,
+                       const std::filesystem::path& png);
 
 // The mesh from three sides (orthographic, object frame) with the hand's palm and finger boxes
 // drawn at each grasp: green where `success` is 1, red where 0, grey where it is empty.

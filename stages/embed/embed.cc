@@ -47,13 +47,14 @@ nlohmann::json EmbedStage::RunItem(const StageContext& context, const StageItem&
   auto encode = [&](int64_t s, int worker) {
     const CloudSample& sample = clouds.samples[size_t(s)];
     VnEncodeInference(layout, encoder_->state.params.data(), sample.points.data(), int64_t(sample.points.size() / 3),
-                    workspaces[size_t(worker)], record.latents.data() + s * record.latent_dim);
+                      workspaces[size_t(worker)], record.latents.data() + s * record.latent_dim);
   };
-  if (context.pool) context.pool->ParallelFor(int64_t(clouds.samples.size()), encode, context.cancel);
-  else for (int64_t s = 0; s < int64_t(clouds.samples.size()); ++s) encode(s, 0);
-  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
-    WriteLatentsFile(temporary, record);
-  });
+  if (context.pool)
+    context.pool->ParallelFor(int64_t(clouds.samples.size()), encode, context.cancel);
+  else
+    for (int64_t s = 0; s < int64_t(clouds.samples.size()); ++s) encode(s, 0);
+  CommitFileAtomic(context.ItemPath(item.id),
+                   [&](const std::filesystem::path& temporary) { WriteLatentsFile(temporary, record); });
   return {{"clouds", clouds.samples.size()}, {"latent_dim", record.latent_dim}};
 }
 

@@ -15,7 +15,8 @@
 namespace ngdf {
 
 struct EmbedOptions {
-  template <class V> void Visit(V& v) {}
+  template <class V>
+  void Visit(V& v) {}
   std::string Check() const { return ""; }
 };
 

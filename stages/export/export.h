@@ -1,8 +1,8 @@
 // Stage "export": turns the trained checkpoint into the one file the planner loads
-// (export/ngdf_model.h5, schema "ngdf.model", docs/formats.md; one more file per ensemble member): weight normalisation folded into
-// plain weights, the input encoding, frames, control points and the training summary. It reloads
-// the written file with the planner's loader and re-evaluates the validation rows, so the
-// manifest shows that the exported field reproduces the trainer's validation loss.
+// (export/ngdf_model.h5, schema "ngdf.model", docs/formats.md; one more file per ensemble member): weight normalisation
+// folded into plain weights, the input encoding, frames, control points and the training summary. It reloads the
+// written file with the planner's loader and re-evaluates the validation rows, so the manifest shows that the exported
+// field reproduces the trainer's validation loss.
 #pragma once
 
 #include <memory>
@@ -17,7 +17,8 @@ namespace ngdf {
 struct ExportOptions {
   bool verify = true;  // re-evaluate the validation rows with the loaded file
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("verify", verify, "reload the exported file and recompute the validation L1 with the planner's loader");
   }
   std::string Check() const { return ""; }
@@ -50,6 +51,7 @@ std::vector<std::filesystem::path> ExportedModels(const StageContext& context);
 // The planner file's content for a training checkpoint (field/model_file.h writes it): the
 // decoder's weight normalisation folded; with an encoder (latent: cached) its weights and sizes
 // too, so the planner can embed a new cloud.
-ModelRecord ModelFromCheckpoint(const struct TrainingCheckpoint& checkpoint, const struct EncoderFile* encoder = nullptr);
+ModelRecord ModelFromCheckpoint(const struct TrainingCheckpoint& checkpoint,
+                                const struct EncoderFile* encoder = nullptr);
 
 }  // namespace ngdf

@@ -84,8 +84,8 @@ std::vector<int32_t> CountOffsetsHeld(const TriangleMesh& mesh, const std::vecto
     auto& tester = testers[size_t(worker)];
     if (!tester) tester = std::make_unique<ShakeTester>(mesh, DefaultFrankaHand(), shake);
     const int64_t g = index / trials;
-    const Eigen::Isometry3d moved = OffsetGrasp(object_from_grasp[size_t(g)], options, seed, grasp_index[size_t(g)],
-                                                int(index % trials));
+    const Eigen::Isometry3d moved =
+        OffsetGrasp(object_from_grasp[size_t(g)], options, seed, grasp_index[size_t(g)], int(index % trials));
     held[size_t(index)] = tester->Test(moved).success() ? 1 : 0;
   });
   std::vector<int32_t> counts(size_t(grasps), 0);
@@ -165,11 +165,13 @@ nlohmann::json FilterStage::RunItem(const StageContext& context, const StageItem
   }
   if (options_.robust_offsets > 0)
     KeepRobustGrasps(object, options_, RecipeRelabelOptions(context).shake, context.seed, *context.pool, record);
-  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
-    WriteValidGraspsFile(temporary, record);
-  });
-  return {{"bullet_positives", record.positives}, {"valid", record.grasp_index.size()},
-          {"no_contact", record.no_contact}, {"rejected_normals", record.rejected}, {"not_robust", record.not_robust},
+  CommitFileAtomic(context.ItemPath(item.id),
+                   [&](const std::filesystem::path& temporary) { WriteValidGraspsFile(temporary, record); });
+  return {{"bullet_positives", record.positives},
+          {"valid", record.grasp_index.size()},
+          {"no_contact", record.no_contact},
+          {"rejected_normals", record.rejected},
+          {"not_robust", record.not_robust},
           {"pass_rate", record.positives ? double(record.grasp_index.size()) / double(record.positives) : 0.0}};
 }
 

@@ -22,7 +22,8 @@ namespace fs = std::filesystem;
 std::string ObjectSourceOptions::Check() const {
   if (source != ObjectSource::kProcedural && root.empty())
     return std::string("'objects.root' is required for source ") + EnumName(source);
-  if (source != ObjectSource::kAcronym && !categories.empty()) return "'objects.categories' applies to source acronym only";
+  if (source != ObjectSource::kAcronym && !categories.empty())
+    return "'objects.categories' applies to source acronym only";
   if (limit < 0) return "'objects.limit' must be >= 0";
   if (!(scale > 0)) return "'objects.scale' must be > 0";
   if (count < 1) return "'objects.count' must be >= 1";
@@ -46,7 +47,9 @@ void IngestStage::Configure(const StageConfig& config) {
   ReadOptions(config.objects, "objects", *config.paths, sources_);
 }
 
-nlohmann::json IngestStage::ResolvedObjects() const { return OptionsToJson(const_cast<ObjectSourceOptions&>(sources_)); }
+nlohmann::json IngestStage::ResolvedObjects() const {
+  return OptionsToJson(const_cast<ObjectSourceOptions&>(sources_));
+}
 
 namespace {
 
@@ -95,8 +98,8 @@ std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
       if (!entry.is_regular_file()) continue;
       const std::string relative = fs::relative(entry.path(), o.root.path).string();
       if (!GlobMatch(o.pattern, relative)) continue;
-      const std::string id = o.id_from == MeshId::kFolder ? entry.path().parent_path().filename().string()
-                                                   : entry.path().stem().string();
+      const std::string id =
+          o.id_from == MeshId::kFolder ? entry.path().parent_path().filename().string() : entry.path().stem().string();
       if (Selected(o, id)) items.push_back(SourceItem{id, entry.path().string(), "", 0});
     }
   }
@@ -162,7 +165,8 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
     Shape shape;
     const std::vector<double> transforms = grasps.Read<double>("grasps/transforms", &shape);
     if (shape.size() != 3 || shape[1] != 4 || shape[2] != 4)
-      throw InputError(file + ": dataset 'grasps/transforms' has shape " + ShapeToString(shape) + ", expected (N, 4, 4)");
+      throw InputError(file + ": dataset 'grasps/transforms' has shape " + ShapeToString(shape) +
+                       ", expected (N, 4, 4)");
     int64_t count = static_cast<int64_t>(shape[0]);
     if (options_.max_grasps > 0) count = std::min<int64_t>(count, options_.max_grasps);
     for (int64_t g = 0; g < count; ++g) {
@@ -205,7 +209,8 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
     if (masses_.is_object() && masses_.contains(source.id)) record.mass_kg = masses_.at(source.id).get<double>();
   } else {
     record.category = Capitalised(source.kind);
-    mesh = MakeProceduralObject(source.kind, MixSeed(context.seed, static_cast<uint64_t>(source.index)), sources_.segments);
+    mesh = MakeProceduralObject(source.kind, MixSeed(context.seed, static_cast<uint64_t>(source.index)),
+                                sources_.segments);
   }
 
   // Object frame: the area-weighted surface centroid, axes of the mesh.

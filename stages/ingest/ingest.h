@@ -16,7 +16,9 @@ namespace ngdf {
 enum class ObjectSource { kAcronym, kMeshes, kProcedural };
 template <>
 struct EnumTable<ObjectSource> {
-  static constexpr std::pair<ObjectSource, const char*> kNames[] = {{ObjectSource::kAcronym, "acronym"}, {ObjectSource::kMeshes, "meshes"}, {ObjectSource::kProcedural, "procedural"}};
+  static constexpr std::pair<ObjectSource, const char*> kNames[] = {{ObjectSource::kAcronym, "acronym"},
+                                                                    {ObjectSource::kMeshes, "meshes"},
+                                                                    {ObjectSource::kProcedural, "procedural"}};
 };
 // How a bare mesh's object id is chosen.
 enum class MeshId { kStem, kFolder };
@@ -28,20 +30,21 @@ struct EnumTable<MeshId> {
 // The recipe's `objects:` section.
 struct ObjectSourceOptions {
   ObjectSource source = ObjectSource::kAcronym;
-  PathOption root;                         // acronym: folder with grasps/ and meshes/; meshes: a folder
-  std::vector<std::string> categories;     // acronym: e.g. [Bottle, Mug]; empty = all
-  std::vector<std::string> include{"*"};   // globs on the object id
-  std::vector<std::string> exclude;        // globs on the object id
-  int limit = 0;                           // take at most this many (after sorting); 0 = all
-  std::string pattern = "*.obj";           // meshes: glob on the path below root
-  double scale = 1.0;                      // meshes: file units -> metres
-  MeshId id_from = MeshId::kStem;          // meshes: the file name or its parent folder
-  PathOption mass_file;                    // meshes: JSON {id: kg}; optional
+  PathOption root;                        // acronym: folder with grasps/ and meshes/; meshes: a folder
+  std::vector<std::string> categories;    // acronym: e.g. [Bottle, Mug]; empty = all
+  std::vector<std::string> include{"*"};  // globs on the object id
+  std::vector<std::string> exclude;       // globs on the object id
+  int limit = 0;                          // take at most this many (after sorting); 0 = all
+  std::string pattern = "*.obj";          // meshes: glob on the path below root
+  double scale = 1.0;                     // meshes: file units -> metres
+  MeshId id_from = MeshId::kStem;         // meshes: the file name or its parent folder
+  PathOption mass_file;                   // meshes: JSON {id: kg}; optional
   std::vector<std::string> kinds{"mug", "bottle", "bowl"};  // procedural
-  int count = 1;                           // procedural: objects per kind
-  int segments = 48;                       // procedural: resolution around the axis
+  int count = 1;                                            // procedural: objects per kind
+  int segments = 48;                                        // procedural: resolution around the axis
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("source", source, "where objects come from: acronym, meshes or procedural");
     v("root", root, "acronym: folder holding grasps/ and meshes/; meshes: folder of mesh files");
     v("categories", categories, "acronym: categories to take, e.g. [Bottle, Mug]; empty = all");
@@ -60,13 +63,14 @@ struct ObjectSourceOptions {
 };
 
 struct IngestOptions {
-  bool require_watertight = false;   // fail objects whose mesh is not watertight
-  double rigid_tolerance = 1e-4;     // max |R^T R - I| of a grasp rotation
-  int max_grasps = 0;                // keep the first N grasps of each object; 0 = all
-  double default_friction = 1.0;     // when the source gives none
-  double density_kg_m3 = 150.0;      // mass = density x volume when the source gives none (ACRONYM's density)
+  bool require_watertight = false;  // fail objects whose mesh is not watertight
+  double rigid_tolerance = 1e-4;    // max |R^T R - I| of a grasp rotation
+  int max_grasps = 0;               // keep the first N grasps of each object; 0 = all
+  double default_friction = 1.0;    // when the source gives none
+  double density_kg_m3 = 150.0;     // mass = density x volume when the source gives none (ACRONYM's density)
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("require_watertight", require_watertight, "fail objects whose mesh is not watertight");
     v("rigid_tolerance", rigid_tolerance, "largest |R^T R - I| accepted in a grasp rotation");
     v("max_grasps", max_grasps, "keep only the first N grasps of each object; 0 = all");

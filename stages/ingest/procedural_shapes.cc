@@ -22,7 +22,8 @@ TriangleMesh RevolveProfile(const std::vector<Eigen::Vector2d>& profile, int seg
     NGDF_CHECK(p.x() > 0, "profile points between the ends must have radius > 0");
     for (int s = 0; s < segments; ++s) {
       const double angle = 2.0 * M_PI * s / segments;
-      mesh.vertices.row(ring_vertex(ring, s)) = Eigen::RowVector3d(p.x() * std::cos(angle), p.x() * std::sin(angle), p.y());
+      mesh.vertices.row(ring_vertex(ring, s)) =
+          Eigen::RowVector3d(p.x() * std::cos(angle), p.x() * std::sin(angle), p.y());
     }
   }
   std::vector<Eigen::Vector3i> faces;
@@ -57,8 +58,10 @@ TriangleMesh ArcTube(const Eigen::Vector3d& center, double arc_radius, double tu
     }
   }
   const int cap_begin = rings * tube_segments, cap_end = cap_begin + 1;
-  mesh.vertices.row(cap_begin) = (center + arc_radius * Eigen::Vector3d(std::cos(angle_begin), 0, std::sin(angle_begin))).transpose();
-  mesh.vertices.row(cap_end) = (center + arc_radius * Eigen::Vector3d(std::cos(angle_end), 0, std::sin(angle_end))).transpose();
+  mesh.vertices.row(cap_begin) =
+      (center + arc_radius * Eigen::Vector3d(std::cos(angle_begin), 0, std::sin(angle_begin))).transpose();
+  mesh.vertices.row(cap_end) =
+      (center + arc_radius * Eigen::Vector3d(std::cos(angle_end), 0, std::sin(angle_end))).transpose();
   std::vector<Eigen::Vector3i> faces;
   auto v = [&](int i, int j) { return i * tube_segments + (j % tube_segments); };
   for (int i = 0; i < arc_segments; ++i) {

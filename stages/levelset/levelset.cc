@@ -11,20 +11,20 @@
 #include "core/gripper.h"
 #include "core/hash.h"
 #include "core/hdf5_file.h"
-#include "core/nearest_grasp.h"
 #include "core/log.h"
+#include "core/nearest_grasp.h"
 #include "core/object_file.h"
 #include "core/queries_file.h"
 #include "core/random.h"
 #include "core/strings.h"
 #include "core/thread_pool.h"
+#include "field/network_frame.h"
 #include "physics/shake_test.h"
 #include "pipeline/recipe.h"
+#include "planner/observation.h"
 #include "stages/checkpoint_folder.h"
 #include "stages/export/export.h"
 #include "stages/relabel/relabel.h"
-#include "field/network_frame.h"
-#include "planner/observation.h"
 #include "viz/pose_paths.h"
 
 namespace ngdf {
@@ -107,8 +107,9 @@ ObjectData LoadObject(const StageContext& context, const std::string& id, const 
   data.positives = std::make_unique<NearestGraspIndex>(data.queries.positives, data.queries.symmetric);
   if (info.frame != PoseFrame::kCloud) return data;
   const fs::path clouds_path = context.UpstreamItemPath("render", id);
-  NGDF_CHECK_INPUT(fs::exists(clouds_path), "the model works in the cloud frame, but " << clouds_path.string()
-                                                << " (the render stage's clouds of " << id << ") is missing");
+  NGDF_CHECK_INPUT(fs::exists(clouds_path), "the model works in the cloud frame, but "
+                                                << clouds_path.string() << " (the render stage's clouds of " << id
+                                                << ") is missing");
   data.clouds = ReadCloudsFile(clouds_path).samples;
   const int64_t clouds = static_cast<int64_t>(data.clouds.size());
   data.first_held_out = CloudSplit{info.held_out_clouds}.FirstEvaluationCloud(clouds);
@@ -123,8 +124,9 @@ ObjectData LoadObject(const StageContext& context, const std::string& id, const 
 // with a held-out cloud in the cloud frame.
 void DrawSamples(const ObjectData& data, int o, int64_t count, uint64_t seed, std::vector<Sample>& samples) {
   if (data.queries.near_rows < 0)
-    LOG_WARNING("levelset: " << data.id << ": the queries file predates near_rows; if it was made with "
-                             "near_fraction > 0, some starts lie near a positive (rerun the queries stage)");
+    LOG_WARNING("levelset: " << data.id
+                             << ": the queries file predates near_rows; if it was made with "
+                                "near_fraction > 0, some starts lie near a positive (rerun the queries stage)");
   std::vector<int64_t> candidates;
   for (int64_t r = std::max<int64_t>(0, data.queries.near_rows); r < data.queries.rows(); ++r)
     if (data.queries.validation[size_t(r)] && !data.queries.is_positive[size_t(r)]) candidates.push_back(r);
@@ -137,7 +139,8 @@ void DrawSamples(const ObjectData& data, int o, int64_t count, uint64_t seed, st
     sample.object = o;
     sample.query_row = candidates[size_t(order[size_t(s % int64_t(order.size()))])];
     if (clouds > 0)
-      sample.cloud = static_cast<int>(data.first_held_out + int64_t(random.UniformInt(uint64_t(clouds - data.first_held_out))));
+      sample.cloud =
+          static_cast<int>(data.first_held_out + int64_t(random.UniformInt(uint64_t(clouds - data.first_held_out))));
     samples.push_back(sample);
   }
 }
@@ -153,7 +156,8 @@ void RunSample(Sample& sample, const ObjectData& data, const GraspField& field, 
   const Eigen::Isometry3d network_from_tip =
       seen.network_from_object * sample.object_from_wrist_start * tip_from_wrist.inverse();
   const bool cloud_frame = sample.cloud >= 0;
-  sample.path = DescendToLevelSet(evaluator, field, network_from_tip, descent, cloud_frame ? &seen.points : nullptr, cancel);
+  sample.path =
+      DescendToLevelSet(evaluator, field, network_from_tip, descent, cloud_frame ? &seen.points : nullptr, cancel);
   if (sample.path.status == DescentStatus::kCancelled) throw Cancelled();
   for (const Eigen::Vector3d& point : seen.points) {
     const double d = (point - sample.path.final.translation()).norm();
@@ -230,25 +234,27 @@ void WriteObjectGroup(H5File& file, const std::string& id, const ObjectResult& r
 }
 
 // Appends the object's rows to table.md and table.csv; returns its manifest summary.
-nlohmann::json TableRows(const std::string& id, const ObjectResult& r, std::ostringstream& md, std::ostringstream& csv) {
+nlohmann::json TableRows(const std::string& id, const ObjectResult& r, std::ostringstream& md,
+                         std::ostringstream& csv) {
   const size_t n = r.predicted.size();
   const Stats error = MeanStd(r.errors), start = MeanStd(r.start_predicted), final_distance = MeanStd(r.predicted);
   const double success = r.tested > 0 ? double(r.successes) / double(r.tested) : -1;
   char line[512];
-  const std::string failure_counts =
-      r.tested > 0 ? std::to_string(r.failures[1]) + " / " + std::to_string(r.failures[2]) + " / " +
-                         std::to_string(r.failures[3]) + " / " + std::to_string(r.failures[4]) + " / " +
-                         std::to_string(r.failures[5])
-                   : "";
+  const std::string failure_counts = r.tested > 0
+                                         ? std::to_string(r.failures[1]) + " / " + std::to_string(r.failures[2]) +
+                                               " / " + std::to_string(r.failures[3]) + " / " +
+                                               std::to_string(r.failures[4]) + " / " + std::to_string(r.failures[5])
+                                         : "";
   std::snprintf(line, sizeof(line), "| %s | %zu | %.4f -> %.4f | %.4f +- %.4f | %s | %s |\n", id.c_str(), n, start.mean,
                 final_distance.mean, error.mean, error.std,
                 r.tested > 0 ? (std::to_string(r.successes) + "/" + std::to_string(r.tested) + " = " +
-                                std::to_string(success).substr(0, 5)).c_str()
+                                std::to_string(success).substr(0, 5))
+                                   .c_str()
                              : "not tested",
                 failure_counts.c_str());
   md << line;
-  csv << id << ',' << n << ',' << start.mean << ',' << final_distance.mean << ',' << error.mean << ',' << error.std << ','
-      << success;
+  csv << id << ',' << n << ',' << start.mean << ',' << final_distance.mean << ',' << error.mean << ',' << error.std
+      << ',' << success;
   for (int phase = 1; phase <= 5; ++phase) csv << ',' << (r.tested > 0 ? r.failures[phase] : -1);
   csv << '\n';
   return {{"train_set_error_mean_m", error.mean},
@@ -259,9 +265,8 @@ nlohmann::json TableRows(const std::string& id, const ObjectResult& r, std::ostr
 
 // levelset.h5, table.md, table.csv and the path pictures; returns the manifest summary.
 nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOptions& options,
-                            const std::vector<fs::path>& members,
-                            const GraspFieldInfo& info, const std::vector<ObjectData>& objects,
-                            const std::vector<Sample>& samples) {
+                            const std::vector<fs::path>& members, const GraspFieldInfo& info,
+                            const std::vector<ObjectData>& objects, const std::vector<Sample>& samples) {
   std::ostringstream md, csv;
   md << "| object | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success | "
         "failures: collision / closing / linear / rotational / linear2 |\n"
@@ -296,7 +301,8 @@ nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOpti
   WriteFileAtomic(context.stage_dir / "table.csv", csv.str());
   WriteFileAtomic(context.stage_dir / "table.md", md.str());
   LOG_INFO("levelset (" << options.descent.steps << " Adam steps from held-out queries"
-                        << (info.frame == PoseFrame::kCloud ? ", held-out clouds" : "") << "):\n" << md.str());
+                        << (info.frame == PoseFrame::kCloud ? ", held-out clouds" : "") << "):\n"
+                        << md.str());
   return summary;
 }
 
@@ -315,9 +321,11 @@ std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
     return {};
   }
   const std::vector<std::string> requested = options_.objects.empty() ? ModelObjects(model) : options_.objects;
-  const std::string option = options_.objects.empty()
-                                 ? model.string() + " was trained on an object this workdir lacks (choose with stages.levelset.objects or --objects)"
-                                 : std::string("stages.levelset.objects");
+  const std::string option =
+      options_.objects.empty()
+          ? model.string() +
+                " was trained on an object this workdir lacks (choose with stages.levelset.objects or --objects)"
+          : std::string("stages.levelset.objects");
   std::vector<StageItem> items = SingleItemOver(context, {"queries"}, requested, option, "levelset");
   // The shake test's options come from the relabel section, which need not be upstream.
   RelabelOptions relabel = RecipeRelabelOptions(context);
@@ -357,8 +365,8 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
   const GraspFieldInfo& info = field.info();
   const bool cloud_frame = info.frame == PoseFrame::kCloud;
   NGDF_CHECK_INPUT(cloud_frame || options_.descent.clearance_weight == 0,
-                   "stages.levelset.clearance_weight: " << model_path.string()
-                                                        << " works in the object frame, which has no cloud to keep clear of");
+                   "stages.levelset.clearance_weight: "
+                       << model_path.string() << " works in the object frame, which has no cloud to keep clear of");
   NGDF_CHECK_INPUT(info.latent != LatentSource::kCached || field.has_encoder(),
                    model_path.string() << ": latent 'cached' but the file has no encoder to embed a new cloud");
   // The relabel stage's test, so "success" means what a positive label means.
@@ -376,16 +384,19 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
   std::vector<std::unique_ptr<GraspFieldEvaluator>> evaluators(static_cast<size_t>(workers));
   std::vector<std::vector<std::unique_ptr<ShakeTester>>> testers(static_cast<size_t>(workers));
   for (auto& per_worker : testers) per_worker.resize(objects.size());
-  context.pool->ParallelFor(static_cast<int64_t>(samples.size()), [&](int64_t index, int worker) {
-    Sample& sample = samples[size_t(index)];
-    const ObjectData& data = objects[size_t(sample.object)];
-    auto& evaluator = evaluators[size_t(worker)];
-    if (!evaluator) evaluator = std::make_unique<GraspFieldEvaluator>(field);
-    auto& tester = testers[size_t(worker)][size_t(sample.object)];
-    if (options_.physics && !tester)
-      tester = std::make_unique<ShakeTester>(data.object.mesh, DefaultFrankaHand(), relabel.shake);
-    RunSample(sample, data, field, *evaluator, options_.descent, tester.get(), context.cancel);
-  }, context.cancel);
+  context.pool->ParallelFor(
+      static_cast<int64_t>(samples.size()),
+      [&](int64_t index, int worker) {
+        Sample& sample = samples[size_t(index)];
+        const ObjectData& data = objects[size_t(sample.object)];
+        auto& evaluator = evaluators[size_t(worker)];
+        if (!evaluator) evaluator = std::make_unique<GraspFieldEvaluator>(field);
+        auto& tester = testers[size_t(worker)][size_t(sample.object)];
+        if (options_.physics && !tester)
+          tester = std::make_unique<ShakeTester>(data.object.mesh, DefaultFrankaHand(), relabel.shake);
+        RunSample(sample, data, field, *evaluator, options_.descent, tester.get(), context.cancel);
+      },
+      context.cancel);
   return WriteResults(context, options_, members, info, objects, samples);
 }
 

@@ -22,24 +22,29 @@ struct LevelSetStageOptions {
   int64_t samples = 50;               // start poses per object (the original: 50)
   int64_t seed = 0;                   // mixed with the recipe seed
   LevelSetOptions descent;
-  bool physics = true;                // run the shake test on the final poses
-  int64_t plotted_paths = 4;          // optimisation paths drawn per object
+  bool physics = true;        // run the shake test on the final poses
+  int64_t plotted_paths = 4;  // optimisation paths drawn per object
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("model", model, "exported field to evaluate; empty = this workdir's export/ngdf_model.h5");
     v("ensemble", ensemble,
-      "further exported fields (paths from the working directory) whose distances are averaged with the model's; same encoder and input encoding");
+      "further exported fields (paths from the working directory) whose distances are averaged with the model's; same "
+      "encoder and input encoding");
     v("objects", objects, "object ids to evaluate; empty = the model's training objects");
     v("samples", samples, "start poses per object (held-out queries, each with a held-out cloud)");
     v("seed", seed, "seed of the start poses and clouds (mixed with the recipe seed)");
     v("steps", descent.steps, "Adam steps per start pose");
-    v("tolerance_m", descent.tolerance_m, "stop a descent once its predicted distance is at most this (m); 0 = run every step (the paper's protocol)");
+    v("tolerance_m", descent.tolerance_m,
+      "stop a descent once its predicted distance is at most this (m); 0 = run every step (the paper's protocol)");
     v("learning_rate", descent.learning_rate, "Adam learning rate of the pose descent");
     v("path_points", descent.path_points, "poses recorded along each path");
     v("clearance_weight", descent.clearance_weight,
-      "weight of the clearance term (1/m^2 per cloud point inside the open hand's boxes; 0 = the field alone, the paper's protocol; needs a cloud-frame model)");
+      "weight of the clearance term (1/m^2 per cloud point inside the open hand's boxes; 0 = the field alone, the "
+      "paper's protocol; needs a cloud-frame model)");
     v("clearance_margin_m", descent.clearance_margin_m, "growth of the hand's boxes in the clearance term (m)");
-    v("clearance_steps", descent.clearance_steps, "the clearance term acts in the last clearance_steps steps (0 = all steps)");
+    v("clearance_steps", descent.clearance_steps,
+      "the clearance term acts in the last clearance_steps steps (0 = all steps)");
     v("physics", physics, "shake-test the final poses with the relabel stage's options");
     v("plotted_paths", plotted_paths, "paths drawn per object in paths_<object>.png");
   }
@@ -55,7 +60,9 @@ class LevelSetStage : public StageWithOptions<LevelSetStageOptions> {
   // Reads a given model's frame, which decides whether the render stage is read.
   void Configure(const StageConfig& config) override;
   int schema_version() const override { return 1; }
-  std::string description() const override { return "level-set descent on the field and shake test of the result (Table I)"; }
+  std::string description() const override {
+    return "level-set descent on the field and shake test of the result (Table I)";
+  }
   bool parallel_items() const override { return false; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;

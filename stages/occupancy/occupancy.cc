@@ -14,8 +14,10 @@ namespace ngdf {
 
 std::string OccupancyOptions::Check() const {
   std::ostringstream problem;
-  if (points < 1) problem << "points must be >= 1, got " << points;
-  else if (!(padding >= 0)) problem << "padding must be >= 0, got " << padding;
+  if (points < 1)
+    problem << "points must be >= 1, got " << points;
+  else if (!(padding >= 0))
+    problem << "padding must be >= 0, got " << padding;
   return problem.str();
 }
 
@@ -58,21 +60,23 @@ OccupancyRecord MakeOccupancy(const std::string& object_id, const TriangleMesh& 
     record.winding_number[r] = static_cast<float>(w);
     record.inside[r] = w >= 0.5;
   };
-  if (pool) pool->ParallelFor(options.points, label);
-  else for (int64_t i = 0; i < options.points; ++i) label(i, 0);
+  if (pool)
+    pool->ParallelFor(options.points, label);
+  else
+    for (int64_t i = 0; i < options.points; ++i) label(i, 0);
   return record;
 }
 
 nlohmann::json OccupancyStage::RunItem(const StageContext& context, const StageItem& item) {
   const ObjectRecord object = ReadObjectFile(context.UpstreamItemPath("ingest", item.id));
-  const OccupancyRecord record =
-      MakeOccupancy(item.id, object.mesh, options_, MixSeed(context.seed, Hasher().Add(item.id).Digest()), context.pool);
-  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
-    WriteOccupancyFile(temporary, record);
-  });
+  const OccupancyRecord record = MakeOccupancy(item.id, object.mesh, options_,
+                                               MixSeed(context.seed, Hasher().Add(item.id).Digest()), context.pool);
+  CommitFileAtomic(context.ItemPath(item.id),
+                   [&](const std::filesystem::path& temporary) { WriteOccupancyFile(temporary, record); });
   int64_t inside = 0;
   for (int8_t v : record.inside) inside += v;
-  return {{"points", record.count()}, {"inside_fraction", std::round(1e4 * double(inside) / double(record.count())) / 1e4}};
+  return {{"points", record.count()},
+          {"inside_fraction", std::round(1e4 * double(inside) / double(record.count())) / 1e4}};
 }
 
 std::unique_ptr<Stage> MakeOccupancyStage() { return std::make_unique<OccupancyStage>(); }

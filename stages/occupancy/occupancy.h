@@ -18,7 +18,8 @@ struct OccupancyOptions {
   int64_t points = 10000;  // labelled points per object
   double padding = 0.1;    // bounding box growth, as a fraction of its size, on each side
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("points", points, "labelled points per object");
     v("padding", padding, "grow the bounding box by this fraction of its size on every side");
   }

@@ -35,7 +35,8 @@ std::string CsvLine(const PretrainHistoryRow& row, double samples_per_second) {
 }  // namespace
 
 std::string PretrainStageOptions::Check() const {
-  if (neighbours < 1 || hidden < 1 || latent_channels < 1 || encoder_blocks < 1 || decoder_width < 1 || decoder_blocks < 0)
+  if (neighbours < 1 || hidden < 1 || latent_channels < 1 || encoder_blocks < 1 || decoder_width < 1 ||
+      decoder_blocks < 0)
     return "neighbours, hidden, latent_channels, encoder_blocks and decoder_width must be >= 1";
   return training.Check();
 }
@@ -120,8 +121,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
         trainer.Restore(checkpoint.state);
         for (const auto& row : checkpoint.state.history) log.push_back(CsvLine(row, -1));
         resumed = true;
-        LOG_INFO("pretrain: resuming from " << path.filename().string() << " at step " << checkpoint.state.step << " of "
-                                            << trainer.total_steps());
+        LOG_INFO("pretrain: resuming from " << path.filename().string() << " at step " << checkpoint.state.step
+                                            << " of " << trainer.total_steps());
       }
     } catch (const Error& error) {
       LOG_WARNING("pretrain: ignoring unreadable checkpoint " << path << ": " << error.what());
@@ -140,7 +141,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   callbacks.log = [&](const PretrainHistoryRow& row, double samples_per_second) {
     log.push_back(CsvLine(row, samples_per_second));
     LOG_INFO("pretrain: step " << row.step << "/" << trainer.total_steps() << " train BCE " << row.train_bce
-                               << (row.validation_iou >= 0 ? " held-out IoU " + std::to_string(row.validation_iou) : std::string())
+                               << (row.validation_iou >= 0 ? " held-out IoU " + std::to_string(row.validation_iou)
+                                                           : std::string())
                                << " (" << std::llround(samples_per_second * 10) / 10.0 << " clouds/s)");
   };
   callbacks.checkpoint = [&](const PretrainState& state) {
@@ -154,7 +156,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   if (!trainer.Run(callbacks)) throw Cancelled();
 
   file.state = trainer.Snapshot();
-  CommitFileAtomic(context.stage_dir / "encoder.h5", [&](const fs::path& temporary) { WriteEncoderFile(temporary, file); });
+  CommitFileAtomic(context.stage_dir / "encoder.h5",
+                   [&](const fs::path& temporary) { WriteEncoderFile(temporary, file); });
   write_log();
   PlotSeries train_bce{"train BCE", {}, {}}, validation_bce{"held-out BCE", {}, {}}, iou{"held-out IoU", {}, {}};
   double last_iou = -1, last_bce = -1;
@@ -167,13 +170,11 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
       last_bce = row.validation_bce;
     }
   }
-  WriteLogPlotPng(context.stage_dir / "loss.png", "VN encoder occupancy pretraining", "step", {train_bce, validation_bce, iou});
-  return {{"train_objects", train_ids.size()},
-          {"held_out_objects", held_out_ids},
-          {"steps", trainer.step()},
-          {"resumed", resumed},
-          {"held_out_iou", last_iou},
-          {"held_out_bce", last_bce}};
+  WriteLogPlotPng(context.stage_dir / "loss.png", "VN encoder occupancy pretraining", "step",
+                  {train_bce, validation_bce, iou});
+  return {{"train_objects", train_ids.size()}, {"held_out_objects", held_out_ids},
+          {"steps", trainer.step()},           {"resumed", resumed},
+          {"held_out_iou", last_iou},          {"held_out_bce", last_bce}};
 }
 
 std::unique_ptr<Stage> MakePretrainStage() { return std::make_unique<PretrainStage>(); }

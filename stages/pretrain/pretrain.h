@@ -26,7 +26,8 @@ struct PretrainStageOptions {
   int64_t decoder_blocks = 5;
   PretrainOptions training;
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("objects", objects, "object ids to pretrain on (a fraction is held out); empty = all");
     v("neighbours", neighbours, "k of the encoder's kNN edge features");
     v("hidden", hidden, "encoder hidden channels (NDF: 128)");

@@ -6,12 +6,12 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/geometry.h"
-#include "core/hash.h"
 #include "core/grasps_file.h"
+#include "core/hash.h"
 #include "core/labels_file.h"
-#include "stages/sample_grasps/sample_grasps.h"
 #include "core/nearest_grasp.h"
 #include "core/thread_pool.h"
+#include "stages/sample_grasps/sample_grasps.h"
 
 namespace ngdf {
 
@@ -60,8 +60,8 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
   r.radius_m = options.radius_m;
   r.positives = SelectPositives(object, labels, &r.positive_source_index);
   if (r.positives.empty())
-    throw InputError(object.object_id + ": no positive grasps (stages.queries.positives = " + std::string(EnumName(options.positives)) +
-                     ") to label queries against");
+    throw InputError(object.object_id + ": no positive grasps (stages.queries.positives = " +
+                     std::string(EnumName(options.positives)) + ") to label queries against");
   const int64_t queries = options.count;
   const int64_t positives = options.include_positives ? int64_t(r.positives.size()) : 0;
   const int64_t rows = queries + positives;
@@ -87,8 +87,9 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
         const Eigen::Vector3d jitter(random.Normal(), random.Normal(), random.Normal());
         const Eigen::Vector3d spin =
             options.near_rotation_sigma_rad * Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal());
-        const Eigen::Matrix3d turn =
-            spin.norm() > 0 ? Eigen::AngleAxisd(spin.norm(), spin.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+        const Eigen::Matrix3d turn = spin.norm() > 0
+                                         ? Eigen::AngleAxisd(spin.norm(), spin.normalized()).toRotationMatrix()
+                                         : Eigen::Matrix3d::Identity();
         pose = MakeIsometry(positive.linear() * turn, positive.translation() + options.near_position_sigma_m * jitter);
       } else {
         const Eigen::Matrix3d rotation = UniformRotation(random);
@@ -97,7 +98,8 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
       poses[size_t(i)] = RoundToStored(pose, &r.positions[size_t(3 * i)], &r.quaternions[size_t(4 * i)]);
     }
   };
-  if (pool) pool->ParallelFor(blocks, draw);
+  if (pool)
+    pool->ParallelFor(blocks, draw);
   else
     for (int64_t b = 0; b < blocks; ++b) draw(b, 0);
 
@@ -151,13 +153,13 @@ nlohmann::json QueriesStage::RunItem(const StageContext& context, const StageIte
     labels = relabelled.success;
     if (options_.positives == PositivesSource::kFilter) {
       labels.assign(labels.size(), 0);
-      for (int32_t g : ReadValidGraspsFile(context.UpstreamItemPath("filter", item.id)).grasp_index) labels[size_t(g)] = 1;
+      for (int32_t g : ReadValidGraspsFile(context.UpstreamItemPath("filter", item.id)).grasp_index)
+        labels[size_t(g)] = 1;
     }
   }
   const QueriesRecord record = MakeQueries(positives_from, labels, options_, context.seed, context.pool);
-  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
-    WriteQueriesFile(temporary, record);
-  });
+  CommitFileAtomic(context.ItemPath(item.id),
+                   [&](const std::filesystem::path& temporary) { WriteQueriesFile(temporary, record); });
   double sum = 0;
   int64_t drawn = 0;
   for (int64_t i = 0; i < record.rows(); ++i) {

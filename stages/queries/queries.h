@@ -20,21 +20,24 @@ enum class PositivesSource {
 };
 template <>
 struct EnumTable<PositivesSource> {
-  static constexpr std::pair<PositivesSource, const char*> kNames[] = {{PositivesSource::kSource, "source"}, {PositivesSource::kRelabel, "relabel"}, {PositivesSource::kFilter, "filter"}};
+  static constexpr std::pair<PositivesSource, const char*> kNames[] = {{PositivesSource::kSource, "source"},
+                                                                       {PositivesSource::kRelabel, "relabel"},
+                                                                       {PositivesSource::kFilter, "filter"}};
 };
 
 struct QueriesOptions {
-  int64_t count = 1000000;              // query poses per object
-  double radius_m = 0.5;                // positions uniform in this ball around the object origin
-  bool symmetric = true;                // a grasp and its half turn about z are the same grasp
-  bool include_positives = true;        // append the positives as zero-distance rows
-  double validation_fraction = 0.05;    // rows flagged for validation
-  double near_fraction = 0.0;           // share of queries drawn near positives instead
-  double near_position_sigma_m = 0.02;  // their Gaussian position spread
-  double near_rotation_sigma_rad = 0.2; // their Gaussian rotation spread (axis-angle)
+  int64_t count = 1000000;               // query poses per object
+  double radius_m = 0.5;                 // positions uniform in this ball around the object origin
+  bool symmetric = true;                 // a grasp and its half turn about z are the same grasp
+  bool include_positives = true;         // append the positives as zero-distance rows
+  double validation_fraction = 0.05;     // rows flagged for validation
+  double near_fraction = 0.0;            // share of queries drawn near positives instead
+  double near_position_sigma_m = 0.02;   // their Gaussian position spread
+  double near_rotation_sigma_rad = 0.2;  // their Gaussian rotation spread (axis-angle)
   PositivesSource positives = PositivesSource::kSource;
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("count", count, "query poses per object");
     v("radius_m", radius_m, "positions uniform in a ball of this radius around the object origin (m)");
     v("symmetric", symmetric, "treat a grasp and its half turn about the approach axis as the same grasp");
@@ -43,7 +46,9 @@ struct QueriesOptions {
     v("near_fraction", near_fraction, "fraction of queries drawn near positives (Gaussian); 0 = off");
     v("near_position_sigma_m", near_position_sigma_m, "position sigma of near-positive queries (m)");
     v("near_rotation_sigma_rad", near_rotation_sigma_rad, "rotation sigma of near-positive queries (rad)");
-    v("positives", positives, "which grasps are positives: source (ingested FleX labels), relabel (Bullet labels) or filter (Bullet labels that pass the contact filter)");
+    v("positives", positives,
+      "which grasps are positives: source (ingested FleX labels), relabel (Bullet labels) or filter (Bullet labels "
+      "that pass the contact filter)");
   }
   std::string Check() const;
 };

@@ -37,7 +37,8 @@ std::string RelabelOptions::Check() const {
 
 LabelsRecord RelabelObject(const ObjectRecord& object, const ShakeTestOptions& options, ThreadPool& pool,
                            LabelsRecord labels, int checkpoint_every,
-                           const std::function<void(const LabelsRecord&)>& checkpoint, const CancellationToken* cancel) {
+                           const std::function<void(const LabelsRecord&)>& checkpoint,
+                           const CancellationToken* cancel) {
   const size_t n = object.object_from_grasp.size();
   if (labels.success.size() != n) {
     labels = LabelsRecord{};
@@ -59,15 +60,18 @@ LabelsRecord RelabelObject(const ObjectRecord& object, const ShakeTestOptions& o
   for (auto& tester : testers) tester = std::make_unique<ShakeTester>(object.mesh, DefaultFrankaHand(), options);
   for (size_t begin = 0; begin < todo.size(); begin += size_t(checkpoint_every)) {
     const size_t end = std::min(todo.size(), begin + size_t(checkpoint_every));
-    pool.ParallelFor(int64_t(end - begin), [&](int64_t i, int worker) {
-      const size_t g = size_t(todo[begin + size_t(i)]);
-      const ShakeResult result = testers[size_t(worker)]->Test(object.object_from_grasp[g]);
-      labels.success[g] = result.success();
-      labels.phase[g] = static_cast<int8_t>(result.phase);
-      labels.slip_m[g] = float(result.slip_m);
-      labels.opening_m[g] = float(result.opening_m);
-      labels.done[g] = 1;
-    }, cancel);
+    pool.ParallelFor(
+        int64_t(end - begin),
+        [&](int64_t i, int worker) {
+          const size_t g = size_t(todo[begin + size_t(i)]);
+          const ShakeResult result = testers[size_t(worker)]->Test(object.object_from_grasp[g]);
+          labels.success[g] = result.success();
+          labels.phase[g] = static_cast<int8_t>(result.phase);
+          labels.slip_m[g] = float(result.slip_m);
+          labels.opening_m[g] = float(result.opening_m);
+          labels.done[g] = 1;
+        },
+        cancel);
     if (end < todo.size() && checkpoint) checkpoint(labels);
   }
   return labels;
@@ -84,8 +88,10 @@ nlohmann::json SummarizeLabels(const LabelsRecord& labels) {
   if (!labels.source_labels.empty()) {
     int64_t table[2][2] = {{0, 0}, {0, 0}};
     for (size_t g = 0; g < labels.success.size(); ++g) table[labels.source_labels[g] != 0][labels.success[g] != 0] += 1;
-    summary["flex_table"] = {{"flex_fail_bullet_fail", table[0][0]}, {"flex_fail_bullet_success", table[0][1]},
-                             {"flex_success_bullet_fail", table[1][0]}, {"flex_success_bullet_success", table[1][1]}};
+    summary["flex_table"] = {{"flex_fail_bullet_fail", table[0][0]},
+                             {"flex_fail_bullet_success", table[0][1]},
+                             {"flex_success_bullet_fail", table[1][0]},
+                             {"flex_success_bullet_success", table[1][1]}};
   }
   return summary;
 }
@@ -110,9 +116,8 @@ nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageIte
     try {
       std::vector<std::pair<std::string, std::string>> attributes;
       LabelsRecord partial = ReadLabelsFile(partial_path, &attributes);
-      const bool matches = std::any_of(attributes.begin(), attributes.end(), [&](const auto& a) {
-        return a.first == "resume_stamp" && a.second == stamp;
-      });
+      const bool matches = std::any_of(attributes.begin(), attributes.end(),
+                                       [&](const auto& a) { return a.first == "resume_stamp" && a.second == stamp; });
       if (matches && partial.success.size() == object.object_from_grasp.size()) {
         int64_t done = 0;
         for (int8_t d : partial.done) done += d;
@@ -129,9 +134,8 @@ nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageIte
     });
     FaultPoint("relabel_checkpoint");
   };
-  LabelsRecord labels =
-      RelabelObject(object, options_.shake, *context.pool, std::move(resumed), options_.checkpoint_every, save_partial,
-                    context.cancel);
+  LabelsRecord labels = RelabelObject(object, options_.shake, *context.pool, std::move(resumed),
+                                      options_.checkpoint_every, save_partial, context.cancel);
   labels.grasp_source = EnumName(options_.grasps);
   CommitFileAtomic(context.ItemPath(item.id), [&](const fs::path& temporary) { WriteLabelsFile(temporary, labels); });
   std::error_code ignored;

@@ -15,18 +15,23 @@ namespace ngdf {
 
 struct RelabelOptions {
   ShakeTestOptions shake;
-  int checkpoint_every = 400;  // grasps between partial saves inside an object
+  int checkpoint_every = 400;           // grasps between partial saves inside an object
   GraspSet grasps = GraspSet::kIngest;  // whose grasps to test (sample_grasps for bare meshes)
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("object_mass_kg", shake.object_mass_kg, "object mass during the test (reference 0.5)");
     v("object_friction", shake.object_friction, "object lateral friction (reference 0.9)");
     v("pad_friction", shake.pad_friction, "finger pad lateral friction (reference 1.0)");
     v("restitution", shake.restitution, "object restitution (reference 0.1)");
-    v("torsional_friction_m", shake.torsional_friction_m, "pad contact patch radius for torsional friction (m); 0 = off");
-    v("pad_rolling_friction", shake.pad_rolling_friction, "pad rolling friction; any non-zero value switches on Bullet's torsional rows");
-    v("object_rolling_friction", shake.object_rolling_friction, "object rolling friction (Bullet mixes it with the other body's friction)");
-    v("object_spinning_friction", shake.object_spinning_friction, "object spinning friction (Bullet mixes it with the other body's friction)");
+    v("torsional_friction_m", shake.torsional_friction_m,
+      "pad contact patch radius for torsional friction (m); 0 = off");
+    v("pad_rolling_friction", shake.pad_rolling_friction,
+      "pad rolling friction; any non-zero value switches on Bullet's torsional rows");
+    v("object_rolling_friction", shake.object_rolling_friction,
+      "object rolling friction (Bullet mixes it with the other body's friction)");
+    v("object_spinning_friction", shake.object_spinning_friction,
+      "object spinning friction (Bullet mixes it with the other body's friction)");
     v("finger_force_n", shake.finger_force_n, "motor force limit of each finger (N)");
     v("finger_mass_kg", shake.finger_mass_kg, "mass of each finger (kg)");
     v("closing_speed_mps", shake.closing_speed_mps, "finger closing speed (m/s)");
@@ -38,11 +43,14 @@ struct RelabelOptions {
     v("rotational_shake_deg", shake.rotational_shake_deg, "rotational shake angle about the approach axis (deg)");
     v("rotational_steps", shake.rotational_steps, "steps of each half of the rotational shake");
     v("linear2_steps", shake.linear2_steps, "steps of each half of the second, half-speed linear shake");
-    v("hand_position_gain", shake.hand_position_gain, "0: the hand follows minimum-jerk shake paths exactly; > 0: constant-speed targets followed with this position gain per step (reference arm 0.01)");
+    v("hand_position_gain", shake.hand_position_gain,
+      "0: the hand follows minimum-jerk shake paths exactly; > 0: constant-speed targets followed with this position "
+      "gain per step (reference arm 0.01)");
     v("voxel_m", shake.voxel_m, "voxel edge of the object's collision shell (m)");
     v("min_opening_m", shake.min_opening_m, "pads closer than this count as closed on nothing (m)");
     v("max_slip_m", shake.max_slip_m, "object moved farther than this relative to the hand counts as lost (m)");
-    v("max_angular_slip_rad", shake.max_angular_slip_rad, "object turned farther than this relative to the hand counts as lost (rad); 1e9 = off");
+    v("max_angular_slip_rad", shake.max_angular_slip_rad,
+      "object turned farther than this relative to the hand counts as lost (rad); 1e9 = off");
     v("checkpoint_every", checkpoint_every, "grasps between partial saves inside an object");
     v("grasps", grasps, "whose grasps to test: ingest (the source's) or sample_grasps (sampled candidates)");
   }
@@ -63,7 +71,7 @@ class RelabelStage : public StageWithOptions<RelabelOptions> {
   std::string name() const override { return "relabel"; }
   std::vector<std::string> dependencies() const override {
     return options_.grasps == GraspSet::kSampleGrasps ? std::vector<std::string>{"sample_grasps", "ingest"}
-                                              : std::vector<std::string>{"ingest"};
+                                                      : std::vector<std::string>{"ingest"};
   }
   int schema_version() const override { return 1; }
   std::string description() const override { return "Bullet shake test of every grasp"; }

@@ -126,19 +126,23 @@ nlohmann::json RenderStage::RunItem(const StageContext& context, const StageItem
   record.cameras = options_.Cameras();
   record.samples.resize(static_cast<size_t>(options_.clouds_per_object));
   // Samples are independent and seeded by index: parallel inside the object, same bytes.
-  context.pool->ParallelFor(options_.clouds_per_object, [&](int64_t s, int) {
-    record.samples[size_t(s)] = RenderCloudSample(object, options_, record.cameras, SampleSeed(context.seed, item.id, int(s)));
-  }, context.cancel);
-  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) {
-    WriteCloudsFile(temporary, record);
-  });
+  context.pool->ParallelFor(
+      options_.clouds_per_object,
+      [&](int64_t s, int) {
+        record.samples[size_t(s)] =
+            RenderCloudSample(object, options_, record.cameras, SampleSeed(context.seed, item.id, int(s)));
+      },
+      context.cancel);
+  CommitFileAtomic(context.ItemPath(item.id),
+                   [&](const std::filesystem::path& temporary) { WriteCloudsFile(temporary, record); });
   int redraws = 0;
   double merged = 0;
   for (const auto& s : record.samples) {
     redraws += s.attempts - 1;
     merged += s.merged_points;
   }
-  return {{"clouds", record.samples.size()}, {"redraws", redraws},
+  return {{"clouds", record.samples.size()},
+          {"redraws", redraws},
           {"mean_merged_points", std::lround(merged / double(record.samples.size()))}};
 }
 

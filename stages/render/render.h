@@ -7,30 +7,31 @@
 #include <vector>
 
 #include "core/clouds_file.h"
+#include "core/depth_render.h"
 #include "core/object_file.h"
 #include "pipeline/stage.h"
-#include "core/depth_render.h"
 
 namespace ngdf {
 
 struct RenderOptions {
   int clouds_per_object = 100;
   int points = 1500;
-  bool random_rotation = true;              // false keeps the object's own orientation
+  bool random_rotation = true;                   // false keeps the object's own orientation
   std::vector<double> object_position{0, 0, 0};  // world position of the object frame
   std::vector<double> camera_yaws_deg{45, 135, 225, 315};
-  std::vector<double> camera_pitches_deg{-34};   // one value for all cameras, or one per camera
-  std::vector<double> camera_distances_m{0.9};   // one value for all cameras, or one per camera
+  std::vector<double> camera_pitches_deg{-34};  // one value for all cameras, or one per camera
+  std::vector<double> camera_distances_m{0.9};  // one value for all cameras, or one per camera
   int width = 640, height = 480;
   double fx = 450, fy = 450, cx = 320, cy = 240;
   double near_m = 0.5, far_m = 6.0;
   double depth_noise_m = 0.0;
   double dropout = 0.0;
   double flying_pixel_m = 0.0;
-  int max_attempts = 20;                    // redraws of a sample with too few points
+  int max_attempts = 20;  // redraws of a sample with too few points
   bool keep_full_cloud = false;
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("clouds_per_object", clouds_per_object, "partial clouds rendered per object");
     v("points", points, "points per cloud after farthest point sampling");
     v("random_rotation", random_rotation, "uniformly random object orientation; false keeps the mesh's own");

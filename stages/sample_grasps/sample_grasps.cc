@@ -42,8 +42,8 @@ GraspsRecord SampleAntipodalGrasps(const ObjectRecord& object, const SampleGrasp
   while (int(record.object_from_grasp.size()) < options.candidates && counts.attempts < budget) {
     ++counts.attempts;
     const double pick = random.Uniform() * total;
-    const int64_t f = std::min<int64_t>(mesh.num_faces() - 1,
-                                        std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin());
+    const int64_t f = std::min<int64_t>(
+        mesh.num_faces() - 1, std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin());
     double u = random.Uniform(), v = random.Uniform();
     if (u + v > 1) u = 1 - u, v = 1 - v;
     const Eigen::Vector3d a = mesh.vertices.row(mesh.faces(f, 0)), b = mesh.vertices.row(mesh.faces(f, 1)),
@@ -72,7 +72,8 @@ GraspsRecord SampleAntipodalGrasps(const ObjectRecord& object, const SampleGrasp
     rotation.col(0) = x;
     rotation.col(1) = z.cross(x);
     rotation.col(2) = z;
-    const double standoff = hand.pad_box_center_z + random.Uniform(-options.standoff_jitter_m, options.standoff_jitter_m);
+    const double standoff =
+        hand.pad_box_center_z + random.Uniform(-options.standoff_jitter_m, options.standoff_jitter_m);
     const Eigen::Vector3d middle = 0.5 * (p + opposite.point);
     const Eigen::Isometry3d grasp = MakeIsometry(rotation, middle - standoff * z);
     if (queries.OpenHandTouches(grasp, hand)) {
@@ -98,16 +99,21 @@ nlohmann::json SampleGraspsStage::RunItem(const StageContext& context, const Sta
   } else {
     record = SampleAntipodalGrasps(object, options_, context.seed, &counts);
   }
-  CommitFileAtomic(context.ItemPath(item.id), [&](const std::filesystem::path& temporary) { WriteGraspsFile(temporary, record); });
-  return {{"source", record.source}, {"grasps", record.object_from_grasp.size()}, {"attempts", counts.attempts},
-          {"rejected_hand_collides", counts.hand_collides}, {"rejected_too_wide", counts.too_wide},
+  CommitFileAtomic(context.ItemPath(item.id),
+                   [&](const std::filesystem::path& temporary) { WriteGraspsFile(temporary, record); });
+  return {{"source", record.source},
+          {"grasps", record.object_from_grasp.size()},
+          {"attempts", counts.attempts},
+          {"rejected_hand_collides", counts.hand_collides},
+          {"rejected_too_wide", counts.too_wide},
           {"rejected_no_opposite", counts.no_opposite}};
 }
 
 std::unique_ptr<Stage> MakeSampleGraspsStage() { return std::make_unique<SampleGraspsStage>(); }
 
 void UseGraspSource(const StageContext& context, const LabelsRecord& labels, ObjectRecord& object) {
-  UseGraspSource(context, ParseEnum<GraspSet>(labels.grasp_source, "the relabel stage's grasp_source of " + object.object_id),
+  UseGraspSource(context,
+                 ParseEnum<GraspSet>(labels.grasp_source, "the relabel stage's grasp_source of " + object.object_id),
                  object);
 }
 

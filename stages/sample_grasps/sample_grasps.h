@@ -17,9 +17,9 @@ namespace ngdf {
 enum class GraspSet { kIngest, kSampleGrasps };
 template <>
 struct EnumTable<GraspSet> {
-  static constexpr std::pair<GraspSet, const char*> kNames[] = {{GraspSet::kIngest, "ingest"}, {GraspSet::kSampleGrasps, "sample_grasps"}};
+  static constexpr std::pair<GraspSet, const char*> kNames[] = {{GraspSet::kIngest, "ingest"},
+                                                                {GraspSet::kSampleGrasps, "sample_grasps"}};
 };
-
 
 struct SampleGraspsOptions {
   int candidates = 2000;            // per object (ACRONYM has 2000)
@@ -27,7 +27,8 @@ struct SampleGraspsOptions {
   double clearance_m = 0.004;       // the contacts must be this much narrower than the opening
   int max_attempts_per_candidate = 50;
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("candidates", candidates, "grasp candidates per object");
     v("standoff_jitter_m", standoff_jitter_m, "uniform +- shift of the hand along its approach axis (m)");
     v("clearance_m", clearance_m, "the object must be this much narrower than the opening at the contacts (m)");

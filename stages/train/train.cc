@@ -8,8 +8,8 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/latents_file.h"
 #include "core/hash.h"
+#include "core/latents_file.h"
 #include "core/log.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
@@ -54,10 +54,12 @@ void WriteLossPlot(const fs::path& path, const std::vector<HistoryRow>& history)
 
 std::string TrainStageOptions::Check() const {
   if (hidden_width < 1) return "hidden_width must be >= 1, got " + std::to_string(hidden_width);
-  if (hidden_layers < 0 || hidden_layers > 64) return "hidden_layers must be in 0..64, got " + std::to_string(hidden_layers);
+  if (hidden_layers < 0 || hidden_layers > 64)
+    return "hidden_layers must be in 0..64, got " + std::to_string(hidden_layers);
   for (double layer : weight_norm_layers)
     if (layer != std::floor(layer) || layer < 0 || layer > double(hidden_layers))
-      return "weight_norm_layers: " + std::to_string(layer) + " is not a layer index in 0.." + std::to_string(hidden_layers);
+      return "weight_norm_layers: " + std::to_string(layer) + " is not a layer index in 0.." +
+             std::to_string(hidden_layers);
   if (run_seed < 0) return "run_seed must be >= 0, got " + std::to_string(run_seed);
   if (ensemble < 1 || ensemble > 64) return "ensemble must be in 1..64, got " + std::to_string(ensemble);
   std::string problem = sampler.Check();
@@ -103,7 +105,8 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
   for (const auto& id : object_ids) {
     TrainingObject object;
     object.queries = ReadQueriesFile(context.UpstreamItemPath("queries", id));
-    if (sampler.frame == PoseFrame::kCloud) object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
+    if (sampler.frame == PoseFrame::kCloud)
+      object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
     if (sampler.latent == LatentSource::kCached) {
       LatentsRecord latents = ReadLatentsFile(context.UpstreamItemPath("embed", id));
       NGDF_CHECK_INPUT(latents.latent_dim == sampler.latent_dim,
@@ -153,8 +156,9 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
       TrainingCheckpoint checkpoint = ReadCheckpoint(path);
       if (checkpoint.stamp == stamp) {
         if (checkpoint.threads != context.threads)
-          LOG_WARNING("train: checkpoint " << path << " was written with " << checkpoint.threads << " threads, resuming with "
-                                           << context.threads << ": the result will not be bit-identical to an uninterrupted run");
+          LOG_WARNING("train: checkpoint " << path << " was written with " << checkpoint.threads
+                                           << " threads, resuming with " << context.threads
+                                           << ": the result will not be bit-identical to an uninterrupted run");
         trainer.Restore(checkpoint);
         for (const auto& row : checkpoint.history) log.push_back(LogLine{row, -1});
         resumed = true;
@@ -198,7 +202,8 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
 
   TrainingCheckpoint final_state = trainer.Snapshot(stamp);
   final_state.objects = ids;
-  CommitFileAtomic(context.ItemPath(item.id), [&](const fs::path& temporary) { WriteCheckpoint(temporary, final_state); });
+  CommitFileAtomic(context.ItemPath(item.id),
+                   [&](const fs::path& temporary) { WriteCheckpoint(temporary, final_state); });
   WriteFileAtomic(member_dir / "log.csv", FormatCsv(log));
   WriteLossPlot(member_dir / "loss.png", trainer.history());
   double last_validation = -1, last_train = -1;

@@ -30,15 +30,18 @@ struct TrainStageOptions {
   SamplerOptions sampler;
   TrainOptions training;
 
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("objects", objects, "object ids to train on; empty = all objects with queries");
     v("hidden_width", hidden_width, "units per hidden layer");
     v("hidden_layers", hidden_layers, "hidden layers (ReLU); one more linear layer maps to the 6 outputs");
     v("weight_norm_layers", weight_norm_layers, "linear layers (0 = first) with weight normalisation");
     v("run_seed", run_seed,
-      "0 = initialise and order batches from the recipe seed; another value mixes it in, for an independent training run of the same data");
+      "0 = initialise and order batches from the recipe seed; another value mixes it in, for an independent training "
+      "run of the same data");
     v("ensemble", ensemble,
-      "independent trainings of the same data (member k with run_seed + k), exported together; the level-set stage descends their mean");
+      "independent trainings of the same data (member k with run_seed + k), exported together; the level-set stage "
+      "descends their mean");
     sampler.Visit(v);
     training.Visit(v);
   }

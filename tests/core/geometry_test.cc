@@ -19,7 +19,7 @@ TEST(Quaternion, RoundTripsRandomRotations) {
 TEST(Quaternion, AccurateNearHalfTurns) {
   // w = 0 exactly and just off it: the trace formula loses all precision here.
   for (const Eigen::Vector3d& axis : {Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 0, 1),
-                                     Eigen::Vector3d(1, 2, -3).normalized()}) {
+                                      Eigen::Vector3d(1, 2, -3).normalized()}) {
     for (double angle : {M_PI, M_PI - 1e-9, M_PI - 1e-5}) {
       const Eigen::Matrix3d r = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
       const Eigen::Quaterniond q = QuaternionFromMatrix(r);

@@ -36,10 +36,12 @@ TEST(ThreadPool, RunsEveryIndexOnce) {
 TEST(ThreadPool, PropagatesTheFirstException) {
   ThreadPool pool(2);
   std::atomic<int> ran{0};
-  EXPECT_THROW(pool.ParallelFor(100, [&](int64_t i, int) {
-    ++ran;
-    if (i == 5) throw InputError("item 5");
-  }), InputError);
+  EXPECT_THROW(pool.ParallelFor(100,
+                                [&](int64_t i, int) {
+                                  ++ran;
+                                  if (i == 5) throw InputError("item 5");
+                                }),
+               InputError);
   EXPECT_LE(ran.load(), 100);
   // The pool stays usable.
   std::atomic<int> after{0};
@@ -51,9 +53,13 @@ TEST(ThreadPool, StopsOnCancellation) {
   ThreadPool pool(2);
   CancellationToken token;
   std::atomic<int> ran{0};
-  EXPECT_THROW(pool.ParallelFor(100000, [&](int64_t i, int) {
-    if (++ran == 10) token.RequestCancel();
-  }, &token), Cancelled);
+  EXPECT_THROW(pool.ParallelFor(
+                   100000,
+                   [&](int64_t i, int) {
+                     if (++ran == 10) token.RequestCancel();
+                   },
+                   &token),
+               Cancelled);
   EXPECT_LT(ran.load(), 100000);
 }
 
@@ -61,10 +67,12 @@ TEST(AtomicFile, WritesCompletelyOrNotAtAll) {
   ScratchDir dir("atomic");
   WriteFileAtomic(dir / "a.txt", "first");
   EXPECT_EQ(ReadFileToString(dir / "a.txt"), "first");
-  EXPECT_THROW(CommitFileAtomic(dir / "a.txt", [](const std::filesystem::path& tmp) {
-    std::ofstream(tmp) << "half";
-    throw Error("writer died");
-  }), Error);
+  EXPECT_THROW(CommitFileAtomic(dir / "a.txt",
+                                [](const std::filesystem::path& tmp) {
+                                  std::ofstream(tmp) << "half";
+                                  throw Error("writer died");
+                                }),
+               Error);
   EXPECT_EQ(ReadFileToString(dir / "a.txt"), "first");  // untouched
   int files = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir.path())) files += e.is_regular_file();

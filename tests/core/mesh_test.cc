@@ -30,9 +30,7 @@ TriangleMesh Cube() {
   return mesh;
 }
 
-void WriteText(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+void WriteText(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
 
 std::string Base64(const std::string& bytes) {
   static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -56,8 +54,9 @@ std::string Base64(const std::string& bytes) {
 // The cube in each format assimp should read, written by hand so the test needs no data files.
 void WriteCubeFiles(const std::filesystem::path& dir) {
   std::string obj, stl = "solid cube\n", ply, off = "OFF\n8 12 0\n", positions, indices;
-  ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
-        "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  ply =
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
   for (const auto& v : kCubeVertices) {
     const std::string line = std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]);
     obj += "v " + line + "\n";
@@ -96,23 +95,29 @@ void WriteCubeFiles(const std::filesystem::path& dir) {
             "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
             "<asset><unit name=\"meter\" meter=\"1\"/><up_axis>Z_UP</up_axis></asset>\n"
             "<library_geometries><geometry id=\"cube\"><mesh>\n"
-            "<source id=\"pos\"><float_array id=\"pos-array\" count=\"24\">" + positions + "</float_array>\n"
-            "<technique_common><accessor source=\"#pos-array\" count=\"8\" stride=\"3\">"
-            "<param name=\"X\" type=\"float\"/><param name=\"Y\" type=\"float\"/><param name=\"Z\" type=\"float\"/>"
-            "</accessor></technique_common></source>\n"
-            "<vertices id=\"vtx\"><input semantic=\"POSITION\" source=\"#pos\"/></vertices>\n"
-            "<triangles count=\"12\"><input semantic=\"VERTEX\" source=\"#vtx\" offset=\"0\"/><p>" + dae_indices +
-            "</p></triangles>\n</mesh></geometry></library_geometries>\n"
-            "<library_visual_scenes><visual_scene id=\"scene\"><node id=\"node\"><instance_geometry url=\"#cube\"/>"
-            "</node></visual_scene></library_visual_scenes>\n"
-            "<scene><instance_visual_scene url=\"#scene\"/></scene>\n</COLLADA>\n");
-  WriteText(dir / "cube.gltf",
-            R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
-            R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
-            R"("buffers":[{"byteLength":168,"uri":"data:application/octet-stream;base64,)" + Base64(indices) + R"("}],)"
-            R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":96},{"buffer":0,"byteOffset":96,"byteLength":72}],)"
-            R"("accessors":[{"bufferView":0,"componentType":5126,"count":8,"type":"VEC3","min":[-0.5,-0.5,-0.5],"max":[0.5,0.5,0.5]},)"
-            R"({"bufferView":1,"componentType":5123,"count":36,"type":"SCALAR"}]})");
+            "<source id=\"pos\"><float_array id=\"pos-array\" count=\"24\">" +
+                positions +
+                "</float_array>\n"
+                "<technique_common><accessor source=\"#pos-array\" count=\"8\" stride=\"3\">"
+                "<param name=\"X\" type=\"float\"/><param name=\"Y\" type=\"float\"/><param name=\"Z\" type=\"float\"/>"
+                "</accessor></technique_common></source>\n"
+                "<vertices id=\"vtx\"><input semantic=\"POSITION\" source=\"#pos\"/></vertices>\n"
+                "<triangles count=\"12\"><input semantic=\"VERTEX\" source=\"#vtx\" offset=\"0\"/><p>" +
+                dae_indices +
+                "</p></triangles>\n</mesh></geometry></library_geometries>\n"
+                "<library_visual_scenes><visual_scene id=\"scene\"><node id=\"node\"><instance_geometry url=\"#cube\"/>"
+                "</node></visual_scene></library_visual_scenes>\n"
+                "<scene><instance_visual_scene url=\"#scene\"/></scene>\n</COLLADA>\n");
+  WriteText(
+      dir / "cube.gltf",
+      R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
+      R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
+      R"("buffers":[{"byteLength":168,"uri":"data:application/octet-stream;base64,)" +
+          Base64(indices) +
+          R"("}],)"
+          R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":96},{"buffer":0,"byteOffset":96,"byteLength":72}],)"
+          R"("accessors":[{"bufferView":0,"componentType":5126,"count":8,"type":"VEC3","min":[-0.5,-0.5,-0.5],"max":[0.5,0.5,0.5]},)"
+          R"({"bufferView":1,"componentType":5123,"count":36,"type":"SCALAR"}]})");
 }
 
 TEST(Mesh, CubeProperties) {
@@ -162,7 +167,9 @@ TEST(Mesh, OrientOutwardFixesInsideOutMeshes) {
   const Vertices normals = FaceNormals(mesh);
   for (int f = 0; f < 12; ++f) {
     const Eigen::Vector3d center = (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) +
-                                    mesh.vertices.row(mesh.faces(f, 2))).transpose() / 3.0;
+                                    mesh.vertices.row(mesh.faces(f, 2)))
+                                       .transpose() /
+                                   3.0;
     EXPECT_GT(normals.row(f).dot(center), 0.0);
   }
 }

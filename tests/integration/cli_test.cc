@@ -8,12 +8,12 @@
 #include "core/grasps_file.h"
 #include "core/gripper.h"
 #include "core/hdf5_file.h"
-#include "core/strings.h"
 #include "core/latents_file.h"
 #include "core/queries_file.h"
+#include "core/strings.h"
 #include "planner/grasp_field.h"
-#include "trainer/training_set.h"
 #include "tests/test_util.h"
+#include "trainer/training_set.h"
 
 namespace ngdf::testing {
 namespace {
@@ -95,7 +95,8 @@ TEST_F(CliTest, BadInputGivesOneLineErrorsAndNonZeroExit) {
   std::string log;
   EXPECT_EQ(Ngdf("run " + (dir_ / "typo.yaml").string(), &log), 2);
   EXPECT_NE(log.find("unknown key 'stages.ingest.max_grasp'; did you mean 'stages.ingest.max_grasps'?"),
-            std::string::npos) << log;
+            std::string::npos)
+      << log;
   EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
 
   FakeAcronymObject nan{"Mug_nan_0.001", "meshes/Mug/nan.obj"};
@@ -115,8 +116,9 @@ TEST_F(CliTest, BadInputGivesOneLineErrorsAndNonZeroExit) {
 }
 
 TEST_F(CliTest, RelabelKilledMidObjectResumesToIdenticalLabels) {
-  std::ofstream(dir_ / "relabel.yaml") << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 1}\n"
-                                          "stages:\n  ingest: {}\n  relabel: {checkpoint_every: 10}\n";
+  std::ofstream(dir_ / "relabel.yaml")
+      << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 1}\n"
+         "stages:\n  ingest: {}\n  relabel: {checkpoint_every: 10}\n";
   const std::string recipe = (dir_ / "relabel.yaml").string();
   std::string log;
   ASSERT_EQ(Ngdf("run " + recipe + " --workdir " + (dir_ / "clean").string(), &log), 0) << log;
@@ -126,9 +128,13 @@ TEST_F(CliTest, RelabelKilledMidObjectResumesToIdenticalLabels) {
   ASSERT_EQ(Ngdf("run " + recipe + killed, &log), 0) << log;
   EXPECT_NE(log.find("resuming after 20 grasps"), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(dir_ / "killed/relabel/Mug_fake0_0.001.partial.h5"));
-  EXPECT_EQ(FileBytes(dir_ / "clean/relabel/Mug_fake0_0.001.h5"), FileBytes(dir_ / "killed/relabel/Mug_fake0_0.001.h5"));
+  EXPECT_EQ(FileBytes(dir_ / "clean/relabel/Mug_fake0_0.001.h5"),
+            FileBytes(dir_ / "killed/relabel/Mug_fake0_0.001.h5"));
   ASSERT_EQ(Ngdf("inspect " + (dir_ / "clean/relabel/Mug_fake0_0.001.h5").string() + " " +
-                 (dir_ / "clean/relabel/manifest.json").string(), &log), 0) << log;
+                     (dir_ / "clean/relabel/manifest.json").string(),
+                 &log),
+            0)
+      << log;
   EXPECT_NE(log.find("FleX success"), std::string::npos) << log;
   EXPECT_NE(log.find("P(bullet success | FleX success)"), std::string::npos) << log;
 }
@@ -178,7 +184,8 @@ TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
          "             decoder_blocks: 1, points_per_sample: 100, batch_size: 2, steps: 6, checkpoint_every: 2,\n"
          "             log_every: 1, held_out_fraction: 0.5, learning_rate: 0.001}\n"
          "  embed: {}\n  queries: {count: 2000}\n"
-         "  train: {objects: [Mug_fake0_0.001], frame: cloud, latent: cached, latent_dim: 24, rotation_augmentation: 0.7,\n"
+         "  train: {objects: [Mug_fake0_0.001], frame: cloud, latent: cached, latent_dim: 24, rotation_augmentation: "
+         "0.7,\n"
          "          hidden_width: 16, hidden_layers: 2, weight_norm_layers: [1, 2], batch_size: 16, steps: 20}\n"
          "  export: {}\n";
   const std::string recipe = (dir_ / "pretrain.yaml").string();
@@ -207,9 +214,10 @@ TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
 }
 
 TEST_F(CliTest, RobustFilterKeepsTheNormalFiltersPositivesWhoseOffsetCopiesHold) {
-  std::ofstream(dir_ / "filter.yaml") << "workdir: work\nthreads: 2\nobjects: {source: procedural, kinds: [bottle], count: 1, segments: 24}\n"
-                                         "stages:\n  ingest: {}\n  sample_grasps: {candidates: 40}\n"
-                                         "  relabel: {grasps: sample_grasps}\n  filter: {}\n";
+  std::ofstream(dir_ / "filter.yaml")
+      << "workdir: work\nthreads: 2\nobjects: {source: procedural, kinds: [bottle], count: 1, segments: 24}\n"
+         "stages:\n  ingest: {}\n  sample_grasps: {candidates: 40}\n"
+         "  relabel: {grasps: sample_grasps}\n  filter: {}\n";
   const std::string recipe = (dir_ / "filter.yaml").string();
   std::string log;
   ASSERT_EQ(Ngdf("run " + recipe + " --workdir " + (dir_ / "plain").string(), &log), 0) << log;
@@ -226,12 +234,15 @@ TEST_F(CliTest, RobustFilterKeepsTheNormalFiltersPositivesWhoseOffsetCopiesHold)
   for (size_t i = 0; i < kept.grasp_index.size(); ++i) {
     EXPECT_GE(kept.offsets_held[i], 2) << "0.6 of 3 offset copies";
     EXPECT_LE(kept.offsets_held[i], 3);
-    EXPECT_NE(std::find(plain.grasp_index.begin(), plain.grasp_index.end(), kept.grasp_index[i]), plain.grasp_index.end());
+    EXPECT_NE(std::find(plain.grasp_index.begin(), plain.grasp_index.end(), kept.grasp_index[i]),
+              plain.grasp_index.end());
   }
-  EXPECT_EQ(FileBytes(dir_ / "one/filter/procedural_bottle_000.h5"), FileBytes(dir_ / "robust/filter/procedural_bottle_000.h5"));
+  EXPECT_EQ(FileBytes(dir_ / "one/filter/procedural_bottle_000.h5"),
+            FileBytes(dir_ / "robust/filter/procedural_bottle_000.h5"));
   ASSERT_EQ(Ngdf("inspect " + (dir_ / "robust/filter/manifest.json").string(), &log), 0) << log;
   EXPECT_NE(log.find(std::to_string(kept.not_robust) + " dropped by the robustness test"), std::string::npos) << log;
-  std::printf("procedural bottle: %zu positives after the normal test, %zu robust\n", plain.grasp_index.size(), kept.grasp_index.size());
+  std::printf("procedural bottle: %zu positives after the normal test, %zu robust\n", plain.grasp_index.size(),
+              kept.grasp_index.size());
 }
 
 TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
@@ -258,7 +269,8 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   EXPECT_LT(values[3], values[2]) << "the descent lowers the predicted distance: " << csv;
   EXPECT_GE(values[6], 0.0) << "every final pose was shake-tested: " << csv;
   H5File file(out / "levelset.h5", H5File::Mode::kRead);
-  for (int64_t cloud : file.Read<int64_t>("objects/Mug_fake0_0.001/cloud")) EXPECT_EQ(cloud, 2) << "only the held-out cloud";
+  for (int64_t cloud : file.Read<int64_t>("objects/Mug_fake0_0.001/cloud"))
+    EXPECT_EQ(cloud, 2) << "only the held-out cloud";
   for (int8_t phase : file.Read<int8_t>("objects/Mug_fake0_0.001/shake_phase")) EXPECT_GE(phase, 0);
   EXPECT_EQ(FileBytes(out / "paths_Mug_fake0_0.001.png").substr(1, 3), "PNG");
   EXPECT_NE(FileBytes(out / "table.md").find("| Mug_fake0_0.001 | 6 |"), std::string::npos);
@@ -283,7 +295,8 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
       int64_t inside = 0;
       double nearest = 1e300;
       for (int64_t p = 0; p < held_out.points.rows(); ++p) {
-        const Eigen::Vector3d point = wrist_from_world * (held_out.cloud_mean + held_out.points.row(p).cast<double>().transpose());
+        const Eigen::Vector3d point =
+            wrist_from_world * (held_out.cloud_mean + held_out.points.row(p).cast<double>().transpose());
         nearest = std::min(nearest, (point - Eigen::Vector3d(0, 0, hand.tip_offset)).norm());
         for (const Box& box : hand.CollisionBoxes(hand.max_opening))
           if (((point - box.center).cwiseAbs() - box.half_extents).maxCoeff() < 0) {
@@ -308,9 +321,12 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   EXPECT_EQ(FileBytes(out / "levelset.h5"), first);
   // The same field twice as an ensemble: the mean of equal members is the field to the bit.
   const std::string single_table = FileBytes(out / "table.md");
-  const auto single_finals = H5File(out / "levelset.h5", H5File::Mode::kRead).Read<double>("objects/Mug_fake0_0.001/object_from_wrist");
+  const auto single_finals =
+      H5File(out / "levelset.h5", H5File::Mode::kRead).Read<double>("objects/Mug_fake0_0.001/object_from_wrist");
   const std::string model = (dir_ / "work/export/ngdf_model.h5").string();
-  ASSERT_EQ(Ngdf("levelset " + model + " " + model + " " + recipe + " --samples 2 --steps 30 --seed 1 --no-physics", &log), 0) << log;
+  ASSERT_EQ(
+      Ngdf("levelset " + model + " " + model + " " + recipe + " --samples 2 --steps 30 --seed 1 --no-physics", &log), 0)
+      << log;
   {
     H5File pair(out / "levelset.h5", H5File::Mode::kRead);
     EXPECT_EQ(pair.GetStringAttribute("", "ensemble"), model);
@@ -319,7 +335,9 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   EXPECT_EQ(FileBytes(out / "table.md"), single_table);
   EXPECT_NE(Ngdf("levelset " + model + " " + (dir_ / "absent.h5").string() + " " + recipe, &log), 0);
   EXPECT_NE(log.find("absent.h5: no such model file"), std::string::npos) << log;
-  ASSERT_EQ(Ngdf(command + " --set stages.levelset.clearance_weight=100 --set stages.levelset.clearance_steps=0", &log), 0) << log;
+  ASSERT_EQ(Ngdf(command + " --set stages.levelset.clearance_weight=100 --set stages.levelset.clearance_steps=0", &log),
+            0)
+      << log;
   {
     H5File result(out / "levelset.h5", H5File::Mode::kRead);
     EXPECT_EQ(result.GetDoubleAttribute("", "clearance_weight"), 100.0);
@@ -329,7 +347,10 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   // and its train-set error is the queries stage's label of that row.
   auto expect_round_trip = [&](const std::string& axes) {
     ASSERT_EQ(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe +
-                       " --samples 5 --steps 0 --no-physics", &log), 0) << log;
+                       " --samples 5 --steps 0 --no-physics",
+                   &log),
+              0)
+        << log;
     H5File still(out / "levelset.h5", H5File::Mode::kRead);
     const QueriesRecord queries = ReadQueriesFile(dir_ / "work/queries/Mug_fake0_0.001.h5");
     const auto rows = still.Read<int64_t>("objects/Mug_fake0_0.001/query_row");
@@ -376,7 +397,8 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   expect_round_trip("object");
   // The same in axes read from each cloud's latent: the model says so, and the frame round-trips.
   ASSERT_EQ(Ngdf("run " + recipe + " --set stages.train.cloud_axes=latent", &log), 0) << log;
-  EXPECT_EQ(H5File(dir_ / "work/export/ngdf_model.h5", H5File::Mode::kRead).GetStringAttribute("", "cloud_axes"), "latent");
+  EXPECT_EQ(H5File(dir_ / "work/export/ngdf_model.h5", H5File::Mode::kRead).GetStringAttribute("", "cloud_axes"),
+            "latent");
   expect_round_trip("latent");
   // And with z from the trainer's fitted readout, which the model carries to the stage.
   ASSERT_EQ(Ngdf("run " + recipe + " --set stages.train.cloud_axes=latent_fit", &log), 0) << log;
@@ -386,8 +408,10 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
     EXPECT_EQ(model.Read<double>("axis_readout").size(), 8u);
   }
   expect_round_trip("latent_fit");
-  EXPECT_NE(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe + " --objects nope", &log), 0);
-  EXPECT_NE(log.find("stages.levelset.objects: 'nope' is not an object of the queries stage"), std::string::npos) << log;
+  EXPECT_NE(Ngdf("levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe + " --objects nope", &log),
+            0);
+  EXPECT_NE(log.find("stages.levelset.objects: 'nope' is not an object of the queries stage"), std::string::npos)
+      << log;
   EXPECT_EQ(Ngdf("levelset " + (dir_ / "absent.h5").string() + " " + recipe, &log), 2);
   EXPECT_NE(log.find("absent.h5: no such model file"), std::string::npos) << log;
 }
@@ -399,7 +423,10 @@ TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
   ASSERT_EQ(Ngdf("run " + (dir_ / "render.yaml").string(), &log), 0) << log;
   const fs::path clouds = dir_ / "work/render/procedural_mug_000.h5";
   ASSERT_EQ(Ngdf("inspect " + clouds.string() + " --png " + (dir_ / "png").string() + " --sample 1 --export " +
-                 (dir_ / "cloud.pcd").string(), &log), 0) << log;
+                     (dir_ / "cloud.pcd").string(),
+                 &log),
+            0)
+      << log;
   EXPECT_NE(log.find("clouds       2 of 300 points"), std::string::npos) << log;
   for (const char* name : {"png/procedural_mug_000_sample1_depth.png", "png/procedural_mug_000_sample1_cloud.png"}) {
     ASSERT_TRUE(fs::exists(dir_ / name)) << name;

@@ -165,7 +165,8 @@ MlpConfig FixtureConfig(const H5File& file) {
   config.hidden_layers = static_cast<int>(file.GetIntAttribute("", "hidden_layers"));
   config.output_dim = file.GetIntAttribute("", "output_dim");
   config.weight_norm_layers.clear();
-  for (int64_t layer : file.Read<int64_t>("weight_norm_layers")) config.weight_norm_layers.push_back(static_cast<int>(layer));
+  for (int64_t layer : file.Read<int64_t>("weight_norm_layers"))
+    config.weight_norm_layers.push_back(static_cast<int>(layer));
   return config;
 }
 

@@ -21,7 +21,8 @@ TEST(VnLayersTest, LeakyReluGradientsMatchFiniteDifferences) {
   std::normal_distribution<double> normal;
   const int64_t channels = 5, points = 4;
   MatrixD p(channels, 3 * points), d(channels, 3 * points), weights(channels, 3 * points);
-  for (int64_t i = 0; i < p.size(); ++i) p.data()[i] = normal(random), d.data()[i] = normal(random), weights.data()[i] = normal(random);
+  for (int64_t i = 0; i < p.size(); ++i)
+    p.data()[i] = normal(random), d.data()[i] = normal(random), weights.data()[i] = normal(random);
   for (double slope : {0.0, 0.2}) {
     MatrixD y, dot, norm, dp, dd;
     VnLeakyForward(p, d, slope, y, dot, norm);
@@ -41,7 +42,8 @@ TEST(VnLayersTest, LeakyReluGradientsMatchFiniteDifferences) {
       MatrixD dup = d, ddown = d;
       dup.data()[i] += 1e-6;
       ddown.data()[i] -= 1e-6;
-      EXPECT_NEAR(dd.data()[i], (loss(p, dup) - loss(p, ddown)) / 2e-6, 1e-6 * (1 + std::abs(dd.data()[i]))) << "d " << i;
+      EXPECT_NEAR(dd.data()[i], (loss(p, dup) - loss(p, ddown)) / 2e-6, 1e-6 * (1 + std::abs(dd.data()[i])))
+          << "d " << i;
     }
   }
 }
@@ -133,7 +135,8 @@ TEST(VnEncoderTest, RotatingTheCloudRotatesTheLatent) {
     std::vector<float> inference(latent.size());
     VnEncodeInference(layout, params.data(), rotated.data(), count, ws, inference.data());
     double gap = 0;
-    for (size_t i = 0; i < inference.size(); ++i) gap = std::max(gap, double(std::abs(inference[i] - rotated_latent[i])));
+    for (size_t i = 0; i < inference.size(); ++i)
+      gap = std::max(gap, double(std::abs(inference[i] - rotated_latent[i])));
     EXPECT_LT(gap, 1e-4 * std::sqrt(norm / double(latent.size())) + 1e-6);
     EXPECT_GT(norm, 1e-6);
   }
@@ -184,14 +187,17 @@ TEST(OccupancyDecoderTest, GradientsOfParametersAndLatentMatchFiniteDifferences)
   const Eigen::Matrix3d rotation = RotationZ(0.7) * RotationX(-1.1);
   std::vector<double> rotated_latent(9), rotated_points(points.size()), rotated_logits(count);
   for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d z = rotation * Eigen::Vector3d(latent[size_t(3 * i)], latent[size_t(3 * i + 1)], latent[size_t(3 * i + 2)]);
+    const Eigen::Vector3d z =
+        rotation * Eigen::Vector3d(latent[size_t(3 * i)], latent[size_t(3 * i + 1)], latent[size_t(3 * i + 2)]);
     for (int k = 0; k < 3; ++k) rotated_latent[size_t(3 * i + k)] = z[k];
   }
   for (int64_t t = 0; t < count; ++t) {
-    const Eigen::Vector3d p = rotation * Eigen::Vector3d(points[size_t(3 * t)], points[size_t(3 * t + 1)], points[size_t(3 * t + 2)]);
+    const Eigen::Vector3d p =
+        rotation * Eigen::Vector3d(points[size_t(3 * t)], points[size_t(3 * t + 1)], points[size_t(3 * t + 2)]);
     for (int k = 0; k < 3; ++k) rotated_points[size_t(3 * t + k)] = p[k];
   }
-  OccupancyForward(layout, params.data(), rotated_latent.data(), rotated_points.data(), count, ws, rotated_logits.data());
+  OccupancyForward(layout, params.data(), rotated_latent.data(), rotated_points.data(), count, ws,
+                   rotated_logits.data());
   for (int64_t t = 0; t < count; ++t) EXPECT_NEAR(rotated_logits[size_t(t)], logits[size_t(t)], 1e-9);
 }
 

@@ -20,7 +20,8 @@ struct SampleOptions {
   std::string mode = "fast";
   std::vector<std::string> names{"a"};
   PathOption root;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("count", count, "how many");
     v("radius_m", radius_m, "radius");
     v("symmetric", symmetric, "flag");
@@ -44,7 +45,8 @@ std::string ErrorOf(const std::string& yaml, const PathContext& paths = {}) {
 TEST(Options, ReadsEveryTypeAndKeepsDefaults) {
   PathContext paths{"/recipes", {}, {}};
   SampleOptions options;
-  ReadOptions(YAML::Load("{count: 7, symmetric: false, names: [x, y], root: ../data}"), "stages.sample", paths, options);
+  ReadOptions(YAML::Load("{count: 7, symmetric: false, names: [x, y], root: ../data}"), "stages.sample", paths,
+              options);
   EXPECT_EQ(options.count, 7);
   EXPECT_EQ(options.radius_m, 0.5);
   EXPECT_FALSE(options.symmetric);
@@ -134,9 +136,9 @@ TEST(Recipe, BaseRecipesMergeUnderTheFileAndKeepTheirPathsRelativeToThemselves) 
   SampleOptions s, t;
   ReadOptions(recipe.stage_sections.at("s"), "stages.s", recipe.paths, s);
   ReadOptions(recipe.stage_sections.at("t"), "stages.t", recipe.paths, t);
-  EXPECT_EQ(s.count, 2);                                 // base over grand
-  EXPECT_EQ(s.radius_m, 0.25);                           // grand, untouched by the others
-  EXPECT_EQ(s.names, std::vector<std::string>{"z"});     // a list is replaced, not appended
+  EXPECT_EQ(s.count, 2);                              // base over grand
+  EXPECT_EQ(s.radius_m, 0.25);                        // grand, untouched by the others
+  EXPECT_EQ(s.names, std::vector<std::string>{"z"});  // a list is replaced, not appended
   EXPECT_EQ(s.root.path, (dir.path() / "shared" / "data").lexically_normal().string());  // relative to base.yaml
   EXPECT_EQ(t.count, 9);
   // The recipe's own path keys resolve against the recipe.

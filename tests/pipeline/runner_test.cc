@@ -39,7 +39,8 @@ int Runs(const std::string& stage) {
 struct SourceOptions {
   int count = 4;
   double value = 1.0;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v("count", count, "items");
     v("value", value, "what each item holds");
   }
@@ -70,7 +71,10 @@ class SourceStage : public StageWithOptions<SourceOptions> {
 
 struct FactorOptions {
   double factor = 2.0;
-  template <class V> void Visit(V& v) { v("factor", factor, "multiplier"); }
+  template <class V>
+  void Visit(V& v) {
+    v("factor", factor, "multiplier");
+  }
   std::string Check() const { return ""; }
 };
 
@@ -289,7 +293,8 @@ TEST_F(RunnerTest, RecipeErrorsNameTheCulprit) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("unknown key 'stages.source.cont'; did you mean 'stages.source.count'?"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -313,7 +318,10 @@ namespace {
 // it) and, with reach_summed, the folder of a stage it never declared.
 struct PeekOptions {
   bool reach_summed = false;
-  template <class V> void Visit(V& v) { v("reach_summed", reach_summed, "read an undeclared stage"); }
+  template <class V>
+  void Visit(V& v) {
+    v("reach_summed", reach_summed, "read an undeclared stage");
+  }
   std::string Check() const { return ""; }
 };
 

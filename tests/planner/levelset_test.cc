@@ -35,7 +35,8 @@ GraspField RandomField(RotationEncoding encoding, uint64_t seed) {
 }
 
 // d loss / d parameter k of the 7 descent parameters, by central differences of step h.
-template <class Loss> double CentralDifference(const Loss& loss, const double* p, int k, double h) {
+template <class Loss>
+double CentralDifference(const Loss& loss, const double* p, int k, double h) {
   double plus[7], minus[7];
   std::copy(p, p + 7, plus);
   std::copy(p, p + 7, minus);
@@ -55,8 +56,8 @@ TEST(LevelSetTest, LossGradientMatchesCentralDifferencesForBothEncodings) {
       // A non-unit quaternion (scale 1.7), with either sign of w, exercises the normalisation.
       const Eigen::Quaterniond q = QuaternionFromMatrix(UniformRotation(random));
       const double sign = trial % 2 ? -1.0 : 1.0;
-      double p[7] = {random.Normal() * 0.2, random.Normal() * 0.2, random.Normal() * 0.2,
-                     sign * 1.7 * q.w(), sign * 1.7 * q.x(), sign * 1.7 * q.y(), sign * 1.7 * q.z()};
+      double p[7] = {random.Normal() * 0.2, random.Normal() * 0.2, random.Normal() * 0.2, sign * 1.7 * q.w(),
+                     sign * 1.7 * q.x(),    sign * 1.7 * q.y(),    sign * 1.7 * q.z()};
       double gradient[7], unused[7];
       LevelSetLoss(evaluator, field, p, gradient);
       for (int k = 0; k < 7; ++k) {
@@ -160,13 +161,15 @@ TEST(LevelSetTest, ClearanceGradientMatchesCentralDifferences) {
     const Eigen::Vector3d t(random.Normal() * 0.2, random.Normal() * 0.2, random.Normal() * 0.2);
     const std::vector<Eigen::Vector3d> points = PointsAroundTheHand(MakeIsometry(q.toRotationMatrix(), t), random);
     const double sign = trial % 2 ? -1.0 : 1.0;
-    const double p[7] = {t.x(), t.y(), t.z(), sign * 1.3 * q.w(), sign * 1.3 * q.x(), sign * 1.3 * q.y(), sign * 1.3 * q.z()};
+    const double p[7] = {
+        t.x(), t.y(), t.z(), sign * 1.3 * q.w(), sign * 1.3 * q.x(), sign * 1.3 * q.y(), sign * 1.3 * q.z()};
     double gradient[7] = {0}, unused[7];
     const double loss = ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, p, gradient);
     ASSERT_GT(loss, 1e-4) << "the test needs points inside the hand";
     for (int k = 0; k < 7; ++k) {
       const double numeric = CentralDifference(
-          [&](const double* x) { return ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, x, unused); }, p, k, 1e-6);
+          [&](const double* x) { return ClearanceLoss(points, DefaultFrankaHand(), 50.0, 0.003, x, unused); }, p, k,
+          1e-6);
       EXPECT_NEAR(gradient[k], numeric, 1e-4 + 1e-3 * std::abs(numeric)) << "trial " << trial << " parameter " << k;
     }
   }
@@ -192,7 +195,9 @@ TEST(LevelSetTest, ClearancePushesTheHandOffAWallItWouldEndIn) {
   const LevelSetSummary clear = DescendToLevelSet(evaluator, field, start, options, &wall);
   EXPECT_EQ(clear.final_points_in_hand, 0);
   // It gives way by about the penetration plus the margin (5 mm), not more.
-  EXPECT_LT((clear.final.translation() - target).norm(), 0.008) << (clear.final.translation() - target).transpose() << " angle " << Eigen::AngleAxisd(clear.final.linear()).angle();
+  EXPECT_LT((clear.final.translation() - target).norm(), 0.008)
+      << (clear.final.translation() - target).transpose() << " angle "
+      << Eigen::AngleAxisd(clear.final.linear()).angle();
   EXPECT_LT(clear.final_distance, field_alone.final_distance + 0.1);
   EXPECT_EQ(DescendToLevelSet(evaluator, field, start, LevelSetOptions{}, nullptr).final_points_in_hand, -1);
 }
@@ -232,8 +237,8 @@ TEST(GraspFieldTest, WristGradientMatchesCentralDifferencesForBothEncodings) {
     evaluator.SetLatent(latent);
     Random random(17);
     for (int trial = 0; trial < 4; ++trial) {
-      const Eigen::Isometry3d wrist =
-          MakeIsometry(UniformRotation(random), Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal()) * 0.2);
+      const Eigen::Isometry3d wrist = MakeIsometry(
+          UniformRotation(random), Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal()) * 0.2);
       Eigen::Matrix<double, 6, 1> gradient;
       const double distance = evaluator.MeanDistanceWithWristGradient(wrist, &gradient);
       float features[9], unused[9];

@@ -8,14 +8,13 @@
 #include "core/object_file.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
-#include "physics/shake_test.h"
 #include "physics/mesh_queries.h"
+#include "physics/shake_test.h"
 #include "stages/ingest/procedural_shapes.h"
 #include "stages/sample_grasps/sample_grasps.h"
 
 namespace ngdf {
 namespace {
-
 
 // A prism whose two side faces meet at `angle` (a wedge), extruded along y, apex on +z.
 TriangleMesh Wedge(double angle_rad) {
@@ -31,7 +30,6 @@ TriangleMesh Wedge(double angle_rad) {
   OrientOutward(mesh);
   return mesh;
 }
-
 
 // The pads (z = 0.085 in the hand) at the object's origin.
 Eigen::Isometry3d CentredGrasp(const Eigen::Matrix3d& rotation) {
@@ -68,8 +66,8 @@ TEST(Filter, AnyGraspThroughASphereCentrePasses) {
 
 TEST(Filter, PadsThatMissTheMeshHaveNoContact) {
   const MeshQueries box(testing::BoxMesh(0.05));
-  const ContactCheck check = CheckContacts(box, Translation(Eigen::Vector3d(0, 0.2, 0)) * CentredGrasp(Eigen::Matrix3d::Identity()),
-                                           FilterOptions{});
+  const ContactCheck check = CheckContacts(
+      box, Translation(Eigen::Vector3d(0, 0.2, 0)) * CentredGrasp(Eigen::Matrix3d::Identity()), FilterOptions{});
   EXPECT_FALSE(check.contact);
 }
 
@@ -91,8 +89,10 @@ TEST(FilterRobustness, OffsetCopiesAreSeededPerGraspAndSizedBySigma) {
     angle_squares += std::pow(Eigen::AngleAxisd(grasp.linear().transpose() * moved.linear()).angle(), 2);
   }
   // Three independent Gaussian components each.
-  EXPECT_NEAR(std::sqrt(position_squares / (3 * trials)), options.robust_position_sigma_m, 0.05 * options.robust_position_sigma_m);
-  EXPECT_NEAR(std::sqrt(angle_squares / (3 * trials)), options.robust_rotation_sigma_rad, 0.05 * options.robust_rotation_sigma_rad);
+  EXPECT_NEAR(std::sqrt(position_squares / (3 * trials)), options.robust_position_sigma_m,
+              0.05 * options.robust_position_sigma_m);
+  EXPECT_NEAR(std::sqrt(angle_squares / (3 * trials)), options.robust_rotation_sigma_rad,
+              0.05 * options.robust_rotation_sigma_rad);
 }
 
 TEST(FilterRobustness, ASquareBoxGraspHoldsUnderSmallOffsetsAndNotUnderLargeOnes) {
@@ -135,7 +135,8 @@ TEST(SampleGrasps, CandidatesNeverTouchTheOpenHand) {
     for (int s = 0; s < 6; ++s) {
       double u = random.Uniform(), v = random.Uniform();
       if (u + v > 1) u = 1 - u, v = 1 - v;
-      const Eigen::Vector3d a = object.mesh.vertices.row(object.mesh.faces(f, 0)), b = object.mesh.vertices.row(object.mesh.faces(f, 1)),
+      const Eigen::Vector3d a = object.mesh.vertices.row(object.mesh.faces(f, 0)),
+                            b = object.mesh.vertices.row(object.mesh.faces(f, 1)),
                             c = object.mesh.vertices.row(object.mesh.faces(f, 2));
       surface.push_back(a + u * (b - a) + v * (c - a));
     }

@@ -11,8 +11,8 @@
 #include "core/mesh_io.h"
 #include "core/object_file.h"
 #include "pipeline/runner.h"
-#include "stages/register.h"
 #include "stages/ingest/procedural_shapes.h"
+#include "stages/register.h"
 #include "tests/test_util.h"
 
 namespace ngdf {
@@ -37,8 +37,8 @@ class IngestTest : public ::testing::Test {
   void TearDown() override { SetLogLevel(LogLevel::kInfo); }
 
   RunSummary RunRecipe(const std::string& objects, const std::string& ingest = "{}") {
-    std::ofstream(dir_ / "r.yaml") << "workdir: work\nthreads: 2\nobjects: " << objects << "\nstages:\n  ingest: "
-                                   << ingest << "\n";
+    std::ofstream(dir_ / "r.yaml") << "workdir: work\nthreads: 2\nobjects: " << objects
+                                   << "\nstages:\n  ingest: " << ingest << "\n";
     Pipeline pipeline(LoadRecipe(dir_ / "r.yaml"), Registry());
     return pipeline.Run({});
   }
@@ -64,7 +64,9 @@ TEST_F(IngestTest, AcronymObjectsLandInTheObjectFrame) {
   // Mesh in metres, centred on its surface centroid; bbox = raw bbox x scale.
   const MeshLoadResult raw = LoadMesh(root / "meshes/Mug/a.obj");
   const MeshProperties raw_props = ComputeProperties(raw.mesh);
-  EXPECT_LT(((mug.properties.bbox_max - mug.properties.bbox_min) - 0.001 * (raw_props.bbox_max - raw_props.bbox_min)).norm(), 1e-9);
+  EXPECT_LT(
+      ((mug.properties.bbox_max - mug.properties.bbox_min) - 0.001 * (raw_props.bbox_max - raw_props.bbox_min)).norm(),
+      1e-9);
   EXPECT_LT(ComputeProperties(mug.mesh).surface_centroid.norm(), 1e-12);
   EXPECT_LT((mug.mesh_from_object.translation() - 0.001 * raw_props.surface_centroid).norm(), 1e-9);
   // Grasps moved with the mesh: mesh_from_grasp = mesh_from_object * object_from_grasp.
@@ -105,17 +107,19 @@ TEST_F(IngestTest, BadObjectsFailAloneWithMessagesNamingTheCulprit) {
   EXPECT_NE(errors["Mug_cut_0.001"].find("Mug_cut_0.001.h5: not a readable HDF5 file"), std::string::npos)
       << errors["Mug_cut_0.001"];
   EXPECT_NE(errors["Mug_nan_0.001"].find("Mug_nan_0.001.h5: grasps/transforms[3] is not a rigid transform: not finite"),
-            std::string::npos) << errors["Mug_nan_0.001"];
+            std::string::npos)
+      << errors["Mug_nan_0.001"];
   EXPECT_NE(errors["Mug_gone_0.001"].find("object/file names 'meshes/Mug/gone.obj', which does not exist"),
-            std::string::npos) << errors["Mug_gone_0.001"];
+            std::string::npos)
+      << errors["Mug_gone_0.001"];
   for (const auto& [id, error] : errors) EXPECT_EQ(error.find('\n'), std::string::npos) << "one line: " << error;
   // No output for a failed object, so nothing downstream can trust it.
   EXPECT_FALSE(std::filesystem::exists(Output("Mug_nan_0.001")));
 }
 
 TEST_F(IngestTest, ProceduralObjectsAreWatertightWithMass) {
-  const RunSummary summary = RunRecipe("{source: procedural, kinds: [mug, bowl], count: 2, segments: 24}",
-                                       "{require_watertight: true}");
+  const RunSummary summary =
+      RunRecipe("{source: procedural, kinds: [mug, bowl], count: 2, segments: 24}", "{require_watertight: true}");
   ASSERT_TRUE(summary.ok());
   EXPECT_EQ(summary.stages[0].items_done, 4);
   const ObjectRecord bowl = ReadObjectFile(Output("procedural_bowl_001"));
@@ -134,7 +138,8 @@ TEST_F(IngestTest, BareMeshesTakeScaleIdsAndMasses) {
   }
   std::ofstream(dir_ / "mass.json") << R"({"cup": 0.25})";
   ASSERT_TRUE(RunRecipe("{source: meshes, root: meshes, pattern: '*/textured.obj', id_from: folder, scale: 0.001, "
-                        "mass_file: mass.json}").ok());
+                        "mass_file: mass.json}")
+                  .ok());
   const ObjectRecord cup = ReadObjectFile(Output("cup"));
   EXPECT_DOUBLE_EQ(cup.mass_kg, 0.25);
   EXPECT_NEAR(cup.properties.bbox_max.z() - cup.properties.bbox_min.z(), 0.09, 1e-12);
@@ -153,7 +158,8 @@ TEST_F(IngestTest, OptionsThatDoNotFitTheSourceAreRejected) {
     RunRecipe("{source: procedural, kind: [mug]}");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown key 'objects.kind'; did you mean 'objects.kinds'?"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("unknown key 'objects.kind'; did you mean 'objects.kinds'?"),
+              std::string::npos)
         << e.what();
   }
 }
@@ -162,7 +168,8 @@ TEST_F(IngestTest, SharedAcronymMugMatchesTheReference) {
   const auto shared = testing::SharedDataDir();
   if (shared.empty()) GTEST_SKIP() << "shared data not found (set NGDF_SHARED_DATA)";
   const std::string id = "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903";
-  ASSERT_TRUE(RunRecipe("{source: acronym, root: " + (shared / "acronym").string() + ", include: ['" + id + "']}").ok());
+  ASSERT_TRUE(
+      RunRecipe("{source: acronym, root: " + (shared / "acronym").string() + ", include: ['" + id + "']}").ok());
   const ObjectRecord mug = ReadObjectFile(Output(id));
   EXPECT_EQ(mug.object_from_grasp.size(), 2000u);
   int positives = 0;
@@ -172,7 +179,9 @@ TEST_F(IngestTest, SharedAcronymMugMatchesTheReference) {
   const MeshProperties raw_props = ComputeProperties(raw.mesh);
   const Eigen::Vector3d expected = (raw_props.bbox_max - raw_props.bbox_min) * mug.scale;
   EXPECT_LT(((mug.properties.bbox_max - mug.properties.bbox_min) - expected).cwiseAbs().maxCoeff(), 1e-12);
-  EXPECT_DOUBLE_EQ(mug.scale, H5File(shared / "acronym/grasps" / (id + ".h5"), H5File::Mode::kRead).ReadScalar<double>("object/scale"));
+  EXPECT_DOUBLE_EQ(
+      mug.scale,
+      H5File(shared / "acronym/grasps" / (id + ".h5"), H5File::Mode::kRead).ReadScalar<double>("object/scale"));
 }
 
 }  // namespace

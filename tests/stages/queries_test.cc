@@ -35,7 +35,8 @@ ObjectRecord ObjectWithGrasps(int grasps, uint64_t seed) {
 }
 
 // Brute force in double: for each grasp in order, min(direct, half turn) with a strict <.
-NearestGrasp BruteForce(const Eigen::Isometry3d& query, const std::vector<Eigen::Isometry3d>& positives, bool symmetric) {
+NearestGrasp BruteForce(const Eigen::Isometry3d& query, const std::vector<Eigen::Isometry3d>& positives,
+                        bool symmetric) {
   NearestGrasp best;
   double best_mean = 1e30;
   for (size_t g = 0; g < positives.size(); ++g) {
@@ -68,7 +69,8 @@ TEST(Queries, LabelsEqualABruteForceReference) {
     for (int64_t i = 0; i < 10000; ++i) {
       const NearestGrasp expected = BruteForce(r.Pose(i), r.positives, symmetric);
       mismatched += expected.index != r.nearest[size_t(i)] || expected.flipped != bool(r.flipped[size_t(i)]);
-      for (int k = 0; k < 6; ++k) worst = std::max(worst, std::abs(expected.distances[k] - r.distances[size_t(6 * i + k)]));
+      for (int k = 0; k < 6; ++k)
+        worst = std::max(worst, std::abs(expected.distances[k] - r.distances[size_t(6 * i + k)]));
     }
     EXPECT_EQ(mismatched, 0);
     EXPECT_LT(worst, 1e-6);
@@ -98,7 +100,8 @@ TEST(Queries, PositivesAreZeroDistanceRowsAndSplitIsExact) {
   double farthest = 0;
   for (int64_t i = 0; i < options.count; ++i)
     farthest = std::max(farthest, double(Eigen::Vector3f(r.positions[size_t(3 * i)], r.positions[size_t(3 * i + 1)],
-                                                         r.positions[size_t(3 * i + 2)]).norm()));
+                                                         r.positions[size_t(3 * i + 2)])
+                                             .norm()));
   EXPECT_LE(farthest, 0.5 + 1e-6);
   EXPECT_GT(farthest, 0.45);
   int64_t counted = 0;

@@ -9,13 +9,11 @@
 #include "core/geometry.h"
 #include "core/object_file.h"
 #include "core/thread_pool.h"
-#include "stages/ingest/procedural_shapes.h"
 #include "physics/voxel_shell.h"
+#include "stages/ingest/procedural_shapes.h"
 
 namespace ngdf {
 namespace {
-
-
 
 RelabelOptions Defaults() { return RelabelOptions{}; }
 
@@ -94,7 +92,8 @@ TEST(ShakePath, ReferenceArmLagsBehindConstantSpeedTargets) {
 
 TEST(VoxelShell, CoversTheSurfaceAndKeepsTheCavity) {
   // A cup: the shell must not fill its inside, so a point at the cavity's centre is outside all boxes.
-  const TriangleMesh cup = RevolveProfile({{0, 0}, {0.04, 0}, {0.04, 0.09}, {0.035, 0.09}, {0.035, 0.005}, {0, 0.005}}, 32);
+  const TriangleMesh cup =
+      RevolveProfile({{0, 0}, {0.04, 0}, {0.04, 0.09}, {0.035, 0.09}, {0.035, 0.005}, {0, 0.005}}, 32);
   const std::vector<ShellBox> boxes = VoxelShell(cup, 0.003);
   auto covered = [&](const Eigen::Vector3d& p) {
     for (const auto& b : boxes)
@@ -123,7 +122,8 @@ TEST(Relabel, LabelsDoNotDependOnThreadsOrCheckpoints) {
   ThreadPool one(1), two(2);
   const LabelsRecord a = RelabelObject(object, shake, one, {}, 100, nullptr, nullptr);
   int checkpoints = 0;
-  const LabelsRecord b = RelabelObject(object, shake, two, {}, 5, [&](const LabelsRecord&) { ++checkpoints; }, nullptr);
+  const LabelsRecord b = RelabelObject(
+      object, shake, two, {}, 5, [&](const LabelsRecord&) { ++checkpoints; }, nullptr);
   EXPECT_EQ(checkpoints, 2);
   EXPECT_EQ(a.success, b.success);
   EXPECT_EQ(a.phase, b.phase);

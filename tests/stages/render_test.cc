@@ -35,7 +35,8 @@ double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
   const double denom = 1.0 / (va + vb + vc);
   return (p - (a + ab * vb * denom + ac * vc * denom)).norm();
 }
@@ -51,8 +52,6 @@ ObjectRecord MakeObject(TriangleMesh mesh, const std::string& id) {
   return object;
 }
 
-
-
 // Every point within 1 mm of the surface, on a face whose outward normal looks at its camera.
 void ExpectPointsOnVisibleSurface(const ObjectRecord& object, const CloudSample& sample,
                                   const std::vector<CameraModel>& cameras) {
@@ -66,8 +65,9 @@ void ExpectPointsOnVisibleSurface(const ObjectRecord& object, const CloudSample&
     std::vector<double> distances(size_t(world.num_faces()));
     double best = 1e9;
     for (int64_t f = 0; f < world.num_faces(); ++f) {
-      distances[size_t(f)] = PointTriangleDistance(p, world.vertices.row(world.faces(f, 0)),
-                                                   world.vertices.row(world.faces(f, 1)), world.vertices.row(world.faces(f, 2)));
+      distances[size_t(f)] =
+          PointTriangleDistance(p, world.vertices.row(world.faces(f, 0)), world.vertices.row(world.faces(f, 1)),
+                                world.vertices.row(world.faces(f, 2)));
       best = std::min(best, distances[size_t(f)]);
     }
     bool facing = false;
@@ -91,7 +91,8 @@ TEST(Render, CameraPlacementMatchesPyBullet) {
 TEST(Render, PointsLieOnTheSurfaceFacingTheirCamera) {
   RenderOptions options;
   const auto cameras = options.Cameras();
-  for (const auto& [name, mesh] : {std::pair<std::string, TriangleMesh>{"sphere", testing::SphereMesh(0.05)}, {"box", testing::BoxMesh(0.1)}}) {
+  for (const auto& [name, mesh] :
+       {std::pair<std::string, TriangleMesh>{"sphere", testing::SphereMesh(0.05)}, {"box", testing::BoxMesh(0.1)}}) {
     SCOPED_TRACE(name);
     const ObjectRecord object = MakeObject(mesh, name);
     for (int s = 0; s < 2; ++s) {
@@ -131,7 +132,8 @@ TEST(Render, FarthestPointSamplingMatchesBruteForce) {
       for (int i = 0; i < n; ++i) {
         float nearest = std::numeric_limits<float>::infinity();
         for (int32_t c : expected) {
-          const float dx = points(i, 0) - points(c, 0), dy = points(i, 1) - points(c, 1), dz = points(i, 2) - points(c, 2);
+          const float dx = points(i, 0) - points(c, 0), dy = points(i, 1) - points(c, 1),
+                      dz = points(i, 2) - points(c, 2);
           nearest = std::min(nearest, dx * dx + dy * dy + dz * dz);
         }
         if (nearest > best) {
@@ -153,7 +155,8 @@ TEST(Render, TooFewPointsIsRedrawnThenReported) {
     RenderCloudSample(tiny, options, options.Cameras(), 1);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("in 3 draws, fewer than stages.render.points = 1500"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("in 3 draws, fewer than stages.render.points = 1500"), std::string::npos)
+        << e.what();
   }
   options.points = 20;
   EXPECT_EQ(RenderCloudSample(tiny, options, options.Cameras(), 1).points.rows(), 20);
@@ -170,7 +173,8 @@ TEST(Render, SensorEffectsDropAndPerturbPoints) {
   // Noise moves points off the faces: |x|, |y| or |z| = 0.05 no longer holds exactly.
   int off = 0;
   for (int64_t i = 0; i < b.points.rows(); ++i) {
-    const Eigen::Vector3d p = b.world_from_object.inverse() * (b.points.row(i).cast<double>().transpose() + b.cloud_mean);
+    const Eigen::Vector3d p =
+        b.world_from_object.inverse() * (b.points.row(i).cast<double>().transpose() + b.cloud_mean);
     off += std::abs(p.cwiseAbs().maxCoeff() - 0.05) > 2e-4;
   }
   EXPECT_GT(off, 500);
@@ -199,7 +203,8 @@ TEST(Render, StageIsDeterministicAcrossThreadCounts) {
   EXPECT_EQ(record.samples[2].points.rows(), 500);
   EXPECT_EQ(record.cameras.size(), 4u);
   // Different samples see the object in different orientations.
-  EXPECT_GT(RotationAngle(record.samples[0].world_from_object.linear(), record.samples[1].world_from_object.linear()), 0.01);
+  EXPECT_GT(RotationAngle(record.samples[0].world_from_object.linear(), record.samples[1].world_from_object.linear()),
+            0.01);
   SetLogLevel(LogLevel::kInfo);
 }
 

@@ -29,7 +29,8 @@ PretrainObject SphereObject(const std::string& id, double radius, int clouds, ui
     sample.world_from_object = MakeIsometry(UniformRotation(random), Eigen::Vector3d(0, 0, 0.8));
     sample.cloud_mean = Eigen::Vector3d(0, 0, 0.8);
     sample.points.resize(48, 3);
-    for (int i = 0; i < 48; ++i) sample.points.row(i) = (UniformInBall(random, 1.0).normalized() * radius).cast<float>().transpose();
+    for (int i = 0; i < 48; ++i)
+      sample.points.row(i) = (UniformInBall(random, 1.0).normalized() * radius).cast<float>().transpose();
     object.clouds.push_back(sample);
   }
   return object;

@@ -10,12 +10,12 @@
 #include "core/geometry.h"
 #include "core/gripper.h"
 #include "core/random.h"
+#include "pipeline/options.h"
 #include "planner/grasp_field.h"
 #include "stages/export/export.h"
 #include "tests/test_util.h"
 #include "trainer/checkpoint.h"
 #include "trainer/trainer.h"
-#include "pipeline/options.h"
 #include "trainer/training_set.h"
 
 namespace ngdf {
@@ -37,7 +37,8 @@ QueriesRecord SyntheticQueries(int rows, uint64_t seed) {
     const Eigen::Isometry3d pose = RandomPose(random, 0.3);
     const Eigen::Quaterniond quaternion = QuaternionFromMatrix(pose.linear());
     for (int k = 0; k < 3; ++k) q.positions.push_back(static_cast<float>(pose.translation()[k]));
-    for (double v : {quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z()}) q.quaternions.push_back(static_cast<float>(v));
+    for (double v : {quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z()})
+      q.quaternions.push_back(static_cast<float>(v));
     const Eigen::Isometry3d stored = q.Pose(r);
     int best = 0;
     ControlDistances best_distances;
@@ -154,7 +155,8 @@ TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
   for (auto& value : latent) value = static_cast<float>(random.Normal());
   PointsF points(40, 3);
   for (int64_t i = 0; i < points.rows(); ++i)  // a lopsided blob: every moment is generic
-    for (int k = 0; k < 3; ++k) points(i, k) = static_cast<float>((0.02 + 0.01 * k) * random.Normal() + (k == 0 ? 0.004 * double(i % 3) : 0.0));
+    for (int k = 0; k < 3; ++k)
+      points(i, k) = static_cast<float>((0.02 + 0.01 * k) * random.Normal() + (k == 0 ? 0.004 * double(i % 3) : 0.0));
   const Eigen::Matrix3d axes = LatentAxes(latent.data(), 12, points);
   EXPECT_LT((axes.transpose() * axes - Eigen::Matrix3d::Identity()).norm(), 1e-12);
   EXPECT_NEAR(axes.determinant(), 1.0, 1e-12);
@@ -238,7 +240,8 @@ TEST(TrainingSetTest, FittedAxisReadoutFindsTheObjectAxisOfUnseenClouds) {
   // The axes built on the readout's z turn with the cloud.
   PointsF points(40, 3);
   for (int64_t i = 0; i < points.rows(); ++i)
-    for (int k = 0; k < 3; ++k) points(i, k) = static_cast<float>((0.02 + 0.01 * k) * random.Normal() + (k == 0 ? 0.004 * double(i % 3) : 0.0));
+    for (int k = 0; k < 3; ++k)
+      points(i, k) = static_cast<float>((0.02 + 0.01 * k) * random.Normal() + (k == 0 ? 0.004 * double(i % 3) : 0.0));
   const Eigen::Matrix3d world_from_object = UniformRotation(random);
   const std::vector<float> latent = TurnedChannels(world_from_object, 1.0);
   const Eigen::Matrix3d axes = LatentAxes(latent.data(), 12, points, &readout);
@@ -279,8 +282,8 @@ TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmenta
   EXPECT_NE(TrainingSet({changed}, options, 0).axis_readout(), data.axis_readout());
   // The network frame's z is the object's z, read from the latent of the held-out cloud too.
   for (int c = 0; c < 3; ++c) {
-    const Eigen::Isometry3d network_from_object =
-        NetworkFromObject(object.clouds[size_t(c)], CloudAxes::kLatentFit, object.latents.data() + 12 * c, 12, &data.axis_readout());
+    const Eigen::Isometry3d network_from_object = NetworkFromObject(
+        object.clouds[size_t(c)], CloudAxes::kLatentFit, object.latents.data() + 12 * c, 12, &data.axis_readout());
     EXPECT_LT((network_from_object.linear().col(2) - Eigen::Vector3d::UnitZ()).norm(), 1e-4) << c;  // the object z
   }
   float plain[19], plain_target[6], augmented[19], augmented_target[6];
@@ -316,7 +319,8 @@ TEST(TrainingSetTest, HeldOutCloudsNeverReachATrainingRow) {
     for (int c = 0; c < 16; ++c) seen.insert(int(std::lround(inputs[size_t(c * 10 + 9)])));
   }
   EXPECT_EQ(seen, (std::set<int>{1, 2}));
-  std::vector<float> validation(10 * size_t(data.validation_rows())), validation_targets(6 * size_t(data.validation_rows()));
+  std::vector<float> validation(10 * size_t(data.validation_rows())),
+      validation_targets(6 * size_t(data.validation_rows()));
   data.FillValidation(0, data.validation_rows(), validation.data(), validation_targets.data());
   for (int64_t r = 0; r < data.validation_rows(); ++r) EXPECT_EQ(validation[size_t(r * 10 + 9)], 3.0f);
 }
@@ -448,7 +452,8 @@ TEST(TrainerTest, CosineScheduleAnnealsFromTheRateToZeroAndNamesABadSchedule) {
     ReadOptions(YAML::Load("{learning_rate_schedule: linear}"), "stages.train", PathContext{}, options);
     ADD_FAILURE() << "a linear schedule was accepted";
   } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("'stages.train.learning_rate_schedule' must be constant or cosine, got 'linear'"),
+    EXPECT_NE(std::string(error.what())
+                  .find("'stages.train.learning_rate_schedule' must be constant or cosine, got 'linear'"),
               std::string::npos)
         << error.what();
   }
@@ -547,7 +552,8 @@ TEST(GraspFieldTest, ExportedFieldMatchesTheTrainerAndItsPoseGradientMatchesFini
     std::copy(input, input + 7, down);
     up[k] += 1e-3f;
     down[k] -= 1e-3f;
-    const double numeric = (evaluator.MeanDistanceWithGradient(up, unused) - evaluator.MeanDistanceWithGradient(down, unused)) / 2e-3;
+    const double numeric =
+        (evaluator.MeanDistanceWithGradient(up, unused) - evaluator.MeanDistanceWithGradient(down, unused)) / 2e-3;
     EXPECT_NEAR(gradient[k], numeric, 2e-3 * (1 + std::abs(numeric))) << "input " << k;
   }
   // The planner's path (latent fixed once, pose columns only) gives the same value and gradient.
@@ -621,7 +627,8 @@ TEST(GraspFieldTest, AnEnsembleIsTheMeanOfItsMembersAndItsGradientMatchesFiniteD
   std::copy_n(inputs.data(), 7, input);
   const float mean = eval_mean.MeanDistanceWithGradient(input, gradient);
   float ga[7], gb[7];
-  EXPECT_NEAR(mean, 0.5f * (eval_a.MeanDistanceWithGradient(input, ga) + eval_b.MeanDistanceWithGradient(input, gb)), 1e-6);
+  EXPECT_NEAR(mean, 0.5f * (eval_a.MeanDistanceWithGradient(input, ga) + eval_b.MeanDistanceWithGradient(input, gb)),
+              1e-6);
   for (int k = 0; k < 7; ++k) {
     float up[7], down[7];
     std::copy_n(input, 7, up);
