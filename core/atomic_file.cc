@@ -82,16 +82,32 @@ std::string ReadFileToString(const fs::path& path) {
   return contents.str();
 }
 
+namespace {
+
+std::mutex g_fault_mutex;
+std::string g_fault_scope;
+
+}  // namespace
+
+void SetFaultScope(const std::string& stage) {
+  std::lock_guard<std::mutex> lock(g_fault_mutex);
+  g_fault_scope = stage;
+}
+
 void FaultPoint(const char* site) {
   static const char* spec = std::getenv("NGDF_FAULT_KILL_AT");
   if (spec == nullptr) return;
-  static std::mutex mutex;
   static std::map<std::string, int> hits;
-  const std::string wanted(spec);
+  std::string wanted(spec), scope;
+  if (const size_t at_sign = wanted.find('@'); at_sign != std::string::npos) {
+    scope = wanted.substr(at_sign + 1);
+    wanted.resize(at_sign);
+  }
   const size_t colon = wanted.find(':');
   if (colon == std::string::npos || wanted.substr(0, colon) != site) return;
   const int at = std::atoi(wanted.c_str() + colon + 1);
-  std::lock_guard<std::mutex> lock(mutex);
+  std::lock_guard<std::mutex> lock(g_fault_mutex);
+  if (!scope.empty() && scope != g_fault_scope) return;
   if (++hits[site] == at) ::kill(::getpid(), SIGKILL);
 }
 

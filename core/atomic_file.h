@@ -30,5 +30,7 @@ std::string ReadFileToString(const std::filesystem::path& path);
 // (1-based) the named site is reached. Sites: "before_rename" (a complete temporary exists,
 // not yet renamed), "item_done" (an item was committed, before the manifest records it).
 void FaultPoint(const char* site);
+// The stage now running, for a spec "SITE:N@STAGE" that counts only that stage's hits.
+void SetFaultScope(const std::string& stage);
 
 }  // namespace ngdf

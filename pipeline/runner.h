@@ -73,10 +73,12 @@ class Pipeline {
   // Writes <workdir>/recipe.resolved.yaml.
   void WriteResolvedRecipe() const;
 
+  // `name` and every stage after it that reads it, directly or through others, in pipeline order.
+  std::vector<std::string> Dependents(const std::string& name) const;
+
  private:
   StageContext MakeContext(const std::string& name) const;
   std::vector<std::string> Selected(const RunOptions& options) const;
-  std::vector<std::string> Dependents(const std::string& name) const;
   StageRunSummary RunStage(const std::string& name, const RunOptions& options);
   bool ItemValid(const Stage& stage, const StageContext& context, const StageItem& item,
                  const Manifest& manifest) const;

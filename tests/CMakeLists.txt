@@ -18,6 +18,10 @@ ngdf_add_test(integration_test
   SOURCES integration/cli_test.cc
   DEPS ngdf_test_util ngdf_planner ngdf_trainer ngdf_core LABELS integration)
 add_dependencies(integration_test ngdf)
+ngdf_add_test(stage_harness_test
+  SOURCES integration/stage_harness_test.cc
+  DEPS ngdf_test_util ngdf_stages ngdf_pipeline ngdf_core LABELS integration)
+add_dependencies(stage_harness_test ngdf)
 ngdf_add_test(models_test
   SOURCES models/mlp_test.cc models/vn_test.cc
   DEPS ngdf_test_util ngdf_models ngdf_trainer LABELS unit)
