@@ -272,14 +272,25 @@ int Main(int argc, char** argv) {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   const Arguments args = Parse(argc, argv, 2);
-  if (command == "run") return CommandRun(args);
-  if (command == "status") return CommandStatus(args);
-  if (command == "clean") return CommandClean(args);
-  if (command == "inspect") return CommandInspect(args);
-  if (command == "levelset") return CommandLevelSet(args);
-  if (command == "stages") return CommandStages();
-  throw InputError("unknown command '" + command + "'; did you mean '" +
-                   NearestWord(command, {"run", "status", "clean", "inspect", "levelset", "stages"}) +
+  // The command table: one entry per command, the nearest name for a typo.
+  struct Command {
+    const char* name;
+    int (*run)(const Arguments&);
+  };
+  static const Command kCommands[] = {
+      {"run", CommandRun},
+      {"status", CommandStatus},
+      {"clean", CommandClean},
+      {"inspect", CommandInspect},
+      {"levelset", [](const Arguments& a) { return CommandLevelSet(a); }},
+      {"stages", [](const Arguments&) { return CommandStages(); }},
+  };
+  std::vector<std::string> names;
+  for (const Command& entry : kCommands) {
+    if (command == entry.name) return entry.run(args);
+    names.emplace_back(entry.name);
+  }
+  throw InputError("unknown command '" + command + "'; did you mean '" + NearestWord(command, names) +
                    "'? (ngdf --help)");
 }
 

@@ -48,3 +48,8 @@ if(NGDF_BUILD_PYTHON)
   set_tests_properties(Python.FieldMatchesThePlanner PROPERTIES LABELS unit
                        ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
 endif()
+
+# docs/stages.md is `ngdf stages` verbatim (scripts/stages_doc.sh writes it).
+add_test(NAME Docs.StagesReferenceMatchesTheBuild
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/stages_doc.sh --check $<TARGET_FILE:ngdf>)
+set_tests_properties(Docs.StagesReferenceMatchesTheBuild PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "1 passed, 0 failed")

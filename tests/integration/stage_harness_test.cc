@@ -162,7 +162,7 @@ TEST_P(StageHarness, BrokenInputFailsTheItemWithOneLineNamingTheFile) {
     // The source stage's input is the recipe: a misspelt key names the file and the key.
     std::ofstream(dir_ / "r.yaml", std::ios::app) << "  bogus_stage_key: 1\n";
     std::ofstream(dir_ / "r.yaml") << std::string(kRecipe).replace(std::string(kRecipe).find("require_watertight"), 18,
-                                                                  "require_watertigt");
+                                                                   "require_watertigt");
     EXPECT_EQ(Ngdf("run", "clean"), 2) << log_;
     EXPECT_NE(log_.find("r.yaml"), std::string::npos) << log_;
     EXPECT_NE(log_.find("require_watertigt"), std::string::npos) << log_;
