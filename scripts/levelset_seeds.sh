@@ -6,8 +6,9 @@
 #          --set stages.levelset.clearance_weight=100
 # Pass the same --set keys as the run that made WORKDIR, or the recipe will not match its stages.
 # --model (repeatable, before the --set keys) descends those exported fields, as their mean when
-# there are several, in place of WORKDIR/export/ngdf_model.h5; WORKDIR then only needs the
-# queries and clouds they were trained on.
+# there are several, in place of WORKDIR's exported fields (export/ngdf_model.h5 and, for a
+# train stage with ensemble: N, its members export/ngdf_model_member_<k>.h5); WORKDIR then only
+# needs the queries and clouds they were trained on.
 # Keeps each seed's table as WORKDIR/levelset/table_seed<S>.md and prints the rows and the total.
 set -euo pipefail
 [[ $# -ge 3 ]] || { echo "usage: $0 RECIPE WORKDIR \"SEEDS\" [--model M.h5 ...] [--set k=v ...]" >&2; exit 2; }
@@ -16,7 +17,10 @@ recipe="$1"; workdir="$2"; seeds="$3"; shift 3
 ngdf="${NGDF:-$root/build/apps/ngdf}"
 models=()
 while [[ $# -ge 2 && "$1" == --model ]]; do models+=("$2"); shift 2; done
-[[ ${#models[@]} -gt 0 ]] || models=("$workdir/export/ngdf_model.h5")
+if [[ ${#models[@]} -eq 0 ]]; then
+  models=("$workdir/export/ngdf_model.h5")
+  while IFS= read -r member; do models+=("$member"); done < <(ls "$workdir"/export/ngdf_model_member_*.h5 2>/dev/null | sort -V)
+fi
 for model in "${models[@]}"; do
   [[ -f "$model" ]] || { echo "$0: $model not found: run the recipe into its workdir first" >&2; exit 1; }
 done

@@ -8,8 +8,16 @@ command -v run-clang-tidy >/dev/null || "$root/scripts/install_deps.sh"
 [[ -f "$build_dir/compile_commands.json" ]] || { echo "tidy: $build_dir/compile_commands.json is missing (run scripts/build.sh)" >&2; exit 2; }
 cd "$root"
 # The project's own sources, not the build's generated files.
+log="$build_dir/tidy.log"
+set +e
 run-clang-tidy -quiet -p "$build_dir" -j "${NGDF_JOBS:-$(nproc)}" \
-  '^'"$root"'/(apps|core|field|models|physics|pipeline|planner|stages|trainer|viz|tests|bench|python)/' 2>&1 |
-  grep -v '^[0-9]* warnings* generated' | tee "$build_dir/tidy.log"
-# run-clang-tidy exits non-zero on a finding (WarningsAsErrors).
-test "${PIPESTATUS[0]}" -eq 0
+  '^'"$root"'/(apps|core|field|models|physics|pipeline|planner|stages|trainer|viz|tests|bench|python)/' >"$log" 2>&1
+status=$?
+set -e
+files=$(grep -c '^clang-tidy' "$log" || true)
+if [[ $status -ne 0 ]]; then
+  echo "tidy: findings in $files files (the whole log: $log):"
+  sed 's/\x1b\[[0-9;]*m//g' "$log" | grep -E -A3 'warning:|error:' | head -200
+  exit 1
+fi
+echo "tidy: $files files, no findings"
