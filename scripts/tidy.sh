@@ -10,7 +10,8 @@ cd "$root"
 # The project's own sources, not the build's generated files.
 log="$build_dir/tidy.log"
 set +e
-run-clang-tidy -quiet -p "$build_dir" -j "${NGDF_JOBS:-$(nproc)}" \
+# The compile commands are GCC's: clang does not know some of its warning flags.
+run-clang-tidy -quiet -p "$build_dir" -j "${NGDF_JOBS:-$(nproc)}" -extra-arg=-Wno-unknown-warning-option \
   '^'"$root"'/(apps|core|field|models|physics|pipeline|planner|stages|trainer|viz|tests|bench|python)/' >"$log" 2>&1
 status=$?
 set -e

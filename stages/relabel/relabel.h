@@ -57,7 +57,7 @@ struct RelabelOptions {
   std::string Check() const;
 };
 
-LabelsRecord RelabelObject(const class ObjectRecord& object, const ShakeTestOptions& options, class ThreadPool& pool,
+LabelsRecord RelabelObject(const ObjectRecord& object, const ShakeTestOptions& options, class ThreadPool& pool,
                            LabelsRecord partial, int checkpoint_every,
                            const std::function<void(const LabelsRecord&)>& checkpoint,
                            const class CancellationToken* cancel);
