@@ -35,6 +35,9 @@ ngdf_add_test(planner_test
 # The exported-field probe, the installed-package consumer test and the Python module's test.
 add_executable(field_probe tools/field_probe.cc)
 target_link_libraries(field_probe PRIVATE ngdf_planner ngdf_field)
+# A sanitizer build's static libraries need the sanitizer runtime in whatever links them (the
+# consumer project) or loads them (the Python interpreter), so those two tests need a plain build.
+if(NGDF_SANITIZE STREQUAL "")
 add_test(NAME InstalledPackage.ConsumerProjectMatchesTheInTreeBuild
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(InstalledPackage.ConsumerProjectMatchesTheInTreeBuild PROPERTIES LABELS integration
@@ -47,6 +50,7 @@ if(NGDF_BUILD_PYTHON)
            COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_field.py ${PROJECT_BINARY_DIR})
   set_tests_properties(Python.FieldMatchesThePlanner PROPERTIES LABELS unit
                        ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+endif()
 endif()
 
 # docs/stages.md is `ngdf stages` verbatim (scripts/stages_doc.sh writes it).
