@@ -17,6 +17,8 @@ struct DatasetOptions {
   int gzip_level = 4;       // 0 = no compression
   uint64_t chunk_rows = 0;  // 0 = automatic (about 1 MiB chunks) when compressing
 };
+// Uncompressed and contiguous: network tensors and short logs.
+inline DatasetOptions UncompressedDataset() { return DatasetOptions{0, 0}; }
 
 // Element types the wrapper reads and writes (explicitly instantiated in the .cc).
 // double, float, int8_t, uint8_t, int32_t, int64_t.

@@ -19,12 +19,6 @@ constexpr const char* kOutputDoc =
     "6 per-control-point L1 distances (m) to the nearest positive grasp; control points in `control_points`, "
     "ACRONYM hand frame";
 
-DatasetOptions RawDataset() {
-  DatasetOptions raw;
-  raw.gzip_level = 0;
-  return raw;
-}
-
 template <class Values>
 bool AllFinite(const Values& values) {
   for (const float value : values)
@@ -83,14 +77,14 @@ void WriteTraining(H5File& file, const ModelInfo& info) {
   const uint64_t rows = info.history_step.size();
   NGDF_CHECK(info.history_train_l1.size() == rows && info.history_validation_l1.size() == rows,
              "the history's columns differ in length");
-  file.Write<int64_t>("training/history/step", info.history_step, {rows}, RawDataset());
-  file.Write<double>("training/history/train_l1", info.history_train_l1, {rows}, RawDataset());
-  file.Write<double>("training/history/validation_l1", info.history_validation_l1, {rows}, RawDataset());
+  file.Write<int64_t>("training/history/step", info.history_step, {rows}, UncompressedDataset());
+  file.Write<double>("training/history/train_l1", info.history_train_l1, {rows}, UncompressedDataset());
+  file.Write<double>("training/history/validation_l1", info.history_validation_l1, {rows}, UncompressedDataset());
   const ControlPoints& points = HandControlPoints();
   std::vector<double> control(18);
   for (int i = 0; i < 6; ++i)
     for (int k = 0; k < 3; ++k) control[size_t(3 * i + k)] = points(i, k);
-  file.Write<double>("control_points", control, {6, 3}, RawDataset());
+  file.Write<double>("control_points", control, {6, 3}, UncompressedDataset());
 }
 
 std::string StringAttribute(const H5File& file, const std::string& name) {
@@ -172,9 +166,6 @@ ModelRecord ReadModelFile(const std::filesystem::path& path) {
   ModelRecord record;
   record.info = ReadInfo(file);
   record.decoder = ReadMlpConfig(file, "decoder/config");
-  NGDF_CHECK_INPUT(record.decoder.input_dim == record.info.input_dim(),
-                   path.string() << ": decoder/config/input_dim is " << record.decoder.input_dim
-                                 << ", the pose encoding and latent need " << record.info.input_dim());
   record.decoder_params = ReadTensors(file, "decoder", MlpLayout(record.decoder).tensors());
   if (file.Exists("encoder/config/hidden")) {
     record.encoder = ReadVnEncoderConfig(file, "encoder/config");

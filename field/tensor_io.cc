@@ -7,21 +7,13 @@
 
 namespace ngdf {
 
-namespace {
-
-DatasetOptions RawDataset() {
-  DatasetOptions raw;
-  raw.gzip_level = 0;
-  return raw;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 void WriteTensors(H5File& file, const std::string& group, const std::vector<ParameterTensor>& tensors,
                   const float* values) {
   for (const auto& tensor : tensors) {
     Shape shape(tensor.shape.begin(), tensor.shape.end());
-    file.Write<float>(group + "/" + tensor.name, values + tensor.offset, shape, RawDataset());
+    file.Write<float>(group + "/" + tensor.name, values + tensor.offset, shape, UncompressedDataset());
   }
 }
 
@@ -53,7 +45,7 @@ void WriteMlpConfig(H5File& file, const std::string& group, const MlpConfig& con
   file.WriteScalar<int64_t>(group + "/hidden_layers", config.hidden_layers);
   file.WriteScalar<int64_t>(group + "/output_dim", config.output_dim);
   std::vector<int64_t> layers(config.weight_norm_layers.begin(), config.weight_norm_layers.end());
-  file.Write<int64_t>(group + "/weight_norm_layers", layers, {layers.size()}, RawDataset());
+  file.Write<int64_t>(group + "/weight_norm_layers", layers, {layers.size()}, UncompressedDataset());
   file.WriteString(group + "/output_activation", EnumName(config.output_activation));
 }
 

@@ -33,6 +33,8 @@ CloudObservation ObserveCloud(const GraspField& field, const CloudSample* cloud)
   seen.latent.assign(size_t(info.latent_dim), 0.0f);
   if (info.frame == PoseFrame::kObject) return seen;
   NGDF_CHECK_INPUT(cloud != nullptr, "a field in the cloud frame needs an observed cloud");
+  NGDF_CHECK_INPUT(!AxesFromLatent(info.cloud_axes) || info.latent == LatentSource::kCached,
+                   "cloud_axes: " << EnumName(info.cloud_axes) << " needs a field with an encoder (latent: cached)");
   // Axes read from the latent itself are known only after embedding in world axes.
   const bool latent_axes = AxesFromLatent(info.cloud_axes);
   if (!latent_axes) seen.network_from_object = NetworkFromObject(*cloud, info.cloud_axes);
@@ -50,8 +52,6 @@ CloudObservation ObserveCloud(const GraspField& field, const CloudSample* cloud)
       TurnLatent(turn, seen.latent);
     }
   }
-  NGDF_CHECK_INPUT(!AxesFromLatent(info.cloud_axes) || info.latent == LatentSource::kCached,
-                   "cloud_axes: " << EnumName(info.cloud_axes) << " needs a field with an encoder (latent: cached)");
   seen.network_from_world = seen.network_from_object * cloud->world_from_object.inverse();
   seen.points.reserve(size_t(cloud->points.rows()));
   for (int64_t p = 0; p < cloud->points.rows(); ++p)

@@ -49,8 +49,7 @@ void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint
     train.push_back(row.train_loss);
     validation.push_back(row.validation_loss);
   }
-  DatasetOptions raw;
-  raw.gzip_level = 0;
+  const DatasetOptions raw = UncompressedDataset();
   file.Write<int64_t>("history/step", steps, {n}, raw);
   file.Write<double>("history/epoch", epochs, {n}, raw);
   file.Write<double>("history/train_loss", train, {n}, raw);

@@ -10,12 +10,6 @@
 namespace ngdf {
 namespace {
 
-DatasetOptions Raw() {
-  DatasetOptions raw;
-  raw.gzip_level = 0;
-  return raw;
-}
-
 std::string JoinLines(const std::vector<std::string>& lines) {
   std::string joined;
   for (const auto& line : lines) joined += line + "\n";
@@ -66,11 +60,11 @@ void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& e) {
     iou.push_back(row.validation_iou);
   }
   const uint64_t n = steps.size();
-  file.Write<int64_t>("history/step", steps, {n}, Raw());
-  file.Write<double>("history/epoch", epochs, {n}, Raw());
-  file.Write<double>("history/train_bce", train, {n}, Raw());
-  file.Write<double>("history/validation_bce", validation, {n}, Raw());
-  file.Write<double>("history/validation_iou", iou, {n}, Raw());
+  file.Write<int64_t>("history/step", steps, {n}, UncompressedDataset());
+  file.Write<double>("history/epoch", epochs, {n}, UncompressedDataset());
+  file.Write<double>("history/train_bce", train, {n}, UncompressedDataset());
+  file.Write<double>("history/validation_bce", validation, {n}, UncompressedDataset());
+  file.Write<double>("history/validation_iou", iou, {n}, UncompressedDataset());
 }
 
 EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimizer) {

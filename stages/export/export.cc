@@ -61,8 +61,7 @@ std::vector<std::filesystem::path> ExportedModels(const StageContext& context) {
   std::vector<std::pair<int64_t, std::filesystem::path>> members;
   for (const auto& [id, record] : manifest.items) {
     if (record.status != ItemStatus::kDone) continue;
-    const int64_t index = id == "model" ? 0 : std::stoll(id.substr(id.rfind('_') + 1));
-    members.emplace_back(index, ExportedModelPath(dir, id));
+    members.emplace_back(EnsembleMemberIndex(id), ExportedModelPath(dir, id));
   }
   std::sort(members.begin(), members.end());
   std::vector<std::filesystem::path> paths;

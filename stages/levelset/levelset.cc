@@ -51,14 +51,6 @@ std::vector<fs::path> EnsemblePaths(const StageContext& context, const LevelSetS
   return paths;
 }
 
-std::vector<std::string> ModelObjects(const fs::path& model) {
-  H5File file(model, H5File::Mode::kRead);
-  std::vector<std::string> ids;
-  for (const auto& line : Split(file.ReadString("training/objects"), '\n'))
-    if (!line.empty()) ids.push_back(line);
-  return ids;
-}
-
 // One start of one object, and what became of it.
 struct Sample {
   int object = 0;
@@ -320,7 +312,7 @@ std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
     NGDF_CHECK_INPUT(options_.model.empty(), "stages.levelset.model: " << model.string() << " does not exist");
     return {};
   }
-  const std::vector<std::string> requested = options_.objects.empty() ? ModelObjects(model) : options_.objects;
+  const std::vector<std::string> requested = options_.objects.empty() ? ReadModelInfo(model).objects : options_.objects;
   const std::string option =
       options_.objects.empty()
           ? model.string() +
@@ -371,7 +363,7 @@ nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageIt
                    model_path.string() << ": latent 'cached' but the file has no encoder to embed a new cloud");
   // The relabel stage's test, so "success" means what a positive label means.
   const RelabelOptions relabel = RecipeRelabelOptions(context);
-  const std::vector<std::string> ids = options_.objects.empty() ? ModelObjects(model_path) : options_.objects;
+  const std::vector<std::string> ids = options_.objects.empty() ? info.objects : options_.objects;
   std::vector<ObjectData> objects;
   std::vector<Sample> samples;
   const uint64_t seed = MixSeed(context.seed, 0x6c65766c00000000ULL + static_cast<uint64_t>(options_.seed));

@@ -85,13 +85,6 @@ uint64_t TrainStageOptions::TrainingSeed(uint64_t recipe_seed, int64_t member) c
 
 namespace {
 
-// Member 0 is the item "model"; member k the item "member_<k>".
-int64_t MemberIndex(const std::string& item_id) {
-  if (item_id == "model") return 0;
-  NGDF_CHECK(item_id.rfind("member_", 0) == 0, "train: unknown item " << item_id);
-  return std::stoll(item_id.substr(7));
-}
-
 // Where a member's log, plot and checkpoints go.
 fs::path MemberDir(const fs::path& stage_dir, const std::string& item_id) {
   return item_id == "model" ? stage_dir : stage_dir / item_id;
@@ -119,6 +112,12 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
   return TrainingSet(std::move(objects), sampler, seed);
 }
 
+int64_t EnsembleMemberIndex(const std::string& item_id) {
+  if (item_id == "model") return 0;
+  NGDF_CHECK(item_id.rfind("member_", 0) == 0, "train: unknown item " << item_id);
+  return std::stoll(item_id.substr(7));
+}
+
 std::vector<StageItem> TrainStage::ListItems(const StageContext& context) {
   std::vector<StageItem> items =
       SingleItemOver(context, dependencies(), options_.objects, "stages.train.objects", "model");
@@ -139,7 +138,7 @@ std::vector<fs::path> TrainStage::ItemOutputs(const StageContext& context, const
 nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem& item) {
   const std::vector<std::string> ids =
       ObjectsDoneInStages(context, dependencies(), options_.objects, "stages.train.objects");
-  const int64_t member = MemberIndex(item.id);
+  const int64_t member = EnsembleMemberIndex(item.id);
   const fs::path member_dir = MemberDir(context.stage_dir, item.id);
   fs::create_directories(member_dir);
   const uint64_t seed = options_.TrainingSeed(context.seed, member);

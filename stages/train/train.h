@@ -69,6 +69,9 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
 
 std::unique_ptr<Stage> MakeTrainStage();
 
+// The ensemble member an item of the train stage trains: 0 for "model", k for "member_<k>".
+int64_t EnsembleMemberIndex(const std::string& item_id);
+
 // Reads the training set a train stage sees (also used by export to re-check validation loss,
 // which does not depend on the seed).
 TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/gripper.h"
 #include "field/model_file.h"
 #include "planner/grasp_field.h"
 
@@ -44,7 +45,7 @@ int Write(const std::string& path) {
   record.info.frame = PoseFrame::kCloud;
   record.info.latent = LatentSource::kCached;
   record.info.rotation_encoding = RotationEncoding::kTwoColumn;
-  record.info.tip_offset_m = 0.10527314245700836;
+  record.info.tip_offset_m = kTipOffset;
   VnEncoderConfig encoder;
   encoder.neighbours = 8;
   encoder.hidden = 8;
