@@ -26,6 +26,7 @@ include(NgdfHelpers)
 
 add_subdirectory(core)
 add_subdirectory(pipeline)
+add_subdirectory(robot)
 add_subdirectory(physics)
 add_subdirectory(models)
 add_subdirectory(field)

@@ -57,3 +57,6 @@ endif()
 add_test(NAME Docs.StagesReferenceMatchesTheBuild
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/stages_doc.sh --check $<TARGET_FILE:ngdf>)
 set_tests_properties(Docs.StagesReferenceMatchesTheBuild PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
+ngdf_add_test(robot_test
+  SOURCES robot/robot_test.cc
+  DEPS ngdf_robot LABELS unit)
