@@ -27,6 +27,19 @@ const char* ToString(ShakePhase phase) {
   }
 }
 
+const char* ToString(ExecutionOutcome outcome) {
+  switch (outcome) {
+    case ExecutionOutcome::kSuccess:
+      return "success";
+    case ExecutionOutcome::kCollision:
+      return "collision";
+    case ExecutionOutcome::kClosing:
+      return "closing";
+    default:
+      return "lift";
+  }
+}
+
 namespace {
 
 btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
@@ -181,6 +194,10 @@ struct ShakeTester::Scene {
   std::vector<std::unique_ptr<btSliderConstraint>> sliders;
   Eigen::Isometry3d palm_start = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d hand_from_object_after_close = Eigen::Isometry3d::Identity();
+  // The execution check's arm: kinematic spheres, placed in the world (= the first hand frame).
+  std::vector<std::unique_ptr<btSphereShape>> arm_shapes;
+  std::vector<std::unique_ptr<btDefaultMotionState>> arm_motion;
+  std::vector<std::unique_ptr<btRigidBody>> arm;
 
   Scene(const Impl& impl, const Eigen::Isometry3d& object_from_grasp)
       : m(impl),
@@ -200,6 +217,7 @@ struct ShakeTester::Scene {
     palm_start = FromBt(palm_pose);
   }
   ~Scene() {
+    for (auto& body : arm) world.removeRigidBody(body.get());
     for (auto& slider : sliders) world.removeConstraint(slider.get());
     for (auto& finger : fingers) world.removeRigidBody(finger.get());
     world.removeRigidBody(palm.get());
@@ -341,6 +359,103 @@ struct ShakeTester::Scene {
     }
   }
 };
+
+namespace {
+
+btTransform At(const Eigen::Vector3d& position) {
+  btTransform t;
+  t.setIdentity();
+  t.setOrigin(ToBt(position));
+  return t;
+}
+
+Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double u) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::Quaterniond(a.linear()).slerp(u, Eigen::Quaterniond(b.linear())).toRotationMatrix();
+  pose.translation() = (1 - u) * a.translation() + u * b.translation();
+  return pose;
+}
+
+}  // namespace
+
+// The execution check on the shake test's scene: its world is the first waypoint's hand frame.
+struct ShakeTester::Execution {
+  Scene& scene;
+  const ExecutionPath& path;
+  const Eigen::Isometry3d world_from_object;
+
+  void AddArm() {
+    for (const Eigen::Vector4d& sphere : path.arm_spheres[0]) {
+      scene.arm_shapes.push_back(std::make_unique<btSphereShape>(btScalar(sphere[3])));
+      scene.arm_motion.push_back(std::make_unique<btDefaultMotionState>(At(world_from_object * sphere.head<3>())));
+      auto body = std::make_unique<btRigidBody>(
+          btRigidBody::btRigidBodyConstructionInfo(0, scene.arm_motion.back().get(), scene.arm_shapes.back().get()));
+      body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+      body->setActivationState(DISABLE_DEACTIVATION);
+      scene.world.addRigidBody(body.get());
+      scene.arm.push_back(std::move(body));
+    }
+  }
+
+  void PlaceHand(const Eigen::Isometry3d& object_from_hand) {
+    scene.palm_motion.setWorldTransform(ToBt(world_from_object * object_from_hand * scene.palm_start));
+  }
+
+  // Waypoint w-1 to w in steps, hand and spheres interpolated.
+  void Move(size_t w, int steps) {
+    const auto& from = path.arm_spheres[w - 1];
+    const auto& to = path.arm_spheres[w];
+    for (int s = 1; s <= steps; ++s) {
+      const double u = double(s) / steps;
+      PlaceHand(Interpolate(path.object_from_hand[w - 1], path.object_from_hand[w], u));
+      for (size_t b = 0; b < scene.arm.size() && b < from.size() && b < to.size(); ++b)
+        scene.arm_motion[b]->setWorldTransform(
+            At(world_from_object * ((1 - u) * from[b].head<3>() + u * to[b].head<3>())));
+      scene.Step();
+    }
+  }
+
+  Eigen::Vector3d ObjectPosition() const {
+    return FromBt(scene.object->getWorldTransform() * scene.m.object_from_com.inverse()).translation();
+  }
+
+  void Lift(const Eigen::Isometry3d& object_from_hand, int steps, double distance) {
+    const Eigen::Vector3d up = world_from_object.linear() * path.lift_direction.normalized();
+    const Eigen::Isometry3d world_from_hand = world_from_object * object_from_hand;
+    for (int s = 1; s <= steps; ++s) {
+      scene.palm_motion.setWorldTransform(
+          ToBt(Eigen::Translation3d(distance * double(s) / steps * up) * world_from_hand * scene.palm_start));
+      scene.Step();
+    }
+  }
+};
+
+ExecutionResult ShakeTester::Execute(const ExecutionPath& path, const ExecutionOptions& options) {
+  if (path.object_from_hand.empty() || path.arm_spheres.size() != path.object_from_hand.size())
+    throw InputError("execution check: the path needs one hand pose and one sphere set per waypoint");
+  Scene scene(*impl_, path.object_from_hand[0]);
+  Execution run{scene, path, path.object_from_hand[0].inverse()};
+  run.AddArm();
+  const Eigen::Vector3d object_start = run.ObjectPosition();
+  for (size_t w = 1; w < path.object_from_hand.size(); ++w) run.Move(w, options.steps_per_waypoint);
+  ExecutionResult result;
+  result.pushed_m = (run.ObjectPosition() - object_start).norm();
+  const bool pushed = result.pushed_m > options.pushed_m || scene.OpenHandCollides();
+  ShakeResult held;
+  if (!scene.Close(held)) {
+    result.outcome = pushed ? ExecutionOutcome::kCollision : ExecutionOutcome::kClosing;
+    result.opening_m = held.opening_m;
+    return result;
+  }
+  const Eigen::Isometry3d& grasp = path.object_from_hand.back();
+  for (int s = 0; s < options.hold_steps; ++s) scene.Step();
+  run.Lift(grasp, options.lift_steps, options.lift_m);
+  for (int s = 0; s < options.final_hold_steps; ++s) scene.Step();
+  const bool kept = scene.Held(false, held);
+  result.opening_m = held.opening_m;
+  result.outcome = kept ? ExecutionOutcome::kSuccess : pushed ? ExecutionOutcome::kCollision : ExecutionOutcome::kLift;
+  return result;
+}
 
 ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
   Scene scene(*impl_, object_from_grasp);

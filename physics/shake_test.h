@@ -84,6 +84,42 @@ struct ShakePath {
 };
 ShakePath PlanShakePath(const ShakeTestOptions& options);
 
+// The execution check of a planned reach-and-grasp (ngdf-facts 7.4): the hand and the arm's
+// collision spheres follow the waypoints kinematically (the object floats, free to be pushed,
+// gravity off as in the original), the fingers close, the hand holds, lifts and holds again.
+// Success: the fingers did not close completely and the object is still between them.
+struct ExecutionOptions {
+  int steps_per_waypoint = 130;  // simulation steps per waypoint (one env.step of 130 ms at 1 ms)
+  int hold_steps = 3 * 130;      // after closing (3 env steps)
+  double lift_m = 0.30;          // along the world's up (10 steps of 0.03 m)
+  int lift_steps = 10 * 130;
+  int final_hold_steps = 10 * 130;
+  double pushed_m = 0.02;  // the object moved this far on the way = a collision on the way
+};
+
+enum class ExecutionOutcome : int8_t {
+  kSuccess = 0,
+  kCollision = 1,  // the arm or hand pushed the object on the way (or ends inside it)
+  kClosing = 2,    // the fingers closed on nothing or squeezed the object out
+  kLift = 3,       // lost while holding or lifting
+};
+const char* ToString(ExecutionOutcome outcome);
+
+struct ExecutionPath {
+  // Per waypoint (the start first): the hand base in the object frame (ACRONYM convention) and
+  // the arm's spheres (centre in the object frame, radius) other than the hand's.
+  std::vector<Eigen::Isometry3d> object_from_hand;
+  std::vector<std::vector<Eigen::Vector4d>> arm_spheres;
+  Eigen::Vector3d lift_direction = Eigen::Vector3d::UnitZ();  // the world's up, in the object frame
+};
+
+struct ExecutionResult {
+  ExecutionOutcome outcome = ExecutionOutcome::kSuccess;
+  double pushed_m = 0;   // how far the object moved before the fingers closed
+  double opening_m = 0;  // pad distance at the end
+  bool success() const { return outcome == ExecutionOutcome::kSuccess; }
+};
+
 // One per thread: it owns a Bullet world, rebuilt for every grasp so that a label never
 // depends on which grasps ran before on the same thread.
 class ShakeTester {
@@ -95,11 +131,14 @@ class ShakeTester {
 
   // object_from_grasp: the hand-base pose in the object frame (ACRONYM convention).
   ShakeResult Test(const Eigen::Isometry3d& object_from_grasp);
+  // The execution check of a planned path (ExecutionPath needs at least one waypoint).
+  ExecutionResult Execute(const ExecutionPath& path, const ExecutionOptions& options);
   int64_t shell_boxes() const;
 
  private:
-  struct Impl;   // the object's shell and the hand's shapes, built once
-  struct Scene;  // one grasp's Bullet world: the test's phases are its methods
+  struct Impl;       // the object's shell and the hand's shapes, built once
+  struct Scene;      // one grasp's Bullet world: the test's phases are its methods
+  struct Execution;  // the execution check's steps on a Scene
   std::unique_ptr<Impl> impl_;
 };
 

@@ -56,11 +56,11 @@ struct Builder {
   const TriangleMesh& mesh;
   SdfGrid& grid;
   int64_t count = 0;
-  std::vector<double> distance;             // unsigned
-  std::vector<Eigen::Vector3f> closest;     // closest surface point of band cells
-  std::vector<int32_t> feature;             // nearest exact cell, after the transform
-  std::vector<uint8_t> exact;               // band cells whose distance no other triangle can beat
-  double exact_radius = 0;                  // (band - 1) cells: every nearer triangle covered them
+  std::vector<double> distance;          // unsigned
+  std::vector<Eigen::Vector3f> closest;  // closest surface point of band cells
+  std::vector<int32_t> feature;          // nearest exact cell, after the transform
+  std::vector<uint8_t> exact;            // band cells whose distance no other triangle can beat
+  double exact_radius = 0;               // (band - 1) cells: every nearer triangle covered them
 
   int64_t Index(int i, int j, int k) const { return i + grid.cells.x() * (j + int64_t(grid.cells.y()) * k); }
 
@@ -71,8 +71,10 @@ struct Builder {
     for (int64_t f = 0; f < mesh.num_faces(); ++f) {
       const Eigen::Vector3d a = mesh.vertices.row(mesh.faces(f, 0)), b = mesh.vertices.row(mesh.faces(f, 1)),
                             c = mesh.vertices.row(mesh.faces(f, 2));
-      const Eigen::Vector3d lo = (a.cwiseMin(b).cwiseMin(c) - grid.min_corner) / grid.delta - Eigen::Vector3d::Constant(0.5);
-      const Eigen::Vector3d hi = (a.cwiseMax(b).cwiseMax(c) - grid.min_corner) / grid.delta - Eigen::Vector3d::Constant(0.5);
+      const Eigen::Vector3d lo =
+          (a.cwiseMin(b).cwiseMin(c) - grid.min_corner) / grid.delta - Eigen::Vector3d::Constant(0.5);
+      const Eigen::Vector3d hi =
+          (a.cwiseMax(b).cwiseMax(c) - grid.min_corner) / grid.delta - Eigen::Vector3d::Constant(0.5);
       Eigen::Vector3i from, to;
       for (int d = 0; d < 3; ++d) {
         from[d] = std::max(0, int(std::floor(lo[d])) - band + 1);

@@ -15,13 +15,13 @@
 namespace ngdf {
 
 struct SdfOptions {
-  int min_cells = 32;        // along the largest extent
+  int min_cells = 32;  // along the largest extent
   int max_cells = 100;
   double cells_per_metre_scale = 32.0 / 0.2;  // dim = scale * extent, then clamped
   int max_padding_cells = 30;
-  double padding_per_metre = 20.0 / 0.2;      // padding = min(int(this * extent), max_padding_cells)
-  int band_cells = 3;        // exact distances within this many cells of a triangle's bounding box
-  void Check() const;        // throws InputError naming the bad field
+  double padding_per_metre = 20.0 / 0.2;  // padding = min(int(this * extent), max_padding_cells)
+  int band_cells = 3;                     // exact distances within this many cells of a triangle's bounding box
+  void Check() const;                     // throws InputError naming the bad field
 };
 
 struct SdfGrid {

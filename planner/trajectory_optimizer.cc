@@ -40,7 +40,8 @@ void TrajectoryOptions::Check() const {
     throw InputError("planner: Adam needs beta1, beta2 in [0, 1) and a positive epsilon");
   if (!(smoothness_weight >= 0) || !(goal_weight >= 0) || !(obstacle_min_weight >= 0) || !(obstacle_base_weight >= 0))
     throw InputError("planner: weights must be >= 0");
-  if (!(epsilon > 0) || !(penalize_inside > 0)) throw InputError("planner: epsilon and penalize_inside must be positive");
+  if (!(epsilon > 0) || !(penalize_inside > 0))
+    throw InputError("planner: epsilon and penalize_inside must be positive");
   if (top_k < 1 || !(gradient_clip > 0)) throw InputError("planner: top_k must be >= 1 and gradient_clip positive");
   if (!(limit_padding >= 0) || limit_projection_steps < 0) throw InputError("planner: limit_padding must be >= 0");
   if (fixed_tail < 0 || fixed_tail >= waypoints) throw InputError("planner: fixed_tail must be in [0, waypoints)");
@@ -69,7 +70,8 @@ std::vector<BodySphere> BodySpheres(const RobotModel& model, const std::vector<i
           Eigen::Vector3d local;
           const Eigen::Vector3i ijk(i, j, k);
           for (int d = 0; d < 3; ++d)
-            local[d] = n[d] == 1 ? 0.0 : -box.half_extents[d] + r + (2 * (box.half_extents[d] - r)) * ijk[d] / (n[d] - 1);
+            local[d] =
+                n[d] == 1 ? 0.0 : -box.half_extents[d] + r + (2 * (box.half_extents[d] - r)) * ijk[d] / (n[d] - 1);
           spheres.push_back({box.link, box.link_from_box * local, r, is_finger(box.link)});
         }
   }
@@ -106,8 +108,8 @@ std::string TrajectorySummary::BriefReport() const {
   std::ostringstream out;
   out << "trajectory: " << EnumName(status) << " after " << iterations << " iterations, goal " << initial.goal << " -> "
       << final.goal << ", obstacle " << initial.obstacle << " -> " << final.obstacle << " (" << final.collisions
-      << " colliding, nearest " << final.min_distance << " m), smoothness " << final.smoothness << ", "
-      << total_seconds << " s (goal " << goal_seconds << " s, obstacle " << obstacle_seconds << " s)";
+      << " colliding, nearest " << final.min_distance << " m), smoothness " << final.smoothness << ", " << total_seconds
+      << " s (goal " << goal_seconds << " s, obstacle " << obstacle_seconds << " s)";
   return out.str();
 }
 
@@ -327,7 +329,8 @@ TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem
   if (options_.fixed_tail > 0 && (problem.tail.rows() != options_.fixed_tail || problem.tail.cols() != dof))
     throw InputError("planner: fixed_tail needs a tail of that many waypoints");
   TrajectorySummary summary;
-  summary.trajectory = problem.initial.size() ? problem.initial : InterpolateTrajectory(problem.start, problem.end, waypoints);
+  summary.trajectory =
+      problem.initial.size() ? problem.initial : InterpolateTrajectory(problem.start, problem.end, waypoints);
   if (summary.trajectory.rows() != waypoints || summary.trajectory.cols() != dof)
     throw InputError("planner: the initial trajectory must be waypoints x dof");
   adam_m_.setZero(waypoints, dof);

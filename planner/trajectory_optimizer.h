@@ -51,8 +51,8 @@ struct BodySphere {
 std::vector<BodySphere> BodySpheres(const RobotModel& model, const std::vector<int>& finger_links);
 
 enum class UpdateRule {
-  kAdam,  // the NGDF planner: Adam on A^-1 g, step 0.03 * 0.999^t
-  kPlain, // CHOMP's step, xi -= step A^-1 g (the No-Adam ablation and the baselines)
+  kAdam,   // the NGDF planner: Adam on A^-1 g, step 0.03 * 0.999^t
+  kPlain,  // CHOMP's step, xi -= step A^-1 g (the No-Adam ablation and the baselines)
 };
 template <>
 struct EnumTable<UpdateRule> {
@@ -66,7 +66,7 @@ struct TrajectoryOptions {
   int iterations = 500;
   UpdateRule update = UpdateRule::kAdam;
   double step_size = 0.03;
-  double step_decay = 0.999;          // step_size * step_decay^t
+  double step_decay = 0.999;  // step_size * step_decay^t
   double beta1 = 0.9, beta2 = 0.999, adam_epsilon = 1e-8;
   double smoothness_weight = 0.01;
   double goal_weight = 1000.0;
@@ -74,20 +74,20 @@ struct TrajectoryOptions {
   double obstacle_base_weight = 0.001;
   double obstacle_rate = 1.01;
   double obstacle_min_weight = 0.1;
-  double epsilon = 0.2;               // potential's reach, m
-  double penalize_inside = 5.0;       // negative distances are multiplied by this
-  int top_k = 1000;                   // largest potentials kept over the whole trajectory
-  double gradient_clip = 10.0;        // on the weighted obstacle gradient, per entry
-  bool arc_length = true;             // CHOMP's functional gradient; false: the plain gradient of sum c
-  bool central_differences = true;    // OMG's SDF gradient; false: the trilinear gradient
-  bool include_fingers = false;       // OMG: consider_finger False
-  double clearance = 0.01;            // a sphere nearer than this counts as a collision
-  double limit_padding = 0.2;         // rad, on every revolute joint
+  double epsilon = 0.2;             // potential's reach, m
+  double penalize_inside = 5.0;     // negative distances are multiplied by this
+  int top_k = 1000;                 // largest potentials kept over the whole trajectory
+  double gradient_clip = 10.0;      // on the weighted obstacle gradient, per entry
+  bool arc_length = true;           // CHOMP's functional gradient; false: the plain gradient of sum c
+  bool central_differences = true;  // OMG's SDF gradient; false: the trilinear gradient
+  bool include_fingers = false;     // OMG: consider_finger False
+  double clearance = 0.01;          // a sphere nearer than this counts as a collision
+  double limit_padding = 0.2;       // rad, on every revolute joint
   int limit_projection_steps = 10;
   double limit_tolerance = 1e-2;
-  double goal_tolerance = 1e-7;       // OMG's goal_thresh: stop when the goal cost falls below
-  int fixed_tail = 0;                 // last waypoints held at `tail` by A-metric projection (baselines)
-  void Check() const;                 // throws InputError naming the bad field
+  double goal_tolerance = 1e-7;  // OMG's goal_thresh: stop when the goal cost falls below
+  int fixed_tail = 0;            // last waypoints held at `tail` by A-metric projection (baselines)
+  void Check() const;            // throws InputError naming the bad field
 };
 
 enum class PlanStatus {
@@ -103,27 +103,27 @@ struct EnumTable<PlanStatus> {
 };
 
 struct TrajectoryProblem {
-  Eigen::VectorXd start;   // dof, held
-  Eigen::VectorXd end;     // dof: the smoothness term's end (the initial IK, or the fixed goal)
-  Eigen::MatrixXd initial; // waypoints x dof; empty: the clamped cubic from start to end
-  int hand_link = -1;      // whose pose the goal sees
-  GoalCost* goal = nullptr;                // may be null (a fixed goal)
-  const Obstacle* obstacle = nullptr;      // may be null
-  Eigen::MatrixXd tail;                    // fixed_tail x dof targets of the last waypoints
+  Eigen::VectorXd start;               // dof, held
+  Eigen::VectorXd end;                 // dof: the smoothness term's end (the initial IK, or the fixed goal)
+  Eigen::MatrixXd initial;             // waypoints x dof; empty: the clamped cubic from start to end
+  int hand_link = -1;                  // whose pose the goal sees
+  GoalCost* goal = nullptr;            // may be null (a fixed goal)
+  const Obstacle* obstacle = nullptr;  // may be null
+  Eigen::MatrixXd tail;                // fixed_tail x dof targets of the last waypoints
 };
 
 struct CostBreakdown {
   double smoothness = 0, obstacle = 0, goal = 0;  // unweighted
-  int collisions = 0;          // sphere-waypoint pairs nearer than the clearance
-  double min_distance = 1.0;   // nearest sphere surface to the object over the trajectory
+  int collisions = 0;                             // sphere-waypoint pairs nearer than the clearance
+  double min_distance = 1.0;                      // nearest sphere surface to the object over the trajectory
 };
 
 struct TrajectorySummary {
   PlanStatus status = PlanStatus::kIterationLimit;
   int iterations = 0;
-  Eigen::MatrixXd trajectory;      // waypoints x dof
+  Eigen::MatrixXd trajectory;  // waypoints x dof
   CostBreakdown initial, final;
-  bool within_limits = true;       // every waypoint within the (unpadded) limits +- 5e-3
+  bool within_limits = true;  // every waypoint within the (unpadded) limits +- 5e-3
   double total_seconds = 0, goal_seconds = 0, obstacle_seconds = 0;
   std::string BriefReport() const;
 };

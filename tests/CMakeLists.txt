@@ -60,3 +60,6 @@ set_tests_properties(Docs.StagesReferenceMatchesTheBuild PROPERTIES LABELS unit 
 ngdf_add_test(robot_test
   SOURCES robot/robot_test.cc
   DEPS ngdf_robot LABELS unit)
+ngdf_add_test(physics_test
+  SOURCES physics/execution_test.cc
+  DEPS ngdf_physics LABELS unit)
