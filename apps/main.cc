@@ -15,6 +15,7 @@
 #include "core/thread_pool.h"
 #include "core/version.h"
 #include "pipeline/runner.h"
+#include "stages/plan/plan.h"
 #include "stages/register.h"
 
 namespace ngdf {
@@ -31,6 +32,8 @@ commands:
   inspect FILE      a human summary of any file ngdf reads or writes (--png DIR for previews)
   levelset MODEL.. RECIPE  descend an exported field (or the mean of several) from held-out queries of the recipe's objects
                     and shake-test the results (the paper's Table I); see ngdf levelset --help
+  plan RECIPE       plan Franka Panda reach-and-grasps with the exported field and check them in Bullet
+                    (the paper's Table II); see ngdf plan --help
   stages            the stages this build knows and their options
   --version         print the version
 
@@ -54,6 +57,7 @@ struct Arguments {
   RunOptions run;
   InspectOptions inspect;
   std::vector<std::pair<std::string, std::string>> levelset;  // value, stages.levelset key
+  std::vector<std::pair<std::string, std::string>> plan;      // value, stages.plan key
   bool help = false;
 };
 
@@ -97,6 +101,12 @@ Arguments Parse(int argc, char** argv, int first) {
       args.levelset.emplace_back(value(i, arg), "steps");
     else if (arg == "--seed")
       args.levelset.emplace_back(value(i, arg), "seed");
+    else if (arg == "--trials")
+      args.plan.emplace_back(value(i, arg), "trials");
+    else if (arg == "--variants")
+      args.plan.emplace_back("[" + value(i, arg) + "]", "variants");
+    else if (arg == "--model")
+      args.plan.emplace_back(std::filesystem::absolute(value(i, arg)).string(), "model");
     else if (arg == "--no-physics")
       args.levelset.emplace_back("false", "physics");
     else if (arg == "--export")
@@ -242,6 +252,31 @@ int CommandLevelSet(Arguments args) {
   return 0;
 }
 
+int CommandPlan(Arguments args) {
+  if (args.help || args.positional.size() != 1) {
+    std::cout << "usage: ngdf plan RECIPE [--model FILE] [--trials N] [--variants V,V] [--objects A,B] [--seed S]\n"
+                 "                 [--workdir D] [--threads N] [--set stages.plan.KEY=V]\n"
+                 "  Plans Franka Panda reach-and-grasps for the recipe's objects (Table II) with the\n"
+                 "  workdir's exported field (or --model), checks each in Bullet and writes\n"
+                 "  <workdir>/plan/{table.md,table.csv,timing.md,timing.csv,plan.h5,reach_*.png}.\n"
+                 "  Variants: "
+              << EnumChoices<PlanVariant>() << ".\n";
+    return args.help ? 0 : 2;
+  }
+  for (const auto& [flag, key] : args.plan) args.overrides.set.push_back("stages.plan." + key + "=" + flag);
+  for (const auto& [flag, key] : args.levelset)
+    if (key == "seed" || key == "objects") args.overrides.set.push_back("stages.plan." + key + "=" + flag);
+  const Recipe recipe = LoadRecipe(args.positional.back(), args.overrides);
+  Pipeline pipeline(recipe, Registry());
+  RunOptions run;
+  run.only = {"plan"};
+  run.force = true;
+  if (const int failed = ReportFailures(pipeline.Run(run))) return failed;
+  std::cout << ReadFileToString(recipe.workdir / "plan" / "table.md")
+            << ReadFileToString(recipe.workdir / "plan" / "timing.md");
+  return 0;
+}
+
 int CommandStages() {
   for (const auto& name : Registry().Names()) {
     auto stage = Registry().Create(name);
@@ -283,6 +318,7 @@ int Main(int argc, char** argv) {
       {"clean", CommandClean},
       {"inspect", CommandInspect},
       {"levelset", [](const Arguments& a) { return CommandLevelSet(a); }},
+      {"plan", [](const Arguments& a) { return CommandPlan(a); }},
       {"stages", [](const Arguments&) { return CommandStages(); }},
   };
   std::vector<std::string> names;

@@ -32,3 +32,6 @@ target_link_libraries(encoder_bench PRIVATE ngdf_models ngdf_core)
 
 add_executable(positive_robustness_bench positive_robustness_bench.cc)
 target_link_libraries(positive_robustness_bench PRIVATE ngdf_bench_util ngdf_physics)
+
+add_executable(plan_bench plan_bench.cc)
+target_link_libraries(plan_bench PRIVATE ngdf_bench_util ngdf_planner ngdf_stages)

@@ -422,9 +422,14 @@ struct ShakeTester::Execution {
   void Lift(const Eigen::Isometry3d& object_from_hand, int steps, double distance) {
     const Eigen::Vector3d up = world_from_object.linear() * path.lift_direction.normalized();
     const Eigen::Isometry3d world_from_hand = world_from_object * object_from_hand;
+    const std::vector<Eigen::Vector4d>& arm = path.arm_spheres.back();
     for (int s = 1; s <= steps; ++s) {
-      scene.palm_motion.setWorldTransform(
-          ToBt(Eigen::Translation3d(distance * double(s) / steps * up) * world_from_hand * scene.palm_start));
+      // Minimum jerk: the original's position-controlled arm starts and stops smoothly too.
+      const Eigen::Vector3d offset = distance * MinimumJerk(double(s) / steps) * up;
+      scene.palm_motion.setWorldTransform(ToBt(Eigen::Translation3d(offset) * world_from_hand * scene.palm_start));
+      // The arm rises with the hand (the original lifts by position-only IK).
+      for (size_t b = 0; b < scene.arm.size() && b < arm.size(); ++b)
+        scene.arm_motion[b]->setWorldTransform(At(world_from_object * arm[b].head<3>() + offset));
       scene.Step();
     }
   }
@@ -435,13 +440,19 @@ ExecutionResult ShakeTester::Execute(const ExecutionPath& path, const ExecutionO
     throw InputError("execution check: the path needs one hand pose and one sphere set per waypoint");
   Scene scene(*impl_, path.object_from_hand[0]);
   Execution run{scene, path, path.object_from_hand[0].inverse()};
-  run.AddArm();
+  if (options.arm) run.AddArm();
+  // The fingers are held open on the way (a free slider would let them swing as the hand moves).
+  for (auto& slider : scene.sliders) {
+    slider->setPoweredLinMotor(true);
+    slider->setTargetLinMotorVelocity(btScalar(impl_->options.closing_speed_mps));
+  }
   const Eigen::Vector3d object_start = run.ObjectPosition();
   for (size_t w = 1; w < path.object_from_hand.size(); ++w) run.Move(w, options.steps_per_waypoint);
   ExecutionResult result;
   result.pushed_m = (run.ObjectPosition() - object_start).norm();
   const bool pushed = result.pushed_m > options.pushed_m || scene.OpenHandCollides();
   ShakeResult held;
+  for (auto& slider : scene.sliders) slider->setTargetLinMotorVelocity(btScalar(-impl_->options.closing_speed_mps));
   if (!scene.Close(held)) {
     result.outcome = pushed ? ExecutionOutcome::kCollision : ExecutionOutcome::kClosing;
     result.opening_m = held.opening_m;

@@ -95,6 +95,7 @@ struct ExecutionOptions {
   int lift_steps = 10 * 130;
   int final_hold_steps = 10 * 130;
   double pushed_m = 0.02;  // the object moved this far on the way = a collision on the way
+  bool arm = true;         // false: the hand alone (no arm spheres)
 };
 
 enum class ExecutionOutcome : int8_t {

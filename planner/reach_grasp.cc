@@ -26,9 +26,8 @@ double FieldGoal::Evaluate(const Eigen::Isometry3d& base_from_hand, Twist* gradi
   return cost;
 }
 
-double ConfigurationClearance(const RobotModel& model, const std::vector<BodySphere>& spheres,
-                              const Obstacle& obstacle, const Eigen::VectorXd& q, bool include_fingers,
-                              RobotData* data) {
+double ConfigurationClearance(const RobotModel& model, const std::vector<BodySphere>& spheres, const Obstacle& obstacle,
+                              const Eigen::VectorXd& q, bool include_fingers, RobotData* data) {
   ForwardKinematics(model, q, data);
   double clearance = 1.0;
   Eigen::Vector3d unused;

@@ -32,9 +32,8 @@ class FieldGoal : public GoalCost {
 
 // The signed clearance of the robot's spheres to the obstacle at one configuration (the
 // smallest sphere-surface distance), fingers counted or not.
-double ConfigurationClearance(const RobotModel& model, const std::vector<BodySphere>& spheres,
-                              const Obstacle& obstacle, const Eigen::VectorXd& q, bool include_fingers,
-                              RobotData* data);
+double ConfigurationClearance(const RobotModel& model, const std::vector<BodySphere>& spheres, const Obstacle& obstacle,
+                              const Eigen::VectorXd& q, bool include_fingers, RobotData* data);
 
 // The original's initial IK target: the start hand's rotation, the position `standoff` behind
 // the cloud mean along that rotation's z axis.
@@ -43,18 +42,18 @@ Eigen::Isometry3d InitialIkTarget(const Eigen::Isometry3d& base_from_start_hand,
 
 struct GoalSetOptions {
   std::vector<double> standoffs{0.064, 0.048, 0.032, 0.016, 0.0};  // m back along the approach, last = the grasp
-  int ik_seeds = 13;            // the start, then random configurations within the limits
-  bool flip_joint7 = true;      // also joint 7 +- pi (the hand's half-turn symmetry)
-  double min_clearance = 0.0;   // m; goals whose hand or arm spheres come nearer are dropped
-  double diversity = 0.5;       // joint-space distance between kept goals
+  int ik_seeds = 13;           // the start, then random configurations within the limits
+  bool flip_joint7 = true;     // also joint 7 +- pi (the hand's half-turn symmetry)
+  double min_clearance = 0.0;  // m; goals whose hand or arm spheres come nearer are dropped
+  double diversity = 0.5;      // joint-space distance between kept goals
   int max_goals = 100;
   IkOptions ik;
 };
 
 struct GoalCandidate {
-  int grasp = -1;               // index into the given grasps
-  Eigen::MatrixXd standoff_q;   // standoffs x dof, farthest first; the last row is the grasp
-  double start_distance = 0;    // joint-space distance from the start to the grasp configuration
+  int grasp = -1;              // index into the given grasps
+  Eigen::MatrixXd standoff_q;  // standoffs x dof, farthest first; the last row is the grasp
+  double start_distance = 0;   // joint-space distance from the start to the grasp configuration
 };
 
 // Goals for known grasps (hand poses in the base frame, URDF hand convention), sorted nearest

@@ -57,3 +57,7 @@ stages:
   export: {}                       # export/ngdf_model.h5 for the planner
   levelset:                        # Table I in small: descend the field from held-out queries, shake-test the result
     samples: 8                     # 50 in the paper
+  plan:                            # Table II in small: Franka Panda reach-and-grasps with the field as goal, checked in Bullet
+    trials: 2                      # orientations of the mug at (0.5, 0, 0.5) in the robot's base frame (30 per object in results)
+    variants: [ngdf, o1]           # this demo field is trained in the object frame, so it is told the pose ("pose known")
+    pictures: 2                    # plan/reach_<object>_<trial>_<variant>.png

@@ -12,14 +12,14 @@
 namespace ngdf {
 
 struct IkOptions {
-  int iterations = 100;           // KDL's default
+  int iterations = 100;              // KDL's default
   double position_tolerance = 1e-4;  // m
   double rotation_tolerance = 1e-3;  // rad
   double damping = 0.05;
-  double max_step = 0.5;          // rad (or m), per iteration and joint
-  double limit_padding = 0.0;     // limits tightened by this much (the original: 0.2 rad)
-  bool position_only = false;     // ignore the target's rotation
-  void Check() const;             // throws InputError naming the bad field
+  double max_step = 0.5;       // rad (or m), per iteration and joint
+  double limit_padding = 0.0;  // limits tightened by this much (the original: 0.2 rad)
+  bool position_only = false;  // ignore the target's rotation
+  void Check() const;          // throws InputError naming the bad field
 };
 
 struct IkResult {

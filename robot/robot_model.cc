@@ -32,10 +32,10 @@ Eigen::Isometry3d ParseOrigin(const tinyxml2::XMLElement* parent, const std::str
   if (origin == nullptr) return pose;
   const Eigen::Vector3d xyz = ParseTriple(origin->Attribute("xyz"), what + " origin xyz", source);
   const Eigen::Vector3d rpy = ParseTriple(origin->Attribute("rpy"), what + " origin rpy", source);
-  pose.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
-                   Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-                   Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
-                      .toRotationMatrix();
+  pose.linear() =
+      (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   pose.translation() = xyz;
   return pose;
 }
@@ -175,8 +175,9 @@ void RobotModel::Finish() {
   int root = -1;
   for (int l = 0; l < links; ++l) {
     if (parent[size_t(l)] >= 0) continue;
-    if (root >= 0) throw InputError(source_ + ": links '" + link_name(root) + "' and '" + link_name(l) +
-                                    "' both have no parent joint; expected one tree");
+    if (root >= 0)
+      throw InputError(source_ + ": links '" + link_name(root) + "' and '" + link_name(l) +
+                       "' both have no parent joint; expected one tree");
     root = l;
   }
   if (root < 0) throw InputError(source_ + ": the joints form a cycle");

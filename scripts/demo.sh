@@ -19,3 +19,9 @@ echo
 # The last stage's output: the level-set evaluation of the exported field (paths in levelset/*.png).
 echo "level-set evaluation of $workdir/export/ngdf_model.h5:"
 cat "$workdir/levelset/table.md"
+echo
+# The planner: a whole reach-and-grasp of a Franka Panda from its start pose with the field as
+# goal cost, each plan executed in Bullet (pictures in plan/reach_*.png).
+echo "planned reach-and-grasps with $workdir/export/ngdf_model.h5 (execution in Bullet):"
+cat "$workdir/plan/table.md"
+cat "$workdir/plan/timing.md"

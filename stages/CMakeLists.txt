@@ -14,5 +14,6 @@ ngdf_add_library(ngdf_stages
     train/train.cc
     export/export.cc
     levelset/levelset.cc
+    plan/plan.cc
   PUBLIC_DEPS ngdf_physics ngdf_trainer ngdf_planner ngdf_pipeline ngdf_core
   PRIVATE_DEPS ngdf_plot)

@@ -7,6 +7,7 @@
 #include "stages/ingest/ingest.h"
 #include "stages/levelset/levelset.h"
 #include "stages/occupancy/occupancy.h"
+#include "stages/plan/plan.h"
 #include "stages/pretrain/pretrain.h"
 #include "stages/queries/queries.h"
 #include "stages/relabel/relabel.h"
@@ -29,6 +30,7 @@ void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeTrainStage);
   registry.Register(&MakeExportStage);
   registry.Register(&MakeLevelSetStage);
+  registry.Register(&MakePlanStage);
 }
 
 }  // namespace ngdf

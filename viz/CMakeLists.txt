@@ -1,6 +1,6 @@
 # Images for people (OpenCV, PRIVATE to this module).
 ngdf_add_library(ngdf_plot
-  SOURCES plot.cc pose_paths.cc
+  SOURCES plot.cc pose_paths.cc reach_picture.cc
   PUBLIC_DEPS ngdf_core
   PRIVATE_DEPS ${OpenCV_LIBS})
 target_include_directories(ngdf_plot SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -40,6 +40,7 @@ stages:
   train: {frame: cloud, latent: cached, latent_dim: 12, hidden_width: 16, hidden_layers: 2, weight_norm_layers: [1, 2], batch_size: 32, steps: 40, checkpoint_every: 20, log_every: 10}
   export: {}
   levelset: {samples: 2, steps: 30}
+  plan: {trials: 1, iterations: 20, steps_per_waypoint: 5, pictures: 1}
 )";
 
 // One option per stage whose change must rerun it (embed has none).
@@ -55,6 +56,7 @@ const std::map<std::string, std::string> kChangedOption = {
     {"train", "stages.train.learning_rate=0.002"},
     {"export", "stages.export.verify=false"},
     {"levelset", "stages.levelset.steps=40"},
+    {"plan", "stages.plan.iterations=25"},
 };
 
 const StageRegistry& Registry() {
@@ -67,15 +69,16 @@ const StageRegistry& Registry() {
 }
 
 // Every output file of a workdir that a rerun must reproduce byte for byte: the stages' .h5
-// files (checkpoints aside: a resumed run keeps other step files; levelset.h5 aside: it names
-// the model by its absolute path) and the level-set tables.
+// files (checkpoints aside: a resumed run keeps other step files; levelset.h5 and plan.h5 aside:
+// they name the model by its absolute path), the level-set and plan tables and the plan's pictures.
 std::map<std::string, std::string> Outputs(const fs::path& workdir) {
   std::map<std::string, std::string> files;
   for (const auto& entry : fs::recursive_directory_iterator(workdir)) {
     const fs::path relative = fs::relative(entry.path(), workdir);
     if (!entry.is_regular_file() || relative.string().find("checkpoints") != std::string::npos) continue;
-    if (relative == "levelset/levelset.h5") continue;
-    if (entry.path().extension() == ".h5" || relative == "levelset/table.md" || relative == "levelset/table.csv")
+    if (relative == "levelset/levelset.h5" || relative == "plan/plan.h5") continue;
+    if (entry.path().extension() == ".h5" || relative == "levelset/table.md" || relative == "levelset/table.csv" ||
+        relative == "plan/table.md" || relative == "plan/table.csv" || relative.string().rfind("plan/reach_", 0) == 0)
       files[relative.string()] = FileBytes(entry.path());
   }
   return files;

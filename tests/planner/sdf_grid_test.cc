@@ -15,9 +15,9 @@ namespace {
 double BruteForceDistance(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
   double best = 1e9;
   for (int64_t f = 0; f < mesh.num_faces(); ++f)
-    best = std::min(best, PointTriangleDistance(p, mesh.vertices.row(mesh.faces(f, 0)),
-                                                mesh.vertices.row(mesh.faces(f, 1)),
-                                                mesh.vertices.row(mesh.faces(f, 2)), nullptr));
+    best = std::min(best,
+                    PointTriangleDistance(p, mesh.vertices.row(mesh.faces(f, 0)), mesh.vertices.row(mesh.faces(f, 1)),
+                                          mesh.vertices.row(mesh.faces(f, 2)), nullptr));
   return best;
 }
 
@@ -30,7 +30,8 @@ TEST(SdfGrid, MatchesABruteForceOnAMug) {
   double worst = 0;
   Random random(7);
   for (int n = 0; n < 3000; ++n) {
-    const int i = int(random.UniformInt(uint64_t(grid.cells.x()))), j = int(random.UniformInt(uint64_t(grid.cells.y()))),
+    const int i = int(random.UniformInt(uint64_t(grid.cells.x()))),
+              j = int(random.UniformInt(uint64_t(grid.cells.y()))),
               k = int(random.UniformInt(uint64_t(grid.cells.z())));
     const Eigen::Vector3d c = grid.CellCenter(i, j, k);
     const double truth = BruteForceDistance(mesh, c);

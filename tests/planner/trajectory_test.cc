@@ -17,8 +17,8 @@ TriangleMesh BoxMesh(const Eigen::Vector3d& half) {
   for (int c = 0; c < 8; ++c)
     mesh.vertices.row(c) << (c & 1 ? 1 : -1) * half.x(), (c & 2 ? 1 : -1) * half.y(), (c & 4 ? 1 : -1) * half.z();
   mesh.faces.resize(12, 3);
-  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3,
-      7, 5;
+  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7,
+      5;
   return mesh;
 }
 
@@ -111,8 +111,8 @@ TEST(TrajectoryOptimizer, SmoothnessInverseIsTheInverseOfDtD) {
 TEST(TrajectoryOptimizer, CostGradientsMatchFiniteDifferences) {
   Fixture f;
   TrajectoryOptions options;
-  options.arc_length = false;            // the plain gradient of sum c: a true gradient
-  options.central_differences = false;   // of the trilinear interpolant, exactly
+  options.arc_length = false;           // the plain gradient of sum c: a true gradient
+  options.central_differences = false;  // of the trilinear interpolant, exactly
   options.top_k = 100000;
   TrajectoryOptimizer optimizer(f.panda, options);
   const Eigen::MatrixXd xi = Perturbed(InterpolateTrajectory(Q0(), Goal(), 30), 5, 0.05);
@@ -125,8 +125,8 @@ TEST(TrajectoryOptimizer, CostGradientsMatchFiniteDifferences) {
   EXPECT_GT(obstacle, 0);
   EXPECT_GT(breakdown.collisions, 0);
   EXPECT_GT(gradient.norm(), 0);
-  ExpectGradient([&](const Eigen::MatrixXd& x) { return optimizer.ObstacleCost(f.problem, x, nullptr); }, xi,
-                 gradient, 1e-4);
+  ExpectGradient([&](const Eigen::MatrixXd& x) { return optimizer.ObstacleCost(f.problem, x, nullptr); }, xi, gradient,
+                 1e-4);
   Eigen::VectorXd goal;
   const Eigen::VectorXd q = xi.row(29).transpose();
   optimizer.GoalCostOf(f.problem, q, &goal);
@@ -163,7 +163,7 @@ TEST(TrajectoryOptimizer, JointLimitProjectionBringsTheTrajectoryInside) {
   Eigen::MatrixXd xi = InterpolateTrajectory(Q0(), Goal(), 30);
   xi(12, 3) = -0.01;  // joint 4 above its upper limit -0.0698 (padded: -0.2698)
   xi(13, 3) = 0.05;
-  xi(20, 5) = -0.4;   // joint 6 below -0.0175 (padded: 0.1825)
+  xi(20, 5) = -0.4;  // joint 6 below -0.0175 (padded: 0.1825)
   optimizer.ProjectToLimits(&xi);
   for (int t = 0; t < 30; ++t)
     for (int i = 0; i < 9; ++i) {

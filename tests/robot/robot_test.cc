@@ -115,9 +115,10 @@ TEST(InverseKinematics, ReachesReachablePosesWithinTheLimits) {
 
 TEST(RobotModel, BadUrdfNamesTheProblem) {
   try {
-    RobotModel::FromUrdf("<robot><link name='a'/><joint name='j' type='revolute'><parent link='a'/>"
-                         "<child link='b'/></joint></robot>",
-                         "test.urdf");
+    RobotModel::FromUrdf(
+        "<robot><link name='a'/><joint name='j' type='revolute'><parent link='a'/>"
+        "<child link='b'/></joint></robot>",
+        "test.urdf");
     FAIL() << "expected an InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("test.urdf"), std::string::npos);

@@ -1,0 +1,109 @@
+// Stage "plan" (and `ngdf plan RECIPE`): the paper's Table II. For each object and each of N
+// seeded orientations (uniform on SO(3)) with the object at object_position in the robot's base
+// frame, render its 4-view cloud there, build the SDF of its mesh at that true pose, and plan a
+// Franka Panda reach-and-grasp from the start configuration with each variant:
+//   ngdf             the field sees only the cloud (its frame and latent come from the cloud)
+//   ngdf_known_axes  a field trained in the object's axes, told the object's axes (an oracle of
+//                    pose; needs oracle_models)
+//   o1               known positives of the filter stage, IK at five standoffs, the goal nearest
+//                    the start, fixed (the original's O1 baseline)
+//   no_adam          ngdf with CHOMP's plain step (Table S1)
+//   no_initial_ik    ngdf from a trajectory that starts and ends at the start (Table S1)
+// then run the execution check in Bullet. Writes plan/plan.h5 (every trial), table.md and
+// table.csv (reproducible to the byte), timing.md and timing.csv (planning times, which are not),
+// and reach_<object>_<trial>_<variant>.png for the first `pictures` trials.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/enum_names.h"
+#include "pipeline/stage.h"
+
+namespace ngdf {
+
+enum class PlanVariant { kNgdf, kNgdfKnownAxes, kO1, kNoAdam, kNoInitialIk };
+template <>
+struct EnumTable<PlanVariant> {
+  static constexpr std::pair<PlanVariant, const char*> kNames[] = {{PlanVariant::kNgdf, "ngdf"},
+                                                                   {PlanVariant::kNgdfKnownAxes, "ngdf_known_axes"},
+                                                                   {PlanVariant::kO1, "o1"},
+                                                                   {PlanVariant::kNoAdam, "no_adam"},
+                                                                   {PlanVariant::kNoInitialIk, "no_initial_ik"}};
+};
+
+// Why a trial failed (or that it did not).
+enum class TrialOutcome : int8_t { kSuccess = 0, kIk = 1, kCollision = 2, kClosing = 3, kLift = 4 };
+template <>
+struct EnumTable<TrialOutcome> {
+  static constexpr std::pair<TrialOutcome, const char*> kNames[] = {{TrialOutcome::kSuccess, "success"},
+                                                                    {TrialOutcome::kIk, "ik"},
+                                                                    {TrialOutcome::kCollision, "collision"},
+                                                                    {TrialOutcome::kClosing, "closing"},
+                                                                    {TrialOutcome::kLift, "lift"}};
+};
+
+struct PlanStageOptions {
+  PathOption model;                        // "" = this workdir's exported members
+  std::vector<std::string> oracle_models;  // fields in the object's axes, for ngdf_known_axes
+  std::vector<std::string> objects;        // empty = the model's training objects
+  int64_t trials = 30;                     // orientations per object
+  int64_t seed = 0;
+  std::vector<std::string> variants{"ngdf", "o1", "no_adam", "no_initial_ik"};
+  std::vector<double> object_position{0.5, 0.0, 0.5};
+  std::vector<double> start{0, -1.285, 0, -2.356, 0, 1.571, 0.785, 0.04, 0.04};
+  int64_t iterations = 500;
+  double step_size = 0.03;
+  double step_decay = 0.999;
+  double smoothness_weight = 0.01;
+  double goal_weight = 1000.0;
+  double obstacle_weight = 0.1;
+  double ik_standoff_m = 0.28;
+  int64_t steps_per_waypoint = 130;
+  int64_t pictures = 2;  // trials per object drawn, every variant
+
+  template <class V>
+  void Visit(V& v) {
+    v("model", model, "exported field to plan with; empty = this workdir's export (every member)");
+    v("oracle_models", oracle_models,
+      "exported fields trained in the object's axes (cloud_axes: object), averaged, for ngdf_known_axes");
+    v("objects", objects, "object ids to plan for; empty = the model's training objects");
+    v("trials", trials, "orientations per object (uniform on SO(3), seeded)");
+    v("seed", seed, "seed of the orientations (mixed with the recipe seed)");
+    v("variants", variants, "planners to run: ngdf, ngdf_known_axes, o1, no_adam, no_initial_ik");
+    v("object_position", object_position, "where the object sits in the robot's base frame [x, y, z] (m)");
+    v("start", start, "the robot's start configuration (7 arm joints, 2 fingers)");
+    v("iterations", iterations, "optimiser iterations per plan");
+    v("step_size", step_size, "optimiser step at the first iteration");
+    v("step_decay", step_decay, "the step is step_size * step_decay^iteration (the original: 0.999)");
+    v("smoothness_weight", smoothness_weight, "weight of the smoothness term");
+    v("goal_weight", goal_weight, "weight of the field's mean distance at the last waypoint");
+    v("obstacle_weight", obstacle_weight, "least weight of the obstacle term (OMG's min_obstacle_weight)");
+    v("ik_standoff_m", ik_standoff_m, "initial IK: the hand this far behind the cloud mean along its approach");
+    v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
+    v("pictures", pictures, "trials per object drawn in reach_<object>_<trial>_<variant>.png");
+  }
+  std::string Check() const;
+  std::vector<PlanVariant> Variants() const;
+};
+
+class PlanStage : public StageWithOptions<PlanStageOptions> {
+ public:
+  std::string name() const override { return "plan"; }
+  // The field (this workdir's export, which reaches train, render and ingest) and the filter's
+  // positives for o1.
+  std::vector<std::string> dependencies() const override { return {"export", "filter"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override {
+    return "reach-and-grasp plans for a Franka Panda with the field as goal, checked in Bullet (Table II)";
+  }
+  bool parallel_items() const override { return false; }
+  std::vector<StageItem> ListItems(const StageContext& context) override;
+  std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+};
+
+std::unique_ptr<Stage> MakePlanStage();
+
+}  // namespace ngdf
