@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the benchmarks and runs each beside its Python peer (shared/bench/peers) in the same run.
-# Usage: scripts/bench.sh [render|queries|relabel|train|all]   (needs the shared data beside the checkout)
+# Usage: scripts/bench.sh [render|queries|relabel|train|plan|all]   (needs the shared data beside the checkout)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 which="${1:-all}"
@@ -83,5 +83,22 @@ if [[ $which == train || $which == all ]]; then
     echo "pose gradient, batch 1, 1 thread: ngdf $mine us vs peer $peer us = $(awk -v a="$peer" -v b="$mine" 'BEGIN {printf "%.1f", a / b}')x faster"
     line=$(/usr/bin/python3 "$peers/sgemm.py" --n 2048 --threads 2 --blas "$blas" | result)
     echo "$line (the machine's float32 GEMM peak as the peer's BLAS reaches it)"
+  fi
+fi
+
+if [[ $which == plan || $which == all ]]; then
+  echo "== plan: one 500-iteration reach-and-grasp plan (8 x 512 field) beside shared/bench/peers/plan_loop.py"
+  ours=$("$root/build/bench/plan_bench" 3 | tee /dev/stderr | grep '^RESULT')
+  if [[ $have_torch == 0 ]]; then
+    echo "plan peer skipped: python3-torch is not installed (apt-get install python3-torch)"
+  else
+    cache="${XDG_CACHE_HOME:-$HOME/.cache}/ngdf-peers/root/usr/lib/x86_64-linux-gnu"
+    [[ -f $cache/openblas-pthread/libblas.so.3 ]] || bash "$peers/setup_openblas.sh" >/dev/null 2>&1 || true
+    blas=system
+    [[ -f $cache/openblas-pthread/libblas.so.3 ]] && blas=openblas
+    line=$(/usr/bin/python3 "$peers/plan_loop.py" --threads 1 --blas "$blas" --plans 3 | tee /dev/stderr | result)
+    peer=$(echo "$line" | awk '{print $3}')
+    mine=$(echo "$ours" | awk '$2 == "plan_500it_t1" {print $3}')
+    echo "plan, 1 thread: ngdf $mine s vs peer $peer s per plan = $(awk -v a="$peer" -v b="$mine" 'BEGIN {printf "%.1f", a / b}')x faster"
   fi
 fi

@@ -1,0 +1,109 @@
+// The planner's use of the field: the field goal's twist gradient chained through the network
+// frame against finite differences of the joint angles; the initial IK target; the known-grasp
+// goal set on grasps the arm can reach.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/geometry.h"
+#include "planner/reach_grasp.h"
+
+namespace ngdf {
+namespace {
+
+GraspField SmallField() {
+  MlpConfig config;
+  config.input_dim = 7 + 6;
+  config.hidden_width = 32;
+  config.hidden_layers = 2;
+  config.weight_norm_layers.clear();
+  const MlpLayout layout(config);
+  ParameterVector<float> params(layout.parameter_count());
+  InitializeMlp(layout, 4, params.data());
+  Random random(2);
+  for (int64_t i = 0; i < layout.parameter_count(); ++i) params.data()[i] += float(0.3 * (random.Uniform() - 0.5));
+  GraspFieldInfo info;
+  info.latent = LatentSource::kZero;
+  info.latent_dim = 6;
+  return GraspField(config, params, info);
+}
+
+Eigen::VectorXd Q0() {
+  Eigen::VectorXd q(9);
+  q << 0, -1.285, 0, -2.356, 0, 1.571, 0.785, 0.04, 0.04;
+  return q;
+}
+
+TEST(FieldGoal, JointGradientMatchesFiniteDifferences) {
+  const GraspField field = SmallField();
+  GraspFieldEvaluator evaluator(field);
+  const std::vector<float> latent{0.1f, -0.2f, 0.05f, 0.3f, -0.1f, 0.2f};
+  evaluator.SetLatent(latent.data());
+  const Eigen::Isometry3d network_from_base =
+      MakeIsometry(RotationZ(0.7) * RotationX(-0.4), Eigen::Vector3d(-0.5, 0.1, -0.45));
+  FieldGoal goal(evaluator, network_from_base);
+  const RobotModel& panda = RobotModel::Panda();
+  TrajectoryOptimizer optimizer(panda, TrajectoryOptions{});
+  TrajectoryProblem problem;
+  problem.hand_link = panda.Link("panda_hand");
+  problem.goal = &goal;
+  Eigen::VectorXd q = Q0();
+  q.head<7>() += Eigen::VectorXd::LinSpaced(7, -0.2, 0.3);
+  Eigen::VectorXd gradient;
+  optimizer.GoalCostOf(problem, q, &gradient);
+  EXPECT_GT(gradient.norm(), 1e-4);
+  // The field runs in float32: steps of 1e-3 rad keep rounding below the slope.
+  const double h = 1e-3;
+  for (int i = 0; i < 7; ++i) {
+    Eigen::VectorXd plus = q, minus = q;
+    plus[i] += h;
+    minus[i] -= h;
+    const double numeric =
+        (optimizer.GoalCostOf(problem, plus, nullptr) - optimizer.GoalCostOf(problem, minus, nullptr)) / (2 * h);
+    EXPECT_NEAR(gradient[i], numeric, 2e-3 + 0.02 * std::abs(numeric)) << "joint " << i;
+  }
+}
+
+TEST(InitialIk, TargetIsBehindTheCloudAlongTheStartApproach) {
+  Eigen::Isometry3d start = MakeIsometry(RotationY(2.6), Eigen::Vector3d(0.15, 0, 0.7));
+  const Eigen::Vector3d mean(0.5, 0, 0.5);
+  const Eigen::Isometry3d target = InitialIkTarget(start, mean, 0.28);
+  EXPECT_LT((target.linear() - start.linear()).norm(), 1e-12);
+  EXPECT_LT((target.translation() + 0.28 * start.linear().col(2) - mean).norm(), 1e-12);
+}
+
+TEST(KnownGraspGoals, FindsStandoffsForReachableGraspsNearestFirst) {
+  const RobotModel& panda = RobotModel::Panda();
+  const int hand = panda.Link("panda_hand");
+  RobotData data(panda);
+  std::vector<Eigen::Isometry3d> hands;
+  Eigen::VectorXd a = Q0(), b = Q0();
+  a.head<7>() << 0.3, -0.2, 0.1, -2.0, 0.1, 1.9, 0.8;
+  b.head<7>() << -0.6, 0.3, -0.3, -1.5, 0.4, 2.1, 0.2;
+  for (const Eigen::VectorXd& q : {b, a}) {
+    ForwardKinematics(panda, q, &data);
+    hands.push_back(data.base_from_link[size_t(hand)]);
+  }
+  hands.push_back(Eigen::Isometry3d(Eigen::Translation3d(3, 0, 0)));  // out of reach
+  GoalSetOptions options;
+  options.ik.limit_padding = 0.2;
+  Random random(1);
+  const std::vector<GoalCandidate> goals = KnownGraspGoals(panda, hand, hands, Q0(), nullptr, {}, options, random);
+  ASSERT_GE(goals.size(), 2u);
+  for (const GoalCandidate& g : goals) {
+    EXPECT_NE(g.grasp, 2);
+    ASSERT_EQ(g.standoff_q.rows(), 5);
+    for (int s = 0; s < 5; ++s) {
+      ForwardKinematics(panda, g.standoff_q.row(s).transpose(), &data);
+      const Eigen::Isometry3d expected =
+          hands[size_t(g.grasp)] *
+          Eigen::Translation3d(0, 0, -options.standoffs[size_t(s)]);
+      // Up to the joint-7 flip, a half turn about the approach axis.
+      EXPECT_LT((data.base_from_link[size_t(hand)].translation() - expected.translation()).norm(), 1e-3);
+    }
+  }
+  for (size_t i = 1; i < goals.size(); ++i) EXPECT_LE(goals[i - 1].start_distance, goals[i].start_distance);
+}
+
+}  // namespace
+}  // namespace ngdf
