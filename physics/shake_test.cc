@@ -441,6 +441,7 @@ ExecutionResult ShakeTester::Execute(const ExecutionPath& path, const ExecutionO
   Scene scene(*impl_, path.object_from_hand[0]);
   Execution run{scene, path, path.object_from_hand[0].inverse()};
   if (options.arm) run.AddArm();
+  if (options.solver_iterations > 0) scene.world.getSolverInfo().m_numIterations = options.solver_iterations;
   // The fingers are held open on the way (a free slider would let them swing as the hand moves).
   for (auto& slider : scene.sliders) {
     slider->setPoweredLinMotor(true);

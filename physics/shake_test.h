@@ -96,6 +96,10 @@ struct ExecutionOptions {
   int final_hold_steps = 10 * 130;
   double pushed_m = 0.02;  // the object moved this far on the way = a collision on the way
   bool arm = true;         // false: the hand alone (no arm spheres)
+  // Solver iterations (0: the shake test's). The long static hold after the lift exposes the
+  // drift of a 10-iteration solver: in one 10-trial run, 2 grasps that held through the lift
+  // slid out while the hand stood still; with 50 none did (docs/results.md, Table II).
+  int solver_iterations = 50;
 };
 
 enum class ExecutionOutcome : int8_t {

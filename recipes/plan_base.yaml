@@ -11,3 +11,6 @@ stages:
     cloud_axes: latent_fit
     rotation_augmentation: 0.7
     ensemble: 1
+  plan:                              # Table II: 30 orientations, every planner
+    trials: 30
+    variants: [ngdf, ngdf_known_axes, o1, no_adam, no_initial_ik]

@@ -69,7 +69,7 @@ struct TrialResult {
   double pushed_m = 0;
   bool ik_ok = false;
   ShakePhase shake = ShakePhase::kCollision;  // the final grasp's shake test (when planned)
-  Eigen::MatrixXd trajectory;  // waypoints x dof (empty when nothing was planned)
+  Eigen::MatrixXd trajectory;                 // waypoints x dof (empty when nothing was planned)
 };
 
 // What every worker shares: the robot, the fields, the options.
@@ -140,8 +140,8 @@ TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVa
   result.ik_ok = true;
   if (variant != PlanVariant::kNoInitialIk) {
     ForwardKinematics(s.robot, s.start, w.data.get());
-    const Eigen::Isometry3d target = InitialIkTarget(w.data->base_from_link[size_t(s.hand)], trial.cloud.cloud_mean,
-                                                     s.options.ik_standoff_m);
+    const Eigen::Isometry3d target =
+        InitialIkTarget(w.data->base_from_link[size_t(s.hand)], trial.cloud.cloud_mean, s.options.ik_standoff_m);
     IkOptions ik;
     ik.limit_padding = 0.2;
     const IkResult solved = SolveIk(s.robot, s.hand, target, s.start, ik, w.data.get());
@@ -241,11 +241,13 @@ TrialResult RunTrial(const Shared& s, Worker& w, const Trial& trial, PlanVariant
   w.field->SetLatent(latent.data());
   ForwardKinematics(s.robot, result.trajectory.bottomRows(1).transpose(), w.data.get());
   Twist unused;
-  result.field_distance = FieldGoal(*w.field, network_from_base).Evaluate(w.data->base_from_link[size_t(s.hand)], &unused);
+  result.field_distance =
+      FieldGoal(*w.field, network_from_base).Evaluate(w.data->base_from_link[size_t(s.hand)], &unused);
   auto& tester = w.testers[size_t(trial.object)];
   if (!tester) tester = std::make_unique<ShakeTester>(scene.object.mesh, DefaultFrankaHand(), s.shake);
   ExecutionOptions execution;
   execution.steps_per_waypoint = int(s.options.steps_per_waypoint);
+  execution.solver_iterations = int(s.options.solver_iterations);
   const ExecutionPath path = PathOf(s, w, trial, result.trajectory);
   const ExecutionResult executed = tester->Execute(path, execution);
   result.pushed_m = executed.pushed_m;
@@ -253,9 +255,10 @@ TrialResult RunTrial(const Shared& s, Worker& w, const Trial& trial, PlanVariant
   // The relabel stage's shake test of the final grasp alone: what a label would say of it.
   result.shake = tester->Test(path.object_from_hand.back()).phase;
   LOG_DEBUG("plan: " << scene.id << " trial " << trial.index << " " << EnumName(variant) << ": "
-                     << EnumName(result.outcome) << ", shake test " << ToString(result.shake) << ", pushed " << executed.pushed_m << " m, opening "
-                     << executed.opening_m << " m, clearance " << result.min_clearance << " m, field "
-                     << result.field_distance << " m, " << result.plan_seconds << " s");
+                     << EnumName(result.outcome) << ", shake test " << ToString(result.shake) << ", pushed "
+                     << executed.pushed_m << " m, opening " << executed.opening_m << " m, clearance "
+                     << result.min_clearance << " m, field " << result.field_distance << " m, " << result.plan_seconds
+                     << " s");
   return result;
 }
 
@@ -267,8 +270,8 @@ void LoadObjects(const StageContext& context, const std::vector<std::string>& id
     const auto clock = Clock::now();
     scene.sdf = BuildSdf(scene.object.mesh);
     LOG_INFO("plan: " << id << ": SDF " << scene.sdf.cells.x() << " x " << scene.sdf.cells.y() << " x "
-                      << scene.sdf.cells.z() << " (" << scene.sdf.delta * 1000 << " mm cells) in " << SecondsSince(clock)
-                      << " s");
+                      << scene.sdf.cells.z() << " (" << scene.sdf.delta * 1000 << " mm cells) in "
+                      << SecondsSince(clock) << " s");
     scene.positives = ReadValidGraspsFile(context.UpstreamItemPath("filter", id)).object_from_grasp;
     s.objects.push_back(std::move(scene));
   }
@@ -301,9 +304,11 @@ std::string PlanStageOptions::Check() const {
   if (!(step_size > 0)) return "stages.plan.step_size must be positive";
   if (!(step_decay > 0 && step_decay <= 1)) return "stages.plan.step_decay must be in (0, 1]";
   if (steps_per_waypoint < 1) return "stages.plan.steps_per_waypoint must be at least 1";
+  if (solver_iterations < 0) return "stages.plan.solver_iterations must be >= 0";
   if (variants.empty()) return "stages.plan.variants must name at least one planner";
   for (const std::string& v : variants)
-    if (!FindEnum<PlanVariant>(v)) return "stages.plan.variants: '" + v + "' is not one of " + EnumChoices<PlanVariant>();
+    if (!FindEnum<PlanVariant>(v))
+      return "stages.plan.variants: '" + v + "' is not one of " + EnumChoices<PlanVariant>();
   for (const std::string& v : variants)
     if (v == "ngdf_known_axes" && oracle_models.empty())
       return "stages.plan.variants: ngdf_known_axes needs stages.plan.oracle_models (fields in the object's axes)";
@@ -352,8 +357,7 @@ void TableRow(const std::string& name, const std::string& variant, bool pose_kno
                 variant.c_str(), pose_known ? " (pose known)" : "", t.successes, t.trials, rate, t.outcomes[1],
                 t.outcomes[2], t.outcomes[3], t.outcomes[4], t.shaken, t.trials, distance);
   md << line;
-  csv << name << ',' << variant << ',' << (pose_known ? 1 : 0) << ',' << t.trials << ',' << t.successes << ','
-      << rate;
+  csv << name << ',' << variant << ',' << (pose_known ? 1 : 0) << ',' << t.trials << ',' << t.successes << ',' << rate;
   for (int k = 1; k < 5; ++k) csv << ',' << t.outcomes[k];
   csv << ',' << t.shaken << ',' << distance << '\n';
 }
@@ -389,7 +393,8 @@ void WriteTrials(H5File& file, const Shared& s, const std::vector<std::vector<Tr
         clearance.push_back(r.min_clearance);
         pushed.push_back(r.pushed_m);
         for (int w = 0; w < r.trajectory.rows(); ++w)
-          for (int i = 0; i < dof; ++i) trajectories[(t * waypoints + size_t(w)) * size_t(dof) + size_t(i)] = r.trajectory(w, i);
+          for (int i = 0; i < dof; ++i)
+            trajectories[(t * waypoints + size_t(w)) * size_t(dof) + size_t(i)] = r.trajectory(w, i);
       }
       file.Write<int8_t>(g + "outcome", outcome, {per_object});
       file.Write<int8_t>(g + "ik_ok", ik, {per_object});
@@ -412,8 +417,8 @@ void DrawPictures(const StageContext& context, const Shared& s, Worker& w,
         const TrialResult& r = results[v][o * per_object + t];
         if (r.trajectory.size() == 0) continue;
         ReachPicture picture;
-        picture.title = s.objects[o].id.substr(0, 40) + " trial " + std::to_string(t) + " " +
-                        EnumName(s.variants[v]) + ": " + EnumName(r.outcome);
+        picture.title = s.objects[o].id.substr(0, 40) + " trial " + std::to_string(t) + " " + EnumName(s.variants[v]) +
+                        ": " + EnumName(r.outcome);
         picture.mesh = s.objects[o].object.mesh;
         for (int64_t i = 0; i < picture.mesh.num_vertices(); ++i)
           picture.mesh.vertices.row(i) =
@@ -512,7 +517,8 @@ std::vector<StageItem> PlanStage::ListItems(const StageContext& context) {
     NGDF_CHECK_INPUT(options_.model.empty(), "stages.plan.model: " << models[0].string() << " does not exist");
     return {};
   }
-  const std::vector<std::string> requested = options_.objects.empty() ? ReadModelInfo(models[0]).objects : options_.objects;
+  const std::vector<std::string> requested =
+      options_.objects.empty() ? ReadModelInfo(models[0]).objects : options_.objects;
   std::vector<StageItem> items = SingleItemOver(context, {"filter"}, requested, "stages.plan.objects", "plan");
   RelabelOptions relabel = RecipeRelabelOptions(context);
   const std::string shake = OptionsToJson(relabel).dump();
@@ -541,9 +547,10 @@ nlohmann::json PlanStage::RunItem(const StageContext& context, const StageItem&)
   if (!options_.oracle_models.empty()) {
     s.oracle = LoadFields(std::vector<fs::path>(options_.oracle_models.begin(), options_.oracle_models.end()),
                           "stages.plan.oracle_models");
-    NGDF_CHECK_INPUT(s.oracle->info().frame == PoseFrame::kObject || s.oracle->info().cloud_axes == CloudAxes::kObject,
-                     "stages.plan.oracle_models: " << options_.oracle_models[0]
-                                                   << " is not in the object's axes (frame object or cloud_axes object)");
+    NGDF_CHECK_INPUT(
+        s.oracle->info().frame == PoseFrame::kObject || s.oracle->info().cloud_axes == CloudAxes::kObject,
+        "stages.plan.oracle_models: " << options_.oracle_models[0]
+                                      << " is not in the object's axes (frame object or cloud_axes object)");
   }
   s.shake = RecipeRelabelOptions(context).shake;
   std::vector<int> fingers{s.robot.Link("panda_leftfinger"), s.robot.Link("panda_rightfinger")};

@@ -61,6 +61,7 @@ struct PlanStageOptions {
   double obstacle_weight = 0.1;
   double ik_standoff_m = 0.28;
   int64_t steps_per_waypoint = 130;
+  int64_t solver_iterations = 50;
   int64_t pictures = 2;  // trials per object drawn, every variant
 
   template <class V>
@@ -82,6 +83,8 @@ struct PlanStageOptions {
     v("obstacle_weight", obstacle_weight, "least weight of the obstacle term (OMG's min_obstacle_weight)");
     v("ik_standoff_m", ik_standoff_m, "initial IK: the hand this far behind the cloud mean along its approach");
     v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
+    v("solver_iterations", solver_iterations,
+      "Bullet solver iterations of the execution check (0 = the relabel stage's shake test's)");
     v("pictures", pictures, "trials per object drawn in reach_<object>_<trial>_<variant>.png");
   }
   std::string Check() const;
