@@ -119,6 +119,33 @@ double ClearanceLoss(const std::vector<Eigen::Vector3d>& points, const FrankaHan
   return loss;
 }
 
+double ClearanceAtWrist(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand, double weight,
+                        double margin_m, const Eigen::Isometry3d& frame_from_wrist,
+                        Eigen::Matrix<double, 6, 1>* twist_gradient) {
+  twist_gradient->setZero();
+  if (weight <= 0 || points.empty()) return 0.0;
+  const Eigen::Isometry3d wrist_from_frame = frame_from_wrist.inverse();
+  const std::array<Box, 3> boxes = hand.CollisionBoxes(hand.max_opening);
+  double loss = 0;
+  for (const Eigen::Vector3d& point : points) {
+    const Eigen::Vector3d in_hand = wrist_from_frame * point;
+    for (const Box& box : boxes) {
+      int axis = 0;
+      double side = 1;
+      const double depth = DepthInBox(in_hand, box, margin_m, &axis, &side);
+      if (depth <= 0) continue;
+      loss += weight * depth * depth;
+      Eigen::Vector3d d_hand = Eigen::Vector3d::Zero();
+      d_hand[axis] = -2 * weight * depth * side;
+      // A left twist moves in_hand by -R^T (v + w x point).
+      const Eigen::Vector3d g = frame_from_wrist.linear() * d_hand;
+      twist_gradient->head<3>() -= g;
+      twist_gradient->tail<3>() += g.cross(point);
+    }
+  }
+  return loss;
+}
+
 int64_t PointsInOpenHand(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand,
                          const Eigen::Isometry3d& frame_from_tip) {
   const Eigen::Isometry3d hand_from_frame = hand.HandFromTip() * frame_from_tip.inverse();

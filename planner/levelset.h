@@ -72,6 +72,12 @@ struct LevelSetSummary {
 // its gradient to `gradient`. The hand is open (max_opening).
 double ClearanceLoss(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand, double weight, double margin_m,
                      const double* parameters, double* gradient);
+// The same term at a wrist (hand base) pose in the field's frame, with its gradient with respect
+// to a left perturbation frame_from_wrist' = exp([v; w]) frame_from_wrist, as [d/dv; d/dw] (the
+// planner's goal term adds it to the field's).
+double ClearanceAtWrist(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand, double weight,
+                        double margin_m, const Eigen::Isometry3d& frame_from_wrist,
+                        Eigen::Matrix<double, 6, 1>* twist_gradient);
 // How many of `points` (the field's frame) lie inside the open hand at tip pose `frame_from_tip`.
 int64_t PointsInOpenHand(const std::vector<Eigen::Vector3d>& points, const FrankaHand& hand,
                          const Eigen::Isometry3d& frame_from_tip);

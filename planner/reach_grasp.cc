@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/geometry.h"
+#include "planner/levelset.h"
 
 namespace ngdf {
 
@@ -16,7 +17,13 @@ Eigen::Isometry3d HandFromGrasp() {
 double FieldGoal::Evaluate(const Eigen::Isometry3d& base_from_hand, Twist* gradient) {
   const Eigen::Isometry3d network_from_grasp = network_from_base_ * base_from_hand * HandFromGrasp();
   Twist network_gradient;
-  const double cost = evaluator_.MeanDistanceWithWristGradient(network_from_grasp, &network_gradient);
+  double cost = evaluator_.MeanDistanceWithWristGradient(network_from_grasp, &network_gradient);
+  if (points_ && clearance_weight_ > 0) {
+    Twist clearance;
+    cost += ClearanceAtWrist(*points_, DefaultFrankaHand(), clearance_weight_, clearance_margin_m_, network_from_grasp,
+                             &clearance);
+    network_gradient += clearance;
+  }
   // A left twist in the base frame is Ad(network_from_base) of it in the network frame.
   const Eigen::Matrix3d r = network_from_base_.linear();
   const Eigen::Vector3d t = network_from_base_.translation();

@@ -23,11 +23,20 @@ class FieldGoal : public GoalCost {
  public:
   FieldGoal(GraspFieldEvaluator& evaluator, const Eigen::Isometry3d& network_from_base)
       : evaluator_(evaluator), network_from_base_(network_from_base) {}
+  // Adds the level-set stage's clearance term (planner/levelset.h) at the hand's pose: weight
+  // per m^2 of penetration of each observed point (network frame) into the open hand's boxes.
+  void SetClearance(const std::vector<Eigen::Vector3d>* points, double weight, double margin_m) {
+    points_ = points;
+    clearance_weight_ = weight;
+    clearance_margin_m_ = margin_m;
+  }
   double Evaluate(const Eigen::Isometry3d& base_from_hand, Twist* gradient) override;
 
  private:
   GraspFieldEvaluator& evaluator_;
   Eigen::Isometry3d network_from_base_;
+  const std::vector<Eigen::Vector3d>* points_ = nullptr;
+  double clearance_weight_ = 0, clearance_margin_m_ = 0;
 };
 
 // The signed clearance of the robot's spheres to the obstacle at one configuration (the

@@ -112,9 +112,11 @@ TrajectoryOptions OptimizerOptions(const PlanStageOptions& o, PlanVariant varian
 
 // The field's network frame from the base frame for a trial's cloud (field: the cloud alone;
 // oracle: the object's axes from the true pose).
-Eigen::Isometry3d NetworkFromBase(const GraspField& field, const CloudSample& cloud, std::vector<float>* latent) {
+Eigen::Isometry3d NetworkFromBase(const GraspField& field, const CloudSample& cloud, std::vector<float>* latent,
+                                  std::vector<Eigen::Vector3d>* points = nullptr) {
   const CloudObservation seen = ObserveCloud(field, field.info().frame == PoseFrame::kCloud ? &cloud : nullptr);
   *latent = seen.latent;
+  if (points) *points = seen.points;
   if (field.info().frame == PoseFrame::kObject) return seen.network_from_object * cloud.world_from_object.inverse();
   return seen.network_from_world;
 }
@@ -127,9 +129,11 @@ TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVa
   GraspFieldEvaluator& evaluator = oracle ? *w.oracle : *w.field;
   const auto clock = Clock::now();
   std::vector<float> latent;
-  const Eigen::Isometry3d network_from_base = NetworkFromBase(field, trial.cloud, &latent);
+  std::vector<Eigen::Vector3d> points;
+  const Eigen::Isometry3d network_from_base = NetworkFromBase(field, trial.cloud, &latent, &points);
   evaluator.SetLatent(latent.data());
   FieldGoal goal(evaluator, network_from_base);
+  goal.SetClearance(&points, s.options.clearance_weight, s.options.clearance_margin_m);
   TrajectoryProblem problem;
   problem.start = s.start;
   problem.end = s.start;
@@ -305,6 +309,8 @@ std::string PlanStageOptions::Check() const {
   if (!(step_decay > 0 && step_decay <= 1)) return "stages.plan.step_decay must be in (0, 1]";
   if (steps_per_waypoint < 1) return "stages.plan.steps_per_waypoint must be at least 1";
   if (solver_iterations < 0) return "stages.plan.solver_iterations must be >= 0";
+  if (!(clearance_weight >= 0) || !(clearance_margin_m >= 0))
+    return "stages.plan.clearance_weight and clearance_margin_m must be >= 0";
   if (variants.empty()) return "stages.plan.variants must name at least one planner";
   for (const std::string& v : variants)
     if (!FindEnum<PlanVariant>(v))

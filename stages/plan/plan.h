@@ -60,6 +60,8 @@ struct PlanStageOptions {
   double goal_weight = 1000.0;
   double obstacle_weight = 0.1;
   double ik_standoff_m = 0.28;
+  double clearance_weight = 0.0;
+  double clearance_margin_m = 0.003;
   int64_t steps_per_waypoint = 130;
   int64_t solver_iterations = 50;
   int64_t pictures = 2;  // trials per object drawn, every variant
@@ -82,6 +84,10 @@ struct PlanStageOptions {
     v("goal_weight", goal_weight, "weight of the field's mean distance at the last waypoint");
     v("obstacle_weight", obstacle_weight, "least weight of the obstacle term (OMG's min_obstacle_weight)");
     v("ik_standoff_m", ik_standoff_m, "initial IK: the hand this far behind the cloud mean along its approach");
+    v("clearance_weight", clearance_weight,
+      "the level-set stage's clearance term in the goal (1/m^2 per cloud point inside the open hand's boxes at the "
+      "last waypoint; 0 = the field alone, the original's planner)");
+    v("clearance_margin_m", clearance_margin_m, "growth of the hand's boxes in the clearance term (m)");
     v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
     v("solver_iterations", solver_iterations,
       "Bullet solver iterations of the execution check (0 = the relabel stage's shake test's)");

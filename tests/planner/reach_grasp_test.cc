@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/geometry.h"
+#include "planner/levelset.h"
 #include "planner/reach_grasp.h"
 
 namespace ngdf {
@@ -103,6 +104,40 @@ TEST(KnownGraspGoals, FindsStandoffsForReachableGraspsNearestFirst) {
     }
   }
   for (size_t i = 1; i < goals.size(); ++i) EXPECT_LE(goals[i - 1].start_distance, goals[i].start_distance);
+}
+
+}  // namespace
+}  // namespace ngdf
+
+namespace ngdf {
+namespace {
+
+TEST(ClearanceAtWrist, TwistGradientMatchesFiniteDifferences) {
+  // Points scattered around the open hand's pads at a tilted wrist pose.
+  const Eigen::Isometry3d frame_from_wrist = MakeIsometry(RotationX(0.4) * RotationZ(-0.3), Eigen::Vector3d(0.02, -0.01, 0.03));
+  Random random(5);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 400; ++i)
+    points.push_back(frame_from_wrist * Eigen::Vector3d(random.Uniform(-0.06, 0.06), random.Uniform(-0.02, 0.02),
+                                                        random.Uniform(0.0, 0.12)));
+  const FrankaHand& hand = DefaultFrankaHand();
+  Eigen::Matrix<double, 6, 1> gradient, unused;
+  const double loss = ClearanceAtWrist(points, hand, 100, 0.003, frame_from_wrist, &gradient);
+  ASSERT_GT(loss, 0);
+  const double h = 1e-7;
+  for (int k = 0; k < 6; ++k) {
+    Eigen::Matrix<double, 6, 1> step = Eigen::Matrix<double, 6, 1>::Zero();
+    step[k] = h;
+    auto moved = [&](double sign) {
+      Eigen::Isometry3d left = Eigen::Isometry3d::Identity();
+      left.linear() = Eigen::AngleAxisd(sign * h, k >= 3 ? Eigen::Vector3d::Unit(k - 3) : Eigen::Vector3d::UnitX())
+                          .toRotationMatrix();
+      if (k < 3) left.linear().setIdentity();
+      if (k < 3) left.translation()[k] = sign * h;
+      return ClearanceAtWrist(points, hand, 100, 0.003, left * frame_from_wrist, &unused);
+    };
+    EXPECT_NEAR(gradient[k], (moved(1) - moved(-1)) / (2 * h), 1e-4 * (1 + std::abs(gradient[k]))) << k;
+  }
 }
 
 }  // namespace
