@@ -84,31 +84,16 @@ double ClearanceLoss(const std::vector<Eigen::Vector3d>& points, const FrankaHan
   const double norm = q.norm();
   NGDF_CHECK(norm > 0, "level-set descent: the quaternion parameter vanished");
   const Eigen::Vector4d u = q / norm;
-  const Eigen::Matrix3d frame_from_tip = Eigen::Quaterniond(u[0], u[1], u[2], u[3]).toRotationMatrix();
+  const Eigen::Matrix3d rotation = Eigen::Quaterniond(u[0], u[1], u[2], u[3]).toRotationMatrix();
   const Eigen::Vector3d tip_position(p[0], p[1], p[2]);
-  const Eigen::Isometry3d hand_from_tip = hand.HandFromTip();
-  const std::array<Box, 3> boxes = hand.CollisionBoxes(hand.max_opening);
-  double loss = 0;
-  Eigen::Vector3d position_gradient = Eigen::Vector3d::Zero();  // d loss / d tip position
-  Eigen::Vector3d turn_gradient = Eigen::Vector3d::Zero();      // d loss / d body-frame rotation vector
-  for (const Eigen::Vector3d& point : points) {
-    const Eigen::Vector3d in_tip = frame_from_tip.transpose() * (point - tip_position);
-    const Eigen::Vector3d in_hand = hand_from_tip * in_tip;
-    for (const Box& box : boxes) {
-      int axis = 0;
-      double side = 1;
-      const double depth = DepthInBox(in_hand, box, margin_m, &axis, &side);
-      if (depth <= 0) continue;
-      loss += weight * depth * depth;
-      Eigen::Vector3d d_hand = Eigen::Vector3d::Zero();
-      d_hand[axis] = -2 * weight * depth * side;
-      const Eigen::Vector3d d_tip = hand_from_tip.linear().transpose() * d_hand;
-      // in_tip = R^T (point - t): d/dt = -R; turning R by exp([w]) moves in_tip by in_tip x w.
-      position_gradient -= frame_from_tip * d_tip;
-      turn_gradient += d_tip.cross(in_tip);
-    }
-  }
-  for (int k = 0; k < 3; ++k) gradient[k] += position_gradient[k];
+  const Eigen::Isometry3d frame_from_wrist = MakeIsometry(rotation, tip_position) * hand.HandFromTip().inverse();
+  Eigen::Matrix<double, 6, 1> twist;
+  const double loss = ClearanceAtWrist(points, hand, weight, margin_m, frame_from_wrist, &twist);
+  const Eigen::Vector3d gv = twist.head<3>(), gw = twist.tail<3>();
+  // Moving the tip position is a left translation; a body turn w_b about the tip is the left twist
+  // [t x R w_b; R w_b], so d/dw_b = R^T (gw + gv x t).
+  for (int k = 0; k < 3; ++k) gradient[k] += gv[k];
+  const Eigen::Vector3d turn_gradient = rotation.transpose() * (gw + gv.cross(tip_position));
   // u (x) (0, w / 2) is the quaternion step of a body turn w, so d/du = 2 [columns 1-3 of L(u)] d/dw,
   // already tangent to the sphere; then through u = q / |q|.
   const double w = u[0], x = u[1], y = u[2], z = u[3];

@@ -62,4 +62,4 @@ ngdf_add_test(robot_test
   DEPS ngdf_robot LABELS unit)
 ngdf_add_test(physics_test
   SOURCES physics/execution_test.cc
-  DEPS ngdf_physics LABELS unit)
+  DEPS ngdf_test_util ngdf_physics LABELS unit)

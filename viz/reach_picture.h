@@ -14,9 +14,9 @@ namespace ngdf {
 
 struct ReachPicture {
   std::string title;
-  TriangleMesh mesh;                                   // in the base frame
-  std::vector<Eigen::Vector3d> cloud;                  // base frame
-  std::vector<std::vector<Eigen::Vector4d>> spheres;   // per drawn waypoint: centre (base), radius
+  TriangleMesh mesh;                                  // in the base frame
+  std::vector<Eigen::Vector3d> cloud;                 // base frame
+  std::vector<std::vector<Eigen::Vector4d>> spheres;  // per drawn waypoint: centre (base), radius
   bool success = false;
 };
 

@@ -121,6 +121,17 @@ Eigen::Isometry3d NetworkFromBase(const GraspField& field, const CloudSample& cl
   return seen.network_from_world;
 }
 
+// Runs the variant's optimiser on the problem and fills the result (planning time from `clock`).
+void Optimize(const Shared& s, PlanVariant variant, const TrajectoryProblem& problem, Clock::time_point clock,
+              const CancellationToken* cancel, TrialResult* result) {
+  TrajectoryOptimizer optimizer(s.robot, OptimizerOptions(s.options, variant));
+  const TrajectorySummary summary = optimizer.Optimize(problem, cancel);
+  if (summary.status == PlanStatus::kCancelled) throw Cancelled();
+  result->plan_seconds = SecondsSince(clock);
+  result->trajectory = summary.trajectory;
+  result->min_clearance = summary.final.min_distance;
+}
+
 // NGDF and its ablations: the initial IK (unless no_initial_ik), then the field as goal.
 TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVariant variant, const Obstacle& obstacle,
                           const CancellationToken* cancel) {
@@ -152,12 +163,7 @@ TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVa
     result.ik_ok = solved.success;  // as the original: a failed IK still seeds the plan
     problem.end = solved.q;
   }
-  TrajectoryOptimizer optimizer(s.robot, OptimizerOptions(s.options, variant));
-  const TrajectorySummary summary = optimizer.Optimize(problem, cancel);
-  if (summary.status == PlanStatus::kCancelled) throw Cancelled();
-  result.plan_seconds = SecondsSince(clock);
-  result.trajectory = summary.trajectory;
-  result.min_clearance = summary.final.min_distance;
+  Optimize(s, variant, problem, clock, cancel, &result);
   return result;
 }
 
@@ -186,12 +192,7 @@ TrialResult PlanToKnownGrasp(const Shared& s, Worker& w, const Trial& trial, con
   problem.hand_link = s.hand;
   problem.obstacle = &obstacle;
   problem.tail = candidates[0].standoff_q;
-  TrajectoryOptimizer optimizer(s.robot, OptimizerOptions(s.options, PlanVariant::kO1));
-  const TrajectorySummary summary = optimizer.Optimize(problem, cancel);
-  if (summary.status == PlanStatus::kCancelled) throw Cancelled();
-  result.plan_seconds = SecondsSince(clock);
-  result.trajectory = summary.trajectory;
-  result.min_clearance = summary.final.min_distance;
+  Optimize(s, PlanVariant::kO1, problem, clock, cancel, &result);
   return result;
 }
 

@@ -4,18 +4,15 @@
 #include <gtest/gtest.h>
 
 #include "physics/shake_test.h"
+#include "tests/test_util.h"
 
 namespace ngdf {
 namespace {
 
+// A box of the given half extents centred at the origin, faces outward.
 TriangleMesh Block(const Eigen::Vector3d& half) {
-  TriangleMesh mesh;
-  mesh.vertices.resize(8, 3);
-  for (int c = 0; c < 8; ++c)
-    mesh.vertices.row(c) << (c & 1 ? 1 : -1) * half.x(), (c & 2 ? 1 : -1) * half.y(), (c & 4 ? 1 : -1) * half.z();
-  mesh.faces.resize(12, 3);
-  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7,
-      5;
+  TriangleMesh mesh = testing::BoxMesh(1.0);
+  for (int k = 0; k < 3; ++k) mesh.vertices.col(k) *= 2 * half[k];
   return mesh;
 }
 

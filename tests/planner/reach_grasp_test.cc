@@ -97,8 +97,7 @@ TEST(KnownGraspGoals, FindsStandoffsForReachableGraspsNearestFirst) {
     for (int s = 0; s < 5; ++s) {
       ForwardKinematics(panda, g.standoff_q.row(s).transpose(), &data);
       const Eigen::Isometry3d expected =
-          hands[size_t(g.grasp)] *
-          Eigen::Translation3d(0, 0, -options.standoffs[size_t(s)]);
+          hands[size_t(g.grasp)] * Eigen::Translation3d(0, 0, -options.standoffs[size_t(s)]);
       // Up to the joint-7 flip, a half turn about the approach axis.
       EXPECT_LT((data.base_from_link[size_t(hand)].translation() - expected.translation()).norm(), 1e-3);
     }
@@ -114,7 +113,8 @@ namespace {
 
 TEST(ClearanceAtWrist, TwistGradientMatchesFiniteDifferences) {
   // Points scattered around the open hand's pads at a tilted wrist pose.
-  const Eigen::Isometry3d frame_from_wrist = MakeIsometry(RotationX(0.4) * RotationZ(-0.3), Eigen::Vector3d(0.02, -0.01, 0.03));
+  const Eigen::Isometry3d frame_from_wrist =
+      MakeIsometry(RotationX(0.4) * RotationZ(-0.3), Eigen::Vector3d(0.02, -0.01, 0.03));
   Random random(5);
   std::vector<Eigen::Vector3d> points;
   for (int i = 0; i < 400; ++i)
