@@ -102,6 +102,7 @@ TrajectoryOptions OptimizerOptions(const PlanStageOptions& o, PlanVariant varian
   t.smoothness_weight = o.smoothness_weight;
   t.goal_weight = o.goal_weight;
   t.obstacle_min_weight = o.obstacle_weight;
+  t.include_fingers = o.finger_collisions;
   if (variant == PlanVariant::kNoAdam || variant == PlanVariant::kO1) t.update = UpdateRule::kPlain;
   if (variant == PlanVariant::kO1) {
     t.fixed_tail = 5;  // the standoffs, held by the goal-set projection

@@ -61,6 +61,7 @@ struct PlanStageOptions {
   double obstacle_weight = 0.1;
   double ik_standoff_m = 0.28;
   double clearance_weight = 0.0;
+  bool finger_collisions = false;
   double clearance_margin_m = 0.003;
   int64_t steps_per_waypoint = 130;
   int64_t solver_iterations = 50;
@@ -88,6 +89,8 @@ struct PlanStageOptions {
       "the level-set stage's clearance term in the goal (1/m^2 per cloud point inside the open hand's boxes at the "
       "last waypoint; 0 = the field alone, the original's planner)");
     v("clearance_margin_m", clearance_margin_m, "growth of the hand's boxes in the clearance term (m)");
+    v("finger_collisions", finger_collisions,
+      "the fingers' spheres count in the obstacle cost (the original: false, consider_finger)");
     v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
     v("solver_iterations", solver_iterations,
       "Bullet solver iterations of the execution check (0 = the relabel stage's shake test's)");

@@ -12,6 +12,7 @@
 #include "core/queries_file.h"
 #include "core/strings.h"
 #include "planner/grasp_field.h"
+#include "robot/robot_model.h"
 #include "tests/test_util.h"
 #include "trainer/training_set.h"
 
@@ -416,19 +417,66 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   EXPECT_NE(log.find("absent.h5: no such model file"), std::string::npos) << log;
 }
 
+TEST_F(CliTest, PlanExecutesReachAndGraspsAndReproducesItsTables) {
+  std::ofstream(dir_ / "plan.yaml")
+      << "workdir: work\nthreads: 2\nobjects: {source: procedural, kinds: [mug], count: 2, segments: 48}\n"
+         "stages:\n  ingest: {require_watertight: true}\n  sample_grasps: {candidates: 150}\n"
+         "  relabel: {grasps: sample_grasps}\n  filter: {}\n  queries: {count: 4000, positives: filter}\n"
+         "  train: {objects: [procedural_mug_001], frame: object, latent: none, hidden_width: 32, hidden_layers: 2, "
+         "weight_norm_layers: [1, 2],\n"
+         "          batch_size: 32, steps: 200, learning_rate: 0.003}\n"
+         "  export: {}\n  plan: {trials: 2, iterations: 60, steps_per_waypoint: 20, variants: [ngdf, o1], pictures: "
+         "1}\n";
+  const std::string recipe = (dir_ / "plan.yaml").string();
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + recipe + " --only ingest,sample_grasps,relabel,filter,queries,train,export", &log), 0) << log;
+  ASSERT_EQ(Ngdf("plan " + recipe, &log), 0) << log;
+  const fs::path out = dir_ / "work/plan";
+  const std::string csv = FileBytes(out / "table.csv");
+  ASSERT_EQ(csv.rfind("object,planner,pose_known,trials,successes,execution_success,ik,collision,closing,lift,", 0), 0u)
+      << csv;
+  EXPECT_NE(csv.find("\nprocedural_mug_001,ngdf,1,2,"), std::string::npos) << "an object-frame field is told the pose";
+  EXPECT_NE(csv.find("\nprocedural_mug_001,o1,1,2,"), std::string::npos) << csv;
+  H5File file(out / "plan.h5", H5File::Mode::kRead);
+  EXPECT_EQ(file.GetStringAttribute("", "schema"), "ngdf.plan");
+  for (const std::string variant : {"ngdf", "o1"}) {
+    const std::string g = "objects/procedural_mug_001/" + variant + "/";
+    EXPECT_EQ(file.DatasetShape(g + "trajectory"), (Shape{2, 30, 9}));
+    for (int8_t outcome : file.Read<int8_t>(g + "outcome")) EXPECT_TRUE(outcome >= 0 && outcome <= 4);
+  }
+  // The field planner ran every trial: its trajectories stay inside the Panda's limits.
+  const RobotModel& panda = RobotModel::Panda();
+  const auto trajectory = file.Read<double>("objects/procedural_mug_001/ngdf/trajectory");
+  for (size_t i = 0; i < trajectory.size(); ++i) {
+    const int joint = int(i % 9);
+    EXPECT_GE(trajectory[i], panda.lower_limits()[joint] - 5e-3);
+    EXPECT_LE(trajectory[i], panda.upper_limits()[joint] + 5e-3);
+  }
+  EXPECT_EQ(FileBytes(out / "reach_procedural_mug_001_0_ngdf.png").substr(1, 3), "PNG");
+  // Same recipe and seed, another thread count: the same tables and trials.
+  const std::string table = FileBytes(out / "table.md");
+  ASSERT_EQ(Ngdf("plan " + recipe + " --threads 1", &log), 0) << log;
+  EXPECT_EQ(FileBytes(out / "table.md"), table);
+  EXPECT_EQ(H5File(out / "plan.h5", H5File::Mode::kRead).Read<double>("objects/procedural_mug_001/ngdf/trajectory"),
+            trajectory);
+  // A bad variant names the key and the choices.
+  EXPECT_EQ(Ngdf("plan " + recipe + " --variants ngdf,o2", &log), 2) << log;
+  EXPECT_NE(log.find("stages.plan.variants: 'o2'"), std::string::npos) << log;
+}
+
 TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
   std::ofstream(dir_ / "render.yaml") << "workdir: work\nobjects: {source: procedural, kinds: [mug], segments: 16}\n"
                                          "stages:\n  ingest: {}\n  render: {clouds_per_object: 2, points: 300}\n";
   std::string log;
   ASSERT_EQ(Ngdf("run " + (dir_ / "render.yaml").string(), &log), 0) << log;
-  const fs::path clouds = dir_ / "work/render/procedural_mug_000.h5";
+  const fs::path clouds = dir_ / "work/render/procedural_mug_001.h5";
   ASSERT_EQ(Ngdf("inspect " + clouds.string() + " --png " + (dir_ / "png").string() + " --sample 1 --export " +
                      (dir_ / "cloud.pcd").string(),
                  &log),
             0)
       << log;
   EXPECT_NE(log.find("clouds       2 of 300 points"), std::string::npos) << log;
-  for (const char* name : {"png/procedural_mug_000_sample1_depth.png", "png/procedural_mug_000_sample1_cloud.png"}) {
+  for (const char* name : {"png/procedural_mug_001_sample1_depth.png", "png/procedural_mug_001_sample1_cloud.png"}) {
     ASSERT_TRUE(fs::exists(dir_ / name)) << name;
     EXPECT_EQ(FileBytes(dir_ / name).substr(1, 3), "PNG");
   }
