@@ -469,14 +469,14 @@ TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
                                          "stages:\n  ingest: {}\n  render: {clouds_per_object: 2, points: 300}\n";
   std::string log;
   ASSERT_EQ(Ngdf("run " + (dir_ / "render.yaml").string(), &log), 0) << log;
-  const fs::path clouds = dir_ / "work/render/procedural_mug_001.h5";
+  const fs::path clouds = dir_ / "work/render/procedural_mug_000.h5";
   ASSERT_EQ(Ngdf("inspect " + clouds.string() + " --png " + (dir_ / "png").string() + " --sample 1 --export " +
                      (dir_ / "cloud.pcd").string(),
                  &log),
             0)
       << log;
   EXPECT_NE(log.find("clouds       2 of 300 points"), std::string::npos) << log;
-  for (const char* name : {"png/procedural_mug_001_sample1_depth.png", "png/procedural_mug_001_sample1_cloud.png"}) {
+  for (const char* name : {"png/procedural_mug_000_sample1_depth.png", "png/procedural_mug_000_sample1_cloud.png"}) {
     ASSERT_TRUE(fs::exists(dir_ / name)) << name;
     EXPECT_EQ(FileBytes(dir_ / name).substr(1, 3), "PNG");
   }
