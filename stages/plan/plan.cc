@@ -133,6 +133,44 @@ void Optimize(const Shared& s, PlanVariant variant, const TrajectoryProblem& pro
   result->min_clearance = summary.final.min_distance;
 }
 
+// The field's final grasp reached as O1 reaches its goal: IK at the standoffs behind it (seeded
+// from the plan's last waypoint), then steps of O1's optimiser with them held. Keeps the plan as
+// it is when a standoff has no IK solution.
+void ApproachFromStandoffs(const Shared& s, Worker& w, const Obstacle& obstacle, Clock::time_point clock,
+                           const CancellationToken* cancel, TrialResult* result) {
+  const GoalSetOptions standoffs;
+  const int k = int(standoffs.standoffs.size());
+  const Eigen::VectorXd grasp_q = result->trajectory.bottomRows(1).transpose();
+  ForwardKinematics(s.robot, grasp_q, w.data.get());
+  const Eigen::Isometry3d base_from_hand = w.data->base_from_link[size_t(s.hand)];
+  IkOptions ik;
+  ik.limit_padding = 0.2;
+  TrajectoryProblem problem;
+  problem.tail.resize(k, s.robot.dof());
+  Eigen::VectorXd seed = grasp_q;
+  for (int i = k - 1; i >= 0; --i) {
+    const Eigen::Isometry3d target = base_from_hand * Eigen::Translation3d(0, 0, -standoffs.standoffs[size_t(i)]);
+    const IkResult solved = SolveIk(s.robot, s.hand, target, seed, ik, w.data.get());
+    if (!solved.success) return;
+    problem.tail.row(i) = solved.q.transpose();
+    seed = solved.q;
+  }
+  problem.start = s.start;
+  problem.end = grasp_q;
+  problem.hand_link = s.hand;
+  problem.obstacle = &obstacle;
+  problem.initial = result->trajectory;
+  problem.initial.bottomRows(k) = problem.tail;
+  TrajectoryOptions options = OptimizerOptions(s.options, PlanVariant::kO1);
+  options.iterations = int(s.options.standoff_iterations);
+  TrajectoryOptimizer optimizer(s.robot, options);
+  const TrajectorySummary summary = optimizer.Optimize(problem, cancel);
+  if (summary.status == PlanStatus::kCancelled) throw Cancelled();
+  result->plan_seconds = SecondsSince(clock);
+  result->trajectory = summary.trajectory;
+  result->min_clearance = summary.final.min_distance;
+}
+
 // NGDF and its ablations: the initial IK (unless no_initial_ik), then the field as goal.
 TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVariant variant, const Obstacle& obstacle,
                           const CancellationToken* cancel) {
@@ -165,6 +203,7 @@ TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVa
     problem.end = solved.q;
   }
   Optimize(s, variant, problem, clock, cancel, &result);
+  if (s.options.standoff_approach) ApproachFromStandoffs(s, w, obstacle, clock, cancel, &result);
   return result;
 }
 
@@ -311,6 +350,7 @@ std::string PlanStageOptions::Check() const {
   if (!(step_decay > 0 && step_decay <= 1)) return "stages.plan.step_decay must be in (0, 1]";
   if (steps_per_waypoint < 1) return "stages.plan.steps_per_waypoint must be at least 1";
   if (solver_iterations < 0) return "stages.plan.solver_iterations must be >= 0";
+  if (standoff_iterations < 1) return "stages.plan.standoff_iterations must be at least 1";
   if (!(clearance_weight >= 0) || !(clearance_margin_m >= 0))
     return "stages.plan.clearance_weight and clearance_margin_m must be >= 0";
   if (variants.empty()) return "stages.plan.variants must name at least one planner";

@@ -62,6 +62,8 @@ struct PlanStageOptions {
   double ik_standoff_m = 0.28;
   double clearance_weight = 0.0;
   bool finger_collisions = false;
+  bool standoff_approach = false;
+  int64_t standoff_iterations = 100;
   double clearance_margin_m = 0.003;
   int64_t steps_per_waypoint = 130;
   int64_t solver_iterations = 50;
@@ -89,6 +91,10 @@ struct PlanStageOptions {
       "the level-set stage's clearance term in the goal (1/m^2 per cloud point inside the open hand's boxes at the "
       "last waypoint; 0 = the field alone, the original's planner)");
     v("clearance_margin_m", clearance_margin_m, "growth of the hand's boxes in the clearance term (m)");
+    v("standoff_approach", standoff_approach,
+      "field planners end with O1's approach: after the plan, IK at five standoffs behind its final grasp and "
+      "standoff_iterations more steps with them held (the original's NGDF planner: false)");
+    v("standoff_iterations", standoff_iterations, "optimiser steps of the standoff approach");
     v("finger_collisions", finger_collisions,
       "the fingers' spheres count in the obstacle cost (the original: false, consider_finger)");
     v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
