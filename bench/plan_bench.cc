@@ -84,7 +84,7 @@ TrajectorySummary Plan(const Scene& scene) {
 int main(int argc, char** argv) {
   const int plans = argc > 1 ? std::atoi(argv[1]) : 3;
   std::printf("INFO %s\n", bench::MachineLine().c_str());
-  const TriangleMesh mesh = MakeProceduralObject("mug", 0, 64);
+  const TriangleMesh mesh = MakeProceduralObject("mug", 0, 120);  // 2,040 triangles
   double t0 = bench::Now();
   SdfOptions sdf_options;
   sdf_options.min_cells = sdf_options.max_cells = 100;
