@@ -43,6 +43,12 @@ TriangleMesh BoxMesh(double size) {
   return mesh;
 }
 
+TriangleMesh BoxMesh(const Eigen::Vector3d& half_extents) {
+  TriangleMesh mesh = BoxMesh(1.0);
+  for (int k = 0; k < 3; ++k) mesh.vertices.col(k) *= 2 * half_extents[k];
+  return mesh;
+}
+
 TriangleMesh SphereMesh(double radius, int rings, int segments) {
   std::vector<Eigen::Vector2d> profile;
   for (int i = 0; i <= rings; ++i) {

@@ -12,6 +12,8 @@ namespace ngdf::testing {
 
 // A cube of edge `size` centred at the origin, faces outward.
 TriangleMesh BoxMesh(double size);
+// A box of the given half extents centred at the origin, faces outward.
+TriangleMesh BoxMesh(const Eigen::Vector3d& half_extents);
 // A UV sphere centred at the origin, faces outward.
 TriangleMesh SphereMesh(double radius, int rings = 24, int segments = 48);
 

@@ -9,13 +9,6 @@
 namespace ngdf {
 namespace {
 
-// A box of the given half extents centred at the origin, faces outward.
-TriangleMesh Block(const Eigen::Vector3d& half) {
-  TriangleMesh mesh = testing::BoxMesh(1.0);
-  for (int k = 0; k < 3; ++k) mesh.vertices.col(k) *= 2 * half[k];
-  return mesh;
-}
-
 // Ten waypoints along the hand's approach axis to `grasp`, from 0.15 m back; one arm sphere
 // trailing the hand by `sphere_offset` (hand frame).
 ExecutionPath Approach(const Eigen::Isometry3d& grasp, const Eigen::Vector3d& sphere_offset, double radius) {
@@ -38,7 +31,7 @@ ExecutionOptions Fast() {
 }
 
 TEST(ExecutionCheck, AStraightApproachHoldsTheBlockThroughTheLift) {
-  ShakeTester tester(Block(Eigen::Vector3d(0.025, 0.02, 0.04)), DefaultFrankaHand(), ShakeTestOptions{});
+  ShakeTester tester(testing::BoxMesh(Eigen::Vector3d(0.025, 0.02, 0.04)), DefaultFrankaHand(), ShakeTestOptions{});
   const Eigen::Isometry3d grasp(Eigen::Translation3d(0, 0, -DefaultFrankaHand().pad_center_z));
   const ExecutionResult r = tester.Execute(Approach(grasp, Eigen::Vector3d(0, 0, -0.2), 0.04), Fast());
   EXPECT_EQ(r.outcome, ExecutionOutcome::kSuccess) << ToString(r.outcome);
@@ -47,7 +40,7 @@ TEST(ExecutionCheck, AStraightApproachHoldsTheBlockThroughTheLift) {
 }
 
 TEST(ExecutionCheck, AGraspBesideTheBlockClosesOnNothing) {
-  ShakeTester tester(Block(Eigen::Vector3d(0.025, 0.02, 0.04)), DefaultFrankaHand(), ShakeTestOptions{});
+  ShakeTester tester(testing::BoxMesh(Eigen::Vector3d(0.025, 0.02, 0.04)), DefaultFrankaHand(), ShakeTestOptions{});
   const Eigen::Isometry3d beside(Eigen::Translation3d(0, 0.12, -DefaultFrankaHand().pad_center_z));
   const ExecutionResult r = tester.Execute(Approach(beside, Eigen::Vector3d(0, 0, -0.2), 0.04), Fast());
   EXPECT_EQ(r.outcome, ExecutionOutcome::kClosing) << ToString(r.outcome);
@@ -55,7 +48,7 @@ TEST(ExecutionCheck, AGraspBesideTheBlockClosesOnNothing) {
 }
 
 TEST(ExecutionCheck, AnArmSphereThroughTheBlockPushesItAway) {
-  ShakeTester tester(Block(Eigen::Vector3d(0.025, 0.02, 0.04)), DefaultFrankaHand(), ShakeTestOptions{});
+  ShakeTester tester(testing::BoxMesh(Eigen::Vector3d(0.025, 0.02, 0.04)), DefaultFrankaHand(), ShakeTestOptions{});
   const Eigen::Isometry3d grasp(Eigen::Translation3d(0, 0, -DefaultFrankaHand().pad_center_z));
   // A sphere riding 0.15 m ahead of the pads, across the block's path.
   const ExecutionResult r = tester.Execute(Approach(grasp, Eigen::Vector3d(0, 0, 0.25), 0.05), Fast());

@@ -12,13 +12,6 @@
 namespace ngdf {
 namespace {
 
-// A box of the given half extents centred at the origin, faces outward.
-TriangleMesh BoxMesh(const Eigen::Vector3d& half) {
-  TriangleMesh mesh = testing::BoxMesh(1.0);
-  for (int k = 0; k < 3; ++k) mesh.vertices.col(k) *= 2 * half[k];
-  return mesh;
-}
-
 // |p - target|^2 + (1 - z . z_target): a goal whose minimum is a known hand pose.
 class PoseGoal : public GoalCost {
  public:
@@ -65,7 +58,7 @@ struct Fixture {
     const Eigen::MatrixXd straight = InterpolateTrajectory(Q0(), Goal(), 30);
     ForwardKinematics(panda, straight.row(15).transpose(), &data);
     const Eigen::Vector3d middle = data.base_from_link[size_t(hand)].translation();
-    sdf = BuildSdf(BoxMesh(Eigen::Vector3d(0.03, 0.03, 0.03)));
+    sdf = BuildSdf(testing::BoxMesh(Eigen::Vector3d(0.03, 0.03, 0.03)));
     obstacle.sdf = &sdf;
     obstacle.object_from_base = Eigen::Translation3d(-middle);
     goal = std::make_unique<PoseGoal>(goal_pose);
