@@ -55,10 +55,18 @@ struct ObjectScene {
   std::vector<Eigen::Isometry3d> positives;  // object_from_grasp, ACRONYM convention
 };
 
+// What a field makes of a trial's cloud: its network frame, latent and the cloud in that frame.
+struct FieldView {
+  Eigen::Isometry3d network_from_base = Eigen::Isometry3d::Identity();
+  std::vector<float> latent;
+  std::vector<Eigen::Vector3d> points;
+};
+
 struct Trial {
   int object = 0;
   int index = 0;
-  CloudSample cloud;  // rendered at the trial's pose: world_from_object, cloud_mean (base frame)
+  CloudSample cloud;        // rendered at the trial's pose: world_from_object, cloud_mean (base frame)
+  FieldView field, oracle;  // observed once per trial, shared by every variant
 };
 
 struct TrialResult {
@@ -111,15 +119,17 @@ TrajectoryOptions OptimizerOptions(const PlanStageOptions& o, PlanVariant varian
   return t;
 }
 
-// The field's network frame from the base frame for a trial's cloud (field: the cloud alone;
-// oracle: the object's axes from the true pose).
-Eigen::Isometry3d NetworkFromBase(const GraspField& field, const CloudSample& cloud, std::vector<float>* latent,
-                                  std::vector<Eigen::Vector3d>* points = nullptr) {
+// The field's view of a trial's cloud (field: the cloud alone; oracle: the object's axes from the
+// true pose).
+FieldView ViewOf(const GraspField& field, const CloudSample& cloud) {
   const CloudObservation seen = ObserveCloud(field, field.info().frame == PoseFrame::kCloud ? &cloud : nullptr);
-  *latent = seen.latent;
-  if (points) *points = seen.points;
-  if (field.info().frame == PoseFrame::kObject) return seen.network_from_object * cloud.world_from_object.inverse();
-  return seen.network_from_world;
+  FieldView view;
+  view.latent = seen.latent;
+  view.points = seen.points;
+  view.network_from_base = field.info().frame == PoseFrame::kObject
+                               ? Eigen::Isometry3d(seen.network_from_object * cloud.world_from_object.inverse())
+                               : seen.network_from_world;
+  return view;
 }
 
 // Runs the variant's optimiser on the problem and fills the result (planning time from `clock`).
@@ -175,15 +185,12 @@ void ApproachFromStandoffs(const Shared& s, Worker& w, const Obstacle& obstacle,
 TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVariant variant, const Obstacle& obstacle,
                           const CancellationToken* cancel) {
   const bool oracle = variant == PlanVariant::kNgdfKnownAxes;
-  const GraspField& field = oracle ? *s.oracle : *s.field;
+  const FieldView& view = oracle ? trial.oracle : trial.field;
   GraspFieldEvaluator& evaluator = oracle ? *w.oracle : *w.field;
   const auto clock = Clock::now();
-  std::vector<float> latent;
-  std::vector<Eigen::Vector3d> points;
-  const Eigen::Isometry3d network_from_base = NetworkFromBase(field, trial.cloud, &latent, &points);
-  evaluator.SetLatent(latent.data());
-  FieldGoal goal(evaluator, network_from_base);
-  goal.SetClearance(&points, s.options.clearance_weight, s.options.clearance_margin_m);
+  evaluator.SetLatent(view.latent.data());
+  FieldGoal goal(evaluator, view.network_from_base);
+  goal.SetClearance(&view.points, s.options.clearance_weight, s.options.clearance_margin_m);
   TrajectoryProblem problem;
   problem.start = s.start;
   problem.end = s.start;
@@ -281,13 +288,11 @@ TrialResult RunTrial(const Shared& s, Worker& w, const Trial& trial, PlanVariant
                                                    : PlanWithField(s, w, trial, variant, obstacle, cancel);
   if (result.trajectory.size() == 0) return result;
   // The cloud-only field's distance at the final hand pose, for every variant.
-  std::vector<float> latent;
-  const Eigen::Isometry3d network_from_base = NetworkFromBase(*s.field, trial.cloud, &latent);
-  w.field->SetLatent(latent.data());
+  w.field->SetLatent(trial.field.latent.data());
   ForwardKinematics(s.robot, result.trajectory.bottomRows(1).transpose(), w.data.get());
   Twist unused;
   result.field_distance =
-      FieldGoal(*w.field, network_from_base).Evaluate(w.data->base_from_link[size_t(s.hand)], &unused);
+      FieldGoal(*w.field, trial.field.network_from_base).Evaluate(w.data->base_from_link[size_t(s.hand)], &unused);
   auto& tester = w.testers[size_t(trial.object)];
   if (!tester) tester = std::make_unique<ShakeTester>(scene.object.mesh, DefaultFrankaHand(), s.shake);
   ExecutionOptions execution;
@@ -605,6 +610,15 @@ nlohmann::json PlanStage::RunItem(const StageContext& context, const StageItem&)
   s.spheres = BodySpheres(s.robot, fingers);
   LoadObjects(context, options_.objects.empty() ? s.field->info().objects : options_.objects, s);
   DrawTrials(context, s);
+  // Each field embeds each trial's cloud once; every variant plans from that view.
+  context.pool->ParallelFor(
+      int64_t(s.trials.size()),
+      [&](int64_t t, int) {
+        Trial& trial = s.trials[size_t(t)];
+        trial.field = ViewOf(*s.field, trial.cloud);
+        if (s.oracle) trial.oracle = ViewOf(*s.oracle, trial.cloud);
+      },
+      context.cancel);
   std::vector<std::vector<TrialResult>> results(s.variants.size(), std::vector<TrialResult>(s.trials.size()));
   std::vector<Worker> workers(size_t(context.pool->size()));
   const int64_t jobs = int64_t(s.trials.size() * s.variants.size());
