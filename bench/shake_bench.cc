@@ -3,6 +3,7 @@
 //   build/bench/shake_bench [ACRONYM_ROOT] [GRASPS] [OBJECT_STEM] [key=value ...]
 // offsets=K offset_mm=S: each grasp that holds is tested again at K copies moved as the filter's
 // robustness test moves them (S mm and S / 100 rad per axis); the dump gains how many held.
+// arm=1: the Featherstone Panda instead of the floating hand (arm_gain, arm_force: its motors).
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -83,6 +84,12 @@ int main(int argc, char** argv) {
       options.object_rolling_friction = value;
     else if (key == "object_spinning")
       options.object_spinning_friction = value;
+    else if (key == "arm")
+      options.hand = value > 0 ? ShakeHand::kArm : ShakeHand::kFloating;
+    else if (key == "arm_gain")
+      options.arm_position_gain = value;
+    else if (key == "arm_force")
+      options.arm_force_n = value;
     else {
       std::fprintf(stderr, "unknown option %s\n", key.c_str());
       return 2;

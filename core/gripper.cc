@@ -1,6 +1,9 @@
 #include "core/gripper.h"
 
+#include <cmath>
+
 #include "core/error.h"
+#include "core/geometry.h"
 
 namespace ngdf {
 
@@ -23,6 +26,12 @@ std::array<Box, 3> FrankaHand::CollisionBoxes(double opening) const {
 const FrankaHand& DefaultFrankaHand() {
   static const FrankaHand hand;
   return hand;
+}
+
+Eigen::Isometry3d HandFromGrasp() {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = RotationZ(M_PI / 2);
+  return pose;
 }
 
 }  // namespace ngdf

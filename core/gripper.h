@@ -43,4 +43,8 @@ struct FrankaHand {
 
 const FrankaHand& DefaultFrankaHand();
 
+// The ACRONYM grasp frame (fingers close along x) in the URDF hand frame of robot/panda.urdf
+// (fingers close along y): Rz(+90 deg).
+Eigen::Isometry3d HandFromGrasp();
+
 }  // namespace ngdf

@@ -1,5 +1,6 @@
-# Physics on Bullet (PRIVATE to this module): the object's collision shell and the shake test.
+# Physics on Bullet (PRIVATE to this module): the object's collision shell, the shake test on a
+# floating hand or on the Panda (a Featherstone btMultiBody from robot/), the execution check.
 ngdf_add_library(ngdf_physics
-  SOURCES mesh_queries.cc shake_test.cc voxel_shell.cc
-  PUBLIC_DEPS ngdf_core
+  SOURCES arm_shake.cc mesh_queries.cc shake_test.cc voxel_shell.cc
+  PUBLIC_DEPS ngdf_core ngdf_robot
   PRIVATE_DEPS PkgConfig::BULLET)

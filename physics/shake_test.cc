@@ -1,12 +1,11 @@
 #include "physics/shake_test.h"
 
-#include <btBulletDynamicsCommon.h>
-
 #include <cmath>
 #include <vector>
 
 #include "core/error.h"
-#include "physics/voxel_shell.h"
+#include "physics/arm_shake.h"
+#include "physics/bullet_util.h"
 
 namespace ngdf {
 
@@ -42,39 +41,8 @@ const char* ToString(ExecutionOutcome outcome) {
 
 namespace {
 
-btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
-
-btTransform ToBt(const Eigen::Isometry3d& pose) {
-  const Eigen::Matrix3d& r = pose.linear();
-  btMatrix3x3 basis(btScalar(r(0, 0)), btScalar(r(0, 1)), btScalar(r(0, 2)), btScalar(r(1, 0)), btScalar(r(1, 1)),
-                    btScalar(r(1, 2)), btScalar(r(2, 0)), btScalar(r(2, 1)), btScalar(r(2, 2)));
-  return btTransform(basis, ToBt(Eigen::Vector3d(pose.translation())));
-}
-
-Eigen::Isometry3d FromBt(const btTransform& t) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  const btMatrix3x3& b = t.getBasis();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) pose.linear()(i, j) = b[i][j];
-  pose.translation() = Eigen::Vector3d(t.getOrigin().x(), t.getOrigin().y(), t.getOrigin().z());
-  return pose;
-}
-
 // Smooth 0 -> 1 with zero velocity and acceleration at both ends (minimum jerk).
 double MinimumJerk(double u) { return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)); }
-
-constexpr btScalar kMargin = btScalar(0.0005);
-
-struct AnyContact : btCollisionWorld::ContactResultCallback {
-  btScalar deepest = 0;
-  bool touching = false;
-  btScalar addSingleResult(btManifoldPoint& point, const btCollisionObjectWrapper*, int, int,
-                           const btCollisionObjectWrapper*, int, int) override {
-    touching = true;
-    deepest = std::min(deepest, point.getDistance());
-    return 0;
-  }
-};
 
 }  // namespace
 
@@ -123,20 +91,41 @@ ShakePath PlanShakePath(const ShakeTestOptions& o) {
   return path;
 }
 
+ObjectShape::ObjectShape(std::vector<ShellBox> shell_boxes, double mass_kg) : shell(std::move(shell_boxes)) {
+  // Children weighted by volume give the shell's centre of mass and principal inertia.
+  btCompoundShape raw(false, int(shell.size()));
+  std::vector<btScalar> masses;
+  double volume = 0;
+  for (const auto& box : shell) volume += 8 * box.half_extents.prod();
+  for (const auto& box : shell) {
+    children.push_back(std::make_unique<btBoxShape>(ToBt(box.half_extents)));
+    children.back()->setMargin(kMargin);
+    btTransform at;
+    at.setIdentity();
+    at.setOrigin(ToBt(box.center));
+    raw.addChildShape(at, children.back().get());
+    masses.push_back(btScalar(mass_kg * 8 * box.half_extents.prod() / volume));
+  }
+  btTransform principal;
+  raw.calculatePrincipalAxisTransform(masses.data(), principal, inertia);
+  object_from_com = principal;
+  shape = std::make_unique<btCompoundShape>(true, int(shell.size()));
+  const btTransform com_from_object = principal.inverse();
+  for (int i = 0; i < raw.getNumChildShapes(); ++i)
+    shape->addChildShape(com_from_object * raw.getChildTransform(i), raw.getChildShape(i));
+  shape->setMargin(kMargin);
+}
+
 struct ShakeTester::Impl {
   FrankaHand hand;
   ShakeTestOptions options;
-  std::vector<ShellBox> shell;
-  // The object's shape, centred on its centre of mass; rebuilt bodies reuse it.
-  std::unique_ptr<btCompoundShape> object_shape;
-  std::vector<std::unique_ptr<btBoxShape>> object_children;
-  btTransform object_from_com;
-  btVector3 object_inertia;
+  ObjectShape object;  // rebuilt bodies reuse it
   btBoxShape palm_shape, finger_shape, region_shape;
 
   Impl(const TriangleMesh& mesh, const FrankaHand& h, const ShakeTestOptions& o)
       : hand(h),
         options(o),
+        object(VoxelShell(mesh, o.voxel_m), o.object_mass_kg),
         palm_shape(ToBt(h.palm.half_extents)),
         finger_shape(ToBt(h.pad_half_extents)),
         region_shape(btVector3(btScalar(0.5 * h.max_opening), btScalar(h.pad_half_extents.y()),
@@ -144,36 +133,13 @@ struct ShakeTester::Impl {
     palm_shape.setMargin(kMargin);
     finger_shape.setMargin(kMargin);
     region_shape.setMargin(kMargin);
-    shell = VoxelShell(mesh, options.voxel_m);
-    // Children weighted by volume give the shell's centre of mass and principal inertia.
-    btCompoundShape raw(false, int(shell.size()));
-    std::vector<btScalar> masses;
-    double volume = 0;
-    for (const auto& box : shell) volume += 8 * box.half_extents.prod();
-    for (const auto& box : shell) {
-      object_children.push_back(std::make_unique<btBoxShape>(ToBt(box.half_extents)));
-      object_children.back()->setMargin(kMargin);
-      btTransform at;
-      at.setIdentity();
-      at.setOrigin(ToBt(box.center));
-      raw.addChildShape(at, object_children.back().get());
-      masses.push_back(btScalar(options.object_mass_kg * 8 * box.half_extents.prod() / volume));
-    }
-    btTransform principal;
-    raw.calculatePrincipalAxisTransform(masses.data(), principal, object_inertia);
-    object_from_com = principal;
-    object_shape = std::make_unique<btCompoundShape>(true, int(shell.size()));
-    const btTransform com_from_object = principal.inverse();
-    for (int i = 0; i < raw.getNumChildShapes(); ++i)
-      object_shape->addChildShape(com_from_object * raw.getChildTransform(i), raw.getChildShape(i));
-    object_shape->setMargin(kMargin);
   }
 };
 
 ShakeTester::ShakeTester(const TriangleMesh& mesh, const FrankaHand& hand, const ShakeTestOptions& options)
     : impl_(std::make_unique<Impl>(mesh, hand, options)) {}
 ShakeTester::~ShakeTester() = default;
-int64_t ShakeTester::shell_boxes() const { return static_cast<int64_t>(impl_->shell.size()); }
+int64_t ShakeTester::shell_boxes() const { return static_cast<int64_t>(impl_->object.shell.size()); }
 
 // The world is the hand's starting frame; the object is placed at the grasp's inverse.
 struct ShakeTester::Scene {
@@ -202,7 +168,7 @@ struct ShakeTester::Scene {
   Scene(const Impl& impl, const Eigen::Isometry3d& object_from_grasp)
       : m(impl),
         o(impl.options),
-        object_motion(ToBt(object_from_grasp.inverse()) * impl.object_from_com),
+        object_motion(ToBt(object_from_grasp.inverse()) * impl.object.object_from_com),
         palm_pose(PalmPose(impl)),
         palm_motion(palm_pose) {
     world.setGravity(btVector3(0, 0, 0));
@@ -234,8 +200,8 @@ struct ShakeTester::Scene {
   }
 
   void AddObject() {
-    btRigidBody::btRigidBodyConstructionInfo info(btScalar(o.object_mass_kg), &object_motion, m.object_shape.get(),
-                                                  m.object_inertia);
+    btRigidBody::btRigidBodyConstructionInfo info(btScalar(o.object_mass_kg), &object_motion, m.object.shape.get(),
+                                                  m.object.inertia);
     info.m_friction = btScalar(o.object_friction);
     info.m_restitution = btScalar(o.restitution);
     info.m_linearDamping = 0;
@@ -303,7 +269,7 @@ struct ShakeTester::Scene {
   Eigen::Isometry3d HandFromObject() const {
     const Eigen::Isometry3d world_from_hand = FromBt(palm->getWorldTransform()) * palm_start.inverse();
     return Eigen::Isometry3d(world_from_hand.inverse() *
-                             FromBt(object->getWorldTransform() * m.object_from_com.inverse()));
+                             FromBt(object->getWorldTransform() * m.object.object_from_com.inverse()));
   }
 
   void Step() { world.stepSimulation(btScalar(o.timestep_s), 1, btScalar(o.timestep_s)); }
@@ -416,7 +382,7 @@ struct ShakeTester::Execution {
   }
 
   Eigen::Vector3d ObjectPosition() const {
-    return FromBt(scene.object->getWorldTransform() * scene.m.object_from_com.inverse()).translation();
+    return FromBt(scene.object->getWorldTransform() * scene.m.object.object_from_com.inverse()).translation();
   }
 
   void Lift(const Eigen::Isometry3d& object_from_hand, int steps, double distance) {
@@ -470,6 +436,8 @@ ExecutionResult ShakeTester::Execute(const ExecutionPath& path, const ExecutionO
 }
 
 ShakeResult ShakeTester::Test(const Eigen::Isometry3d& object_from_grasp) {
+  if (impl_->options.hand == ShakeHand::kArm)
+    return ArmShakeTest(RobotModel::Panda(), impl_->object, impl_->hand, impl_->options, object_from_grasp);
   Scene scene(*impl_, object_from_grasp);
   ShakeResult result;
   if (scene.OpenHandCollides()) {

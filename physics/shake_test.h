@@ -11,10 +11,22 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/gripper.h"
 #include "core/mesh.h"
 
 namespace ngdf {
+
+// What holds the fingers during the shake test.
+enum class ShakeHand {
+  kFloating,  // a kinematic Franka hand moved along the shake path (below)
+  kArm,       // the reference's fixed-base Panda, a Featherstone btMultiBody (physics/arm_shake.h)
+};
+template <>
+struct EnumTable<ShakeHand> {
+  static constexpr std::pair<ShakeHand, const char*> kNames[] = {{ShakeHand::kFloating, "floating"},
+                                                                 {ShakeHand::kArm, "arm"}};
+};
 
 enum class ShakePhase : int8_t {
   kSuccess = 0,
@@ -65,6 +77,14 @@ struct ShakeTestOptions {
   double min_opening_m = 0.002;       // pads closer than this = closed on nothing
   double max_slip_m = 0.03;           // object moved farther than this relative to the hand = lost
   double max_angular_slip_rad = 1e9;  // object turned farther than this relative to the hand = lost
+  // The arm (hand = kArm): robot/panda.urdf's masses and joint damping, every joint (fingers
+  // included) under pybullet-style position control, the shake driven through IK and joint 7 as
+  // the reference drives it. finger_force_n, finger_mass_kg, closing_speed_mps and
+  // hand_position_gain are the floating hand's and unused here.
+  ShakeHand hand = ShakeHand::kFloating;
+  double arm_position_gain = 0.01;  // pybullet positionGain: joint velocity = gain * error / dt
+  double arm_velocity_gain = 1.0;   // pybullet velocityGain
+  double arm_force_n = 250.0;       // force (torque) limit of every joint motor
 };
 
 struct ShakeResult {

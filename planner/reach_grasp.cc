@@ -8,12 +8,6 @@
 
 namespace ngdf {
 
-Eigen::Isometry3d HandFromGrasp() {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = RotationZ(M_PI / 2);
-  return pose;
-}
-
 double FieldGoal::Evaluate(const Eigen::Isometry3d& base_from_hand, Twist* gradient) {
   const Eigen::Isometry3d network_from_grasp = network_from_base_ * base_from_hand * HandFromGrasp();
   Twist network_gradient;

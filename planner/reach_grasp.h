@@ -8,15 +8,13 @@
 #include <Eigen/Geometry>
 #include <vector>
 
+#include "core/gripper.h"
 #include "core/random.h"
 #include "planner/grasp_field.h"
 #include "planner/trajectory_optimizer.h"
 #include "robot/inverse_kinematics.h"
 
 namespace ngdf {
-
-// The ACRONYM grasp frame (fingers close along x) in the URDF hand frame (fingers along y).
-Eigen::Isometry3d HandFromGrasp();
 
 // The field's mean distance at the hand's grasp pose in the field's network frame.
 class FieldGoal : public GoalCost {

@@ -80,6 +80,28 @@ struct UrdfReader {
     }
   }
 
+  void ReadInertial(const tinyxml2::XMLElement* link, int index) {
+    LinkInertial& inertial = model.inertials_[size_t(index)];
+    const tinyxml2::XMLElement* e = link->FirstChildElement("inertial");
+    if (e == nullptr) return;
+    const std::string what = "link '" + model.link_names_[size_t(index)] + "' inertial";
+    const Eigen::Isometry3d link_from_com = ParseOrigin(e, what, source);
+    if (!link_from_com.linear().isIdentity(1e-12))
+      throw InputError(source + ": " + what + ": a rotated <origin> is not supported (give the inertia in link axes)");
+    inertial.center_of_mass = link_from_com.translation();
+    const tinyxml2::XMLElement* mass = e->FirstChildElement("mass");
+    inertial.mass = mass ? Attribute(mass, "value", -1) : -1;
+    if (!(inertial.mass >= 0) || !std::isfinite(inertial.mass))
+      throw InputError(source + ": " + what + " needs <mass value> >= 0");
+    if (const tinyxml2::XMLElement* i = e->FirstChildElement("inertia")) {
+      const double ixy = Attribute(i, "ixy", 0), ixz = Attribute(i, "ixz", 0), iyz = Attribute(i, "iyz", 0);
+      inertial.inertia << Attribute(i, "ixx", 0), ixy, ixz, ixy, Attribute(i, "iyy", 0), iyz, ixz, iyz,
+          Attribute(i, "izz", 0);
+    }
+    if (!inertial.inertia.allFinite() || inertial.inertia.diagonal().minCoeff() < 0)
+      throw InputError(source + ": " + what + " <inertia> must be finite with a non-negative diagonal");
+  }
+
   RobotJoint ReadJoint(const tinyxml2::XMLElement* j) {
     RobotJoint joint;
     joint.name = j->Attribute("name") ? j->Attribute("name") : "";
@@ -116,6 +138,11 @@ struct UrdfReader {
     } else if (joint.type != JointType::kFixed && type != "continuous") {
       throw InputError(source + ": " + what + " needs a <limit>");
     }
+    if (auto* dynamics = j->FirstChildElement("dynamics")) {
+      joint.damping = Attribute(dynamics, "damping", 0);
+      if (!(joint.damping >= 0) || !std::isfinite(joint.damping))
+        throw InputError(source + ": " + what + " <dynamics damping> must be finite and >= 0");
+    }
     if (joint.type != JointType::kFixed && !(joint.lower <= joint.upper))
       throw InputError(source + ": " + what + " has lower limit above upper limit");
     return joint;
@@ -135,8 +162,12 @@ struct UrdfReader {
       model.link_names_.push_back(name);
     }
     if (model.link_names_.empty()) throw InputError(source + ": the robot has no <link>");
+    model.inertials_.assign(model.link_names_.size(), LinkInertial{});
     int index = 0;
-    for (auto* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) ReadCollisions(l, index++);
+    for (auto* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+      ReadCollisions(l, index);
+      ReadInertial(l, index++);
+    }
     for (auto* j = robot->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint"))
       model.joints_.push_back(ReadJoint(j));
   }

@@ -23,7 +23,16 @@ struct RobotJoint {
   Eigen::Isometry3d parent_from_joint = Eigen::Isometry3d::Identity();  // the URDF <origin>
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();                      // unit, in the joint frame
   double lower = 0, upper = 0, velocity = 0, effort = 0;
-  int q_index = -1;  // -1 for fixed joints
+  double damping = 0;  // <dynamics damping>: N m s / rad (or N s / m)
+  int q_index = -1;    // -1 for fixed joints
+};
+
+// A link's <inertial>: mass, centre of mass and inertia about it, in the link frame. Links
+// without one have zero mass (the kinematic planner reads none of this; physics does).
+struct LinkInertial {
+  double mass = 0;
+  Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about the centre of mass, link axes
 };
 
 struct CollisionSphere {
@@ -60,6 +69,9 @@ class RobotModel {
   const std::vector<int>& chain(int link) const { return chains_[size_t(link)]; }
   const std::vector<CollisionSphere>& spheres() const { return spheres_; }
   const std::vector<CollisionBox>& boxes() const { return boxes_; }
+  const LinkInertial& inertial(int link) const { return inertials_[size_t(link)]; }
+  // The joint whose child is `link` (-1 for the root).
+  int parent_joint(int link) const { return parent_joint_[size_t(link)]; }
   const std::string& source() const { return source_; }
 
  private:
@@ -73,6 +85,7 @@ class RobotModel {
   std::vector<std::vector<int>> chains_;
   std::vector<CollisionSphere> spheres_;
   std::vector<CollisionBox> boxes_;
+  std::vector<LinkInertial> inertials_;  // per link
   int dof_ = 0;
 };
 

@@ -18,11 +18,12 @@ slip = np.array([float(r[4]) for r in rows])
 turn = np.array([float(r[5]) for r in rows])
 held = np.array([int(r[6]) if len(r) > 6 else -1 for r in rows])
 print(f"{len(rows)} grasps; entries: P(success | FleX success) / P(success | FleX failure)")
-limits = [("exact pose only", phase == 0), ("+ turn <= 0.3 rad", (phase == 0) & (turn <= 0.3)),
+limits = [("exact pose only", phase == 0), ("+ slip <= 0.03 m", (phase == 0) & (slip <= 0.03)),
+          ("+ turn <= 0.3 rad", (phase == 0) & (turn <= 0.3)),
           ("+ slip <= 0.02 m, turn <= 0.2 rad", (phase == 0) & (slip <= 0.02) & (turn <= 0.2))]
 for name, holds in limits:
     for copies in range(0, max(held.max(), 0) + 1):
-        success = holds & (held >= copies)
+        success = holds & ((held >= copies) | (copies == 0))
         cells = []
         for c in sorted(set(category)) + ["overall"]:
             chosen = np.ones(len(rows), bool) if c == "overall" else category == c

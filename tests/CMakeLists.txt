@@ -61,5 +61,5 @@ ngdf_add_test(robot_test
   SOURCES robot/robot_test.cc
   DEPS ngdf_robot LABELS unit)
 ngdf_add_test(physics_test
-  SOURCES physics/execution_test.cc
+  SOURCES physics/execution_test.cc physics/arm_shake_test.cc
   DEPS ngdf_test_util ngdf_physics LABELS unit)

@@ -1,6 +1,7 @@
 #include "stages/relabel/relabel.h"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 
 #include "core/atomic_file.h"
@@ -31,6 +32,9 @@ std::string RelabelOptions::Check() const {
   if (s.min_opening_m < 0 || !(s.max_slip_m > 0) || !(s.max_angular_slip_rad > 0))
     return "'min_opening_m' must be >= 0, 'max_slip_m' and 'max_angular_slip_rad' > 0";
   if (s.hand_position_gain < 0 || s.hand_position_gain > 1) return "'hand_position_gain' must be in [0, 1]";
+  if (!(s.arm_position_gain > 0) || s.arm_position_gain > 1) return "'arm_position_gain' must be in (0, 1]";
+  if (!(s.arm_velocity_gain >= 0) || s.arm_velocity_gain > 1) return "'arm_velocity_gain' must be in [0, 1]";
+  if (!(s.arm_force_n > 0) || !std::isfinite(s.arm_force_n)) return "'arm_force_n' must be finite and > 0";
   if (checkpoint_every < 1) return "'checkpoint_every' must be >= 1";
   return "";
 }

@@ -51,6 +51,12 @@ struct RelabelOptions {
     v("max_slip_m", shake.max_slip_m, "object moved farther than this relative to the hand counts as lost (m)");
     v("max_angular_slip_rad", shake.max_angular_slip_rad,
       "object turned farther than this relative to the hand counts as lost (rad); 1e9 = off");
+    v("hand", shake.hand,
+      "what holds the fingers: floating (a kinematic hand on the shake path) or arm (the reference's Featherstone "
+      "Panda under position control)");
+    v("arm_position_gain", shake.arm_position_gain, "arm: pybullet positionGain of every joint motor (reference 0.01)");
+    v("arm_velocity_gain", shake.arm_velocity_gain, "arm: pybullet velocityGain of every joint motor (reference 1.0)");
+    v("arm_force_n", shake.arm_force_n, "arm: force (torque) limit of every joint motor (reference 250)");
     v("checkpoint_every", checkpoint_every, "grasps between partial saves inside an object");
     v("grasps", grasps, "whose grasps to test: ingest (the source's) or sample_grasps (sampled candidates)");
   }

@@ -128,5 +128,29 @@ TEST(RobotModel, BadUrdfNamesTheProblem) {
   EXPECT_THROW(RobotModel::FromUrdf("not xml <", "broken"), InputError);
 }
 
+TEST(RobotModel, ReadsInertialsAndJointDamping) {
+  const RobotModel& panda = RobotModel::Panda();
+  EXPECT_DOUBLE_EQ(panda.inertial(panda.Link("panda_hand")).mass, 0.68);
+  EXPECT_DOUBLE_EQ(panda.inertial(panda.Link("panda_leftfinger")).mass, 0.01);
+  EXPECT_DOUBLE_EQ(panda.inertial(panda.Link("panda_link5")).inertia(1, 1), 0.3);
+  EXPECT_DOUBLE_EQ(panda.joint_of_q(0).damping, 0.5);
+  EXPECT_DOUBLE_EQ(panda.joint_of_q(7).damping, 0.0);  // the fingers have no <dynamics>
+  const RobotModel offset = RobotModel::FromUrdf(
+      "<robot><link name='a'/><link name='b'><inertial><origin xyz='0 0 0.1'/><mass value='2'/>"
+      "<inertia ixx='1' ixy='0.5' iyy='2' izz='3'/></inertial></link><joint name='j' type='fixed'>"
+      "<parent link='a'/><child link='b'/></joint></robot>",
+      "offset.urdf");
+  const LinkInertial& b = offset.inertial(offset.Link("b"));
+  EXPECT_DOUBLE_EQ(b.center_of_mass.z(), 0.1);
+  EXPECT_DOUBLE_EQ(b.inertia(0, 1), 0.5);
+  EXPECT_DOUBLE_EQ(b.inertia(1, 0), 0.5);
+  try {
+    RobotModel::FromUrdf("<robot><link name='a'><inertial><mass value='-1'/></inertial></link></robot>", "neg.urdf");
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("neg.urdf: link 'a' inertial"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace ngdf

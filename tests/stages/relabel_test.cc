@@ -105,19 +105,24 @@ TEST(VoxelShell, CoversTheSurfaceAndKeepsTheCavity) {
   EXPECT_TRUE(covered(Eigen::Vector3d(0.0375, 0, 0.05)));  // inside the wall
 }
 
-TEST(Relabel, LabelsDoNotDependOnThreadsOrCheckpoints) {
+// A procedural cup approached from random sides at mid height.
+ObjectRecord CupWithGrasps(int grasps) {
   ObjectRecord object;
   object.object_id = "cup";
   object.mesh = MakeProceduralObject("mug", 3, 24);
   OrientOutward(object.mesh);
   TransformMesh(object.mesh, Translation(-ComputeProperties(object.mesh).surface_centroid));
   Random random(1);
-  for (int g = 0; g < 12; ++g) {
-    // Approach the cup's axis from random sides at mid height.
+  for (int g = 0; g < grasps; ++g) {
     const double angle = random.Uniform(0, 2 * M_PI);
     const Eigen::Matrix3d rotation = RotationZ(angle) * RotationY(M_PI / 2);
     object.object_from_grasp.push_back(MakeIsometry(rotation, -0.1 * rotation.col(2)));
   }
+  return object;
+}
+
+TEST(Relabel, LabelsDoNotDependOnThreadsOrCheckpoints) {
+  const ObjectRecord object = CupWithGrasps(12);
   const ShakeTestOptions shake = Defaults().shake;
   ThreadPool one(1), two(2);
   const LabelsRecord a = RelabelObject(object, shake, one, {}, 100, nullptr, nullptr);
@@ -134,6 +139,31 @@ TEST(Relabel, LabelsDoNotDependOnThreadsOrCheckpoints) {
   const LabelsRecord c = RelabelObject(object, shake, two, partial, 100, nullptr, nullptr);
   EXPECT_EQ(a.success, c.success);
   EXPECT_EQ(a.opening_m, c.opening_m);
+}
+
+// The arm mode through the stage's labelling: every grasp done, the same bytes on 1 and 2
+// threads, the square grasp of the 6 cm box held and the one past its edge closing on nothing.
+TEST(Relabel, ArmModeLabelsDoNotDependOnThreads) {
+  ObjectRecord object;
+  object.object_id = "box";
+  object.mesh = testing::BoxMesh(0.06);
+  for (double y : {0.0, 0.065, 0.01, -0.01}) object.object_from_grasp.push_back(GraspAt(y));
+  RelabelOptions options;
+  options.shake.hand = ShakeHand::kArm;
+  options.shake.solver_iterations = 50;
+  ASSERT_EQ(options.Check(), "");
+  ThreadPool one(1), two(2);
+  const LabelsRecord a = RelabelObject(object, options.shake, one, {}, 100, nullptr, nullptr);
+  const LabelsRecord b = RelabelObject(object, options.shake, two, {}, 100, nullptr, nullptr);
+  EXPECT_EQ(a.done, std::vector<int8_t>(4, 1));
+  EXPECT_EQ(a.success, b.success);
+  EXPECT_EQ(a.phase, b.phase);
+  EXPECT_EQ(a.slip_m, b.slip_m);
+  EXPECT_EQ(a.phase[0], int8_t(ShakePhase::kSuccess));
+  EXPECT_EQ(a.phase[1], int8_t(ShakePhase::kClosing));
+  RelabelOptions bad = options;
+  bad.shake.arm_position_gain = 0;
+  EXPECT_NE(bad.Check().find("arm_position_gain"), std::string::npos);
 }
 
 }  // namespace
