@@ -28,8 +28,8 @@ constexpr btScalar kGearErp = btScalar(0.1), kGearForce = 50;
 struct ArmBody {
   const RobotModel& model;
   std::unique_ptr<btMultiBody> body;
-  std::vector<int> index;     // per model link: its multibody index (-1 for the base)
-  std::vector<int> q_link;    // per q index: the multibody link it moves
+  std::vector<int> index;      // per model link: its multibody index (-1 for the base)
+  std::vector<int> q_link;     // per q index: the multibody link it moves
   std::vector<btVector3> com;  // per model link: centre of mass in the link frame
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;  // per model link, null without shapes
@@ -39,8 +39,8 @@ struct ArmBody {
     NGDF_CHECK(!joints.empty(), "arm: the robot has no joints");
     for (int l = 0; l < model.num_links(); ++l) com.push_back(ToBt(model.inertial(l).center_of_mass));
     const LinkInertial& base = model.inertial(joints[0].parent_link);
-    body = std::make_unique<btMultiBody>(int(joints.size()), btScalar(base.mass), ToBt(base.inertia.diagonal()),
-                                         true, false);
+    body = std::make_unique<btMultiBody>(int(joints.size()), btScalar(base.mass), ToBt(base.inertia.diagonal()), true,
+                                         false);
     btTransform base_pose;
     base_pose.setIdentity();
     base_pose.setOrigin(com[size_t(joints[0].parent_link)]);
@@ -153,7 +153,8 @@ std::vector<Eigen::Isometry3d> MultiBodyLinkPoses(const RobotModel& model, const
   std::vector<Eigen::Isometry3d> poses;
   for (int l = 0; l < model.num_links(); ++l) {
     const int i = arm.index[size_t(l)];
-    const btTransform world_from_com = i < 0 ? arm.body->getBaseWorldTransform() : arm.body->getLink(i).m_cachedWorldTransform;
+    const btTransform world_from_com =
+        i < 0 ? arm.body->getBaseWorldTransform() : arm.body->getLink(i).m_cachedWorldTransform;
     btTransform com_from_link;
     com_from_link.setIdentity();
     com_from_link.setOrigin(-arm.com[size_t(l)]);
@@ -196,7 +197,8 @@ struct ArmScene {
     for (const RobotJoint& j : model.joints())
       if (j.type == JointType::kPrismatic && j.parent_link == hand_link) finger_q.push_back(j.q_index);
     if (arm_q.empty() || finger_q.size() != 2)
-      throw InputError(model.source() + ": the arm shake test needs joints up to 'panda_hand' and two prismatic fingers on it");
+      throw InputError(model.source() +
+                       ": the arm shake test needs joints up to 'panda_hand' and two prismatic fingers on it");
     world.addMultiBody(arm.body.get(), kRobotGroup, kObjectGroup);
     for (auto& collider : arm.colliders)
       if (collider) world.addCollisionObject(collider.get(), kRobotGroup, kObjectGroup);
@@ -273,8 +275,9 @@ struct ArmGrasp {
         object(shape),
         hand(h),
         o(s.o),
-        object_motion(ToBt(Eigen::Isometry3d(s.arm.LinkPose(s.hand_link) * HandFromGrasp() * object_from_grasp.inverse())) *
-                      shape.object_from_com),
+        object_motion(
+            ToBt(Eigen::Isometry3d(s.arm.LinkPose(s.hand_link) * HandFromGrasp() * object_from_grasp.inverse())) *
+            shape.object_from_com),
         region_shape(btVector3(btScalar(0.5 * h.max_opening), btScalar(h.pad_half_extents.y()),
                                btScalar(h.pad_half_extents.z()))) {
     region_shape.setMargin(kMargin);
@@ -332,7 +335,8 @@ struct ArmGrasp {
     if (result.opening_m < o.min_opening_m) return false;
     btCollisionObject region;
     region.setCollisionShape(&region_shape);
-    region.setWorldTransform(ToBt(Eigen::Isometry3d(WorldFromGrasp() * Eigen::Translation3d(0, 0, hand.pad_box_center_z))));
+    region.setWorldTransform(
+        ToBt(Eigen::Isometry3d(WorldFromGrasp() * Eigen::Translation3d(0, 0, hand.pad_box_center_z))));
     AnyContact between;
     scene.world.contactPairTest(&region, body.get(), between);
     if (!between.touching) return false;

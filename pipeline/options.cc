@@ -1,5 +1,7 @@
 #include "pipeline/options.h"
 
+#include <cmath>
+
 #include "core/error.h"
 #include "core/strings.h"
 
@@ -43,8 +45,12 @@ void YamlOptionReader::operator()(const char* key, int64_t& value, const char* d
 void YamlOptionReader::operator()(const char* key, uint64_t& value, const char* doc) {
   ReadScalar(key, value, "a non-negative integer");
 }
+// Every floating option of every stage is finite: .nan or .inf never reaches a Check() (whose
+// comparisons a NaN passes) nor a loop bound.
 void YamlOptionReader::operator()(const char* key, double& value, const char* doc) {
   ReadScalar(key, value, "a number");
+  if (!std::isfinite(value))
+    throw InputError("'" + FullKey(key) + "' must be a finite number, got " + std::to_string(value));
 }
 void YamlOptionReader::operator()(const char* key, std::string& value, const char* doc) {
   ReadScalar(key, value, "a string");
@@ -99,6 +105,8 @@ void YamlOptionReader::operator()(const char* key, std::vector<double>& value, c
     } catch (const YAML::Exception&) {
       throw InputError("'" + FullKey(key) + "' must be a list of numbers");
     }
+    if (!std::isfinite(value.back()))
+      throw InputError("'" + FullKey(key) + "' must be a list of finite numbers, got " + std::to_string(value.back()));
   }
 }
 

@@ -71,6 +71,17 @@ TEST(Options, WrongTypeNamesTheKeyAndTheType) {
   EXPECT_NE(ErrorOf("{names: {a: 1}}").find("list of strings"), std::string::npos);
 }
 
+// NaN passes every comparison of a Check() (x < 0 and x > 1 are both false), so the reader
+// refuses non-finite numbers for every floating option at once.
+TEST(Options, NonFiniteNumbersNameTheKey) {
+  for (const char* yaml : {"{radius_m: .nan}", "{radius_m: .inf}", "{radius_m: -.inf}"}) {
+    const std::string error = ErrorOf(yaml);
+    EXPECT_NE(error.find("'stages.sample.radius_m' must be a finite number"), std::string::npos)
+        << yaml << ": " << error;
+  }
+  EXPECT_EQ(ErrorOf("{radius_m: 1e300}"), "");
+}
+
 TEST(Options, CheckNamesTheConstraint) {
   const std::string error = ErrorOf("{count: -1}");
   EXPECT_NE(error.find("stages.sample: 'count' must be >= 0"), std::string::npos) << error;
