@@ -321,31 +321,18 @@ struct ArmGrasp {
   // The open hand must not already be inside the object (up to one voxel of the shell).
   bool OpenHandCollides() {
     for (int link : {scene.hand_link, scene.model.joint_of_q(scene.finger_q[0]).child_link,
-                     scene.model.joint_of_q(scene.finger_q[1]).child_link}) {
-      AnyContact contact;
-      scene.world.contactPairTest(scene.arm.colliders[size_t(link)].get(), body.get(), contact);
-      if (contact.touching && contact.deepest < -btScalar(o.voxel_m)) return true;
-    }
+                     scene.model.joint_of_q(scene.finger_q[1]).child_link})
+      if (Penetrates(scene.world, scene.arm.colliders[size_t(link)].get(), body.get(), o.voxel_m)) return true;
     return false;
   }
 
   // The floating test's checks: pads apart, the object between them, slip within the limits.
   bool Held(bool check_slip, ShakeResult& result) {
-    result.opening_m = Opening();
-    if (result.opening_m < o.min_opening_m) return false;
-    btCollisionObject region;
-    region.setCollisionShape(&region_shape);
-    region.setWorldTransform(
-        ToBt(Eigen::Isometry3d(WorldFromGrasp() * Eigen::Translation3d(0, 0, hand.pad_box_center_z))));
-    AnyContact between;
-    scene.world.contactPairTest(&region, body.get(), between);
-    if (!between.touching) return false;
-    if (!check_slip) return true;
-    const Eigen::Isometry3d now = GraspFromObject();
-    result.slip_m = (now.translation() - hand_from_object_after_close.translation()).norm();
-    const double turn = Eigen::AngleAxisd(hand_from_object_after_close.linear().transpose() * now.linear()).angle();
-    result.angular_slip_rad = std::max(result.angular_slip_rad, turn);
-    return result.slip_m <= o.max_slip_m && result.angular_slip_rad <= o.max_angular_slip_rad;
+    const btTransform world_from_region =
+        ToBt(Eigen::Isometry3d(WorldFromGrasp() * Eigen::Translation3d(0, 0, hand.pad_box_center_z)));
+    const Eigen::Isometry3d now = check_slip ? GraspFromObject() : Eigen::Isometry3d::Identity();
+    return HoldCheck(scene.world, &region_shape, world_from_region, body.get(), o, Opening(),
+                     check_slip ? &hand_from_object_after_close : nullptr, now, result);
   }
 
   bool Close(ShakeResult& result) {

@@ -9,6 +9,7 @@
 #include <memory>
 #include <vector>
 
+#include "physics/shake_test.h"
 #include "physics/voxel_shell.h"
 
 namespace ngdf {
@@ -45,6 +46,37 @@ struct AnyContact : btCollisionWorld::ContactResultCallback {
     return 0;
   }
 };
+
+// True when `part` already penetrates `object` deeper than depth_m.
+inline bool Penetrates(btCollisionWorld& world, btCollisionObject* part, btCollisionObject* object, double depth_m) {
+  AnyContact contact;
+  world.contactPairTest(part, object, contact);
+  return contact.touching && contact.deepest < -btScalar(depth_m);
+}
+
+// The shake test's hold check, for either hand: the pads at least min_opening_m apart, the
+// object touching the box between the pads (`region` at world_from_region) and, with
+// grasp_from_object_after_close given, the object's slip and largest turn relative to the hand
+// since closing within the limits (recorded in `result`).
+inline bool HoldCheck(btCollisionWorld& world, btCollisionShape* region, const btTransform& world_from_region,
+                      btCollisionObject* object, const ShakeTestOptions& o, double opening_m,
+                      const Eigen::Isometry3d* grasp_from_object_after_close,
+                      const Eigen::Isometry3d& grasp_from_object_now, ShakeResult& result) {
+  result.opening_m = opening_m;
+  if (opening_m < o.min_opening_m) return false;
+  btCollisionObject probe;
+  probe.setCollisionShape(region);
+  probe.setWorldTransform(world_from_region);
+  AnyContact between;
+  world.contactPairTest(&probe, object, between);
+  if (!between.touching) return false;
+  if (grasp_from_object_after_close == nullptr) return true;
+  const Eigen::Isometry3d& before = *grasp_from_object_after_close;
+  result.slip_m = (grasp_from_object_now.translation() - before.translation()).norm();
+  const double turn = Eigen::AngleAxisd(before.linear().transpose() * grasp_from_object_now.linear()).angle();
+  result.angular_slip_rad = std::max(result.angular_slip_rad, turn);
+  return result.slip_m <= o.max_slip_m && result.angular_slip_rad <= o.max_angular_slip_rad;
+}
 
 // The object's collision model: its voxel shell as one compound of boxes, centred on the
 // shell's centre of mass with principal axes, built once and shared by every world.

@@ -276,34 +276,20 @@ struct ShakeTester::Scene {
 
   // Phase 1: the open hand must not already be inside the object (up to one voxel of the shell).
   bool OpenHandCollides() {
-    for (btRigidBody* part : {palm.get(), fingers[0].get(), fingers[1].get()}) {
-      AnyContact contact;
-      world.contactPairTest(part, object.get(), contact);
-      if (contact.touching && contact.deepest < -btScalar(o.voxel_m)) return true;
-    }
+    for (btRigidBody* part : {palm.get(), fingers[0].get(), fingers[1].get()})
+      if (Penetrates(world, part, object.get(), o.voxel_m)) return true;
     return false;
   }
 
   // Held: pads apart and the object still in the space between them, not far from where it was
   // after closing (check_slip).
   bool Held(bool check_slip, ShakeResult& result) {
-    result.opening_m = Opening();
-    if (result.opening_m < o.min_opening_m) return false;
-    btCollisionObject region;
-    region.setCollisionShape(const_cast<btBoxShape*>(&m.region_shape));
     btTransform offset;
     offset.setIdentity();
     offset.setOrigin(ToBt(Eigen::Vector3d(Eigen::Vector3d(0, 0, m.hand.pad_box_center_z) - m.hand.palm.center)));
-    region.setWorldTransform(palm->getWorldTransform() * offset);
-    AnyContact between;
-    world.contactPairTest(&region, object.get(), between);
-    if (!between.touching) return false;
-    if (!check_slip) return true;
-    const Eigen::Isometry3d now = HandFromObject();
-    result.slip_m = (now.translation() - hand_from_object_after_close.translation()).norm();
-    const double turn = Eigen::AngleAxisd(hand_from_object_after_close.linear().transpose() * now.linear()).angle();
-    result.angular_slip_rad = std::max(result.angular_slip_rad, turn);
-    return result.slip_m <= o.max_slip_m && result.angular_slip_rad <= o.max_angular_slip_rad;
+    const Eigen::Isometry3d now = check_slip ? HandFromObject() : Eigen::Isometry3d::Identity();
+    return HoldCheck(world, const_cast<btBoxShape*>(&m.region_shape), palm->getWorldTransform() * offset, object.get(),
+                     o, Opening(), check_slip ? &hand_from_object_after_close : nullptr, now, result);
   }
 
   // Phase 2: power the finger motors for close_steps; then remember where the object sits.
