@@ -281,16 +281,7 @@ struct ArmGrasp {
         region_shape(btVector3(btScalar(0.5 * h.max_opening), btScalar(h.pad_half_extents.y()),
                                btScalar(h.pad_half_extents.z()))) {
     region_shape.setMargin(kMargin);
-    btRigidBody::btRigidBodyConstructionInfo info(btScalar(o.object_mass_kg), &object_motion, object.shape.get(),
-                                                  object.inertia);
-    info.m_friction = btScalar(o.object_friction);
-    info.m_restitution = btScalar(o.restitution);
-    info.m_linearDamping = 0;
-    info.m_angularDamping = 0;
-    body = std::make_unique<btRigidBody>(info);
-    body->setActivationState(DISABLE_DEACTIVATION);
-    body->setSpinningFriction(btScalar(o.object_spinning_friction));
-    body->setRollingFriction(btScalar(o.object_rolling_friction));
+    body = object.MakeBody(&object_motion, o);
     scene.world.addRigidBody(body.get(), kObjectGroup, kRobotGroup);
     for (int q : scene.finger_q) {
       btMultiBodyLinkCollider* finger = scene.arm.colliders[size_t(scene.model.joint_of_q(q).child_link)].get();

@@ -87,6 +87,20 @@ struct ObjectShape {
   btTransform object_from_com;
   btVector3 inertia;
   ObjectShape(std::vector<ShellBox> shell_boxes, double mass_kg);
+  // A free body of this shape with the options' mass, friction and restitution, no damping.
+  std::unique_ptr<btRigidBody> MakeBody(btMotionState* motion, const ShakeTestOptions& o) const {
+    btRigidBody::btRigidBodyConstructionInfo info(btScalar(o.object_mass_kg), motion, shape.get(), inertia);
+    info.m_friction = btScalar(o.object_friction);
+    info.m_restitution = btScalar(o.restitution);
+    info.m_linearDamping = 0;
+    info.m_angularDamping = 0;
+    auto body = std::make_unique<btRigidBody>(info);
+    body->setActivationState(DISABLE_DEACTIVATION);
+    // Bullet combines spinning and rolling friction as a.spin * b.friction + b.spin * a.friction.
+    body->setSpinningFriction(btScalar(o.object_spinning_friction));
+    body->setRollingFriction(btScalar(o.object_rolling_friction));
+    return body;
+  }
 };
 
 }  // namespace ngdf

@@ -199,19 +199,7 @@ struct ShakeTester::Scene {
     return pose;
   }
 
-  void AddObject() {
-    btRigidBody::btRigidBodyConstructionInfo info(btScalar(o.object_mass_kg), &object_motion, m.object.shape.get(),
-                                                  m.object.inertia);
-    info.m_friction = btScalar(o.object_friction);
-    info.m_restitution = btScalar(o.restitution);
-    info.m_linearDamping = 0;
-    info.m_angularDamping = 0;
-    object = std::make_unique<btRigidBody>(info);
-    object->setActivationState(DISABLE_DEACTIVATION);
-    // Bullet combines spinning and rolling friction as a.spin * b.friction + b.spin * a.friction.
-    object->setSpinningFriction(btScalar(o.object_spinning_friction));
-    object->setRollingFriction(btScalar(o.object_rolling_friction));
-  }
+  void AddObject() { object = m.object.MakeBody(&object_motion, o); }
 
   void AddPalm() {
     palm = std::make_unique<btRigidBody>(
