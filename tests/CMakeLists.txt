@@ -35,6 +35,9 @@ ngdf_add_test(planner_test
 # The exported-field probe, the installed-package consumer test and the Python module's test.
 add_executable(field_probe tools/field_probe.cc)
 target_link_libraries(field_probe PRIVATE ngdf_planner ngdf_field)
+# How well a workdir's latents fix each object axis (latent_fit readouts; docs/results.md).
+add_executable(frame_probe tools/frame_probe.cc)
+target_link_libraries(frame_probe PRIVATE ngdf_field)
 # A sanitizer build's static libraries need the sanitizer runtime in whatever links them (the
 # consumer project) or loads them (the Python interpreter), so those two tests need a plain build.
 if(NGDF_SANITIZE STREQUAL "")
