@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -61,15 +62,31 @@ void WriteFileAtomic(const fs::path& target, const std::string& contents) {
   });
 }
 
+bool IsTemporaryName(const std::string& filename, long* writer_pid) {
+  const size_t tag = filename.rfind(".tmp.");
+  if (tag == std::string::npos || tag == 0) return false;
+  const std::string tail = filename.substr(tag + 5);  // "<pid>.<counter>"
+  const size_t dot = tail.find('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 == tail.size()) return false;
+  for (size_t i = 0; i < tail.size(); ++i)
+    if (i != dot && !std::isdigit(static_cast<unsigned char>(tail[i]))) return false;
+  if (dot > 9) return false;  // not a pid
+  if (writer_pid) *writer_pid = std::stol(tail.substr(0, dot));
+  return true;
+}
+
 int RemoveStaleTemporaries(const fs::path& directory) {
   int removed = 0;
   std::error_code ec;
   if (!fs::is_directory(directory, ec)) return 0;
-  for (const auto& entry : fs::directory_iterator(directory)) {
-    if (entry.path().filename().string().find(".tmp.") != std::string::npos) {
-      fs::remove_all(entry.path(), ec);
-      ++removed;
-    }
+  for (const auto& entry : fs::directory_iterator(directory, ec)) {
+    long pid = 0;
+    if (!IsTemporaryName(entry.path().filename().string(), &pid)) continue;
+    // kill(pid, 0) fails with ESRCH only when no such process exists.
+    const bool writer_alive = pid == ::getpid() || ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
+    if (writer_alive) continue;
+    fs::remove_all(entry.path(), ec);
+    ++removed;
   }
   return removed;
 }

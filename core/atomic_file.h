@@ -21,7 +21,12 @@ void WriteFileAtomic(const std::filesystem::path& target, const std::string& con
 void CommitFileAtomic(const std::filesystem::path& target,
                       const std::function<void(const std::filesystem::path& temporary)>& write);
 
-// Deletes leftovers of killed writers ("*.tmp.*") in `directory`; returns how many.
+// True for names TemporaryPathFor makes: "<name>.tmp.<pid>.<counter>" (digits only), and then
+// *writer_pid is that pid. A user's "scene.tmp.obj" or "my.tmp.backup" is not one.
+bool IsTemporaryName(const std::string& filename, long* writer_pid = nullptr);
+
+// Deletes leftovers of killed writers in `directory`: entries with a temporary name whose writer
+// is no longer running (a live process, such as a parallel shard, keeps its own); returns how many.
 int RemoveStaleTemporaries(const std::filesystem::path& directory);
 
 std::string ReadFileToString(const std::filesystem::path& path);

@@ -25,6 +25,7 @@ nlohmann::json Manifest::ToJson() const {
     entry["attempts"] = item.attempts;
     if (!item.error.empty()) entry["error"] = item.error;
     if (!item.summary.is_null()) entry["summary"] = item.summary;
+    if (!item.outputs.empty()) entry["outputs"] = item.outputs;
     items_json[id] = entry;
     (item.status == ItemStatus::kDone ? done : failed) += 1;
   }
@@ -44,11 +45,21 @@ Manifest Manifest::FromJson(const nlohmann::json& json, const fs::path& source) 
     for (const auto& [id, entry] : json.at("items").items()) {
       ItemRecord item;
       item.status = entry.at("status").get<std::string>() == "done" ? ItemStatus::kDone : ItemStatus::kFailed;
-      item.input_hash = std::stoull(entry.at("input_hash").get<std::string>(), nullptr, 16);
+      const std::string hash = entry.at("input_hash").get<std::string>();
+      size_t used = 0;
+      try {
+        item.input_hash = std::stoull(hash, &used, 16);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (hash.empty() || used != hash.size())
+        throw InputError(source.string() + ": item '" + id + "' has input_hash '" + hash +
+                         "', expected up to 16 hexadecimal digits");
       item.seconds = entry.value("seconds", 0.0);
       item.attempts = entry.value("attempts", 1);
       item.error = entry.value("error", "");
       if (entry.contains("summary")) item.summary = entry["summary"];
+      if (entry.contains("outputs")) item.outputs = entry["outputs"].get<std::vector<std::string>>();
       m.items[id] = item;
     }
   } catch (const nlohmann::json::exception& e) {

@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace ngdf {
 
@@ -18,6 +19,7 @@ struct ItemRecord {
   std::string error;       // for failed items
   nlohmann::json summary;  // stage-specific counts
   int attempts = 1;
+  std::vector<std::string> outputs;  // done items: the files written, relative to the stage folder
 };
 
 struct Manifest {

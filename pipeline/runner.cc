@@ -1,5 +1,7 @@
 #include "pipeline/runner.h"
 
+#include <fnmatch.h>
+
 #include <algorithm>
 #include <chrono>
 #include <mutex>
@@ -14,11 +16,18 @@
 #include "core/strings.h"
 #include "core/thread_pool.h"
 #include "core/version.h"
+#include "core/workspace_lock.h"
 
 namespace ngdf {
 namespace fs = std::filesystem;
 
 namespace {
+
+// An ngdf workspace holds the resolved recipe that every run writes first; the lock file alone
+// marks one whose first run was refused or killed before writing it.
+bool IsWorkspace(const fs::path& workdir) {
+  return fs::exists(workdir / "recipe.resolved.yaml") || fs::exists(workdir / ".ngdf.lock");
+}
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -219,6 +228,18 @@ RunSummary Pipeline::Run(const RunOptions& options) {
   if (options.shards < 1 || options.shard < 0 || options.shard >= options.shards)
     throw InputError("--shard K/N needs 0 <= K < N");
   const std::vector<std::string> selected = Selected(options);
+  const bool sharded = options.shards > 1;
+  std::error_code ec;
+  if (fs::exists(recipe_.workdir, ec) && !fs::is_empty(recipe_.workdir, ec) && !IsWorkspace(recipe_.workdir))
+    throw InputError("workdir " + recipe_.workdir.string() +
+                     " holds files and is not an ngdf workspace (no recipe.resolved.yaml); give a new or empty folder");
+  const WorkspaceLock lock(
+      recipe_.workdir, sharded ? WorkspaceLock::Mode::kShared : WorkspaceLock::Mode::kExclusive,
+      "ngdf run " + recipe_.file.string() +
+          (sharded ? " --shard " + std::to_string(options.shard) + "/" + std::to_string(options.shards)
+                   : std::string()));
+  // A kill between writing and renaming recipe.resolved.yaml leaves its temporary here.
+  RemoveStaleTemporaries(recipe_.workdir);
   pool_ = std::make_unique<ThreadPool>(recipe_.threads);
   WriteResolvedRecipe();
   RunSummary summary;
@@ -316,6 +337,8 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
     try {
       record.summary = stage.RunItem(context, item);
       record.status = ItemStatus::kDone;
+      for (const fs::path& output : stage.ItemOutputs(context, item))
+        record.outputs.push_back(output.lexically_relative(context.stage_dir).generic_string());
       FaultPoint("item_done");
     } catch (const Cancelled&) {
       throw;
@@ -422,10 +445,89 @@ std::vector<StageStatus> Pipeline::Status() const {
   return statuses;
 }
 
+namespace {
+
+// A manifest's output path that stays inside the stage folder.
+bool InsideFolder(const std::string& relative) {
+  const fs::path path = fs::path(relative).lexically_normal();
+  if (path.empty() || path.is_absolute()) return false;
+  for (const auto& part : path)
+    if (part == "..") return false;
+  return true;
+}
+
+// Deletes what ngdf wrote into one stage folder: the outputs its manifests record, the files
+// matching the stage's OwnedPatterns, temporaries, the manifests, then empty folders. Anything
+// else stays and is named in `kept`.
+void CleanStageFolder(const fs::path& dir, const Stage& stage, std::vector<std::string>* kept) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  std::vector<fs::path> manifests;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string file = entry.path().filename().string();
+    if (file == "manifest.json" || (file.rfind("manifest.shard-", 0) == 0 && entry.path().extension() == ".json"))
+      manifests.push_back(entry.path());
+  }
+  for (const fs::path& manifest : manifests) {
+    try {
+      for (const auto& [id, item] : ReadManifest(manifest).items)
+        for (const std::string& output : item.outputs)
+          if (InsideFolder(output)) fs::remove(dir / output, ec);
+    } catch (const InputError& e) {
+      LOG_WARNING("clean: " << e.what() << "; its outputs are not known");
+    }
+  }
+  const std::vector<std::string> patterns = stage.OwnedPatterns();
+  std::vector<fs::path> owned;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (ec) break;
+    const std::string relative = it->path().lexically_relative(dir).generic_string();
+    bool mine = IsTemporaryName(it->path().filename().string());
+    for (const std::string& pattern : patterns)
+      mine = mine || (it->is_regular_file(ec) && ::fnmatch(pattern.c_str(), relative.c_str(), FNM_PATHNAME) == 0);
+    if (mine) owned.push_back(it->path());
+  }
+  for (const fs::path& path : owned) fs::remove_all(path, ec);
+  for (const fs::path& manifest : manifests) fs::remove(manifest, ec);
+  // Empty folders, deepest first; the stage folder last.
+  std::vector<fs::path> folders;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (ec) break;
+    if (it->is_directory(ec) && !it->is_symlink(ec)) folders.push_back(it->path());
+  }
+  std::sort(folders.begin(), folders.end(),
+            [](const fs::path& a, const fs::path& b) { return a.string() > b.string(); });
+  folders.push_back(dir);
+  for (const fs::path& folder : folders)
+    if (fs::is_empty(folder, ec)) fs::remove(folder, ec);
+  if (!fs::exists(dir, ec)) return;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (ec) break;
+    if (!it->is_directory(ec)) kept->push_back(it->path().string());
+  }
+}
+
+}  // namespace
+
 std::vector<std::string> Pipeline::Clean(const std::string& name) {
   stage(name);
+  if (!IsWorkspace(recipe_.workdir))
+    throw InputError(recipe_.workdir.string() +
+                     " is not an ngdf workspace (it has no recipe.resolved.yaml); clean removed nothing");
+  const WorkspaceLock lock(recipe_.workdir, WorkspaceLock::Mode::kExclusive, "ngdf clean " + recipe_.file.string());
   const std::vector<std::string> affected = Dependents(name);
-  for (const auto& stage_name : affected) fs::remove_all(recipe_.workdir / stage_name);
+  std::vector<std::string> kept;
+  for (const auto& stage_name : affected)
+    CleanStageFolder(recipe_.workdir / stage_name, *stages_.at(stage_name), &kept);
+  if (!kept.empty()) {
+    std::string list;
+    for (size_t i = 0; i < kept.size() && i < 5; ++i) list += (i ? ", " : "") + kept[i];
+    LOG_WARNING("clean: kept " << kept.size() << " file(s) that ngdf did not write: " << list
+                               << (kept.size() > 5 ? ", ..." : ""));
+  }
   return affected;
 }
 

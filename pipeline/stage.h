@@ -84,6 +84,10 @@ class Stage {
   virtual std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const {
     return {context.ItemPath(item.id)};
   }
+  // Glob patterns (fnmatch, relative to the stage folder, '/' separated) of the files the stage
+  // writes besides its items' outputs (pictures, logs, checkpoints, partial saves): with the
+  // outputs the manifest records, all that `ngdf clean` deletes.
+  virtual std::vector<std::string> OwnedPatterns() const { return {}; }
   // True: the runner runs items in parallel, one per thread. False: items run one after the
   // other and the stage uses context.pool inside an item.
   virtual bool parallel_items() const { return true; }

@@ -12,12 +12,22 @@ namespace ngdf {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// The names Commit gives: step_<9 digits>.h5.
+bool IsCheckpointName(const fs::path& path) {
+  const std::string name = path.filename().string();
+  return name.rfind("step_", 0) == 0 && path.extension() == ".h5";
+}
+
+}  // namespace
+
 CheckpointFolder::CheckpointFolder(const fs::path& stage_dir, int keep)
     : folder_(stage_dir / "checkpoints"), keep_(keep) {
   fs::create_directories(folder_);
   RemoveStaleTemporaries(folder_);
   for (const auto& entry : fs::directory_iterator(folder_))
-    if (entry.path().extension() == ".h5") kept_.push_back(entry.path().filename().string());
+    if (IsCheckpointName(entry.path())) kept_.push_back(entry.path().filename().string());
   std::sort(kept_.begin(), kept_.end());
 }
 
@@ -29,8 +39,12 @@ fs::path CheckpointFolder::Latest() const {
   return name.empty() ? fs::path() : folder_ / name;
 }
 
+// Only the names Commit writes (and its temporaries): a user's files in the folder stay.
 void CheckpointFolder::Clear() {
-  for (const auto& entry : fs::directory_iterator(folder_)) fs::remove(entry.path());
+  for (const auto& entry : fs::directory_iterator(folder_)) {
+    const std::string name = entry.path().filename().string();
+    if (IsCheckpointName(entry.path()) || name == "latest" || IsTemporaryName(name)) fs::remove(entry.path());
+  }
   kept_.clear();
 }
 

@@ -67,6 +67,7 @@ class LevelSetStage : public StageWithOptions<LevelSetStageOptions> {
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+  std::vector<std::string> OwnedPatterns() const override { return {"paths_*.png"}; }
 
  private:
   bool given_model_in_cloud_frame_ = false;

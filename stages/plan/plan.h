@@ -120,6 +120,7 @@ class PlanStage : public StageWithOptions<PlanStageOptions> {
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+  std::vector<std::string> OwnedPatterns() const override { return {"reach_*.png", "timing.csv", "timing.md"}; }
 };
 
 std::unique_ptr<Stage> MakePlanStage();

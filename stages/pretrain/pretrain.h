@@ -53,6 +53,9 @@ class PretrainStage : public StageWithOptions<PretrainStageOptions> {
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+  std::vector<std::string> OwnedPatterns() const override {
+    return {"loss.png", "checkpoints/step_*.h5", "checkpoints/latest"};
+  }
 };
 
 std::unique_ptr<Stage> MakePretrainStage();

@@ -83,6 +83,7 @@ class RelabelStage : public StageWithOptions<RelabelOptions> {
   std::string description() const override { return "Bullet shake test of every grasp"; }
   bool parallel_items() const override { return false; }
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+  std::vector<std::string> OwnedPatterns() const override { return {"*.partial.h5"}; }
 };
 
 std::unique_ptr<Stage> MakeRelabelStage();

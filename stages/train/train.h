@@ -65,6 +65,10 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
+  std::vector<std::string> OwnedPatterns() const override {
+    return {"*/loss.png", "*/checkpoints/step_*.h5", "*/checkpoints/latest",
+            "loss.png",   "checkpoints/step_*.h5",   "checkpoints/latest"};
+  }
 };
 
 std::unique_ptr<Stage> MakeTrainStage();

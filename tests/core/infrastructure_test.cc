@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <fstream>
@@ -79,13 +81,35 @@ TEST(AtomicFile, WritesCompletelyOrNotAtAll) {
   EXPECT_EQ(files, 1);  // no temporary left behind
 }
 
-TEST(AtomicFile, RemovesStaleTemporaries) {
+// A pid that no process has: a child that has exited and been reaped.
+long DeadPid() {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ::waitpid(child, nullptr, 0);
+  return long(child);
+}
+
+// Only entries named as TemporaryPathFor names them, and only those of writers that are gone:
+// a user's *.tmp.* files stay, and so do a running process's (a parallel shard's) temporaries.
+TEST(AtomicFile, RemovesOnlyStaleTemporariesOfDeadWriters) {
   ScratchDir dir("atomic_stale");
-  std::ofstream(dir / "x.h5.tmp.123.0") << "partial";
+  const std::string dead = "x.h5.tmp." + std::to_string(DeadPid()) + ".0";
+  const std::string live = "y.h5.tmp." + std::to_string(::getppid()) + ".3";
+  std::ofstream(dir / dead) << "partial";
+  std::ofstream(dir / live) << "in flight";
   std::ofstream(dir / "keep.h5") << "done";
+  std::ofstream(dir / "scene.tmp.obj") << "the user's";
+  std::filesystem::create_directories(dir / "my.tmp.backup");
   EXPECT_EQ(RemoveStaleTemporaries(dir.path()), 1);
-  EXPECT_TRUE(std::filesystem::exists(dir / "keep.h5"));
-  EXPECT_FALSE(std::filesystem::exists(dir / "x.h5.tmp.123.0"));
+  EXPECT_FALSE(std::filesystem::exists(dir / dead));
+  for (const char* kept : {"keep.h5", "scene.tmp.obj", "my.tmp.backup"})
+    EXPECT_TRUE(std::filesystem::exists(dir / kept)) << kept;
+  EXPECT_TRUE(std::filesystem::exists(dir / live));
+  long pid = 0;
+  EXPECT_TRUE(IsTemporaryName("a.json.tmp.42.7", &pid));
+  EXPECT_EQ(pid, 42);
+  EXPECT_FALSE(IsTemporaryName("a.tmp.x.1"));
+  EXPECT_FALSE(IsTemporaryName("a.tmp.12"));
 }
 
 TEST(Hash, StableAndSensitive) {

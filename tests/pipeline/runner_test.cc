@@ -3,6 +3,7 @@
 #include "pipeline/runner.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <map>
@@ -12,6 +13,8 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/workspace_lock.h"
+#include "pipeline/manifest.h"
 #include "tests/test_util.h"
 
 namespace ngdf {
@@ -273,6 +276,81 @@ TEST_F(RunnerTest, CleanRemovesTheStageAndItsDependents) {
   EXPECT_EQ(pipeline.Clean("doubled"), (std::vector<std::string>{"doubled", "summed"}));
   EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "source"));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "work" / "summed"));
+}
+
+// Issue 24, 1: a second run on a workspace in use is refused, naming the holder; shard runs
+// share it, a plain run does not share with a shard.
+TEST_F(RunnerTest, ASecondRunOnAWorkspaceInUseIsRefusedNamingTheHolder) {
+  Run(all_);
+  {
+    const WorkspaceLock held(dir_ / "work", WorkspaceLock::Mode::kExclusive, "ngdf run other.yaml");
+    try {
+      Run(all_);
+      FAIL() << "expected an InputError";
+    } catch (const InputError& e) {
+      const std::string message = e.what();
+      EXPECT_NE(message.find("is in use by pid " + std::to_string(::getpid()) + ": ngdf run other.yaml"),
+                std::string::npos)
+          << message;
+    }
+  }
+  {
+    const WorkspaceLock shard(dir_ / "work", WorkspaceLock::Mode::kShared, "ngdf run r.yaml --shard 0/2");
+    RunOptions other_shard;
+    other_shard.shard = 1;
+    other_shard.shards = 2;
+    EXPECT_TRUE(Run(all_, other_shard).ok());  // co-owners
+    EXPECT_THROW(Run(all_), InputError);       // a plain run waits for the shards
+  }
+  EXPECT_TRUE(Run(all_).ok());  // released
+}
+
+// Issue 24, 3: a folder with someone else's files is not a workspace: run refuses to write into
+// it and clean to delete from it; clean of a workspace deletes only what ngdf wrote.
+TEST_F(RunnerTest, RunAndCleanTouchOnlyNgdfsOwnFiles) {
+  std::filesystem::create_directories(dir_ / "work");
+  std::ofstream(dir_ / "work" / "notes.txt") << "the user's";
+  EXPECT_THROW(Run(all_), InputError);
+  {
+    Pipeline pipeline(MakeRecipe(all_), Registry());
+    EXPECT_THROW(pipeline.Clean("source"), InputError);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "notes.txt"));
+  std::filesystem::remove(dir_ / "work" / "notes.txt");
+  Run(all_);
+  // The user's files among ngdf's, with names like ngdf's temporaries.
+  const auto doubled = dir_ / "work" / "doubled";
+  std::ofstream(doubled / "scene.tmp.obj") << "mine";
+  std::filesystem::create_directories(doubled / "my.tmp.backup");
+  std::ofstream(doubled / "my.tmp.backup" / "a") << "mine";
+  Run("  source: {count: 4, value: 3}\n  doubled: {}\n  summed: {factor: 3}\n");  // reruns doubled
+  EXPECT_TRUE(std::filesystem::exists(doubled / "scene.tmp.obj"));
+  EXPECT_TRUE(std::filesystem::exists(doubled / "my.tmp.backup" / "a"));
+  Pipeline pipeline(MakeRecipe(all_), Registry());
+  pipeline.Clean("doubled");
+  EXPECT_FALSE(std::filesystem::exists(doubled / "item_0.h5"));
+  EXPECT_FALSE(std::filesystem::exists(doubled / "manifest.json"));
+  EXPECT_TRUE(std::filesystem::exists(doubled / "scene.tmp.obj"));
+  EXPECT_TRUE(std::filesystem::exists(doubled / "my.tmp.backup" / "a"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "work" / "summed"));  // nothing of the user's there
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "source" / "item_0.h5"));
+}
+
+// Issue 24, 12: a manifest with a bad hash names the file and the item.
+TEST_F(RunnerTest, ACorruptManifestHashNamesTheFile) {
+  Run(all_);
+  const auto path = dir_ / "work" / "source" / "manifest.json";
+  nlohmann::json json = nlohmann::json::parse(ReadFileToString(path));
+  json["items"]["item_1"]["input_hash"] = "zz-not-hex";
+  std::ofstream(path) << json.dump();
+  try {
+    ReadManifest(path);
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+    EXPECT_NE(message.find("item 'item_1'"), std::string::npos) << message;
+  }
 }
 
 TEST_F(RunnerTest, RecipeErrorsNameTheCulprit) {

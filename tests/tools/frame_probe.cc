@@ -38,7 +38,8 @@ void Probe(const std::filesystem::path& render, const std::filesystem::path& emb
     const std::vector<double> readout = FitAxisReadout(inputs, targets, latents.latent_dim, ridge);
     std::vector<double> fit, held;
     for (int64_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d read = ReadAxis(latents.latents.data() + i * latents.latent_dim, latents.latent_dim, readout);
+      const Eigen::Vector3d read =
+          ReadAxis(latents.latents.data() + i * latents.latent_dim, latents.latent_dim, readout);
       const Eigen::Vector3d truth = clouds.samples[size_t(i)].world_from_object.linear().col(axis);
       (i < training ? fit : held).push_back(std::acos(std::clamp(read.dot(truth), -1.0, 1.0)) * 180 / M_PI);
     }
