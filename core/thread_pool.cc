@@ -1,5 +1,8 @@
 #include "core/thread_pool.h"
 
+#include <string>
+#include <system_error>
+
 #include "core/error.h"
 
 namespace ngdf {
@@ -21,17 +24,27 @@ int ResolveThreadCount(int requested) {
 
 ThreadPool::ThreadPool(int threads) {
   const int n = ResolveThreadCount(threads);
-  for (int w = 1; w < n; ++w) workers_.emplace_back([this, w] { WorkerLoop(w); });
+  try {
+    for (int w = 1; w < n; ++w) workers_.emplace_back([this, w] { WorkerLoop(w); });
+  } catch (const std::system_error& e) {
+    const size_t started = workers_.size() + 1;
+    Stop();
+    throw Error("cannot start " + std::to_string(n) + " threads (the system stopped at " + std::to_string(started) +
+                ": " + e.what() + "); ask for fewer with --threads or the recipe's threads");
+  }
 }
 
-ThreadPool::~ThreadPool() {
+void ThreadPool::Stop() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;
   }
   wake_.notify_all();
   for (auto& t : workers_) t.join();
+  workers_.clear();
 }
+
+ThreadPool::~ThreadPool() { Stop(); }
 
 void ThreadPool::RunShare(int worker) {
   while (!failed_.load(std::memory_order_relaxed)) {

@@ -29,11 +29,16 @@ class CancellationToken {
 // The process-wide token that SIGINT/SIGTERM set (see apps/).
 CancellationToken& GlobalCancellation();
 
+// The most worker threads a recipe or --threads may ask for.
+inline constexpr int kMaxThreads = 1024;
+
 // 0 means all hardware threads.
 int ResolveThreadCount(int requested);
 
 class ThreadPool {
  public:
+  // Throws Error naming the count when the system cannot start that many threads (after
+  // stopping those it started).
   explicit ThreadPool(int threads);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
@@ -48,6 +53,7 @@ class ThreadPool {
                    const CancellationToken* cancel = nullptr);
 
  private:
+  void Stop();  // wakes and joins every worker
   void WorkerLoop(int worker);
   void RunShare(int worker);
 

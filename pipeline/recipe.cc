@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "core/strings.h"
+#include "core/thread_pool.h"
 
 namespace ngdf {
 namespace fs = std::filesystem;
@@ -22,7 +23,11 @@ struct TopLevelOptions {
     v("seed", seed, "seed of every random choice");
     v("threads", threads, "worker threads; 0 = all cores");
   }
-  std::string Check() const { return threads < 0 ? "'threads' must be >= 0" : ""; }
+  std::string Check() const {
+    return threads < 0 || threads > kMaxThreads
+               ? "'threads' must be in [0, " + std::to_string(kMaxThreads) + "] (0 = all cores)"
+               : "";
+  }
 };
 
 // Every leaf key of `node` under `prefix` ("stages.render.points"), mapped to `dir`.
@@ -155,6 +160,9 @@ Recipe LoadRecipe(const fs::path& file, const RecipeOverrides& overrides) {
   recipe.seed = top.seed;
   recipe.threads = top.threads;
   if (!overrides.workdir.empty()) recipe.workdir = fs::absolute(overrides.workdir).lexically_normal();
+  if (overrides.threads > kMaxThreads)
+    throw InputError("--threads " + std::to_string(overrides.threads) + ": must be in [0, " +
+                     std::to_string(kMaxThreads) + "] (0 = all cores)");
   if (overrides.threads >= 0) recipe.threads = overrides.threads;
 
   recipe.objects = root["objects"] ? root["objects"] : YAML::Node(YAML::NodeType::Map);

@@ -102,6 +102,22 @@ TEST(Recipe, LoadsTopLevelAndAppliesOverrides) {
   EXPECT_TRUE(recipe.paths.command_line_keys.count("stages.ingest.max_grasps"));
 }
 
+// Issue 24, 6: a thread count the pool could never start is refused before any thread starts.
+TEST(Recipe, ThreadCountsAreBounded) {
+  ScratchDir dir("recipe_threads");
+  std::ofstream(dir / "r.yaml") << "threads: 10000\nstages: {}\n";
+  try {
+    LoadRecipe(dir / "r.yaml");
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'threads' must be in [0, 1024]"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "ok.yaml") << "threads: 2\nstages: {}\n";
+  RecipeOverrides overrides;
+  overrides.threads = 10000;
+  EXPECT_THROW(LoadRecipe(dir / "ok.yaml", overrides), InputError);
+}
+
 TEST(Recipe, RejectsMisspelledTopLevelKeys) {
   ScratchDir dir("recipe_bad");
   std::ofstream(dir / "r.yaml") << "workdir: out\nsead: 3\nstages: {ingest: {}}\n";
