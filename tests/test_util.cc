@@ -83,11 +83,12 @@ void WriteFakeAcronymObject(const fs::path& root, const FakeAcronymObject& objec
       labels[static_cast<size_t>(i)] = i % 2 == 0 ? 1 : 0;
     }
     if (object.nan_transform && object.grasps > 3) transforms[16 * 3 + 5] = std::nan("");
+    if (object.far_transform && object.grasps > 2) transforms[16 * 2 + 3] = 1e300;
     file.Write("grasps/transforms", transforms, {uint64_t(object.grasps), 4, 4});
     file.Write("grasps/qualities/flex/object_in_gripper", labels, {uint64_t(object.grasps)});
     file.WriteString("gripper/type", "panda");
     file.WriteString("object/file", object.mesh_file);
-    file.WriteScalar("object/scale", object.scale);
+    file.WriteScalar("object/scale", object.scale * object.scale_error);
     file.WriteScalar("object/mass", 0.2);
     file.WriteScalar("object/friction", 1.0);
   }

@@ -35,6 +35,8 @@ struct FakeAcronymObject {
   double scale = 0.001;   // mesh units are mm
   int grasps = 20;
   bool nan_transform = false;  // grasp 3 gets a NaN
+  bool far_transform = false;  // grasp 2's translation is 1e300 m
+  double scale_error = 1.0;    // object/scale says scale x this (a wrong unit)
   bool truncate = false;       // cut the file in half after writing
   bool missing_mesh = false;   // do not write the mesh
 };

@@ -178,6 +178,10 @@ TrainSummary Trainer::Run(const TrainCallbacks& callbacks) {
     if (callbacks.should_stop && callbacks.should_stop()) break;
     const auto step_started = Clock::now();
     Step();
+    if (!std::isfinite(last_loss_))
+      throw Error("training step " + std::to_string(step_) + ": the training loss is " + std::to_string(last_loss_) +
+                  " (the weights diverged or an input is not finite); lower learning_rate or check the data's "
+                  "magnitudes");
     const double seconds = std::chrono::duration<double>(Clock::now() - step_started).count();
     training_seconds += seconds;
     interval_seconds += seconds;
@@ -191,6 +195,9 @@ TrainSummary Trainer::Run(const TrainCallbacks& callbacks) {
       row.epoch = static_cast<double>(step_) / static_cast<double>(steps_per_epoch_);
       row.train_loss = pending_loss_count_ > 0 ? pending_loss_sum_ / static_cast<double>(pending_loss_count_) : -1;
       if (validate) row.validation_loss = Validate();
+      if (!std::isfinite(row.validation_loss))
+        throw Error("training step " + std::to_string(step_) + ": the validation loss is " +
+                    std::to_string(row.validation_loss) + " (not finite)");
       history_.push_back(row);
       pending_loss_sum_ = 0;
       pending_loss_count_ = 0;

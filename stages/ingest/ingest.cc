@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -36,6 +37,8 @@ std::string ObjectSourceOptions::Check() const {
 
 std::string IngestOptions::Check() const {
   if (!(rigid_tolerance > 0)) return "'rigid_tolerance' must be > 0";
+  if (!(max_object_size_m > 0)) return "'max_object_size_m' must be > 0";
+  if (!(max_grasp_distance_m > 0)) return "'max_grasp_distance_m' must be > 0";
   if (max_grasps < 0) return "'max_grasps' must be >= 0";
   if (!(default_friction >= 0)) return "'default_friction' must be >= 0";
   if (!(density_kg_m3 > 0)) return "'density_kg_m3' must be > 0";
@@ -52,6 +55,33 @@ nlohmann::json IngestStage::ResolvedObjects() const {
 }
 
 namespace {
+
+// One object's sizes in range: a mesh scaled by mistake or a corrupt grasp fails
+// this object here, with its numbers, rather than every stage after it.
+void CheckMagnitudes(const IngestOptions& options, const ObjectRecord& record,
+                     const std::vector<Eigen::Isometry3d>& mesh_from_grasp) {
+  const std::string& name = record.source_grasps.empty() ? record.source_mesh : record.source_grasps;
+  Eigen::Vector3d low = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), high = -low;
+  for (int64_t v = 0; v < record.mesh.num_vertices(); ++v) {
+    low = low.cwiseMin(record.mesh.vertices.row(v).transpose());
+    high = high.cwiseMax(record.mesh.vertices.row(v).transpose());
+  }
+  const double size = (high - low).norm();
+  if (!std::isfinite(size) || size > options.max_object_size_m)
+    throw InputError((name.empty() ? record.object_id : name) + ": the object is " + std::to_string(size) +
+                     " m across (bounding-box diagonal), above stages.ingest.max_object_size_m = " +
+                     std::to_string(options.max_object_size_m) + "; check its scale");
+  const Eigen::Isometry3d object_from_mesh = record.mesh_from_object.inverse();
+  for (size_t g = 0; g < mesh_from_grasp.size(); ++g) {
+    const Eigen::Vector3d p = object_from_mesh * mesh_from_grasp[g].translation();
+    const double outside = (p - p.cwiseMax(low).cwiseMin(high)).norm();
+    if (!std::isfinite(outside) || outside > options.max_grasp_distance_m)
+      throw InputError(name + ": grasps/transforms[" + std::to_string(g) + "] puts the hand " +
+                       std::to_string(outside) +
+                       " m outside the object's bounding box, above stages.ingest.max_grasp_distance_m = " +
+                       std::to_string(options.max_grasp_distance_m));
+  }
+}
 
 bool Selected(const ObjectSourceOptions& o, const std::string& id) {
   bool included = false;
@@ -223,6 +253,7 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
   TransformMesh(mesh, record.mesh_from_object.inverse());
   record.mesh = std::move(mesh);
   record.properties = ComputeProperties(record.mesh);
+  CheckMagnitudes(options_, record, mesh_from_grasp);
   for (const auto& pose : mesh_from_grasp) record.object_from_grasp.push_back(record.mesh_from_object.inverse() * pose);
   if (record.mass_kg <= 0 && record.properties.topology.watertight() && record.properties.volume > 0)
     record.mass_kg = options_.density_kg_m3 * record.properties.volume;

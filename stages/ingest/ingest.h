@@ -63,11 +63,13 @@ struct ObjectSourceOptions {
 };
 
 struct IngestOptions {
-  bool require_watertight = false;  // fail objects whose mesh is not watertight
-  double rigid_tolerance = 1e-4;    // max |R^T R - I| of a grasp rotation
-  int max_grasps = 0;               // keep the first N grasps of each object; 0 = all
-  double default_friction = 1.0;    // when the source gives none
-  double density_kg_m3 = 150.0;     // mass = density x volume when the source gives none (ACRONYM's density)
+  bool require_watertight = false;    // fail objects whose mesh is not watertight
+  double rigid_tolerance = 1e-4;      // max |R^T R - I| of a grasp rotation
+  int max_grasps = 0;                 // keep the first N grasps of each object; 0 = all
+  double default_friction = 1.0;      // when the source gives none
+  double density_kg_m3 = 150.0;       // mass = density x volume when the source gives none (ACRONYM's density)
+  double max_object_size_m = 2.0;     // bounding-box diagonal; larger objects are refused (a wrong scale)
+  double max_grasp_distance_m = 1.0;  // hand base farther than this from the object's bounding box: refused
 
   template <class V>
   void Visit(V& v) {
@@ -76,6 +78,11 @@ struct IngestOptions {
     v("max_grasps", max_grasps, "keep only the first N grasps of each object; 0 = all");
     v("default_friction", default_friction, "friction when the source gives none");
     v("density_kg_m3", density_kg_m3, "mass = density x volume for watertight meshes without a mass");
+    v("max_object_size_m", max_object_size_m,
+      "objects whose bounding-box diagonal exceeds this (m) are refused: the Franka hand grasps centimetre-sized "
+      "objects, and a wrong scale would make the later stages' grids and tests explode");
+    v("max_grasp_distance_m", max_grasp_distance_m,
+      "grasps whose hand base lies farther than this (m) outside the object's bounding box are refused");
   }
   std::string Check() const;
 };

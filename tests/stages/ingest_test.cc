@@ -117,6 +117,25 @@ TEST_F(IngestTest, BadObjectsFailAloneWithMessagesNamingTheCulprit) {
   EXPECT_FALSE(std::filesystem::exists(Output("Mug_nan_0.001")));
 }
 
+// Issue 24, 8: sizes out of range fail that object at ingest, naming the file and the numbers.
+TEST_F(IngestTest, OutOfRangeMagnitudesFailTheObjectAtIngest) {
+  const auto root = dir_ / "acronym";
+  WriteFakeAcronymObject(root, {"Mug_good_0.001", "meshes/Mug/good.obj"});
+  FakeAcronymObject far{"Mug_far_0.001", "meshes/Mug/far.obj"};
+  far.far_transform = true;
+  FakeAcronymObject huge{"Mug_huge_1000", "meshes/Mug/huge.obj"};
+  huge.scale_error = 1e6;  // a scale of 1e3 for a mesh in millimetres
+  for (const auto& o : {far, huge}) WriteFakeAcronymObject(root, o);
+  const RunSummary summary = RunRecipe("{source: acronym, root: acronym}");
+  EXPECT_EQ(summary.failed_items(), 2);
+  EXPECT_TRUE(std::filesystem::exists(Output("Mug_good_0.001")));
+  std::map<std::string, std::string> errors(summary.stages[0].failures.begin(), summary.stages[0].failures.end());
+  EXPECT_NE(errors["Mug_far_0.001"].find("Mug_far_0.001.h5: grasps/transforms[2] puts the hand"), std::string::npos)
+      << errors["Mug_far_0.001"];
+  EXPECT_NE(errors["Mug_huge_1000"].find("above stages.ingest.max_object_size_m"), std::string::npos)
+      << errors["Mug_huge_1000"];
+}
+
 TEST_F(IngestTest, ProceduralObjectsAreWatertightWithMass) {
   const RunSummary summary =
       RunRecipe("{source: procedural, kinds: [mug, bowl], count: 2, segments: 24}", "{require_watertight: true}");

@@ -397,6 +397,22 @@ TEST(TrainerTest, LearnsTheSyntheticField) {
   EXPECT_NEAR(summary.final_validation_loss, trainer.Validate(), 1e-12);
 }
 
+// Issue 24, 4: a diverged training stops at the step where the loss stops being finite, so no
+// NaN model reaches export.
+TEST(TrainerTest, ANonFiniteLossStopsTrainingNamingTheStep) {
+  TrainingSet data({SyntheticObject(600, 4, false)}, SamplerOptions{}, 0);
+  TrainOptions options = TinyTraining(400);
+  options.learning_rate = 1e12;
+  Trainer trainer(TinyModel(7), data, options, 0, 1);
+  try {
+    trainer.Run();
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("training step "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
+  }
+}
+
 TEST(TrainerTest, KilledAndResumedTrainingEqualsTheUninterruptedRun) {
   SamplerOptions options;
   options.frame = PoseFrame::kCloud;
