@@ -1,5 +1,7 @@
 #include "pipeline/recipe.h"
 
+#include <set>
+
 #include "core/error.h"
 #include "core/strings.h"
 #include "core/thread_pool.h"
@@ -54,6 +56,21 @@ YAML::Node Merge(const YAML::Node& under, const YAML::Node& over) {
   return merged;
 }
 
+// yaml-cpp keeps every pair of a mapping, and lookups see the first: a key given twice (a stage
+// listed twice) is refused with its dotted location.
+void RejectDuplicateKeys(const YAML::Node& node, const std::string& prefix, const fs::path& file) {
+  if (!node.IsMap()) return;
+  std::set<std::string> seen;
+  for (const auto& entry : node) {
+    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string("?");
+    const std::string dotted = prefix.empty() ? key : prefix + "." + key;
+    if (!seen.insert(key).second)
+      throw InputError(file.string() + ": key '" + dotted + "' appears twice (line " +
+                       std::to_string(entry.first.Mark().line + 1) + ")");
+    RejectDuplicateKeys(entry.second, dotted, file);
+  }
+}
+
 YAML::Node ParseRecipeFile(const fs::path& file) {
   YAML::Node root;
   try {
@@ -62,6 +79,7 @@ YAML::Node ParseRecipeFile(const fs::path& file) {
     throw InputError(file.string() + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ": " + e.msg + ")");
   }
   if (!root.IsMap()) throw InputError(file.string() + ": a recipe must be a YAML mapping");
+  RejectDuplicateKeys(root, "", file);
   return root;
 }
 

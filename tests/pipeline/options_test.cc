@@ -118,6 +118,18 @@ TEST(Recipe, ThreadCountsAreBounded) {
   EXPECT_THROW(LoadRecipe(dir / "ok.yaml", overrides), InputError);
 }
 
+// Issue 24, 12: a key given twice (a stage listed twice ran twice) names the key and its line.
+TEST(Recipe, DuplicateKeysNameTheKey) {
+  ScratchDir dir("recipe_duplicates");
+  std::ofstream(dir / "r.yaml") << "stages:\n  relabel: {}\n  filter: {}\n  relabel: {finger_force_n: 100}\n";
+  try {
+    LoadRecipe(dir / "r.yaml");
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'stages.relabel' appears twice (line 4)"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Recipe, RejectsMisspelledTopLevelKeys) {
   ScratchDir dir("recipe_bad");
   std::ofstream(dir / "r.yaml") << "workdir: out\nsead: 3\nstages: {ingest: {}}\n";
