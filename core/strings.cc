@@ -1,5 +1,8 @@
 #include "core/strings.h"
 
+#include <cstdint>
+#include <cstdio>
+
 #include <fnmatch.h>
 
 #include <algorithm>
@@ -54,6 +57,52 @@ std::vector<std::string> Split(const std::string& text, char separator) {
     if (end == std::string::npos) return pieces;
     start = end + 1;
   }
+}
+
+bool IsValidUtf8(const std::string& text) {
+  size_t i = 0;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    int extra = 0;
+    if (c < 0x80) {
+      extra = 0;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      extra = 1;
+    } else if ((c >> 4) == 0xE) {
+      extra = 2;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      extra = 3;
+    } else {
+      return false;  // a continuation byte first, an overlong lead (C0, C1) or past U+10FFFF
+    }
+    if (i + size_t(extra) >= text.size() && extra > 0) return false;
+    uint32_t code = extra == 0 ? c : uint32_t(c & (0x3F >> extra));
+    for (int k = 1; k <= extra; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + size_t(k)]);
+      if ((next >> 6) != 0x2) return false;
+      code = (code << 6) | (next & 0x3F);
+    }
+    if ((extra == 2 && code < 0x800) || (extra == 3 && (code < 0x10000 || code > 0x10FFFF)) ||
+        (code >= 0xD800 && code <= 0xDFFF))
+      return false;  // overlong, past U+10FFFF, or a surrogate
+    i += size_t(extra) + 1;
+  }
+  return true;
+}
+
+std::string EscapeBytes(const std::string& text) {
+  std::string out;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c < 0x7F) {
+      out += ch;
+    } else {
+      char hex[5];
+      std::snprintf(hex, sizeof(hex), "\\x%02X", c);
+      out += hex;
+    }
+  }
+  return out;
 }
 
 }  // namespace ngdf

@@ -14,5 +14,10 @@ std::string NearestWord(const std::string& word, const std::vector<std::string>&
 bool GlobMatch(const std::string& pattern, const std::string& text);
 std::string Join(const std::vector<std::string>& pieces, const std::string& separator);
 std::vector<std::string> Split(const std::string& text, char separator);
+// True when `text` is well-formed UTF-8 (what JSON manifests and messages can hold).
+bool IsValidUtf8(const std::string& text);
+// `text` with every byte outside printable ASCII written as \xHH, for messages about names that
+// are not valid UTF-8.
+std::string EscapeBytes(const std::string& text);
 
 }  // namespace ngdf

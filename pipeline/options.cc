@@ -26,6 +26,8 @@ void YamlOptionReader::ReadScalar(const char* key, T& value, const char* type_na
   if (!node_ || node_.IsNull() || !node_[key]) return;
   const YAML::Node item = node_[key];
   if (!item.IsScalar()) throw InputError("'" + FullKey(key) + "' must be " + type_name);
+  if (!IsValidUtf8(item.Scalar()))
+    throw InputError("'" + FullKey(key) + "' is not valid UTF-8: '" + EscapeBytes(item.Scalar()) + "'");
   try {
     value = item.as<T>();
   } catch (const YAML::Exception&) {
@@ -81,15 +83,20 @@ void YamlOptionReader::operator()(const char* key, std::vector<std::string>& val
   known_.emplace_back(key);
   if (!node_ || node_.IsNull() || !node_[key]) return;
   const YAML::Node item = node_[key];
+  auto text = [&](const YAML::Node& element) {
+    if (!IsValidUtf8(element.Scalar()))
+      throw InputError("'" + FullKey(key) + "' is not valid UTF-8: '" + EscapeBytes(element.Scalar()) + "'");
+    return element.as<std::string>();
+  };
   if (item.IsScalar()) {  // a single value stands for a one-element list
-    value = {item.as<std::string>()};
+    value = {text(item)};
     return;
   }
   if (!item.IsSequence()) throw InputError("'" + FullKey(key) + "' must be a list of strings");
   value.clear();
   for (const auto& element : item) {
     if (!element.IsScalar()) throw InputError("'" + FullKey(key) + "' must be a list of strings");
-    value.push_back(element.as<std::string>());
+    value.push_back(text(element));
   }
 }
 

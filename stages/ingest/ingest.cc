@@ -56,6 +56,14 @@ nlohmann::json IngestStage::ResolvedObjects() const {
 
 namespace {
 
+// Object ids become file names and manifest keys (JSON): a name that is not UTF-8 is skipped
+// with a warning naming it, and the other objects go on.
+bool UsableName(const fs::path& path) {
+  if (IsValidUtf8(path.filename().string())) return true;
+  LOG_WARNING("objects: skipped " << EscapeBytes(path.string()) << ": its name is not valid UTF-8");
+  return false;
+}
+
 // One object's sizes in range: a mesh scaled by mistake or a corrupt grasp fails
 // this object here, with its numbers, rather than every stage after it.
 void CheckMagnitudes(const IngestOptions& options, const ObjectRecord& record,
@@ -117,6 +125,7 @@ std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
     for (const auto& entry : fs::directory_iterator(grasp_dir)) {
       if (entry.path().extension() != ".h5") continue;
       const std::string id = entry.path().stem().string();
+      if (!UsableName(entry.path())) continue;
       if (!o.categories.empty() &&
           std::find(o.categories.begin(), o.categories.end(), CategoryOf(id)) == o.categories.end())
         continue;
@@ -125,8 +134,11 @@ std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
   } else {
     if (!fs::is_directory(o.root.path)) throw InputError("objects.root: " + o.root.path + " is not a folder");
     for (const auto& entry : fs::recursive_directory_iterator(o.root.path)) {
-      if (!entry.is_regular_file()) continue;
-      const std::string relative = fs::relative(entry.path(), o.root.path).string();
+      // A link that does not resolve to a file (a symlink loop) is listed, so that its item fails alone.
+      std::error_code unresolvable;
+      if (!entry.is_regular_file(unresolvable) && !entry.is_symlink(unresolvable)) continue;
+      if (!UsableName(entry.path())) continue;
+      const std::string relative = entry.path().lexically_relative(fs::path(o.root.path)).string();
       if (!GlobMatch(o.pattern, relative)) continue;
       const std::string id =
           o.id_from == MeshId::kFolder ? entry.path().parent_path().filename().string() : entry.path().stem().string();
@@ -139,6 +151,11 @@ std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
       throw InputError("objects: two inputs give the object id '" + items[i].id + "' (" + items[i - 1].path + ", " +
                        items[i].path + "); set objects.id_from or narrow objects.pattern");
   if (o.limit > 0 && static_cast<int>(items.size()) > o.limit) items.resize(static_cast<size_t>(o.limit));
+  if (items.empty())
+    throw InputError("objects: no object matches (source " + std::string(EnumName(o.source)) +
+                     (o.source == ObjectSource::kProcedural ? std::string() : ", root " + o.root.path) +
+                     ", categories [" + Join(o.categories, ", ") + "], include [" + Join(o.include, ", ") +
+                     "], exclude [" + Join(o.exclude, ", ") + "]); check the globs");
   return items;
 }
 
@@ -153,8 +170,12 @@ std::vector<StageItem> IngestStage::ListItems(const StageContext& context) {
     listed_[source.id] = source;
     Hasher hasher;
     hasher.Add(source.id);
-    if (!source.path.empty() && fs::exists(source.path)) hasher.Add(HashFile(source.path));
-    if (sources_.source == ObjectSource::kAcronym && fs::exists(source.path)) {
+    // A path that cannot be resolved (a symlink loop) hashes as such; its RunItem names the problem.
+    std::error_code unresolvable;
+    const bool readable = !source.path.empty() && fs::exists(source.path, unresolvable);
+    if (readable) hasher.Add(HashFile(source.path));
+    if (unresolvable) hasher.Add("unresolvable: " + unresolvable.message());
+    if (sources_.source == ObjectSource::kAcronym && readable) {
       // The mesh a grasp file names is an input too. An unreadable file is reported by RunItem.
       try {
         H5File grasps(source.path, H5File::Mode::kRead);

@@ -82,6 +82,15 @@ TEST(Options, NonFiniteNumbersNameTheKey) {
   EXPECT_EQ(ErrorOf("{radius_m: 1e300}"), "");
 }
 
+// Issue 24, 7: option strings become JSON (fingerprints, manifests), so they must be UTF-8.
+TEST(Options, StringsThatAreNotUtf8NameTheKey) {
+  const std::string error = ErrorOf(std::string("{mode: a\xff") + "b}");
+  EXPECT_NE(error.find("'stages.sample.mode' is not valid UTF-8: 'a\\xFFb'"), std::string::npos) << error;
+  EXPECT_NE(ErrorOf(std::string("{names: [x, \xfe]}")).find("'stages.sample.names' is not valid UTF-8"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf("{mode: caf\xc3\xa9}"), "");  // UTF-8 is fine
+}
+
 TEST(Options, CheckNamesTheConstraint) {
   const std::string error = ErrorOf("{count: -1}");
   EXPECT_NE(error.find("stages.sample: 'count' must be >= 0"), std::string::npos) << error;

@@ -166,6 +166,29 @@ TEST_F(IngestTest, BareMeshesTakeScaleIdsAndMasses) {
   EXPECT_NEAR(jar.mass_kg, 150.0 * jar.properties.volume, 1e-12);  // not in the mass file
 }
 
+// Issue 24, 7 and 12: a symlink loop fails its own object, a name that is not UTF-8 is skipped,
+// the other objects go on; a selection that matches nothing is an error naming the globs.
+TEST_F(IngestTest, OneUnreadableNameDoesNotStopTheOtherObjects) {
+  const auto root = dir_ / "meshes";
+  std::filesystem::create_directories(root);
+  SaveMeshObj(RevolveProfile({{0, 0}, {40, 0}, {40, 90}, {0, 90}}, 16), root / "cup.obj");
+  std::filesystem::create_symlink("loop_b.obj", root / "loop_a.obj");
+  std::filesystem::create_symlink("loop_a.obj", root / "loop_b.obj");
+  std::ofstream(root / std::string("bad\xff.obj")) << "not read";
+  const RunSummary summary = RunRecipe("{source: meshes, root: meshes, pattern: '*.obj', scale: 0.001}");
+  EXPECT_TRUE(std::filesystem::exists(Output("cup")));
+  std::map<std::string, std::string> errors(summary.stages[0].failures.begin(), summary.stages[0].failures.end());
+  ASSERT_EQ(errors.size(), 2u);
+  EXPECT_NE(errors["loop_a"].find("loop_a.obj"), std::string::npos) << errors["loop_a"];
+  EXPECT_EQ(summary.stages[0].items_total, 3);  // cup, loop_a, loop_b; the bad name skipped
+  try {
+    RunRecipe("{source: meshes, root: meshes, pattern: '*.stl', scale: 0.001}");
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("objects: no object matches"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(IngestTest, OptionsThatDoNotFitTheSourceAreRejected) {
   try {
     RunRecipe("{source: meshes, root: meshes, categories: [Mug]}");
