@@ -264,6 +264,7 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
   const auto start = std::chrono::steady_clock::now();
   Stage& stage = *stages_.at(name);
   StageContext context = MakeContext(name);
+  context.force = options.force;
   SetFaultScope(name);
   StageRunSummary result;
   result.stage = name;

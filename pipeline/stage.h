@@ -35,6 +35,7 @@ struct StageContext {
   int threads = 1;
   ThreadPool* pool = nullptr;  // for stages that parallelise inside an item
   const CancellationToken* cancel = nullptr;
+  bool force = false;  // --force: redo items from scratch, never from a partial save or checkpoint
   // The stages this one may read: its declared dependencies and theirs, transitively (so every
   // folder read is covered by the fingerprint's upstream chain). Set by the runner; null leaves
   // reads unchecked (unit tests that build a context by hand).

@@ -6,6 +6,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/log.h"
 #include "pipeline/manifest.h"
 
 namespace ngdf {
@@ -40,6 +41,29 @@ fs::path CheckpointFolder::Latest() const {
 }
 
 // Only the names Commit writes (and its temporaries): a user's files in the folder stay.
+std::vector<fs::path> CheckpointFolder::NewestFirst() const {
+  std::vector<fs::path> paths;
+  const fs::path latest = Latest();
+  if (!latest.empty() && fs::exists(latest)) paths.push_back(latest);
+  for (auto it = kept_.rbegin(); it != kept_.rend(); ++it)
+    if (folder_ / *it != latest) paths.push_back(folder_ / *it);
+  return paths;
+}
+
+fs::path ResumeFromNewest(const CheckpointFolder& checkpoints, const std::string& stage, bool force,
+                          const std::function<bool(const fs::path&)>& restore) {
+  if (force) return {};
+  for (const fs::path& path : checkpoints.NewestFirst()) {
+    try {
+      if (restore(path)) return path;
+      LOG_INFO(stage << ": ignoring " << path << " (written by a different recipe or different inputs)");
+    } catch (const Error& error) {
+      LOG_WARNING(stage << ": ignoring unreadable checkpoint " << path << ": " << error.what());
+    }
+  }
+  return {};
+}
+
 void CheckpointFolder::Clear() {
   for (const auto& entry : fs::directory_iterator(folder_)) {
     const std::string name = entry.path().filename().string();

@@ -17,6 +17,8 @@ class CheckpointFolder {
   CheckpointFolder(const std::filesystem::path& stage_dir, int keep);
   // The checkpoint `latest` names; empty when there is none.
   std::filesystem::path Latest() const;
+  // Every checkpoint on disk, newest first (the one `latest` names leads).
+  std::vector<std::filesystem::path> NewestFirst() const;
   // Removes every checkpoint (a fresh start).
   void Clear();
   // Writes step_<step>.h5 atomically through `write`, points `latest` at it, prunes old ones.
@@ -27,6 +29,13 @@ class CheckpointFolder {
   int keep_;
   std::vector<std::string> kept_;  // step files on disk, oldest first
 };
+
+// Resumes from the newest checkpoint that `restore` takes: tried newest first, `restore` returns
+// false for another run's checkpoint and throws Error for an unreadable one (a truncated newest
+// file), which is reported and the next older one tried. Returns the path taken, or empty (then
+// the caller starts afresh); with `force` (--force) none is tried.
+std::filesystem::path ResumeFromNewest(const CheckpointFolder& checkpoints, const std::string& stage, bool force,
+                                       const std::function<bool(const std::filesystem::path&)>& restore);
 
 // The requested object ids (every id of stages.front() when empty) that all `stages` have done;
 // a requested id stages.front() does not know is an InputError naming `option`.

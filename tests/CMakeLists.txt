@@ -12,7 +12,7 @@ ngdf_add_test(pipeline_test
   SOURCES pipeline/options_test.cc pipeline/runner_test.cc
   DEPS ngdf_test_util ngdf_pipeline LABELS unit)
 ngdf_add_test(stages_test
-  SOURCES stages/ingest_test.cc stages/procedural_shapes_test.cc stages/render_test.cc stages/queries_test.cc stages/relabel_test.cc stages/filter_test.cc
+  SOURCES stages/checkpoint_folder_test.cc stages/ingest_test.cc stages/procedural_shapes_test.cc stages/render_test.cc stages/queries_test.cc stages/relabel_test.cc stages/filter_test.cc
   DEPS ngdf_test_util ngdf_stages LABELS unit)
 ngdf_add_test(integration_test
   SOURCES integration/cli_test.cc

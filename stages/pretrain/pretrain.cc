@@ -113,21 +113,16 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
 
   CheckpointFolder checkpoints(context.stage_dir, 2);
   std::vector<std::string> log;
-  bool resumed = false;
-  if (const fs::path path = checkpoints.Latest(); !path.empty()) {
-    try {
-      const EncoderFile checkpoint = ReadEncoderFile(path);
-      if (checkpoint.stamp == stamp) {
-        trainer.Restore(checkpoint.state);
-        for (const auto& row : checkpoint.state.history) log.push_back(CsvLine(row, -1));
-        resumed = true;
-        LOG_INFO("pretrain: resuming from " << path.filename().string() << " at step " << checkpoint.state.step
-                                            << " of " << trainer.total_steps());
-      }
-    } catch (const Error& error) {
-      LOG_WARNING("pretrain: ignoring unreadable checkpoint " << path << ": " << error.what());
-    }
-  }
+  const fs::path resumed_from = ResumeFromNewest(checkpoints, "pretrain", context.force, [&](const fs::path& path) {
+    const EncoderFile checkpoint = ReadEncoderFile(path);
+    if (checkpoint.stamp != stamp) return false;
+    trainer.Restore(checkpoint.state);
+    for (const auto& row : checkpoint.state.history) log.push_back(CsvLine(row, -1));
+    LOG_INFO("pretrain: resuming from " << path.filename().string() << " at step " << checkpoint.state.step << " of "
+                                        << trainer.total_steps());
+    return true;
+  });
+  const bool resumed = !resumed_from.empty();
   if (!resumed) checkpoints.Clear();
   LOG_INFO("pretrain: " << train_ids.size() << " training object(s) (" << trainer.training_samples() << " clouds), "
                         << held_out_ids.size() << " held out, " << trainer.total_steps() << " steps of "

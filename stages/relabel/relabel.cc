@@ -116,7 +116,7 @@ nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageIte
   const fs::path partial_path = context.stage_dir / (item.id + ".partial.h5");
   const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
   LabelsRecord resumed;
-  if (fs::exists(partial_path)) {
+  if (fs::exists(partial_path) && !context.force) {
     try {
       std::vector<std::pair<std::string, std::string>> attributes;
       LabelsRecord partial = ReadLabelsFile(partial_path, &attributes);

@@ -149,27 +149,20 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
   CheckpointFolder checkpoints(member_dir, options_.training.keep_checkpoints);
 
   std::vector<LogLine> log;
-  bool resumed = false;
-  if (const fs::path path = checkpoints.Latest(); !path.empty()) {
-    try {
-      TrainingCheckpoint checkpoint = ReadCheckpoint(path);
-      if (checkpoint.stamp == stamp) {
-        if (checkpoint.threads != context.threads)
-          LOG_WARNING("train: checkpoint " << path << " was written with " << checkpoint.threads
-                                           << " threads, resuming with " << context.threads
-                                           << ": the result will not be bit-identical to an uninterrupted run");
-        trainer.Restore(checkpoint);
-        for (const auto& row : checkpoint.history) log.push_back(LogLine{row, -1});
-        resumed = true;
-        LOG_INFO("train: resuming from " << path.filename().string() << " at step " << checkpoint.step << " of "
-                                         << trainer.total_steps());
-      } else {
-        LOG_INFO("train: ignoring " << path << " (written by a different recipe or different inputs)");
-      }
-    } catch (const Error& error) {
-      LOG_WARNING("train: ignoring unreadable checkpoint " << path << ": " << error.what());
-    }
-  }
+  const fs::path resumed_from = ResumeFromNewest(checkpoints, "train", context.force, [&](const fs::path& path) {
+    TrainingCheckpoint checkpoint = ReadCheckpoint(path);
+    if (checkpoint.stamp != stamp) return false;
+    if (checkpoint.threads != context.threads)
+      LOG_WARNING("train: checkpoint " << path << " was written with " << checkpoint.threads
+                                       << " threads, resuming with " << context.threads
+                                       << ": the result will not be bit-identical to an uninterrupted run");
+    trainer.Restore(checkpoint);
+    for (const auto& row : checkpoint.history) log.push_back(LogLine{row, -1});
+    LOG_INFO("train: resuming from " << path.filename().string() << " at step " << checkpoint.step << " of "
+                                     << trainer.total_steps());
+    return true;
+  });
+  const bool resumed = !resumed_from.empty();
   if (!resumed) checkpoints.Clear();
   LOG_INFO("train: " << ids.size() << " object(s), " << data.training_rows() << " training rows, "
                      << data.validation_rows() << " validation rows, " << trainer.layout().parameter_count()
