@@ -158,6 +158,7 @@ StageContext Pipeline::MakeContext(const std::string& name) const {
   context.pool = pool_.get();
   context.cancel = &GlobalCancellation();
   context.readable = &readable_.at(name);
+  context.fingerprints = &fingerprints_;
   return context;
 }
 
@@ -273,8 +274,11 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
 
   std::vector<StageItem> all_items = stage.ListItems(context);
   std::vector<StageItem> items;
-  for (size_t i = 0; i < all_items.size(); ++i)
-    if (static_cast<int>(i % static_cast<size_t>(options.shards)) == options.shard) items.push_back(all_items[i]);
+  // Shards split items by a hash of the id, not by position: an object lands in the same shard in
+  // every stage, whatever the other shards have finished, so shard runs may go on at once.
+  for (const StageItem& item : all_items)
+    if (static_cast<int>(HashBytes(item.id) % static_cast<uint64_t>(options.shards)) == options.shard)
+      items.push_back(item);
   result.items_total = static_cast<int>(items.size());
 
   Manifest merged = ReadMergedManifest(context.stage_dir, fingerprint);

@@ -14,10 +14,16 @@ std::filesystem::path StageContext::StageDir(const std::string& stage) const {
   return workdir / stage;
 }
 
+Manifest StageContext::UpstreamManifest(const std::string& stage) const {
+  const auto it = fingerprints ? fingerprints->find(stage) : std::map<std::string, std::string>::const_iterator();
+  const std::string expected = fingerprints && it != fingerprints->end() ? it->second : std::string();
+  return ReadMergedManifest(StageDir(stage), expected);
+}
+
 std::vector<StageItem> Stage::ListItems(const StageContext& context) {
   const std::vector<std::string> deps = dependencies();
   NGDF_CHECK(!deps.empty(), "stage " << name() << " has no dependency and must list its own items");
-  const Manifest upstream = ReadManifest(ManifestPath(context.StageDir(deps.front())));
+  const Manifest upstream = context.UpstreamManifest(deps.front());
   std::vector<StageItem> items;
   for (const auto& [id, record] : upstream.items) {
     if (record.status != ItemStatus::kDone) continue;
@@ -26,7 +32,7 @@ std::vector<StageItem> Stage::ListItems(const StageContext& context) {
     // Later dependencies must also have the item done; their state joins the hash.
     bool everywhere = true;
     for (size_t d = 1; d < deps.size(); ++d) {
-      const Manifest other = ReadManifest(ManifestPath(context.StageDir(deps[d])));
+      const Manifest other = context.UpstreamManifest(deps[d]);
       const auto it = other.items.find(id);
       everywhere = everywhere && it != other.items.end() && it->second.status == ItemStatus::kDone;
       if (everywhere) hasher.Add(other.fingerprint).Add(it->second.input_hash);

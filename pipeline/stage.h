@@ -6,12 +6,14 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "pipeline/manifest.h"
 #include "pipeline/options.h"
 
 namespace ngdf {
@@ -41,8 +43,15 @@ struct StageContext {
   // reads unchecked (unit tests that build a context by hand).
   const std::set<std::string>* readable = nullptr;
 
+  // Stage name -> fingerprint of every stage of the run (set by the runner; null in hand-built
+  // contexts).
+  const std::map<std::string, std::string>* fingerprints = nullptr;
+
   // Another stage's folder; refuses (Error naming both stages) a stage this one did not declare.
   std::filesystem::path StageDir(const std::string& stage) const;
+  // Another stage's manifest merged with its shard manifests (ReadMergedManifest), so that items
+  // that shard runs finished count before an unsharded run folds them in.
+  Manifest UpstreamManifest(const std::string& stage) const;
   std::filesystem::path ItemPath(const std::string& id) const { return stage_dir / (id + ".h5"); }
   std::filesystem::path UpstreamItemPath(const std::string& stage, const std::string& id) const {
     return StageDir(stage) / (id + ".h5");

@@ -87,7 +87,7 @@ void CheckpointFolder::Commit(int64_t step, const std::function<void(const fs::p
 std::vector<std::string> ObjectsDoneInStages(const StageContext& context, const std::vector<std::string>& stages,
                                              const std::vector<std::string>& requested, const std::string& option) {
   std::vector<Manifest> manifests;
-  for (const auto& stage : stages) manifests.push_back(ReadManifest(ManifestPath(context.StageDir(stage))));
+  for (const auto& stage : stages) manifests.push_back(context.UpstreamManifest(stage));
   auto done_everywhere = [&](const std::string& id) {
     for (const auto& manifest : manifests) {
       const auto it = manifest.items.find(id);
@@ -116,7 +116,7 @@ std::vector<StageItem> SingleItemOver(const StageContext& context, const std::ve
   if (ids.empty() || (!requested.empty() && ids.size() != requested.size())) return {};  // wait for all requested
   Hasher hasher;
   for (const std::string& stage : stages) {
-    const Manifest manifest = ReadManifest(ManifestPath(context.StageDir(stage)));
+    const Manifest manifest = context.UpstreamManifest(stage);
     hasher.Add(manifest.fingerprint);
     for (const auto& id : ids) hasher.Add(id).Add(manifest.items.at(id).input_hash);
   }

@@ -12,8 +12,8 @@
 namespace ngdf {
 
 std::vector<StageItem> EmbedStage::ListItems(const StageContext& context) {
-  const Manifest render = ReadManifest(ManifestPath(context.StageDir("render")));
-  const Manifest pretrain = ReadManifest(ManifestPath(context.StageDir("pretrain")));
+  const Manifest render = context.UpstreamManifest("render");
+  const Manifest pretrain = context.UpstreamManifest("pretrain");
   const auto encoder = pretrain.items.find("encoder");
   if (encoder == pretrain.items.end() || encoder->second.status != ItemStatus::kDone) return {};
   std::vector<StageItem> items;

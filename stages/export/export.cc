@@ -56,8 +56,7 @@ std::filesystem::path ExportedModelPath(const std::filesystem::path& export_dir,
 
 std::vector<std::filesystem::path> ExportedModels(const StageContext& context) {
   const std::filesystem::path dir = context.StageDir("export");
-  if (!std::filesystem::exists(ManifestPath(dir))) return {};
-  const Manifest manifest = ReadManifest(ManifestPath(dir));
+  const Manifest manifest = context.UpstreamManifest("export");
   std::vector<std::pair<int64_t, std::filesystem::path>> members;
   for (const auto& [id, record] : manifest.items) {
     if (record.status != ItemStatus::kDone) continue;

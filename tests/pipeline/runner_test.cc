@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <thread>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -233,13 +234,16 @@ TEST_F(RunnerTest, OneFailedItemDoesNotStopTheOthersAndIsRetried) {
 
 TEST_F(RunnerTest, ShardsShareAStageAndTheirManifestsMerge) {
   const std::string source_only = "  source: {count: 5}\n";
+  int listed = 0;
   for (int shard = 0; shard < 2; ++shard) {
     RunOptions options;
     options.shard = shard;
     options.shards = 2;
     RunSummary summary = Run(source_only, options);
-    EXPECT_EQ(summary.stages[0].items_total, shard == 0 ? 3 : 2);
+    listed += summary.stages[0].items_total;
+    EXPECT_LT(summary.stages[0].items_total, 5) << "shard " << shard << " took every item";
   }
+  EXPECT_EQ(listed, 5);
   EXPECT_EQ(Runs("source"), 5);
   EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "source" / "manifest.shard-0-of-2.json"));
   {
@@ -303,6 +307,32 @@ TEST_F(RunnerTest, ASecondRunOnAWorkspaceInUseIsRefusedNamingTheHolder) {
     EXPECT_THROW(Run(all_), InputError);       // a plain run waits for the shards
   }
   EXPECT_TRUE(Run(all_).ok());  // released
+}
+
+// Issue 24, 2: two shard runs of the whole pipeline at once, from a fresh workdir: each stage
+// of each shard sees the items its shard finished upstream, and together they do every item
+// once; a plain run afterwards only folds the manifests.
+TEST_F(RunnerTest, ConcurrentShardRunsOfThePipelineDoEveryItemOnce) {
+  const Recipe recipe = MakeRecipe(all_);
+  std::vector<std::thread> shards;
+  std::vector<bool> ok(2, false);
+  for (int shard = 0; shard < 2; ++shard)
+    shards.emplace_back([&, shard] {
+      RunOptions options;
+      options.shard = shard;
+      options.shards = 2;
+      Pipeline pipeline(recipe, Registry());
+      ok[size_t(shard)] = pipeline.Run(options).ok();
+    });
+  for (auto& t : shards) t.join();
+  EXPECT_TRUE(ok[0] && ok[1]);
+  EXPECT_EQ(Runs("source"), 4);
+  EXPECT_EQ(Runs("doubled"), 4);
+  EXPECT_EQ(Runs("summed"), 4);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(std::stod(Output("summed", "item_" + std::to_string(i))), 6.0);
+  const RunSummary merged = Run(all_);
+  for (const auto& stage : merged.stages) EXPECT_TRUE(stage.skipped_fresh) << stage.stage;
+  EXPECT_EQ(Runs("summed"), 4);
 }
 
 // Issue 24, 3: a folder with someone else's files is not a workspace: run refuses to write into
