@@ -243,7 +243,11 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
       throw InputError(file + ": object/scale must be a positive number");
     if (grasps.Exists("object/mass")) record.mass_kg = grasps.ReadScalar<double>("object/mass");
     if (grasps.Exists("object/friction")) record.friction = grasps.ReadScalar<double>("object/friction");
-    const fs::path mesh_path = fs::path(sources_.root) / mesh_name;
+    const fs::path mesh_path = (fs::path(sources_.root) / mesh_name).lexically_normal();
+    const fs::path inside = fs::path(mesh_name).lexically_normal();
+    if (fs::path(mesh_name).is_absolute() || inside.empty() || *inside.begin() == "..")
+      throw InputError(file + ": object/file names '" + mesh_name +
+                       "', which is outside objects.root; ACRONYM mesh paths are relative to the root");
     if (!fs::exists(mesh_path))
       throw InputError(file + ": object/file names '" + mesh_name + "', which does not exist (looked for " +
                        mesh_path.string() + ")");

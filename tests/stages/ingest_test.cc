@@ -189,6 +189,21 @@ TEST_F(IngestTest, OneUnreadableNameDoesNotStopTheOtherObjects) {
   }
 }
 
+// Issue 24, 12: a grasp file's object/file may not leave objects.root.
+TEST_F(IngestTest, MeshPathsOutsideTheRootAreRefused) {
+  const auto root = dir_ / "acronym";
+  WriteFakeAcronymObject(root, {"Mug_good_0.001", "meshes/Mug/good.obj"});
+  FakeAcronymObject up{"Mug_up_0.001", "../../../../etc/hostname"};
+  up.missing_mesh = true;
+  FakeAcronymObject absolute{"Mug_abs_0.001", "/etc/passwd"};
+  absolute.missing_mesh = true;
+  for (const auto& o : {up, absolute}) WriteFakeAcronymObject(root, o);
+  const RunSummary summary = RunRecipe("{source: acronym, root: acronym}");
+  EXPECT_EQ(summary.failed_items(), 2);
+  for (const auto& [id, error] : summary.stages[0].failures)
+    EXPECT_NE(error.find("which is outside objects.root"), std::string::npos) << id << ": " << error;
+}
+
 TEST_F(IngestTest, OptionsThatDoNotFitTheSourceAreRejected) {
   try {
     RunRecipe("{source: meshes, root: meshes, categories: [Mug]}");
