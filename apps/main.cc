@@ -91,6 +91,8 @@ Arguments Parse(int argc, char** argv, int first) {
       args.run.from = value(i, arg);
     else if (arg == "--force")
       args.run.force = true;
+    else if (arg == "--verify")
+      args.run.verify = true;
     else if (arg == "--png")
       args.inspect.png_dir = value(i, arg);
     else if (arg == "--objects")
@@ -163,7 +165,8 @@ int ReportFailures(const RunSummary& summary) {
 int CommandRun(const Arguments& args) {
   if (args.help || args.positional.size() != 1) {
     std::cout << "usage: ngdf run RECIPE [--workdir D] [--only S[,S...]] [--from S] [--force] [--threads N]\n"
-                 "                [--shard K/N] [--set k=v]\n";
+                 "                [--shard K/N] [--set k=v] [--verify]\n"
+                 "  --verify  re-hash done items' outputs against their manifests and redo those that changed\n";
     return args.help ? 0 : 2;
   }
   const Recipe recipe = LoadRecipe(args.positional[0], args.overrides);
@@ -175,14 +178,15 @@ int CommandRun(const Arguments& args) {
 
 int CommandStatus(const Arguments& args) {
   if (args.help || args.positional.size() != 1) {
-    std::cout << "usage: ngdf status RECIPE [--workdir D] [--set k=v]\n";
+    std::cout << "usage: ngdf status RECIPE [--workdir D] [--set k=v] [--verify]\n"
+                 "  --verify  re-hash every done item's outputs against the manifest\n";
     return args.help ? 0 : 2;
   }
   const Recipe recipe = LoadRecipe(args.positional[0], args.overrides);
   Pipeline pipeline(recipe, Registry());
   std::cout << "recipe  " << recipe.file.string() << "\nworkdir " << recipe.workdir.string() << "\n";
   bool all_fresh = true;
-  for (const auto& status : pipeline.Status()) {
+  for (const auto& status : pipeline.Status(args.run.verify)) {
     char line[256];
     std::snprintf(line, sizeof(line), "  %-14s %-10s %5d done %5d failed of %5d  [%s]", status.stage.c_str(),
                   ToString(status.state), status.items_done, status.items_failed, status.items_total,

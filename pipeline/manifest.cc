@@ -25,7 +25,11 @@ nlohmann::json Manifest::ToJson() const {
     entry["attempts"] = item.attempts;
     if (!item.error.empty()) entry["error"] = item.error;
     if (!item.summary.is_null()) entry["summary"] = item.summary;
-    if (!item.outputs.empty()) entry["outputs"] = item.outputs;
+    if (!item.outputs.empty()) {
+      nlohmann::json outputs = nlohmann::json::object();
+      for (const auto& [file, hash] : item.outputs) outputs[file] = HexDigest(hash);
+      entry["outputs"] = outputs;
+    }
     items_json[id] = entry;
     (item.status == ItemStatus::kDone ? done : failed) += 1;
   }
@@ -33,6 +37,24 @@ nlohmann::json Manifest::ToJson() const {
   json["items"] = items_json;
   return json;
 }
+
+namespace {
+
+// Up to 16 hexadecimal digits, or an InputError naming the file and what held the text.
+uint64_t ParseHash(const std::string& text, const fs::path& source, const std::string& what) {
+  size_t used = 0;
+  uint64_t value = 0;
+  try {
+    value = std::stoull(text, &used, 16);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (text.empty() || text.size() > 16 || used != text.size())
+    throw InputError(source.string() + ": " + what + " '" + text + "', expected up to 16 hexadecimal digits");
+  return value;
+}
+
+}  // namespace
 
 Manifest Manifest::FromJson(const nlohmann::json& json, const fs::path& source) {
   Manifest m;
@@ -45,21 +67,16 @@ Manifest Manifest::FromJson(const nlohmann::json& json, const fs::path& source) 
     for (const auto& [id, entry] : json.at("items").items()) {
       ItemRecord item;
       item.status = entry.at("status").get<std::string>() == "done" ? ItemStatus::kDone : ItemStatus::kFailed;
-      const std::string hash = entry.at("input_hash").get<std::string>();
-      size_t used = 0;
-      try {
-        item.input_hash = std::stoull(hash, &used, 16);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (hash.empty() || used != hash.size())
-        throw InputError(source.string() + ": item '" + id + "' has input_hash '" + hash +
-                         "', expected up to 16 hexadecimal digits");
+      item.input_hash =
+          ParseHash(entry.at("input_hash").get<std::string>(), source, "item '" + id + "' has input_hash");
       item.seconds = entry.value("seconds", 0.0);
       item.attempts = entry.value("attempts", 1);
       item.error = entry.value("error", "");
       if (entry.contains("summary")) item.summary = entry["summary"];
-      if (entry.contains("outputs")) item.outputs = entry["outputs"].get<std::vector<std::string>>();
+      if (entry.contains("outputs"))
+        for (const auto& [file, hash] : entry["outputs"].items())
+          item.outputs[file] =
+              ParseHash(hash.get<std::string>(), source, "item '" + id + "' output '" + file + "' has hash");
       m.items[id] = item;
     }
   } catch (const nlohmann::json::exception& e) {

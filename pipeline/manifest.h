@@ -19,7 +19,8 @@ struct ItemRecord {
   std::string error;       // for failed items
   nlohmann::json summary;  // stage-specific counts
   int attempts = 1;
-  std::vector<std::string> outputs;  // done items: the files written, relative to the stage folder
+  // Done items: the files written (relative to the stage folder) and the XXH3-64 of their bytes.
+  std::map<std::string, uint64_t> outputs;
 };
 
 struct Manifest {

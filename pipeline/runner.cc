@@ -196,14 +196,27 @@ std::vector<std::string> Pipeline::Selected(const RunOptions& options) const {
   return order_;
 }
 
+Pipeline::ItemCheck Pipeline::CheckItem(const Stage& stage, const StageContext& context, const StageItem& item,
+                                        const Manifest& manifest, bool verify) const {
+  const auto it = manifest.items.find(item.id);
+  if (it == manifest.items.end()) return ItemCheck::kNotDone;
+  if (it->second.status != ItemStatus::kDone) return ItemCheck::kFailed;
+  if (it->second.input_hash != item.input_hash) return ItemCheck::kInputsChanged;
+  for (const auto& output : stage.ItemOutputs(context, item))
+    if (!fs::exists(output)) return ItemCheck::kOutputMissing;
+  if (verify)
+    for (const auto& [file, hash] : it->second.outputs) {
+      const fs::path path = context.stage_dir / file;
+      std::error_code ec;
+      if (!fs::is_regular_file(path, ec)) return ItemCheck::kOutputMissing;
+      if (HashFile(path) != hash) return ItemCheck::kOutputChanged;
+    }
+  return ItemCheck::kValid;
+}
+
 bool Pipeline::ItemValid(const Stage& stage, const StageContext& context, const StageItem& item,
                          const Manifest& manifest) const {
-  const auto it = manifest.items.find(item.id);
-  if (it == manifest.items.end() || it->second.status != ItemStatus::kDone) return false;
-  if (it->second.input_hash != item.input_hash) return false;
-  for (const auto& output : stage.ItemOutputs(context, item))
-    if (!fs::exists(output)) return false;
-  return true;
+  return CheckItem(stage, context, item, manifest, false) == ItemCheck::kValid;
 }
 
 void Pipeline::WriteResolvedRecipe() const {
@@ -294,7 +307,7 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
 
   std::vector<StageItem> pending;
   for (const auto& item : items)
-    if (!ItemValid(stage, context, item, merged)) pending.push_back(item);
+    if (CheckItem(stage, context, item, merged, options.verify) != ItemCheck::kValid) pending.push_back(item);
   const fs::path manifest_path =
       sharded ? ShardManifestPath(context.stage_dir, options.shard, options.shards) : ManifestPath(context.stage_dir);
 
@@ -343,7 +356,8 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
       record.summary = stage.RunItem(context, item);
       record.status = ItemStatus::kDone;
       for (const fs::path& output : stage.ItemOutputs(context, item))
-        record.outputs.push_back(output.lexically_relative(context.stage_dir).generic_string());
+        if (fs::is_regular_file(output))
+          record.outputs[output.lexically_relative(context.stage_dir).generic_string()] = HashFile(output);
       FaultPoint("item_done");
     } catch (const Cancelled&) {
       throw;
@@ -405,7 +419,7 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
   return result;
 }
 
-std::vector<StageStatus> Pipeline::Status() const {
+std::vector<StageStatus> Pipeline::Status(bool verify) const {
   std::vector<StageStatus> statuses;
   std::map<std::string, StageState> states;
   for (const auto& name : order_) {
@@ -424,30 +438,41 @@ std::vector<StageStatus> Pipeline::Status() const {
       status.state = StageState::kStale;
       status.reason = "options or upstream changed since the last run";
     } else {
-      const std::vector<StageItem> items = stage.ListItems(context);
-      status.items_total = static_cast<int>(items.size());
-      for (const auto& item : items) {
-        if (ItemValid(stage, context, item, manifest))
-          ++status.items_done;
-        else if (manifest.items.count(item.id) && manifest.items.at(item.id).status == ItemStatus::kFailed)
-          ++status.items_failed;
-      }
-      const int pending = status.items_total - status.items_done - status.items_failed;
-      if (status.items_done == status.items_total && upstream_ok) {
-        status.state = StageState::kFresh;
-      } else {
-        status.state = StageState::kIncomplete;
-        std::ostringstream reason;
-        if (!upstream_ok) reason << "an upstream stage is not fresh; ";
-        if (status.items_failed > 0) reason << status.items_failed << " failed (retried on the next run); ";
-        if (pending > 0) reason << pending << " not yet done";
-        status.reason = reason.str();
-      }
+      DescribeItems(stage, context, manifest, verify, upstream_ok, status);
     }
     states[name] = status.state;
     statuses.push_back(status);
   }
   return statuses;
+}
+
+// Counts a stage's items by what keeps each from being done: changed inputs or outputs make the
+// stage stale (its items will be redone), failures and items never run leave it incomplete.
+void Pipeline::DescribeItems(Stage& stage, const StageContext& context, const Manifest& manifest, bool verify,
+                             bool upstream_ok, StageStatus& status) const {
+  std::map<ItemCheck, int> counts;
+  const std::vector<StageItem> items = stage.ListItems(context);
+  status.items_total = static_cast<int>(items.size());
+  for (const auto& item : items) ++counts[CheckItem(stage, context, item, manifest, verify)];
+  status.items_done = counts[ItemCheck::kValid];
+  status.items_failed = counts[ItemCheck::kFailed];
+  const int changed = counts[ItemCheck::kInputsChanged], missing = counts[ItemCheck::kOutputMissing],
+            edited = counts[ItemCheck::kOutputChanged], pending = counts[ItemCheck::kNotDone];
+  std::ostringstream reason;
+  if (!upstream_ok) reason << "an upstream stage is not fresh; ";
+  if (changed > 0) reason << changed << " with inputs changed since they were made; ";
+  if (edited > 0) reason << edited << " with outputs that differ from what the manifest recorded; ";
+  if (missing > 0) reason << missing << " with outputs missing; ";
+  if (status.items_failed > 0) reason << status.items_failed << " failed (retried on the next run); ";
+  if (pending > 0) reason << pending << " not yet done; ";
+  status.reason = reason.str();
+  if (status.reason.size() >= 2) status.reason.resize(status.reason.size() - 2);
+  if (status.items_done == status.items_total && upstream_ok)
+    status.state = StageState::kFresh;
+  else if (changed > 0 || edited > 0 || missing > 0)
+    status.state = StageState::kStale;
+  else
+    status.state = StageState::kIncomplete;
 }
 
 namespace {
@@ -476,7 +501,7 @@ void CleanStageFolder(const fs::path& dir, const Stage& stage, std::vector<std::
   for (const fs::path& manifest : manifests) {
     try {
       for (const auto& [id, item] : ReadManifest(manifest).items)
-        for (const std::string& output : item.outputs)
+        for (const auto& [output, hash] : item.outputs)
           if (InsideFolder(output)) fs::remove(dir / output, ec);
     } catch (const InputError& e) {
       LOG_WARNING("clean: " << e.what() << "; its outputs are not known");

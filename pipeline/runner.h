@@ -19,6 +19,7 @@ struct RunOptions {
   std::vector<std::string> only;  // run just these stages (upstream must be fresh)
   std::string from;               // run this stage and every later one
   bool force = false;             // redo every item of the selected stages
+  bool verify = false;            // re-hash done items' outputs; a changed one is redone
   int shard = 0;                  // process items with index % shards == shard
   int shards = 1;
 };
@@ -66,7 +67,8 @@ class Pipeline {
   const Recipe& recipe() const { return recipe_; }
 
   RunSummary Run(const RunOptions& options);
-  std::vector<StageStatus> Status() const;
+  // verify: re-hash every done item's outputs against the manifest (reads every output file).
+  std::vector<StageStatus> Status(bool verify = false) const;
   // Removes the stage's folder and those of every stage that depends on it; returns them.
   std::vector<std::string> Clean(const std::string& stage);
 
@@ -80,6 +82,12 @@ class Pipeline {
   StageContext MakeContext(const std::string& name) const;
   std::vector<std::string> Selected(const RunOptions& options) const;
   StageRunSummary RunStage(const std::string& name, const RunOptions& options);
+  enum class ItemCheck { kValid, kNotDone, kFailed, kInputsChanged, kOutputMissing, kOutputChanged };
+  // Why an item is not done (kValid when it is); `verify` re-hashes its recorded outputs.
+  ItemCheck CheckItem(const Stage& stage, const StageContext& context, const StageItem& item, const Manifest& manifest,
+                      bool verify) const;
+  void DescribeItems(Stage& stage, const StageContext& context, const Manifest& manifest, bool verify, bool upstream_ok,
+                     StageStatus& status) const;
   bool ItemValid(const Stage& stage, const StageContext& context, const StageItem& item,
                  const Manifest& manifest) const;
 

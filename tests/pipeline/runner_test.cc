@@ -366,6 +366,30 @@ TEST_F(RunnerTest, RunAndCleanTouchOnlyNgdfsOwnFiles) {
   EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "source" / "item_0.h5"));
 }
 
+// Issue 24, 12: a corrupted output is fresh to a plain status (it checks names and hashes of
+// inputs), stale to `status --verify`, and `run --verify` redoes that item alone.
+TEST_F(RunnerTest, VerifyFindsAndRedoesACorruptedOutput) {
+  Run(all_);
+  const auto output = dir_ / "work" / "doubled" / "item_2.h5";
+  const std::string good = ReadFileToString(output);
+  std::ofstream(output, std::ios::trunc) << std::string(good.size(), 'x');
+  Pipeline pipeline(MakeRecipe(all_), Registry());
+  EXPECT_EQ(pipeline.Status(false)[1].state, StageState::kFresh);
+  const StageStatus verified = pipeline.Status(true)[1];
+  EXPECT_EQ(verified.state, StageState::kStale);
+  EXPECT_EQ(verified.items_done, 3);
+  EXPECT_NE(verified.reason.find("1 with outputs that differ from what the manifest recorded"), std::string::npos)
+      << verified.reason;
+  RunOptions verify;
+  verify.verify = true;
+  const int before = Runs("doubled");
+  EXPECT_TRUE(Run(all_, verify).ok());
+  EXPECT_EQ(Runs("doubled"), before + 1);
+  EXPECT_EQ(ReadFileToString(output), good);
+  Pipeline after(MakeRecipe(all_), Registry());
+  for (const auto& status : after.Status(true)) EXPECT_EQ(status.state, StageState::kFresh) << status.stage;
+}
+
 // Issue 24, 12: a manifest with a bad hash names the file and the item.
 TEST_F(RunnerTest, ACorruptManifestHashNamesTheFile) {
   Run(all_);
