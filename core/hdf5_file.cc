@@ -194,10 +194,15 @@ H5File& H5File::operator=(H5File&&) noexcept = default;
 void H5File::Close() {
   if (!impl_ || !impl_->open) return;
   NGDF_H5_GUARD;
-  NGDF_H5_TRY
-  impl_->file->close();
   impl_->open = false;
-  NGDF_H5_CATCH("cannot close")
+  try {
+    impl_->file->close();
+  } catch (const H5::Exception& e) {
+    // A failed H5Fclose (a full disk) can leave the id half released; H5::H5File's destructor
+    // would close it again and crash, so the object is let go instead.
+    (void)impl_->file.release();
+    throw InputError(path_.string() + ": cannot close (" + e.getDetailMsg() + "; is the disk full?)");
+  }
 }
 
 void H5File::Flush() {

@@ -1,9 +1,14 @@
 #include "core/hdf5_file.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <csignal>
 #include <thread>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/object_file.h"
 #include "tests/test_util.h"
@@ -147,6 +152,44 @@ TEST(ObjectFile, RoundTripsAndChecksTheSchema) {
     other.SetAttribute("", "schema_version", int64_t{1});
   }
   EXPECT_THROW(ReadObjectFile(dir / "other.h5"), InputError);
+}
+
+}  // namespace
+}  // namespace ngdf
+
+namespace ngdf {
+namespace {
+
+// Issue 24, 5: a write that the file system refuses (here the file-size limit, as a full disk
+// refuses) ends as an error naming the file, never a crash, and leaves no target behind. Run in
+// a child process so that the limit stays there.
+TEST(H5File, AFailedWriteIsAnErrorNamingTheFileNotACrash) {
+  testing::ScratchDir dir("hdf5_full");
+  const std::filesystem::path target = dir / "big.h5";
+  const pid_t child = ::fork();
+  if (child == 0) {
+    ::signal(SIGXFSZ, SIG_IGN);  // a write past the limit then fails with EFBIG
+    rlimit limit{64 * 1024, 64 * 1024};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    int code = 1;  // 1: no error at all
+    try {
+      CommitFileAtomic(target, [&](const std::filesystem::path& temporary) {
+        H5File file(temporary, H5File::Mode::kCreate);
+        std::vector<double> rows(1 << 20);  // 8 MB that do not compress
+        for (size_t i = 0; i < rows.size(); ++i) rows[i] = double(i * 2654435761u % 1000003) / 7.0;
+        file.Write("rows", rows, {uint64_t(rows.size())});
+        file.Close();
+      });
+    } catch (const Error& e) {
+      code = std::string(e.what()).find("big.h5") != std::string::npos ? 0 : 2;
+    }
+    ::_exit(code);
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status)) << "the writer died of signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: no error, 2: an error that does not name the file";
+  EXPECT_FALSE(std::filesystem::exists(target));
 }
 
 }  // namespace
