@@ -1,5 +1,7 @@
 #include "core/hdf5_file.h"
 
+#include <limits>
+
 #include <H5Cpp.h>
 
 #include <algorithm>
@@ -97,9 +99,13 @@ Shape SpaceShape(const H5::DataSpace& space) {
 
 }  // namespace
 
+// Saturates at UINT64_MAX, so a corrupt shape cannot wrap around to a small count.
 uint64_t ElementCount(const Shape& shape) {
   uint64_t n = 1;
-  for (uint64_t d : shape) n *= d;
+  for (uint64_t d : shape) {
+    if (d != 0 && n > std::numeric_limits<uint64_t>::max() / d) return std::numeric_limits<uint64_t>::max();
+    n *= d;
+  }
   return n;
 }
 
@@ -306,7 +312,19 @@ std::vector<T> H5File::Read(const std::string& name, Shape* shape) const {
   if (type_class != H5T_INTEGER && type_class != H5T_FLOAT)
     throw InputError(path_.string() + ": dataset '" + name + "' is not numeric");
   const Shape dims = SpaceShape(ds.getSpace());
-  std::vector<T> values(ElementCount(dims));
+  // A corrupt header can claim any size; no dataset ngdf writes comes near this.
+  constexpr uint64_t kMaxBytes = uint64_t(1) << 36;  // 64 GiB
+  const uint64_t count = ElementCount(dims);
+  if (count > kMaxBytes / sizeof(T))
+    throw InputError(path_.string() + ": dataset '" + name + "' claims shape " + ShapeToString(dims) +
+                     ", more than 64 GiB: the file is corrupt");
+  std::vector<T> values;
+  try {
+    values.resize(count);
+  } catch (const std::bad_alloc&) {
+    throw InputError(path_.string() + ": dataset '" + name + "' of shape " + ShapeToString(dims) +
+                     " does not fit in memory");
+  }
   if (!values.empty()) ds.read(values.data(), MemType<T>());
   if (shape) *shape = dims;
   return values;

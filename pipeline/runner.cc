@@ -361,6 +361,9 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
       FaultPoint("item_done");
     } catch (const Cancelled&) {
       throw;
+    } catch (const std::bad_alloc&) {
+      record.status = ItemStatus::kFailed;
+      record.error = name + ": " + item.id + ": out of memory (a corrupt input or too large a count?)";
     } catch (const std::exception& e) {
       record.status = ItemStatus::kFailed;
       record.error = e.what();

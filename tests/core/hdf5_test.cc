@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <limits>
 #include <thread>
 
 #include "core/atomic_file.h"
@@ -190,6 +191,20 @@ TEST(H5File, AFailedWriteIsAnErrorNamingTheFileNotACrash) {
   ASSERT_TRUE(WIFEXITED(status)) << "the writer died of signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   EXPECT_EQ(WEXITSTATUS(status), 0) << "1: no error, 2: an error that does not name the file";
   EXPECT_FALSE(std::filesystem::exists(target));
+}
+
+}  // namespace
+}  // namespace ngdf
+
+namespace ngdf {
+namespace {
+
+// Issue 24, 8: a corrupt shape cannot wrap the element count around to a small buffer (the read
+// is then refused as over 64 GiB, naming the file and dataset).
+TEST(H5File, ElementCountsSaturateInsteadOfWrapping) {
+  EXPECT_EQ(ElementCount({uint64_t(1) << 40, uint64_t(1) << 40}), std::numeric_limits<uint64_t>::max());
+  EXPECT_EQ(ElementCount({3, 0, uint64_t(1) << 63}), 0u);
+  EXPECT_EQ(ElementCount({2000, 4, 4}), 32000u);
 }
 
 }  // namespace
