@@ -121,9 +121,6 @@ Pipeline::Pipeline(const Recipe& recipe, const StageRegistry& registry) : recipe
     inputs["options"] = stage->ResolvedOptions();
     if (!stage->ResolvedObjects().is_null()) inputs["objects"] = stage->ResolvedObjects();
     inputs["seed"] = recipe.seed;
-    // Stages whose floating-point reductions are split across the threads give other bytes on
-    // another thread count: for them the count is an input.
-    if (stage->outputs_depend_on_threads()) inputs["threads"] = ResolveThreadCount(recipe.threads);
     nlohmann::json upstream = nlohmann::json::object();
     for (const auto& dep : stage->dependencies()) upstream[dep] = fingerprints_.at(dep);
     inputs["upstream"] = upstream;

@@ -101,9 +101,6 @@ class Stage {
   // True: the runner runs items in parallel, one per thread. False: items run one after the
   // other and the stage uses context.pool inside an item.
   virtual bool parallel_items() const { return true; }
-  // True: the stage's outputs change with the thread count (reductions split across threads), so
-  // the resolved thread count joins its fingerprint. Measured on recipes/demo.yaml (docs/formats.md).
-  virtual bool outputs_depend_on_threads() const { return false; }
 };
 
 // Shared implementation of option handling for a stage with an Options struct.

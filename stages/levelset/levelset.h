@@ -68,7 +68,6 @@ class LevelSetStage : public StageWithOptions<LevelSetStageOptions> {
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
   std::vector<std::string> OwnedPatterns() const override { return {"paths_*.png"}; }
-  bool outputs_depend_on_threads() const override { return true; }
 
  private:
   bool given_model_in_cloud_frame_ = false;

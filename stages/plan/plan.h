@@ -121,7 +121,6 @@ class PlanStage : public StageWithOptions<PlanStageOptions> {
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
   std::vector<std::string> OwnedPatterns() const override { return {"reach_*.png", "timing.csv", "timing.md"}; }
-  bool outputs_depend_on_threads() const override { return true; }
 };
 
 std::unique_ptr<Stage> MakePlanStage();

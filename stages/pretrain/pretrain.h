@@ -56,7 +56,6 @@ class PretrainStage : public StageWithOptions<PretrainStageOptions> {
   std::vector<std::string> OwnedPatterns() const override {
     return {"loss.png", "checkpoints/step_*.h5", "checkpoints/latest"};
   }
-  bool outputs_depend_on_threads() const override { return true; }
 };
 
 std::unique_ptr<Stage> MakePretrainStage();

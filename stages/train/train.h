@@ -69,7 +69,6 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
     return {"*/loss.png", "*/checkpoints/step_*.h5", "*/checkpoints/latest",
             "loss.png",   "checkpoints/step_*.h5",   "checkpoints/latest"};
   }
-  bool outputs_depend_on_threads() const override { return true; }
 };
 
 std::unique_ptr<Stage> MakeTrainStage();

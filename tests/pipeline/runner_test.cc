@@ -430,28 +430,6 @@ TEST_F(RunnerTest, RecipeErrorsNameTheCulprit) {
   }
 }
 
-// Issue 24, 9: a stage that declares thread-dependent outputs has the thread count in its
-// fingerprint (a workspace built on 2 threads is stale for 1); the others do not.
-class ThreadedSourceStage : public SourceStage {
- public:
-  std::string name() const override { return "threaded"; }
-  bool outputs_depend_on_threads() const override { return true; }
-};
-
-TEST_F(RunnerTest, ThreadDependentStagesHaveTheThreadCountInTheirFingerprint) {
-  StageRegistry registry;
-  registry.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<SourceStage>(); });
-  registry.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<ThreadedSourceStage>(); });
-  const std::string stages = "  source: {count: 2}\n  threaded: {count: 2}\n";
-  Pipeline one(MakeRecipe(stages, 1), registry), two(MakeRecipe(stages, 2), registry);
-  EXPECT_EQ(one.Status()[0].fingerprint, two.Status()[0].fingerprint);
-  EXPECT_NE(one.Status()[1].fingerprint, two.Status()[1].fingerprint);
-  two.Run({});
-  Pipeline again(MakeRecipe(stages, 1), registry);
-  EXPECT_EQ(again.Status()[0].state, StageState::kFresh);
-  EXPECT_EQ(again.Status()[1].state, StageState::kStale);
-}
-
 TEST_F(RunnerTest, OutputsDoNotDependOnThreadCount) {
   Pipeline one(MakeRecipe(all_, 1), Registry());
   one.Run({});
