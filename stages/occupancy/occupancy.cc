@@ -14,8 +14,8 @@ namespace ngdf {
 
 std::string OccupancyOptions::Check() const {
   std::ostringstream problem;
-  if (points < 1)
-    problem << "points must be >= 1, got " << points;
+  if (points < 1 || points > 100'000'000)
+    problem << "points must be in [1, 100000000] per object, got " << points;
   else if (!(padding >= 0))
     problem << "padding must be >= 0, got " << padding;
   return problem.str();

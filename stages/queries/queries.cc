@@ -17,6 +17,11 @@ namespace ngdf {
 
 std::string QueriesOptions::Check() const {
   if (count < 1) return "'count' must be >= 1";
+  // Measured: 1M rows per object make a 42 MB query file (3.1 GB for 73 objects, docs/results.md).
+  constexpr int64_t kMaxCount = 100'000'000;
+  if (count > kMaxCount)
+    return "'count' must be <= " + std::to_string(kMaxCount) + " per object (got " + std::to_string(count) +
+           ": about " + std::to_string(count / 1'000'000 * 42 / 1000) + " GB of queries per object)";
   if (!(radius_m > 0)) return "'radius_m' must be > 0";
   if (validation_fraction < 0 || validation_fraction >= 1) return "'validation_fraction' must be in [0, 1)";
   if (near_fraction < 0 || near_fraction > 1) return "'near_fraction' must be in [0, 1]";

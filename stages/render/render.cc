@@ -16,8 +16,13 @@ double Radians(double degrees) { return degrees * M_PI / 180.0; }
 }  // namespace
 
 std::string RenderOptions::Check() const {
-  if (clouds_per_object < 1) return "'clouds_per_object' must be >= 1";
-  if (points < 1) return "'points' must be >= 1";
+  if (clouds_per_object < 1 || clouds_per_object > 100'000) return "'clouds_per_object' must be in [1, 100000]";
+  if (points < 1 || points > 1'000'000) return "'points' must be in [1, 1000000]";
+  // Stored as floats, 3 per point: 12 bytes per point per cloud.
+  if (int64_t(clouds_per_object) * points > 500'000'000)
+    return "clouds_per_object x points must be <= 5e8 (got " + std::to_string(int64_t(clouds_per_object) * points) +
+           " points: about " + std::to_string(int64_t(clouds_per_object) * points * 12 / 1'000'000'000) +
+           " GB per object)";
   if (object_position.size() != 3) return "'object_position' must be [x, y, z]";
   if (camera_yaws_deg.empty()) return "'camera_yaws_deg' needs at least one camera";
   const size_t n = camera_yaws_deg.size();

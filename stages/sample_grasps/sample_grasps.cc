@@ -13,7 +13,7 @@
 namespace ngdf {
 
 std::string SampleGraspsOptions::Check() const {
-  if (candidates < 1) return "'candidates' must be >= 1";
+  if (candidates < 1 || candidates > 10'000'000) return "'candidates' must be in [1, 10000000] per object";
   if (standoff_jitter_m < 0 || clearance_m < 0) return "'standoff_jitter_m' and 'clearance_m' must be >= 0";
   if (max_attempts_per_candidate < 1) return "'max_attempts_per_candidate' must be >= 1";
   return "";

@@ -11,6 +11,7 @@
 #include "core/thread_pool.h"
 #include "pipeline/runner.h"
 #include "stages/register.h"
+#include "stages/render/render.h"
 #include "tests/test_util.h"
 
 namespace ngdf {
@@ -144,6 +145,26 @@ TEST(Queries, ObjectWithoutPositivesFailsClearly) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("Empty: no positive grasps"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace ngdf
+
+namespace ngdf {
+namespace {
+
+// Issue 24, 8: counts that could never fit are refused when the recipe is read, with the size
+// they would take, instead of failing object by object later.
+TEST(Queries, CountsBeyondTheBoundNameTheirSize) {
+  QueriesOptions queries;
+  queries.count = 1'000'000'000;
+  EXPECT_NE(queries.Check().find("about 42 GB of queries per object"), std::string::npos) << queries.Check();
+  queries.count = 1'000'000;
+  EXPECT_EQ(queries.Check(), "");
+  RenderOptions render;
+  render.clouds_per_object = 100'000;
+  render.points = 100'000;
+  EXPECT_NE(render.Check().find("GB per object"), std::string::npos) << render.Check();
 }
 
 }  // namespace
