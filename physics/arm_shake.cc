@@ -127,14 +127,19 @@ struct ArmBody {
     return q;
   }
 
-  // The link frame in the world, from its collider (the link's centre-of-mass frame).
-  Eigen::Isometry3d LinkPose(int link) const {
-    const btMultiBodyLinkCollider* collider = colliders[size_t(link)].get();
-    NGDF_CHECK(collider != nullptr, "arm: link " << model.link_name(link) << " has no collider");
+  // Bullet places a link by its centre-of-mass frame; the link frame sits -com from it.
+  Eigen::Isometry3d FromComFrame(const btTransform& world_from_com, int link) const {
     btTransform com_from_link;
     com_from_link.setIdentity();
     com_from_link.setOrigin(-com[size_t(link)]);
-    return FromBt(collider->getWorldTransform() * com_from_link);
+    return FromBt(world_from_com * com_from_link);
+  }
+
+  // The link frame in the world, from its collider.
+  Eigen::Isometry3d LinkPose(int link) const {
+    const btMultiBodyLinkCollider* collider = colliders[size_t(link)].get();
+    NGDF_CHECK(collider != nullptr, "arm: link " << model.link_name(link) << " has no collider");
+    return FromComFrame(collider->getWorldTransform(), link);
   }
 };
 
@@ -153,12 +158,8 @@ std::vector<Eigen::Isometry3d> MultiBodyLinkPoses(const RobotModel& model, const
   std::vector<Eigen::Isometry3d> poses;
   for (int l = 0; l < model.num_links(); ++l) {
     const int i = arm.index[size_t(l)];
-    const btTransform world_from_com =
-        i < 0 ? arm.body->getBaseWorldTransform() : arm.body->getLink(i).m_cachedWorldTransform;
-    btTransform com_from_link;
-    com_from_link.setIdentity();
-    com_from_link.setOrigin(-arm.com[size_t(l)]);
-    poses.push_back(FromBt(world_from_com * com_from_link));
+    poses.push_back(
+        arm.FromComFrame(i < 0 ? arm.body->getBaseWorldTransform() : arm.body->getLink(i).m_cachedWorldTransform, l));
   }
   return poses;
 }

@@ -214,11 +214,6 @@ Pipeline::ItemCheck Pipeline::CheckItem(const Stage& stage, const StageContext& 
   return ItemCheck::kValid;
 }
 
-bool Pipeline::ItemValid(const Stage& stage, const StageContext& context, const StageItem& item,
-                         const Manifest& manifest) const {
-  return CheckItem(stage, context, item, manifest, false) == ItemCheck::kValid;
-}
-
 void Pipeline::WriteResolvedRecipe() const {
   nlohmann::json resolved;
   resolved["name"] = recipe_.name;
@@ -510,11 +505,13 @@ void CleanStageFolder(const fs::path& dir, const Stage& stage, std::vector<std::
       LOG_WARNING("clean: " << e.what() << "; its outputs are not known");
     }
   }
+  // One walk finds ngdf's files and the folders that may be empty once they are gone.
   const std::vector<std::string> patterns = stage.OwnedPatterns();
-  std::vector<fs::path> owned;
+  std::vector<fs::path> owned, folders;
   for (auto it = fs::recursive_directory_iterator(dir, ec); it != fs::recursive_directory_iterator();
        it.increment(ec)) {
     if (ec) break;
+    if (it->is_directory(ec) && !it->is_symlink(ec)) folders.push_back(it->path());
     const std::string relative = it->path().lexically_relative(dir).generic_string();
     bool mine = IsTemporaryName(it->path().filename().string());
     for (const std::string& pattern : patterns)
@@ -524,12 +521,6 @@ void CleanStageFolder(const fs::path& dir, const Stage& stage, std::vector<std::
   for (const fs::path& path : owned) fs::remove_all(path, ec);
   for (const fs::path& manifest : manifests) fs::remove(manifest, ec);
   // Empty folders, deepest first; the stage folder last.
-  std::vector<fs::path> folders;
-  for (auto it = fs::recursive_directory_iterator(dir, ec); it != fs::recursive_directory_iterator();
-       it.increment(ec)) {
-    if (ec) break;
-    if (it->is_directory(ec) && !it->is_symlink(ec)) folders.push_back(it->path());
-  }
   std::sort(folders.begin(), folders.end(),
             [](const fs::path& a, const fs::path& b) { return a.string() > b.string(); });
   folders.push_back(dir);

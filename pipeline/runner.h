@@ -88,9 +88,6 @@ class Pipeline {
                       bool verify) const;
   void DescribeItems(Stage& stage, const StageContext& context, const Manifest& manifest, bool verify, bool upstream_ok,
                      StageStatus& status) const;
-  bool ItemValid(const Stage& stage, const StageContext& context, const StageItem& item,
-                 const Manifest& manifest) const;
-
   Recipe recipe_;
   std::vector<std::string> order_;
   std::map<std::string, std::unique_ptr<Stage>> stages_;

@@ -15,8 +15,9 @@ std::filesystem::path StageContext::StageDir(const std::string& stage) const {
 }
 
 Manifest StageContext::UpstreamManifest(const std::string& stage) const {
-  const auto it = fingerprints ? fingerprints->find(stage) : std::map<std::string, std::string>::const_iterator();
-  const std::string expected = fingerprints && it != fingerprints->end() ? it->second : std::string();
+  std::string expected;
+  if (fingerprints)
+    if (const auto it = fingerprints->find(stage); it != fingerprints->end()) expected = it->second;
   return ReadMergedManifest(StageDir(stage), expected);
 }
 
@@ -24,6 +25,8 @@ std::vector<StageItem> Stage::ListItems(const StageContext& context) {
   const std::vector<std::string> deps = dependencies();
   NGDF_CHECK(!deps.empty(), "stage " << name() << " has no dependency and must list its own items");
   const Manifest upstream = context.UpstreamManifest(deps.front());
+  std::vector<Manifest> others;  // read once, not once per item
+  for (size_t d = 1; d < deps.size(); ++d) others.push_back(context.UpstreamManifest(deps[d]));
   std::vector<StageItem> items;
   for (const auto& [id, record] : upstream.items) {
     if (record.status != ItemStatus::kDone) continue;
@@ -31,8 +34,7 @@ std::vector<StageItem> Stage::ListItems(const StageContext& context) {
     hasher.Add(upstream.fingerprint).Add(record.input_hash);
     // Later dependencies must also have the item done; their state joins the hash.
     bool everywhere = true;
-    for (size_t d = 1; d < deps.size(); ++d) {
-      const Manifest other = context.UpstreamManifest(deps[d]);
+    for (const Manifest& other : others) {
       const auto it = other.items.find(id);
       everywhere = everywhere && it != other.items.end() && it->second.status == ItemStatus::kDone;
       if (everywhere) hasher.Add(other.fingerprint).Add(it->second.input_hash);

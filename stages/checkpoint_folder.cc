@@ -40,7 +40,6 @@ fs::path CheckpointFolder::Latest() const {
   return name.empty() ? fs::path() : folder_ / name;
 }
 
-// Only the names Commit writes (and its temporaries): a user's files in the folder stay.
 std::vector<fs::path> CheckpointFolder::NewestFirst() const {
   std::vector<fs::path> paths;
   const fs::path latest = Latest();
@@ -64,6 +63,7 @@ fs::path ResumeFromNewest(const CheckpointFolder& checkpoints, const std::string
   return {};
 }
 
+// Only the names Commit writes (and its temporaries): a user's files in the folder stay.
 void CheckpointFolder::Clear() {
   for (const auto& entry : fs::directory_iterator(folder_)) {
     const std::string name = entry.path().filename().string();

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -69,11 +68,8 @@ bool UsableName(const fs::path& path) {
 void CheckMagnitudes(const IngestOptions& options, const ObjectRecord& record,
                      const std::vector<Eigen::Isometry3d>& mesh_from_grasp) {
   const std::string& name = record.source_grasps.empty() ? record.source_mesh : record.source_grasps;
-  Eigen::Vector3d low = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), high = -low;
-  for (int64_t v = 0; v < record.mesh.num_vertices(); ++v) {
-    low = low.cwiseMin(record.mesh.vertices.row(v).transpose());
-    high = high.cwiseMax(record.mesh.vertices.row(v).transpose());
-  }
+  const Eigen::Vector3d& low = record.properties.bbox_min;
+  const Eigen::Vector3d& high = record.properties.bbox_max;
   const double size = (high - low).norm();
   if (!std::isfinite(size) || size > options.max_object_size_m)
     throw InputError((name.empty() ? record.object_id : name) + ": the object is " + std::to_string(size) +
