@@ -37,6 +37,19 @@ void Sync(ThreadTeam* team) {
 }
 int Parts(ThreadTeam* team) { return team ? team->size() : 1; }
 
+// Rows go to Eigen's products in fixed blocks of kRowChunk, whatever the team size: a product
+// kernel accumulates a row differently depending on where the row falls in the block it is given
+// (its tail rows take other kernels), so blocks cut by the thread count would make the bytes
+// depend on it. Each member takes whole blocks.
+constexpr int64_t kRowChunk = 64;
+
+template <typename F>
+void ForEachRowChunk(int64_t n, int member, int parts, F&& f) {
+  const int64_t chunks = (n + kRowChunk - 1) / kRowChunk;
+  for (int64_t c = chunks * member / parts; c < chunks * (member + 1) / parts; ++c)
+    f(c * kRowChunk, std::min(n, (c + 1) * kRowChunk));
+}
+
 }  // namespace
 
 bool MlpConfig::WeightNorm(int layer) const {
@@ -154,9 +167,8 @@ void MlpForwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>&
   const int last = static_cast<int>(layers.size()) - 1;
   for (int l = 0; l <= last; ++l) {
     const LinearSlot& slot = layers[l];
-    const auto [r0, r1] = SplitRows(slot.out, member, parts);
-    const int64_t rows = r1 - r0;
-    if (rows > 0) {
+    ForEachRowChunk(slot.out, member, parts, [&](int64_t r0, int64_t r1) {
+      const int64_t rows = r1 - r0;
       if (slot.weight_norm) {
         RowMap<S> v(params + slot.weight, slot.out, slot.in);
         auto& weight = ws.effective_weights_[l];
@@ -185,7 +197,7 @@ void MlpForwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>&
         else
           result = out_rows;
       }
-    }
+    });
     Sync(team);
   }
 }
@@ -200,9 +212,8 @@ void MlpBackwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>
   typename MlpWorkspace<S>::Matrix* upstream = &ws.output_grad_;
   for (int l = last; l >= 0; --l) {
     const LinearSlot& slot = layers[l];
-    const auto [r0, r1] = SplitRows(slot.out, member, parts);
-    const int64_t rows = r1 - r0;
-    if (rows > 0) {
+    ForEachRowChunk(slot.out, member, parts, [&](int64_t r0, int64_t r1) {
+      const int64_t rows = r1 - r0;
       auto g = upstream->block(r0, 0, rows, batch);
       if (l == last) {
         if (layout.config().output_activation == OutputActivation::kSoftplus)
@@ -233,12 +244,11 @@ void MlpBackwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>
           dw.middleRows(r0, rows).noalias() = g * input.transpose();
         }
       }
-    }
+    });
     Sync(team);
     if (l > 0 || want_input_grad) {
       auto& downstream = l == 0 ? ws.input_grad_ : (upstream == &ws.gradient_a_ ? ws.gradient_b_ : ws.gradient_a_);
-      const auto [c0, c1] = SplitRows(slot.in, member, parts);
-      if (c1 > c0) {
+      ForEachRowChunk(slot.in, member, parts, [&](int64_t c0, int64_t c1) {
         auto out_rows = downstream.block(c0, 0, c1 - c0, batch);
         const auto g_all = upstream->block(0, 0, slot.out, batch);
         if (slot.weight_norm)
@@ -246,7 +256,7 @@ void MlpBackwardMember(const MlpLayout& layout, const S* params, MlpWorkspace<S>
         else
           out_rows.noalias() =
               RowMap<S>(params + slot.weight, slot.out, slot.in).middleCols(c0, c1 - c0).transpose() * g_all;
-      }
+      });
       upstream = &downstream;
       Sync(team);
     }

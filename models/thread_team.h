@@ -1,6 +1,6 @@
 // A fixed team of threads that run one job together and meet at barriers inside it. The network
-// splits every layer by output rows over the team, so the work each member does depends only on
-// the team size: results are identical run to run for a fixed thread count.
+// splits every layer into fixed blocks of output rows and the members take whole blocks, so what
+// is computed does not depend on the team size: results are the same bytes for any thread count.
 #pragma once
 
 #include <barrier>

@@ -19,7 +19,6 @@ void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint
   file.SetAttribute("", "total_steps", c.total_steps);
   file.SetAttribute("", "batch_size", c.batch_size);
   file.SetAttribute("", "seed", static_cast<int64_t>(c.seed));
-  file.SetAttribute("", "threads", int64_t{c.threads});
   std::string objects;
   for (const auto& id : c.objects) objects += id + "\n";
   file.WriteString("config/objects", objects);
@@ -60,16 +59,16 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
   const H5File file(path, H5File::Mode::kRead);
   NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kCheckpointSchema,
                    path.string() << ": not an ngdf checkpoint (attribute schema != " << kCheckpointSchema << ")");
-  NGDF_CHECK_INPUT(file.GetIntAttribute("", "schema_version") == kCheckpointSchemaVersion,
-                   path.string() << ": checkpoint schema version " << file.GetIntAttribute("", "schema_version")
-                                 << ", this build reads " << kCheckpointSchemaVersion);
+  const int64_t version = file.GetIntAttribute("", "schema_version");
+  NGDF_CHECK_INPUT(version == 1 || version == kCheckpointSchemaVersion,
+                   path.string() << ": checkpoint schema version " << version << ", this build reads 1 to "
+                                 << kCheckpointSchemaVersion);
   TrainingCheckpoint c;
   c.stamp = file.GetStringAttribute("", "stamp");
   c.step = file.GetIntAttribute("", "step");
   c.total_steps = file.GetIntAttribute("", "total_steps");
   c.batch_size = file.GetIntAttribute("", "batch_size");
   c.seed = static_cast<uint64_t>(file.GetIntAttribute("", "seed"));
-  c.threads = static_cast<int>(file.GetIntAttribute("", "threads"));
   c.model = ReadMlpConfig(file, "config/model");
   std::istringstream objects(file.ReadString("config/objects"));
   for (std::string id; std::getline(objects, id);)

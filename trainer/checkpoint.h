@@ -16,7 +16,9 @@
 namespace ngdf {
 
 inline constexpr const char* kCheckpointSchema = "ngdf.checkpoint";
-inline constexpr int kCheckpointSchemaVersion = 1;
+// Version 2 (2026-12-16) dropped the `threads` attribute: the bytes no longer depend on it.
+// Version 1 files are still read.
+inline constexpr int kCheckpointSchemaVersion = 2;
 
 struct HistoryRow {
   int64_t step = 0;             // steps done when the row was logged
@@ -32,7 +34,6 @@ struct TrainingCheckpoint {
   int64_t total_steps = 0;
   int64_t batch_size = 0;
   uint64_t seed = 0;
-  int threads = 1;
   std::string stamp;
   std::vector<std::string> objects;  // the object ids trained on (set by the train stage)
   std::vector<double> axis_readout;  // cloud_axes: latent_fit: the sampler's fitted readout

@@ -46,7 +46,8 @@ Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderCon
       team_(threads),
       decoder_offset_(encoder_.parameter_count()),
       params_(encoder_.parameter_count() + decoder_.parameter_count(), 0.0f),
-      member_grads_(team_.size(), ParameterVector<float>(params_.size(), 0.0f)),
+      slot_grads_(size_t(std::clamp<int64_t>(options.batch_size, 1, kGradientSlots)),
+                  ParameterVector<float>(params_.size(), 0.0f)),
       adam_(static_cast<int64_t>(params_.size()), AdamOptions{options.learning_rate}),
       encoder_ws_(team_.size()),
       decoder_ws_(team_.size()) {
@@ -125,46 +126,49 @@ double Pretrainer::Step() {
   const int64_t epoch = step_ / steps_per_epoch_;
   PrepareEpoch(epoch);
   const int64_t start = (step_ % steps_per_epoch_) * batch;
-  std::vector<double> member_loss(size_t(team_.size()), 0.0);
+  const int slots = int(slot_grads_.size());
+  std::vector<double> slot_loss(size_t(slots), 0.0);
   const int64_t adam_step = step_ + 1;
   team_.Run([&](int member) {
-    auto& grads = member_grads_[size_t(member)];
-    std::fill(grads.begin(), grads.end(), 0.0f);
     std::vector<int64_t> indices(size_t(options_.points_per_sample));
     std::vector<float> points, logits, logit_grads, latent(size_t(encoder_.config().latent_dim())),
         latent_grad(latent.size());
     std::vector<int8_t> labels;
-    for (int64_t b = member; b < batch; b += team_.size()) {
-      const Sample sample = samples_[size_t(permutation_[size_t(start + b)])];
-      const PretrainObject& object = train_[size_t(sample.object)];
-      const CloudSample& cloud = object.clouds[size_t(sample.cloud)];
-      Random random(MixSeed(seed_ ^ (uint64_t(epoch) << 32), uint64_t(sample.object) << 20 ^ uint64_t(sample.cloud)));
-      for (auto& index : indices) index = int64_t(random.UniformInt(uint64_t(object.occupancy.count())));
-      NetworkPoints(object, cloud, indices, points, labels);
-      VnEncodeForward(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),
-                      encoder_ws_[size_t(member)], latent.data());
-      logits.resize(indices.size());
-      logit_grads.resize(indices.size());
-      OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(),
-                       int64_t(indices.size()), decoder_ws_[size_t(member)], logits.data());
-      member_loss[size_t(member)] +=
-          BinaryCrossEntropyWithLogits(logits.data(), labels.data(), int64_t(indices.size()), logit_grads.data()) /
-          double(batch);
-      for (auto& g : logit_grads) g /= float(batch);
-      OccupancyBackward(decoder_, params_.data() + decoder_offset_, decoder_ws_[size_t(member)], logit_grads.data(),
-                        grads.data() + decoder_offset_, latent_grad.data());
-      VnEncodeBackward(encoder_, params_.data(), encoder_ws_[size_t(member)], latent_grad.data(), grads.data());
+    for (int slot = member; slot < slots; slot += team_.size()) {
+      auto& grads = slot_grads_[size_t(slot)];
+      std::fill(grads.begin(), grads.end(), 0.0f);
+      for (int64_t b = slot; b < batch; b += slots) {
+        const Sample sample = samples_[size_t(permutation_[size_t(start + b)])];
+        const PretrainObject& object = train_[size_t(sample.object)];
+        const CloudSample& cloud = object.clouds[size_t(sample.cloud)];
+        Random random(MixSeed(seed_ ^ (uint64_t(epoch) << 32), uint64_t(sample.object) << 20 ^ uint64_t(sample.cloud)));
+        for (auto& index : indices) index = int64_t(random.UniformInt(uint64_t(object.occupancy.count())));
+        NetworkPoints(object, cloud, indices, points, labels);
+        VnEncodeForward(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),
+                        encoder_ws_[size_t(member)], latent.data());
+        logits.resize(indices.size());
+        logit_grads.resize(indices.size());
+        OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(),
+                         int64_t(indices.size()), decoder_ws_[size_t(member)], logits.data());
+        slot_loss[size_t(slot)] +=
+            BinaryCrossEntropyWithLogits(logits.data(), labels.data(), int64_t(indices.size()), logit_grads.data()) /
+            double(batch);
+        for (auto& g : logit_grads) g /= float(batch);
+        OccupancyBackward(decoder_, params_.data() + decoder_offset_, decoder_ws_[size_t(member)], logit_grads.data(),
+                          grads.data() + decoder_offset_, latent_grad.data());
+        VnEncodeBackward(encoder_, params_.data(), encoder_ws_[size_t(member)], latent_grad.data(), grads.data());
+      }
     }
     team_.Sync();
     const auto [p0, p1] = SplitRows(int64_t(params_.size()), member, team_.size(), kTensorAlignment);
-    auto& total = member_grads_[0];
-    for (size_t m = 1; m < member_grads_.size(); ++m)
-      for (int64_t i = p0; i < p1; ++i) total[size_t(i)] += member_grads_[m][size_t(i)];
+    auto& total = slot_grads_[0];
+    for (size_t m = 1; m < slot_grads_.size(); ++m)
+      for (int64_t i = p0; i < p1; ++i) total[size_t(i)] += slot_grads_[m][size_t(i)];
     adam_.Update(params_.data(), total.data(), p0, p1, adam_step);
   });
   ++step_;
   double loss = 0;
-  for (double l : member_loss) loss += l;
+  for (double l : slot_loss) loss += l;
   return loss;
 }
 

@@ -125,7 +125,10 @@ class Pretrainer {
   ThreadTeam team_;
   int64_t decoder_offset_ = 0;
   ParameterVector<float> params_;
-  std::vector<ParameterVector<float>> member_grads_;
+  // Gradients of the batch in kGradientSlots fixed slots (sample b in slot b % slots), summed in
+  // slot order: the bytes do not depend on the thread count, and more threads than slots idle.
+  static constexpr int64_t kGradientSlots = 16;
+  std::vector<ParameterVector<float>> slot_grads_;
   Adam<float> adam_;
   std::vector<Sample> samples_;
   std::vector<int64_t> permutation_;

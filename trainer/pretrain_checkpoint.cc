@@ -33,7 +33,6 @@ void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& e) {
   file.SetAttribute("", "step", e.state.step);
   file.SetAttribute("", "total_steps", e.total_steps);
   file.SetAttribute("", "seed", static_cast<int64_t>(e.seed));
-  file.SetAttribute("", "threads", int64_t{e.threads});
   WriteVnEncoderConfig(file, "config/encoder", e.encoder);
   file.WriteScalar<int64_t>("config/decoder/width", e.decoder.width);
   file.WriteScalar<int64_t>("config/decoder/blocks", e.decoder.blocks);
@@ -72,15 +71,15 @@ EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimiz
   const H5File file(path, H5File::Mode::kRead);
   NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kEncoderSchema,
                    path.string() << ": not an ngdf encoder file (attribute schema != " << kEncoderSchema << ")");
-  NGDF_CHECK_INPUT(file.GetIntAttribute("", "schema_version") == kEncoderSchemaVersion,
-                   path.string() << ": encoder schema version " << file.GetIntAttribute("", "schema_version")
-                                 << ", this build reads " << kEncoderSchemaVersion);
+  const int64_t version = file.GetIntAttribute("", "schema_version");
+  NGDF_CHECK_INPUT(
+      version == 1 || version == kEncoderSchemaVersion,
+      path.string() << ": encoder schema version " << version << ", this build reads 1 to " << kEncoderSchemaVersion);
   EncoderFile e;
   e.stamp = file.GetStringAttribute("", "stamp");
   e.state.step = file.GetIntAttribute("", "step");
   e.total_steps = file.GetIntAttribute("", "total_steps");
   e.seed = static_cast<uint64_t>(file.GetIntAttribute("", "seed"));
-  e.threads = static_cast<int>(file.GetIntAttribute("", "threads"));
   e.encoder = ReadVnEncoderConfig(file, "config/encoder");
   e.decoder.latent_channels = e.encoder.latent_channels;
   e.decoder.input_scale = e.encoder.input_scale;

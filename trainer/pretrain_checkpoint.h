@@ -16,7 +16,9 @@
 namespace ngdf {
 
 inline constexpr const char* kEncoderSchema = "ngdf.encoder";
-inline constexpr int kEncoderSchemaVersion = 1;
+// Version 2 (2026-12-16) dropped the `threads` attribute: the bytes no longer depend on it.
+// Version 1 files are still read.
+inline constexpr int kEncoderSchemaVersion = 2;
 
 struct EncoderFile {
   VnEncoderConfig encoder;
@@ -24,7 +26,6 @@ struct EncoderFile {
   PretrainState state;
   std::string stamp;
   uint64_t seed = 0;
-  int threads = 1;
   int64_t total_steps = 0;
   std::vector<std::string> train_objects, held_out_objects;
 };

@@ -46,7 +46,6 @@ Trainer::Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& 
       data_(data),
       options_(options),
       seed_(seed),
-      threads_(threads),
       team_(threads),
       params_(layout_.parameter_count(), 0.0f),
       grads_(layout_.parameter_count(), 0.0f),
@@ -101,7 +100,6 @@ TrainingCheckpoint Trainer::Snapshot(const std::string& stamp) const {
   c.total_steps = total_steps_;
   c.batch_size = options_.batch_size;
   c.seed = seed_;
-  c.threads = threads_;
   c.stamp = stamp;
   c.params = params_;
   c.first_moment = adam_.first_moment();

@@ -106,7 +106,6 @@ class Trainer {
   TrainingSet& data_;
   TrainOptions options_;
   uint64_t seed_;
-  int threads_;
   int64_t total_steps_;
   int64_t steps_per_epoch_;
   ThreadTeam team_;

@@ -106,7 +106,6 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   file.decoder = options_.Decoder();
   file.stamp = stamp;
   file.seed = context.seed;
-  file.threads = context.threads;
   file.total_steps = trainer.total_steps();
   file.train_objects = train_ids;
   file.held_out_objects = held_out_ids;

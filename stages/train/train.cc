@@ -152,10 +152,6 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
   const fs::path resumed_from = ResumeFromNewest(checkpoints, "train", context.force, [&](const fs::path& path) {
     TrainingCheckpoint checkpoint = ReadCheckpoint(path);
     if (checkpoint.stamp != stamp) return false;
-    if (checkpoint.threads != context.threads)
-      LOG_WARNING("train: checkpoint " << path << " was written with " << checkpoint.threads
-                                       << " threads, resuming with " << context.threads
-                                       << ": the result will not be bit-identical to an uninterrupted run");
     trainer.Restore(checkpoint);
     for (const auto& row : checkpoint.history) log.push_back(LogLine{row, -1});
     LOG_INFO("train: resuming from " << path.filename().string() << " at step " << checkpoint.step << " of "

@@ -118,6 +118,26 @@ TEST(PretrainTest, ResumedPretrainingEqualsTheUninterruptedRun) {
   for (size_t i = 0; i < a.history.size(); ++i) EXPECT_EQ(a.history[i].validation_iou, b.history[i].validation_iou);
 }
 
+// Issue 24, 9: each sample's gradient goes to a fixed slot and the slots are summed in order, so
+// 1, 2 and 3 threads (3 does not divide the batch of 4) give the same weights and history.
+TEST(PretrainTest, TheThreadCountDoesNotChangeTheWeights) {
+  std::vector<PretrainState> states;
+  for (int threads : {1, 2, 3}) {
+    Pretrainer trainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1), SphereObject("b", 0.06, 4, 2)},
+                       {SphereObject("c", 0.05, 1, 3)}, TinyOptions(10), 5, threads);
+    ASSERT_TRUE(trainer.Run({}));
+    states.push_back(trainer.Snapshot());
+  }
+  for (size_t t = 1; t < states.size(); ++t) {
+    EXPECT_EQ(states[0].params, states[t].params) << "threads " << t + 1;
+    ASSERT_EQ(states[0].history.size(), states[t].history.size());
+    for (size_t i = 0; i < states[0].history.size(); ++i) {
+      EXPECT_EQ(states[0].history[i].train_bce, states[t].history[i].train_bce);
+      EXPECT_EQ(states[0].history[i].validation_iou, states[t].history[i].validation_iou);
+    }
+  }
+}
+
 TEST(PretrainTest, HeldOutSplitIsStableAndNeverEmptiesTheTrainingSet) {
   const std::vector<std::string> ids = {"a", "b", "c", "d", "e", "f", "g", "h", "i", "j"};
   const auto held_out = HeldOutObjects(ids, 0.1, 0);

@@ -684,5 +684,25 @@ TEST(GraspFieldTest, LoadNamesTheFileAndTheProblem) {
   }
 }
 
+// Issue 24, 9: the thread count does not change what training computes. The layers are wide
+// enough (200 rows) that the members' row blocks end at different places for 1, 2 and 3 threads.
+TEST(TrainerTest, TheThreadCountDoesNotChangeTheWeights) {
+  MlpConfig model = TinyModel(7);
+  model.hidden_width = 200;
+  std::vector<ParameterVector<float>> params;
+  std::vector<double> losses;
+  for (int threads : {1, 2, 3}) {
+    TrainingSet data({SyntheticObject(300, 5, false)}, SamplerOptions{}, 3);
+    Trainer trainer(model, data, TinyTraining(12), 3, threads);
+    const TrainSummary summary = trainer.Run();
+    params.push_back(trainer.params());
+    losses.push_back(summary.final_validation_loss);
+  }
+  EXPECT_EQ(params[0], params[1]);
+  EXPECT_EQ(params[0], params[2]);
+  EXPECT_EQ(losses[0], losses[1]);
+  EXPECT_EQ(losses[0], losses[2]);
+}
+
 }  // namespace
 }  // namespace ngdf
