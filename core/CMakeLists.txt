@@ -7,7 +7,7 @@ endif()
 
 ngdf_add_library(ngdf_core
   SOURCES
-    atomic_file.cc workspace_lock.cc clouds_file.cc control_points.cc error.cc farthest_point_sampling.cc geometry.cc grasps_file.cc
+    acronym_file.cc atomic_file.cc workspace_lock.cc clouds_file.cc control_points.cc error.cc farthest_point_sampling.cc geometry.cc grasps_file.cc
     depth_render.cc gripper.cc hash.cc hdf5_file.cc labels_file.cc point_cloud_io.cc point_cloud_read.cc
     log.cc mesh.cc mesh_io.cc nearest_grasp.cc object_file.cc occupancy_file.cc allocator.cc latents_file.cc queries_file.cc progress.cc strings.cc thread_pool.cc version.cc
   PUBLIC_DEPS Eigen3::Eigen Threads::Threads

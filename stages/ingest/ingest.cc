@@ -5,6 +5,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "core/acronym_file.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/geometry.h"
@@ -174,8 +175,7 @@ std::vector<StageItem> IngestStage::ListItems(const StageContext& context) {
     if (sources_.source == ObjectSource::kAcronym && readable) {
       // The mesh a grasp file names is an input too. An unreadable file is reported by RunItem.
       try {
-        H5File grasps(source.path, H5File::Mode::kRead);
-        const fs::path mesh = fs::path(sources_.root) / grasps.ReadString("object/file");
+        const fs::path mesh = AcronymMeshPath(source.path, sources_.root, ReadAcronymMeshFile(source.path));
         hasher.Add(mesh.string());
         if (fs::exists(mesh)) hasher.Add(HashFile(mesh));
       } catch (const InputError&) {
@@ -204,49 +204,18 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
   std::vector<Eigen::Isometry3d> mesh_from_grasp;
 
   if (sources_.source == ObjectSource::kAcronym) {
-    const fs::path grasp_path = source.path;
-    const std::string file = grasp_path.string();
-    H5File grasps(grasp_path, H5File::Mode::kRead);
-    record.source_grasps = file;
+    const AcronymGrasps grasps = ReadAcronymGrasps(source.path, options_.max_grasps, options_.rigid_tolerance);
+    record.source_grasps = source.path;
     record.category = CategoryOf(source.id);
-    Shape shape;
-    const std::vector<double> transforms = grasps.Read<double>("grasps/transforms", &shape);
-    if (shape.size() != 3 || shape[1] != 4 || shape[2] != 4)
-      throw InputError(file + ": dataset 'grasps/transforms' has shape " + ShapeToString(shape) +
-                       ", expected (N, 4, 4)");
-    int64_t count = static_cast<int64_t>(shape[0]);
-    if (options_.max_grasps > 0) count = std::min<int64_t>(count, options_.max_grasps);
-    for (int64_t g = 0; g < count; ++g) {
-      Eigen::Matrix4d m = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&transforms[16 * g]);
-      const std::string problem = RigidTransformProblem(m, options_.rigid_tolerance);
-      if (!problem.empty())
-        throw InputError(file + ": grasps/transforms[" + std::to_string(g) + "] is not a rigid transform: " + problem);
-      Eigen::Isometry3d pose;
-      pose.matrix() = m;
-      pose.linear() = ProjectToRotation(m.topLeftCorner<3, 3>());
-      mesh_from_grasp.push_back(pose);
-    }
-    if (grasps.Exists("grasps/qualities/flex/object_in_gripper")) {
-      const auto labels = grasps.Read<int64_t>("grasps/qualities/flex/object_in_gripper");
-      if (labels.size() != shape[0])
-        throw InputError(file + ": grasps/qualities/flex/object_in_gripper has " + std::to_string(labels.size()) +
-                         " labels for " + std::to_string(shape[0]) + " grasps");
-      for (int64_t g = 0; g < count; ++g) record.source_labels.push_back(labels[static_cast<size_t>(g)] != 0 ? 1 : 0);
-    }
-    const std::string mesh_name = grasps.ReadString("object/file");
-    record.scale = grasps.ReadScalar<double>("object/scale");
-    if (!(record.scale > 0) || !std::isfinite(record.scale))
-      throw InputError(file + ": object/scale must be a positive number");
-    if (grasps.Exists("object/mass")) record.mass_kg = grasps.ReadScalar<double>("object/mass");
-    if (grasps.Exists("object/friction")) record.friction = grasps.ReadScalar<double>("object/friction");
-    const fs::path mesh_path = (fs::path(sources_.root) / mesh_name).lexically_normal();
-    const fs::path inside = fs::path(mesh_name).lexically_normal();
-    if (fs::path(mesh_name).is_absolute() || inside.empty() || *inside.begin() == "..")
-      throw InputError(file + ": object/file names '" + mesh_name +
-                       "', which is outside objects.root; ACRONYM mesh paths are relative to the root");
+    mesh_from_grasp = grasps.mesh_from_grasp;
+    record.source_labels = grasps.flex_labels;
+    record.scale = grasps.scale;
+    if (grasps.mass_kg) record.mass_kg = *grasps.mass_kg;
+    if (grasps.friction) record.friction = *grasps.friction;
+    const fs::path mesh_path = AcronymMeshPath(source.path, sources_.root, grasps.mesh_file);
     if (!fs::exists(mesh_path))
-      throw InputError(file + ": object/file names '" + mesh_name + "', which does not exist (looked for " +
-                       mesh_path.string() + ")");
+      throw InputError(source.path + ": object/file names '" + grasps.mesh_file +
+                       "', which does not exist (looked for " + mesh_path.string() + ")");
     record.source_mesh = mesh_path.string();
     MeshLoadResult loaded = LoadMesh(mesh_path, record.scale);
     for (const auto& warning : loaded.warnings) LOG_WARNING(warning);
