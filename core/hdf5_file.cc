@@ -236,8 +236,9 @@ bool H5File::Exists(const std::string& name) const {
 bool H5File::IsDataset(const std::string& name) const {
   NGDF_H5_GUARD;
   if (!Exists(name)) return false;
-  H5O_info_t info;
-  H5Oget_info_by_name(impl_->file->getId(), Normalize(name).c_str(), &info, H5P_DEFAULT);
+  H5O_info_t info{};
+  if (H5Oget_info_by_name(impl_->file->getId(), Normalize(name).c_str(), &info, H5P_DEFAULT) < 0)
+    throw InputError(path_.string() + ": the header of '" + name + "' cannot be read: the file is corrupt");
   return info.type == H5O_TYPE_DATASET;
 }
 
@@ -318,6 +319,15 @@ std::vector<T> H5File::Read(const std::string& name, Shape* shape) const {
   if (count > kMaxBytes / sizeof(T))
     throw InputError(path_.string() + ": dataset '" + name + "' claims shape " + ShapeToString(dims) +
                      ", more than 64 GiB: the file is corrupt");
+  // Every dataset ngdf writes stores all its chunks, so the bytes on disk bound the size (gzip
+  // packs at most about 1032:1): a shape that the stored bytes cannot hold is corrupt, and is
+  // refused before any memory is taken for it.
+  const uint64_t declared = count * ds.getDataType().getSize();
+  const uint64_t stored = ds.getStorageSize();
+  if (declared > (uint64_t(1) << 20) && declared / 1100 > stored)
+    throw InputError(path_.string() + ": dataset '" + name + "' claims shape " + ShapeToString(dims) + " (" +
+                     std::to_string(declared) + " bytes) but the file stores " + std::to_string(stored) +
+                     " bytes for it: the file is corrupt");
   std::vector<T> values;
   try {
     values.resize(count);

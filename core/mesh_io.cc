@@ -13,6 +13,20 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 
+// Debian 12's assimp 5.2.5 is built with ASSIMP_BUILD_DEBUG: a malformed file can trip one of its
+// internal asserts, whose handler calls abort() and so would end the whole run, not just fail
+// that object (the mesh fuzz target found one in TriangulateProcess on a broken OFF file). This
+// definition takes the place of the library's handler (ELF symbol interposition: the program's
+// definition is found first) and turns the assert into an exception, which LoadMesh reports as
+// that file's error.
+namespace Assimp {
+void aiAssertViolation(const char* expression, const char* file, int line);
+void aiAssertViolation(const char* expression, const char* file, int line) {
+  throw ngdf::InputError(std::string("assimp internal check failed: ") + expression + " (" + file + ":" +
+                         std::to_string(line) + ")");
+}
+}  // namespace Assimp
+
 namespace ngdf {
 namespace fs = std::filesystem;
 
@@ -72,9 +86,14 @@ MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS | aiComponent_COLORS |
                                                           aiComponent_TANGENTS_AND_BITANGENTS | aiComponent_MATERIALS);
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_RemoveComponent | aiProcess_Triangulate |
-                                                              aiProcess_JoinIdenticalVertices |
-                                                              aiProcess_PreTransformVertices | aiProcess_SortByPType);
+  const aiScene* scene = nullptr;
+  try {
+    scene = importer.ReadFile(path.string(), aiProcess_RemoveComponent | aiProcess_Triangulate |
+                                                 aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                                                 aiProcess_SortByPType);
+  } catch (const std::exception& e) {
+    throw InputError(path.string() + ": assimp cannot read this mesh (" + e.what() + ")");
+  }
   if (scene == nullptr || scene->mRootNode == nullptr)
     throw InputError(path.string() + ": assimp cannot read this mesh (" + importer.GetErrorString() + ")");
 
