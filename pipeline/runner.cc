@@ -1,8 +1,10 @@
 #include "pipeline/runner.h"
 
 #include <fnmatch.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <mutex>
 #include <set>
@@ -25,6 +27,11 @@ namespace {
 
 // An ngdf workspace holds the resolved recipe that every run writes first; the lock file alone
 // marks one whose first run was refused or killed before writing it.
+// False for a folder on a read-only mount or without write permission for this user.
+bool Writable(const fs::path& folder) {
+  return ::access(folder.c_str(), W_OK) == 0 || (errno != EROFS && errno != EACCES && errno != EPERM);
+}
+
 bool IsWorkspace(const fs::path& workdir) {
   return fs::exists(workdir / "recipe.resolved.yaml") || fs::exists(workdir / ".ngdf.lock");
 }
@@ -242,6 +249,7 @@ RunSummary Pipeline::Run(const RunOptions& options) {
   if (fs::exists(recipe_.workdir, ec) && !fs::is_empty(recipe_.workdir, ec) && !IsWorkspace(recipe_.workdir))
     throw InputError("workdir " + recipe_.workdir.string() +
                      " holds files and is not an ngdf workspace (no recipe.resolved.yaml); give a new or empty folder");
+  if (IsWorkspace(recipe_.workdir) && !Writable(recipe_.workdir)) return RunReadOnly(selected, options);
   const WorkspaceLock lock(
       recipe_.workdir, sharded ? WorkspaceLock::Mode::kShared : WorkspaceLock::Mode::kExclusive,
       "ngdf run " + recipe_.file.string() +
@@ -266,6 +274,32 @@ RunSummary Pipeline::Run(const RunOptions& options) {
     summary.stages.push_back(RunStage(name, options));
   }
   pool_.reset();
+  return summary;
+}
+
+// A workspace on a read-only mount (or without write permission) can still be run: when every
+// selected stage is fresh there is nothing to write, so the run succeeds without taking the lock
+// (no one can write there to race it); otherwise it names the first stage that would write.
+RunSummary Pipeline::RunReadOnly(const std::vector<std::string>& selected, const RunOptions& options) const {
+  const std::string where = "workdir " + recipe_.workdir.string() + " is read-only";
+  if (options.force) throw InputError(where + ", so --force cannot redo anything there");
+  const std::vector<StageStatus> statuses = Status(options.verify);
+  RunSummary summary;
+  for (const auto& name : selected) {
+    const auto status =
+        std::find_if(statuses.begin(), statuses.end(), [&](const StageStatus& s) { return s.stage == name; });
+    NGDF_CHECK(status != statuses.end(), "no status for stage " << name);
+    if (status->state != StageState::kFresh)
+      throw InputError(where + " and stage '" + name + "' is " + ToString(status->state) + " (" + status->reason +
+                       "); run it in a writable copy of the workspace");
+    StageRunSummary result;
+    result.stage = name;
+    result.skipped_fresh = true;
+    result.items_total = status->items_total;
+    result.items_done = status->items_done;
+    LOG_INFO("== " << name << ": fresh, " << status->items_total << " items, skipped (read-only workspace)");
+    summary.stages.push_back(result);
+  }
   return summary;
 }
 

@@ -82,6 +82,7 @@ class Pipeline {
   StageContext MakeContext(const std::string& name) const;
   std::vector<std::string> Selected(const RunOptions& options) const;
   StageRunSummary RunStage(const std::string& name, const RunOptions& options);
+  RunSummary RunReadOnly(const std::vector<std::string>& selected, const RunOptions& options) const;
   enum class ItemCheck { kValid, kNotDone, kFailed, kInputsChanged, kOutputMissing, kOutputChanged };
   // Why an item is not done (kValid when it is); `verify` re-hashes its recorded outputs.
   ItemCheck CheckItem(const Stage& stage, const StageContext& context, const StageItem& item, const Manifest& manifest,

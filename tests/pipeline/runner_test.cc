@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -364,6 +365,73 @@ TEST_F(RunnerTest, RunAndCleanTouchOnlyNgdfsOwnFiles) {
   EXPECT_TRUE(std::filesystem::exists(doubled / "my.tmp.backup" / "a"));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "work" / "summed"));  // nothing of the user's there
   EXPECT_TRUE(std::filesystem::exists(dir_ / "work" / "source" / "item_0.h5"));
+}
+
+// Makes `folder` read-only for this process: a read-only bind mount over it when running as root
+// (root ignores permission bits), else its permission bits. Undone on destruction.
+class ReadOnlyFolder {
+ public:
+  explicit ReadOnlyFolder(const std::filesystem::path& folder) : folder_(folder) {
+    if (::geteuid() == 0) {
+      const std::string f = folder.string();
+      mounted_ = std::system(("mount --bind '" + f + "' '" + f + "' 2>/dev/null && mount -o remount,ro,bind '" + f +
+                              "' '" + f + "' 2>/dev/null")
+                                 .c_str()) == 0;
+      if (!mounted_) (void)std::system(("umount '" + f + "' 2>/dev/null").c_str());
+    } else {
+      for (const auto& entry : std::filesystem::recursive_directory_iterator(folder))
+        if (entry.is_directory())
+          std::filesystem::permissions(entry.path(), std::filesystem::perms::owner_write,
+                                       std::filesystem::perm_options::remove);
+      std::filesystem::permissions(folder, std::filesystem::perms::owner_write, std::filesystem::perm_options::remove);
+      chmodded_ = true;
+    }
+  }
+  ~ReadOnlyFolder() {
+    if (mounted_) (void)std::system(("umount '" + folder_.string() + "'").c_str());
+    if (chmodded_) {
+      std::filesystem::permissions(folder_, std::filesystem::perms::owner_write, std::filesystem::perm_options::add);
+      for (const auto& entry : std::filesystem::recursive_directory_iterator(folder_))
+        if (entry.is_directory())
+          std::filesystem::permissions(entry.path(), std::filesystem::perms::owner_write,
+                                       std::filesystem::perm_options::add);
+    }
+  }
+  bool ok() const { return mounted_ || chmodded_; }
+
+ private:
+  std::filesystem::path folder_;
+  bool mounted_ = false, chmodded_ = false;
+};
+
+// Issue 24, 12: a finished workspace on a read-only mount runs (everything fresh, nothing
+// written); one with work left is refused naming the stage, and nothing is half-done.
+TEST_F(RunnerTest, AFreshReadOnlyWorkspaceRunsAndAStaleOneNamesTheStage) {
+  Run(all_);
+  const auto work = dir_ / "work";
+  const std::string manifest = ReadFileToString(work / "summed" / "manifest.json");
+  ReadOnlyFolder read_only(work);
+  if (!read_only.ok()) GTEST_SKIP() << "cannot make " << work << " read-only here";
+  const int before = Runs("source") + Runs("doubled") + Runs("summed");
+  const RunSummary summary = Run(all_);
+  EXPECT_TRUE(summary.ok());
+  ASSERT_EQ(summary.stages.size(), 3u);
+  for (const auto& stage : summary.stages) {
+    EXPECT_TRUE(stage.skipped_fresh) << stage.stage;
+    EXPECT_EQ(stage.items_done, 4) << stage.stage;
+  }
+  EXPECT_EQ(Runs("source") + Runs("doubled") + Runs("summed"), before);
+  try {
+    Run("  source: {count: 4}\n  doubled: {}\n  summed: {factor: 7}\n");
+    FAIL() << "a stale stage in a read-only workspace must be refused";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("is read-only and stage 'summed' is stale"), std::string::npos)
+        << error.what();
+  }
+  EXPECT_EQ(ReadFileToString(work / "summed" / "manifest.json"), manifest);
+  RunOptions force;
+  force.force = true;
+  EXPECT_THROW(Run(all_, force), InputError);
 }
 
 // Issue 24, 12: a corrupted output is fresh to a plain status (it checks names and hashes of
