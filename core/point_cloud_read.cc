@@ -238,8 +238,8 @@ void ReadPcdAscii(std::string_view body, const PcdHeader& h, PointSink& sink, co
                      name << ": PCD point " << read << " has " << t.size() << " values, expected " << h.point_values);
     double v[3];
     for (int axis = 0; axis < 3; ++axis)
-      v[axis] = ParseNumber(t[size_t(h.fields[size_t(h.xyz[axis])].offset)],
-                            name + ": PCD point " + std::to_string(read));
+      v[axis] =
+          ParseNumber(t[size_t(h.fields[size_t(h.xyz[axis])].offset)], name + ": PCD point " + std::to_string(read));
     sink.Add(v[0], v[1], v[2]);
     ++read;
   }
@@ -296,8 +296,8 @@ void ReadPcdCompressed(std::string_view body, const PcdHeader& h, PointSink& sin
                    name << ": PCD binary_compressed says " << compressed << " bytes, the file has " << body.size() - 8);
   NGDF_CHECK_INPUT(h.point_bytes == 0 || (int64_t(uncompressed) % h.point_bytes == 0 &&
                                           int64_t(uncompressed) / h.point_bytes == h.points),
-                   name << ": PCD binary_compressed holds " << uncompressed << " bytes, " << h.points
-                        << " points of " << h.point_bytes << " bytes need " << h.points * h.point_bytes);
+                   name << ": PCD binary_compressed holds " << uncompressed << " bytes, " << h.points << " points of "
+                        << h.point_bytes << " bytes need " << h.points * h.point_bytes);
   // LZF expands at most 264 bytes per 3-byte back reference.
   NGDF_CHECK_INPUT(uint64_t(uncompressed) <= 90 * uint64_t(compressed) + 64,
                    name << ": PCD binary_compressed claims " << uncompressed << " bytes from " << compressed
@@ -358,10 +358,12 @@ enum class PlyFormat { kAscii, kLittle, kBig };
 
 Scalar PlyScalar(std::string_view t, const std::string& name) {
   static const std::pair<const char*, Scalar> kNames[] = {
-      {"char", Scalar::kInt8},     {"int8", Scalar::kInt8},     {"uchar", Scalar::kUint8},    {"uint8", Scalar::kUint8},
-      {"short", Scalar::kInt16},   {"int16", Scalar::kInt16},   {"ushort", Scalar::kUint16},  {"uint16", Scalar::kUint16},
-      {"int", Scalar::kInt32},     {"int32", Scalar::kInt32},   {"uint", Scalar::kUint32},    {"uint32", Scalar::kUint32},
-      {"float", Scalar::kFloat32}, {"float32", Scalar::kFloat32}, {"double", Scalar::kFloat64}, {"float64", Scalar::kFloat64}};
+      {"char", Scalar::kInt8},      {"int8", Scalar::kInt8},       {"uchar", Scalar::kUint8},
+      {"uint8", Scalar::kUint8},    {"short", Scalar::kInt16},     {"int16", Scalar::kInt16},
+      {"ushort", Scalar::kUint16},  {"uint16", Scalar::kUint16},   {"int", Scalar::kInt32},
+      {"int32", Scalar::kInt32},    {"uint", Scalar::kUint32},     {"uint32", Scalar::kUint32},
+      {"float", Scalar::kFloat32},  {"float32", Scalar::kFloat32}, {"double", Scalar::kFloat64},
+      {"float64", Scalar::kFloat64}};
   for (const auto& [text, scalar] : kNames)
     if (t == text) return scalar;
   throw InputError(name + ": PLY property type '" + std::string(t.substr(0, 40)) + "' is not a PLY scalar type");
@@ -371,13 +373,16 @@ void ApplyPlyLine(const std::vector<std::string_view>& t, std::vector<PlyElement
                   bool& have_format, const std::string& name) {
   if (t[0] == "comment" || t[0] == "obj_info") return;
   if (t[0] == "format" && t.size() == 3) {
-    NGDF_CHECK_INPUT(t[1] == "ascii" || t[1] == "binary_little_endian" || t[1] == "binary_big_endian",
-                     name << ": PLY format '" << t[1] << "', expected ascii, binary_little_endian or binary_big_endian");
-    format = t[1] == "ascii" ? PlyFormat::kAscii : (t[1] == "binary_little_endian" ? PlyFormat::kLittle : PlyFormat::kBig);
+    NGDF_CHECK_INPUT(
+        t[1] == "ascii" || t[1] == "binary_little_endian" || t[1] == "binary_big_endian",
+        name << ": PLY format '" << t[1] << "', expected ascii, binary_little_endian or binary_big_endian");
+    format =
+        t[1] == "ascii" ? PlyFormat::kAscii : (t[1] == "binary_little_endian" ? PlyFormat::kLittle : PlyFormat::kBig);
     have_format = true;
   } else if (t[0] == "element" && t.size() == 3) {
     NGDF_CHECK_INPUT(elements.size() < 64, name << ": PLY header declares more than 64 elements");
-    elements.push_back(PlyElement{std::string(t[1]), ParseCount(t[2], name + ": PLY element count", kMaxCloudFilePoints), {}});
+    elements.push_back(
+        PlyElement{std::string(t[1]), ParseCount(t[2], name + ": PLY element count", kMaxCloudFilePoints), {}});
   } else if (t[0] == "property" && !elements.empty() && elements.back().properties.size() < 1024) {
     PlyProperty p;
     if (t.size() == 5 && t[1] == "list") {
@@ -414,7 +419,8 @@ class PlyCursor {
     }
     const size_t size = size_t(ScalarSize(type));
     NGDF_CHECK_INPUT(pos_ + size <= body_.size(), name_ << ": PLY data ends before the header's elements do");
-    const double value = DecodeScalar(body_.data() + pos_, type, (format_ == PlyFormat::kBig) == (std::endian::native == std::endian::little));
+    const double value = DecodeScalar(body_.data() + pos_, type,
+                                      (format_ == PlyFormat::kBig) == (std::endian::native == std::endian::little));
     pos_ += size;
     return value;
   }
@@ -430,10 +436,12 @@ void ReadPlyElement(const PlyElement& element, PlyCursor& cursor, PointSink* sin
   int xyz[3] = {-1, -1, -1};
   for (size_t p = 0; p < element.properties.size(); ++p)
     for (int axis = 0; axis < 3; ++axis)
-      if (!element.properties[p].list && element.properties[p].name == std::string(1, char('x' + axis))) xyz[axis] = int(p);
+      if (!element.properties[p].list && element.properties[p].name == std::string(1, char('x' + axis)))
+        xyz[axis] = int(p);
   if (sink)
     for (int axis = 0; axis < 3; ++axis)
-      NGDF_CHECK_INPUT(xyz[axis] >= 0, name << ": PLY vertex element has no scalar property '" << char('x' + axis) << "'");
+      NGDF_CHECK_INPUT(xyz[axis] >= 0,
+                       name << ": PLY vertex element has no scalar property '" << char('x' + axis) << "'");
   for (int64_t i = 0; i < element.count; ++i) {
     double v[3] = {0, 0, 0};
     for (size_t p = 0; p < element.properties.size(); ++p) {
@@ -486,14 +494,13 @@ LoadedCloud ParsePointCloud(std::string_view bytes, CloudFileFormat format, cons
 
 LoadedCloud LoadPointCloud(const std::filesystem::path& path) {
   const std::string extension = path.extension().string();
-  NGDF_CHECK_INPUT(extension == ".pcd" || extension == ".ply",
-                   path.string() << ": a point cloud file needs a .pcd or .ply name");
+  NGDF_CHECK_INPUT(extension == ".pcd" || extension == ".ply", path.string()
+                                                                   << ": a point cloud file needs a .pcd or .ply name");
   std::error_code error;
   const auto size = std::filesystem::file_size(path, error);
   NGDF_CHECK_INPUT(!error, path.string() << ": cannot read the point cloud (" << error.message() << ")");
-  NGDF_CHECK_INPUT(size <= kMaxCloudFileBytes,
-                   path.string() << ": " << size << " bytes, more than the " << kMaxCloudFileBytes
-                                 << " a point cloud file may have");
+  NGDF_CHECK_INPUT(size <= kMaxCloudFileBytes, path.string() << ": " << size << " bytes, more than the "
+                                                             << kMaxCloudFileBytes << " a point cloud file may have");
   const std::string bytes = ReadFileToString(path);
   return ParsePointCloud(bytes, extension == ".pcd" ? CloudFileFormat::kPcd : CloudFileFormat::kPly, path.string());
 }

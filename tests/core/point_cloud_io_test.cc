@@ -65,9 +65,10 @@ TEST(PointCloudRead, BinaryCompressedPcdDecodesLzf) {
   lzf += char(3);
   lzf += char(11);
   const uint32_t compressed = uint32_t(lzf.size()), uncompressed = 36;
-  const std::string pcd = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
-                          "POINTS 3\nDATA binary_compressed\n" +
-                          Bytes(&compressed, 4) + Bytes(&uncompressed, 4) + lzf;
+  const std::string pcd =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
+      "POINTS 3\nDATA binary_compressed\n" +
+      Bytes(&compressed, 4) + Bytes(&uncompressed, 4) + lzf;
   const LoadedCloud cloud = ParsePointCloud(pcd, CloudFileFormat::kPcd, "cloud.x");
   PointsF expected(3, 3);
   expected << 1, 4, 4, 2, 5, 5, 3, 6, 6;
@@ -86,8 +87,9 @@ TEST(PointCloudRead, PlyAsciiAndBigEndianSkipOtherElementsAndProperties) {
       "60\n0.1 -0.2 9 0.3 2 1 2\n1.5 2.5 9 -3.5 0\n0 0 9 0.001 1 7\n3 0 1 2\n";
   EXPECT_EQ(ParsePointCloud(ascii, CloudFileFormat::kPly, "cloud.x").points, ThreePoints());
 
-  std::string big = "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                    "property float z\nend_header\n";
+  std::string big =
+      "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
   const PointsF points = ThreePoints();
   for (int i = 0; i < 9; ++i) {
     std::string value = Bytes(points.data() + i, 4);
