@@ -19,3 +19,14 @@ elseif(NGDF_SANITIZE STREQUAL "thread")
 elseif(NOT NGDF_SANITIZE STREQUAL "")
   message(FATAL_ERROR "NGDF_SANITIZE must be empty, 'address' or 'thread', not '${NGDF_SANITIZE}'")
 endif()
+
+# libFuzzer targets (tests/fuzz): every library gets coverage instrumentation and ASan + UBSan;
+# only the *_fuzz executables link libFuzzer's main. Needs clang (scripts/fuzz.sh configures it).
+if(NGDF_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "NGDF_BUILD_FUZZERS needs clang (-DCMAKE_CXX_COMPILER=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()

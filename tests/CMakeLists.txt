@@ -66,3 +66,6 @@ ngdf_add_test(robot_test
 ngdf_add_test(physics_test
   SOURCES physics/execution_test.cc physics/arm_shake_test.cc
   DEPS ngdf_test_util ngdf_physics LABELS unit)
+
+# The fuzz targets' seed corpus, replayed through each target (tests/fuzz).
+add_subdirectory(fuzz)
