@@ -74,6 +74,49 @@ TEST_F(CliTest, KilledRunResumesToIdenticalOutputs) {
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
 }
 
+// Issue 24 (and 23): two shard processes at once on one workdir, then the merging run, give the
+// bytes of a single-process build, and `status` calls every stage fresh. A shard killed midway
+// and rerun alone gives the same bytes too.
+TEST_F(CliTest, ParallelShardProcessesAndTheMergeGiveTheBytesOfOneRun) {
+  const fs::path recipe = dir_ / "shards.yaml";
+  std::ofstream(recipe)
+      << "workdir: single\nthreads: 1\nobjects: {source: procedural, kinds: [mug, bottle, bowl], "
+         "count: 2, segments: 16}\nstages:\n  ingest: {}\n  sample_grasps: {candidates: 12}\n"
+         "  relabel: {grasps: sample_grasps}\n  filter: {}\n"
+         "  render: {clouds_per_object: 2, points: 64}\n  queries: {count: 400, positives: relabel}\n";
+  const std::string run = "run " + recipe.string();
+  std::string log;
+  ASSERT_EQ(Ngdf(run, &log), 0) << log;
+  auto shards_at_once = [&](const std::string& workdir, const std::string& env0) {
+    const std::string ngdf = NgdfBinary().string() + " " + run + " --workdir " + (dir_ / workdir).string();
+    return RunCommand(env0 + " " + ngdf + " --shard 0/2 & p=$!; " + ngdf + " --shard 1/2; b=$?; wait $p; a=$?; " +
+                          "echo shard0=$a shard1=$b; [ $a -eq 0 ] && [ $b -eq 0 ]",
+                      &log);
+  };
+  EXPECT_EQ(shards_at_once("sharded", ""), 0) << log;
+  // Shard 0 killed inside relabel (after its second object), shard 1 finishing meanwhile.
+  EXPECT_NE(shards_at_once("killed", "NGDF_FAULT_KILL_AT=item_done:2@relabel"), 0) << log;
+  EXPECT_NE(log.find("shard0=137 shard1=0"), std::string::npos) << log;
+  ASSERT_EQ(Ngdf(run + " --workdir " + (dir_ / "killed").string() + " --shard 0/2", &log), 0) << log;
+  for (const std::string workdir : {"sharded", "killed"}) {
+    const std::string where = " --workdir " + (dir_ / workdir).string();
+    ASSERT_EQ(Ngdf(run + where, &log), 0) << log;  // the merge: folds the shard manifests
+    for (const std::string stage : {"ingest", "sample_grasps", "relabel", "filter", "render", "queries"}) {
+      EXPECT_NE(log.find("== " + stage + ": fresh, 6 items, skipped"), std::string::npos) << workdir << "\n" << log;
+      const auto names = Outputs(dir_ / "single" / stage);
+      ASSERT_EQ(names.size(), 6u) << stage;
+      ASSERT_EQ(Outputs(dir_ / workdir / stage), names) << workdir << " " << stage;
+      for (const auto& name : names)
+        EXPECT_EQ(FileBytes(dir_ / "single" / stage / name), FileBytes(dir_ / workdir / stage / name))
+            << workdir << " " << stage << "/" << name;
+    }
+    std::string status;
+    EXPECT_EQ(Ngdf("status " + recipe.string() + where + " --verify", &status), 0) << status;
+    EXPECT_EQ(status.find("stale"), std::string::npos) << status;
+    EXPECT_EQ(status.find("incomplete"), std::string::npos) << status;
+  }
+}
+
 TEST_F(CliTest, SecondRunDoesNoWorkAndAChangedOptionRerunsIngest) {
   std::string log;
   ASSERT_EQ(Ngdf("run " + Recipe(), &log), 0) << log;
