@@ -125,7 +125,12 @@ void FaultPoint(const char* site) {
   const int at = std::atoi(wanted.c_str() + colon + 1);
   std::lock_guard<std::mutex> lock(g_fault_mutex);
   if (!scope.empty() && scope != g_fault_scope) return;
-  if (++hits[site] == at) ::kill(::getpid(), SIGKILL);
+  // NGDF_FAULT_SIGNAL=INT sends SIGINT (a Ctrl-C: the run cancels and exits 130) instead.
+  static const bool interrupt = [] {
+    const char* signal = std::getenv("NGDF_FAULT_SIGNAL");
+    return signal != nullptr && std::string(signal) == "INT";
+  }();
+  if (++hits[site] == at) ::kill(::getpid(), interrupt ? SIGINT : SIGKILL);
 }
 
 }  // namespace ngdf

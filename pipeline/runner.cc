@@ -373,6 +373,9 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
     LOG_INFO(name << ": removed " << stale_temporaries << " half-written files of an earlier run");
   LOG_INFO("== " << name << ": " << pending.size() << " of " << items.size() << " items to do (" << stage.description()
                  << ")");
+  // A forced run drops the old records before any item runs: if it is killed, the next run
+  // finishes the redo instead of trusting the results it was told to redo.
+  if (options.force) WriteManifest(manifest_path, own);
 
   std::mutex manifest_mutex;
   Progress progress(name, static_cast<int64_t>(pending.size()));

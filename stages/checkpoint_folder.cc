@@ -84,6 +84,19 @@ void CheckpointFolder::Commit(int64_t step, const std::function<void(const fs::p
   }
 }
 
+void PrepareFreshStart(CheckpointFolder& checkpoints, bool force, const std::function<bool(const fs::path&)>& ours) {
+  bool keep = force;
+  for (const fs::path& path : checkpoints.NewestFirst()) {
+    if (!keep) break;
+    try {
+      keep = ours(path);
+    } catch (const Error&) {
+      keep = false;
+    }
+  }
+  if (!keep) checkpoints.Clear();
+}
+
 std::vector<std::string> ObjectsDoneInStages(const StageContext& context, const std::vector<std::string>& stages,
                                              const std::vector<std::string>& requested, const std::string& option) {
   std::vector<Manifest> manifests;

@@ -37,6 +37,13 @@ class CheckpointFolder {
 std::filesystem::path ResumeFromNewest(const CheckpointFolder& checkpoints, const std::string& stage, bool force,
                                        const std::function<bool(const std::filesystem::path&)>& restore);
 
+// Before a start from step 0. Without `force` the folder is cleared. With it (--force), the
+// checkpoints stay when `ours` accepts every one (this very run's stamp): the rerun writes the
+// same bytes over them step by step, so a forced rerun that is killed loses none of them and the
+// next run resumes where it stopped; any other checkpoint there clears the folder.
+void PrepareFreshStart(CheckpointFolder& checkpoints, bool force,
+                       const std::function<bool(const std::filesystem::path&)>& ours);
+
 // The requested object ids (every id of stages.front() when empty) that all `stages` have done;
 // a requested id stages.front() does not know is an InputError naming `option`.
 std::vector<std::string> ObjectsDoneInStages(const StageContext& context, const std::vector<std::string>& stages,

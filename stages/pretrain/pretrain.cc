@@ -21,14 +21,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string CsvLine(const PretrainHistoryRow& row, double samples_per_second) {
+std::string CsvLine(const PretrainHistoryRow& row) {
   std::ostringstream line;
   line << row.step << ',' << row.epoch << ',' << row.train_bce << ',';
   if (row.validation_bce >= 0) line << row.validation_bce;
   line << ',';
   if (row.validation_iou >= 0) line << row.validation_iou;
-  line << ',';
-  if (samples_per_second >= 0) line << samples_per_second;
   return line.str();
 }
 
@@ -116,24 +114,26 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
     const EncoderFile checkpoint = ReadEncoderFile(path);
     if (checkpoint.stamp != stamp) return false;
     trainer.Restore(checkpoint.state);
-    for (const auto& row : checkpoint.state.history) log.push_back(CsvLine(row, -1));
+    for (const auto& row : checkpoint.state.history) log.push_back(CsvLine(row));
     LOG_INFO("pretrain: resuming from " << path.filename().string() << " at step " << checkpoint.state.step << " of "
                                         << trainer.total_steps());
     return true;
   });
   const bool resumed = !resumed_from.empty();
-  if (!resumed) checkpoints.Clear();
+  if (!resumed)
+    PrepareFreshStart(checkpoints, context.force,
+                      [&](const fs::path& path) { return ReadEncoderFile(path, false).stamp == stamp; });
   LOG_INFO("pretrain: " << train_ids.size() << " training object(s) (" << trainer.training_samples() << " clouds), "
                         << held_out_ids.size() << " held out, " << trainer.total_steps() << " steps of "
                         << options_.training.batch_size);
   auto write_log = [&] {
-    std::string csv = "step,epoch,train_bce,validation_bce,validation_iou,samples_per_second\n";
+    std::string csv = "step,epoch,train_bce,validation_bce,validation_iou\n";
     for (const auto& line : log) csv += line + "\n";
     WriteFileAtomic(context.stage_dir / "log.csv", csv);
   };
   Pretrainer::Callbacks callbacks;
   callbacks.log = [&](const PretrainHistoryRow& row, double samples_per_second) {
-    log.push_back(CsvLine(row, samples_per_second));
+    log.push_back(CsvLine(row));
     LOG_INFO("pretrain: step " << row.step << "/" << trainer.total_steps() << " train BCE " << row.train_bce
                                << (row.validation_iou >= 0 ? " held-out IoU " + std::to_string(row.validation_iou)
                                                            : std::string())

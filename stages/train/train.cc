@@ -23,19 +23,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct LogLine {
-  HistoryRow row;
-  double samples_per_second = -1;  // -1: logged before a resume, not measured by this process
-};
-
-std::string FormatCsv(const std::vector<LogLine>& lines) {
+std::string FormatCsv(const std::vector<HistoryRow>& rows) {
   std::ostringstream csv;
-  csv << "step,epoch,train_l1,validation_l1,samples_per_second\n";
-  for (const auto& line : lines) {
-    csv << line.row.step << ',' << line.row.epoch << ',' << line.row.train_loss << ',';
-    if (line.row.validation_loss >= 0) csv << line.row.validation_loss;
-    csv << ',';
-    if (line.samples_per_second >= 0) csv << line.samples_per_second;
+  csv << "step,epoch,train_l1,validation_l1\n";
+  for (const auto& row : rows) {
+    csv << row.step << ',' << row.epoch << ',' << row.train_loss << ',';
+    if (row.validation_loss >= 0) csv << row.validation_loss;
     csv << '\n';
   }
   return csv.str();
@@ -148,25 +141,27 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
   const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
   CheckpointFolder checkpoints(member_dir, options_.training.keep_checkpoints);
 
-  std::vector<LogLine> log;
+  std::vector<HistoryRow> log;
   const fs::path resumed_from = ResumeFromNewest(checkpoints, "train", context.force, [&](const fs::path& path) {
     TrainingCheckpoint checkpoint = ReadCheckpoint(path);
     if (checkpoint.stamp != stamp) return false;
     trainer.Restore(checkpoint);
-    for (const auto& row : checkpoint.history) log.push_back(LogLine{row, -1});
+    log = checkpoint.history;
     LOG_INFO("train: resuming from " << path.filename().string() << " at step " << checkpoint.step << " of "
                                      << trainer.total_steps());
     return true;
   });
   const bool resumed = !resumed_from.empty();
-  if (!resumed) checkpoints.Clear();
+  if (!resumed)
+    PrepareFreshStart(checkpoints, context.force,
+                      [&](const fs::path& path) { return ReadCheckpoint(path).stamp == stamp; });
   LOG_INFO("train: " << ids.size() << " object(s), " << data.training_rows() << " training rows, "
                      << data.validation_rows() << " validation rows, " << trainer.layout().parameter_count()
                      << " parameters, " << trainer.total_steps() << " steps of " << options_.training.batch_size);
 
   TrainCallbacks callbacks;
   callbacks.log = [&](const HistoryRow& row, double samples_per_second) {
-    log.push_back(LogLine{row, samples_per_second});
+    log.push_back(row);
     if (row.validation_loss >= 0)
       LOG_INFO("train: step " << row.step << "/" << trainer.total_steps() << " epoch " << row.epoch << " train L1 "
                               << row.train_loss << " validation L1 " << row.validation_loss << " ("

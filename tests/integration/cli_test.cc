@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 
 #include "core/clouds_file.h"
 #include "core/grasps_file.h"
@@ -115,6 +116,24 @@ TEST_F(CliTest, ParallelShardProcessesAndTheMergeGiveTheBytesOfOneRun) {
     EXPECT_EQ(status.find("stale"), std::string::npos) << status;
     EXPECT_EQ(status.find("incomplete"), std::string::npos) << status;
   }
+}
+
+// Issue 24: a forced rerun that is killed leaves the stage incomplete (its old records dropped
+// before any item ran), so the next plain run finishes the redo, with the same bytes.
+TEST_F(CliTest, AKilledForcedRunLeavesTheRedoToTheNextRun) {
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + Recipe(), &log), 0) << log;
+  const auto names = Outputs(dir_ / "work" / "ingest");
+  std::map<fs::path, std::string> before;
+  for (const auto& name : names) before[name] = FileBytes(dir_ / "work" / "ingest" / name);
+  EXPECT_EQ(Ngdf("run " + Recipe() + " --force", &log, "NGDF_FAULT_KILL_AT=item_done:2"), 128 + 9) << log;
+  std::string status;
+  EXPECT_NE(Ngdf("status " + Recipe(), &status), 0);
+  EXPECT_NE(status.find("incomplete"), std::string::npos) << status;
+  ASSERT_EQ(Ngdf("run " + Recipe(), &log), 0) << log;
+  EXPECT_NE(log.find("ingest: 7 of 8 items to do"), std::string::npos) << log;
+  for (const auto& name : names) EXPECT_EQ(FileBytes(dir_ / "work" / "ingest" / name), before[name]) << name;
+  EXPECT_EQ(Ngdf("status " + Recipe() + " --verify", &status), 0) << status;
 }
 
 TEST_F(CliTest, SecondRunDoesNoWorkAndAChangedOptionRerunsIngest) {
