@@ -57,12 +57,17 @@ YAML::Node Merge(const YAML::Node& under, const YAML::Node& over) {
 }
 
 // yaml-cpp keeps every pair of a mapping, and lookups see the first: a key given twice (a stage
-// listed twice) is refused with its dotted location.
+// listed twice) is refused with its dotted location, and so is a key that is not a plain name
+// (a mapping or a list used as a key).
 void RejectDuplicateKeys(const YAML::Node& node, const std::string& prefix, const fs::path& file) {
   if (!node.IsMap()) return;
   std::set<std::string> seen;
   for (const auto& entry : node) {
-    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string("?");
+    if (!entry.first.IsScalar())
+      throw InputError(file.string() + ": " +
+                       (prefix.empty() ? std::string("a top-level key") : "a key under '" + prefix + "'") +
+                       " is not a plain name (line " + std::to_string(entry.first.Mark().line + 1) + ")");
+    const std::string key = entry.first.Scalar();
     const std::string dotted = prefix.empty() ? key : prefix + "." + key;
     if (!seen.insert(key).second)
       throw InputError(file.string() + ": key '" + dotted + "' appears twice (line " +
@@ -139,7 +144,9 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment, std::string*
   if (key_out) *key_out = key;
 }
 
-Recipe LoadRecipe(const fs::path& file, const RecipeOverrides& overrides) {
+namespace {
+
+Recipe LoadRecipeUnguarded(const fs::path& file, const RecipeOverrides& overrides) {
   if (!fs::exists(file)) throw InputError(file.string() + ": recipe file does not exist");
   Recipe recipe;
   recipe.file = fs::absolute(file).lexically_normal();
@@ -193,6 +200,17 @@ Recipe LoadRecipe(const fs::path& file, const RecipeOverrides& overrides) {
     recipe.stage_sections[stage] = entry.second;
   }
   return recipe;
+}
+
+}  // namespace
+
+// Every YAML problem is the file's input error, whatever check it slipped past.
+Recipe LoadRecipe(const fs::path& file, const RecipeOverrides& overrides) {
+  try {
+    return LoadRecipeUnguarded(file, overrides);
+  } catch (const YAML::Exception& e) {
+    throw InputError(file.string() + ": " + e.what());
+  }
 }
 
 }  // namespace ngdf
