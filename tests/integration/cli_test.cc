@@ -75,10 +75,12 @@ TEST_F(CliTest, KilledRunResumesToIdenticalOutputs) {
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
 }
 
-// Issue 24 (and 23): two shard processes at once on one workdir, then the merging run, give the
-// bytes of a single-process build, and `status` calls every stage fresh. A shard killed midway
-// and rerun alone gives the same bytes too.
-TEST_F(CliTest, ParallelShardProcessesAndTheMergeGiveTheBytesOfOneRun) {
+// Issue 23 (and 24): a sharded build of 6 objects (ingest, grasps, relabel, filter, render,
+// queries) as 3 shard processes at once on one workdir (scripts/shards.sh), then the merge,
+// gives the bytes of a single-process build and `status --verify` calls every stage fresh; so
+// does a build where shard 0 is killed inside relabel while the others finish, and is rerun
+// alone; and so does the Slurm submission (scripts/slurm/submit.sh) under a stand-in sbatch.
+TEST_F(CliTest, ShardedBuildsGiveTheBytesOfOneRun) {
   const fs::path recipe = dir_ / "shards.yaml";
   std::ofstream(recipe)
       << "workdir: single\nthreads: 1\nobjects: {source: procedural, kinds: [mug, bottle, bowl], "
@@ -86,33 +88,44 @@ TEST_F(CliTest, ParallelShardProcessesAndTheMergeGiveTheBytesOfOneRun) {
          "  relabel: {grasps: sample_grasps}\n  filter: {}\n"
          "  render: {clouds_per_object: 2, points: 64}\n  queries: {count: 400, positives: relabel}\n";
   const std::string run = "run " + recipe.string();
+  const std::string scripts = std::string(NGDF_SOURCE_DIR) + "/scripts/";
+  const std::string env = "NGDF=" + NgdfBinary().string() + " NGDF_SHARD_LOGS=" + (dir_ / "logs").string() + " ";
   std::string log;
   ASSERT_EQ(Ngdf(run, &log), 0) << log;
-  auto shards_at_once = [&](const std::string& workdir, const std::string& env0) {
-    const std::string ngdf = NgdfBinary().string() + " " + run + " --workdir " + (dir_ / workdir).string();
-    return RunCommand(env0 + " " + ngdf + " --shard 0/2 & p=$!; " + ngdf + " --shard 1/2; b=$?; wait $p; a=$?; " +
-                          "echo shard0=$a shard1=$b; [ $a -eq 0 ] && [ $b -eq 0 ]",
-                      &log);
-  };
-  EXPECT_EQ(shards_at_once("sharded", ""), 0) << log;
-  // Shard 0 killed inside relabel (after its second object), shard 1 finishing meanwhile.
-  EXPECT_NE(shards_at_once("killed", "NGDF_FAULT_KILL_AT=item_done:2@relabel"), 0) << log;
-  EXPECT_NE(log.find("shard0=137 shard1=0"), std::string::npos) << log;
-  ASSERT_EQ(Ngdf(run + " --workdir " + (dir_ / "killed").string() + " --shard 0/2", &log), 0) << log;
-  for (const std::string workdir : {"sharded", "killed"}) {
-    const std::string where = " --workdir " + (dir_ / workdir).string();
-    ASSERT_EQ(Ngdf(run + where, &log), 0) << log;  // the merge: folds the shard manifests
+  const std::string where_sharded = " --workdir " + (dir_ / "sharded").string();
+  EXPECT_EQ(RunCommand(env + scripts + "shards.sh " + recipe.string() + " 3" + where_sharded, &log), 0) << log;
+  // Shard 0 killed inside relabel (after its second object), shards 1 and 2 finishing meanwhile.
+  const std::string where_killed = " --workdir " + (dir_ / "killed").string();
+  const std::string shard = NgdfBinary().string() + " " + run + where_killed + " --shard ";
+  EXPECT_NE(RunCommand("NGDF_FAULT_KILL_AT=item_done:2@relabel " + shard + "0/3 & p=$!; " + shard + "1/3 & q=$!; " +
+                           shard + "2/3; c=$?; wait $q; b=$?; wait $p; a=$?; echo shards=$a,$b,$c; [ $a -eq 0 ]",
+                       &log),
+            0);
+  EXPECT_NE(log.find("shards=137,0,0"), std::string::npos) << log;
+  ASSERT_EQ(Ngdf(run + where_killed + " --shard 0/3", &log), 0) << log;
+  ASSERT_EQ(Ngdf(run + where_killed, &log), 0) << log;  // the merge
+  // Slurm: a 3-task array, the merge after it (the workdir comes through the recipe's options).
+  const std::string where_slurm = " -- --workdir " + (dir_ / "slurm").string();
+  EXPECT_EQ(RunCommand(env + "SBATCH=" + std::string(NGDF_SOURCE_DIR) +
+                           "/tests/tools/fake_sbatch.sh FAKE_SBATCH_DIR=" + (dir_ / "sbatch").string() + " " + scripts +
+                           "slurm/submit.sh " + recipe.string() + " 3" + where_slurm,
+                       &log),
+            0)
+      << log;
+  for (const std::string workdir : {"sharded", "killed", "slurm"}) {
     for (const std::string stage : {"ingest", "sample_grasps", "relabel", "filter", "render", "queries"}) {
-      EXPECT_NE(log.find("== " + stage + ": fresh, 6 items, skipped"), std::string::npos) << workdir << "\n" << log;
       const auto names = Outputs(dir_ / "single" / stage);
       ASSERT_EQ(names.size(), 6u) << stage;
       ASSERT_EQ(Outputs(dir_ / workdir / stage), names) << workdir << " " << stage;
       for (const auto& name : names)
         EXPECT_EQ(FileBytes(dir_ / "single" / stage / name), FileBytes(dir_ / workdir / stage / name))
             << workdir << " " << stage << "/" << name;
+      EXPECT_TRUE(fs::exists(dir_ / workdir / stage / "manifest.json")) << workdir << " " << stage;
     }
     std::string status;
-    EXPECT_EQ(Ngdf("status " + recipe.string() + where + " --verify", &status), 0) << status;
+    EXPECT_EQ(Ngdf("status " + recipe.string() + " --workdir " + (dir_ / workdir).string() + " --verify", &status), 0)
+        << workdir << "\n"
+        << status;
     EXPECT_EQ(status.find("stale"), std::string::npos) << status;
     EXPECT_EQ(status.find("incomplete"), std::string::npos) << status;
   }
@@ -222,7 +235,7 @@ TEST_F(CliTest, TrainingKilledAfterACheckpointResumesToIdenticalModel) {
   EXPECT_EQ(FileBytes(dir_ / "clean/export/ngdf_model.h5"), FileBytes(dir_ / "killed/export/ngdf_model.h5"));
   EXPECT_EQ(FileBytes(dir_ / "clean/train/loss.png").substr(1, 3), "PNG");
   const std::string csv = FileBytes(dir_ / "killed/train/log.csv");
-  EXPECT_EQ(csv.rfind("step,epoch,train_l1,validation_l1,samples_per_second\n10,", 0), 0u) << csv;
+  EXPECT_EQ(csv.rfind("step,epoch,train_l1,validation_l1\n10,", 0), 0u) << csv;
   EXPECT_NE(csv.find("\n90,"), std::string::npos) << csv;
   // The export re-evaluated the validation rows with the planner's loader.
   const std::string manifest = FileBytes(dir_ / "killed/export/manifest.json");
