@@ -3,8 +3,17 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <assimp/Importer.hpp>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
+#include <csignal>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <mutex>
@@ -67,20 +76,13 @@ void AppendNode(const aiScene* scene, const aiNode* node, std::vector<double>& p
   for (unsigned c = 0; c < node->mNumChildren; ++c) AppendNode(scene, node->mChildren[c], positions, indices);
 }
 
-}  // namespace
+struct ImportedGeometry {
+  std::vector<double> positions;  // x, y, z per vertex, node transforms applied
+  std::vector<int32_t> indices;   // three per triangle
+};
 
-MeshLoadResult LoadMesh(const fs::path& path, double scale) {
-  if (!fs::exists(path)) throw InputError(path.string() + ": mesh file does not exist");
-  if (!(scale > 0) || !std::isfinite(scale)) throw InputError(path.string() + ": mesh scale must be a positive number");
-  MeshLoadResult result;
-  std::string extension = path.extension().string();
-  for (auto& ch : extension) ch = static_cast<char>(std::tolower(ch));
-  if (extension == ".obj") CheckObjMaterials(path, result.warnings);
-
-  // Assimp's default file system shares state between importers (a data race under the
-  // thread sanitizer), so imports run one at a time; they are a small part of any stage.
-  static std::mutex assimp_mutex;
-  std::lock_guard<std::mutex> lock(assimp_mutex);
+// assimp's import and the walk of its scene, in this process. Throws InputError.
+ImportedGeometry ImportWithAssimp(const fs::path& path) {
   Assimp::Importer importer;
   // Normals, UVs and colours are dropped so that JoinIdenticalVertices merges by position.
   importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TEXCOORDS | aiComponent_COLORS |
@@ -96,14 +98,155 @@ MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   }
   if (scene == nullptr || scene->mRootNode == nullptr)
     throw InputError(path.string() + ": assimp cannot read this mesh (" + importer.GetErrorString() + ")");
+  ImportedGeometry geometry;
+  AppendNode(scene, scene->mRootNode, geometry.positions, geometry.indices);
+  return geometry;
+}
 
-  std::vector<double> positions;
-  std::vector<int32_t> indices;
-  AppendNode(scene, scene->mRootNode, positions, indices);
+bool WriteAll(int fd, const void* data, size_t size) {
+  const char* p = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t n = ::write(fd, p, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    size -= static_cast<size_t>(n);
+  }
+  return true;
+}
+
+// The child's side: the import, sent back as [ok byte][u64 n][n bytes]...: on success the
+// positions' and the indices' bytes, on failure the message.
+[[noreturn]] void ImportInChild(const fs::path& path, int fd) {
+  uint8_t ok = 0;
+  std::string message;
+  ImportedGeometry geometry;
+  try {
+    geometry = ImportWithAssimp(path);
+    ok = 1;
+  } catch (const std::exception& e) {
+    message = e.what();
+  } catch (...) {
+    message = path.string() + ": assimp failed on this mesh";
+  }
+  auto send = [&](const void* data, uint64_t bytes) { return WriteAll(fd, &bytes, 8) && WriteAll(fd, data, bytes); };
+  bool sent = WriteAll(fd, &ok, 1);
+  if (ok)
+    sent = sent && send(geometry.positions.data(), geometry.positions.size() * sizeof(double)) &&
+           send(geometry.indices.data(), geometry.indices.size() * sizeof(int32_t));
+  else
+    sent = sent && send(message.data(), message.size());
+  ::_exit(sent ? 0 : 1);
+}
+
+// Reads the child's answer until it closes the pipe; false when the deadline passes first.
+bool ReadUntilClosed(int fd, std::string& bytes, int timeout_seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_seconds);
+  char buffer[1 << 16];
+  for (;;) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return false;
+    pollfd poll_fd{fd, POLLIN, 0};
+    const int ready = ::poll(&poll_fd, 1, static_cast<int>(std::min<int64_t>(left.count(), 1 << 30)));
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready <= 0) return ready == 0 ? false : true;
+    const ssize_t n = ::read(fd, buffer, sizeof(buffer));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return true;
+    bytes.append(buffer, static_cast<size_t>(n));
+  }
+}
+
+// Splits the child's answer; an InputError carries the child's own message.
+ImportedGeometry ParseAnswer(const std::string& bytes, const fs::path& path) {
+  size_t pos = 1;
+  auto next = [&](std::string& out) {
+    uint64_t size = 0;
+    if (bytes.size() < pos + 8) return false;
+    std::memcpy(&size, bytes.data() + pos, 8);
+    pos += 8;
+    if (bytes.size() - pos < size) return false;
+    out = bytes.substr(pos, size);
+    pos += size;
+    return true;
+  };
+  std::string first, second;
+  if (bytes.empty() || !next(first)) throw Error(path.string() + ": the mesh import sent back a truncated answer");
+  if (bytes[0] != 1) throw InputError(first);
+  if (!next(second)) throw Error(path.string() + ": the mesh import sent back a truncated answer");
+  ImportedGeometry geometry;
+  geometry.positions.resize(first.size() / sizeof(double));
+  std::memcpy(geometry.positions.data(), first.data(), geometry.positions.size() * sizeof(double));
+  geometry.indices.resize(second.size() / sizeof(int32_t));
+  std::memcpy(geometry.indices.data(), second.data(), geometry.indices.size() * sizeof(int32_t));
+  return geometry;
+}
+
+// assimp can crash or hang on a malformed file (the mesh fuzz target found a SEGV in Debian's
+// 5.2.5 on an OFF file whose faces name missing vertices), which would end the whole run, not
+// just that object. So the import runs in a forked child that sends the geometry back through a
+// pipe; a child that dies or takes longer than the timeout is that file's InputError. glibc keeps
+// malloc usable in the child of a multithreaded parent, and the child touches nothing else.
+ImportedGeometry ImportIsolated(const fs::path& path, int timeout_seconds) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) throw Error(path.string() + ": cannot make a pipe for the mesh import");
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw Error(path.string() + ": cannot fork for the mesh import: " + std::strerror(errno));
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    ImportInChild(path, fds[1]);
+  }
+  ::close(fds[1]);
+  std::string bytes;
+  const bool finished = ReadUntilClosed(fds[0], bytes, timeout_seconds);
+  ::close(fds[0]);
+  if (!finished) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
+  if (!finished)
+    throw InputError(path.string() + ": assimp did not finish reading this mesh in " + std::to_string(timeout_seconds) +
+                     " s (killed)");
+  if (WIFSIGNALED(status))
+    throw InputError(path.string() + ": assimp crashed reading this mesh (" + strsignal(WTERMSIG(status)) +
+                     "); the file is malformed");
+  return ParseAnswer(bytes, path);
+}
+
+constexpr int kMeshImportTimeoutSeconds = 600;
+
+}  // namespace
+
+MeshLoadResult LoadMesh(const fs::path& path, double scale) {
+  if (!fs::exists(path)) throw InputError(path.string() + ": mesh file does not exist");
+  if (!(scale > 0) || !std::isfinite(scale)) throw InputError(path.string() + ": mesh scale must be a positive number");
+  MeshLoadResult result;
+  std::string extension = path.extension().string();
+  for (auto& ch : extension) ch = static_cast<char>(std::tolower(ch));
+  if (extension == ".obj") CheckObjMaterials(path, result.warnings);
+
+  // One import at a time: they are a small part of any stage.
+  static std::mutex assimp_mutex;
+  ImportedGeometry geometry;
+  {
+    std::lock_guard<std::mutex> lock(assimp_mutex);
+    geometry = ImportIsolated(path, kMeshImportTimeoutSeconds);
+  }
+  std::vector<double>& positions = geometry.positions;
+  std::vector<int32_t>& indices = geometry.indices;
   if (indices.empty()) throw InputError(path.string() + ": mesh has no triangles");
+  const auto vertex_count = static_cast<int64_t>(positions.size() / 3);
+  for (int32_t index : indices)
+    if (index < 0 || index >= vertex_count)
+      throw InputError(path.string() + ": a face names vertex " + std::to_string(index) + " of " +
+                       std::to_string(vertex_count));
 
   TriangleMesh& mesh = result.mesh;
-  mesh.vertices = Eigen::Map<Vertices>(positions.data(), static_cast<int64_t>(positions.size() / 3), 3) * scale;
+  mesh.vertices = Eigen::Map<Vertices>(positions.data(), vertex_count, 3) * scale;
   mesh.faces = Eigen::Map<Faces>(indices.data(), static_cast<int64_t>(indices.size() / 3), 3);
   if (!mesh.vertices.allFinite()) throw InputError(path.string() + ": mesh has non-finite vertex coordinates");
   result.merged_vertices = MergeDuplicateVertices(mesh);

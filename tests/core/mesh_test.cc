@@ -236,5 +236,27 @@ TEST(MeshIo, ObjRoundTrip) {
   EXPECT_NEAR(ComputeProperties(loaded.mesh).surface_centroid.x(), 0.1234567890123, 1e-6);
 }
 
+// Issue 24: files that crash or trip an assert inside Debian's assimp 5.2.5 (found by the mesh
+// fuzz target) are that file's InputError; the process goes on and reads the next mesh.
+TEST(MeshIo, AFileThatCrashesAssimpIsItsOwnError) {
+  const testing::ScratchDir scratch("mesh_crash");
+  std::ofstream(scratch.path() / "segv.off") << "OFF\n3 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 0 0\nv nan 0 0\nv 1 0 0 "
+                                                "0\nv 0  2 1\n3 0 1 3\n3 0 3 \n3 2 1 2 3\n";
+  std::ofstream(scratch.path() / "assert.off")
+      << "OFF\n4 4 6\n0 8 0\n1 0 0\n0 1 0\n0 0 1\n\xcd\xdf\xcf\xdf\xcd\xdf\xce\xf7"
+      << "3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  for (const char* name : {"segv.off", "assert.off"}) {
+    try {
+      LoadMesh(scratch.path() / name);
+      ADD_FAILURE() << name << " loaded";
+    } catch (const InputError& error) {
+      EXPECT_NE(std::string(error.what()).find(name), std::string::npos) << error.what();
+      EXPECT_NE(std::string(error.what()).find("assimp"), std::string::npos) << error.what();
+    }
+  }
+  std::ofstream(scratch.path() / "good.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  EXPECT_EQ(LoadMesh(scratch.path() / "good.obj").mesh.num_faces(), 1);
+}
+
 }  // namespace
 }  // namespace ngdf
