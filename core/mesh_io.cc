@@ -118,6 +118,9 @@ bool WriteAll(int fd, const void* data, size_t size) {
 // The child's side: the import, sent back as [ok byte][u64 n][n bytes]...: on success the
 // positions' and the indices' bytes, on failure the message.
 [[noreturn]] void ImportInChild(const fs::path& path, int fd) {
+  // The parent's handlers (Ctrl-C cancellation, a sanitizer's or fuzzer's crash reports) are not
+  // the child's: a crash or an interrupt ends the child, and the parent reports it.
+  for (int signal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGINT, SIGTERM}) std::signal(signal, SIG_DFL);
   uint8_t ok = 0;
   std::string message;
   ImportedGeometry geometry;
@@ -177,9 +180,11 @@ ImportedGeometry ParseAnswer(const std::string& bytes, const fs::path& path) {
   if (!next(second)) throw Error(path.string() + ": the mesh import sent back a truncated answer");
   ImportedGeometry geometry;
   geometry.positions.resize(first.size() / sizeof(double));
-  std::memcpy(geometry.positions.data(), first.data(), geometry.positions.size() * sizeof(double));
+  if (!geometry.positions.empty())
+    std::memcpy(geometry.positions.data(), first.data(), geometry.positions.size() * sizeof(double));
   geometry.indices.resize(second.size() / sizeof(int32_t));
-  std::memcpy(geometry.indices.data(), second.data(), geometry.indices.size() * sizeof(int32_t));
+  if (!geometry.indices.empty())
+    std::memcpy(geometry.indices.data(), second.data(), geometry.indices.size() * sizeof(int32_t));
   return geometry;
 }
 
