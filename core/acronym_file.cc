@@ -40,8 +40,10 @@ AcronymGrasps ReadAcronymGrasps(const fs::path& path, int64_t max_grasps, double
   }
   out.mesh_file = grasps.ReadString("object/file");
   out.scale = grasps.ReadScalar<double>("object/scale");
-  if (!(out.scale > 0) || !std::isfinite(out.scale)) throw InputError(file + ": object/scale must be a positive number");
-  for (const auto& [name, value] : {std::pair{"object/mass", &out.mass_kg}, std::pair{"object/friction", &out.friction}}) {
+  if (!(out.scale > 0) || !std::isfinite(out.scale))
+    throw InputError(file + ": object/scale must be a positive number");
+  for (const auto& [name, value] :
+       {std::pair{"object/mass", &out.mass_kg}, std::pair{"object/friction", &out.friction}}) {
     if (!grasps.Exists(name)) continue;
     const double v = grasps.ReadScalar<double>(name);
     if (!std::isfinite(v) || v < 0) throw InputError(file + ": " + name + " must be a finite number >= 0");

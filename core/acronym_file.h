@@ -13,10 +13,10 @@
 namespace ngdf {
 
 struct AcronymGrasps {
-  int64_t grasps_in_file = 0;                    // N, before max_grasps
+  int64_t grasps_in_file = 0;                      // N, before max_grasps
   std::vector<Eigen::Isometry3d> mesh_from_grasp;  // the first min(N, max_grasps), rotations projected to SO(3)
-  std::vector<int8_t> flex_labels;               // (same count) 1 = FleX success; empty when absent
-  std::string mesh_file;                         // object/file as written
+  std::vector<int8_t> flex_labels;                 // (same count) 1 = FleX success; empty when absent
+  std::string mesh_file;                           // object/file as written
   double scale = 1;
   std::optional<double> mass_kg, friction;
 };

@@ -56,6 +56,8 @@ fi
 
 seconds="${2:?usage: scripts/fuzz.sh TARGET|all SECONDS [JOBS]}"
 jobs="${3:-1}"
+parallel=()
+[[ $jobs -gt 1 ]] && parallel=(-jobs="$jobs" -workers="$jobs")
 [[ $what == all ]] && selected=("${targets[@]}") || IFS=, read -r -a selected <<<"$what"
 for target in "${selected[@]}"; do
   [[ " ${targets[*]} " == *" $target "* ]] || { echo "fuzz.sh: unknown target '$target' (${targets[*]})" >&2; exit 2; }
@@ -72,12 +74,12 @@ for target in "${selected[@]}"; do
   # it read from a corrupt header and handles the NULL), instead of ASan stopping the run.
   (cd "$build" && ASAN_OPTIONS="allocator_may_return_null=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}" LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}" \
     UBSAN_OPTIONS="print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}" "$build/tests/fuzz/${target}_fuzz" -max_total_time="$seconds" -timeout=25 -rss_limit_mb=4096 -malloc_limit_mb=65536 \
-    -print_final_stats=1 -artifact_prefix="$build/artifacts/$target/" -jobs="$jobs" -workers="$jobs" \
+    -print_final_stats=1 -artifact_prefix="$build/artifacts/$target/" "${parallel[@]}" \
     "$build/corpus/$target" "$root/tests/fuzz/corpus/$target") >"$log" 2>&1
   rc=$?
   set -e
   # With -jobs, each worker logs to fuzz-N.log in the working folder.
-  cat "$build"/fuzz-*.log >>"$log" 2>/dev/null && rm -f "$build"/fuzz-*.log
+  if [[ $jobs -gt 1 ]]; then cat "$build"/fuzz-*.log >>"$log" 2>/dev/null && rm -f "$build"/fuzz-*.log; fi
   runs=$(grep -h 'stat::number_of_executed_units' "$log" | awk '{s += $2} END {print s + 0}')
   echo "   executions: $runs; corpus now $(ls "$build/corpus/$target" | wc -l) inputs; exit $rc (log $log)"
   if [[ $rc -ne 0 ]]; then

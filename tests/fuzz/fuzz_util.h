@@ -31,7 +31,8 @@ inline const std::filesystem::path& ScratchDir() {
 
 inline std::filesystem::path WriteScratch(const std::string& name, const uint8_t* data, size_t size) {
   const auto path = ScratchDir() / name;
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data), std::streamsize(size));
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(data), std::streamsize(size));
   return path;
 }
 

@@ -34,46 +34,136 @@ using ngdf::fuzz::ByteReader;
 
 void ReadWith(int reader, const fs::path& path) {
   switch (reader) {
-    case 0: (void)ngdf::ReadGraspsFile(path); break;
-    case 1: (void)ngdf::ReadValidGraspsFile(path); break;
-    case 2: (void)ngdf::ReadCloudsFile(path); break;
-    case 3: (void)ngdf::ReadOccupancyFile(path); break;
-    case 4: (void)ngdf::ReadLatentsFile(path); break;
-    case 5: (void)ngdf::ReadLabelsFile(path); break;
-    case 6: (void)ngdf::ReadQueriesFile(path); break;
-    case 7: (void)ngdf::ReadObjectFile(path); break;
-    case 8: (void)ngdf::ReadModelFile(path); break;
-    case 9: (void)ngdf::ReadCheckpoint(path); break;
-    case 10: (void)ngdf::ReadEncoderFile(path); break;
-    default: (void)ngdf::ReadAcronymGrasps(path, 0, 1e-4); break;
+    case 0:
+      (void)ngdf::ReadGraspsFile(path);
+      break;
+    case 1:
+      (void)ngdf::ReadValidGraspsFile(path);
+      break;
+    case 2:
+      (void)ngdf::ReadCloudsFile(path);
+      break;
+    case 3:
+      (void)ngdf::ReadOccupancyFile(path);
+      break;
+    case 4:
+      (void)ngdf::ReadLatentsFile(path);
+      break;
+    case 5:
+      (void)ngdf::ReadLabelsFile(path);
+      break;
+    case 6:
+      (void)ngdf::ReadQueriesFile(path);
+      break;
+    case 7:
+      (void)ngdf::ReadObjectFile(path);
+      break;
+    case 8:
+      (void)ngdf::ReadModelFile(path);
+      break;
+    case 9:
+      (void)ngdf::ReadCheckpoint(path);
+      break;
+    case 10:
+      (void)ngdf::ReadEncoderFile(path);
+      break;
+    default:
+      (void)ngdf::ReadAcronymGrasps(path, 0, 1e-4);
+      break;
   }
 }
 constexpr int kReaders = 12;
 
-const char* const kNames[] = {
-    "grasps/transforms", "grasps/qualities/flex/object_in_gripper", "object/file", "object/scale", "object/mass",
-    "object/friction", "object/mesh_from_object", "mesh/vertices", "mesh/faces", "mesh/area", "mesh/volume",
-    "mesh/bbox_min", "mesh/bbox_max", "grasps/object_from_grasp", "grasps/contacts", "grasps/source_labels",
-    "valid/object_from_grasp", "valid/contacts", "valid/normals", "valid/cosine", "valid/grasp_index",
-    "clouds/points", "clouds/offsets", "clouds/world_from_object", "clouds/cloud_mean", "clouds/camera_index",
-    "clouds/attempts", "clouds/full_points", "clouds/full_offsets", "clouds/merged_points", "cameras/intrinsics",
-    "cameras/world_from_camera", "cameras/size", "cameras/near_far", "occupancy/points", "occupancy/inside",
-    "occupancy/winding_number", "latents", "labels/success", "labels/phase", "labels/slip_m", "labels/opening_m",
-    "labels/done", "labels/source_labels", "queries/positions", "queries/quaternions", "queries/distances",
-    "queries/nearest", "queries/is_positive", "queries/validation", "queries/flipped", "positives/object_from_grasp",
-    "positives/source_index", "histogram/counts", "histogram/edges", "model/lin0.weight", "model/lin0.bias",
-    "config/model/input_dim", "config/model/hidden_width", "config/model/hidden_layers", "config/model/output_dim",
-    "config/model/weight_norm_layers", "config/model/output_activation", "config/objects", "config/sampler/frame",
-    "config/sampler/latent", "config/sampler/latent_dim", "config/sampler/cloud_axes", "optimizer/pending_loss_sum",
-    "optimizer/pending_loss_count", "history/step", "history/epoch", "history/train_loss", "history/validation_loss",
-    "config/encoder/neighbours", "config/encoder/hidden", "config/encoder/latent_channels", "config/encoder/blocks",
-    "config/encoder/input_scale", "config/decoder/width", "config/decoder/blocks", "split/train_objects",
-    "split/held_out_objects", "training/objects", "sampler/axis_readout"};
-const char* const kAttributes[] = {"schema", "schema_version", "object_id", "stamp", "step", "total_steps",
-                                   "batch_size", "seed", "fingerprint", "count", "latent_dim"};
-const char* const kSchemas[] = {"ngdf.grasps", "ngdf.valid_grasps", "ngdf.clouds", "ngdf.occupancy",
-                                "ngdf.latents", "ngdf.labels", "ngdf.queries", "ngdf.object",
-                                "ngdf.model", "ngdf.checkpoint", "ngdf.encoder", ""};
+const char* const kNames[] = {"grasps/transforms",
+                              "grasps/qualities/flex/object_in_gripper",
+                              "object/file",
+                              "object/scale",
+                              "object/mass",
+                              "object/friction",
+                              "object/mesh_from_object",
+                              "mesh/vertices",
+                              "mesh/faces",
+                              "mesh/area",
+                              "mesh/volume",
+                              "mesh/bbox_min",
+                              "mesh/bbox_max",
+                              "grasps/object_from_grasp",
+                              "grasps/contacts",
+                              "grasps/source_labels",
+                              "valid/object_from_grasp",
+                              "valid/contacts",
+                              "valid/normals",
+                              "valid/cosine",
+                              "valid/grasp_index",
+                              "clouds/points",
+                              "clouds/offsets",
+                              "clouds/world_from_object",
+                              "clouds/cloud_mean",
+                              "clouds/camera_index",
+                              "clouds/attempts",
+                              "clouds/full_points",
+                              "clouds/full_offsets",
+                              "clouds/merged_points",
+                              "cameras/intrinsics",
+                              "cameras/world_from_camera",
+                              "cameras/size",
+                              "cameras/near_far",
+                              "occupancy/points",
+                              "occupancy/inside",
+                              "occupancy/winding_number",
+                              "latents",
+                              "labels/success",
+                              "labels/phase",
+                              "labels/slip_m",
+                              "labels/opening_m",
+                              "labels/done",
+                              "labels/source_labels",
+                              "queries/positions",
+                              "queries/quaternions",
+                              "queries/distances",
+                              "queries/nearest",
+                              "queries/is_positive",
+                              "queries/validation",
+                              "queries/flipped",
+                              "positives/object_from_grasp",
+                              "positives/source_index",
+                              "histogram/counts",
+                              "histogram/edges",
+                              "model/lin0.weight",
+                              "model/lin0.bias",
+                              "config/model/input_dim",
+                              "config/model/hidden_width",
+                              "config/model/hidden_layers",
+                              "config/model/output_dim",
+                              "config/model/weight_norm_layers",
+                              "config/model/output_activation",
+                              "config/objects",
+                              "config/sampler/frame",
+                              "config/sampler/latent",
+                              "config/sampler/latent_dim",
+                              "config/sampler/cloud_axes",
+                              "optimizer/pending_loss_sum",
+                              "optimizer/pending_loss_count",
+                              "history/step",
+                              "history/epoch",
+                              "history/train_loss",
+                              "history/validation_loss",
+                              "config/encoder/neighbours",
+                              "config/encoder/hidden",
+                              "config/encoder/latent_channels",
+                              "config/encoder/blocks",
+                              "config/encoder/input_scale",
+                              "config/decoder/width",
+                              "config/decoder/blocks",
+                              "split/train_objects",
+                              "split/held_out_objects",
+                              "training/objects",
+                              "sampler/axis_readout"};
+const char* const kAttributes[] = {"schema",     "schema_version", "object_id",   "stamp", "step",      "total_steps",
+                                   "batch_size", "seed",           "fingerprint", "count", "latent_dim"};
+const char* const kSchemas[] = {"ngdf.grasps",  "ngdf.valid_grasps", "ngdf.clouds",  "ngdf.occupancy",
+                                "ngdf.latents", "ngdf.labels",       "ngdf.queries", "ngdf.object",
+                                "ngdf.model",   "ngdf.checkpoint",   "ngdf.encoder", ""};
 
 std::string PickName(ByteReader& in) {
   const uint8_t b = in.Byte();
@@ -82,8 +172,8 @@ std::string PickName(ByteReader& in) {
 }
 
 hid_t PickType(uint8_t b) {
-  static const hid_t* kTypes[] = {&H5T_NATIVE_DOUBLE, &H5T_NATIVE_FLOAT, &H5T_NATIVE_INT64, &H5T_NATIVE_INT32,
-                                  &H5T_NATIVE_INT8, &H5T_NATIVE_UINT8};
+  static const hid_t* kTypes[] = {&H5T_NATIVE_DOUBLE, &H5T_NATIVE_FLOAT, &H5T_NATIVE_INT64,
+                                  &H5T_NATIVE_INT32,  &H5T_NATIVE_INT8,  &H5T_NATIVE_UINT8};
   return *kTypes[b % 6];
 }
 
@@ -156,7 +246,8 @@ void AddAttribute(hid_t file, ByteReader& in, int reader) {
     const int64_t integer = which & 0x80 ? in.Raw<int64_t>() : int64_t(in.Byte() % 4);
     const double real = in.Raw<double>();
     const hid_t attribute = H5Acreate2(file, key.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
-    if (attribute >= 0) H5Awrite(attribute, type, kind == 1 ? static_cast<const void*>(&integer) : &real), H5Aclose(attribute);
+    if (attribute >= 0)
+      H5Awrite(attribute, type, kind == 1 ? static_cast<const void*>(&integer) : &real), H5Aclose(attribute);
   }
   H5Sclose(space);
 }
@@ -166,10 +257,18 @@ bool WriteProgram(const fs::path& path, ByteReader& in, int reader) {
   if (file < 0) return false;
   for (int op = 0; op < 64 && !in.empty(); ++op) {
     switch (in.Byte() % 4) {
-      case 0: AddNumeric(file, in, false); break;
-      case 1: AddString(file, in); break;
-      case 2: AddAttribute(file, in, reader); break;
-      default: AddNumeric(file, in, true); break;
+      case 0:
+        AddNumeric(file, in, false);
+        break;
+      case 1:
+        AddString(file, in);
+        break;
+      case 2:
+        AddAttribute(file, in, reader);
+        break;
+      default:
+        AddNumeric(file, in, true);
+        break;
     }
   }
   H5Fclose(file);

@@ -44,8 +44,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         begin = end + 1;
       }
     }
-    const auto file = ngdf::fuzz::WriteScratch("recipe.yaml", reinterpret_cast<const uint8_t*>(text.data()),
-                                               text.size());
+    const auto file =
+        ngdf::fuzz::WriteScratch("recipe.yaml", reinterpret_cast<const uint8_t*>(text.data()), text.size());
     Configure(ngdf::LoadRecipe(file, set));
   });
   return 0;
