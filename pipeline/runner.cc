@@ -181,6 +181,24 @@ std::vector<std::string> Pipeline::Dependents(const std::string& name) const {
   return ordered;
 }
 
+std::vector<std::string> Pipeline::ShardableOf(const std::vector<std::string>& selected) const {
+  std::set<std::string> left_out;
+  for (const auto& name : order_)
+    if (stages_.at(name)->gathers_objects())
+      for (const auto& dependent : Dependents(name)) left_out.insert(dependent);
+  std::vector<std::string> kept;
+  for (const auto& name : selected) {
+    if (!left_out.count(name)) {
+      kept.push_back(name);
+      continue;
+    }
+    LOG_INFO("== " << name << ": "
+                   << (stages_.at(name)->gathers_objects() ? "gathers every object" : "comes after a stage that does")
+                   << "; it runs in the merging run without --shard (skipped here)");
+  }
+  return kept;
+}
+
 std::vector<std::string> Pipeline::Selected(const RunOptions& options) const {
   if (!options.only.empty() && !options.from.empty()) throw InputError("use --only or --from, not both");
   std::vector<std::string> selected;
@@ -243,8 +261,8 @@ void Pipeline::WriteResolvedRecipe() const {
 RunSummary Pipeline::Run(const RunOptions& options) {
   if (options.shards < 1 || options.shard < 0 || options.shard >= options.shards)
     throw InputError("--shard K/N needs 0 <= K < N");
-  const std::vector<std::string> selected = Selected(options);
   const bool sharded = options.shards > 1;
+  const std::vector<std::string> selected = sharded ? ShardableOf(Selected(options)) : Selected(options);
   std::error_code ec;
   if (fs::exists(recipe_.workdir, ec) && !fs::is_empty(recipe_.workdir, ec) && !IsWorkspace(recipe_.workdir))
     throw InputError("workdir " + recipe_.workdir.string() +

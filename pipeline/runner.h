@@ -82,6 +82,8 @@ class Pipeline {
   StageContext MakeContext(const std::string& name) const;
   std::vector<std::string> Selected(const RunOptions& options) const;
   StageRunSummary RunStage(const std::string& name, const RunOptions& options);
+  // `selected` less the stages a shard run leaves to the merging run (Stage::gathers_objects).
+  std::vector<std::string> ShardableOf(const std::vector<std::string>& selected) const;
   RunSummary RunReadOnly(const std::vector<std::string>& selected, const RunOptions& options) const;
   enum class ItemCheck { kValid, kNotDone, kFailed, kInputsChanged, kOutputMissing, kOutputChanged };
   // Why an item is not done (kValid when it is); `verify` re-hashes its recorded outputs.

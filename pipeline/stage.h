@@ -101,6 +101,10 @@ class Stage {
   // True: the runner runs items in parallel, one per thread. False: items run one after the
   // other and the stage uses context.pool inside an item.
   virtual bool parallel_items() const { return true; }
+  // True: the stage's items are built over every object upstream (one model, one table), so a
+  // shard run, which sees only its share of the objects, leaves the stage and everything after it
+  // to the merging (unsharded) run.
+  virtual bool gathers_objects() const { return false; }
 };
 
 // Shared implementation of option handling for a stage with an Options struct.

@@ -59,6 +59,7 @@ class LevelSetStage : public StageWithOptions<LevelSetStageOptions> {
   std::vector<std::string> dependencies() const override;
   // Reads a given model's frame, which decides whether the render stage is read.
   void Configure(const StageConfig& config) override;
+  bool gathers_objects() const override { return true; }
   int schema_version() const override { return 1; }
   std::string description() const override {
     return "level-set descent on the field and shake test of the result (Table I)";

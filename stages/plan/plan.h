@@ -112,6 +112,7 @@ class PlanStage : public StageWithOptions<PlanStageOptions> {
   // The field (this workdir's export, which reaches train, render and ingest) and the filter's
   // positives for o1.
   std::vector<std::string> dependencies() const override { return {"export", "filter"}; }
+  bool gathers_objects() const override { return true; }
   int schema_version() const override { return 1; }
   std::string description() const override {
     return "reach-and-grasp plans for a Franka Panda with the field as goal, checked in Bullet (Table II)";

@@ -47,6 +47,7 @@ class PretrainStage : public StageWithOptions<PretrainStageOptions> {
  public:
   std::string name() const override { return "pretrain"; }
   std::vector<std::string> dependencies() const override { return {"occupancy", "render"}; }
+  bool gathers_objects() const override { return true; }
   int schema_version() const override { return 2; }  // 2: thread-count-independent bytes, files v2
   std::string description() const override { return "occupancy pretraining of the VN encoder (resumable)"; }
   bool parallel_items() const override { return false; }

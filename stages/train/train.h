@@ -59,6 +59,7 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
     if (options_.sampler.frame == PoseFrame::kCloud) return {"queries", "render"};
     return {"queries"};
   }
+  bool gathers_objects() const override { return true; }
   int schema_version() const override { return 2; }  // 2: thread-count-independent bytes, files v2
   std::string description() const override { return "train the grasp distance field (resumable)"; }
   bool parallel_items() const override { return false; }

@@ -102,12 +102,42 @@ constexpr char kSource[] = "source", kDoubled[] = "doubled", kSummed[] = "summed
 using DoubledStage = ScaleStage<kDoubled, kSource>;
 using SummedStage = ScaleStage<kSummed, kDoubled>;
 
+struct NoOptions {
+  template <class V>
+  void Visit(V&) {}
+  std::string Check() const { return ""; }
+};
+
+// One item over every item of `summed`: the sum of their values.
+class TotalStage : public StageWithOptions<NoOptions> {
+ public:
+  std::string name() const override { return "total"; }
+  std::vector<std::string> dependencies() const override { return {"summed"}; }
+  int schema_version() const override { return 1; }
+  std::string description() const override { return "fake gathering"; }
+  bool gathers_objects() const override { return true; }
+  std::vector<StageItem> ListItems(const StageContext& context) override {
+    uint64_t hash = 0;
+    for (const auto& [id, record] : context.UpstreamManifest("summed").items) hash = hash * 31 + record.input_hash + 1;
+    return {{"total", hash}};
+  }
+  nlohmann::json RunItem(const StageContext& context, const StageItem& item) override {
+    CountRun("total/" + item.id);
+    double total = 0;
+    for (const auto& [id, record] : context.UpstreamManifest("summed").items)
+      total += std::stod(ReadFileToString(context.UpstreamItemPath("summed", id)));
+    WriteFileAtomic(context.ItemPath(item.id), std::to_string(total));
+    return nlohmann::json::object();
+  }
+};
+
 const StageRegistry& Registry() {
   static const StageRegistry registry = [] {
     StageRegistry r;
     r.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<SourceStage>(); });
     r.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<DoubledStage>(); });
     r.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<SummedStage>(); });
+    r.Register([]() -> std::unique_ptr<Stage> { return std::make_unique<TotalStage>(); });
     return r;
   }();
   return registry;
@@ -256,6 +286,27 @@ TEST_F(RunnerTest, ShardsShareAStageAndTheirManifestsMerge) {
   EXPECT_EQ(Runs("source"), 5);
   const Manifest manifest = ReadManifest(dir_ / "work" / "source" / "manifest.json");
   EXPECT_EQ(manifest.items.size(), 5u);
+}
+
+// A stage over every object (a model, a table) runs in the merging run only: a shard run sees
+// only its share of the objects and would build it from part of them.
+TEST_F(RunnerTest, ShardRunsLeaveStagesOverEveryObjectToTheMergingRun) {
+  const std::string stages = all_ + "  total: {}\n";
+  for (int shard : {0, 1}) {
+    RunOptions options;
+    options.shard = shard;
+    options.shards = 2;
+    const RunSummary summary = Run(stages, options);
+    ASSERT_EQ(summary.stages.size(), 3u);
+    for (const auto& stage : summary.stages) EXPECT_NE(stage.stage, "total");
+  }
+  EXPECT_EQ(Runs("summed"), 4);
+  EXPECT_EQ(Runs("total"), 0);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "work" / "total"));
+  Run(stages);  // the merge
+  EXPECT_EQ(Runs("summed"), 4);
+  EXPECT_EQ(Runs("total"), 1);
+  EXPECT_EQ(std::stod(Output("total", "total")), 4 * 2.0 * 3.0);
 }
 
 TEST_F(RunnerTest, StatusReportsMissingFreshAndStale) {
