@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
@@ -224,6 +225,35 @@ ImportedGeometry ImportIsolated(const fs::path& path, int timeout_seconds) {
 
 constexpr int kMeshImportTimeoutSeconds = 600;
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
+int ThreadsOfThisProcess() {
+  std::error_code error;
+  int threads = 0;
+  for (fs::directory_iterator it("/proc/self/task", error), end; !error && it != end; it.increment(error)) ++threads;
+  return threads;
+}
+
+// glibc's malloc stays usable in the child of a multithreaded fork, but the sanitizers'
+// allocators in GCC 12 do not (a child deadlocked under ASan in the ingest tests). So sanitizer
+// builds import in this process while other threads run, unless NGDF_MESH_IMPORT_FORK=1 (the
+// fuzz runs: their only other thread is libFuzzer's memory monitor).
+bool ImportInAChild() {
+  if (!kSanitized) return true;
+  const char* force = std::getenv("NGDF_MESH_IMPORT_FORK");
+  return (force != nullptr && std::string(force) == "1") || ThreadsOfThisProcess() <= 1;
+}
+
 }  // namespace
 
 MeshLoadResult LoadMesh(const fs::path& path, double scale) {
@@ -239,7 +269,7 @@ MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   ImportedGeometry geometry;
   {
     std::lock_guard<std::mutex> lock(assimp_mutex);
-    geometry = ImportIsolated(path, kMeshImportTimeoutSeconds);
+    geometry = ImportInAChild() ? ImportIsolated(path, kMeshImportTimeoutSeconds) : ImportWithAssimp(path);
   }
   std::vector<double>& positions = geometry.positions;
   std::vector<int32_t>& indices = geometry.indices;
