@@ -246,12 +246,14 @@ int ThreadsOfThisProcess() {
 
 // glibc's malloc stays usable in the child of a multithreaded fork, but the sanitizers'
 // allocators in GCC 12 do not (a child deadlocked under ASan in the ingest tests). So sanitizer
-// builds import in this process while other threads run, unless NGDF_MESH_IMPORT_FORK=1 (the
-// fuzz runs: their only other thread is libFuzzer's memory monitor).
+// builds import in this process while other threads run. NGDF_MESH_IMPORT_FORK=1 always forks
+// (the fuzz runs: their only other thread is libFuzzer's memory monitor), =0 never does (to
+// debug assimp in place).
 bool ImportInAChild() {
-  if (!kSanitized) return true;
-  const char* force = std::getenv("NGDF_MESH_IMPORT_FORK");
-  return (force != nullptr && std::string(force) == "1") || ThreadsOfThisProcess() <= 1;
+  const char* choice = std::getenv("NGDF_MESH_IMPORT_FORK");
+  if (choice != nullptr && (std::string(choice) == "0" || std::string(choice) == "1"))
+    return std::string(choice) == "1";
+  return !kSanitized || ThreadsOfThisProcess() <= 1;
 }
 
 }  // namespace
@@ -264,12 +266,18 @@ MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   for (auto& ch : extension) ch = static_cast<char>(std::tolower(ch));
   if (extension == ".obj") CheckObjMaterials(path, result.warnings);
 
-  // One import at a time: they are a small part of any stage.
-  static std::mutex assimp_mutex;
   ImportedGeometry geometry;
-  {
+  if (ImportInAChild()) {
+    // Each child costs about 60 ms on a small OBJ: assimp's OBJ reader zero-fills a 16 MiB
+    // buffer, which in a fresh child is 4,096 page faults (1.5 ms in-process). Children share
+    // nothing, so imports run in parallel.
+    geometry = ImportIsolated(path, kMeshImportTimeoutSeconds);
+  } else {
+    // assimp's default file system shares state between importers (a data race under the thread
+    // sanitizer), so in-process imports run one at a time.
+    static std::mutex assimp_mutex;
     std::lock_guard<std::mutex> lock(assimp_mutex);
-    geometry = ImportInAChild() ? ImportIsolated(path, kMeshImportTimeoutSeconds) : ImportWithAssimp(path);
+    geometry = ImportWithAssimp(path);
   }
   std::vector<double>& positions = geometry.positions;
   std::vector<int32_t>& indices = geometry.indices;
