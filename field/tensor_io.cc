@@ -55,7 +55,11 @@ MlpConfig ReadMlpConfig(const H5File& file, const std::string& group) {
   MlpConfig config;
   config.input_dim = file.ReadScalar<int64_t>(group + "/input_dim");
   config.hidden_width = file.ReadScalar<int64_t>(group + "/hidden_width");
-  config.hidden_layers = static_cast<int>(file.ReadScalar<int64_t>(group + "/hidden_layers"));
+  const int64_t hidden_layers = file.ReadScalar<int64_t>(group + "/hidden_layers");
+  NGDF_CHECK_INPUT(hidden_layers >= 0 && hidden_layers <= 1024, file.path().string()
+                                                                    << ": " << group << "/hidden_layers is "
+                                                                    << hidden_layers << ", expected 0..1024");
+  config.hidden_layers = static_cast<int>(hidden_layers);
   config.output_dim = file.ReadScalar<int64_t>(group + "/output_dim");
   config.weight_norm_layers.clear();
   if (file.DatasetShape(group + "/weight_norm_layers")[0] > 0)
@@ -86,7 +90,10 @@ VnEncoderConfig ReadVnEncoderConfig(const H5File& file, const std::string& group
   config.input_scale = file.ReadScalar<double>(group + "/input_scale");
   config.hidden = file.ReadScalar<int64_t>(group + "/hidden");
   config.latent_channels = file.ReadScalar<int64_t>(group + "/latent_channels");
-  config.blocks = static_cast<int>(file.ReadScalar<int64_t>(group + "/blocks"));
+  const int64_t blocks = file.ReadScalar<int64_t>(group + "/blocks");
+  NGDF_CHECK_INPUT(blocks >= 1 && blocks <= 256,
+                   file.path().string() << ": " << group << "/blocks is " << blocks << ", expected 1..256");
+  config.blocks = static_cast<int>(blocks);
   config.conv_pos_slope = file.ReadScalar<double>(group + "/conv_pos_slope");
   config.slope = file.ReadScalar<double>(group + "/slope");
   const std::string problem = config.Check();

@@ -66,6 +66,12 @@ std::string MlpConfig::Check() const {
     problem << "hidden_layers must be >= 0, got " << hidden_layers;
   else if (output_dim < 1)
     problem << "output_dim must be >= 1, got " << output_dim;
+  else if (input_dim > (1 << 20) || hidden_width > (1 << 16) || hidden_layers > 1024 || output_dim > (1 << 16))
+    problem << "sizes beyond the bounds (input_dim <= 2^20, hidden_width <= 2^16, hidden_layers <= 1024, "
+               "output_dim <= 2^16): "
+            << input_dim << ", " << hidden_width << ", " << hidden_layers << ", " << output_dim;
+  else if (double(hidden_width) * double(hidden_width + input_dim + output_dim) * double(hidden_layers + 1) > 8e9)
+    problem << "more than 8e9 parameters (hidden_width " << hidden_width << ", hidden_layers " << hidden_layers << ")";
   for (int layer : weight_norm_layers) {
     if (!problem.str().empty()) break;
     if (layer < 0 || layer > hidden_layers)

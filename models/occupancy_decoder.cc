@@ -44,6 +44,8 @@ std::string OccupancyDecoderConfig::Check() const {
     problem << "blocks must be >= 0";
   else if (!(input_scale > 0))
     problem << "input_scale must be > 0";
+  else if (latent_channels > (1 << 14) || width > (1 << 16) || blocks > 256 || !std::isfinite(input_scale))
+    problem << "sizes beyond the bounds (latent_channels <= 2^14, width <= 2^16, blocks <= 256)";
   return problem.str();
 }
 

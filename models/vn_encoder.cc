@@ -99,6 +99,10 @@ std::string VnEncoderConfig::Check() const {
     problem << "hidden and latent_channels must be >= 1";
   else if (blocks < 1)
     problem << "blocks must be >= 1, got " << blocks;
+  else if (neighbours > 1024 || hidden > (1 << 14) || latent_channels > (1 << 14) || blocks > 256 ||
+           !std::isfinite(input_scale))
+    problem << "sizes beyond the bounds (neighbours <= 1024, hidden and latent_channels <= 2^14, blocks <= 256, "
+               "a finite input_scale)";
   return problem.str();
 }
 

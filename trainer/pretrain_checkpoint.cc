@@ -84,7 +84,12 @@ EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimiz
   e.decoder.latent_channels = e.encoder.latent_channels;
   e.decoder.input_scale = e.encoder.input_scale;
   e.decoder.width = file.ReadScalar<int64_t>("config/decoder/width");
-  e.decoder.blocks = static_cast<int>(file.ReadScalar<int64_t>("config/decoder/blocks"));
+  const int64_t decoder_blocks = file.ReadScalar<int64_t>("config/decoder/blocks");
+  NGDF_CHECK_INPUT(decoder_blocks >= 0 && decoder_blocks <= 256,
+                   path.string() << ": config/decoder/blocks is " << decoder_blocks << ", expected 0..256");
+  e.decoder.blocks = static_cast<int>(decoder_blocks);
+  const std::string decoder_problem = e.decoder.Check();
+  NGDF_CHECK_INPUT(decoder_problem.empty(), path.string() << ": config/decoder: " << decoder_problem);
   e.train_objects = SplitLines(file.ReadString("split/train_objects"));
   e.held_out_objects = SplitLines(file.ReadString("split/held_out_objects"));
   const VnEncoderLayout encoder(e.encoder);
