@@ -58,6 +58,8 @@ seconds="${2:?usage: scripts/fuzz.sh TARGET|all SECONDS [JOBS]}"
 jobs="${3:-1}"
 parallel=()
 [[ $jobs -gt 1 ]] && parallel=(-jobs="$jobs" -workers="$jobs")
+# NGDF_FUZZ_SEED fixes libFuzzer's random seed (CI sets it, so its short runs repeat themselves).
+[[ -n ${NGDF_FUZZ_SEED:-} ]] && parallel+=(-seed="$NGDF_FUZZ_SEED")
 [[ $what == all ]] && selected=("${targets[@]}") || IFS=, read -r -a selected <<<"$what"
 for target in "${selected[@]}"; do
   [[ " ${targets[*]} " == *" $target "* ]] || { echo "fuzz.sh: unknown target '$target' (${targets[*]})" >&2; exit 2; }
