@@ -154,7 +154,8 @@ bool ReadUntilClosed(int fd, std::string& bytes, int timeout_seconds) {
     pollfd poll_fd{fd, POLLIN, 0};
     const int ready = ::poll(&poll_fd, 1, static_cast<int>(std::min<int64_t>(left.count(), 1 << 30)));
     if (ready < 0 && errno == EINTR) continue;
-    if (ready <= 0) return ready == 0 ? false : true;
+    if (ready == 0) return false;  // the deadline passed
+    if (ready < 0) return true;    // poll failed: what came so far is parsed (and found short)
     const ssize_t n = ::read(fd, buffer, sizeof(buffer));
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return true;
