@@ -3,5 +3,5 @@ ngdf_add_library(ngdf_apps
   PUBLIC_DEPS ngdf_viz ngdf_stages ngdf_pipeline ngdf_core)
 
 add_executable(ngdf main.cc)
-target_link_libraries(ngdf PRIVATE ngdf_apps ngdf_stages ngdf_pipeline ngdf_core)
+target_link_libraries(ngdf PRIVATE ngdf_apps ngdf_stages ngdf_trainer ngdf_pipeline ngdf_core)
 install(TARGETS ngdf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

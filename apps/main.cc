@@ -9,6 +9,7 @@
 #include "apps/inspect.h"
 #include "core/allocator.h"
 #include "core/atomic_file.h"
+#include "core/communicator.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "core/strings.h"
@@ -17,6 +18,7 @@
 #include "pipeline/runner.h"
 #include "stages/plan/plan.h"
 #include "stages/register.h"
+#include "trainer/data_parallel.h"
 
 namespace ngdf {
 namespace {
@@ -302,6 +304,8 @@ int Main(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "--version" || command == "version") {
     std::cout << "ngdf " << VersionString() << "\n";
+    std::cout << "MPI data-parallel training: "
+              << (BuiltWithMpi() ? MpiLibraryVersion() : "unavailable (built without MPI)") << "\n";
     return 0;
   }
   if (command == "-h" || command == "--help" || command == "help") {
@@ -337,18 +341,48 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace ngdf
 
+namespace {
+
+// Rank 0 runs the command; the ranks above it serve its data-parallel jobs until it is done.
+int RunOnThisRank(int argc, char** argv) {
+  ngdf::Communicator& world = ngdf::World();
+  if (world.rank() != 0) {
+    try {
+      ngdf::ServeDataParallelJobs(world);
+      return 0;
+    } catch (const std::exception& e) {
+      ngdf::LogMessage(ngdf::LogLevel::kError, "MPI rank " + std::to_string(world.rank()) + ": " + e.what());
+      world.Abort(1);
+    }
+  }
+  int code = 1;
+  try {
+    code = ngdf::Main(argc, argv);
+  } catch (const ngdf::Cancelled&) {
+    ngdf::LogMessage(ngdf::LogLevel::kError, "interrupted; finished items are kept, run again to resume");
+    code = 130;
+  } catch (const ngdf::InputError& e) {
+    ngdf::LogMessage(ngdf::LogLevel::kError, e.what());
+    code = 2;
+  } catch (const std::exception& e) {
+    ngdf::LogMessage(ngdf::LogLevel::kError, e.what());
+    code = 1;
+  }
+  ngdf::EndDataParallelJobs(world);
+  return code;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   ngdf::KeepLargeAllocationsOnTheHeap();
   try {
-    return ngdf::Main(argc, argv);
-  } catch (const ngdf::Cancelled&) {
-    ngdf::LogMessage(ngdf::LogLevel::kError, "interrupted; finished items are kept, run again to resume");
-    return 130;
+    ngdf::StartWorld(&argc, &argv);
   } catch (const ngdf::InputError& e) {
     ngdf::LogMessage(ngdf::LogLevel::kError, e.what());
     return 2;
-  } catch (const std::exception& e) {
-    ngdf::LogMessage(ngdf::LogLevel::kError, e.what());
-    return 1;
   }
+  const int code = RunOnThisRank(argc, argv);
+  ngdf::StopWorld();
+  return code;
 }

@@ -16,6 +16,8 @@ target_link_libraries(shake_bench PRIVATE ngdf_bench_util ngdf_physics ngdf_stag
 
 add_executable(train_bench train_bench.cc)
 target_link_libraries(train_bench PRIVATE ngdf_bench_util ngdf_trainer ngdf_planner)
+add_executable(data_parallel_bench data_parallel_bench.cc)
+target_link_libraries(data_parallel_bench PRIVATE ngdf_bench_util ngdf_trainer)
 
 add_executable(gemm_shapes_bench gemm_shapes_bench.cc)
 target_link_libraries(gemm_shapes_bench PRIVATE Eigen3::Eigen)

@@ -31,8 +31,22 @@ target_include_directories(ngdf_hdf5 INTERFACE $<BUILD_INTERFACE:${HDF5_INCLUDE_
 target_link_libraries(ngdf_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
 target_compile_definitions(ngdf_hdf5 INTERFACE ${HDF5_DEFINITIONS})
 
+# MPI (optional): data-parallel training (core/communicator.cc, the only file that includes
+# mpi.h). Without it the build works and an MPI launch of several ranks is refused.
+add_library(ngdf_mpi INTERFACE)
+set(NGDF_HAVE_MPI OFF)
+if(NGDF_WITH_MPI)
+  set(MPI_CXX_SKIP_MPICXX TRUE)  # MPI's C interface from C++: no deprecated C++ bindings
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    set(NGDF_HAVE_MPI ON)
+    target_link_libraries(ngdf_mpi INTERFACE MPI::MPI_CXX)
+  endif()
+endif()
+message(STATUS "ngdf: MPI data-parallel training: ${NGDF_HAVE_MPI}")
+
 # The link-only wrappers above travel with the installed static libraries.
-install(TARGETS ngdf_hdf5 ngdf_xxhash EXPORT ngdfTargets)
+install(TARGETS ngdf_hdf5 ngdf_xxhash ngdf_mpi EXPORT ngdfTargets)
 
 if(NGDF_BUILD_TESTS)
   find_package(GTest REQUIRED)

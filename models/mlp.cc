@@ -285,20 +285,25 @@ void MlpBackward(const MlpLayout& layout, const S* params, MlpWorkspace<S>& ws, 
 }
 
 template <typename S>
-double L1Loss(const Eigen::Matrix<S, Dynamic, Dynamic>& output, const Eigen::Matrix<S, Dynamic, Dynamic>& target,
-              int64_t batch, Eigen::Matrix<S, Dynamic, Dynamic>* grad) {
+double L1LossSum(const Eigen::Matrix<S, Dynamic, Dynamic>& output, const Eigen::Matrix<S, Dynamic, Dynamic>& target,
+                 int64_t batch, Eigen::Matrix<S, Dynamic, Dynamic>* grad, S grad_scale) {
   const int64_t rows = output.rows();
-  const double count = static_cast<double>(rows * batch);
-  const S scale = S(1.0 / count);
   double sum = 0;
   for (int64_t c = 0; c < batch; ++c) {
     for (int64_t r = 0; r < rows; ++r) {
       const S difference = output(r, c) - target(r, c);
       sum += std::abs(static_cast<double>(difference));
-      if (grad) (*grad)(r, c) = difference > S(0) ? scale : (difference < S(0) ? -scale : S(0));
+      if (grad) (*grad)(r, c) = difference > S(0) ? grad_scale : (difference < S(0) ? -grad_scale : S(0));
     }
   }
-  return sum / count;
+  return sum;
+}
+
+template <typename S>
+double L1Loss(const Eigen::Matrix<S, Dynamic, Dynamic>& output, const Eigen::Matrix<S, Dynamic, Dynamic>& target,
+              int64_t batch, Eigen::Matrix<S, Dynamic, Dynamic>* grad) {
+  const double count = static_cast<double>(output.rows() * batch);
+  return L1LossSum<S>(output, target, batch, grad, S(1.0 / count)) / count;
 }
 
 MlpConfig FoldedConfig(const MlpConfig& config) {
@@ -327,16 +332,18 @@ ParameterVector<S> FoldWeightNorm(const MlpLayout& layout, const S* params) {
   return folded;
 }
 
-#define NGDF_INSTANTIATE_MLP(S)                                                                                    \
-  template void InitializeMlp<S>(const MlpLayout&, uint64_t, S*);                                                  \
-  template class MlpWorkspace<S>;                                                                                  \
-  template void MlpForwardMember<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, ThreadTeam*, int);      \
-  template void MlpBackwardMember<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool, ThreadTeam*, \
-                                     int);                                                                         \
-  template void MlpForward<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, ThreadTeam*);                 \
-  template void MlpBackward<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool, ThreadTeam*);      \
-  template double L1Loss<S>(const Eigen::Matrix<S, Dynamic, Dynamic>&, const Eigen::Matrix<S, Dynamic, Dynamic>&,  \
-                            int64_t, Eigen::Matrix<S, Dynamic, Dynamic>*);                                         \
+#define NGDF_INSTANTIATE_MLP(S)                                                                                      \
+  template void InitializeMlp<S>(const MlpLayout&, uint64_t, S*);                                                    \
+  template class MlpWorkspace<S>;                                                                                    \
+  template void MlpForwardMember<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, ThreadTeam*, int);        \
+  template void MlpBackwardMember<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool, ThreadTeam*,   \
+                                     int);                                                                           \
+  template void MlpForward<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, ThreadTeam*);                   \
+  template void MlpBackward<S>(const MlpLayout&, const S*, MlpWorkspace<S>&, int64_t, S*, bool, ThreadTeam*);        \
+  template double L1Loss<S>(const Eigen::Matrix<S, Dynamic, Dynamic>&, const Eigen::Matrix<S, Dynamic, Dynamic>&,    \
+                            int64_t, Eigen::Matrix<S, Dynamic, Dynamic>*);                                           \
+  template double L1LossSum<S>(const Eigen::Matrix<S, Dynamic, Dynamic>&, const Eigen::Matrix<S, Dynamic, Dynamic>&, \
+                               int64_t, Eigen::Matrix<S, Dynamic, Dynamic>*, S);                                     \
   template ParameterVector<S> FoldWeightNorm<S>(const MlpLayout&, const S*);
 
 NGDF_INSTANTIATE_MLP(float)

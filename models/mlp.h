@@ -152,6 +152,14 @@ double L1Loss(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& outpu
               const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& target, int64_t batch,
               Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* grad);
 
+// Sum of absolute errors over the first `batch` columns, in double, in column order; writes
+// sign * grad_scale (0 at ties) into `grad`. L1Loss is this with grad_scale 1 / count, divided by
+// count; a micro-batch of a larger batch passes that batch's 1 / count.
+template <typename Scalar>
+double L1LossSum(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& output,
+                 const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& target, int64_t batch,
+                 Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>* grad, Scalar grad_scale);
+
 // Folds weight normalisation into plain weights: a layout without normalised layers and its
 // parameters (what the planner checkpoint stores).
 MlpConfig FoldedConfig(const MlpConfig& config);

@@ -4,6 +4,7 @@ ngdf_add_library(ngdf_trainer
     training_set.cc
     checkpoint.cc
     trainer.cc
+    data_parallel.cc
     pretrain.cc
     pretrain_checkpoint.cc
   PUBLIC_DEPS ngdf_field ngdf_models ngdf_core)

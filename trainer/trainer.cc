@@ -30,6 +30,8 @@ std::string TrainOptions::Check() const {
     problem << "validate_every must be >= 0, got " << validate_every;
   else if (keep_checkpoints < 1)
     problem << "keep_checkpoints must be >= 1, got " << keep_checkpoints;
+  else if (micro_batches < 1 || micro_batches > batch_size)
+    problem << "micro_batches must be in 1..batch_size (" << batch_size << "), got " << micro_batches;
   return problem.str();
 }
 
@@ -40,7 +42,8 @@ double TrainOptions::LearningRateScale(int64_t step, int64_t total_steps) const 
   return 0.5 * (1.0 + std::cos(M_PI * static_cast<double>(step) / static_cast<double>(total_steps)));
 }
 
-Trainer::Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& options, uint64_t seed, int threads)
+Trainer::Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& options, uint64_t seed, int threads,
+                 Communicator* group)
     : model_(model),
       layout_(model),
       data_(data),
@@ -65,7 +68,17 @@ Trainer::Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& 
                      ? options.steps
                      : std::max<int64_t>(1, std::llround(options.epochs * static_cast<double>(steps_per_epoch_)));
   InitializeMlp(layout_, seed, params_.data());
+  Communicator& processes = group ? *group : World();
+  NGDF_CHECK(processes.rank() == 0, "the Trainer runs on rank 0; rank " << processes.rank() << " serves");
+  if (options.micro_batches > 1 || processes.size() > 1) {
+    const MicroBatchPlan plan{options.batch_size, options.micro_batches, processes.size()};
+    const std::string plan_problem = plan.Check();
+    NGDF_CHECK_INPUT(plan_problem.empty(), "training options: " << plan_problem);
+    parallel_ = std::make_unique<MlpDataParallel>(processes, layout_, plan, &team_);
+  }
 }
+
+Trainer::~Trainer() = default;
 
 void Trainer::Restore(const TrainingCheckpoint& c) {
   auto same = [&](bool condition, const char* what) {
@@ -133,6 +146,16 @@ void Trainer::RunStep(const Fill& fill) {
 void Trainer::Step() {
   const int64_t batch = options_.batch_size;
   data_.PrepareBatch(step_, batch);
+  if (parallel_) {
+    team_.Run([&](int member) {
+      const auto [c0, c1] = SplitRows(batch, member, team_.size(), 1);
+      data_.FillTrainingBatch(step_, batch, c0, c1, workspace_.input().data(), targets_.data());
+    });
+    MicroBatchStep();
+    pending_loss_sum_ += last_loss_;
+    ++pending_loss_count_;
+    return;
+  }
   RunStep([&](int64_t c0, int64_t c1) {
     data_.FillTrainingBatch(step_, batch, c0, c1, workspace_.input().data(), targets_.data());
   });
@@ -140,8 +163,28 @@ void Trainer::Step() {
   ++pending_loss_count_;
 }
 
+void Trainer::MicroBatchStep() {
+  const int64_t batch = options_.batch_size;
+  const double sum = parallel_->Step(params_.data(), workspace_.input().data(), targets_.data(), grads_.data());
+  last_loss_ = sum / static_cast<double>(model_.output_dim * batch);
+  const int64_t adam_step = step_ + 1;
+  const double learning_rate_scale = options_.LearningRateScale(step_, total_steps_);
+  team_.Run([&](int member) {
+    const auto [p0, p1] = SplitRows(layout_.parameter_count(), member, team_.size(), kTensorAlignment);
+    adam_.Update(params_.data(), grads_.data(), p0, p1, adam_step, learning_rate_scale);
+  });
+  ++step_;
+}
+
 double Trainer::StepOnBatch(const float* inputs, const float* targets) {
   const int64_t dim = layout_.config().input_dim;
+  if (parallel_) {
+    const int64_t batch = options_.batch_size;
+    std::copy(inputs, inputs + batch * dim, workspace_.input().data());
+    std::copy(targets, targets + batch * 6, targets_.data());
+    MicroBatchStep();
+    return last_loss_;
+  }
   RunStep([&](int64_t c0, int64_t c1) {
     std::copy(inputs + c0 * dim, inputs + c1 * dim, workspace_.input().data() + c0 * dim);
     std::copy(targets + c0 * 6, targets + c1 * 6, targets_.data() + c0 * 6);

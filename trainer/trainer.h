@@ -14,6 +14,7 @@
 #include "models/thread_team.h"
 #include "trainer/adam.h"
 #include "trainer/checkpoint.h"
+#include "trainer/data_parallel.h"
 #include "trainer/training_set.h"
 
 namespace ngdf {
@@ -39,6 +40,7 @@ struct TrainOptions {
   int64_t log_every = 200;          // steps per history row
   int64_t validate_every = 0;       // steps; 0 = once per epoch (and always at the end)
   int keep_checkpoints = 2;         // newest checkpoint files kept besides the final model
+  int64_t micro_batches = 1;        // fixed slices of a batch whose gradients a fixed tree sums
 
   template <class V>
   void Visit(V& v) {
@@ -52,6 +54,10 @@ struct TrainOptions {
     v("log_every", log_every, "steps per row of the loss log");
     v("validate_every", validate_every, "steps between validation passes; 0 = once per epoch");
     v("keep_checkpoints", keep_checkpoints, "newest step checkpoints kept on disk");
+    v("micro_batches", micro_batches,
+      "fixed slices of each batch, each slice's gradient computed whole and the slices summed over a fixed binary "
+      "tree: the weights are the same bytes for every number of MPI ranks up to micro_batches (1 = one product over "
+      "the batch; an MPI run needs micro_batches >= its rank count)");
   }
   std::string Check() const;
   // The factor on learning_rate at 0-based `step` of `total_steps`.
@@ -76,7 +82,11 @@ struct TrainCallbacks {
 
 class Trainer {
  public:
-  Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& options, uint64_t seed, int threads);
+  // `group`: the processes that share each batch (rank 0 constructs the Trainer; the others run
+  // ServeDataParallelJobs). Null: World(), one process unless started by an MPI launcher.
+  Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& options, uint64_t seed, int threads,
+          Communicator* group = nullptr);
+  ~Trainer();
 
   const MlpLayout& layout() const { return layout_; }
   int64_t step() const { return step_; }
@@ -98,6 +108,8 @@ class Trainer {
 
  private:
   void Step();
+  // The step of micro_batches > 1 or several ranks, on the batch already in the workspace.
+  void MicroBatchStep();
   template <typename Fill>
   void RunStep(const Fill& fill);
 
@@ -119,6 +131,7 @@ class Trainer {
   int64_t pending_loss_count_ = 0;
   double last_loss_ = 0;
   std::vector<HistoryRow> history_;
+  std::unique_ptr<MlpDataParallel> parallel_;  // micro_batches > 1 or a group of several ranks
 };
 
 }  // namespace ngdf

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/communicator.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/latents_file.h"
@@ -155,6 +156,9 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
   if (!resumed)
     PrepareFreshStart(checkpoints, context.force,
                       [&](const fs::path& path) { return ReadCheckpoint(path).stamp == stamp; });
+  if (World().size() > 1)
+    LOG_INFO("train: data-parallel over " << World().size() << " MPI ranks, " << options_.training.micro_batches
+                                          << " micro-batches per step");
   LOG_INFO("train: " << ids.size() << " object(s), " << data.training_rows() << " training rows, "
                      << data.validation_rows() << " validation rows, " << trainer.layout().parameter_count()
                      << " parameters, " << trainer.total_steps() << " steps of " << options_.training.batch_size);

@@ -131,6 +131,56 @@ TEST_F(CliTest, ShardedBuildsGiveTheBytesOfOneRun) {
   }
 }
 
+// Issue 23: `ngdf run --only train` under `mpirun -np 2` writes the model and loss log of one
+// process; so does a 2-rank run killed at its second checkpoint and resumed as one process; and
+// more ranks than micro-batches is refused. Skipped where MPI is not installed.
+TEST_F(CliTest, MpiTrainingGivesTheBytesOfOneProcess) {
+  std::string out;
+  if (RunCommand("command -v mpirun", &out) != 0) GTEST_SKIP() << "mpirun not found (openmpi-bin): MPI test skipped";
+  Ngdf("--version", &out);
+  if (out.find("unavailable") != std::string::npos) GTEST_SKIP() << "ngdf was built without MPI: MPI test skipped";
+  const fs::path recipe = dir_ / "mpi.yaml";
+  std::ofstream(recipe)
+      << "workdir: single\nthreads: 1\nobjects: {source: procedural, kinds: [mug, bottle], count: 1, "
+         "segments: 16}\nstages:\n  ingest: {}\n  sample_grasps: {candidates: 12}\n"
+         "  relabel: {grasps: sample_grasps}\n  filter: {}\n  queries: {count: 400, positives: relabel}\n"
+         "  train: {hidden_width: 64, hidden_layers: 3, weight_norm_layers: [1, 2], batch_size: 24, "
+         "micro_batches: 3, steps: 12, checkpoint_every: 4, log_every: 2, validate_every: 6}\n";
+  const std::string run = "run " + recipe.string();
+  std::string log;
+  ASSERT_EQ(Ngdf(run, &log), 0) << log;
+  for (const std::string copy : {"mpi", "killed", "sbatch"}) {
+    fs::copy(dir_ / "single", dir_ / copy, fs::copy_options::recursive);
+    fs::remove_all(dir_ / copy / "train");
+  }
+  const std::string mpirun = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np ";
+  const std::string ngdf = " " + NgdfBinary().string() + " " + run + " --only train --workdir ";
+  ASSERT_EQ(RunCommand(mpirun + "2" + ngdf + (dir_ / "mpi").string(), &log), 0) << log;
+  EXPECT_NE(log.find("over 2 MPI ranks"), std::string::npos) << log;
+  EXPECT_NE(RunCommand("NGDF_FAULT_KILL_AT=checkpoint:2 " + mpirun + "2" + ngdf + (dir_ / "killed").string(), &log), 0);
+  ASSERT_TRUE(fs::exists(dir_ / "killed" / "train" / "checkpoints" / "step_000000008.h5")) << log;
+  ASSERT_FALSE(fs::exists(dir_ / "killed" / "train" / "model.h5")) << log;
+  ASSERT_EQ(Ngdf(run + " --only train --workdir " + (dir_ / "killed").string(), &log), 0) << log;
+  EXPECT_NE(log.find("resuming from step_000000008.h5"), std::string::npos) << log;
+  // The Slurm script, with the launcher it would get from the allocation given here.
+  ASSERT_EQ(RunCommand("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SLURM_CPUS_PER_TASK=1 MPIRUN='mpirun "
+                       "--oversubscribe -np 2' NGDF=" +
+                           NgdfBinary().string() + " " + std::string(NGDF_SOURCE_DIR) + "/scripts/slurm/train.sbatch " +
+                           recipe.string() + " train --workdir " + (dir_ / "sbatch").string(),
+                       &log),
+            0)
+      << log;
+  EXPECT_NE(log.find("over 2 MPI ranks"), std::string::npos) << log;
+  for (const std::string copy : {"mpi", "killed", "sbatch"}) {
+    for (const std::string file : {"model.h5", "log.csv"})
+      EXPECT_EQ(FileBytes(dir_ / "single" / "train" / file), FileBytes(dir_ / copy / "train" / file))
+          << copy << "/train/" << file;
+    EXPECT_EQ(Ngdf("status " + recipe.string() + " --verify --workdir " + (dir_ / copy).string(), &out), 0) << out;
+  }
+  EXPECT_EQ(RunCommand(mpirun + "4" + ngdf + (dir_ / "mpi").string() + " --force", &log), 1) << log;
+  EXPECT_NE(log.find("micro_batches >= 4"), std::string::npos) << log;
+}
+
 // Issue 24: a forced rerun that is killed leaves the stage incomplete (its old records dropped
 // before any item ran), so the next plain run finishes the redo, with the same bytes.
 TEST_F(CliTest, AKilledForcedRunLeavesTheRedoToTheNextRun) {

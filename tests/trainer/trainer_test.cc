@@ -2,6 +2,8 @@
 // resumes bit-exactly, same bytes for a fixed thread count) and the planner's loader.
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include <cmath>
 #include <set>
 
@@ -702,6 +704,83 @@ TEST(TrainerTest, TheThreadCountDoesNotChangeTheWeights) {
   EXPECT_EQ(params[0], params[2]);
   EXPECT_EQ(losses[0], losses[1]);
   EXPECT_EQ(losses[0], losses[2]);
+}
+
+// Issue 23: data-parallel training. Rank 0 trains; ranks 1.. serve in threads of this process
+// (an InProcessGroup), as MPI ranks do in separate processes (tests/tools/mpi_train_test.sh).
+struct GroupRun {
+  ParameterVector<float> params;
+  std::vector<HistoryRow> history;
+  TrainingCheckpoint at_step_4;
+};
+
+GroupRun TrainInGroup(int ranks, int64_t micro_batches, int threads, const TrainingCheckpoint* resume = nullptr) {
+  MlpConfig model = TinyModel(7);
+  model.hidden_width = 96;
+  TrainOptions options = TinyTraining(9);
+  options.batch_size = 21;  // leaves of unequal rows
+  options.micro_batches = micro_batches;
+  options.checkpoint_every = 4;
+  options.validate_every = 3;
+  InProcessGroup group(ranks);
+  std::vector<std::thread> serving;
+  for (int r = 1; r < ranks; ++r) serving.emplace_back([&, r] { ServeDataParallelJobs(group.Rank(r)); });
+  GroupRun result;
+  {
+    TrainingSet data({SyntheticObject(300, 5, false)}, SamplerOptions{}, 3);
+    Trainer trainer(model, data, options, 3, threads, &group.Rank(0));
+    if (resume) trainer.Restore(*resume);
+    TrainCallbacks callbacks;
+    callbacks.checkpoint = [&](const TrainingCheckpoint& c) {
+      if (c.step == 4) result.at_step_4 = c;
+    };
+    trainer.Run(callbacks);
+    result.params = trainer.params();
+    result.history = trainer.history();
+  }
+  EndDataParallelJobs(group.Rank(0));
+  for (auto& thread : serving) thread.join();
+  return result;
+}
+
+void ExpectSameRun(const GroupRun& a, const GroupRun& b, const std::string& what) {
+  EXPECT_EQ(a.params, b.params) << what;
+  ASSERT_EQ(a.history.size(), b.history.size()) << what;
+  for (size_t i = 0; i < a.history.size(); ++i) {
+    EXPECT_EQ(a.history[i].train_loss, b.history[i].train_loss) << what << ", history row " << i;
+    EXPECT_EQ(a.history[i].validation_loss, b.history[i].validation_loss) << what << ", history row " << i;
+  }
+}
+
+TEST(TrainerTest, TheRankCountDoesNotChangeTheWeights) {
+  const GroupRun one = TrainInGroup(1, 4, 1);
+  ExpectSameRun(one, TrainInGroup(2, 4, 1), "2 ranks");
+  ExpectSameRun(one, TrainInGroup(3, 4, 2), "3 ranks of 2 threads");
+  ExpectSameRun(one, TrainInGroup(4, 4, 1), "4 ranks");
+  // The micro-batches are what the sum is over: one product over the batch rounds otherwise.
+  const GroupRun unsplit = TrainInGroup(1, 1, 1);
+  EXPECT_NE(one.params, unsplit.params);
+  EXPECT_NEAR(one.history.back().validation_loss, unsplit.history.back().validation_loss, 1e-4);
+}
+
+TEST(TrainerTest, ACheckpointOfOneRankCountResumesUnderAnother) {
+  const GroupRun whole = TrainInGroup(2, 4, 1);
+  ASSERT_EQ(whole.at_step_4.step, 4);
+  ExpectSameRun(whole, TrainInGroup(1, 4, 2, &whole.at_step_4), "2 ranks resumed as 1");
+  ExpectSameRun(whole, TrainInGroup(3, 4, 1, &whole.at_step_4), "2 ranks resumed as 3");
+}
+
+TEST(TrainerTest, MoreRanksThanMicroBatchesIsRefusedNamingTheOption) {
+  InProcessGroup group(3);
+  TrainingSet data({SyntheticObject(300, 5, false)}, SamplerOptions{}, 3);
+  TrainOptions options = TinyTraining(2);
+  options.micro_batches = 2;
+  try {
+    Trainer trainer(TinyModel(7), data, options, 3, 1, &group.Rank(0));
+    FAIL() << "3 ranks with 2 micro-batches were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("micro_batches >= 3"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
