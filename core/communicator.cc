@@ -77,7 +77,8 @@ class MpiWorld : public Communicator {
             "receive");
       int received = 0;
       MPI_Get_count(&status, MPI_BYTE, &received);
-      NGDF_CHECK(received == count, "MPI receive from rank " << from << ": " << received << " bytes, expected " << count);
+      NGDF_CHECK(received == count,
+                 "MPI receive from rank " << from << ": " << received << " bytes, expected " << count);
     });
   }
   void Broadcast(void* data, size_t bytes, int root) override {

@@ -342,6 +342,32 @@ std::vector<T> H5File::Read(const std::string& name, Shape* shape) const {
 }
 
 template <typename T>
+std::vector<T> H5File::ReadRows(const std::string& name, uint64_t first, uint64_t rows) const {
+  NGDF_H5_GUARD;
+  if (!IsDataset(name)) throw InputError(path_.string() + ": dataset '" + name + "' is missing");
+  NGDF_H5_TRY
+  H5::DataSet ds = impl_->file->openDataSet(Normalize(name));
+  const H5T_class_t type_class = ds.getTypeClass();
+  if (type_class != H5T_INTEGER && type_class != H5T_FLOAT)
+    throw InputError(path_.string() + ": dataset '" + name + "' is not numeric");
+  H5::DataSpace file_space = ds.getSpace();
+  const Shape dims = SpaceShape(file_space);
+  if (dims.empty() || first > dims[0] || rows > dims[0] - first)
+    throw InputError(path_.string() + ": dataset '" + name + "' of shape " + ShapeToString(dims) + " has no rows " +
+                     std::to_string(first) + ".." + std::to_string(first + rows));
+  std::vector<hsize_t> start(dims.size(), 0), count(dims.begin(), dims.end());
+  start[0] = first;
+  count[0] = rows;
+  std::vector<T> values(ElementCount(Shape(count.begin(), count.end())));
+  if (values.empty()) return values;
+  file_space.selectHyperslab(H5S_SELECT_SET, count.data(), start.data());
+  const H5::DataSpace memory_space(static_cast<int>(count.size()), count.data());
+  ds.read(values.data(), MemType<T>(), memory_space, file_space);
+  return values;
+  NGDF_H5_CATCH("cannot read rows of dataset '" << name << "'")
+}
+
+template <typename T>
 T H5File::ReadScalar(const std::string& name) const {
   Shape shape;
   const std::vector<T> values = Read<T>(name, &shape);
@@ -511,6 +537,7 @@ std::vector<std::string> H5File::AttributeNames(const std::string& object) const
   template void H5File::WriteScalar<T>(const std::string&, T);                                        \
   template std::vector<T> H5File::Read<T>(const std::string&, Shape*) const;                          \
   template T H5File::ReadScalar<T>(const std::string&) const;                                         \
+  template std::vector<T> H5File::ReadRows<T>(const std::string&, uint64_t, uint64_t) const;          \
   template void H5File::CreateAppendable<T>(const std::string&, const Shape&, const DatasetOptions&); \
   template void H5File::Append<T>(const std::string&, const T*, uint64_t);
 

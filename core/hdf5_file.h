@@ -56,6 +56,10 @@ class H5File {
   // Reads with conversion to T. `shape` receives the dataset's shape when not null.
   template <typename T>
   std::vector<T> Read(const std::string& name, Shape* shape = nullptr) const;
+  // Rows [first, first + rows) of a dataset along its first dimension (the whole of the other
+  // dimensions), with conversion to T; a range beyond the stored rows is an InputError.
+  template <typename T>
+  std::vector<T> ReadRows(const std::string& name, uint64_t first, uint64_t rows) const;
   template <typename T>
   T ReadScalar(const std::string& name) const;  // also accepts a one-element dataset
   std::string ReadString(const std::string& name) const;

@@ -34,10 +34,20 @@ struct QueriesRecord {
   std::vector<int64_t> histogram_counts;
 
   int64_t rows() const { return static_cast<int64_t>(nearest.size()); }
+  // Appends row `row` of `from` (every per-row field).
+  void AppendRow(const QueriesRecord& from, int64_t row);
+  // Bytes one row takes in memory.
+  static constexpr int64_t kRowBytes = 4 * (3 + 4 + 1 + 6) + 3;
   Eigen::Isometry3d Pose(int64_t row) const;  // as labelled (from the stored float values)
 };
 
 void WriteQueriesFile(const std::filesystem::path& path, const QueriesRecord& record);
 QueriesRecord ReadQueriesFile(const std::filesystem::path& path);
+// The header, positives and histogram, with only rows [first, first + rows) (row 0 of the record
+// is row `first` of the file): how a training run streams a file larger than its memory budget.
+QueriesRecord ReadQueriesRows(const std::filesystem::path& path, int64_t first, int64_t rows);
+int64_t QueriesFileRows(const std::filesystem::path& path);
+// The queries/validation column alone (1 byte per row).
+std::vector<int8_t> ReadQueriesValidation(const std::filesystem::path& path);
 
 }  // namespace ngdf

@@ -4,35 +4,22 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "trainer/pretrain.h"
 
 namespace ngdf {
 namespace {
 
-enum class ParallelOp : int64_t { kQuit = 0, kMlpJob = 1, kStep = 2, kEndJob = 3 };
-
-struct ParallelControl {
-  ParallelOp op = ParallelOp::kQuit;
-  int64_t value = 0;
-};
-
-constexpr int kInputsTag = 1, kTargetsTag = 2, kLossTag = 3, kTreeTag = 16;
-
-ParallelControl ReceiveControl(Communicator& comm) {
-  ParallelControl control;
-  comm.Broadcast(&control, sizeof control, 0);
-  return control;
-}
-
-void SendControl(Communicator& comm, ParallelOp op, int64_t value = 0) {
-  ParallelControl control{op, value};
-  comm.Broadcast(&control, sizeof control, 0);
-}
-
 // What a serving rank needs to build the same network and plan: the MLP configuration, the
 // plan's batch and leaves, and rank 0's thread count.
 std::vector<int64_t> EncodeJob(const MlpConfig& config, const MicroBatchPlan& plan, int threads) {
-  std::vector<int64_t> header{config.input_dim, config.hidden_width, config.hidden_layers, config.output_dim,
-                              static_cast<int64_t>(config.output_activation), plan.batch, plan.leaves, threads,
+  std::vector<int64_t> header{config.input_dim,
+                              config.hidden_width,
+                              config.hidden_layers,
+                              config.output_dim,
+                              static_cast<int64_t>(config.output_activation),
+                              plan.batch,
+                              plan.leaves,
+                              threads,
                               static_cast<int64_t>(config.weight_norm_layers.size())};
   for (int layer : config.weight_norm_layers) header.push_back(layer);
   return header;
@@ -62,6 +49,17 @@ Job DecodeJob(const std::vector<int64_t>& header, int ranks) {
 }
 
 }  // namespace
+
+ParallelControl ReceiveControl(Communicator& comm) {
+  ParallelControl control;
+  comm.Broadcast(&control, sizeof control, 0);
+  return control;
+}
+
+void SendControl(Communicator& comm, ParallelOp op, int64_t value) {
+  ParallelControl control{op, value};
+  comm.Broadcast(&control, sizeof control, 0);
+}
 
 std::string MicroBatchPlan::Check() const {
   std::ostringstream problem;
@@ -119,6 +117,42 @@ void TreeReduce(Communicator& comm, const MicroBatchPlan& plan, const std::vecto
   }
 }
 
+void ChainReduce(Communicator& comm, const MicroBatchPlan& plan, const std::vector<float*>& leaves, int64_t count,
+                 std::vector<float>* scratch) {
+  const int me = comm.rank(), ranks = comm.size();
+  NGDF_CHECK(static_cast<int64_t>(leaves.size()) == plan.FirstLeaf(me + 1) - plan.FirstLeaf(me),
+             "ChainReduce: rank " << me << " passed " << leaves.size() << " leaves");
+  const size_t bytes = static_cast<size_t>(count) * sizeof(float);
+  float* running = leaves[0];
+  size_t next = 1;
+  if (me > 0) {
+    scratch->resize(count);
+    running = scratch->data();
+    comm.Receive(running, bytes, me - 1, kChainTag);
+    next = 0;
+  }
+  for (; next < leaves.size(); ++next)
+    for (int64_t i = 0; i < count; ++i) running[i] += leaves[next][i];
+  if (ranks == 1) return;
+  if (me + 1 < ranks) comm.Send(running, bytes, me + 1, kChainTag);
+  if (me == ranks - 1) comm.Send(running, bytes, 0, kChainTag + 1);
+  if (me == 0) comm.Receive(leaves[0], bytes, ranks - 1, kChainTag + 1);
+}
+
+void GatherLeafValues(Communicator& comm, const MicroBatchPlan& plan, std::vector<double>* values) {
+  const int me = comm.rank();
+  values->resize(plan.leaves);
+  if (me != 0) {
+    const int64_t begin = plan.FirstLeaf(me), end = plan.FirstLeaf(me + 1);
+    comm.Send(values->data() + begin, sizeof(double) * (end - begin), 0, kLossTag);
+    return;
+  }
+  for (int r = 1; r < plan.ranks; ++r) {
+    const int64_t begin = plan.FirstLeaf(r), end = plan.FirstLeaf(r + 1);
+    comm.Receive(values->data() + begin, sizeof(double) * (end - begin), r, kLossTag);
+  }
+}
+
 MlpLeafGradient::MlpLeafGradient(const MlpLayout& layout, const MicroBatchPlan& plan, int rank, ThreadTeam* team)
     : layout_(layout),
       plan_(plan),
@@ -163,14 +197,8 @@ double MlpLeafGradient::Compute(Communicator& comm, const float* params, const f
       run(nullptr, 0);
   }
   TreeReduce(comm, plan_, buffers, parameters, &scratch_);
-  if (rank_ != 0) {
-    comm.Send(sums.data() + first, sizeof(double) * (last - first), 0, kLossTag);
-    return 0;
-  }
-  for (int r = 1; r < plan_.ranks; ++r) {
-    const int64_t begin = plan_.FirstLeaf(r), end = plan_.FirstLeaf(r + 1);
-    comm.Receive(sums.data() + begin, sizeof(double) * (end - begin), r, kLossTag);
-  }
+  GatherLeafValues(comm, plan_, &sums);
+  if (rank_ != 0) return 0;
   double total = 0;
   for (double sum : sums) total += sum;
   if (buffers[0] != grads) std::copy(buffers[0], buffers[0] + parameters, grads);
@@ -245,6 +273,9 @@ void ServeDataParallelJobs(Communicator& comm) {
         return;
       case ParallelOp::kMlpJob:
         ServeMlpJob(comm, control.value);
+        break;
+      case ParallelOp::kPretrainJob:
+        ServePretrainJob(comm, control.value);
         break;
       default:
         throw Error("data-parallel rank " + std::to_string(comm.rank()) + ": unexpected op " +

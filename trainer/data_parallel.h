@@ -26,6 +26,17 @@
 
 namespace ngdf {
 
+// The control word rank 0 broadcasts between steps and jobs.
+enum class ParallelOp : int64_t { kQuit = 0, kMlpJob = 1, kStep = 2, kEndJob = 3, kPretrainJob = 4 };
+struct ParallelControl {
+  ParallelOp op = ParallelOp::kQuit;
+  int64_t value = 0;
+};
+ParallelControl ReceiveControl(Communicator& comm);
+void SendControl(Communicator& comm, ParallelOp op, int64_t value = 0);
+// Message tags of the protocol (collectives need none).
+inline constexpr int kInputsTag = 1, kTargetsTag = 2, kLossTag = 3, kSampleTag = 4, kChainTag = 8, kTreeTag = 16;
+
 struct MicroBatchPlan {
   int64_t batch = 1;   // rows per optimiser step
   int64_t leaves = 1;  // micro-batches per step
@@ -45,6 +56,15 @@ struct MicroBatchPlan {
 // buffers hold partial sums). `scratch` is resized as needed.
 void TreeReduce(Communicator& comm, const MicroBatchPlan& plan, const std::vector<float*>& leaves, int64_t count,
                 std::vector<float>* scratch);
+
+// Sums the leaf buffers in leaf order, element by element (((l0 + l1) + l2) + ...), the running
+// sum handed from rank to rank: the bytes of the one-process fold for every rank count (the
+// pretraining's slot sum). On return rank 0's leaves[0] holds the total.
+void ChainReduce(Communicator& comm, const MicroBatchPlan& plan, const std::vector<float*>& leaves, int64_t count,
+                 std::vector<float>* scratch);
+// Rank 0 receives the other ranks' leaf values (one double per leaf) into `values` (size leaves);
+// the other ranks send theirs.
+void GatherLeafValues(Communicator& comm, const MicroBatchPlan& plan, std::vector<double>* values);
 
 // The L1 gradient of an MLP over this rank's leaves: forward, loss and backward per leaf (with
 // the team), then the tree. The loss gradient is scaled by 1 / (outputs x batch), so the tree's

@@ -1,6 +1,7 @@
 #include "trainer/pretrain.h"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -8,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "trainer/data_parallel.h"
 
 namespace ngdf {
 
@@ -34,9 +36,112 @@ std::string PretrainOptions::Check() const {
   return problem.str();
 }
 
+namespace {
+
+// What a serving rank needs to build the same networks and split: both configurations, the
+// batch, the points per sample, the slot count and rank 0's thread count.
+std::vector<int64_t> EncodePretrainJob(const VnEncoderConfig& e, const OccupancyDecoderConfig& d, int64_t batch,
+                                       int64_t points_per_sample, int slots, int threads) {
+  return {e.neighbours,
+          std::bit_cast<int64_t>(e.input_scale),
+          e.hidden,
+          e.latent_channels,
+          e.blocks,
+          std::bit_cast<int64_t>(e.conv_pos_slope),
+          std::bit_cast<int64_t>(e.slope),
+          d.latent_channels,
+          d.width,
+          d.blocks,
+          std::bit_cast<int64_t>(d.input_scale),
+          batch,
+          points_per_sample,
+          slots,
+          threads};
+}
+
+struct PretrainJob {
+  VnEncoderConfig encoder;
+  OccupancyDecoderConfig decoder;
+  int64_t batch = 0, points_per_sample = 0;
+  int slots = 0, threads = 1;
+};
+
+PretrainJob DecodePretrainJob(const std::vector<int64_t>& h) {
+  NGDF_CHECK(h.size() == 15, "pretraining job header of " << h.size() << " words");
+  PretrainJob job;
+  job.encoder.neighbours = h[0];
+  job.encoder.input_scale = std::bit_cast<double>(h[1]);
+  job.encoder.hidden = h[2];
+  job.encoder.latent_channels = h[3];
+  job.encoder.blocks = static_cast<int>(h[4]);
+  job.encoder.conv_pos_slope = std::bit_cast<double>(h[5]);
+  job.encoder.slope = std::bit_cast<double>(h[6]);
+  job.decoder.latent_channels = h[7];
+  job.decoder.width = h[8];
+  job.decoder.blocks = static_cast<int>(h[9]);
+  job.decoder.input_scale = std::bit_cast<double>(h[10]);
+  job.batch = h[11];
+  job.points_per_sample = h[12];
+  job.slots = static_cast<int>(h[13]);
+  job.threads = static_cast<int>(h[14]);
+  const std::string problem = job.encoder.Check() + job.decoder.Check();
+  NGDF_CHECK(problem.empty(), "pretraining job header: " << problem);
+  return job;
+}
+
+// The samples of `slots` [first, last) of a batch, in the order both ends walk them.
+template <typename F>
+void ForEachSlotSample(int64_t batch, int slots, int first, int last, F&& f) {
+  for (int slot = first; slot < last; ++slot)
+    for (int64_t b = slot; b < batch; b += slots) f(b);
+}
+
+}  // namespace
+
+struct Pretrainer::GroupJob {
+  Communicator* comm = nullptr;
+  bool mid_step = false;
+  std::vector<float> scratch;
+  ~GroupJob() {
+    if (mid_step) comm->Abort(70);  // the other ranks wait inside the step's messages
+    SendControl(*comm, ParallelOp::kEndJob);
+  }
+};
+
+void PretrainSlotGradients(const VnEncoderLayout& encoder, const OccupancyDecoderLayout& decoder, const float* params,
+                           int64_t batch, int slots, int first, int last, int64_t points_per_sample,
+                           const std::function<PretrainSampleView(int64_t)>& sample, ThreadTeam& team,
+                           std::vector<VnEncoderWorkspace<float>>& encoder_ws,
+                           std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws, const std::vector<float*>& grads,
+                           double* slot_loss) {
+  const int64_t decoder_offset = encoder.parameter_count();
+  const size_t parameters = size_t(encoder.parameter_count() + decoder.parameter_count());
+  team.Run([&](int member) {
+    std::vector<float> logits(static_cast<size_t>(points_per_sample)), logit_grads(logits.size()),
+        latent(size_t(encoder.config().latent_dim())), latent_grad(latent.size());
+    for (int slot = first + member; slot < last; slot += team.size()) {
+      float* g = grads[size_t(slot - first)];
+      std::fill(g, g + parameters, 0.0f);
+      for (int64_t b = slot; b < batch; b += slots) {
+        const PretrainSampleView view = sample(b);
+        VnEncodeForward(encoder, params, view.cloud, view.cloud_points, encoder_ws[size_t(member)], latent.data());
+        OccupancyForward(decoder, params + decoder_offset, latent.data(), view.points, points_per_sample,
+                         decoder_ws[size_t(member)], logits.data());
+        slot_loss[slot] +=
+            BinaryCrossEntropyWithLogits(logits.data(), view.labels, points_per_sample, logit_grads.data()) /
+            double(batch);
+        for (auto& v : logit_grads) v /= float(batch);
+        OccupancyBackward(decoder, params + decoder_offset, decoder_ws[size_t(member)], logit_grads.data(),
+                          g + decoder_offset, latent_grad.data());
+        VnEncodeBackward(encoder, params, encoder_ws[size_t(member)], latent_grad.data(), g);
+      }
+    }
+  });
+}
+
 Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderConfig& decoder,
                        std::vector<PretrainObject> train, std::vector<PretrainObject> held_out,
-                       const PretrainOptions& options, uint64_t seed, int threads)
+                       const PretrainOptions& options, uint64_t seed, int threads, Communicator* group)
     : encoder_(encoder),
       decoder_(decoder),
       train_(std::move(train)),
@@ -71,7 +176,23 @@ Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderCon
                                                             << options.batch_size);
   total_steps_ =
       options.steps > 0 ? options.steps : std::max<int64_t>(1, std::llround(options.epochs * double(steps_per_epoch_)));
+  Communicator& processes = group ? *group : World();
+  NGDF_CHECK(processes.rank() == 0, "the Pretrainer runs on rank 0; rank " << processes.rank() << " serves");
+  if (processes.size() == 1) return;
+  const int slots = int(slot_grads_.size());
+  NGDF_CHECK_INPUT(processes.size() <= slots, "pretraining over " << processes.size()
+                                                                  << " MPI ranks needs as many gradient slots, one "
+                                                                     "rank or more each: there are min(batch_size, "
+                                                                  << kGradientSlots << ") = " << slots);
+  group_ = std::make_unique<GroupJob>();
+  group_->comm = &processes;
+  std::vector<int64_t> header =
+      EncodePretrainJob(encoder, decoder, options.batch_size, options.points_per_sample, slots, team_.size());
+  SendControl(processes, ParallelOp::kPretrainJob, int64_t(header.size()));
+  processes.Broadcast(header.data(), header.size() * sizeof(int64_t), 0);
 }
+
+Pretrainer::~Pretrainer() = default;
 
 PretrainState Pretrainer::Snapshot() const {
   PretrainState state;
@@ -106,7 +227,7 @@ void Pretrainer::PrepareEpoch(int64_t epoch) {
 }
 
 void Pretrainer::NetworkPoints(const PretrainObject& object, const CloudSample& cloud,
-                               const std::vector<int64_t>& indices, std::vector<float>& points,
+                               const std::vector<int64_t>& indices, ParameterVector<float>& points,
                                std::vector<int8_t>& labels) {
   const Eigen::Isometry3d network_from_object = Eigen::Translation3d(-cloud.cloud_mean) * cloud.world_from_object;
   points.resize(3 * indices.size());
@@ -127,39 +248,34 @@ double Pretrainer::Step() {
   PrepareEpoch(epoch);
   const int64_t start = (step_ % steps_per_epoch_) * batch;
   const int slots = int(slot_grads_.size());
-  std::vector<double> slot_loss(size_t(slots), 0.0);
+  // The batch's samples as the networks see them, each drawn from its own seed.
+  std::vector<ParameterVector<float>> points(static_cast<size_t>(batch));
+  std::vector<std::vector<int8_t>> labels(static_cast<size_t>(batch));
+  std::vector<const CloudSample*> clouds(static_cast<size_t>(batch));
+  team_.Run([&](int member) {
+    std::vector<int64_t> indices(static_cast<size_t>(options_.points_per_sample));
+    for (int64_t b = member; b < batch; b += team_.size()) {
+      const Sample sample = samples_[size_t(permutation_[size_t(start + b)])];
+      const PretrainObject& object = train_[size_t(sample.object)];
+      clouds[size_t(b)] = &object.clouds[size_t(sample.cloud)];
+      Random random(MixSeed(seed_ ^ (uint64_t(epoch) << 32), uint64_t(sample.object) << 20 ^ uint64_t(sample.cloud)));
+      for (auto& index : indices) index = int64_t(random.UniformInt(uint64_t(object.occupancy.count())));
+      NetworkPoints(object, *clouds[size_t(b)], indices, points[size_t(b)], labels[size_t(b)]);
+    }
+  });
+  const auto view = [&](int64_t b) {
+    const CloudSample& cloud = *clouds[size_t(b)];
+    return PretrainSampleView{cloud.points.data(), int64_t(cloud.points.size() / 3), points[size_t(b)].data(),
+                              labels[size_t(b)].data()};
+  };
+  if (group_) return GroupStep(view);
+  std::vector<double> slot_loss(static_cast<size_t>(slots), 0.0);
+  std::vector<float*> grads;
+  for (auto& g : slot_grads_) grads.push_back(g.data());
+  PretrainSlotGradients(encoder_, decoder_, params_.data(), batch, slots, 0, slots, options_.points_per_sample, view,
+                        team_, encoder_ws_, decoder_ws_, grads, slot_loss.data());
   const int64_t adam_step = step_ + 1;
   team_.Run([&](int member) {
-    std::vector<int64_t> indices(size_t(options_.points_per_sample));
-    std::vector<float> points, logits, logit_grads, latent(size_t(encoder_.config().latent_dim())),
-        latent_grad(latent.size());
-    std::vector<int8_t> labels;
-    for (int slot = member; slot < slots; slot += team_.size()) {
-      auto& grads = slot_grads_[size_t(slot)];
-      std::fill(grads.begin(), grads.end(), 0.0f);
-      for (int64_t b = slot; b < batch; b += slots) {
-        const Sample sample = samples_[size_t(permutation_[size_t(start + b)])];
-        const PretrainObject& object = train_[size_t(sample.object)];
-        const CloudSample& cloud = object.clouds[size_t(sample.cloud)];
-        Random random(MixSeed(seed_ ^ (uint64_t(epoch) << 32), uint64_t(sample.object) << 20 ^ uint64_t(sample.cloud)));
-        for (auto& index : indices) index = int64_t(random.UniformInt(uint64_t(object.occupancy.count())));
-        NetworkPoints(object, cloud, indices, points, labels);
-        VnEncodeForward(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),
-                        encoder_ws_[size_t(member)], latent.data());
-        logits.resize(indices.size());
-        logit_grads.resize(indices.size());
-        OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(),
-                         int64_t(indices.size()), decoder_ws_[size_t(member)], logits.data());
-        slot_loss[size_t(slot)] +=
-            BinaryCrossEntropyWithLogits(logits.data(), labels.data(), int64_t(indices.size()), logit_grads.data()) /
-            double(batch);
-        for (auto& g : logit_grads) g /= float(batch);
-        OccupancyBackward(decoder_, params_.data() + decoder_offset_, decoder_ws_[size_t(member)], logit_grads.data(),
-                          grads.data() + decoder_offset_, latent_grad.data());
-        VnEncodeBackward(encoder_, params_.data(), encoder_ws_[size_t(member)], latent_grad.data(), grads.data());
-      }
-    }
-    team_.Sync();
     const auto [p0, p1] = SplitRows(int64_t(params_.size()), member, team_.size(), kTensorAlignment);
     auto& total = slot_grads_[0];
     for (size_t m = 1; m < slot_grads_.size(); ++m)
@@ -172,6 +288,105 @@ double Pretrainer::Step() {
   return loss;
 }
 
+double Pretrainer::GroupStep(const std::function<PretrainSampleView(int64_t)>& view) {
+  Communicator& comm = *group_->comm;
+  const int64_t batch = options_.batch_size, pps = options_.points_per_sample;
+  const int slots = int(slot_grads_.size());
+  const MicroBatchPlan plan{batch, slots, comm.size()};
+  group_->mid_step = true;
+  SendControl(comm, ParallelOp::kStep);
+  comm.Broadcast(params_.data(), params_.size() * sizeof(float), 0);
+  for (int r = 1; r < comm.size(); ++r) {
+    std::vector<int64_t> counts;
+    std::vector<float> floats;
+    std::vector<int8_t> sample_labels;
+    ForEachSlotSample(batch, slots, int(plan.FirstLeaf(r)), int(plan.FirstLeaf(r + 1)), [&](int64_t b) {
+      const PretrainSampleView v = view(b);
+      counts.push_back(v.cloud_points);
+      floats.insert(floats.end(), v.cloud, v.cloud + 3 * v.cloud_points);
+      floats.insert(floats.end(), v.points, v.points + 3 * pps);
+      sample_labels.insert(sample_labels.end(), v.labels, v.labels + pps);
+    });
+    comm.Send(counts.data(), counts.size() * sizeof(int64_t), r, kSampleTag);
+    comm.Send(floats.data(), floats.size() * sizeof(float), r, kSampleTag + 1);
+    comm.Send(sample_labels.data(), sample_labels.size(), r, kSampleTag + 2);
+  }
+  const int own = int(plan.FirstLeaf(1));
+  std::vector<double> slot_loss(static_cast<size_t>(slots), 0.0);
+  std::vector<float*> grads;
+  for (int slot = 0; slot < own; ++slot) grads.push_back(slot_grads_[size_t(slot)].data());
+  PretrainSlotGradients(encoder_, decoder_, params_.data(), batch, slots, 0, own, pps, view, team_, encoder_ws_,
+                        decoder_ws_, grads, slot_loss.data());
+  ChainReduce(comm, plan, grads, int64_t(params_.size()), &group_->scratch);
+  GatherLeafValues(comm, plan, &slot_loss);
+  group_->mid_step = false;
+  const int64_t adam_step = step_ + 1;
+  team_.Run([&](int member) {
+    const auto [p0, p1] = SplitRows(int64_t(params_.size()), member, team_.size(), kTensorAlignment);
+    adam_.Update(params_.data(), slot_grads_[0].data(), p0, p1, adam_step);
+  });
+  ++step_;
+  double loss = 0;
+  for (double l : slot_loss) loss += l;
+  return loss;
+}
+
+void ServePretrainJob(Communicator& comm, int64_t header_words) {
+  std::vector<int64_t> header(header_words);
+  comm.Broadcast(header.data(), header.size() * sizeof(int64_t), 0);
+  const PretrainJob job = DecodePretrainJob(header);
+  const VnEncoderLayout encoder(job.encoder);
+  const OccupancyDecoderLayout decoder(job.decoder);
+  ThreadTeam team(job.threads);
+  std::vector<VnEncoderWorkspace<float>> encoder_ws(size_t(team.size()));
+  std::vector<OccupancyDecoderWorkspace<float>> decoder_ws(size_t(team.size()));
+  const MicroBatchPlan plan{job.batch, job.slots, comm.size()};
+  const int first = int(plan.FirstLeaf(comm.rank())), last = int(plan.FirstLeaf(comm.rank() + 1));
+  const int64_t parameters = encoder.parameter_count() + decoder.parameter_count(), pps = job.points_per_sample;
+  ParameterVector<float> params(static_cast<size_t>(parameters));
+  std::vector<float> scratch;
+  std::vector<ParameterVector<float>> slot_grads(size_t(last - first), ParameterVector<float>(size_t(parameters)));
+  std::vector<float*> grads;
+  for (auto& g : slot_grads) grads.push_back(g.data());
+  int64_t samples = 0;
+  ForEachSlotSample(job.batch, job.slots, first, last, [&](int64_t) { ++samples; });
+  for (;;) {
+    const ParallelControl control = ReceiveControl(comm);
+    if (control.op == ParallelOp::kEndJob) return;
+    NGDF_CHECK(control.op == ParallelOp::kStep,
+               "pretraining rank " << comm.rank() << ": unexpected op " << static_cast<int64_t>(control.op));
+    comm.Broadcast(params.data(), params.size() * sizeof(float), 0);
+    std::vector<int64_t> counts(static_cast<size_t>(samples));
+    comm.Receive(counts.data(), counts.size() * sizeof(int64_t), 0, kSampleTag);
+    int64_t floats = 0;
+    for (int64_t n : counts) floats += 3 * n + 3 * pps;
+    std::vector<float> data(static_cast<size_t>(floats));
+    std::vector<int8_t> labels(static_cast<size_t>(samples * pps));
+    comm.Receive(data.data(), data.size() * sizeof(float), 0, kSampleTag + 1);
+    comm.Receive(labels.data(), labels.size(), 0, kSampleTag + 2);
+    // Each sample in its own aligned buffers, as on rank 0 (vectorised loops may start
+    // differently at another alignment).
+    std::vector<PretrainSampleView> views(static_cast<size_t>(job.batch));
+    std::vector<ParameterVector<float>> clouds(static_cast<size_t>(samples)), points(static_cast<size_t>(samples));
+    int64_t offset = 0, index = 0;
+    ForEachSlotSample(job.batch, job.slots, first, last, [&](int64_t b) {
+      const int64_t n = counts[size_t(index)];
+      clouds[size_t(index)].assign(data.begin() + offset, data.begin() + offset + 3 * n);
+      points[size_t(index)].assign(data.begin() + offset + 3 * n, data.begin() + offset + 3 * n + 3 * pps);
+      views[size_t(b)] = PretrainSampleView{clouds[size_t(index)].data(), n, points[size_t(index)].data(),
+                                            labels.data() + index * pps};
+      offset += 3 * n + 3 * pps;
+      ++index;
+    });
+    std::vector<double> slot_loss(static_cast<size_t>(job.slots), 0.0);
+    PretrainSlotGradients(
+        encoder, decoder, params.data(), job.batch, job.slots, first, last, pps,
+        [&](int64_t b) { return views[size_t(b)]; }, team, encoder_ws, decoder_ws, grads, slot_loss.data());
+    ChainReduce(comm, plan, grads, parameters, &scratch);
+    GatherLeafValues(comm, plan, &slot_loss);
+  }
+}
+
 OccupancyScore Pretrainer::Validate() {
   OccupancyScore score;
   std::vector<std::pair<int, int>> work;
@@ -182,12 +397,13 @@ OccupancyScore Pretrainer::Validate() {
   std::vector<double> bce(work.size());
   std::vector<int64_t> intersection(work.size()), union_count(work.size()), counts(work.size());
   team_.Run([&](int member) {
-    std::vector<float> points, logits, latent(size_t(encoder_.config().latent_dim()));
+    ParameterVector<float> points;
+    std::vector<float> logits, latent(size_t(encoder_.config().latent_dim()));
     std::vector<int8_t> labels;
     for (size_t w = size_t(member); w < work.size(); w += size_t(team_.size())) {
       const PretrainObject& object = held_out_[size_t(work[w].first)];
       const CloudSample& cloud = object.clouds[size_t(work[w].second)];
-      std::vector<int64_t> indices(size_t(object.occupancy.count()));
+      std::vector<int64_t> indices(static_cast<size_t>(object.occupancy.count()));
       std::iota(indices.begin(), indices.end(), int64_t{0});
       NetworkPoints(object, cloud, indices, points, labels);
       VnEncodeInference(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/clouds_file.h"
+#include "core/communicator.h"
 #include "core/occupancy_file.h"
 #include "models/mlp.h"
 #include "models/occupancy_decoder.h"
@@ -80,10 +81,33 @@ struct OccupancyScore {
   int64_t points = 0;
 };
 
+// One sample of a batch as the networks see it: a cloud (network frame) and labelled points.
+struct PretrainSampleView {
+  const float* cloud = nullptr;
+  int64_t cloud_points = 0;
+  const float* points = nullptr;  // (points_per_sample, 3)
+  const int8_t* labels = nullptr;
+};
+
+// Slots [first, last) of a batch (sample b in slot b % slots): each slot's gradient (written)
+// and its summed loss, sample by sample in batch order; the team splits the slots.
+void PretrainSlotGradients(const VnEncoderLayout& encoder, const OccupancyDecoderLayout& decoder, const float* params,
+                           int64_t batch, int slots, int first, int last, int64_t points_per_sample,
+                           const std::function<PretrainSampleView(int64_t)>& sample, ThreadTeam& team,
+                           std::vector<VnEncoderWorkspace<float>>& encoder_ws,
+                           std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws, const std::vector<float*>& grads,
+                           double* slot_loss);
+
+// A rank above 0 serves one pretraining job (trainer/data_parallel.h).
+void ServePretrainJob(Communicator& comm, int64_t header_words);
+
 class Pretrainer {
  public:
+  // `group`: the processes sharing each batch, one gradient slot or more each (null: World()).
   Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderConfig& decoder, std::vector<PretrainObject> train,
-             std::vector<PretrainObject> held_out, const PretrainOptions& options, uint64_t seed, int threads);
+             std::vector<PretrainObject> held_out, const PretrainOptions& options, uint64_t seed, int threads,
+             Communicator* group = nullptr);
+  ~Pretrainer();
 
   const VnEncoderLayout& encoder_layout() const { return encoder_; }
   const OccupancyDecoderLayout& decoder_layout() const { return decoder_; }
@@ -112,10 +136,12 @@ class Pretrainer {
     int32_t object, cloud;
   };
   double Step();
+  // Rank 0's part of a step over several ranks: the samples sent, own slots, the chain sum.
+  double GroupStep(const std::function<PretrainSampleView(int64_t)>& sample);
   void PrepareEpoch(int64_t epoch);
   // Fills the object's occupancy points of `indices` in the cloud's network frame.
   static void NetworkPoints(const PretrainObject& object, const CloudSample& cloud, const std::vector<int64_t>& indices,
-                            std::vector<float>& points, std::vector<int8_t>& labels);
+                            ParameterVector<float>& points, std::vector<int8_t>& labels);
 
   VnEncoderLayout encoder_;
   OccupancyDecoderLayout decoder_;
@@ -139,6 +165,8 @@ class Pretrainer {
   std::vector<PretrainHistoryRow> history_;
   std::vector<VnEncoderWorkspace<float>> encoder_ws_;
   std::vector<OccupancyDecoderWorkspace<float>> decoder_ws_;
+  struct GroupJob;  // several ranks: the job is open on them until destruction
+  std::unique_ptr<GroupJob> group_;
 };
 
 }  // namespace ngdf

@@ -35,6 +35,10 @@ std::string SamplerOptions::Check() const {
     problem << "latent_fit_ridge must be > 0, got " << latent_fit_ridge;
   else if (!(held_out_clouds >= 0 && held_out_clouds < 1))
     problem << "held_out_clouds must be in [0, 1), got " << held_out_clouds;
+  else if (!(memory_budget_mb > 0))
+    problem << "memory_budget_mb must be > 0, got " << memory_budget_mb;
+  else if (stream_chunk_rows < 1)
+    problem << "stream_chunk_rows must be >= 1, got " << stream_chunk_rows;
   return problem.str();
 }
 
@@ -50,19 +54,12 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
     : objects_(std::move(objects)), options_(options), encoding_(options.rotation_encoding), seed_(seed) {
   const std::string problem = options.Check();
   NGDF_CHECK_INPUT(problem.empty(), "sampler options: " << problem);
-  std::vector<RowRef> all_validation;
-  for (size_t o = 0; o < objects_.size(); ++o) {
-    const QueriesRecord& q = objects_[o].queries;
-    NGDF_CHECK_INPUT(!q.positives.empty(), "queries of " << q.object_id << " have no positives to learn from");
-    NGDF_CHECK_INPUT(options.frame == PoseFrame::kObject || !objects_[o].clouds.empty(),
-                     "frame: cloud needs rendered clouds, and " << q.object_id << " has none");
-    NGDF_CHECK_INPUT(options.latent != LatentSource::kCached ||
-                         objects_[o].latents.size() == objects_[o].clouds.size() * size_t(options.latent_dim),
-                     q.object_id << ": " << objects_[o].latents.size() << " cached latent values for "
-                                 << objects_[o].clouds.size() << " clouds of latent_dim " << options.latent_dim);
-    for (int64_t r = 0; r < q.rows(); ++r)
-      (q.validation[r] ? all_validation : training_).push_back(RowRef{static_cast<int32_t>(o), r});
-  }
+  CheckObjects();
+  streaming_ = !objects_.empty() && !objects_[0].queries_path.empty() && objects_[0].queries.rows() == 0;
+  if (streaming_)
+    ListRowsStreamed();
+  else
+    ListRowsInMemory();
   if (options.cloud_axes == CloudAxes::kLatentFit) {
     // Fitted on the training clouds only: the held-out ones are seen as the planner would.
     std::vector<const float*> latents;
@@ -83,10 +80,78 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
                                             &axis_readout_));
     }
   }
-  NGDF_CHECK_INPUT(!training_.empty(), "the training set is empty (no query rows outside the validation split)");
-  const int64_t keep = std::min<int64_t>(options.max_validation_rows, static_cast<int64_t>(all_validation.size()));
+  NGDF_CHECK_INPUT(training_rows() > 0, "the training set is empty (no query rows outside the validation split)");
+}
+
+void TrainingSet::CheckObjects() const {
+  for (const TrainingObject& object : objects_) {
+    const QueriesRecord& q = object.queries;
+    NGDF_CHECK_INPUT(!q.positives.empty(), "queries of " << q.object_id << " have no positives to learn from");
+    NGDF_CHECK_INPUT(options_.frame == PoseFrame::kObject || !object.clouds.empty(),
+                     "frame: cloud needs rendered clouds, and " << q.object_id << " has none");
+    NGDF_CHECK_INPUT(options_.latent != LatentSource::kCached ||
+                         object.latents.size() == object.clouds.size() * size_t(options_.latent_dim),
+                     q.object_id << ": " << object.latents.size() << " cached latent values for "
+                                 << object.clouds.size() << " clouds of latent_dim " << options_.latent_dim);
+    NGDF_CHECK_INPUT(object.queries_path.empty() == (objects_[0].queries_path.empty()),
+                     "training objects must all be in memory or all streamed");
+  }
+}
+
+void TrainingSet::ListRowsInMemory() {
+  std::vector<RowRef> all_validation;
+  for (size_t o = 0; o < objects_.size(); ++o) {
+    const QueriesRecord& q = objects_[o].queries;
+    for (int64_t r = 0; r < q.rows(); ++r)
+      (q.validation[r] ? all_validation : training_).push_back(RowRef{static_cast<int32_t>(o), r});
+  }
+  const int64_t keep = std::min<int64_t>(options_.max_validation_rows, static_cast<int64_t>(all_validation.size()));
   for (int64_t i = 0; i < keep; ++i)
     validation_.push_back(all_validation[static_cast<size_t>(i * static_cast<int64_t>(all_validation.size()) / keep)]);
+}
+
+// The same validation rows as in memory (every k-th of the validation split over the objects in
+// order), read once and kept; the training rows listed as chunks with their training-row counts.
+// The validation column is read whole (1 byte a row), the rest one chunk at a time.
+void TrainingSet::ListRowsStreamed() {
+  const int64_t chunk = options_.stream_chunk_rows;
+  std::vector<int64_t> validation_counts(objects_.size(), 0);
+  int64_t total_validation = 0;
+  for (size_t o = 0; o < objects_.size(); ++o) {
+    const std::vector<int8_t> flags = ReadQueriesValidation(objects_[o].queries_path);
+    const int64_t rows = static_cast<int64_t>(flags.size());
+    for (int64_t first = 0; first < rows; first += chunk) {
+      const int64_t count = std::min(chunk, rows - first);
+      const int64_t validation =
+          std::count_if(flags.begin() + first, flags.begin() + first + count, [](int8_t v) { return v != 0; });
+      validation_counts[o] += validation;
+      if (count > validation) chunks_.push_back(StreamChunk{int32_t(o), first, count, count - validation});
+      stream_rows_ += count - validation;
+    }
+    total_validation += validation_counts[o];
+  }
+  const int64_t keep = std::min<int64_t>(options_.max_validation_rows, total_validation);
+  validation_records_.resize(objects_.size());
+  int64_t next = 0, seen = 0;  // the next pick (index into the validation split) and the split rows passed
+  for (size_t o = 0; o < objects_.size() && next < keep; ++o) {
+    const std::filesystem::path& path = objects_[o].queries_path;
+    const int64_t rows = QueriesFileRows(path);
+    for (int64_t first = 0; first < rows && next < keep; first += chunk) {
+      const QueriesRecord part = ReadQueriesRows(path, first, std::min(chunk, rows - first));
+      for (int64_t r = 0; r < part.rows() && next < keep; ++r) {
+        if (!part.validation[size_t(r)]) continue;
+        if (seen == next * total_validation / keep) {
+          validation_.push_back(RowRef{int32_t(o), first + r});
+          validation_local_.push_back(validation_records_[o].rows());
+          validation_records_[o].AppendRow(part, r);
+          ++next;
+        }
+        ++seen;
+      }
+    }
+  }
+  const double budget_rows = options_.memory_budget_mb * 1048576.0 / double(QueriesRecord::kRowBytes + 8);
+  window_chunks_ = std::max<int64_t>(1, static_cast<int64_t>(budget_rows / 2 / double(chunk)));
 }
 
 void TrainingSet::PrepareBatch(int64_t step, int64_t batch) {
@@ -94,18 +159,84 @@ void TrainingSet::PrepareBatch(int64_t step, int64_t batch) {
   NGDF_CHECK_INPUT(per_epoch > 0,
                    "batch size " << batch << " is larger than the training set (" << training_rows() << " rows)");
   const int64_t epoch = step / per_epoch;
+  if (streaming_) {
+    const int64_t start = (step % per_epoch) * batch;
+    return PrepareStreamedBatch(epoch, start, start + batch);
+  }
   if (permutation_epoch_ == epoch) return;
   Random random(MixSeed(seed_, 0x7065726d00000000ULL + static_cast<uint64_t>(epoch)));
   permutation_ = ShuffledIndices(training_.size(), random);
   permutation_epoch_ = epoch;
 }
 
+int64_t TrainingSet::WindowOf(int64_t position) const {
+  return std::upper_bound(window_starts_.begin(), window_starts_.end(), position) - window_starts_.begin() - 1;
+}
+
+// An epoch's row order when streaming: the chunks shuffled, cut into windows of window_chunks_
+// chunks, each window's training rows shuffled; a batch reads the one or two windows it spans.
+void TrainingSet::PrepareStreamedBatch(int64_t epoch, int64_t start, int64_t end) {
+  if (stream_epoch_ != epoch) {
+    Random random(MixSeed(seed_, 0x6368756e6b000000ULL + static_cast<uint64_t>(epoch)));
+    chunk_order_ = ShuffledIndices(chunks_.size(), random);
+    window_starts_.assign(1, 0);
+    for (size_t c = 0; c < chunk_order_.size(); c += size_t(window_chunks_)) {
+      int64_t rows = 0;
+      for (size_t k = c; k < std::min(chunk_order_.size(), c + size_t(window_chunks_)); ++k)
+        rows += chunks_[size_t(chunk_order_[k])].training_rows;
+      window_starts_.push_back(window_starts_.back() + rows);
+    }
+    windows_.clear();
+    stream_epoch_ = epoch;
+  }
+  const int64_t first = WindowOf(start), last = WindowOf(end - 1);
+  std::erase_if(windows_, [&](const StreamWindow& w) { return w.index < first || w.index > last; });
+  for (int64_t w = first; w <= last; ++w)
+    if (std::none_of(windows_.begin(), windows_.end(), [&](const StreamWindow& loaded) { return loaded.index == w; }))
+      LoadWindow(epoch, w);
+}
+
+void TrainingSet::LoadWindow(int64_t epoch, int64_t index) {
+  StreamWindow& window = windows_.emplace_back();
+  window.index = index;
+  const size_t begin = size_t(index * window_chunks_);
+  const size_t end = std::min(chunk_order_.size(), begin + size_t(window_chunks_));
+  for (size_t k = begin; k < end; ++k) {
+    const StreamChunk& chunk = chunks_[size_t(chunk_order_[k])];
+    window.chunks.push_back(chunk_order_[k]);
+    QueriesRecord& rows = window.records.emplace_back(
+        ReadQueriesRows(objects_[size_t(chunk.object)].queries_path, chunk.first, chunk.rows));
+    int64_t training = 0;
+    for (int64_t r = 0; r < rows.rows(); ++r) {
+      if (rows.validation[size_t(r)]) continue;
+      window.order.emplace_back(int32_t(k - begin), int32_t(r));
+      ++training;
+    }
+    NGDF_CHECK_INPUT(training == chunk.training_rows, objects_[size_t(chunk.object)].queries_path.string()
+                                                          << " changed while training: rows " << chunk.first << ".."
+                                                          << chunk.first + chunk.rows << " hold " << training
+                                                          << " training rows, " << chunk.training_rows << " before");
+  }
+  Random random(MixSeed(seed_, 0x77696e646f770000ULL ^ (static_cast<uint64_t>(epoch) << 24) ^ uint64_t(index)));
+  const std::vector<int64_t> permutation = ShuffledIndices(window.order.size(), random);
+  std::vector<std::pair<int32_t, int32_t>> shuffled(window.order.size());
+  for (size_t i = 0; i < permutation.size(); ++i) shuffled[i] = window.order[size_t(permutation[i])];
+  window.order = std::move(shuffled);
+}
+
 void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix3d& augmentation, float* input,
                          float* target) const {
+  NGDF_CHECK(!streaming_, "TrainingSet::Encode needs the rows in memory");
+  EncodeRow(object, objects_[static_cast<size_t>(object)].queries, row, cloud, augmentation, input, target);
+}
+
+void TrainingSet::EncodeRow(int object, const QueriesRecord& rows, int64_t local, int cloud,
+                            const Eigen::Matrix3d& augmentation, float* input, float* target) const {
   // In axes read from the latent, a rotated scene has rotated axes: the augmentation cancels.
   const Eigen::Matrix3d rotation = options_.AxesFromLatent() ? Eigen::Matrix3d::Identity() : augmentation;
   const TrainingObject& item = objects_[static_cast<size_t>(object)];
-  const QueriesRecord& q = item.queries;
+  const QueriesRecord& q = rows;
+  const int64_t row = local;
   Eigen::Isometry3d network_from_object = Eigen::Isometry3d::Identity();
   Eigen::Matrix3d latent_rotation = rotation;
   if (options_.frame == PoseFrame::kCloud) {
@@ -149,31 +280,51 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
     return;
   }
   // The metric is not rotation invariant: recompute it in the frame the network sees.
-  Eigen::Isometry3d object_from_grasp = q.positives[static_cast<size_t>(q.nearest[r])];
+  Eigen::Isometry3d object_from_grasp = item.queries.positives[static_cast<size_t>(q.nearest[r])];
   if (q.flipped[r]) object_from_grasp = object_from_grasp * MakeIsometry(RotationZ(M_PI), Eigen::Vector3d::Zero());
   const ControlDistances distances = ControlPointDistances(network_from_wrist, network_from_object * object_from_grasp);
   for (int k = 0; k < 6; ++k) target[k] = static_cast<float>(distances[k]);
+}
+
+void TrainingSet::FillTrainingRow(int64_t epoch, int object, const QueriesRecord& rows, int64_t local, int64_t row,
+                                  float* input, float* target) const {
+  // Seeded by the row itself, not its place in the epoch: streamed or not, a row gets the same
+  // cloud and rotation.
+  Random random(MixSeed(seed_ ^ (static_cast<uint64_t>(epoch) << 40),
+                        static_cast<uint64_t>(object) << 40 ^ static_cast<uint64_t>(row)));
+  const auto& clouds = objects_[static_cast<size_t>(object)].clouds;
+  const int cloud =
+      clouds.empty() ? 0
+                     : static_cast<int>(random.UniformInt(uint64_t(options_.TrainingClouds(int64_t(clouds.size())))));
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  if (options_.rotation_augmentation > 0 && random.Uniform() < options_.rotation_augmentation)
+    rotation = AugmentationRotation(random);
+  EncodeRow(object, rows, local, cloud, rotation, input, target);
 }
 
 void TrainingSet::FillTrainingBatch(int64_t step, int64_t batch, int64_t first, int64_t last, float* inputs,
                                     float* targets) const {
   const int64_t per_epoch = steps_per_epoch(batch);
   const int64_t epoch = step / per_epoch;
-  NGDF_CHECK(permutation_epoch_ == epoch, "PrepareBatch was not called for step " << step);
+  NGDF_CHECK((streaming_ ? stream_epoch_ : permutation_epoch_) == epoch,
+             "PrepareBatch was not called for step " << step);
   const int64_t start = (step % per_epoch) * batch;
   const int64_t dim = input_dim();
   for (int64_t c = first; c < last; ++c) {
-    const RowRef ref = training_[static_cast<size_t>(permutation_[static_cast<size_t>(start + c)])];
-    Random random(MixSeed(seed_ ^ (static_cast<uint64_t>(epoch) << 40),
-                          static_cast<uint64_t>(ref.object) << 40 ^ static_cast<uint64_t>(ref.row)));
-    const auto& clouds = objects_[static_cast<size_t>(ref.object)].clouds;
-    const int cloud =
-        clouds.empty() ? 0
-                       : static_cast<int>(random.UniformInt(uint64_t(options_.TrainingClouds(int64_t(clouds.size())))));
-    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-    if (options_.rotation_augmentation > 0 && random.Uniform() < options_.rotation_augmentation)
-      rotation = AugmentationRotation(random);
-    Encode(ref.object, ref.row, cloud, rotation, inputs + c * dim, targets + c * 6);
+    if (!streaming_) {
+      const RowRef ref = training_[static_cast<size_t>(permutation_[static_cast<size_t>(start + c)])];
+      FillTrainingRow(epoch, ref.object, objects_[size_t(ref.object)].queries, ref.row, ref.row, inputs + c * dim,
+                      targets + c * 6);
+      continue;
+    }
+    const int64_t position = start + c, w = WindowOf(position);
+    const auto window =
+        std::find_if(windows_.begin(), windows_.end(), [&](const StreamWindow& x) { return x.index == w; });
+    NGDF_CHECK(window != windows_.end(), "window " << w << " of step " << step << " is not loaded");
+    const auto [k, r] = window->order[size_t(position - window_starts_[size_t(w)])];
+    const StreamChunk& chunk = chunks_[size_t(window->chunks[size_t(k)])];
+    FillTrainingRow(epoch, chunk.object, window->records[size_t(k)], r, chunk.first + r, inputs + c * dim,
+                    targets + c * 6);
   }
 }
 
@@ -185,8 +336,10 @@ void TrainingSet::FillValidation(int64_t begin, int64_t end, float* inputs, floa
     const int64_t clouds = static_cast<int64_t>(objects_[static_cast<size_t>(ref.object)].clouds.size());
     const int64_t first = options_.FirstEvaluationCloud(clouds);
     const int cloud = clouds == 0 ? 0 : static_cast<int>(first + ref.row % (clouds - first));
-    Encode(ref.object, ref.row, cloud, Eigen::Matrix3d::Identity(), inputs + (i - begin) * dim,
-           targets + (i - begin) * 6);
+    const QueriesRecord& rows =
+        streaming_ ? validation_records_[size_t(ref.object)] : objects_[size_t(ref.object)].queries;
+    EncodeRow(ref.object, rows, streaming_ ? validation_local_[size_t(i)] : ref.row, cloud, Eigen::Matrix3d::Identity(),
+              inputs + (i - begin) * dim, targets + (i - begin) * 6);
   }
 }
 

@@ -23,6 +23,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,8 @@ struct SamplerOptions {
   CloudAxes cloud_axes = CloudAxes::kWorld;  // the axes of the cloud frame
   double held_out_clouds = 0.2;    // fraction of each object's clouds kept for validation (the original's 0.2)
   double latent_fit_ridge = 1e-3;  // cloud_axes: latent_fit: ridge weight of the readout's least squares
+  double memory_budget_mb = 4096;  // query rows held at once; beyond it they are streamed
+  int64_t stream_chunk_rows = 65536;
 
   template <class V>
   void Visit(V& v) {
@@ -64,6 +67,10 @@ struct SamplerOptions {
       "evaluation");
     v("latent_fit_ridge", latent_fit_ridge,
       "cloud_axes: latent_fit: ridge weight of the readout's least squares (latents scaled to unit norm)");
+    v("memory_budget_mb", memory_budget_mb,
+      "MiB of query rows held in memory; when the objects' rows need more, they are streamed from the query files: "
+      "each epoch shuffles the chunks, reads them in windows of half the budget and shuffles each window's rows");
+    v("stream_chunk_rows", stream_chunk_rows, "rows per chunk when streaming (the unit of the chunk shuffle)");
   }
   std::string Check() const;
   bool AxesFromLatent() const { return ngdf::AxesFromLatent(cloud_axes); }
@@ -75,7 +82,8 @@ struct SamplerOptions {
 };
 
 struct TrainingObject {
-  QueriesRecord queries;
+  QueriesRecord queries;  // streamed: the header and positives only, the rows read from queries_path
+  std::filesystem::path queries_path;
   std::vector<CloudSample> clouds;  // empty in the object frame
   std::vector<float> latents;       // (clouds, latent_dim) for latent: cached
 };
@@ -88,7 +96,8 @@ class TrainingSet {
   // cloud_axes: latent_fit: the readout fitted to the training clouds (empty otherwise).
   const std::vector<double>& axis_readout() const { return axis_readout_; }
   int64_t input_dim() const { return options_.InputDim(); }
-  int64_t training_rows() const { return static_cast<int64_t>(training_.size()); }
+  int64_t training_rows() const { return streaming_ ? stream_rows_ : static_cast<int64_t>(training_.size()); }
+  bool streaming() const { return streaming_; }
   int64_t validation_rows() const { return static_cast<int64_t>(validation_.size()); }
   int64_t steps_per_epoch(int64_t batch) const { return training_rows() / batch; }  // drop_last
 
@@ -101,7 +110,8 @@ class TrainingSet {
   // Validation rows [begin, end) of the used validation set, no augmentation.
   void FillValidation(int64_t begin, int64_t end, float* inputs, float* targets) const;
 
-  // One row as the network sees it (for tests and evaluation). `rotation` = identity for none.
+  // One row as the network sees it (for tests and evaluation; rows in memory only). `rotation`
+  // = identity for none.
   void Encode(int object, int64_t row, int cloud, const Eigen::Matrix3d& rotation, float* input, float* target) const;
 
  private:
@@ -109,6 +119,29 @@ class TrainingSet {
     int32_t object;
     int64_t row;
   };
+  // Streaming: a run of rows of one object's query file, and a window of chunks read together.
+  struct StreamChunk {
+    int32_t object;
+    int64_t first, rows, training_rows;
+  };
+  struct StreamWindow {
+    int64_t index = -1;
+    std::vector<int64_t> chunks;  // into chunks_
+    std::vector<QueriesRecord> records;
+    std::vector<std::pair<int32_t, int32_t>> order;  // (chunk in window, row in chunk), shuffled
+  };
+
+  void CheckObjects() const;
+  void ListRowsInMemory();
+  void ListRowsStreamed();
+  void PrepareStreamedBatch(int64_t epoch, int64_t start, int64_t end);
+  void LoadWindow(int64_t epoch, int64_t index);
+  int64_t WindowOf(int64_t position) const;
+  void FillTrainingRow(int64_t epoch, int object, const QueriesRecord& rows, int64_t local, int64_t row, float* input,
+                       float* target) const;
+  // `rows` holds the row at `local`; `object` gives the positives, clouds and latents.
+  void EncodeRow(int object, const QueriesRecord& rows, int64_t local, int cloud, const Eigen::Matrix3d& rotation,
+                 float* input, float* target) const;
 
   std::vector<TrainingObject> objects_;
   SamplerOptions options_;
@@ -121,6 +154,13 @@ class TrainingSet {
   std::vector<double> axis_readout_;
   int64_t permutation_epoch_ = -1;
   std::vector<int64_t> permutation_;
+  bool streaming_ = false;
+  std::vector<StreamChunk> chunks_;
+  int64_t window_chunks_ = 1, stream_rows_ = 0, stream_epoch_ = -1;
+  std::vector<int64_t> chunk_order_, window_starts_;
+  std::vector<StreamWindow> windows_;              // the loaded ones
+  std::vector<QueriesRecord> validation_records_;  // streamed: the used validation rows, per object
+  std::vector<int64_t> validation_local_;          // streamed: validation_[i]'s row in its record
 };
 
 // The original's augmentation rotation (pytransform3d matrix_from_euler_xyz, active form).

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/communicator.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/log.h"
@@ -98,6 +99,7 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   }
   Pretrainer trainer(options_.Encoder(), options_.Decoder(), std::move(train), std::move(held_out), options_.training,
                      context.seed, context.threads);
+  if (World().size() > 1) LOG_INFO("pretrain: data-parallel over " << World().size() << " MPI ranks");
   const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
   EncoderFile file;
   file.encoder = options_.Encoder();

@@ -12,6 +12,7 @@
 #include "core/hash.h"
 #include "core/latents_file.h"
 #include "core/log.h"
+#include "core/queries_file.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
 #include "pipeline/manifest.h"
@@ -88,10 +89,25 @@ fs::path MemberDir(const fs::path& stage_dir, const std::string& item_id) {
 
 TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::string>& object_ids,
                             const SamplerOptions& sampler, uint64_t seed) {
+  // Rows in memory take kRowBytes plus the row list and the epoch's permutation (16 + 8 bytes).
+  int64_t rows = 0;
+  for (const auto& id : object_ids) rows += QueriesFileRows(context.UpstreamItemPath("queries", id));
+  const double needed_mb = double(rows) * double(QueriesRecord::kRowBytes + 24) / 1048576.0;
+  const bool stream = needed_mb > sampler.memory_budget_mb;
+  if (stream)
+    LOG_INFO("train: " << rows << " query rows need " << std::llround(needed_mb) << " MiB, more than memory_budget_mb "
+                       << sampler.memory_budget_mb << ": streaming them in chunks of " << sampler.stream_chunk_rows
+                       << " rows");
   std::vector<TrainingObject> objects;
   for (const auto& id : object_ids) {
     TrainingObject object;
-    object.queries = ReadQueriesFile(context.UpstreamItemPath("queries", id));
+    const fs::path queries = context.UpstreamItemPath("queries", id);
+    if (stream) {
+      object.queries = ReadQueriesRows(queries, 0, 0);
+      object.queries_path = queries;
+    } else {
+      object.queries = ReadQueriesFile(queries);
+    }
     if (sampler.frame == PoseFrame::kCloud)
       object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
     if (sampler.latent == LatentSource::kCached) {

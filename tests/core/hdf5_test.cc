@@ -75,6 +75,27 @@ TEST(H5File, AppendGrowsChunkedDatasets) {
   EXPECT_EQ(shape, (Shape{3, 3}));
 }
 
+TEST(H5File, ReadRowsIsTheSliceOfTheWholeDataset) {
+  ScratchDir dir("h5_rows");
+  const auto path = dir.path() / "rows.h5";
+  std::vector<float> values(7 * 3);
+  for (size_t i = 0; i < values.size(); ++i) values[i] = 0.5f * float(i);
+  {
+    H5File file(path, H5File::Mode::kCreate);
+    file.Write("a/b", values, {7, 3}, DatasetOptions{4, 2});
+  }
+  const H5File file(path, H5File::Mode::kRead);
+  EXPECT_EQ(file.ReadRows<float>("a/b", 2, 4), std::vector<float>(values.begin() + 6, values.begin() + 18));
+  EXPECT_EQ(file.ReadRows<double>("a/b", 7, 0).size(), 0u);
+  try {
+    file.ReadRows<float>("a/b", 5, 3);
+    FAIL() << "rows beyond the dataset were read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("rows.h5: dataset 'a/b' of shape (7, 3) has no rows 5..8"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(H5File, SameContentGivesSameBytes) {
   ScratchDir dir("h5_bytes");
   auto write = [&](const std::string& name) {

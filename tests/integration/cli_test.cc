@@ -144,6 +144,9 @@ TEST_F(CliTest, MpiTrainingGivesTheBytesOfOneProcess) {
       << "workdir: single\nthreads: 1\nobjects: {source: procedural, kinds: [mug, bottle], count: 1, "
          "segments: 16}\nstages:\n  ingest: {}\n  sample_grasps: {candidates: 12}\n"
          "  relabel: {grasps: sample_grasps}\n  filter: {}\n  queries: {count: 400, positives: relabel}\n"
+         "  render: {clouds_per_object: 2, points: 64}\n  occupancy: {points: 500}\n"
+         "  pretrain: {hidden: 8, latent_channels: 4, encoder_blocks: 1, decoder_width: 8, decoder_blocks: 1, "
+         "points_per_sample: 200, batch_size: 4, steps: 6, checkpoint_every: 3, held_out_fraction: 0}\n"
          "  train: {hidden_width: 64, hidden_layers: 3, weight_norm_layers: [1, 2], batch_size: 24, "
          "micro_batches: 3, steps: 12, checkpoint_every: 4, log_every: 2, validate_every: 6}\n";
   const std::string run = "run " + recipe.string();
@@ -152,29 +155,31 @@ TEST_F(CliTest, MpiTrainingGivesTheBytesOfOneProcess) {
   for (const std::string copy : {"mpi", "killed", "sbatch"}) {
     fs::copy(dir_ / "single", dir_ / copy, fs::copy_options::recursive);
     fs::remove_all(dir_ / copy / "train");
+    fs::remove_all(dir_ / copy / "pretrain");
   }
   const std::string mpirun = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np ";
-  const std::string ngdf = " " + NgdfBinary().string() + " " + run + " --only train --workdir ";
+  const std::string ngdf = " " + NgdfBinary().string() + " " + run + " --only pretrain,train --workdir ";
   ASSERT_EQ(RunCommand(mpirun + "2" + ngdf + (dir_ / "mpi").string(), &log), 0) << log;
-  EXPECT_NE(log.find("over 2 MPI ranks"), std::string::npos) << log;
-  EXPECT_NE(RunCommand("NGDF_FAULT_KILL_AT=checkpoint:2 " + mpirun + "2" + ngdf + (dir_ / "killed").string(), &log), 0);
+  EXPECT_NE(log.find("train: data-parallel over 2 MPI ranks"), std::string::npos) << log;
+  EXPECT_NE(log.find("pretrain: data-parallel over 2 MPI ranks"), std::string::npos) << log;
+  // Killed at the train stage's second checkpoint (pretraining wrote 2 before it).
+  EXPECT_NE(RunCommand("NGDF_FAULT_KILL_AT=checkpoint:4 " + mpirun + "2" + ngdf + (dir_ / "killed").string(), &log), 0);
   ASSERT_TRUE(fs::exists(dir_ / "killed" / "train" / "checkpoints" / "step_000000008.h5")) << log;
   ASSERT_FALSE(fs::exists(dir_ / "killed" / "train" / "model.h5")) << log;
-  ASSERT_EQ(Ngdf(run + " --only train --workdir " + (dir_ / "killed").string(), &log), 0) << log;
+  ASSERT_EQ(Ngdf(run + " --only pretrain,train --workdir " + (dir_ / "killed").string(), &log), 0) << log;
   EXPECT_NE(log.find("resuming from step_000000008.h5"), std::string::npos) << log;
   // The Slurm script, with the launcher it would get from the allocation given here.
   ASSERT_EQ(RunCommand("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SLURM_CPUS_PER_TASK=1 MPIRUN='mpirun "
                        "--oversubscribe -np 2' NGDF=" +
                            NgdfBinary().string() + " " + std::string(NGDF_SOURCE_DIR) + "/scripts/slurm/train.sbatch " +
-                           recipe.string() + " train --workdir " + (dir_ / "sbatch").string(),
+                           recipe.string() + " pretrain,train --workdir " + (dir_ / "sbatch").string(),
                        &log),
             0)
       << log;
   EXPECT_NE(log.find("over 2 MPI ranks"), std::string::npos) << log;
   for (const std::string copy : {"mpi", "killed", "sbatch"}) {
-    for (const std::string file : {"model.h5", "log.csv"})
-      EXPECT_EQ(FileBytes(dir_ / "single" / "train" / file), FileBytes(dir_ / copy / "train" / file))
-          << copy << "/train/" << file;
+    for (const std::string file : {"train/model.h5", "train/log.csv", "pretrain/encoder.h5", "pretrain/log.csv"})
+      EXPECT_EQ(FileBytes(dir_ / "single" / file), FileBytes(dir_ / copy / file)) << copy << "/" << file;
     EXPECT_EQ(Ngdf("status " + recipe.string() + " --verify --workdir " + (dir_ / copy).string(), &out), 0) << out;
   }
   EXPECT_EQ(RunCommand(mpirun + "4" + ngdf + (dir_ / "mpi").string() + " --force", &log), 1) << log;

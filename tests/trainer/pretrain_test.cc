@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 
 #include "core/geometry.h"
 #include "core/random.h"
 #include "stages/occupancy/occupancy.h"
 #include "stages/pretrain/pretrain.h"
 #include "tests/test_util.h"
+#include "trainer/data_parallel.h"
 #include "trainer/pretrain.h"
 #include "trainer/pretrain_checkpoint.h"
 #include "trainer/training_set.h"
@@ -180,6 +182,53 @@ TEST(CachedLatentTest, AugmentationRotatesEveryLatentVector) {
   }
   options.frame = PoseFrame::kObject;
   EXPECT_NE(options.Check().find("latent: cached needs frame: cloud"), std::string::npos);
+}
+
+// Issue 23: pretraining over several ranks (in-process here, MPI ranks in CliTest) sums the same
+// gradient slots in the same order, so every rank count gives the one-process bytes, a
+// checkpoint of one rank count resumes under another, and more ranks than slots is refused.
+PretrainState PretrainInGroup(int ranks, const PretrainState* resume = nullptr, int64_t stop_at = -1) {
+  InProcessGroup group(ranks);
+  std::vector<std::thread> serving;
+  for (int r = 1; r < ranks; ++r) serving.emplace_back([&, r] { ServeDataParallelJobs(group.Rank(r)); });
+  PretrainState state;
+  {
+    Pretrainer trainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1), SphereObject("b", 0.06, 4, 2)},
+                       {SphereObject("c", 0.05, 1, 3)}, TinyOptions(10), 5, 1, &group.Rank(0));
+    if (resume) trainer.Restore(*resume);
+    Pretrainer::Callbacks callbacks;
+    callbacks.should_stop = [&] { return trainer.step() == stop_at; };
+    trainer.Run(callbacks);
+    state = trainer.Snapshot();
+  }
+  EndDataParallelJobs(group.Rank(0));
+  for (auto& thread : serving) thread.join();
+  return state;
+}
+
+void ExpectSameState(const PretrainState& a, const PretrainState& b, const std::string& what) {
+  EXPECT_EQ(a.params, b.params) << what;
+  EXPECT_EQ(a.first_moment, b.first_moment) << what;
+  ASSERT_EQ(a.history.size(), b.history.size()) << what;
+  for (size_t i = 0; i < a.history.size(); ++i) {
+    EXPECT_EQ(a.history[i].train_bce, b.history[i].train_bce) << what << ", row " << i;
+    EXPECT_EQ(a.history[i].validation_iou, b.history[i].validation_iou) << what << ", row " << i;
+  }
+}
+
+TEST(PretrainTest, TheRankCountDoesNotChangeTheWeights) {
+  Pretrainer alone(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1), SphereObject("b", 0.06, 4, 2)},
+                   {SphereObject("c", 0.05, 1, 3)}, TinyOptions(10), 5, 2);
+  ASSERT_TRUE(alone.Run({}));
+  const PretrainState one = alone.Snapshot();
+  for (int ranks : {2, 3, 4}) ExpectSameState(one, PretrainInGroup(ranks), std::to_string(ranks) + " ranks");
+  const PretrainState half = PretrainInGroup(3, nullptr, 4);
+  ASSERT_EQ(half.step, 4);
+  ExpectSameState(one, PretrainInGroup(2, &half), "3 ranks resumed as 2");
+  InProcessGroup five(5);
+  EXPECT_THROW(Pretrainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1)}, {}, TinyOptions(2), 5, 1,
+                          &five.Rank(0)),
+               InputError);
 }
 
 }  // namespace

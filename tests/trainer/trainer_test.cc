@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/geometry.h"
 #include "core/gripper.h"
+#include "core/queries_file.h"
 #include "core/random.h"
 #include "pipeline/options.h"
 #include "planner/grasp_field.h"
@@ -704,6 +705,83 @@ TEST(TrainerTest, TheThreadCountDoesNotChangeTheWeights) {
   EXPECT_EQ(params[0], params[2]);
   EXPECT_EQ(losses[0], losses[1]);
   EXPECT_EQ(losses[0], losses[2]);
+}
+
+// Issue 23: query rows beyond the memory budget are streamed from the files. An epoch holds the
+// same rows, each with the same cloud and rotation, in another order; validation is the same;
+// a batch depends on the step alone (a fresh set asked for step k gives step k).
+TEST(TrainingSetTest, StreamedRowsAreTheLoadedRowsInAnotherOrder) {
+  testing::ScratchDir dir("stream");
+  std::vector<TrainingObject> loaded, streamed;
+  for (int o = 0; o < 3; ++o) {
+    TrainingObject object = SyntheticObject(230 + 40 * o, 20 + o, true);
+    object.queries.object_id = "object" + std::to_string(o);
+    const auto path = dir.path() / ("q" + std::to_string(o) + ".h5");
+    WriteQueriesFile(path, object.queries);
+    TrainingObject header = object;
+    header.queries = ReadQueriesRows(path, 0, 0);
+    header.queries_path = path;
+    loaded.push_back(object);
+    streamed.push_back(header);
+  }
+  SamplerOptions options;
+  options.frame = PoseFrame::kCloud;
+  options.rotation_augmentation = 0.5;
+  options.max_validation_rows = 37;
+  options.stream_chunk_rows = 50;
+  options.memory_budget_mb = 100.0 * (QueriesRecord::kRowBytes + 8) / 1048576.0;  // windows of one chunk
+  TrainingSet memory(loaded, options, 9), stream(streamed, options, 9), resumed(streamed, options, 9);
+  ASSERT_TRUE(stream.streaming());
+  ASSERT_FALSE(memory.streaming());
+  ASSERT_EQ(stream.training_rows(), memory.training_rows());
+  ASSERT_EQ(stream.validation_rows(), memory.validation_rows());
+  const int64_t dim = memory.input_dim(), batch = 32, steps = memory.steps_per_epoch(batch);
+  auto validation = [&](TrainingSet& set) {
+    std::vector<float> inputs(dim * set.validation_rows()), targets(6 * set.validation_rows());
+    set.FillValidation(0, set.validation_rows(), inputs.data(), targets.data());
+    return std::make_pair(inputs, targets);
+  };
+  EXPECT_EQ(validation(stream), validation(memory));
+  // Epoch 1 (not 0: the draws depend on the epoch), every row of it as a column of inputs and targets.
+  auto epoch_rows = [&](TrainingSet& set, std::vector<std::vector<float>>* batches) {
+    std::vector<std::vector<float>> rows;
+    for (int64_t step = steps; step < 2 * steps; ++step) {
+      std::vector<float> inputs(dim * batch), targets(6 * batch);
+      set.PrepareBatch(step, batch);
+      set.FillTrainingBatch(step, batch, 0, batch, inputs.data(), targets.data());
+      for (int64_t c = 0; c < batch; ++c) {
+        std::vector<float> row(inputs.begin() + c * dim, inputs.begin() + (c + 1) * dim);
+        row.insert(row.end(), targets.begin() + c * 6, targets.begin() + (c + 1) * 6);
+        rows.push_back(row);
+      }
+      if (batches) batches->push_back(inputs);
+    }
+    return rows;
+  };
+  std::vector<std::vector<float>> stream_batches;
+  auto in_memory = epoch_rows(memory, nullptr), in_stream = epoch_rows(stream, &stream_batches);
+  EXPECT_NE(in_memory, in_stream);  // another order
+  // Both drop the same number of rows at the epoch's end (drop_last), but not the same rows:
+  // compare all the rows of a whole number of chunks instead, the epoch's multiset up to that.
+  std::sort(in_memory.begin(), in_memory.end());
+  std::sort(in_stream.begin(), in_stream.end());
+  int64_t common = 0;
+  for (size_t i = 0, j = 0; i < in_memory.size() && j < in_stream.size();) {
+    if (in_memory[i] == in_stream[j])
+      ++common, ++i, ++j;
+    else if (in_memory[i] < in_stream[j])
+      ++i;
+    else
+      ++j;
+  }
+  const int64_t dropped = memory.training_rows() - steps * batch;
+  EXPECT_GE(common, steps * batch - dropped) << "rows of one epoch that both orders hold, identically encoded";
+  // A fresh streamed set asked for one step of the epoch gives that step.
+  const int64_t step = steps + steps / 2;
+  std::vector<float> inputs(dim * batch), targets(6 * batch);
+  resumed.PrepareBatch(step, batch);
+  resumed.FillTrainingBatch(step, batch, 0, batch, inputs.data(), targets.data());
+  EXPECT_EQ(inputs, stream_batches[size_t(step - steps)]);
 }
 
 // Issue 23: data-parallel training. Rank 0 trains; ranks 1.. serve in threads of this process
