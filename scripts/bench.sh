@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the benchmarks and runs each beside its Python peer (shared/bench/peers) in the same run.
-# Usage: scripts/bench.sh [render|queries|relabel|train|plan|all]   (needs the shared data beside the checkout)
+# Usage: scripts/bench.sh [render|queries|relabel|train|plan|parallel|all]   (needs the shared data beside the checkout)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 which="${1:-all}"
@@ -100,5 +100,28 @@ if [[ $which == plan || $which == all ]]; then
     peer=$(echo "$line" | awk '{print $3}')
     mine=$(echo "$ours" | awk '$2 == "plan_500it_t1" {print $3}')
     echo "plan, 1 thread: ngdf $mine s vs peer $peer s per plan = $(awk -v a="$peer" -v b="$mine" 'BEGIN {printf "%.1f", a / b}')x faster"
+  fi
+fi
+
+if [[ $which == parallel || $which == all ]]; then
+  echo "== parallel: data-parallel training (8 x 512 field), MPI ranks against threads of one process, same run"
+  if ! command -v mpirun > /dev/null; then
+    echo "mpirun not found (openmpi-bin): skipped"
+  else
+    mpi=(mpirun --oversubscribe)
+    [[ $(id -u) -eq 0 ]] && export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+    bench="$root/build/bench/data_parallel_bench"
+    for batch in 256 20; do
+      base=$("$bench" "$batch" 1 2 3 | result)
+      echo "$base"
+      base_rate=$(echo "$base" | sed -E 's/.*samples_per_second=([0-9.]+).*/\1/')
+      for run in "1 2 2" "1 2 1" "2 2 1"; do
+        read -r ranks micro threads <<< "$run"
+        if [[ $ranks == 1 ]]; then line=$("$bench" "$batch" "$micro" "$threads" 3 | result)
+        else line=$("${mpi[@]}" -np "$ranks" "$bench" "$batch" "$micro" "$threads" 3 | result); fi
+        rate=$(echo "$line" | sed -E 's/.*samples_per_second=([0-9.]+).*/\1/')
+        echo "$line ratio_to_1x2_unsplit=$(awk -v a="$rate" -v b="$base_rate" 'BEGIN {printf "%.2f", a / b}')"
+      done
+    done
   fi
 fi
