@@ -303,15 +303,24 @@ void H5File::WriteString(const std::string& name, const std::string& value) {
   NGDF_H5_CATCH("cannot write string '" << name << "'")
 }
 
+namespace {
+
+H5::DataSet OpenNumericDataset(H5::H5File& file, const std::filesystem::path& path, const std::string& name) {
+  H5::DataSet ds = file.openDataSet(Normalize(name));
+  const H5T_class_t type_class = ds.getTypeClass();
+  if (type_class != H5T_INTEGER && type_class != H5T_FLOAT)
+    throw InputError(path.string() + ": dataset '" + name + "' is not numeric");
+  return ds;
+}
+
+}  // namespace
+
 template <typename T>
 std::vector<T> H5File::Read(const std::string& name, Shape* shape) const {
   NGDF_H5_GUARD;
   if (!IsDataset(name)) throw InputError(path_.string() + ": dataset '" + name + "' is missing");
   NGDF_H5_TRY
-  H5::DataSet ds = impl_->file->openDataSet(Normalize(name));
-  const H5T_class_t type_class = ds.getTypeClass();
-  if (type_class != H5T_INTEGER && type_class != H5T_FLOAT)
-    throw InputError(path_.string() + ": dataset '" + name + "' is not numeric");
+  H5::DataSet ds = OpenNumericDataset(*impl_->file, path_, name);
   const Shape dims = SpaceShape(ds.getSpace());
   // A corrupt header can claim any size; no dataset ngdf writes comes near this.
   constexpr uint64_t kMaxBytes = uint64_t(1) << 36;  // 64 GiB
@@ -346,10 +355,7 @@ std::vector<T> H5File::ReadRows(const std::string& name, uint64_t first, uint64_
   NGDF_H5_GUARD;
   if (!IsDataset(name)) throw InputError(path_.string() + ": dataset '" + name + "' is missing");
   NGDF_H5_TRY
-  H5::DataSet ds = impl_->file->openDataSet(Normalize(name));
-  const H5T_class_t type_class = ds.getTypeClass();
-  if (type_class != H5T_INTEGER && type_class != H5T_FLOAT)
-    throw InputError(path_.string() + ": dataset '" + name + "' is not numeric");
+  H5::DataSet ds = OpenNumericDataset(*impl_->file, path_, name);
   H5::DataSpace file_space = ds.getSpace();
   const Shape dims = SpaceShape(file_space);
   if (dims.empty() || first > dims[0] || rows > dims[0] - first)
