@@ -157,7 +157,12 @@ TEST_F(CliTest, MpiTrainingGivesTheBytesOfOneProcess) {
     fs::remove_all(dir_ / copy / "train");
     fs::remove_all(dir_ / copy / "pretrain");
   }
-  const std::string mpirun = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np ";
+  // Open MPI 4.1 leaks its own buffers at exit, which a sanitizer build would report as the
+  // run's failure: leak checks are off in the MPI runs (the in-process rank tests keep them).
+  const std::string mpi_environment =
+      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}"
+      "detect_leaks=0 ";
+  const std::string mpirun = mpi_environment + "mpirun --oversubscribe -np ";
   const std::string ngdf = " " + NgdfBinary().string() + " " + run + " --only pretrain,train --workdir ";
   ASSERT_EQ(RunCommand(mpirun + "2" + ngdf + (dir_ / "mpi").string(), &log), 0) << log;
   EXPECT_NE(log.find("train: data-parallel over 2 MPI ranks"), std::string::npos) << log;
@@ -169,8 +174,7 @@ TEST_F(CliTest, MpiTrainingGivesTheBytesOfOneProcess) {
   ASSERT_EQ(Ngdf(run + " --only pretrain,train --workdir " + (dir_ / "killed").string(), &log), 0) << log;
   EXPECT_NE(log.find("resuming from step_000000008.h5"), std::string::npos) << log;
   // The Slurm script, with the launcher it would get from the allocation given here.
-  ASSERT_EQ(RunCommand("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SLURM_CPUS_PER_TASK=1 MPIRUN='mpirun "
-                       "--oversubscribe -np 2' NGDF=" +
+  ASSERT_EQ(RunCommand(mpi_environment + "SLURM_CPUS_PER_TASK=1 MPIRUN='mpirun --oversubscribe -np 2' NGDF=" +
                            NgdfBinary().string() + " " + std::string(NGDF_SOURCE_DIR) + "/scripts/slurm/train.sbatch " +
                            recipe.string() + " pretrain,train --workdir " + (dir_ / "sbatch").string(),
                        &log),
