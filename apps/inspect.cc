@@ -12,10 +12,12 @@
 #include "core/geometry.h"
 #include "core/hdf5_file.h"
 #include "core/labels_file.h"
+#include "core/latents_file.h"
 #include "core/mesh_io.h"
 #include "core/object_file.h"
 #include "core/point_cloud_io.h"
 #include "core/queries_file.h"
+#include "field/network_frame.h"
 #include "pipeline/manifest.h"
 #include "stages/render/render.h"
 #include "viz/previews.h"
@@ -267,6 +269,30 @@ void InspectQueries(const fs::path& path, std::ostream& out) {
   }
 }
 
+void InspectLatents(const fs::path& path, std::ostream& out) {
+  const LatentsRecord r = ReadLatentsFile(path);
+  out << path.string() << ": ngdf.latents v" << kLatentsSchemaVersion << "\n";
+  out << "  object_id    " << r.object_id << "\n";
+  out << "  encoder      " << r.encoder_stamp << "\n";
+  out << "  latents      " << r.samples() << " clouds x " << r.latent_dim << " (" << r.latent_dim / 3
+      << " 3-vectors)\n";
+  if (r.samples() == 0) return;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::array<int64_t, 4> ranks{};
+  for (int64_t i = 0; i < r.samples(); ++i) {
+    const Eigen::Vector3d fractions = LatentEigenvalueFractions(r.latents.data() + i * r.latent_dim, r.latent_dim);
+    mean += fractions;
+    ++ranks[size_t(LatentRank(fractions))];
+  }
+  mean /= double(r.samples());
+  out << std::setprecision(6) << "  eigenvalue fractions of sum z z^T, mean over the clouds: " << mean[0] << " / "
+      << mean[1] << " / " << mean[2] << "\n";
+  out << "  rank (fractions >= 0.01): " << ranks[1] << " clouds rank 1, " << ranks[2] << " rank 2, " << ranks[3]
+      << " rank 3";
+  if (ranks[0] > 0) out << ", " << ranks[0] << " zero";
+  out << "\n";
+}
+
 }  // namespace
 
 void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& options) {
@@ -291,6 +317,10 @@ void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& 
     if (schema == kCloudsSchema) {
       file.Close();
       return InspectClouds(path, out, options);
+    }
+    if (schema == kLatentsSchema) {
+      file.Close();
+      return InspectLatents(path, out);
     }
     if (file.Exists("grasps/transforms") && file.Exists("object/file")) return InspectAcronym(file, out);
     out << path.string() << ": HDF5 file";

@@ -58,6 +58,31 @@ Eigen::Vector3d ReadAxis(const float* latent, int64_t latent_dim, const std::vec
   return norm > 0 ? Eigen::Vector3d(axis / norm) : Eigen::Vector3d::Zero();
 }
 
+namespace {
+
+Eigen::Matrix3d LatentSecondMoment(const float* latent, int64_t latent_dim) {
+  Eigen::Matrix3d second_moment = Eigen::Matrix3d::Zero();
+  for (int64_t c = 0; c < latent_dim / 3; ++c) {
+    const Eigen::Vector3d z = LatentVector(latent, c);
+    second_moment += z * z.transpose();
+  }
+  return second_moment;
+}
+
+}  // namespace
+
+Eigen::Vector3d LatentEigenvalueFractions(const float* latent, int64_t latent_dim) {
+  const Eigen::Matrix3d second_moment = LatentSecondMoment(latent, latent_dim);
+  const double trace = second_moment.trace();
+  if (!(trace > 0)) return Eigen::Vector3d::Zero();
+  const Eigen::Vector3d ascending = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(second_moment).eigenvalues();
+  return Eigen::Vector3d(ascending[2], ascending[1], std::max(0.0, ascending[0])) / trace;
+}
+
+int LatentRank(const Eigen::Vector3d& fractions, double floor) {
+  return int(fractions[0] >= floor) + int(fractions[1] >= floor) + int(fractions[2] >= floor);
+}
+
 Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points,
                            const std::vector<double>* axis_readout) {
   Eigen::Vector3d z_axis;
@@ -65,13 +90,9 @@ Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const Points
     z_axis = ReadAxis(latent, latent_dim, *axis_readout);
     if (z_axis.isZero(0.0)) return Eigen::Matrix3d::Identity();
   } else {
-    Eigen::Matrix3d second_moment = Eigen::Matrix3d::Zero();
+    const Eigen::Matrix3d second_moment = LatentSecondMoment(latent, latent_dim);
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (int64_t c = 0; c < latent_dim / 3; ++c) {
-      const Eigen::Vector3d z = LatentVector(latent, c);
-      second_moment += z * z.transpose();
-      sum += z;
-    }
+    for (int64_t c = 0; c < latent_dim / 3; ++c) sum += LatentVector(latent, c);
     if (!(second_moment.trace() > 0)) return Eigen::Matrix3d::Identity();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> latent_eigen(second_moment);
     z_axis = latent_eigen.eigenvectors().col(2);

@@ -88,6 +88,14 @@ Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, CloudAxes cloud_a
 Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points,
                            const std::vector<double>* axis_readout = nullptr);
 
+// The eigenvalues (descending) of a latent's second moment sum_c z_c z_c^T over its 3-vectors,
+// as fractions of their sum: how many directions the latent spans. (1, 0, 0) is rank one: the
+// latent names one direction and nothing about the turn about it. A zero latent gives zeros.
+// Rotating the latent leaves them unchanged.
+Eigen::Vector3d LatentEigenvalueFractions(const float* latent, int64_t latent_dim);
+// The number of fractions of at least `floor` (the latent's rank for that floor).
+int LatentRank(const Eigen::Vector3d& fractions, double floor = 0.01);
+
 // cloud_axes: latent_fit. A linear map from a latent to a direction, sum_c w_c z_c over its
 // 3-vectors z_c: rotating the latent rotates the direction, so it is as equivariant as the
 // encoder. FitAxisReadout chooses the weights w (latent_dim / 3) by ridge least squares so that,

@@ -342,6 +342,11 @@ TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
   const GraspField field = GraspField::Load(dir_ / "killed/export/ngdf_model.h5");
   ASSERT_TRUE(field.has_encoder());
   const CloudsRecord clouds = ReadCloudsFile(dir_ / "killed/render/Mug_fake0_0.001.h5");
+  // Issue 22: the latents' rank diagnostic.
+  ASSERT_EQ(Ngdf("inspect " + (dir_ / "killed/embed/Mug_fake0_0.001.h5").string(), &log), 0) << log;
+  EXPECT_NE(log.find("ngdf.latents v1"), std::string::npos) << log;
+  EXPECT_NE(log.find("eigenvalue fractions of sum z z^T, mean over the clouds: "), std::string::npos) << log;
+  EXPECT_NE(log.find("rank (fractions >= 0.01): "), std::string::npos) << log;
   const LatentsRecord latents = ReadLatentsFile(dir_ / "killed/embed/Mug_fake0_0.001.h5");
   const std::vector<float> latent = field.Embed(clouds.samples[1].points.data(), clouds.samples[1].points.rows());
   ASSERT_EQ(int64_t(latent.size()), latents.latent_dim);

@@ -152,6 +152,39 @@ TEST(TrainingSetTest, ObjectAxesFrameKeepsTheObjectsAxesAndRotatesTheCachedLaten
   }
 }
 
+// Issue 22: the rank diagnostic of a latent (ngdf inspect of an embed file).
+TEST(TrainingSetTest, LatentEigenvalueFractionsCountTheDirectionsALatentSpans) {
+  Random random(13);
+  std::vector<float> one_direction(30), planar(30), generic(30), turned(30);
+  const Eigen::Vector3d u = Eigen::Vector3d(1, 2, -2).normalized(), v = Eigen::Vector3d(2, 1, 2).normalized();
+  const Eigen::Matrix3d turn = UniformRotation(random);
+  for (int c = 0; c < 10; ++c) {
+    const Eigen::Vector3d a = random.Normal() * u, b = random.Normal() * u + 0.5 * random.Normal() * v;
+    const Eigen::Vector3d g(random.Normal(), random.Normal(), random.Normal()), t = turn * g;
+    for (int k = 0; k < 3; ++k) {
+      one_direction[size_t(3 * c + k)] = float(a[k]);
+      planar[size_t(3 * c + k)] = float(b[k]);
+      generic[size_t(3 * c + k)] = float(g[k]);
+      turned[size_t(3 * c + k)] = float(t[k]);
+    }
+  }
+  const Eigen::Vector3d f1 = LatentEigenvalueFractions(one_direction.data(), 30);
+  EXPECT_NEAR(f1[0], 1.0, 1e-6);
+  EXPECT_EQ(LatentRank(f1), 1);
+  const Eigen::Vector3d f2 = LatentEigenvalueFractions(planar.data(), 30);
+  EXPECT_EQ(LatentRank(f2), 2) << f2.transpose();
+  EXPECT_LT(f2[2], 1e-6);
+  const Eigen::Vector3d f3 = LatentEigenvalueFractions(generic.data(), 30);
+  EXPECT_EQ(LatentRank(f3), 3) << f3.transpose();
+  EXPECT_NEAR(f3.sum(), 1.0, 1e-12);
+  EXPECT_GE(f3[0], f3[1]);
+  EXPECT_GE(f3[1], f3[2]);
+  EXPECT_LT((LatentEigenvalueFractions(turned.data(), 30) - f3).norm(), 1e-6);  // rotation invariant
+  const std::vector<float> zero(30, 0.0f);
+  EXPECT_TRUE(LatentEigenvalueFractions(zero.data(), 30).isZero(0.0));
+  EXPECT_EQ(LatentRank(Eigen::Vector3d::Zero()), 0);
+}
+
 TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
   Random random(12);
   std::vector<float> latent(12);
