@@ -4,6 +4,10 @@ target_link_libraries(ngdf_test_util PUBLIC ngdf_stages ngdf_core)
 target_compile_definitions(ngdf_test_util PRIVATE
   NGDF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" NGDF_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
+ngdf_add_test(perception_test
+  SOURCES perception/depth_image_test.cc
+  DEPS ngdf_test_util ngdf_perception ${OpenCV_LIBS} LABELS unit)
+target_include_directories(perception_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 ngdf_add_test(core_test
   SOURCES core/geometry_test.cc core/control_points_test.cc core/mesh_test.cc core/hdf5_test.cc
           core/infrastructure_test.cc core/point_cloud_io_test.cc
