@@ -30,8 +30,8 @@ std::string HeaderValue(const std::string& header, const std::string& key, const
   ++begin;
   while (begin < header.size() && header[begin] == ' ') ++begin;
   const size_t end = header[begin] == '(' ? header.find(')', begin) + 1 : header.find_first_of(",}", begin);
-  NGDF_CHECK_INPUT(end != std::string::npos && end > begin, path.string() << ": cannot read '" << key << "' of "
-                                                                          << header);
+  NGDF_CHECK_INPUT(end != std::string::npos && end > begin, path.string()
+                                                                << ": cannot read '" << key << "' of " << header);
   return header.substr(begin, end - begin);
 }
 
@@ -68,7 +68,8 @@ DepthImage LoadNpy(const fs::path& path, double integer_scale) {
   NGDF_CHECK_INPUT(major >= 1 && major <= 3 && bytes.size() >= 8 + length_bytes,
                    path.string() << ": .npy version " << major << " is not 1, 2 or 3");
   size_t header_length = 0;
-  for (size_t i = 0; i < length_bytes; ++i) header_length |= size_t(static_cast<unsigned char>(bytes[8 + i])) << (8 * i);
+  for (size_t i = 0; i < length_bytes; ++i)
+    header_length |= size_t(static_cast<unsigned char>(bytes[8 + i])) << (8 * i);
   const size_t data_offset = 8 + length_bytes + header_length;
   NGDF_CHECK_INPUT(data_offset <= bytes.size(), path.string() << ": the .npy header runs past the end of the file");
   const std::string header = bytes.substr(8 + length_bytes, header_length);
@@ -124,9 +125,9 @@ CameraIntrinsics ReadCameraFile(const fs::path& path) {
   }
   NGDF_CHECK_INPUT(json.is_object(), path.string() << ": a camera file is a JSON object");
   const nlohmann::json& k = json.value("intrinsics_matrix", nlohmann::json());
-  NGDF_CHECK_INPUT(k.is_array() && k.size() == 3 && k[0].is_array() && k[0].size() == 3 && k[1].is_array() &&
-                       k[1].size() == 3,
-                   path.string() << ": 'intrinsics_matrix' must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]");
+  NGDF_CHECK_INPUT(
+      k.is_array() && k.size() == 3 && k[0].is_array() && k[0].size() == 3 && k[1].is_array() && k[1].size() == 3,
+      path.string() << ": 'intrinsics_matrix' must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]");
   CameraIntrinsics camera;
   camera.fx = Number(k[0][0], path, "intrinsics_matrix[0][0]");
   camera.cx = Number(k[0][2], path, "intrinsics_matrix[0][2]");

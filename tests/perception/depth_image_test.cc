@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
@@ -17,10 +17,10 @@ namespace {
 namespace fs = std::filesystem;
 
 // A .npy file as numpy writes it (format 1.0, header padded to a multiple of 64 bytes).
-void WriteNpy(const fs::path& path, const std::string& descr, const std::string& shape, bool fortran,
-              const void* data, size_t bytes) {
-  std::string header = "{'descr': '" + descr + "', 'fortran_order': " + (fortran ? "True" : "False") +
-                       ", 'shape': " + shape + ", }";
+void WriteNpy(const fs::path& path, const std::string& descr, const std::string& shape, bool fortran, const void* data,
+              size_t bytes) {
+  std::string header =
+      "{'descr': '" + descr + "', 'fortran_order': " + (fortran ? "True" : "False") + ", 'shape': " + shape + ", }";
   while ((10 + header.size() + 1) % 64 != 0) header += ' ';
   header += '\n';
   std::ofstream out(path, std::ios::binary);
@@ -89,8 +89,7 @@ TEST(DepthImageTest, BadDepthAndCameraFilesGiveOneClearErrorEach) {
   EXPECT_NE(mismatch.find("the depth image is 2 x 2 (rows x cols) but its camera file says 4 x 4"), std::string::npos)
       << mismatch;
   std::ofstream(dir / "no_k.json") << R"({"depth_shape": [4, 4]})";
-  EXPECT_NE(ErrorOf([&] { ReadCameraFile(dir / "no_k.json"); }).find("'intrinsics_matrix' must be"),
-            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadCameraFile(dir / "no_k.json"); }).find("'intrinsics_matrix' must be"), std::string::npos);
   std::ofstream(dir / "units.json") << R"({"intrinsics_matrix": [[1, 0, 1], [0, 1, 1], [0, 0, 1]],
                                           "depth_shape": [4, 4], "depth_units": "feet"})";
   EXPECT_NE(ErrorOf([&] { ReadCameraFile(dir / "units.json"); }).find("'depth_units' must be"), std::string::npos);
