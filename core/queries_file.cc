@@ -93,14 +93,21 @@ QueriesRecord ReadQueriesFile(const std::filesystem::path& path) {
   return r;
 }
 
-QueriesRecord ReadQueriesRows(const std::filesystem::path& path, int64_t first, int64_t rows) {
+QueriesRecord ReadQueriesHeader(const std::filesystem::path& path) {
   QueriesRecord r;
-  const H5File file = OpenQueriesFile(path, &r);
+  OpenQueriesFile(path, &r);
+  return r;
+}
+
+QueriesRecord ReadQueriesRows(const std::filesystem::path& path, int64_t first, int64_t rows) {
+  H5File file(path, H5File::Mode::kRead);
+  CheckSchema(file, kQueriesSchema, kQueriesSchemaVersion);
   const Shape shape = file.DatasetShape("queries/nearest");
   if (first < 0 || rows < 0 || shape.size() != 1 || uint64_t(first + rows) > shape[0])
     throw InputError(path.string() + ": rows " + std::to_string(first) + ".." + std::to_string(first + rows) +
                      " are not all in its " + (shape.empty() ? "0" : std::to_string(shape[0])) + " query rows");
   const uint64_t begin = uint64_t(first), count = uint64_t(rows);
+  QueriesRecord r;
   r.positions = file.ReadRows<float>("queries/positions", begin, count);
   r.quaternions = file.ReadRows<float>("queries/quaternions", begin, count);
   r.nearest = file.ReadRows<int32_t>("queries/nearest", begin, count);

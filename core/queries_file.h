@@ -43,8 +43,10 @@ struct QueriesRecord {
 
 void WriteQueriesFile(const std::filesystem::path& path, const QueriesRecord& record);
 QueriesRecord ReadQueriesFile(const std::filesystem::path& path);
-// The header, positives and histogram, with only rows [first, first + rows) (row 0 of the record
-// is row `first` of the file): how a training run streams a file larger than its memory budget.
+// Streaming a file larger than a training run's memory budget: the header, positives and
+// histogram without any row; and rows [first, first + rows) alone (row 0 of the record is row
+// `first` of the file; the header fields are left empty).
+QueriesRecord ReadQueriesHeader(const std::filesystem::path& path);
 QueriesRecord ReadQueriesRows(const std::filesystem::path& path, int64_t first, int64_t rows);
 int64_t QueriesFileRows(const std::filesystem::path& path);
 // The queries/validation column alone (1 byte per row).

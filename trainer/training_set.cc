@@ -115,7 +115,11 @@ void TrainingSet::ListRowsInMemory() {
 // The validation column is read whole (1 byte a row), the rest one chunk at a time.
 void TrainingSet::ListRowsStreamed() {
   const int64_t chunk = options_.stream_chunk_rows;
-  std::vector<int64_t> validation_counts(objects_.size(), 0);
+  struct Part {  // a chunk of a file and its validation rows
+    int32_t object;
+    int64_t first, rows, validation;
+  };
+  std::vector<Part> parts;
   int64_t total_validation = 0;
   for (size_t o = 0; o < objects_.size(); ++o) {
     const std::vector<int8_t> flags = ReadQueriesValidation(objects_[o].queries_path);
@@ -124,30 +128,33 @@ void TrainingSet::ListRowsStreamed() {
       const int64_t count = std::min(chunk, rows - first);
       const int64_t validation =
           std::count_if(flags.begin() + first, flags.begin() + first + count, [](int8_t v) { return v != 0; });
-      validation_counts[o] += validation;
+      parts.push_back(Part{int32_t(o), first, count, validation});
       if (count > validation) chunks_.push_back(StreamChunk{int32_t(o), first, count, count - validation});
       stream_rows_ += count - validation;
+      total_validation += validation;
     }
-    total_validation += validation_counts[o];
   }
   const int64_t keep = std::min<int64_t>(options_.max_validation_rows, total_validation);
   validation_records_.resize(objects_.size());
   int64_t next = 0, seen = 0;  // the next pick (index into the validation split) and the split rows passed
-  for (size_t o = 0; o < objects_.size() && next < keep; ++o) {
-    const std::filesystem::path& path = objects_[o].queries_path;
-    const int64_t rows = QueriesFileRows(path);
-    for (int64_t first = 0; first < rows && next < keep; first += chunk) {
-      const QueriesRecord part = ReadQueriesRows(path, first, std::min(chunk, rows - first));
-      for (int64_t r = 0; r < part.rows() && next < keep; ++r) {
-        if (!part.validation[size_t(r)]) continue;
-        if (seen == next * total_validation / keep) {
-          validation_.push_back(RowRef{int32_t(o), first + r});
-          validation_local_.push_back(validation_records_[o].rows());
-          validation_records_[o].AppendRow(part, r);
-          ++next;
-        }
-        ++seen;
+  for (const Part& part : parts) {
+    if (next >= keep) break;
+    // Only chunks holding a pick are read.
+    if (next * total_validation / keep >= seen + part.validation) {
+      seen += part.validation;
+      continue;
+    }
+    const QueriesRecord rows = ReadQueriesRows(objects_[size_t(part.object)].queries_path, part.first, part.rows);
+    QueriesRecord& kept = validation_records_[size_t(part.object)];
+    for (int64_t r = 0; r < rows.rows() && next < keep; ++r) {
+      if (!rows.validation[size_t(r)]) continue;
+      if (seen == next * total_validation / keep) {
+        validation_.push_back(RowRef{part.object, part.first + r});
+        validation_local_.push_back(kept.rows());
+        kept.AppendRow(rows, r);
+        ++next;
       }
+      ++seen;
     }
   }
   const double budget_rows = options_.memory_budget_mb * 1048576.0 / double(QueriesRecord::kRowBytes + 8);

@@ -103,7 +103,7 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
     TrainingObject object;
     const fs::path queries = context.UpstreamItemPath("queries", id);
     if (stream) {
-      object.queries = ReadQueriesRows(queries, 0, 0);
+      object.queries = ReadQueriesHeader(queries);
       object.queries_path = queries;
     } else {
       object.queries = ReadQueriesFile(queries);

@@ -752,7 +752,7 @@ TEST(TrainingSetTest, StreamedRowsAreTheLoadedRowsInAnotherOrder) {
     const auto path = dir.path() / ("q" + std::to_string(o) + ".h5");
     WriteQueriesFile(path, object.queries);
     TrainingObject header = object;
-    header.queries = ReadQueriesRows(path, 0, 0);
+    header.queries = ReadQueriesHeader(path);
     header.queries_path = path;
     loaded.push_back(object);
     streamed.push_back(header);
