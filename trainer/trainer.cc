@@ -146,19 +146,18 @@ void Trainer::RunStep(const Fill& fill) {
 void Trainer::Step() {
   const int64_t batch = options_.batch_size;
   data_.PrepareBatch(step_, batch);
+  const auto fill = [&](int64_t c0, int64_t c1) {
+    data_.FillTrainingBatch(step_, batch, c0, c1, workspace_.input().data(), targets_.data());
+  };
   if (parallel_) {
     team_.Run([&](int member) {
       const auto [c0, c1] = SplitRows(batch, member, team_.size(), 1);
-      data_.FillTrainingBatch(step_, batch, c0, c1, workspace_.input().data(), targets_.data());
+      fill(c0, c1);
     });
     MicroBatchStep();
-    pending_loss_sum_ += last_loss_;
-    ++pending_loss_count_;
-    return;
+  } else {
+    RunStep(fill);
   }
-  RunStep([&](int64_t c0, int64_t c1) {
-    data_.FillTrainingBatch(step_, batch, c0, c1, workspace_.input().data(), targets_.data());
-  });
   pending_loss_sum_ += last_loss_;
   ++pending_loss_count_;
 }
