@@ -20,6 +20,22 @@ foreach(component core imgproc imgcodecs)
   list(APPEND OpenCV_LIBS ${OpenCV_${component}_LIBRARY})
 endforeach()
 
+# PCL (perception/'s segmentation and surface files only): its headers and the libraries used,
+# found directly, since PCL's CMake config searches for VTK and every module.
+find_path(PCL_INCLUDE_DIR pcl/point_types.h PATH_SUFFIXES pcl-1.14 pcl-1.13 pcl-1.12 REQUIRED)
+set(PCL_LIBS "")
+foreach(component common sample_consensus search kdtree octree filters segmentation features surface registration)
+  find_library(PCL_${component}_LIBRARY pcl_${component} REQUIRED)
+  list(APPEND PCL_LIBS ${PCL_${component}_LIBRARY})
+endforeach()
+find_library(FLANN_CPP_LIBRARY flann_cpp REQUIRED)
+find_library(LZ4_LIBRARY lz4 REQUIRED)
+list(APPEND PCL_LIBS ${FLANN_CPP_LIBRARY} ${LZ4_LIBRARY})
+
+# SuiteSparse's CHOLMOD (perception/'s mesh fairing, through Eigen's CholmodSupport).
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_library(XXHASH_LIBRARY xxhash REQUIRED)
 add_library(ngdf_xxhash INTERFACE)

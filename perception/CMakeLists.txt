@@ -1,6 +1,9 @@
-# Captured clouds and depth images in (OpenCV for PNG, PRIVATE to this module).
+# Captured clouds and depth images in (OpenCV for PNG), segmentation with PCL. OpenCV and PCL
+# stay PRIVATE to this module, and only pcl_kernels.cc includes PCL: it is compiled for baseline
+# x86-64, as Debian's PCL is (pcl_kernels.h says why).
 ngdf_add_library(ngdf_perception
-  SOURCES depth_image.cc
+  SOURCES depth_image.cc segmentation.cc pcl_kernels.cc
   PUBLIC_DEPS ngdf_core
-  PRIVATE_DEPS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
-target_include_directories(ngdf_perception SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  PRIVATE_DEPS ${OpenCV_LIBS} ${PCL_LIBS} nlohmann_json::nlohmann_json)
+target_include_directories(ngdf_perception SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIR})
+set_source_files_properties(pcl_kernels.cc PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic")

@@ -50,7 +50,7 @@ std::vector<int64_t> ParseShape(const std::string& text, const fs::path& path) {
 }
 
 template <typename T>
-void Convert(const char* data, int64_t rows, int64_t cols, bool fortran, double scale, DepthImage* image) {
+void Convert(const char* data, int64_t rows, int64_t cols, bool fortran, double scale, CapturedDepth* image) {
   for (int64_t r = 0; r < rows; ++r)
     for (int64_t c = 0; c < cols; ++c) {
       T value;
@@ -59,7 +59,7 @@ void Convert(const char* data, int64_t rows, int64_t cols, bool fortran, double 
     }
 }
 
-DepthImage LoadNpy(const fs::path& path, double integer_scale) {
+CapturedDepth LoadNpy(const fs::path& path, double integer_scale) {
   const std::string bytes = ReadFileToString(path);
   NGDF_CHECK_INPUT(bytes.size() >= 10 && bytes.compare(0, 6, "\x93NUMPY") == 0,
                    path.string() << ": not a .npy file (no \\x93NUMPY magic)");
@@ -85,7 +85,7 @@ DepthImage LoadNpy(const fs::path& path, double integer_scale) {
   NGDF_CHECK_INPUT(bytes.size() - data_offset == expected,
                    path.string() << ": shape (" << shape[0] << ", " << shape[1] << ") of " << descr << " needs "
                                  << expected << " bytes of data, the file has " << bytes.size() - data_offset);
-  DepthImage image;
+  CapturedDepth image;
   image.rows = int(shape[0]);
   image.cols = int(shape[1]);
   image.metres.resize(size_t(shape[0] * shape[1]));
@@ -96,14 +96,14 @@ DepthImage LoadNpy(const fs::path& path, double integer_scale) {
   return image;
 }
 
-DepthImage LoadPng(const fs::path& path, double integer_scale) {
+CapturedDepth LoadPng(const fs::path& path, double integer_scale) {
   const cv::Mat png = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   NGDF_CHECK_INPUT(!png.empty(), path.string() << ": cannot read it as an image");
   NGDF_CHECK_INPUT(png.type() == CV_16UC1, path.string() << ": a depth PNG must be 16-bit single channel (millimetres "
                                                             "times the scale), this one has "
                                                          << png.channels() << " channel(s) of "
                                                          << (png.depth() == CV_8U ? "8" : "other") << " bits");
-  DepthImage image;
+  CapturedDepth image;
   image.rows = png.rows;
   image.cols = png.cols;
   image.metres.resize(size_t(png.rows) * size_t(png.cols));
@@ -150,16 +150,16 @@ CameraIntrinsics ReadCameraFile(const fs::path& path) {
   return camera;
 }
 
-int64_t DepthImage::ValidPixels() const {
+int64_t CapturedDepth::ValidPixels() const {
   int64_t valid = 0;
   for (float d : metres) valid += std::isfinite(d) && d > 0;
   return valid;
 }
 
-DepthImage LoadDepthImage(const fs::path& path, double integer_scale) {
+CapturedDepth LoadDepthImage(const fs::path& path, double integer_scale) {
   NGDF_CHECK_INPUT(fs::exists(path), path.string() << ": no such depth image");
   const std::string extension = path.extension().string();
-  DepthImage image;
+  CapturedDepth image;
   if (extension == ".npy")
     image = LoadNpy(path, integer_scale);
   else if (extension == ".png")
@@ -171,15 +171,15 @@ DepthImage LoadDepthImage(const fs::path& path, double integer_scale) {
   return image;
 }
 
-DepthImage LoadDepthImage(const fs::path& path, const CameraIntrinsics& camera) {
-  DepthImage image = LoadDepthImage(path, camera.depth_scale);
+CapturedDepth LoadDepthImage(const fs::path& path, const CameraIntrinsics& camera) {
+  CapturedDepth image = LoadDepthImage(path, camera.depth_scale);
   NGDF_CHECK_INPUT(image.rows == camera.rows && image.cols == camera.cols,
                    path.string() << ": the depth image is " << image.rows << " x " << image.cols
                                  << " (rows x cols) but its camera file says " << camera.rows << " x " << camera.cols);
   return image;
 }
 
-PointsF BackProject(const DepthImage& depth, const CameraIntrinsics& camera, std::vector<int64_t>* pixels) {
+PointsF BackProject(const CapturedDepth& depth, const CameraIntrinsics& camera, std::vector<int64_t>* pixels) {
   PointsF points(depth.ValidPixels(), 3);
   if (pixels) pixels->clear();
   int64_t n = 0;

@@ -23,7 +23,7 @@ struct CameraIntrinsics {
 };
 CameraIntrinsics ReadCameraFile(const std::filesystem::path& path);
 
-struct DepthImage {
+struct CapturedDepth {
   int rows = 0, cols = 0;
   std::vector<float> metres;  // row-major; 0 or not finite: no reading
   float at(int row, int col) const { return metres[size_t(row) * size_t(cols) + size_t(col)]; }
@@ -32,12 +32,12 @@ struct DepthImage {
 
 // .npy (C or Fortran order; float32, float64 as metres, uint16 times `integer_scale`) or .png
 // (16-bit single channel times `integer_scale`). Errors name the file and what was expected.
-DepthImage LoadDepthImage(const std::filesystem::path& path, double integer_scale = 1e-3);
+CapturedDepth LoadDepthImage(const std::filesystem::path& path, double integer_scale = 1e-3);
 // The same, checked against the camera (its shape, and its depth_scale for integer images).
-DepthImage LoadDepthImage(const std::filesystem::path& path, const CameraIntrinsics& camera);
+CapturedDepth LoadDepthImage(const std::filesystem::path& path, const CameraIntrinsics& camera);
 
 // Every valid pixel (finite, > 0) back-projected, in image order; `pixels` gets each point's
 // row-major pixel index when not null.
-PointsF BackProject(const DepthImage& depth, const CameraIntrinsics& camera, std::vector<int64_t>* pixels = nullptr);
+PointsF BackProject(const CapturedDepth& depth, const CameraIntrinsics& camera, std::vector<int64_t>* pixels = nullptr);
 
 }  // namespace ngdf

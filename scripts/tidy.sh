@@ -12,7 +12,7 @@ log="$build_dir/tidy.log"
 set +e
 # The compile commands are GCC's: clang does not know some of its warning flags.
 run-clang-tidy -quiet -p "$build_dir" -j "${NGDF_JOBS:-$(nproc)}" -extra-arg=-Wno-unknown-warning-option \
-  '^'"$root"'/(apps|core|field|models|physics|pipeline|planner|robot|stages|trainer|viz|tests|bench|python)/' >"$log" 2>&1
+  '^'"$root"'/(apps|core|field|models|perception|physics|pipeline|planner|robot|stages|trainer|viz|tests|bench|python)/' >"$log" 2>&1
 status=$?
 set -e
 files=$(grep -c '^clang-tidy' "$log" || true)

@@ -5,7 +5,7 @@ target_compile_definitions(ngdf_test_util PRIVATE
   NGDF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" NGDF_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
 ngdf_add_test(perception_test
-  SOURCES perception/depth_image_test.cc
+  SOURCES perception/depth_image_test.cc perception/segmentation_test.cc
   DEPS ngdf_test_util ngdf_perception ${OpenCV_LIBS} LABELS unit)
 target_include_directories(perception_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 ngdf_add_test(core_test
@@ -73,3 +73,6 @@ ngdf_add_test(physics_test
 
 # The fuzz targets' seed corpus, replayed through each target (tests/fuzz).
 add_subdirectory(fuzz)
+# Segmentation of captures against their own object clouds (docs/results.md, "Captured clouds").
+add_executable(capture_probe tools/capture_probe.cc)
+target_link_libraries(capture_probe PRIVATE ngdf_perception ngdf_core)

@@ -44,7 +44,7 @@ TEST(DepthImageTest, ReadsNpyInBothOrdersAndScaledIntegers) {
   testing::ScratchDir dir("depth");
   const float c_order[6] = {0.5f, 0.f, 1.f, 2.f, NAN, 3.f};  // 2 x 3
   WriteNpy(dir / "c.npy", "<f4", "(2, 3)", false, c_order, sizeof c_order);
-  const DepthImage c = LoadDepthImage(dir / "c.npy");
+  const CapturedDepth c = LoadDepthImage(dir / "c.npy");
   ASSERT_EQ(c.rows, 2);
   ASSERT_EQ(c.cols, 3);
   EXPECT_EQ(c.at(0, 0), 0.5f);
@@ -52,12 +52,12 @@ TEST(DepthImageTest, ReadsNpyInBothOrdersAndScaledIntegers) {
   EXPECT_EQ(c.ValidPixels(), 4);
   const double fortran[6] = {1, 4, 2, 5, 3, 6};  // the 2 x 3 array [[1, 2, 3], [4, 5, 6]], column by column
   WriteNpy(dir / "f.npy", "<f8", "(2, 3)", true, fortran, sizeof fortran);
-  const DepthImage f = LoadDepthImage(dir / "f.npy");
+  const CapturedDepth f = LoadDepthImage(dir / "f.npy");
   EXPECT_EQ(f.at(0, 1), 2.f);
   EXPECT_EQ(f.at(1, 0), 4.f);
   const uint16_t millimetres[4] = {0, 1000, 250, 65535};
   WriteNpy(dir / "u.npy", "<u2", "(2, 2)", false, millimetres, sizeof millimetres);
-  const DepthImage u = LoadDepthImage(dir / "u.npy", 1e-3);
+  const CapturedDepth u = LoadDepthImage(dir / "u.npy", 1e-3);
   EXPECT_FLOAT_EQ(u.at(0, 1), 1.0f);
   EXPECT_FLOAT_EQ(u.at(1, 0), 0.25f);
   EXPECT_EQ(u.ValidPixels(), 3);
@@ -103,7 +103,7 @@ TEST(DepthImageTest, TheSharedCapturesObjectPointsAreBackProjectedPixels) {
   if (!fs::exists(root)) GTEST_SKIP() << root << " is not here";
   for (const std::string capture : {"blue_mug", "green_bowl", "mustard"}) {
     const CameraIntrinsics camera = ReadCameraFile(root / (capture + "_camera.json"));
-    const DepthImage depth = LoadDepthImage(root / (capture + "_depth.npy"), camera);
+    const CapturedDepth depth = LoadDepthImage(root / (capture + "_depth.npy"), camera);
     std::vector<int64_t> pixels;
     const PointsF points = BackProject(depth, camera, &pixels);
     std::vector<int64_t> point_of_pixel(size_t(depth.rows) * size_t(depth.cols), -1);
