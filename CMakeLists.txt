@@ -20,6 +20,11 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Hidden symbols everywhere: a binary would otherwise export its own (AVX-512) instantiations of
+# Eigen templates that Debian's shared PCL libraries (baseline x86-64) also use, and the dynamic
+# linker would bind PCL's calls to them; their aligned allocations differ (perception/pcl_kernels.h).
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(NgdfOptions)

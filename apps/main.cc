@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/capture.h"
 #include "apps/inspect.h"
 #include "core/allocator.h"
 #include "core/atomic_file.h"
@@ -36,6 +37,8 @@ commands:
                     and shake-test the results (the paper's Table I); see ngdf levelset --help
   plan RECIPE       plan Franka Panda reach-and-grasps with the exported field and check them in Bullet
                     (the paper's Table II); see ngdf plan --help
+  perceive CAPTURE  segment a captured depth image or cloud, sample it, reconstruct its surface and SDF
+                    (--out DIR); then ngdf plan --capture DIR --model FILE plans a grasp for it
   stages            the stages this build knows and their options
   --version         print the version
 
@@ -60,6 +63,7 @@ struct Arguments {
   InspectOptions inspect;
   std::vector<std::pair<std::string, std::string>> levelset;  // value, stages.levelset key
   std::vector<std::pair<std::string, std::string>> plan;      // value, stages.plan key
+  CaptureArguments capture;                                   // perceive, plan --capture
   bool help = false;
 };
 
@@ -109,8 +113,15 @@ Arguments Parse(int argc, char** argv, int first) {
       args.plan.emplace_back(value(i, arg), "trials");
     else if (arg == "--variants")
       args.plan.emplace_back("[" + value(i, arg) + "]", "variants");
-    else if (arg == "--model")
+    else if (arg == "--model") {
       args.plan.emplace_back(std::filesystem::absolute(value(i, arg)).string(), "model");
+      args.capture.model.push_back(args.plan.back().first);
+    } else if (arg == "--intrinsics")
+      args.capture.intrinsics = value(i, arg);
+    else if (arg == "--out" || arg == "--capture")
+      args.capture.out = value(i, arg);
+    else if (arg == "--reference-mesh")
+      args.capture.reference_mesh = value(i, arg);
     else if (arg == "--no-physics")
       args.levelset.emplace_back("false", "physics");
     else if (arg == "--export")
@@ -258,10 +269,35 @@ int CommandLevelSet(Arguments args) {
   return 0;
 }
 
+int CommandPerceive(Arguments args) {
+  if (args.help || args.positional.size() != 1) {
+    std::cout << "usage: ngdf perceive DEPTH_OR_CLOUD [--intrinsics CAMERA.json] --out DIR [--reference-mesh MESH]\n"
+                 "                     [--set KEY=VALUE]\n"
+                 "  Segments the object of a capture (a depth image .npy/.png with its camera file, or a camera-\n"
+                 "  frame cloud .pcd/.ply), samples it for the encoder, places it in the robot's base frame and\n"
+                 "  reconstructs its surface. Writes DIR/{object.pcd,cloud.h5,surface.obj,sdf.h5,perceive.json}\n"
+                 "  and, for depth images, perceive.png. --reference-mesh registers the object's true mesh to the\n"
+                 "  cloud (ICP; DIR/reference.obj) and measures the surface against it. Keys: ngdf stages lists\n"
+                 "  none of them; see docs/stages.md, section perceive.\n";
+    return args.help ? 0 : 2;
+  }
+  args.capture.input = args.positional[0];
+  args.capture.set = args.overrides.set;
+  return RunPerceive(args.capture);
+}
+
 int CommandPlan(Arguments args) {
+  if (!args.capture.out.empty() && !args.help) {
+    args.capture.set = args.overrides.set;
+    return RunPlanCapture(args.capture);
+  }
   if (args.help || args.positional.size() != 1) {
     std::cout << "usage: ngdf plan RECIPE [--model FILE] [--trials N] [--variants V,V] [--objects A,B] [--seed S]\n"
                  "                 [--workdir D] [--threads N] [--set stages.plan.KEY=V]\n"
+                 "       ngdf plan --capture DIR --model FILE [--set stages.plan.KEY=V]\n"
+                 "  With --capture: one reach-and-grasp for the object ngdf perceive wrote to DIR, checked in\n"
+                 "  Bullet on DIR/reference.obj (or the reconstructed DIR/surface.obj, a proxy); writes\n"
+                 "  DIR/plan.json and DIR/reach.png; exit 0 when the check succeeds, 3 when it fails.\n"
                  "  Plans Franka Panda reach-and-grasps for the recipe's objects (Table II) with the\n"
                  "  workdir's exported field (or --model), checks each in Bullet and writes\n"
                  "  <workdir>/plan/{table.md,table.csv,timing.md,timing.csv,plan.h5,reach_*.png}.\n"
@@ -327,6 +363,7 @@ int Main(int argc, char** argv) {
       {"inspect", CommandInspect},
       {"levelset", [](const Arguments& a) { return CommandLevelSet(a); }},
       {"plan", [](const Arguments& a) { return CommandPlan(a); }},
+      {"perceive", [](const Arguments& a) { return CommandPerceive(a); }},
       {"stages", [](const Arguments&) { return CommandStages(); }},
   };
   std::vector<std::string> names;

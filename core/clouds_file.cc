@@ -13,6 +13,7 @@ void WriteCloudsFile(const std::filesystem::path& path, const CloudsRecord& r) {
   file.SetAttribute("", "schema_version", int64_t{kCloudsSchemaVersion});
   file.SetAttribute("", "object_id", r.object_id);
   file.SetAttribute("", "object_file", r.object_file);
+  if (!r.source.empty()) file.SetAttribute("", "source", r.source);
 
   const size_t c = r.cameras.size();
   std::vector<double> poses(16 * c), intrinsics(4 * c), clip(2 * c);
@@ -73,6 +74,7 @@ CloudsRecord ReadCloudsFile(const std::filesystem::path& path) {
   CloudsRecord r;
   r.object_id = file.GetStringAttribute("", "object_id");
   r.object_file = file.GetStringAttribute("", "object_file");
+  if (file.HasAttribute("", "source")) r.source = file.GetStringAttribute("", "source");
   Shape shape;
   const auto poses = file.Read<double>("cameras/world_from_camera", &shape);
   const auto intrinsics = file.Read<double>("cameras/intrinsics");

@@ -36,6 +36,7 @@ struct CloudSample {
 struct CloudsRecord {
   std::string object_id;
   std::string object_file;  // the ingest output rendered, relative to this file's folder
+  std::string source;       // a captured cloud's input file ("" for a rendered one; attribute only when set)
   std::vector<CameraModel> cameras;
   std::vector<CloudSample> samples;
 };

@@ -1,9 +1,11 @@
-# Captured clouds and depth images in (OpenCV for PNG), segmentation with PCL. OpenCV and PCL
+# Captured clouds and depth images in (OpenCV for PNG), segmentation and surfaces with PCL, mesh
+# solves with CHOLMOD (surface.cc only). OpenCV and PCL
 # stay PRIVATE to this module, and only pcl_kernels.cc includes PCL: it is compiled for baseline
-# x86-64, as Debian's PCL is (pcl_kernels.h says why).
+# x86-64, as Debian's PCL is (pcl_kernels.h says why); GCC 12 warns falsely on array bounds inside
+# Eigen's Umeyama as PCL's ICP inlines it.
 ngdf_add_library(ngdf_perception
-  SOURCES depth_image.cc segmentation.cc pcl_kernels.cc
+  SOURCES depth_image.cc segmentation.cc surface.cc capture.cc pcl_kernels.cc
   PUBLIC_DEPS ngdf_core
-  PRIVATE_DEPS ${OpenCV_LIBS} ${PCL_LIBS} nlohmann_json::nlohmann_json)
-target_include_directories(ngdf_perception SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIR})
-set_source_files_properties(pcl_kernels.cc PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic")
+  PRIVATE_DEPS ${OpenCV_LIBS} ${PCL_LIBS} ${CHOLMOD_LIBRARY} nlohmann_json::nlohmann_json)
+target_include_directories(ngdf_perception SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR})
+set_source_files_properties(pcl_kernels.cc PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic;-Wno-array-bounds")

@@ -1,15 +1,22 @@
 #include "perception/pcl_kernels.h"
 
+#include <pcl/common/io.h>
+#include <pcl/conversions.h>
+#include <pcl/features/normal_3d.h>
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <pcl/registration/icp.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
+#include <pcl/surface/mls.h>
+#include <pcl/surface/poisson.h>
 
+#include <cmath>
 #include <limits>
 
 namespace ngdf::pcl_kernels {
@@ -102,6 +109,95 @@ int64_t CountWithin(const std::vector<float>& queries, const std::vector<float>&
     if (tree.nearestKSearch(q, 1, index, squared) == 1 && squared[0] <= radius * radius) ++near;
   }
   return near;
+}
+
+std::vector<float> NearestDistances(const std::vector<float>& queries, const std::vector<float>& points) {
+  std::vector<float> distances(queries.size() / 3, std::numeric_limits<float>::infinity());
+  if (points.empty()) return distances;
+  pcl::search::KdTree<pcl::PointXYZ> tree;
+  tree.setInputCloud(ToPcl(points));
+  pcl::Indices index(1);
+  std::vector<float> squared(1);
+  for (size_t i = 0; i < distances.size(); ++i) {
+    const pcl::PointXYZ q(queries[3 * i], queries[3 * i + 1], queries[3 * i + 2]);
+    if (tree.nearestKSearch(q, 1, index, squared) == 1) distances[i] = std::sqrt(squared[0]);
+  }
+  return distances;
+}
+
+Surface PoissonSurface(const std::vector<float>& xyz, int normal_neighbors, double mls_radius, int depth,
+                       int samples_per_node) {
+  const Cloud::Ptr cloud = ToPcl(xyz);
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  auto oriented = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
+  Surface surface;
+  if (mls_radius > 0) {
+    pcl::MovingLeastSquares<pcl::PointXYZ, pcl::PointNormal> mls;
+    mls.setInputCloud(cloud);
+    mls.setSearchMethod(tree);
+    mls.setSearchRadius(mls_radius);
+    mls.setPolynomialOrder(2);
+    mls.setComputeNormals(true);
+    mls.process(*oriented);
+  } else {
+    pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
+    estimation.setInputCloud(cloud);
+    estimation.setSearchMethod(tree);
+    estimation.setKSearch(normal_neighbors);
+    pcl::PointCloud<pcl::Normal> normals;
+    estimation.compute(normals);
+    pcl::concatenateFields(*cloud, normals, *oriented);
+  }
+  // Toward the camera at the origin, and without the points whose normal is undefined.
+  auto kept = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
+  for (pcl::PointNormal p : *oriented) {
+    if (!std::isfinite(p.normal_x) || !std::isfinite(p.normal_y) || !std::isfinite(p.normal_z)) continue;
+    if (p.normal_x * p.x + p.normal_y * p.y + p.normal_z * p.z > 0) {
+      p.normal_x = -p.normal_x;
+      p.normal_y = -p.normal_y;
+      p.normal_z = -p.normal_z;
+    }
+    kept->push_back(p);
+  }
+  surface.smoothed_points = int64_t(kept->size());
+  pcl::Poisson<pcl::PointNormal> poisson;
+  poisson.setDepth(depth);
+  poisson.setSamplesPerNode(float(samples_per_node));
+  poisson.setInputCloud(kept);
+  pcl::PolygonMesh mesh;
+  poisson.reconstruct(mesh);
+  pcl::PointCloud<pcl::PointXYZ> vertices;
+  pcl::fromPCLPointCloud2(mesh.cloud, vertices);
+  for (const auto& v : vertices)
+    surface.vertices.insert(surface.vertices.end(), {double(v.x), double(v.y), double(v.z)});
+  for (const auto& polygon : mesh.polygons) {
+    if (polygon.vertices.size() != 3) continue;
+    for (const auto index : polygon.vertices) surface.faces.push_back(int32_t(index));
+  }
+  return surface;
+}
+
+Alignment Icp(const std::vector<float>& source, const std::vector<float>& target, const double* initial,
+              double max_correspondence, int iterations) {
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  icp.setInputSource(ToPcl(source));
+  icp.setInputTarget(ToPcl(target));
+  icp.setMaxCorrespondenceDistance(max_correspondence);
+  icp.setMaximumIterations(iterations);
+  icp.setTransformationEpsilon(1e-10);
+  icp.setEuclideanFitnessEpsilon(1e-12);
+  Eigen::Matrix4f guess;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) guess(r, c) = float(initial[4 * r + c]);
+  Cloud aligned;
+  icp.align(aligned, guess);
+  const Eigen::Matrix4f result = icp.getFinalTransformation();
+  Alignment alignment;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) alignment.target_from_source[4 * r + c] = double(result(r, c));
+  alignment.fitness = icp.getFitnessScore(max_correspondence);
+  alignment.converged = icp.hasConverged();
+  return alignment;
 }
 
 }  // namespace ngdf::pcl_kernels

@@ -31,4 +31,29 @@ std::vector<std::vector<int32_t>> EuclideanClusters(const std::vector<float>& xy
 // How many of `queries` have a point of `points` within `radius` (KdTree nearest neighbour).
 int64_t CountWithin(const std::vector<float>& queries, const std::vector<float>& points, double radius);
 
+// Distances from each query to its nearest point of `points`.
+std::vector<float> NearestDistances(const std::vector<float>& queries, const std::vector<float>& points);
+
+// Poisson surface of a cloud seen from the origin: normals from `normal_neighbors` neighbours
+// (oriented toward the origin), optionally smoothed by MovingLeastSquares (order 2, radius
+// `mls_radius`; 0 = off), then pcl::Poisson at octree `depth`. Vertices xyz (double), faces as
+// vertex index triples.
+struct Surface {
+  std::vector<double> vertices;
+  std::vector<int32_t> faces;
+  int64_t smoothed_points = 0;
+};
+Surface PoissonSurface(const std::vector<float>& xyz, int normal_neighbors, double mls_radius, int depth,
+                       int samples_per_node);
+
+// IterativeClosestPoint of `source` onto `target` from `initial` (target_from_source, 4 x 4
+// row-major); the result in the same layout.
+struct Alignment {
+  double target_from_source[16] = {};
+  double fitness = 0;  // mean squared distance of the matched pairs (m^2)
+  bool converged = false;
+};
+Alignment Icp(const std::vector<float>& source, const std::vector<float>& target, const double* initial,
+              double max_correspondence, int iterations);
+
 }  // namespace ngdf::pcl_kernels

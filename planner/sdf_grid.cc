@@ -5,6 +5,8 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/hdf5_file.h"
+#include "core/object_file.h"
 
 namespace ngdf {
 
@@ -337,6 +339,35 @@ double SdfGrid::ValueAndCentralGradient(const Eigen::Vector3d& point, Eigen::Vec
     (*gradient)[d] = (Value(point + e) - Value(point - e)) / (2 * delta);
   }
   return Value(point);
+}
+
+void WriteSdfFile(const std::filesystem::path& path, const SdfGrid& grid) {
+  H5File file(path, H5File::Mode::kCreate);
+  file.SetAttribute("", "schema", std::string(kSdfSchema));
+  file.SetAttribute("", "schema_version", int64_t{1});
+  file.Write("min_corner", grid.min_corner.data(), {3});
+  file.WriteScalar("delta", grid.delta);
+  const std::vector<int32_t> cells{grid.cells.x(), grid.cells.y(), grid.cells.z()};
+  file.Write("cells", cells, {3});
+  file.Write("values", grid.values, {size_t(grid.cells.z()), size_t(grid.cells.y()), size_t(grid.cells.x())});
+}
+
+SdfGrid ReadSdfFile(const std::filesystem::path& path) {
+  H5File file(path, H5File::Mode::kRead);
+  CheckSchema(file, kSdfSchema, 1);
+  SdfGrid grid;
+  const std::vector<double> corner = file.Read<double>("min_corner");
+  const std::vector<int32_t> cells = file.Read<int32_t>("cells");
+  NGDF_CHECK_INPUT(corner.size() == 3 && cells.size() == 3, path.string()
+                                                                << ": min_corner and cells must hold 3 values");
+  grid.min_corner = Eigen::Vector3d(corner[0], corner[1], corner[2]);
+  grid.delta = file.ReadScalar<double>("delta");
+  grid.cells = Eigen::Vector3i(cells[0], cells[1], cells[2]);
+  grid.values = file.Read<float>("values");
+  NGDF_CHECK_INPUT(grid.delta > 0 && grid.cells.minCoeff() > 0 &&
+                       grid.values.size() == size_t(cells[0]) * size_t(cells[1]) * size_t(cells[2]),
+                   path.string() << ": values must hold cells x * y * z entries and delta must be > 0");
+  return grid;
 }
 
 }  // namespace ngdf

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <filesystem>
 #include <vector>
 
 #include "core/mesh.h"
@@ -43,6 +44,12 @@ struct SdfGrid {
 };
 
 SdfGrid BuildSdf(const TriangleMesh& mesh, const SdfOptions& options = {});
+
+// Schema "ngdf.sdf" (version 1, docs/formats.md): min_corner (3), delta, cells (3, x y z) and
+// values (cells z, y, x: x fastest), float32, in the frame of the mesh it was built from.
+inline constexpr const char* kSdfSchema = "ngdf.sdf";
+void WriteSdfFile(const std::filesystem::path& path, const SdfGrid& grid);
+SdfGrid ReadSdfFile(const std::filesystem::path& path);
 
 // The unsigned distance from a point to a triangle (Ericson's closest-point regions), and the
 // closest point.

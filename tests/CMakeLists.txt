@@ -5,8 +5,8 @@ target_compile_definitions(ngdf_test_util PRIVATE
   NGDF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" NGDF_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
 ngdf_add_test(perception_test
-  SOURCES perception/depth_image_test.cc perception/segmentation_test.cc
-  DEPS ngdf_test_util ngdf_perception ${OpenCV_LIBS} LABELS unit)
+  SOURCES perception/depth_image_test.cc perception/segmentation_test.cc perception/surface_test.cc
+  DEPS ngdf_test_util ngdf_perception ngdf_planner ${OpenCV_LIBS} LABELS unit)
 target_include_directories(perception_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 ngdf_add_test(core_test
   SOURCES core/geometry_test.cc core/control_points_test.cc core/mesh_test.cc core/hdf5_test.cc

@@ -460,38 +460,44 @@ void WriteTrials(H5File& file, const Shared& s, const std::vector<std::vector<Tr
   }
 }
 
+// One trial's picture: the arm at four waypoints, the object's mesh and the cloud, in the base frame.
+void DrawTrial(const fs::path& path, const Shared& s, Worker& w, const Trial& trial, const TrialResult& r,
+               const std::string& title) {
+  ReachPicture picture;
+  picture.title = title;
+  picture.mesh = s.objects[size_t(trial.object)].object.mesh;
+  for (int64_t i = 0; i < picture.mesh.num_vertices(); ++i)
+    picture.mesh.vertices.row(i) =
+        (trial.cloud.world_from_object * Eigen::Vector3d(picture.mesh.vertices.row(i))).transpose();
+  for (int64_t i = 0; i < trial.cloud.points.rows(); ++i)
+    picture.cloud.push_back(trial.cloud.cloud_mean + trial.cloud.points.row(i).cast<double>().transpose());
+  for (int k : {0, 10, 20, 29}) {
+    ForwardKinematics(s.robot, r.trajectory.row(k).transpose(), w.data.get());
+    std::vector<Eigen::Vector4d> spheres;
+    for (const BodySphere& b : s.spheres) {
+      Eigen::Vector4d v4;
+      v4 << w.data->base_from_link[size_t(b.link)] * b.center, b.radius;
+      spheres.push_back(v4);
+    }
+    picture.spheres.push_back(std::move(spheres));
+  }
+  picture.success = r.outcome == TrialOutcome::kSuccess;
+  WriteReachPicturePng(path, picture);
+}
+
 void DrawPictures(const StageContext& context, const Shared& s, Worker& w,
                   const std::vector<std::vector<TrialResult>>& results) {
   const size_t per_object = size_t(s.options.trials);
   for (size_t o = 0; o < s.objects.size(); ++o)
     for (size_t t = 0; t < std::min(per_object, size_t(s.options.pictures)); ++t)
       for (size_t v = 0; v < s.variants.size(); ++v) {
-        const Trial& trial = s.trials[o * per_object + t];
         const TrialResult& r = results[v][o * per_object + t];
         if (r.trajectory.size() == 0) continue;
-        ReachPicture picture;
-        picture.title = s.objects[o].id.substr(0, 40) + " trial " + std::to_string(t) + " " + EnumName(s.variants[v]) +
-                        ": " + EnumName(r.outcome);
-        picture.mesh = s.objects[o].object.mesh;
-        for (int64_t i = 0; i < picture.mesh.num_vertices(); ++i)
-          picture.mesh.vertices.row(i) =
-              (trial.cloud.world_from_object * Eigen::Vector3d(picture.mesh.vertices.row(i))).transpose();
-        for (int64_t i = 0; i < trial.cloud.points.rows(); ++i)
-          picture.cloud.push_back(trial.cloud.cloud_mean + trial.cloud.points.row(i).cast<double>().transpose());
-        for (int k : {0, 10, 20, 29}) {
-          ForwardKinematics(s.robot, r.trajectory.row(k).transpose(), w.data.get());
-          std::vector<Eigen::Vector4d> spheres;
-          for (const BodySphere& b : s.spheres) {
-            Eigen::Vector4d v4;
-            v4 << w.data->base_from_link[size_t(b.link)] * b.center, b.radius;
-            spheres.push_back(v4);
-          }
-          picture.spheres.push_back(std::move(spheres));
-        }
-        picture.success = r.outcome == TrialOutcome::kSuccess;
-        WriteReachPicturePng(context.stage_dir / ("reach_" + s.objects[o].id + "_" + std::to_string(t) + "_" +
-                                                  EnumName(s.variants[v]) + ".png"),
-                             picture);
+        const std::string variant = EnumName(s.variants[v]);
+        DrawTrial(
+            context.stage_dir / ("reach_" + s.objects[o].id + "_" + std::to_string(t) + "_" + variant + ".png"), s, w,
+            s.trials[o * per_object + t], r,
+            s.objects[o].id.substr(0, 40) + " trial " + std::to_string(t) + " " + variant + ": " + EnumName(r.outcome));
       }
 }
 
@@ -554,6 +560,13 @@ nlohmann::json WriteResults(const StageContext& context, const Shared& s, const 
   return summary;
 }
 
+void SetUpRobot(Shared& s) {
+  s.hand = s.robot.Link("panda_hand");
+  s.start = Eigen::Map<const Eigen::VectorXd>(s.options.start.data(), 9);
+  std::vector<int> fingers{s.robot.Link("panda_leftfinger"), s.robot.Link("panda_rightfinger")};
+  s.spheres = BodySpheres(s.robot, fingers);
+}
+
 std::unique_ptr<GraspField> LoadFields(const std::vector<fs::path>& paths, const std::string& option) {
   for (const fs::path& p : paths) NGDF_CHECK_INPUT(fs::exists(p), option << ": " << p.string() << " does not exist");
   auto field = std::make_unique<GraspField>(GraspField::LoadEnsemble(paths));
@@ -593,8 +606,7 @@ std::vector<fs::path> PlanStage::ItemOutputs(const StageContext& context, const 
 nlohmann::json PlanStage::RunItem(const StageContext& context, const StageItem&) {
   Shared s(options_);
   s.variants = options_.Variants();
-  s.hand = s.robot.Link("panda_hand");
-  s.start = Eigen::Map<const Eigen::VectorXd>(options_.start.data(), 9);
+  SetUpRobot(s);
   const std::vector<fs::path> members = ModelPaths(context, options_);
   s.field = LoadFields(members, "stages.plan.model");
   if (!options_.oracle_models.empty()) {
@@ -606,8 +618,6 @@ nlohmann::json PlanStage::RunItem(const StageContext& context, const StageItem&)
                                       << " is not in the object's axes (frame object or cloud_axes object)");
   }
   s.shake = RecipeRelabelOptions(context).shake;
-  std::vector<int> fingers{s.robot.Link("panda_leftfinger"), s.robot.Link("panda_rightfinger")};
-  s.spheres = BodySpheres(s.robot, fingers);
   LoadObjects(context, options_.objects.empty() ? s.field->info().objects : options_.objects, s);
   DrawTrials(context, s);
   // Each field embeds each trial's cloud once; every variant plans from that view.
@@ -639,6 +649,45 @@ nlohmann::json PlanStage::RunItem(const StageContext& context, const StageItem&)
   if (context.cancel && context.cancel->IsCancelled()) throw Cancelled();
   DrawPictures(context, s, workers[0], results);
   return WriteResults(context, s, members, results);
+}
+
+CapturePlan PlanCapture(const PlanStageOptions& options, const ShakeTestOptions& shake,
+                        const std::vector<fs::path>& models, const CloudSample& cloud, const SdfGrid& obstacle,
+                        const TriangleMesh& check_mesh, const std::string& name, const fs::path& picture) {
+  if (const std::string message = options.Check(); !message.empty()) throw InputError(message);
+  Shared s(options);
+  s.variants = {PlanVariant::kNgdf};
+  SetUpRobot(s);
+  s.field = LoadFields(models, "--model");
+  s.shake = shake;
+  ObjectScene scene;
+  scene.id = name;
+  scene.object.mesh = check_mesh;
+  scene.sdf = obstacle;
+  s.objects.push_back(std::move(scene));
+  Trial trial;
+  trial.cloud = cloud;
+  const auto clock = Clock::now();
+  trial.field = ViewOf(*s.field, trial.cloud);
+  const double embed_seconds = SecondsSince(clock);
+  Worker w;
+  w.data = std::make_unique<RobotData>(s.robot);
+  w.field = std::make_unique<GraspFieldEvaluator>(*s.field);
+  w.testers.resize(1);
+  const TrialResult r = RunTrial(s, w, trial, PlanVariant::kNgdf, nullptr);
+  CapturePlan plan;
+  plan.outcome = r.outcome;
+  plan.shake = ToString(r.shake);
+  plan.ik_ok = r.ik_ok;
+  plan.field_distance = r.field_distance;
+  plan.embed_seconds = embed_seconds;
+  plan.plan_seconds = r.plan_seconds;
+  plan.min_clearance = r.min_clearance;
+  plan.pushed_m = r.pushed_m;
+  plan.trajectory = r.trajectory;
+  if (!picture.empty() && r.trajectory.size() > 0)
+    DrawTrial(picture, s, w, trial, r, name.substr(0, 40) + ": " + EnumName(r.outcome));
+  return plan;
 }
 
 std::unique_ptr<Stage> MakePlanStage() { return std::make_unique<PlanStage>(); }

@@ -18,8 +18,14 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
+#include "core/clouds_file.h"
 #include "core/enum_names.h"
+#include "core/mesh.h"
+#include "physics/shake_test.h"
 #include "pipeline/stage.h"
+#include "planner/sdf_grid.h"
 
 namespace ngdf {
 
@@ -123,6 +129,26 @@ class PlanStage : public StageWithOptions<PlanStageOptions> {
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
   std::vector<std::string> OwnedPatterns() const override { return {"reach_*.png", "timing.csv", "timing.md"}; }
 };
+
+// One reach-and-grasp for a captured cloud (perception/capture.h): `cloud`'s world is the robot's
+// base frame and its object frame the camera's; `obstacle` (the surface's SDF, camera frame) is
+// the collision cost; the plan (the ngdf variant: the field sees only the cloud) is executed
+// in Bullet on `check_mesh` (camera frame) and its final grasp shake-tested there. `picture`
+// (when not empty) gets the plan's PNG.
+struct CapturePlan {
+  TrialOutcome outcome = TrialOutcome::kIk;
+  std::string shake;  // the final grasp's shake test phase
+  bool ik_ok = false;
+  double field_distance = -1;  // the field's mean distance at the final grasp (m)
+  double embed_seconds = 0, plan_seconds = 0;
+  double min_clearance = 1;  // of the trajectory to the obstacle SDF (m; < 0: penetration)
+  double pushed_m = 0;       // how far the execution check's approach pushed the object
+  Eigen::MatrixXd trajectory;
+};
+CapturePlan PlanCapture(const PlanStageOptions& options, const ShakeTestOptions& shake,
+                        const std::vector<std::filesystem::path>& models, const CloudSample& cloud,
+                        const SdfGrid& obstacle, const TriangleMesh& check_mesh, const std::string& name,
+                        const std::filesystem::path& picture);
 
 std::unique_ptr<Stage> MakePlanStage();
 

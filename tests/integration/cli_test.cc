@@ -5,14 +5,17 @@
 #include <fstream>
 #include <map>
 
+#include <nlohmann/json.hpp>
 #include "core/clouds_file.h"
 #include "core/grasps_file.h"
 #include "core/gripper.h"
 #include "core/hdf5_file.h"
 #include "core/latents_file.h"
+#include "core/point_cloud_io.h"
 #include "core/queries_file.h"
 #include "core/strings.h"
 #include "planner/grasp_field.h"
+#include "planner/sdf_grid.h"
 #include "robot/robot_model.h"
 #include "tests/test_util.h"
 #include "trainer/training_set.h"
@@ -46,6 +49,50 @@ class CliTest : public ::testing::Test {
 
   ScratchDir dir_{"cli"};
 };
+
+// ngdf perceive on a shared capture writes the object's files, each readable and consistent with
+// perceive.json; bad captures and a plan without perceive's files give one clear error each.
+TEST_F(CliTest, PerceiveWritesACapturesFilesAndBadCapturesFailClearly) {
+  std::string log;
+  EXPECT_EQ(Ngdf("perceive " + (dir_ / "none.npy").string() + " --out " + (dir_ / "p").string(), &log), 2);
+  EXPECT_NE(log.find("none.npy: no such capture"), std::string::npos) << log;
+  std::ofstream(dir_ / "lonely_depth.npy") << "x";
+  EXPECT_EQ(Ngdf("perceive " + (dir_ / "lonely_depth.npy").string() + " --out " + (dir_ / "p").string(), &log), 2);
+  EXPECT_NE(log.find("a depth image needs its intrinsics: pass --intrinsics"), std::string::npos) << log;
+  EXPECT_EQ(Ngdf("plan --capture " + (dir_ / "p").string() + " --model m.h5", &log), 2);
+  EXPECT_NE(log.find("cloud.h5 is missing: run ngdf perceive"), std::string::npos) << log;
+  const fs::path captures = SharedDataDir() / "real-captures";
+  if (!fs::exists(captures)) GTEST_SKIP() << captures << " is not here";
+  const fs::path out = dir_ / "mustard";
+  EXPECT_EQ(Ngdf("perceive " + (captures / "mustard_depth.npy").string() + " --out " + out.string() +
+                     " --set cluster_voxel_m=0.05",
+                 &log),
+            2);
+  EXPECT_NE(log.find("perceive: cluster_voxel_m must be >= 0 and below cluster_tolerance_m"), std::string::npos) << log;
+  EXPECT_EQ(Ngdf("perceive " + (captures / "mustard_depth.npy").string() + " --out " + out.string() +
+                     " --set cluster_tolerance_m=0.03",
+                 &log),
+            0)
+      << log;
+  for (const char* name : {"object.pcd", "cloud.h5", "surface.obj", "sdf.h5", "perceive.png", "perceive.json"})
+    EXPECT_TRUE(fs::exists(out / name)) << name;
+  const nlohmann::json report = nlohmann::json::parse(FileBytes(out / "perceive.json"));
+  EXPECT_EQ(report["options"]["cluster_tolerance_m"].get<double>(), 0.03);
+  const LoadedCloud object = LoadPointCloud(out / "object.pcd");
+  EXPECT_EQ(object.points.rows(), report["segmentation"]["object_points"].get<int64_t>());
+  const CloudsRecord clouds = ReadCloudsFile(out / "cloud.h5");
+  ASSERT_EQ(clouds.samples.size(), 1u);
+  EXPECT_EQ(clouds.samples[0].points.rows(), 1500);
+  EXPECT_EQ(clouds.source, fs::absolute(captures / "mustard_depth.npy").string());
+  // The base frame's z is the table's normal: the cloud stands upright, its mean where asked.
+  EXPECT_NEAR((clouds.samples[0].cloud_mean - Eigen::Vector3d(0.5, 0, 0.5)).norm(), 0, 0.01);
+  const Eigen::Vector4d plane(report["segmentation"]["plane"][0].get<double>(),
+                              report["segmentation"]["plane"][1].get<double>(),
+                              report["segmentation"]["plane"][2].get<double>(), 0.0);
+  EXPECT_GT((clouds.cameras[0].world_from_camera.linear() * plane.head<3>()).z(), 0.9999);
+  const SdfGrid sdf = ReadSdfFile(out / "sdf.h5");
+  EXPECT_EQ(sdf.cells.x(), report["surface"]["sdf_cells"][0].get<int>());
+}
 
 TEST_F(CliTest, KilledRunResumesToIdenticalOutputs) {
   std::string log;

@@ -8,6 +8,7 @@
 #include "planner/sdf_grid.h"
 #include "stages/ingest/procedural_shapes.h"
 #include "stages/occupancy/occupancy.h"
+#include "tests/test_util.h"
 
 namespace ngdf {
 namespace {
@@ -73,6 +74,23 @@ TEST(SdfGrid, LooksUpOneOutsideAndHasTheTrilinearGradient) {
     grid.ValueAndCentralGradient(p, &central);
     EXPECT_LT((central - g).norm(), 0.5 + 0.5 * g.norm());  // a smoothed version of the same slope
   }
+}
+
+}  // namespace
+}  // namespace ngdf
+
+namespace ngdf {
+namespace {
+
+TEST(SdfGrid, AFileHoldsTheGridExactly) {
+  const SdfGrid grid = BuildSdf(testing::BoxMesh(0.05));
+  testing::ScratchDir dir("sdf");
+  WriteSdfFile(dir / "sdf.h5", grid);
+  const SdfGrid back = ReadSdfFile(dir / "sdf.h5");
+  EXPECT_EQ(back.cells, grid.cells);
+  EXPECT_EQ(back.min_corner, grid.min_corner);
+  EXPECT_EQ(back.delta, grid.delta);
+  EXPECT_EQ(back.values, grid.values);
 }
 
 }  // namespace

@@ -1,0 +1,172 @@
+#include "apps/capture.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/clouds_file.h"
+#include "core/error.h"
+#include "core/mesh_io.h"
+#include "perception/capture.h"
+#include "pipeline/options.h"
+#include "planner/sdf_grid.h"
+#include "stages/plan/plan.h"
+#include "stages/relabel/relabel.h"
+
+namespace ngdf {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// KEY=VALUE pairs (VALUE as YAML) with the given prefix, read strictly into `options`.
+template <class Options>
+void ReadSetOptions(const std::vector<std::string>& set, const std::string& prefix, const std::string& section,
+                    Options& options) {
+  YAML::Node node(YAML::NodeType::Map);
+  PathContext paths;
+  paths.recipe_dir = fs::current_path();
+  for (const std::string& pair : set) {
+    const auto eq = pair.find('=');
+    NGDF_CHECK_INPUT(eq != std::string::npos, "--set needs KEY=VALUE, got '" << pair << "'");
+    std::string key = pair.substr(0, eq);
+    if (!prefix.empty()) {
+      NGDF_CHECK_INPUT(key.rfind(prefix, 0) == 0, "--set " << key << ": expected a key " << prefix << "KEY");
+      key = key.substr(prefix.size());
+    }
+    node[key] = YAML::Load(pair.substr(eq + 1));
+    paths.command_line_keys.insert(section + "." + key);
+  }
+  ReadOptions(node, section, paths, options);
+}
+
+void WriteJson(const fs::path& path, const nlohmann::json& json) {
+  CommitFileAtomic(path, [&](const fs::path& t) { std::ofstream(t) << std::setw(2) << json << "\n"; });
+}
+
+nlohmann::json Stats(const DistanceStats& d) { return {{"mean_m", d.mean}, {"p95_m", d.p95}, {"max_m", d.max}}; }
+
+// The reference mesh registered to the kept points: written as DIR/reference.obj (camera frame),
+// the surface's distances to it in `report`.
+void Register(const fs::path& mesh_path, const Perception& p, const fs::path& dir, nlohmann::json& report) {
+  const auto clock = Clock::now();
+  TriangleMesh truth = LoadMesh(mesh_path).mesh;
+  const MeshRegistration r = RegisterMesh(truth, p.segmentation.object, p.segmentation.summary.plane);
+  for (Eigen::Index i = 0; i < truth.vertices.rows(); ++i)
+    truth.vertices.row(i) = (r.camera_from_mesh * Eigen::Vector3d(truth.vertices.row(i))).transpose();
+  CommitFileAtomic(dir / "reference.obj", [&](const fs::path& t) { SaveMeshObj(truth, t); });
+  const PointsF surface = SampleSurface(p.surface, 20000, 2), reference = SampleSurface(truth, 20000, 3);
+  const DistanceStats accuracy = NearestDistanceStats(surface, reference),
+                      completeness = NearestDistanceStats(reference, surface);
+  report["reference"] = {{"mesh", fs::absolute(mesh_path).string()},
+                         {"icp_rms_m", r.rms_m},
+                         {"icp_fitness_m2", r.fitness},
+                         {"surface_to_reference", Stats(accuracy)},
+                         {"reference_to_surface", Stats(completeness)},
+                         {"seconds", SecondsSince(clock)}};
+  std::cout << "reference mesh registered by ICP: cloud rms " << r.rms_m * 1000 << " mm; surface to reference mean "
+            << accuracy.mean * 1000 << " mm, 95% " << accuracy.p95 * 1000 << " mm; reference to surface mean "
+            << completeness.mean * 1000 << " mm, 95% " << completeness.p95 * 1000 << " mm (the unseen side)\n";
+}
+
+}  // namespace
+
+int RunPerceive(const CaptureArguments& args) {
+  NGDF_CHECK_INPUT(!args.out.empty(), "ngdf perceive: --out DIR is required");
+  PerceiveOptions options;
+  ReadSetOptions(args.set, "", "perceive", options);
+  const fs::path dir = args.out;
+  auto clock = Clock::now();
+  const Capture capture = LoadCapture(args.input, args.intrinsics);
+  const double load_seconds = SecondsSince(clock);
+  const Perception p = Perceive(capture, options);
+  clock = Clock::now();
+  const SdfGrid sdf = BuildSdf(p.surface);
+  const double sdf_seconds = SecondsSince(clock);
+  clock = Clock::now();
+  WritePerception(dir, capture, p);
+  CommitFileAtomic(dir / "sdf.h5", [&](const fs::path& t) { WriteSdfFile(t, sdf); });
+  const double write_seconds = SecondsSince(clock);
+  const SegmentSummary& s = p.segmentation.summary;
+  nlohmann::json report = {{"source", fs::absolute(capture.source).string()},
+                           {"options", OptionsToJson(options)},
+                           {"segmentation",
+                            {{"input_points", s.input_points},
+                             {"cropped_points", s.cropped_points},
+                             {"plane_inliers", s.plane_inliers},
+                             {"voxel_points", s.voxel_points},
+                             {"above_plane", s.above_plane},
+                             {"outliers", s.outliers},
+                             {"cluster_sizes", s.cluster_sizes},
+                             {"kept_cluster", s.kept_cluster},
+                             {"object_points", s.object_points},
+                             {"plane", {s.plane[0], s.plane[1], s.plane[2], s.plane[3]}}}},
+                           {"surface",
+                            {{"vertices", p.surface_summary.vertices},
+                             {"faces", p.surface_summary.faces},
+                             {"unsupported_vertices", p.surface_summary.unsupported_vertices},
+                             {"sdf_cells", {sdf.cells.x(), sdf.cells.y(), sdf.cells.z()}},
+                             {"sdf_delta_m", sdf.delta}}},
+                           {"seconds",
+                            {{"load", load_seconds},
+                             {"segment", p.seconds_segment},
+                             {"sample", p.seconds_sample},
+                             {"surface", p.seconds_surface},
+                             {"sdf", sdf_seconds},
+                             {"write", write_seconds}}}};
+  std::cout << capture.source << ": " << s.Report() << "\nsurface: " << p.surface_summary.Report() << "\nseconds: load "
+            << load_seconds << ", segment " << p.seconds_segment << ", sample " << p.seconds_sample << ", surface "
+            << p.seconds_surface << ", sdf " << sdf_seconds << ", write " << write_seconds << "\n";
+  if (!args.reference_mesh.empty()) Register(args.reference_mesh, p, dir, report);
+  WriteJson(dir / "perceive.json", report);
+  std::cout << "wrote " << (dir / "object.pcd").string() << ", cloud.h5, surface.obj, sdf.h5"
+            << (capture.has_image ? ", perceive.png" : "") << ", perceive.json\n";
+  return 0;
+}
+
+int RunPlanCapture(const CaptureArguments& args) {
+  const fs::path dir = args.out;
+  NGDF_CHECK_INPUT(!args.model.empty(), "ngdf plan --capture: --model FILE is required (an exported field)");
+  for (const char* name : {"cloud.h5", "sdf.h5", "surface.obj"})
+    NGDF_CHECK_INPUT(fs::exists(dir / name), (dir / name).string() << " is missing: run ngdf perceive CAPTURE --out "
+                                                                   << dir.string() << " first");
+  PlanStageOptions options;
+  ReadSetOptions(args.set, "stages.plan.", "stages.plan", options);
+  const CloudsRecord clouds = ReadCloudsFile(dir / "cloud.h5");
+  NGDF_CHECK_INPUT(clouds.samples.size() == 1, (dir / "cloud.h5").string() << ": a capture holds one cloud");
+  const SdfGrid sdf = ReadSdfFile(dir / "sdf.h5");
+  const bool reference = fs::exists(dir / "reference.obj");
+  const fs::path check = dir / (reference ? "reference.obj" : "surface.obj");
+  const TriangleMesh check_mesh = LoadMesh(check).mesh;
+  std::vector<fs::path> models(args.model.begin(), args.model.end());
+  const CapturePlan plan = PlanCapture(options, RelabelOptions{}.shake, models, clouds.samples[0], sdf, check_mesh,
+                                       clouds.object_id, dir / "reach.png");
+  const nlohmann::json result = {{"model", args.model},
+                                 {"check_mesh", check.string()},
+                                 {"check_mesh_is_proxy", !reference},
+                                 {"outcome", EnumName(plan.outcome)},
+                                 {"shake_test", plan.shake},
+                                 {"initial_ik", plan.ik_ok},
+                                 {"field_distance_m", plan.field_distance},
+                                 {"min_clearance_m", plan.min_clearance},
+                                 {"collides_with_surface", plan.min_clearance < 0},
+                                 {"pushed_m", plan.pushed_m},
+                                 {"seconds", {{"embed", plan.embed_seconds}, {"plan", plan.plan_seconds}}}};
+  WriteJson(dir / "plan.json", result);
+  std::cout << clouds.object_id << ": execution " << EnumName(plan.outcome) << " (checked on "
+            << (reference ? "the registered reference mesh" : "the reconstructed surface, a proxy") << "), shake test "
+            << plan.shake << ", field distance " << plan.field_distance << " m, clearance to the surface "
+            << plan.min_clearance << " m, embed " << plan.embed_seconds << " s, plan " << plan.plan_seconds
+            << " s\nwrote " << (dir / "plan.json").string() << " and reach.png\n";
+  return plan.outcome == TrialOutcome::kSuccess ? 0 : 3;
+}
+
+}  // namespace ngdf

@@ -1,0 +1,76 @@
+// A capture in, the object out: a depth image (with its camera file) or a camera-frame cloud
+// (.pcd, .ply) is segmented (perception/segmentation.h), farthest-point sampled for the encoder,
+// placed in the robot's base frame, and given a surface (perception/surface.h). For a capture
+// the "object frame" of the stage files is the camera frame: the object's own pose is unknown.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/clouds_file.h"
+#include "core/mesh.h"
+#include "perception/depth_image.h"
+#include "perception/segmentation.h"
+#include "perception/surface.h"
+
+namespace ngdf {
+
+struct PerceiveOptions {
+  SegmentOptions segment;
+  SurfaceOptions surface;
+  // The camera in the robot's base frame, 16 numbers of a row-major 4 x 4 (OpenCV camera axes).
+  // Empty: the base frame's z is the table's normal, the camera looks across the table along the
+  // horizontal direction of the render stage's first camera (yaw camera_yaw_deg), and the
+  // object's cloud mean sits at object_position, as the Table II objects do.
+  std::vector<double> base_from_camera;
+  std::vector<double> object_position{0.5, 0.0, 0.5};
+  double camera_yaw_deg = 45;
+  int64_t seed = 0;  // the first point of the farthest point sampling is drawn from it
+
+  template <class V>
+  void Visit(V& v) {
+    segment.Visit(v);
+    surface.Visit(v);
+    v("base_from_camera", base_from_camera,
+      "the camera in the robot's base frame, a row-major 4 x 4 (16 numbers); [] = placed from the table plane and "
+      "object_position");
+    v("object_position", object_position, "where the cloud mean goes in the base frame when base_from_camera is []");
+    v("camera_yaw_deg", camera_yaw_deg,
+      "when base_from_camera is []: the camera looks along the horizontal direction of a render camera of this yaw");
+    v("seed", seed, "seed of the farthest point sampling's first point");
+  }
+  std::string Check(const std::string& prefix = "") const;
+};
+
+struct Capture {
+  std::string source;           // the input file
+  PointsF camera_points;        // camera frame, metres
+  bool has_image = false;       // from a depth image: the pixels below are set
+  CameraIntrinsics camera;      // from the camera file (or zeros for a cloud file)
+  std::vector<int64_t> pixels;  // per point: its row-major pixel
+};
+
+// A depth image (.npy, .png) with `camera_file`, or a cloud (.pcd, .ply) in the camera frame.
+// For a depth image without a camera file, <stem without _depth>_camera.json beside it is used.
+Capture LoadCapture(const std::filesystem::path& input, const std::filesystem::path& camera_file = {});
+
+struct Perception {
+  Segmentation segmentation;
+  Eigen::Isometry3d base_from_camera = Eigen::Isometry3d::Identity();
+  CloudSample sample;    // world = the base frame; world_from_object = base_from_camera
+  TriangleMesh surface;  // camera frame
+  SurfaceSummary surface_summary;
+  double seconds_segment = 0, seconds_sample = 0, seconds_surface = 0;
+};
+
+// Throws InputError (naming the capture) when a step finds nothing usable.
+Perception Perceive(const Capture& capture, const PerceiveOptions& options);
+
+// DIR/object.pcd (the kept points, camera frame, binary PCD), DIR/cloud.h5 (schema ngdf.clouds,
+// one sample, the capture as its source), DIR/surface.obj (camera frame) and DIR/perceive.png
+// (for depth images: the depth, each point's fate, the sampled cloud).
+void WritePerception(const std::filesystem::path& dir, const Capture& capture, const Perception& perception);
+
+}  // namespace ngdf
