@@ -16,6 +16,7 @@
 #include "perception/capture.h"
 #include "pipeline/options.h"
 #include "planner/sdf_grid.h"
+#include "stages/perceive/perceive.h"
 #include "stages/plan/plan.h"
 #include "stages/relabel/relabel.h"
 
@@ -84,47 +85,16 @@ int RunPerceive(const CaptureArguments& args) {
   PerceiveOptions options;
   ReadSetOptions(args.set, "", "perceive", options);
   const fs::path dir = args.out;
-  auto clock = Clock::now();
+  const auto clock = Clock::now();
   const Capture capture = LoadCapture(args.input, args.intrinsics);
   const double load_seconds = SecondsSince(clock);
-  const Perception p = Perceive(capture, options);
-  clock = Clock::now();
-  const SdfGrid sdf = BuildSdf(p.surface);
-  const double sdf_seconds = SecondsSince(clock);
-  clock = Clock::now();
-  WritePerception(dir, capture, p);
-  CommitFileAtomic(dir / "sdf.h5", [&](const fs::path& t) { WriteSdfFile(t, sdf); });
-  const double write_seconds = SecondsSince(clock);
-  const SegmentSummary& s = p.segmentation.summary;
-  nlohmann::json report = {{"source", fs::absolute(capture.source).string()},
-                           {"options", OptionsToJson(options)},
-                           {"segmentation",
-                            {{"input_points", s.input_points},
-                             {"cropped_points", s.cropped_points},
-                             {"plane_inliers", s.plane_inliers},
-                             {"voxel_points", s.voxel_points},
-                             {"above_plane", s.above_plane},
-                             {"outliers", s.outliers},
-                             {"cluster_sizes", s.cluster_sizes},
-                             {"kept_cluster", s.kept_cluster},
-                             {"object_points", s.object_points},
-                             {"plane", {s.plane[0], s.plane[1], s.plane[2], s.plane[3]}}}},
-                           {"surface",
-                            {{"vertices", p.surface_summary.vertices},
-                             {"faces", p.surface_summary.faces},
-                             {"unsupported_vertices", p.surface_summary.unsupported_vertices},
-                             {"sdf_cells", {sdf.cells.x(), sdf.cells.y(), sdf.cells.z()}},
-                             {"sdf_delta_m", sdf.delta}}},
-                           {"seconds",
-                            {{"load", load_seconds},
-                             {"segment", p.seconds_segment},
-                             {"sample", p.seconds_sample},
-                             {"surface", p.seconds_surface},
-                             {"sdf", sdf_seconds},
-                             {"write", write_seconds}}}};
-  std::cout << capture.source << ": " << s.Report() << "\nsurface: " << p.surface_summary.Report() << "\nseconds: load "
-            << load_seconds << ", segment " << p.seconds_segment << ", sample " << p.seconds_sample << ", surface "
-            << p.seconds_surface << ", sdf " << sdf_seconds << ", write " << write_seconds << "\n";
+  Perception p;
+  nlohmann::json report = PerceiveInto(dir, capture, options, true, &p);
+  report["seconds"]["load"] = load_seconds;
+  const nlohmann::json& t = report["seconds"];
+  std::cout << capture.source << ": " << p.segmentation.summary.Report() << "\nsurface: " << p.surface_summary.Report()
+            << "\nseconds: load " << load_seconds << ", segment " << t["segment"] << ", sample " << t["sample"]
+            << ", surface " << t["surface"] << ", sdf " << t["sdf"] << ", write " << t["write"] << "\n";
   if (!args.reference_mesh.empty()) Register(args.reference_mesh, p, dir, report);
   WriteJson(dir / "perceive.json", report);
   std::cout << "wrote " << (dir / "object.pcd").string() << ", cloud.h5, surface.obj, sdf.h5"

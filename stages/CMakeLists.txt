@@ -15,5 +15,6 @@ ngdf_add_library(ngdf_stages
     export/export.cc
     levelset/levelset.cc
     plan/plan.cc
-  PUBLIC_DEPS ngdf_physics ngdf_trainer ngdf_planner ngdf_pipeline ngdf_core
+    perceive/perceive.cc
+  PUBLIC_DEPS ngdf_physics ngdf_trainer ngdf_planner ngdf_perception ngdf_pipeline ngdf_core
   PRIVATE_DEPS ngdf_plot)

@@ -7,6 +7,7 @@
 #include "stages/ingest/ingest.h"
 #include "stages/levelset/levelset.h"
 #include "stages/occupancy/occupancy.h"
+#include "stages/perceive/perceive.h"
 #include "stages/plan/plan.h"
 #include "stages/pretrain/pretrain.h"
 #include "stages/queries/queries.h"
@@ -31,6 +32,7 @@ void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakeExportStage);
   registry.Register(&MakeLevelSetStage);
   registry.Register(&MakePlanStage);
+  registry.Register(&MakePerceiveStage);
 }
 
 }  // namespace ngdf

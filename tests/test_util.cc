@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/depth_render.h"
 #include "core/geometry.h"
 #include "core/hdf5_file.h"
 #include "core/mesh_io.h"
@@ -93,6 +94,76 @@ void WriteFakeAcronymObject(const fs::path& root, const FakeAcronymObject& objec
     file.WriteScalar("object/friction", 1.0);
   }
   if (object.truncate) fs::resize_file(path, fs::file_size(path) / 2);
+}
+
+namespace {
+
+void Append(TriangleMesh& scene, TriangleMesh part, const Eigen::Vector3d& offset) {
+  const Eigen::Index v0 = scene.vertices.rows(), f0 = scene.faces.rows();
+  part.vertices.rowwise() += offset.transpose();
+  scene.vertices.conservativeResize(v0 + part.vertices.rows(), 3);
+  scene.vertices.bottomRows(part.vertices.rows()) = part.vertices;
+  scene.faces.conservativeResize(f0 + part.faces.rows(), 3);
+  scene.faces.bottomRows(part.faces.rows()) = part.faces.array() + int32_t(v0);
+}
+
+}  // namespace
+
+TableScene RenderTableScene(bool with_table, double distance) {
+  TriangleMesh mesh;
+  std::vector<int64_t> part_end;
+  if (with_table) Append(mesh, BoxMesh(Eigen::Vector3d(0.4, 0.4, 0.01)), {0, 0, -0.01});
+  part_end.push_back(mesh.faces.rows());
+  if (with_table) {
+    Append(mesh, BoxMesh(Eigen::Vector3d(0.03, 0.03, 0.05)), {0, 0, 0.05});
+    part_end.push_back(mesh.faces.rows());
+    Append(mesh, BoxMesh(Eigen::Vector3d(0.02, 0.04, 0.03)), {0.05, 0.14, 0.03});
+  } else {
+    Append(mesh, SphereMesh(0.08), {0, 0, 0.05});
+    part_end.push_back(mesh.faces.rows());
+  }
+  TableScene scene;
+  CameraModel camera;
+  camera.fx = scene.fx;
+  camera.fy = scene.fy;
+  camera.cx = scene.cx;
+  camera.cy = scene.cy;
+  camera.near_m = 0.1;
+  camera.world_from_camera = LookAtCamera(Eigen::Vector3d(0, 0, 0.05), distance, 20 * M_PI / 180, -40 * M_PI / 180);
+  DepthImage image = RenderDepth(mesh, camera);
+  Random random(7);
+  ApplySensorEffects(image, SensorEffects{0.001, 0.01, 0.0}, random);
+  scene.world_from_camera = camera.world_from_camera;
+  for (int v = image.v0; v < image.v0 + image.window_h; ++v)
+    for (int u = image.u0; u < image.u0 + image.window_w; ++u) {
+      const float z = image.at(u, v);
+      if (z <= 0) continue;
+      scene.camera_points.emplace_back(float((u - camera.cx) * z / camera.fx), float((v - camera.cy) * z / camera.fy),
+                                       z);
+      const int64_t face = image.face_at(u, v);
+      scene.part.push_back(face < part_end[0] ? 0 : face < part_end[1] ? 1 : 2);
+      scene.pixels.push_back(int64_t(v) * camera.width + u);
+    }
+  return scene;
+}
+
+void WriteTableCapture(const fs::path& dir, const std::string& name, const TableScene& scene) {
+  std::vector<float> depth(size_t(scene.width) * size_t(scene.height), 0.0f);
+  for (size_t i = 0; i < scene.pixels.size(); ++i) depth[size_t(scene.pixels[i])] = scene.camera_points[i].z();
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(scene.height) + ", " +
+                       std::to_string(scene.width) + "), }";
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::ofstream out(dir / (name + "_depth.npy"), std::ios::binary);
+  out.write("\x93NUMPY\x01\x00", 8);
+  const uint16_t length = uint16_t(header.size());
+  out.write(reinterpret_cast<const char*>(&length), 2);
+  out << header;
+  out.write(reinterpret_cast<const char*>(depth.data()), std::streamsize(depth.size() * sizeof(float)));
+  std::ofstream(dir / (name + "_camera.json"))
+      << "{\"intrinsics_matrix\": [[" << scene.fx << ", 0, " << scene.cx << "], [0, " << scene.fy << ", " << scene.cy
+      << "], [0, 0, 1]], \"depth_shape\": [" << scene.height << ", " << scene.width
+      << "], \"depth_units\": \"metres\"}\n";
 }
 
 fs::path SharedDataDir() {

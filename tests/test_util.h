@@ -17,6 +17,22 @@ TriangleMesh BoxMesh(const Eigen::Vector3d& half_extents);
 // A UV sphere centred at the origin, faces outward.
 TriangleMesh SphereMesh(double radius, int rings = 24, int segments = 48);
 
+// A table scene as a depth camera sees it: a 6 x 6 x 10 cm box on a table (z = 0 is the table
+// top), a 4 x 8 x 6 cm box 15 cm beside it, a camera 0.6 m (`distance`) from the first box
+// pitched down 40 deg, 1 mm depth noise and 1% dropout (seeded). Without the table: a 8 cm ball
+// alone. Points in the camera frame (OpenCV axes), with each point's pixel and part.
+struct TableScene {
+  std::vector<Eigen::Vector3f> camera_points;
+  std::vector<int> part;        // 0 table, 1 the box (or the ball), 2 the other box
+  std::vector<int64_t> pixels;  // row-major, 640 x 480
+  Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
+  double fx = 616, fy = 616, cx = 320, cy = 240;
+  int width = 640, height = 480;
+};
+TableScene RenderTableScene(bool with_table = true, double distance = 0.6);
+// The scene as a capture in `dir`: NAME_depth.npy (480 x 640 float32 metres) and NAME_camera.json.
+void WriteTableCapture(const std::filesystem::path& dir, const std::string& name, const TableScene& scene);
+
 // A fresh empty folder under the system temp dir, removed by the destructor.
 class ScratchDir {
  public:

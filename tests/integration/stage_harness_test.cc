@@ -41,6 +41,7 @@ stages:
   export: {}
   levelset: {samples: 2, steps: 30}
   plan: {trials: 1, iterations: 20, steps_per_waypoint: 5, pictures: 1}
+  perceive: {root: captures, sample_points: 300, surface_max_points: 2000, surface_poisson_depth: 5}
 )";
 
 // One option per stage whose change must rerun it (embed has none).
@@ -57,6 +58,7 @@ const std::map<std::string, std::string> kChangedOption = {
     {"export", "stages.export.verify=false"},
     {"levelset", "stages.levelset.steps=40"},
     {"plan", "stages.plan.iterations=25"},
+    {"perceive", "stages.perceive.plane_distance_m=0.01"},
 };
 
 const StageRegistry& Registry() {
@@ -95,6 +97,8 @@ class StageHarness : public ::testing::TestWithParam<std::string> {
  protected:
   void SetUp() override {
     std::ofstream(dir_ / "r.yaml") << kRecipe;
+    fs::create_directories(dir_ / "captures");
+    WriteTableCapture(dir_ / "captures", "table", RenderTableScene());
     ASSERT_EQ(Ngdf("run", "clean"), 0) << log_;
     clean_ = Outputs(dir_ / "clean");
   }
@@ -171,7 +175,8 @@ TEST_P(StageHarness, BrokenInputFailsTheItemWithOneLineNamingTheFile) {
     EXPECT_NE(log_.find("require_watertigt"), std::string::npos) << log_;
     return;
   }
-  const fs::path input = FirstInput(stage, "clean");
+  // The capture stage's inputs are its capture files.
+  const fs::path input = stage == "perceive" ? dir_ / "captures" / "table_depth.npy" : FirstInput(stage, "clean");
   ASSERT_FALSE(input.empty()) << stage;
   const std::string bytes = FileBytes(input);
   WriteFileAtomic(input, bytes.substr(0, bytes.size() / 3));  // a truncated HDF5 file

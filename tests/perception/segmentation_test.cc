@@ -25,69 +25,23 @@ std::string ErrorOf(const std::function<void()>& f) {
   return "";
 }
 
-void Append(TriangleMesh& scene, TriangleMesh part, const Eigen::Vector3d& offset) {
-  const Eigen::Index v0 = scene.vertices.rows(), f0 = scene.faces.rows();
-  part.vertices.rowwise() += offset.transpose();
-  scene.vertices.conservativeResize(v0 + part.vertices.rows(), 3);
-  scene.vertices.bottomRows(part.vertices.rows()) = part.vertices;
-  scene.faces.conservativeResize(f0 + part.faces.rows(), 3);
-  scene.faces.bottomRows(part.faces.rows()) = part.faces.array() + int32_t(v0);
+using Scene = testing::TableScene;
+
+PointsF ToPoints(const std::vector<Eigen::Vector3f>& points) {
+  PointsF out(Eigen::Index(points.size()), 3);
+  for (size_t i = 0; i < points.size(); ++i) out.row(Eigen::Index(i)) = points[i].transpose();
+  return out;
 }
 
-// A 6 x 6 x 10 cm box on a table (z = 0 is the table top), another box 15 cm away, seen by a
-// camera 0.6 m from the first box, pitched down 40 deg, with 1 mm depth noise and 1% dropout.
-struct Scene {
-  PointsF camera_points;  // camera frame
-  std::vector<int> part;  // per point: 0 table, 1 the box, 2 the other box
-  Eigen::Isometry3d world_from_camera;
-};
-
-// Without the table: a ball alone.
 Scene RenderScene(bool with_table = true, double distance = 0.6) {
-  TriangleMesh mesh;
-  std::vector<int64_t> part_end;
-  if (with_table) Append(mesh, testing::BoxMesh(Eigen::Vector3d(0.4, 0.4, 0.01)), {0, 0, -0.01});
-  part_end.push_back(mesh.faces.rows());
-  if (with_table) {
-    Append(mesh, testing::BoxMesh(Eigen::Vector3d(0.03, 0.03, 0.05)), {0, 0, 0.05});
-    part_end.push_back(mesh.faces.rows());
-    Append(mesh, testing::BoxMesh(Eigen::Vector3d(0.02, 0.04, 0.03)), {0.05, 0.14, 0.03});
-  } else {
-    Append(mesh, testing::SphereMesh(0.08), {0, 0, 0.05});
-    part_end.push_back(mesh.faces.rows());
-  }
-  CameraModel camera;
-  camera.fx = camera.fy = 616;
-  camera.cx = 320;
-  camera.cy = 240;
-  camera.near_m = 0.1;
-  camera.world_from_camera = LookAtCamera(Eigen::Vector3d(0, 0, 0.05), distance, (20 * M_PI / 180), (-40 * M_PI / 180));
-  DepthImage image = RenderDepth(mesh, camera);
-  Random random(7);
-  ApplySensorEffects(image, SensorEffects{0.001, 0.01, 0.0}, random);
-  Scene scene;
-  scene.world_from_camera = camera.world_from_camera;
-  std::vector<Eigen::Vector3f> points;
-  for (int v = image.v0; v < image.v0 + image.window_h; ++v)
-    for (int u = image.u0; u < image.u0 + image.window_w; ++u) {
-      const float z = image.at(u, v);
-      if (z <= 0) continue;
-      points.emplace_back(float((u - camera.cx) * z / camera.fx), float((v - camera.cy) * z / camera.fy), z);
-      const int64_t face = image.face_at(u, v);
-      scene.part.push_back(face < part_end[0] ? 0 : face < part_end[1] ? 1 : 2);
-    }
-  scene.camera_points.resize(Eigen::Index(points.size()), 3);
-  for (size_t i = 0; i < points.size(); ++i) scene.camera_points.row(Eigen::Index(i)) = points[i].transpose();
-  return scene;
+  return testing::RenderTableScene(with_table, distance);
 }
 
 PointsF PartPoints(const Scene& scene, int part) {
-  std::vector<int> rows;
+  std::vector<Eigen::Vector3f> points;
   for (size_t i = 0; i < scene.part.size(); ++i)
-    if (scene.part[i] == part) rows.push_back(int(i));
-  PointsF out(Eigen::Index(rows.size()), 3);
-  for (size_t i = 0; i < rows.size(); ++i) out.row(Eigen::Index(i)) = scene.camera_points.row(rows[i]);
-  return out;
+    if (scene.part[i] == part) points.push_back(scene.camera_points[i]);
+  return ToPoints(points);
 }
 
 SegmentOptions SmallSceneOptions() {
@@ -98,7 +52,7 @@ SegmentOptions SmallSceneOptions() {
 
 TEST(SegmentationTest, KeepsTheBoxOnTheTableAndNotItsNeighbour) {
   const Scene scene = RenderScene();
-  const Segmentation s = SegmentObject(scene.camera_points, SmallSceneOptions(), "synthetic");
+  const Segmentation s = SegmentObject(ToPoints(scene.camera_points), SmallSceneOptions(), "synthetic");
   // The plane is the table: its normal is the world's z seen from the camera, its offset the
   // camera's height above it.
   const Eigen::Vector3d up = scene.world_from_camera.linear().transpose() * Eigen::Vector3d::UnitZ();
@@ -109,7 +63,7 @@ TEST(SegmentationTest, KeepsTheBoxOnTheTableAndNotItsNeighbour) {
   EXPECT_GE(box.precision, 0.99);
   EXPECT_GE(box.recall, 0.95);  // the bottom 8 mm of the box goes with the table
   EXPECT_EQ(ComparePoints(s.object, PartPoints(scene, 2), 0.005).precision, 0.0);
-  ASSERT_EQ(s.fate.size(), size_t(scene.camera_points.rows()));
+  ASSERT_EQ(s.fate.size(), scene.camera_points.size());
   int64_t kept = 0;
   for (const PointFate fate : s.fate) kept += fate == PointFate::kObject;
   EXPECT_EQ(kept, s.object.rows());
@@ -121,7 +75,7 @@ TEST(SegmentationTest, AGivenPointChoosesTheOtherCluster) {
   SegmentOptions options = SmallSceneOptions();
   const Eigen::Vector3d neighbour = scene.world_from_camera.inverse() * Eigen::Vector3d(0.05, 0.14, 0.03);
   options.object_point = {neighbour.x(), neighbour.y(), neighbour.z()};
-  const Segmentation s = SegmentObject(scene.camera_points, options, "synthetic");
+  const Segmentation s = SegmentObject(ToPoints(scene.camera_points), options, "synthetic");
   const PointAgreement other = ComparePoints(s.object, PartPoints(scene, 2), 0.005);
   EXPECT_GE(other.precision, 0.99);
   EXPECT_GE(other.recall, 0.85);  // the bottom 8 mm of its 6 cm go with the table
@@ -132,42 +86,46 @@ TEST(SegmentationTest, AConstrainedPlaneAxisMustMatchTheTable) {
   SegmentOptions options = SmallSceneOptions();
   const Eigen::Vector3d up = scene.world_from_camera.linear().transpose() * Eigen::Vector3d::UnitZ();
   options.plane_axis = {up.x(), up.y(), up.z()};
-  EXPECT_NO_THROW(SegmentObject(scene.camera_points, options, "synthetic"));
+  EXPECT_NO_THROW(SegmentObject(ToPoints(scene.camera_points), options, "synthetic"));
   const Eigen::Vector3d side = scene.world_from_camera.linear().transpose() * Eigen::Vector3d::UnitX();
   options.plane_axis = {side.x(), side.y(), side.z()};
   options.plane_axis_tolerance_deg = 10;
-  EXPECT_NE(
-      ErrorOf([&] { SegmentObject(scene.camera_points, options, "synthetic"); }).find("no supporting plane found"),
-      std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              SegmentObject(ToPoints(scene.camera_points), options, "synthetic");
+            }).find("no supporting plane found"),
+            std::string::npos);
 }
 
 TEST(SegmentationTest, BadCapturesGiveOneClearErrorEach) {
   const Scene scene = RenderScene();
   SegmentOptions options = SmallSceneOptions();
   options.max_depth_m = 0.2;
-  EXPECT_NE(
-      ErrorOf([&] { SegmentObject(scene.camera_points, options, "near.npy"); }).find("near.npy: no points between"),
-      std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              SegmentObject(ToPoints(scene.camera_points), options, "near.npy");
+            }).find("near.npy: no points between"),
+            std::string::npos);
   const Scene floating = RenderScene(false);
-  const std::string no_plane = ErrorOf([&] { SegmentObject(floating.camera_points, SmallSceneOptions(), "ball.npy"); });
+  const std::string no_plane =
+      ErrorOf([&] { SegmentObject(ToPoints(floating.camera_points), SmallSceneOptions(), "ball.npy"); });
   EXPECT_NE(no_plane.find("ball.npy: no supporting plane found"), std::string::npos) << no_plane;
   options = SmallSceneOptions();
   options.min_cluster_points = 100000;
-  EXPECT_NE(ErrorOf([&] { SegmentObject(scene.camera_points, options, "s"); }).find("no cluster of at least"),
+  EXPECT_NE(ErrorOf([&] { SegmentObject(ToPoints(scene.camera_points), options, "s"); }).find("no cluster of at least"),
             std::string::npos);
   // Far away the box keeps a few hundred points: the error says how many and what to change.
   const Scene far = RenderScene(true, 2.0);
   options = SmallSceneOptions();
   options.max_depth_m = 3;
   options.sample_points = 1500;
-  const std::string small = ErrorOf([&] { SegmentObject(far.camera_points, options, "far.npy"); });
+  const std::string small = ErrorOf([&] { SegmentObject(ToPoints(far.camera_points), options, "far.npy"); });
   EXPECT_NE(small.find("far.npy: the object cluster has "), std::string::npos) << small;
   EXPECT_NE(small.find("fewer than the sample_points = 1500"), std::string::npos) << small;
   EXPECT_NE(small.find("bring the camera nearer"), std::string::npos) << small;
   options = SmallSceneOptions();
   options.cluster_voxel_m = 0.05;
-  EXPECT_NE(ErrorOf([&] { SegmentObject(scene.camera_points, options, "s"); }).find("cluster_voxel_m must be"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { SegmentObject(ToPoints(scene.camera_points), options, "s"); }).find("cluster_voxel_m must be"),
+      std::string::npos);
 }
 
 // Done-when 1 of the perception issue: from the depth image alone with default options, the kept
