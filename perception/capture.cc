@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <nlohmann/json.hpp>
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/geometry.h"
@@ -89,6 +90,7 @@ void DrawSteps(const fs::path& path, const Capture& capture, const Perception& p
   cv::Mat depth(rows, cols, CV_8UC3, cv::Scalar(0, 0, 0)), fate = depth.clone(), sampled = depth.clone();
   for (Eigen::Index i = 0; i < capture.camera_points.rows(); ++i) {
     const int64_t pixel = capture.pixels[size_t(i)];
+    if (pixel < 0) continue;  // another view's point
     const int r = int(pixel / cols), c = int(pixel % cols);
     const auto grey = uchar(255 - 205 * (capture.camera_points(i, 2) - *lo) / std::max(*hi - *lo, 1e-6f));
     depth.at<cv::Vec3b>(r, c) = cv::Vec3b(grey, grey, grey);
@@ -133,8 +135,63 @@ std::string PerceiveOptions::Check(const std::string& prefix) const {
   return "";
 }
 
+// Several views merged in the first one's camera frame (LoadCapture's .json layout).
+namespace {
+
+Capture LoadViews(const fs::path& input) {
+  std::ifstream file(input);
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(file);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(input.string() + ": not JSON: " + e.what());
+  }
+  NGDF_CHECK_INPUT(json.contains("views") && json["views"].is_array() && !json["views"].empty(),
+                   input.string() << ": expected {\"views\": [{\"depth\": ..., \"camera\": ...}, ...]}");
+  Capture merged;
+  merged.source = input.string();
+  std::vector<Eigen::Vector3f> points, viewpoints;
+  for (size_t k = 0; k < json["views"].size(); ++k) {
+    const nlohmann::json& view = json["views"][k];
+    const std::string where = input.string() + ": views[" + std::to_string(k) + "]";
+    NGDF_CHECK_INPUT(view.contains("depth") != view.contains("cloud"), where << " needs one of 'depth' or 'cloud'");
+    const fs::path data = input.parent_path() / view.value(view.contains("depth") ? "depth" : "cloud", "");
+    const fs::path camera =
+        view.contains("camera") ? input.parent_path() / view["camera"].get<std::string>() : fs::path();
+    const Capture one = LoadCapture(data, camera);
+    Eigen::Isometry3d first_from_camera = Eigen::Isometry3d::Identity();
+    if (view.contains("first_from_camera")) {
+      const auto& m = view["first_from_camera"];
+      NGDF_CHECK_INPUT(m.is_array() && m.size() == 16, where << ": first_from_camera must be 16 numbers (row-major)");
+      std::vector<double> sixteen;
+      for (const auto& x : m) sixteen.push_back(x.get<double>());
+      first_from_camera = IsometryFromRowMajor(sixteen.data());
+    }
+    if (k == 0) {
+      merged.camera = one.camera;
+      merged.has_image = one.has_image;
+    }
+    for (Eigen::Index i = 0; i < one.camera_points.rows(); ++i) {
+      points.push_back((first_from_camera * one.camera_points.row(i).transpose().cast<double>()).cast<float>());
+      viewpoints.push_back(first_from_camera.translation().cast<float>());
+      merged.pixels.push_back(k == 0 && one.has_image ? one.pixels[size_t(i)] : -1);
+    }
+  }
+  merged.views = int(json["views"].size());
+  merged.camera_points.resize(Eigen::Index(points.size()), 3);
+  merged.viewpoints.resize(Eigen::Index(points.size()), 3);
+  for (size_t i = 0; i < points.size(); ++i) {
+    merged.camera_points.row(Eigen::Index(i)) = points[i].transpose();
+    merged.viewpoints.row(Eigen::Index(i)) = viewpoints[i].transpose();
+  }
+  return merged;
+}
+
+}  // namespace
+
 Capture LoadCapture(const fs::path& input, const fs::path& camera_file) {
   NGDF_CHECK_INPUT(fs::exists(input), input.string() << ": no such capture");
+  if (input.extension() == ".json") return LoadViews(input);
   Capture capture;
   capture.source = input.string();
   const std::string extension = input.extension().string();
@@ -176,7 +233,14 @@ Perception Perceive(const Capture& capture, const PerceiveOptions& o) {
   p.sample = SampleCloud(p.segmentation.object, p.base_from_camera, int(o.segment.sample_points), uint64_t(o.seed));
   p.seconds_sample = SecondsSince(clock);
   clock = Clock::now();
-  p.surface = ReconstructSurface(p.segmentation.object, o.surface, &p.surface_summary);
+  PointsF viewpoints;
+  if (capture.viewpoints.rows() > 0) {
+    viewpoints.resize(p.segmentation.object.rows(), 3);
+    for (size_t i = 0; i < p.segmentation.object_indices.size(); ++i)
+      viewpoints.row(Eigen::Index(i)) = capture.viewpoints.row(p.segmentation.object_indices[i]);
+  }
+  p.surface = ReconstructSurface(p.segmentation.object, o.surface, &p.surface_summary,
+                                 viewpoints.rows() > 0 ? &viewpoints : nullptr);
   p.seconds_surface = SecondsSince(clock);
   return p;
 }

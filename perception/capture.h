@@ -46,14 +46,21 @@ struct PerceiveOptions {
 
 struct Capture {
   std::string source;           // the input file
-  PointsF camera_points;        // camera frame, metres
-  bool has_image = false;       // from a depth image: the pixels below are set
-  CameraIntrinsics camera;      // from the camera file (or zeros for a cloud file)
-  std::vector<int64_t> pixels;  // per point: its row-major pixel
+  PointsF camera_points;        // camera frame (of the first view), metres
+  bool has_image = false;       // the first view is a depth image: the pixels below are set
+  CameraIntrinsics camera;      // the first view's camera file (or zeros for a cloud file)
+  std::vector<int64_t> pixels;  // per point: its row-major pixel in the first view, -1 for other views
+  PointsF viewpoints;           // several views: per point, its camera's centre in the first camera's frame
+  int views = 1;
 };
 
 // A depth image (.npy, .png) with `camera_file`, or a cloud (.pcd, .ply) in the camera frame.
 // For a depth image without a camera file, <stem without _depth>_camera.json beside it is used.
+// A .json file merges several views in the first one's camera frame:
+//   {"views": [{"depth": "a_depth.npy", "camera": "a_camera.json"},
+//              {"depth": "b_depth.npy", "camera": "b_camera.json", "first_from_camera": [16 numbers]},
+//              {"cloud": "c.pcd", "first_from_camera": [...]}]}
+// (paths relative to the file; first_from_camera row-major, identity when absent).
 Capture LoadCapture(const std::filesystem::path& input, const std::filesystem::path& camera_file = {});
 
 struct Perception {

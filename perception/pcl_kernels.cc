@@ -125,12 +125,14 @@ std::vector<float> NearestDistances(const std::vector<float>& queries, const std
   return distances;
 }
 
-Surface PoissonSurface(const std::vector<float>& xyz, int normal_neighbors, double mls_radius, int depth,
-                       int samples_per_node) {
+Surface PoissonSurface(const std::vector<float>& xyz, const std::vector<float>& viewpoints, int normal_neighbors,
+                       double mls_radius, int depth, int samples_per_node) {
   const Cloud::Ptr cloud = ToPcl(xyz);
   auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   auto oriented = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
   Surface surface;
+  std::vector<int> source(xyz.size() / 3);  // each oriented point's input point
+  for (size_t i = 0; i < source.size(); ++i) source[i] = int(i);
   if (mls_radius > 0) {
     pcl::MovingLeastSquares<pcl::PointXYZ, pcl::PointNormal> mls;
     mls.setInputCloud(cloud);
@@ -139,6 +141,9 @@ Surface PoissonSurface(const std::vector<float>& xyz, int normal_neighbors, doub
     mls.setPolynomialOrder(2);
     mls.setComputeNormals(true);
     mls.process(*oriented);
+    const auto corresponding = mls.getCorrespondingIndices();
+    if (corresponding && corresponding->indices.size() == oriented->size())
+      source.assign(corresponding->indices.begin(), corresponding->indices.end());
   } else {
     pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
     estimation.setInputCloud(cloud);
@@ -148,11 +153,19 @@ Surface PoissonSurface(const std::vector<float>& xyz, int normal_neighbors, doub
     estimation.compute(normals);
     pcl::concatenateFields(*cloud, normals, *oriented);
   }
-  // Toward the camera at the origin, and without the points whose normal is undefined.
+  // Toward the point's camera, and without the points whose normal is undefined.
   auto kept = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
-  for (pcl::PointNormal p : *oriented) {
+  for (size_t i = 0; i < oriented->size(); ++i) {
+    pcl::PointNormal p = (*oriented)[i];
     if (!std::isfinite(p.normal_x) || !std::isfinite(p.normal_y) || !std::isfinite(p.normal_z)) continue;
-    if (p.normal_x * p.x + p.normal_y * p.y + p.normal_z * p.z > 0) {
+    float vx = 0, vy = 0, vz = 0;
+    if (!viewpoints.empty() && i < source.size()) {
+      const size_t k = 3 * size_t(source[i]);
+      vx = viewpoints[k];
+      vy = viewpoints[k + 1];
+      vz = viewpoints[k + 2];
+    }
+    if (p.normal_x * (p.x - vx) + p.normal_y * (p.y - vy) + p.normal_z * (p.z - vz) > 0) {
       p.normal_x = -p.normal_x;
       p.normal_y = -p.normal_y;
       p.normal_z = -p.normal_z;

@@ -34,17 +34,17 @@ int64_t CountWithin(const std::vector<float>& queries, const std::vector<float>&
 // Distances from each query to its nearest point of `points`.
 std::vector<float> NearestDistances(const std::vector<float>& queries, const std::vector<float>& points);
 
-// Poisson surface of a cloud seen from the origin: normals from `normal_neighbors` neighbours
-// (oriented toward the origin), optionally smoothed by MovingLeastSquares (order 2, radius
-// `mls_radius`; 0 = off), then pcl::Poisson at octree `depth`. Vertices xyz (double), faces as
-// vertex index triples.
+// Poisson surface of a cloud seen from the origin (or point i from viewpoints[3i..3i+2] when
+// `viewpoints` is not empty): normals from `normal_neighbors` neighbours (oriented toward it), optionally smoothed by
+// MovingLeastSquares (order 2, radius `mls_radius`; 0 = off), then pcl::Poisson at octree `depth`. Vertices xyz
+// (double), faces as vertex index triples.
 struct Surface {
   std::vector<double> vertices;
   std::vector<int32_t> faces;
   int64_t smoothed_points = 0;
 };
-Surface PoissonSurface(const std::vector<float>& xyz, int normal_neighbors, double mls_radius, int depth,
-                       int samples_per_node);
+Surface PoissonSurface(const std::vector<float>& xyz, const std::vector<float>& viewpoints, int normal_neighbors,
+                       double mls_radius, int depth, int samples_per_node);
 
 // IterativeClosestPoint of `source` onto `target` from `initial` (target_from_source, 4 x 4
 // row-major); the result in the same layout.

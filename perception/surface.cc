@@ -139,21 +139,28 @@ std::string SurfaceSummary::Report() const {
   return out.str();
 }
 
-TriangleMesh ReconstructSurface(const PointsF& points, const SurfaceOptions& o, SurfaceSummary* summary) {
+TriangleMesh ReconstructSurface(const PointsF& points, const SurfaceOptions& o, SurfaceSummary* summary,
+                                const PointsF* viewpoints) {
   if (const std::string message = o.Check(); !message.empty()) throw InputError(message);
   SurfaceSummary local;
   SurfaceSummary& s = summary ? *summary : local;
   s = SurfaceSummary{};
   s.input_points = points.rows();
-  PointsF used = points;
+  NGDF_CHECK(!viewpoints || viewpoints->rows() == points.rows(), "one viewpoint per point");
+  PointsF used = points, used_views = viewpoints ? *viewpoints : PointsF();
   if (o.max_points > 0 && points.rows() > o.max_points) {
     const std::vector<int32_t> picked = FarthestPointSample(points, int(o.max_points));
     used.resize(Eigen::Index(picked.size()), 3);
     for (size_t i = 0; i < picked.size(); ++i) used.row(Eigen::Index(i)) = points.row(picked[i]);
+    if (viewpoints) {
+      used_views.resize(Eigen::Index(picked.size()), 3);
+      for (size_t i = 0; i < picked.size(); ++i) used_views.row(Eigen::Index(i)) = viewpoints->row(picked[i]);
+    }
   }
   auto clock = Clock::now();
-  const pcl_kernels::Surface poisson = pcl_kernels::PoissonSurface(Flat(used), int(o.normal_neighbors), o.mls_radius_m,
-                                                                   int(o.poisson_depth), int(o.samples_per_node));
+  const pcl_kernels::Surface poisson = pcl_kernels::PoissonSurface(
+      Flat(used), viewpoints ? Flat(used_views) : std::vector<float>(), int(o.normal_neighbors), o.mls_radius_m,
+      int(o.poisson_depth), int(o.samples_per_node));
   s.poisson_points = poisson.smoothed_points;
   s.seconds_poisson = SecondsSince(clock);
   NGDF_CHECK_INPUT(!poisson.faces.empty(), "Poisson reconstruction of " << used.rows() << " points gave no surface");

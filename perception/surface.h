@@ -58,8 +58,10 @@ struct SurfaceSummary {
   std::string Report() const;
 };
 
-// The surface of `points` (camera frame: the camera at the origin orients the normals).
-TriangleMesh ReconstructSurface(const PointsF& points, const SurfaceOptions& options, SurfaceSummary* summary);
+// The surface of `points` (camera frame: the camera at the origin orients the normals, or point
+// i's own camera at viewpoints->row(i) for a merged capture of several views).
+TriangleMesh ReconstructSurface(const PointsF& points, const SurfaceOptions& options, SurfaceSummary* summary,
+                                const PointsF* viewpoints = nullptr);
 
 // `count` points on the mesh, uniform by area, seeded.
 PointsF SampleSurface(const TriangleMesh& mesh, int64_t count, uint64_t seed);

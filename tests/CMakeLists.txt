@@ -6,6 +6,7 @@ target_compile_definitions(ngdf_test_util PRIVATE
 
 ngdf_add_test(perception_test
   SOURCES perception/depth_image_test.cc perception/segmentation_test.cc perception/surface_test.cc
+          perception/capture_test.cc
   DEPS ngdf_test_util ngdf_perception ngdf_planner ${OpenCV_LIBS} LABELS unit)
 target_include_directories(perception_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 ngdf_add_test(core_test
@@ -76,3 +77,6 @@ add_subdirectory(fuzz)
 # Segmentation of captures against their own object clouds (docs/results.md, "Captured clouds").
 add_executable(capture_probe tools/capture_probe.cc)
 target_link_libraries(capture_probe PRIVATE ngdf_perception ngdf_core)
+# A synthetic capture of an ingested object on a table, with its true mesh (docs/results.md).
+add_executable(render_capture tools/render_capture.cc)
+target_link_libraries(render_capture PRIVATE ngdf_test_util ngdf_core)

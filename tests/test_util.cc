@@ -109,7 +109,7 @@ void Append(TriangleMesh& scene, TriangleMesh part, const Eigen::Vector3d& offse
 
 }  // namespace
 
-TableScene RenderTableScene(bool with_table, double distance) {
+TableScene RenderTableScene(bool with_table, double distance, double yaw_deg) {
   TriangleMesh mesh;
   std::vector<int64_t> part_end;
   if (with_table) Append(mesh, BoxMesh(Eigen::Vector3d(0.4, 0.4, 0.01)), {0, 0, -0.01});
@@ -129,7 +129,8 @@ TableScene RenderTableScene(bool with_table, double distance) {
   camera.cx = scene.cx;
   camera.cy = scene.cy;
   camera.near_m = 0.1;
-  camera.world_from_camera = LookAtCamera(Eigen::Vector3d(0, 0, 0.05), distance, 20 * M_PI / 180, -40 * M_PI / 180);
+  camera.world_from_camera =
+      LookAtCamera(Eigen::Vector3d(0, 0, 0.05), distance, yaw_deg * M_PI / 180, -40 * M_PI / 180);
   DepthImage image = RenderDepth(mesh, camera);
   Random random(7);
   ApplySensorEffects(image, SensorEffects{0.001, 0.01, 0.0}, random);

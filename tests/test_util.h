@@ -29,7 +29,7 @@ struct TableScene {
   double fx = 616, fy = 616, cx = 320, cy = 240;
   int width = 640, height = 480;
 };
-TableScene RenderTableScene(bool with_table = true, double distance = 0.6);
+TableScene RenderTableScene(bool with_table = true, double distance = 0.6, double yaw_deg = 20);
 // The scene as a capture in `dir`: NAME_depth.npy (480 x 640 float32 metres) and NAME_camera.json.
 void WriteTableCapture(const std::filesystem::path& dir, const std::string& name, const TableScene& scene);
 
