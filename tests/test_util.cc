@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/depth_render.h"
+#include "core/error.h"
 #include "core/geometry.h"
 #include "core/hdf5_file.h"
 #include "core/mesh_io.h"
@@ -96,9 +97,7 @@ void WriteFakeAcronymObject(const fs::path& root, const FakeAcronymObject& objec
   if (object.truncate) fs::resize_file(path, fs::file_size(path) / 2);
 }
 
-namespace {
-
-void Append(TriangleMesh& scene, TriangleMesh part, const Eigen::Vector3d& offset) {
+void AppendMesh(TriangleMesh& scene, TriangleMesh part, const Eigen::Vector3d& offset) {
   const Eigen::Index v0 = scene.vertices.rows(), f0 = scene.faces.rows();
   part.vertices.rowwise() += offset.transpose();
   scene.vertices.conservativeResize(v0 + part.vertices.rows(), 3);
@@ -107,21 +106,17 @@ void Append(TriangleMesh& scene, TriangleMesh part, const Eigen::Vector3d& offse
   scene.faces.bottomRows(part.faces.rows()) = part.faces.array() + int32_t(v0);
 }
 
-}  // namespace
-
-TableScene RenderTableScene(bool with_table, double distance, double yaw_deg) {
-  TriangleMesh mesh;
-  std::vector<int64_t> part_end;
-  if (with_table) Append(mesh, BoxMesh(Eigen::Vector3d(0.4, 0.4, 0.01)), {0, 0, -0.01});
-  part_end.push_back(mesh.faces.rows());
-  if (with_table) {
-    Append(mesh, BoxMesh(Eigen::Vector3d(0.03, 0.03, 0.05)), {0, 0, 0.05});
-    part_end.push_back(mesh.faces.rows());
-    Append(mesh, BoxMesh(Eigen::Vector3d(0.02, 0.04, 0.03)), {0.05, 0.14, 0.03});
-  } else {
-    Append(mesh, SphereMesh(0.08), {0, 0, 0.05});
-    part_end.push_back(mesh.faces.rows());
+std::string InputErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
   }
+  return "";
+}
+
+TableScene RenderCapture(const TriangleMesh& mesh, const Eigen::Isometry3d& world_from_camera,
+                         const std::vector<int64_t>& part_end) {
   TableScene scene;
   CameraModel camera;
   camera.fx = scene.fx;
@@ -129,12 +124,11 @@ TableScene RenderTableScene(bool with_table, double distance, double yaw_deg) {
   camera.cx = scene.cx;
   camera.cy = scene.cy;
   camera.near_m = 0.1;
-  camera.world_from_camera =
-      LookAtCamera(Eigen::Vector3d(0, 0, 0.05), distance, yaw_deg * M_PI / 180, -40 * M_PI / 180);
+  camera.world_from_camera = world_from_camera;
   DepthImage image = RenderDepth(mesh, camera);
   Random random(7);
   ApplySensorEffects(image, SensorEffects{0.001, 0.01, 0.0}, random);
-  scene.world_from_camera = camera.world_from_camera;
+  scene.world_from_camera = world_from_camera;
   for (int v = image.v0; v < image.v0 + image.window_h; ++v)
     for (int u = image.u0; u < image.u0 + image.window_w; ++u) {
       const float z = image.at(u, v);
@@ -142,10 +136,33 @@ TableScene RenderTableScene(bool with_table, double distance, double yaw_deg) {
       scene.camera_points.emplace_back(float((u - camera.cx) * z / camera.fx), float((v - camera.cy) * z / camera.fy),
                                        z);
       const int64_t face = image.face_at(u, v);
-      scene.part.push_back(face < part_end[0] ? 0 : face < part_end[1] ? 1 : 2);
+      int part = int(part_end.size());
+      for (size_t k = 0; k < part_end.size(); ++k)
+        if (face < part_end[k]) {
+          part = int(k);
+          break;
+        }
+      scene.part.push_back(part);
       scene.pixels.push_back(int64_t(v) * camera.width + u);
     }
   return scene;
+}
+
+TableScene RenderTableScene(bool with_table, double distance, double yaw_deg) {
+  TriangleMesh mesh;
+  std::vector<int64_t> part_end;
+  if (with_table) AppendMesh(mesh, BoxMesh(Eigen::Vector3d(0.4, 0.4, 0.01)), {0, 0, -0.01});
+  part_end.push_back(mesh.faces.rows());
+  if (with_table) {
+    AppendMesh(mesh, BoxMesh(Eigen::Vector3d(0.03, 0.03, 0.05)), {0, 0, 0.05});
+    part_end.push_back(mesh.faces.rows());
+    AppendMesh(mesh, BoxMesh(Eigen::Vector3d(0.02, 0.04, 0.03)), {0.05, 0.14, 0.03});
+  } else {
+    AppendMesh(mesh, SphereMesh(0.08), {0, 0, 0.05});
+    part_end.push_back(mesh.faces.rows());
+  }
+  return RenderCapture(
+      mesh, LookAtCamera(Eigen::Vector3d(0, 0, 0.05), distance, yaw_deg * M_PI / 180, -40 * M_PI / 180), part_end);
 }
 
 void WriteTableCapture(const fs::path& dir, const std::string& name, const TableScene& scene) {

@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,14 @@ struct TableScene {
   int width = 640, height = 480;
 };
 TableScene RenderTableScene(bool with_table = true, double distance = 0.6, double yaw_deg = 20);
+// Any mesh (world frame) rendered as TableScene's camera does from `world_from_camera`; a point's
+// part is the index of the first of `part_end` (face counts) above its face.
+TableScene RenderCapture(const TriangleMesh& mesh, const Eigen::Isometry3d& world_from_camera,
+                         const std::vector<int64_t>& part_end = {});
+// `part` moved by `offset` appended to `scene`.
+void AppendMesh(TriangleMesh& scene, TriangleMesh part, const Eigen::Vector3d& offset = Eigen::Vector3d::Zero());
+// The message of the InputError that `f` throws ("" when it throws none).
+std::string InputErrorOf(const std::function<void()>& f);
 // The scene as a capture in `dir`: NAME_depth.npy (480 x 640 float32 metres) and NAME_camera.json.
 void WriteTableCapture(const std::filesystem::path& dir, const std::string& name, const TableScene& scene);
 

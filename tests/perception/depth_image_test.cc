@@ -31,14 +31,7 @@ void WriteNpy(const fs::path& path, const std::string& descr, const std::string&
   out.write(static_cast<const char*>(data), std::streamsize(bytes));
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string ErrorOf(const std::function<void()>& f) { return testing::InputErrorOf(f); }
 
 TEST(DepthImageTest, ReadsNpyInBothOrdersAndScaledIntegers) {
   testing::ScratchDir dir("depth");

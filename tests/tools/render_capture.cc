@@ -29,36 +29,15 @@ int main(int argc, char** argv) {
     v.z() -= bottom;
     object.vertices.row(i) = (rotation * v).transpose();
   }
-  TriangleMesh scene = testing::BoxMesh(Eigen::Vector3d(0.4, 0.4, 0.01));
-  scene.vertices.col(2).array() -= 0.01;
-  const Eigen::Index v0 = scene.vertices.rows(), f0 = scene.faces.rows();
-  scene.vertices.conservativeResize(v0 + object.vertices.rows(), 3);
-  scene.vertices.bottomRows(object.vertices.rows()) = object.vertices;
-  scene.faces.conservativeResize(f0 + object.faces.rows(), 3);
-  scene.faces.bottomRows(object.faces.rows()) = object.faces.array() + int32_t(v0);
-  testing::TableScene capture;
-  CameraModel camera;
-  camera.fx = capture.fx;
-  camera.fy = capture.fy;
-  camera.cx = capture.cx;
-  camera.cy = capture.cy;
-  camera.near_m = 0.1;
-  camera.world_from_camera = LookAtCamera(Eigen::Vector3d(0, 0, height / 2), distance, yaw, pitch);
-  DepthImage image = RenderDepth(scene, camera);
-  Random random(7);
-  ApplySensorEffects(image, SensorEffects{0.001, 0.01, 0.0}, random);
-  for (int v = image.v0; v < image.v0 + image.window_h; ++v)
-    for (int u = image.u0; u < image.u0 + image.window_w; ++u) {
-      const float z = image.at(u, v);
-      if (z <= 0) continue;
-      capture.camera_points.emplace_back(float((u - camera.cx) * z / camera.fx), float((v - camera.cy) * z / camera.fy),
-                                         z);
-      capture.pixels.push_back(int64_t(v) * camera.width + u);
-    }
+  TriangleMesh scene;
+  testing::AppendMesh(scene, testing::BoxMesh(Eigen::Vector3d(0.4, 0.4, 0.01)), {0, 0, -0.01});
+  testing::AppendMesh(scene, object);
+  const Eigen::Isometry3d world_from_camera = LookAtCamera(Eigen::Vector3d(0, 0, height / 2), distance, yaw, pitch);
+  const testing::TableScene capture = testing::RenderCapture(scene, world_from_camera);
   const std::filesystem::path dir = argv[2];
   std::filesystem::create_directories(dir);
   testing::WriteTableCapture(dir, argv[3], capture);
-  const Eigen::Isometry3d camera_from_world = camera.world_from_camera.inverse();
+  const Eigen::Isometry3d camera_from_world = world_from_camera.inverse();
   for (Eigen::Index i = 0; i < object.vertices.rows(); ++i)
     object.vertices.row(i) = (camera_from_world * Eigen::Vector3d(object.vertices.row(i))).transpose();
   SaveMeshObj(object, dir / (std::string(argv[3]) + "_reference.obj"));
