@@ -13,6 +13,7 @@
 #include "core/clouds_file.h"
 #include "core/error.h"
 #include "core/mesh_io.h"
+#include "core/progress.h"
 #include "perception/capture.h"
 #include "pipeline/options.h"
 #include "planner/sdf_grid.h"
@@ -25,8 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 // KEY=VALUE pairs (VALUE as YAML) with the given prefix, read strictly into `options`.
 template <class Options>

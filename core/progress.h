@@ -10,6 +10,11 @@
 
 namespace ngdf {
 
+// Seconds of the steady clock since `start`.
+inline double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 class Progress {
  public:
   // total may be 0 when unknown. Writes nothing when the log level is above info.

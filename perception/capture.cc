@@ -14,6 +14,7 @@
 #include "core/geometry.h"
 #include "core/mesh_io.h"
 #include "core/point_cloud_io.h"
+#include "core/progress.h"
 #include "core/random.h"
 
 namespace ngdf {
@@ -21,8 +22,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 // The default placement: the table's normal up, the camera's horizontal viewing direction that
 // of a render camera of `yaw`, the cloud mean at `position`.
@@ -189,6 +188,18 @@ Capture LoadViews(const fs::path& input) {
 
 }  // namespace
 
+std::string CaptureName(const fs::path& input) {
+  std::string stem = input.stem().string();
+  if (stem.size() > 6 && stem.substr(stem.size() - 6) == "_depth") stem.resize(stem.size() - 6);
+  return stem;
+}
+
+fs::path CameraFileBeside(const fs::path& input) {
+  const std::string extension = input.extension().string();
+  if (extension == ".pcd" || extension == ".ply" || extension == ".json") return {};
+  return input.parent_path() / (CaptureName(input) + "_camera.json");
+}
+
 Capture LoadCapture(const fs::path& input, const fs::path& camera_file) {
   NGDF_CHECK_INPUT(fs::exists(input), input.string() << ": no such capture");
   if (input.extension() == ".json") return LoadViews(input);
@@ -202,9 +213,7 @@ Capture LoadCapture(const fs::path& input, const fs::path& camera_file) {
   }
   fs::path camera = camera_file;
   if (camera.empty()) {
-    std::string stem = input.stem().string();
-    if (stem.size() > 6 && stem.substr(stem.size() - 6) == "_depth") stem.resize(stem.size() - 6);
-    camera = input.parent_path() / (stem + "_camera.json");
+    camera = CameraFileBeside(input);
     NGDF_CHECK_INPUT(fs::exists(camera), input.string() << ": a depth image needs its intrinsics: pass --intrinsics "
                                                            "CAMERA.json (none at "
                                                         << camera.string() << ")");

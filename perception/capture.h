@@ -63,6 +63,12 @@ struct Capture {
 // (paths relative to the file; first_from_camera row-major, identity when absent).
 Capture LoadCapture(const std::filesystem::path& input, const std::filesystem::path& camera_file = {});
 
+// A capture's name: its file's stem without "_depth" (NAME_depth.npy -> NAME).
+std::string CaptureName(const std::filesystem::path& input);
+// The camera file a depth image takes by default: NAME_camera.json beside it ("" for a cloud or
+// a views file, which need none).
+std::filesystem::path CameraFileBeside(const std::filesystem::path& input);
+
 struct Perception {
   Segmentation segmentation;
   Eigen::Isometry3d base_from_camera = Eigen::Isometry3d::Identity();

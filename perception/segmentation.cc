@@ -9,28 +9,14 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/progress.h"
+#include "perception/flat_points.h"
 #include "perception/pcl_kernels.h"
 
 namespace ngdf {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
-// The rows `indices` of `points` as a flat xyz array.
-std::vector<float> Flat(const PointsF& points, const std::vector<int32_t>& indices) {
-  std::vector<float> xyz(3 * indices.size());
-  for (size_t i = 0; i < indices.size(); ++i)
-    for (int k = 0; k < 3; ++k) xyz[3 * i + size_t(k)] = points(indices[i], k);
-  return xyz;
-}
-
-std::vector<int32_t> AllRows(const PointsF& points) {
-  std::vector<int32_t> all(size_t(points.rows()));
-  for (size_t i = 0; i < all.size(); ++i) all[i] = int32_t(i);
-  return all;
-}
 
 std::string ThreeVector(const std::vector<double>& v) {
   std::ostringstream out;
@@ -86,7 +72,7 @@ std::vector<std::vector<int32_t>> Clusters(const PointsF& points, const std::vec
       centroids.insert(centroids.end(), {sum.x(), sum.y(), sum.z()});
     }
   } else {
-    centroids = Flat(points, rows);
+    centroids = FlatXyz(points, &rows);
     for (const int32_t row : rows) members.push_back({row});
   }
   std::vector<std::vector<int32_t>> clusters;
@@ -200,7 +186,7 @@ Segmentation SegmentObject(const PointsF& points, const SegmentOptions& o, const
   summary.seconds_crop = SecondsSince(clock);
 
   clock = Clock::now();
-  summary.plane = FitPlane(Flat(points, cropped), o, source, &summary);
+  summary.plane = FitPlane(FlatXyz(points, &cropped), o, source, &summary);
   std::vector<int32_t> rows = AbovePlane(points, cropped, summary.plane, o.plane_distance_m, &result.fate);
   summary.above_plane = int64_t(rows.size());
   summary.seconds_plane = SecondsSince(clock);
@@ -210,7 +196,7 @@ Segmentation SegmentObject(const PointsF& points, const SegmentOptions& o, const
   if (o.outlier_neighbors > 0 && int64_t(rows.size()) > o.outlier_neighbors) {
     std::vector<bool> kept(rows.size(), false);
     for (const int32_t i :
-         pcl_kernels::StatisticalInliers(Flat(points, rows), int(o.outlier_neighbors), o.outlier_stddev))
+         pcl_kernels::StatisticalInliers(FlatXyz(points, &rows), int(o.outlier_neighbors), o.outlier_stddev))
       kept[size_t(i)] = true;
     std::vector<int32_t> inliers;
     for (size_t i = 0; i < rows.size(); ++i)
@@ -255,7 +241,7 @@ Segmentation SegmentObject(const PointsF& points, const SegmentOptions& o, const
 }
 
 PointAgreement ComparePoints(const PointsF& found, const PointsF& reference, double radius) {
-  const std::vector<float> a = Flat(found, AllRows(found)), b = Flat(reference, AllRows(reference));
+  const std::vector<float> a = FlatXyz(found), b = FlatXyz(reference);
   PointAgreement agreement;
   if (found.rows() > 0) agreement.precision = double(pcl_kernels::CountWithin(a, b, radius)) / double(found.rows());
   if (reference.rows() > 0)

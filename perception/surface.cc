@@ -9,7 +9,9 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/progress.h"
 #include "core/random.h"
+#include "perception/flat_points.h"
 #include "perception/pcl_kernels.h"
 
 namespace ngdf {
@@ -17,22 +19,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using Sparse = Eigen::SparseMatrix<double>;
-
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
-std::vector<float> Flat(const PointsF& points) {
-  std::vector<float> xyz(size_t(points.size()));
-  for (Eigen::Index i = 0; i < points.rows(); ++i)
-    for (int k = 0; k < 3; ++k) xyz[size_t(3 * i + k)] = points(i, k);
-  return xyz;
-}
-
-std::vector<float> Flat(const Vertices& vertices) {
-  std::vector<float> xyz(size_t(vertices.size()));
-  for (Eigen::Index i = 0; i < vertices.rows(); ++i)
-    for (int k = 0; k < 3; ++k) xyz[size_t(3 * i + k)] = float(vertices(i, k));
-  return xyz;
-}
 
 // The uniform graph Laplacian's adjacency of the mesh: each vertex's distinct neighbours.
 std::vector<std::vector<int32_t>> Neighbours(const TriangleMesh& mesh) {
@@ -159,7 +145,7 @@ TriangleMesh ReconstructSurface(const PointsF& points, const SurfaceOptions& o, 
   }
   auto clock = Clock::now();
   const pcl_kernels::Surface poisson = pcl_kernels::PoissonSurface(
-      Flat(used), viewpoints ? Flat(used_views) : std::vector<float>(), int(o.normal_neighbors), o.mls_radius_m,
+      FlatXyz(used), viewpoints ? FlatXyz(used_views) : std::vector<float>(), int(o.normal_neighbors), o.mls_radius_m,
       int(o.poisson_depth), int(o.samples_per_node));
   s.poisson_points = poisson.smoothed_points;
   s.seconds_poisson = SecondsSince(clock);
@@ -174,7 +160,7 @@ TriangleMesh ReconstructSurface(const PointsF& points, const SurfaceOptions& o, 
 
   MergeDuplicateVertices(mesh);  // Poisson repeats vertices where octree cells meet
   clock = Clock::now();
-  const std::vector<float> distance = pcl_kernels::NearestDistances(Flat(mesh.vertices), Flat(points));
+  const std::vector<float> distance = pcl_kernels::NearestDistances(FlatXyz(mesh.vertices), FlatXyz(points));
   std::vector<bool> unsupported(distance.size());
   for (size_t v = 0; v < distance.size(); ++v) {
     unsupported[v] = distance[v] > o.support_m;
@@ -217,7 +203,7 @@ PointsF SampleSurface(const TriangleMesh& mesh, int64_t count, uint64_t seed) {
 }
 
 DistanceStats NearestDistanceStats(const PointsF& queries, const PointsF& points) {
-  std::vector<float> d = pcl_kernels::NearestDistances(Flat(queries), Flat(points));
+  std::vector<float> d = pcl_kernels::NearestDistances(FlatXyz(queries), FlatXyz(points));
   DistanceStats stats;
   stats.count = int64_t(d.size());
   if (d.empty()) return stats;
@@ -234,7 +220,7 @@ MeshRegistration RegisterMesh(const TriangleMesh& mesh, const PointsF& cloud, co
   const Eigen::Index stride = std::max<Eigen::Index>(1, (cloud.rows() + 2999) / 3000);
   PointsF thinned((cloud.rows() + stride - 1) / stride, 3);
   for (Eigen::Index i = 0; i < thinned.rows(); ++i) thinned.row(i) = cloud.row(i * stride);
-  const std::vector<float> target = Flat(samples), source = Flat(thinned);
+  const std::vector<float> target = FlatXyz(samples), source = FlatXyz(thinned);
   const Eigen::Vector3d up = plane.head<3>().normalized();
   const Eigen::Vector3d centroid = cloud.colwise().mean().transpose().cast<double>();
   const Eigen::Vector3d foot = centroid - (up.dot(centroid) + plane[3]) * up;  // on the plane
@@ -267,7 +253,7 @@ MeshRegistration RegisterMesh(const TriangleMesh& mesh, const PointsF& cloud, co
   PointsF placed = samples;
   for (Eigen::Index i = 0; i < placed.rows(); ++i)
     placed.row(i) = (best.camera_from_mesh * samples.row(i).transpose().cast<double>()).cast<float>().transpose();
-  const std::vector<float> d = pcl_kernels::NearestDistances(Flat(cloud), Flat(placed));
+  const std::vector<float> d = pcl_kernels::NearestDistances(FlatXyz(cloud), FlatXyz(placed));
   double sum = 0;
   for (const float v : d) sum += double(v) * v;
   best.rms_m = std::sqrt(sum / double(std::max<size_t>(d.size(), 1)));

@@ -36,10 +36,6 @@ bool IsWorkspace(const fs::path& workdir) {
   return fs::exists(workdir / "recipe.resolved.yaml") || fs::exists(workdir / ".ngdf.lock");
 }
 
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 std::string FormatSummary(const nlohmann::json& summary) {
   if (!summary.is_object() || summary.empty()) return "";
   std::ostringstream out;

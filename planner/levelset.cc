@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/geometry.h"
+#include "core/progress.h"
 
 namespace ngdf {
 
@@ -192,8 +193,6 @@ std::string LevelSetSummary::BriefReport() const {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
 // One Adam step on the 7 parameters, then the quaternion back onto the unit sphere.
 void AdamStep(const LevelSetOptions& options, int64_t step, const double* g, double* m, double* v, double* p) {
   const double t = double(step + 1);

@@ -6,14 +6,13 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/progress.h"
 
 namespace ngdf {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
 // OMG's potential of a (penalised) distance and its derivative.
 double Potential(double d, double epsilon, double* derivative) {
   if (d <= 0) {

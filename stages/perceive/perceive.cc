@@ -7,6 +7,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
+#include "core/progress.h"
 #include "core/random.h"
 #include "core/strings.h"
 #include "planner/sdf_grid.h"
@@ -16,21 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
-std::string CaptureId(const fs::path& file) {
-  std::string stem = file.stem().string();
-  if (stem.size() > 6 && stem.substr(stem.size() - 6) == "_depth") stem.resize(stem.size() - 6);
-  return stem;
-}
-
-// A depth image's camera file beside it ("" for clouds).
-fs::path CameraFileOf(const fs::path& file) {
-  const std::string extension = file.extension().string();
-  if (extension == ".pcd" || extension == ".ply") return {};
-  return file.parent_path() / (CaptureId(file) + "_camera.json");
-}
 
 nlohmann::json Report(const Capture& capture, const PerceiveOptions& options, const Perception& p, const SdfGrid& sdf) {
   const SegmentSummary& s = p.segmentation.summary;
@@ -100,10 +86,10 @@ std::vector<StageItem> PerceiveStage::ListItems(const StageContext&) {
   std::vector<StageItem> items;
   for (const fs::path& file : files) {
     StageItem item;
-    item.id = CaptureId(file);
+    item.id = CaptureName(file);
     Hasher hasher;
     hasher.Add(file.filename().string()).Add(HashFile(file));
-    const fs::path camera = CameraFileOf(file);
+    const fs::path camera = CameraFileBeside(file);
     if (!camera.empty() && fs::exists(camera)) hasher.Add(HashFile(camera));
     item.input_hash = hasher.Digest();
     items.push_back(item);
@@ -113,7 +99,7 @@ std::vector<StageItem> PerceiveStage::ListItems(const StageContext&) {
 
 fs::path PerceiveStage::CaptureFile(const StageItem& item) const {
   for (const auto& entry : fs::directory_iterator(fs::path(options_.root.path)))
-    if (GlobMatch(options_.pattern, entry.path().filename().string()) && CaptureId(entry.path()) == item.id)
+    if (GlobMatch(options_.pattern, entry.path().filename().string()) && CaptureName(entry.path()) == item.id)
       return entry.path();
   throw InputError("stages.perceive: the capture of " + item.id + " is gone from " + options_.root.path);
 }
@@ -125,7 +111,7 @@ std::vector<fs::path> PerceiveStage::ItemOutputs(const StageContext& context, co
 
 nlohmann::json PerceiveStage::RunItem(const StageContext& context, const StageItem& item) {
   const fs::path file = CaptureFile(item);
-  const Capture capture = LoadCapture(file, CameraFileOf(file));
+  const Capture capture = LoadCapture(file, CameraFileBeside(file));
   PerceiveOptions options = options_.perceive;
   options.seed = int64_t(MixSeed(context.seed, uint64_t(options_.perceive.seed)) >> 1);
   const nlohmann::json report = PerceiveInto(context.stage_dir / item.id, capture, options, false);

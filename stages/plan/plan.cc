@@ -14,6 +14,7 @@
 #include "core/hdf5_file.h"
 #include "core/log.h"
 #include "core/object_file.h"
+#include "core/progress.h"
 #include "core/random.h"
 #include "core/strings.h"
 #include "core/thread_pool.h"
@@ -37,8 +38,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 std::vector<fs::path> ModelPaths(const StageContext& context, const PlanStageOptions& options) {
   if (!options.model.empty()) return {fs::path(options.model.path)};
