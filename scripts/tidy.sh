@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Runs clang-tidy (.clang-tidy) over every source file in BUILD_DIR's compile_commands.json.
+# Runs clang-tidy (.clang-tidy) over every source file in BUILD_DIR's compile_commands.json,
+# except those that passed before with the same inputs (scripts/tidy_cache.py; NGDF_TIDY_CACHE=off
+# checks every file).
 # Usage: scripts/tidy.sh [BUILD_DIR]   (a configured build; scripts/build.sh makes one)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -10,9 +12,19 @@ cd "$root"
 # The project's own sources, not the build's generated files.
 log="$build_dir/tidy.log"
 set +e
+sources='^'"$root"'/(apps|core|field|models|perception|physics|pipeline|planner|robot|stages|trainer|viz|tests|bench|python)/'
+if [[ ${NGDF_TIDY_CACHE:-} == off ]]; then
+  pending="$sources"
+else
+  pending=$(python3 "$root/scripts/tidy_cache.py" pending "$root" "$build_dir" "$sources")
+  if [[ -z $pending ]]; then
+    echo "tidy: every file passed before with the same inputs"
+    exit 0
+  fi
+fi
 # The compile commands are GCC's: clang does not know some of its warning flags.
 run-clang-tidy -quiet -p "$build_dir" -j "${NGDF_JOBS:-$(nproc)}" -extra-arg=-Wno-unknown-warning-option \
-  '^'"$root"'/(apps|core|field|models|perception|physics|pipeline|planner|robot|stages|trainer|viz|tests|bench|python)/' >"$log" 2>&1
+  "$pending" >"$log" 2>&1
 status=$?
 set -e
 files=$(grep -c '^clang-tidy' "$log" || true)
@@ -21,4 +33,5 @@ if [[ $status -ne 0 ]]; then
   sed 's/\x1b\[[0-9;]*m//g' "$log" | grep -E -A3 'warning:|error:' | head -200
   exit 1
 fi
-echo "tidy: $files files, no findings"
+[[ ${NGDF_TIDY_CACHE:-} == off ]] || python3 "$root/scripts/tidy_cache.py" passed "$root" "$build_dir" "$sources"
+echo "tidy: $files files checked, no findings"

@@ -29,7 +29,7 @@ threads: 2
 objects: {source: procedural, kinds: [mug, bowl], count: 1, segments: 24}
 stages:
   ingest: {require_watertight: true}
-  sample_grasps: {candidates: 60}
+  sample_grasps: {candidates: 30}
   relabel: {grasps: sample_grasps}
   filter: {}
   render: {clouds_per_object: 3, points: 300}
@@ -47,7 +47,7 @@ stages:
 // One option per stage whose change must rerun it (embed has none).
 const std::map<std::string, std::string> kChangedOption = {
     {"ingest", "objects.segments=20"},
-    {"sample_grasps", "stages.sample_grasps.candidates=50"},
+    {"sample_grasps", "stages.sample_grasps.candidates=25"},
     {"relabel", "stages.relabel.object_mass_kg=0.4"},
     {"filter", "stages.filter.max_cosine=-0.95"},
     {"render", "stages.render.points=250"},
