@@ -20,7 +20,7 @@ add_executable(data_parallel_bench data_parallel_bench.cc)
 target_link_libraries(data_parallel_bench PRIVATE ngdf_bench_util ngdf_trainer)
 
 add_executable(gemm_shapes_bench gemm_shapes_bench.cc)
-target_link_libraries(gemm_shapes_bench PRIVATE Eigen3::Eigen)
+target_link_libraries(gemm_shapes_bench PRIVATE ngdf_bench_util Eigen3::Eigen)
 find_library(NGDF_OPENBLAS_LIBRARY openblas)
 find_path(NGDF_OPENBLAS_INCLUDE cblas.h PATH_SUFFIXES openblas-pthread openblas)
 if(NGDF_OPENBLAS_LIBRARY AND NGDF_OPENBLAS_INCLUDE)
@@ -37,3 +37,6 @@ target_link_libraries(positive_robustness_bench PRIVATE ngdf_bench_util ngdf_phy
 
 add_executable(plan_bench plan_bench.cc)
 target_link_libraries(plan_bench PRIVATE ngdf_bench_util ngdf_planner ngdf_stages)
+
+add_executable(bf16_gemm_bench bf16_gemm_bench.cc)
+target_link_libraries(bf16_gemm_bench PRIVATE ngdf_bench_util ngdf_models)

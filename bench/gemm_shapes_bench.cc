@@ -9,23 +9,12 @@
 #include <cblas.h>
 #endif
 
+#include "bench/bench_util.h"
+
 namespace {
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using Matrix = Eigen::MatrixXf;
 
-template <typename F>
-double Seconds(F&& f) {
-  f();
-  const auto start = std::chrono::steady_clock::now();
-  int n = 0;
-  double elapsed = 0;
-  do {
-    f();
-    ++n;
-    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  } while (elapsed < 0.5);
-  return elapsed / n;
-}
 }  // namespace
 
 int main() {
@@ -40,10 +29,10 @@ int main() {
     const Matrix x = Matrix::Random(in, batch);
     Matrix y(out, batch);
     const double gflop = 2.0 * out * in * batch / 1e9;
-    const double eigen = gflop / Seconds([&] { y.noalias() = w * x; });
+    const double eigen = gflop / ngdf::bench::SecondsPerCall([&] { y.noalias() = w * x; });
     std::printf("RESULT gemm_eigen_%dx%dx%d_t1 %.4g GFLOP/s\n", out, in, batch, eigen);
 #ifdef NGDF_HAVE_OPENBLAS
-    const double blas = gflop / Seconds([&] {
+    const double blas = gflop / ngdf::bench::SecondsPerCall([&] {
                           cblas_sgemm(CblasColMajor, CblasTrans, CblasNoTrans, out, batch, in, 1.0f, w.data(), in,
                                       x.data(), in, 0.0f, y.data(), out);
                         });

@@ -3,6 +3,7 @@ ngdf_add_library(ngdf_models
   SOURCES
     thread_team.cc
     mlp.cc
+    bf16_products.cc
     vn_layers.cc
     vn_encoder.cc
     occupancy_decoder.cc

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "models/bf16_products.h"
 #include "models/mlp.h"
 #include "models/vn_layers.h"
 
@@ -59,39 +60,54 @@ class VnEncoderLayout {
 template <typename S>
 void InitializeVnEncoder(const VnEncoderLayout& layout, uint64_t seed, S* params);
 
+// Forward and backward run each VN-ResNet block over chunks of points that stay in cache. A
+// training forward keeps only the block inputs (fc_pos's output and every block's output with its
+// mean); the backward recomputes a chunk's hidden layers from them. Inside a block the input is
+// [previous output; its mean over points], so the mean half enters the direction and shortcut
+// products (and their gradients) once per cloud instead of once per point.
 template <typename S>
 struct VnEncoderWorkspace {
-  struct BlockCache {
-    VnMatrix<S> input, dir0, dot0, norm0, act0, hidden, dir1, dot1, norm1, act1, output;
+  // float only: VnEncodeForward and VnEncodeBackward run the products of fc_pos and the blocks
+  // with bfloat16 inputs (models/bf16_products.h); the weights are packed once per forward.
+  bool bf16_products = false;
+  struct Bf16Block {
+    Bf16PackedMatrix dir0, fc_0, dir1, fc_1, shortcut;            // the per-point halves of dir0 and shortcut
+    Bf16PackedMatrix dir0_t, fc_0_t, dir1_t, fc_1_t, shortcut_t;  // their transposes
   };
+  std::vector<Bf16Block> bf16_blocks;
+  Bf16PackedMatrix bf16_fc_pos, bf16_fc_pos_t;
+  std::vector<uint16_t> bf16_scratch;
   int64_t points = 0;
-  std::vector<S> scaled;            // (N x 3) points x input_scale
-  std::vector<int32_t> neighbours;  // (N x k)
-  VnMatrix<S> conv_pos_out;         // hidden x 3N, after the neighbour mean
-  std::vector<BlockCache> blocks;
+  std::vector<S> scaled;             // (N x 3) points x input_scale
+  std::vector<int32_t> neighbours;   // (N x k)
+  VnMatrix<S> conv_pos_out;          // hidden x 3N, after the neighbour mean
+  VnMatrix<S> first_input;           // fc_pos output: block 0's input, 2 hidden x 3N
+  std::vector<VnMatrix<S>> outputs;  // block outputs (hidden x 3N): all for training, two for inference
+  std::vector<VnMatrix<S>> means;    // their means over points (hidden x 3)
+  bool keeps_outputs = false;        // whether the last forward kept every block's output
   VnMatrix<S> pooled, dir_c, dot_c, norm_c, act_c, latent;  // latent: latent_channels x 3
   // Scratch reused from cloud to cloud: large buffers are never reallocated at a fixed size.
   VnMatrix<S> edges, edge_feat, edge_dir, edge_act, edge_dot, edge_norm, edge_grad;
-  VnMatrix<S> d_output, d_input, d_hidden, d_tmp, d_dir, d_p;
-  VnMatrix<S> previous, current, chunk_in, chunk_dir0, chunk_act0, chunk_hidden, chunk_dir1, chunk_act1, chunk_out;
-  VnMatrix<S> chunk_dot, chunk_norm;
+  VnMatrix<S> chunk_in, chunk_dir0, chunk_act0, chunk_dot0, chunk_norm0, chunk_hidden, chunk_dir1, chunk_act1,
+      chunk_dot1, chunk_norm1;
+  VnMatrix<S> d_chunk_out, d_chunk_act1, d_chunk_hidden, d_chunk_dir1, d_chunk_act0, d_chunk_dir0, d_chunk_in;
+  VnMatrix<S> d_top, d_next_top, d_first_input, d_conv, d_p, d_edge_dir;
 };
 
 // The k nearest neighbours of every point (squared distance, ties by index, itself included).
 template <typename S>
 void NearestNeighbours(const S* points, int64_t count, int64_t k, int32_t* neighbours);
 
-// Encodes one cloud (points: N x 3 row-major, in the network frame) into latent (latent_dim).
+// Encodes one cloud (points: N x 3 row-major, in the network frame) into latent (latent_dim),
+// keeping what VnEncodeBackward needs.
 template <typename S>
 void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
                      VnEncoderWorkspace<S>& ws, S* latent);
-// The same latent without the caches a backward pass needs, for embedding: blocks run in chunks
-// of points that stay in cache, and the mean-over-points half of each block input enters the
-// direction and shortcut products once per cloud instead of once per point.
+// The same latent, keeping two block outputs instead of all of them, for embedding.
 template <typename S>
 void VnEncodeInference(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
                        VnEncoderWorkspace<S>& ws, S* latent);
-// Accumulates d loss / d params from d loss / d latent, for the cloud of the last forward.
+// Accumulates d loss / d params from d loss / d latent, for the cloud of the last VnEncodeForward.
 template <typename S>
 void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderWorkspace<S>& ws, const S* latent_grad,
                       S* param_grads);

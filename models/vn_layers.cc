@@ -2,25 +2,6 @@
 
 namespace ngdf {
 
-namespace {
-
-// Coordinate k of every (channel, point) of a (C x 3N) feature matrix, as a C x N array view.
-template <typename S>
-using CoordinateView = Eigen::Map<Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>;
-template <typename S>
-using ConstCoordinateView = Eigen::Map<const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic>, 0, Eigen::OuterStride<>>;
-
-template <typename S>
-ConstCoordinateView<S> Coordinate(const VnMatrix<S>& x, int k) {
-  return ConstCoordinateView<S>(x.data() + k * x.rows(), x.rows(), x.cols() / 3, Eigen::OuterStride<>(3 * x.rows()));
-}
-template <typename S>
-CoordinateView<S> Coordinate(VnMatrix<S>& x, int k) {
-  return CoordinateView<S>(x.data() + k * x.rows(), x.rows(), x.cols() / 3, Eigen::OuterStride<>(3 * x.rows()));
-}
-
-}  // namespace
-
 template <typename S>
 void VnLeakyForward(const VnMatrix<S>& p, const VnMatrix<S>& d, S slope, VnMatrix<S>& y, VnMatrix<S>& dot,
                     VnMatrix<S>& norm2) {
@@ -49,27 +30,27 @@ void VnLeakyForward(const VnMatrix<S>& p, const VnMatrix<S>& d, S slope, VnMatri
 template <typename S>
 void VnLeakyBackward(const VnMatrix<S>& p, const VnMatrix<S>& d, const VnMatrix<S>& dot, const VnMatrix<S>& norm2,
                      S slope, const VnMatrix<S>& dy, VnMatrix<S>& dp, VnMatrix<S>& dd) {
-  const int64_t channels = p.rows();
+  const int64_t channels = p.rows(), points = p.cols() / 3;
   dp.resize(channels, p.cols());
   dd.resize(channels, p.cols());
-  const auto dot_a = dot.array();
-  const auto denominator = norm2.array() + S(kVnEpsilon);
-  const auto active = (dot_a < S(0)).template cast<S>();  // 1 where the projection was removed
-  const S one_minus_slope = S(1) - slope;
-  // g = (1 - slope) dy on the removed branch; kept = p - a d with a = <p,d> / den.
-  //   d/dp = g - (g.d) d / den ;  d/dd = -a g - (g.d) (p / den - 2 <p,d> d / den^2)
-  const auto g_dot_d = one_minus_slope * active *
-                       (Coordinate(dy, 0) * Coordinate(d, 0) + Coordinate(dy, 1) * Coordinate(d, 1) +
-                        Coordinate(dy, 2) * Coordinate(d, 2));
-  const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic> gd = g_dot_d;
-  const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic> inverse = S(1) / denominator;
-  const Eigen::Array<S, Eigen::Dynamic, Eigen::Dynamic> a = active * dot_a * inverse;
-  for (int k = 0; k < 3; ++k) {
-    const auto dy_k = Coordinate(dy, k);
-    const auto d_k = Coordinate(d, k);
-    const auto p_k = Coordinate(p, k);
-    Coordinate(dp, k) = dy_k - gd * d_k * inverse;
-    Coordinate(dd, k) = -a * one_minus_slope * dy_k - gd * (p_k * inverse - S(2) * dot_a * d_k * inverse * inverse);
+  const S keep = S(1) - slope;
+  // On the removed branch (<p,d> < 0) y = p - a d with a = (1 - slope) <p,d> / den, den = |d|^2 + eps:
+  //   dp = dy - gi d,  dd = -a dy - gi p + 2 <p,d> gi / den d,  with gi = (1 - slope) <dy,d> / den.
+  Eigen::Array<S, Eigen::Dynamic, 1> inverse(channels), branch(channels), gi(channels), a(channels), b(channels);
+  for (int64_t n = 0; n < points; ++n) {
+    const auto dot_n = dot.col(n).array();
+    inverse = S(1) / (norm2.col(n).array() + S(kVnEpsilon));
+    branch = keep * (dot_n < S(0)).template cast<S>();
+    const auto d0 = d.col(3 * n).array(), d1 = d.col(3 * n + 1).array(), d2 = d.col(3 * n + 2).array();
+    const auto g0 = dy.col(3 * n).array(), g1 = dy.col(3 * n + 1).array(), g2 = dy.col(3 * n + 2).array();
+    gi = branch * (g0 * d0 + g1 * d1 + g2 * d2) * inverse;
+    a = branch * dot_n * inverse;
+    b = S(2) * dot_n * inverse * gi;
+    for (int k = 0; k < 3; ++k) {
+      const auto d_k = d.col(3 * n + k).array(), g_k = dy.col(3 * n + k).array(), p_k = p.col(3 * n + k).array();
+      dp.col(3 * n + k).array() = g_k - gi * d_k;
+      dd.col(3 * n + k).array() = b * d_k - a * g_k - gi * p_k;
+    }
   }
 }
 

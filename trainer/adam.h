@@ -9,9 +9,29 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "models/mlp.h"
 
 namespace ngdf {
+
+// The learning rate over a run.
+enum class LearningRateSchedule {
+  kConstant,  // the original's
+  kCosine,    // half a cosine from the learning rate at the first step to 0 after the last
+};
+template <>
+struct EnumTable<LearningRateSchedule> {
+  static constexpr std::pair<LearningRateSchedule, const char*> kNames[] = {
+      {LearningRateSchedule::kConstant, "constant"}, {LearningRateSchedule::kCosine, "cosine"}};
+};
+
+// The factor on the learning rate at 0-based `step` of `total_steps`: 1, or cosine annealing to 0
+// (PyTorch's CosineAnnealingLR, eta_min 0, stepped per batch). A function of the step alone, so
+// a resumed run takes the same rates.
+inline double LearningRateScale(LearningRateSchedule schedule, int64_t step, int64_t total_steps) {
+  if (schedule == LearningRateSchedule::kConstant || total_steps <= 0) return 1.0;
+  return 0.5 * (1.0 + std::cos(M_PI * static_cast<double>(step) / static_cast<double>(total_steps)));
+}
 
 struct AdamOptions {
   double learning_rate = 1e-4;

@@ -41,7 +41,7 @@ namespace {
 // What a serving rank needs to build the same networks and split: both configurations, the
 // batch, the points per sample, the slot count and rank 0's thread count.
 std::vector<int64_t> EncodePretrainJob(const VnEncoderConfig& e, const OccupancyDecoderConfig& d, int64_t batch,
-                                       int64_t points_per_sample, int slots, int threads) {
+                                       int64_t points_per_sample, int slots, int threads, bool bf16) {
   return {e.neighbours,
           std::bit_cast<int64_t>(e.input_scale),
           e.hidden,
@@ -56,7 +56,8 @@ std::vector<int64_t> EncodePretrainJob(const VnEncoderConfig& e, const Occupancy
           batch,
           points_per_sample,
           slots,
-          threads};
+          threads,
+          bf16 ? 1 : 0};
 }
 
 struct PretrainJob {
@@ -64,10 +65,11 @@ struct PretrainJob {
   OccupancyDecoderConfig decoder;
   int64_t batch = 0, points_per_sample = 0;
   int slots = 0, threads = 1;
+  bool bf16 = false;
 };
 
 PretrainJob DecodePretrainJob(const std::vector<int64_t>& h) {
-  NGDF_CHECK(h.size() == 15, "pretraining job header of " << h.size() << " words");
+  NGDF_CHECK(h.size() == 16, "pretraining job header of " << h.size() << " words");
   PretrainJob job;
   job.encoder.neighbours = h[0];
   job.encoder.input_scale = std::bit_cast<double>(h[1]);
@@ -84,6 +86,7 @@ PretrainJob DecodePretrainJob(const std::vector<int64_t>& h) {
   job.points_per_sample = h[12];
   job.slots = static_cast<int>(h[13]);
   job.threads = static_cast<int>(h[14]);
+  job.bf16 = h[15] != 0;
   const std::string problem = job.encoder.Check() + job.decoder.Check();
   NGDF_CHECK(problem.empty(), "pretraining job header: " << problem);
   return job;
@@ -161,6 +164,7 @@ Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderCon
   NGDF_CHECK_INPUT(encoder.latent_channels == decoder.latent_channels,
                    "encoder latent_channels " << encoder.latent_channels << " != decoder latent_channels "
                                               << decoder.latent_channels);
+  for (auto& ws : encoder_ws_) ws.bf16_products = options.encoder_products == EncoderProducts::kBfloat16;
   InitializeVnEncoder(encoder_, seed, params_.data());
   InitializeOccupancyDecoder(decoder_, seed, params_.data() + decoder_offset_);
   for (size_t o = 0; o < train_.size(); ++o) {
@@ -187,7 +191,8 @@ Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderCon
   group_ = std::make_unique<GroupJob>();
   group_->comm = &processes;
   std::vector<int64_t> header =
-      EncodePretrainJob(encoder, decoder, options.batch_size, options.points_per_sample, slots, team_.size());
+      EncodePretrainJob(encoder, decoder, options.batch_size, options.points_per_sample, slots, team_.size(),
+                        options.encoder_products == EncoderProducts::kBfloat16);
   SendControl(processes, ParallelOp::kPretrainJob, int64_t(header.size()));
   processes.Broadcast(header.data(), header.size() * sizeof(int64_t), 0);
 }
@@ -275,12 +280,13 @@ double Pretrainer::Step() {
   PretrainSlotGradients(encoder_, decoder_, params_.data(), batch, slots, 0, slots, options_.points_per_sample, view,
                         team_, encoder_ws_, decoder_ws_, grads, slot_loss.data());
   const int64_t adam_step = step_ + 1;
+  const double scale = LearningRateScale(options_.learning_rate_schedule, step_, total_steps_);
   team_.Run([&](int member) {
     const auto [p0, p1] = SplitRows(int64_t(params_.size()), member, team_.size(), kTensorAlignment);
     auto& total = slot_grads_[0];
     for (size_t m = 1; m < slot_grads_.size(); ++m)
       for (int64_t i = p0; i < p1; ++i) total[size_t(i)] += slot_grads_[m][size_t(i)];
-    adam_.Update(params_.data(), total.data(), p0, p1, adam_step);
+    adam_.Update(params_.data(), total.data(), p0, p1, adam_step, scale);
   });
   ++step_;
   double loss = 0;
@@ -321,9 +327,10 @@ double Pretrainer::GroupStep(const std::function<PretrainSampleView(int64_t)>& v
   GatherLeafValues(comm, plan, &slot_loss);
   group_->mid_step = false;
   const int64_t adam_step = step_ + 1;
+  const double scale = LearningRateScale(options_.learning_rate_schedule, step_, total_steps_);
   team_.Run([&](int member) {
     const auto [p0, p1] = SplitRows(int64_t(params_.size()), member, team_.size(), kTensorAlignment);
-    adam_.Update(params_.data(), slot_grads_[0].data(), p0, p1, adam_step);
+    adam_.Update(params_.data(), slot_grads_[0].data(), p0, p1, adam_step, scale);
   });
   ++step_;
   double loss = 0;
@@ -339,6 +346,7 @@ void ServePretrainJob(Communicator& comm, int64_t header_words) {
   const OccupancyDecoderLayout decoder(job.decoder);
   ThreadTeam team(job.threads);
   std::vector<VnEncoderWorkspace<float>> encoder_ws(size_t(team.size()));
+  for (auto& ws : encoder_ws) ws.bf16_products = job.bf16;
   std::vector<OccupancyDecoderWorkspace<float>> decoder_ws(size_t(team.size()));
   const MicroBatchPlan plan{job.batch, job.slots, comm.size()};
   const int first = int(plan.FirstLeaf(comm.rank())), last = int(plan.FirstLeaf(comm.rank() + 1));

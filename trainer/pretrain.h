@@ -14,6 +14,7 @@
 
 #include "core/clouds_file.h"
 #include "core/communicator.h"
+#include "core/enum_names.h"
 #include "core/occupancy_file.h"
 #include "models/mlp.h"
 #include "models/occupancy_decoder.h"
@@ -29,11 +30,23 @@ struct PretrainObject {
   std::vector<CloudSample> clouds;
 };
 
+// The encoder's matrix products in training: float, or bfloat16 inputs with float sums
+// (models/bf16_products.h). bfloat16 runs the encoder faster but its gradients differ from
+// double's by 0.4-31% per tensor once the weights leave their initialisation (float: 1e-5;
+// docs/results.md, "Shape encoder"), so float stays the default.
+enum class EncoderProducts { kFloat32, kBfloat16 };
+template <>
+struct EnumTable<EncoderProducts> {
+  static constexpr std::pair<EncoderProducts, const char*> kNames[] = {{EncoderProducts::kFloat32, "float32"},
+                                                                       {EncoderProducts::kBfloat16, "bfloat16"}};
+};
+
 struct PretrainOptions {
   int64_t batch_size = 16;  // NDF's
   int64_t steps = 0;        // 0 = epochs x (training samples / batch_size)
   double epochs = 1.0;
   double learning_rate = 1e-4;
+  LearningRateSchedule learning_rate_schedule = LearningRateSchedule::kConstant;
   int64_t points_per_sample = 1500;  // occupancy points per cloud (NDF: 1500)
   int64_t clouds_per_object = 0;     // clouds used per object; 0 = all
   double held_out_fraction = 0.1;    // objects kept for validation (NDF: 90/10)
@@ -41,6 +54,7 @@ struct PretrainOptions {
   int64_t checkpoint_every = 200;
   int64_t log_every = 10;
   int64_t validate_every = 0;  // 0 = once per epoch and at the end
+  EncoderProducts encoder_products = EncoderProducts::kFloat32;
 
   template <class V>
   void Visit(V& v) {
@@ -48,6 +62,8 @@ struct PretrainOptions {
     v("steps", steps, "total optimiser steps; 0 = epochs x (training clouds / batch_size)");
     v("epochs", epochs, "passes over the training clouds when steps is 0");
     v("learning_rate", learning_rate, "Adam learning rate");
+    v("learning_rate_schedule", learning_rate_schedule,
+      "constant (NDF's) or cosine (half a cosine from learning_rate at the first step to 0 after the last)");
     v("points_per_sample", points_per_sample, "occupancy points per cloud and step");
     v("clouds_per_object", clouds_per_object, "rendered clouds used per object; 0 = all");
     v("held_out_fraction", held_out_fraction, "fraction of objects held out for the validation IoU");
@@ -55,6 +71,8 @@ struct PretrainOptions {
     v("checkpoint_every", checkpoint_every, "steps between resumable checkpoints");
     v("log_every", log_every, "steps per row of the loss log");
     v("validate_every", validate_every, "steps between validation passes; 0 = once per epoch");
+    v("encoder_products", encoder_products,
+      "the encoder's training products: float32, or bfloat16 (faster; gradients up to 31% off, docs/results.md)");
   }
   std::string Check() const;
 };

@@ -36,10 +36,7 @@ std::string TrainOptions::Check() const {
 }
 
 double TrainOptions::LearningRateScale(int64_t step, int64_t total_steps) const {
-  if (learning_rate_schedule == LearningRateSchedule::kConstant || total_steps <= 0) return 1.0;
-  // Cosine annealing to 0 (PyTorch's CosineAnnealingLR, eta_min 0, stepped per batch): a
-  // function of the step alone, so a resumed run takes the same rates.
-  return 0.5 * (1.0 + std::cos(M_PI * static_cast<double>(step) / static_cast<double>(total_steps)));
+  return ngdf::LearningRateScale(learning_rate_schedule, step, total_steps);
 }
 
 Trainer::Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& options, uint64_t seed, int threads,

@@ -19,17 +19,6 @@
 
 namespace ngdf {
 
-// The learning rate over a run.
-enum class LearningRateSchedule {
-  kConstant,  // the original's
-  kCosine,    // half a cosine from the learning rate at the first step to 0 after the last
-};
-template <>
-struct EnumTable<LearningRateSchedule> {
-  static constexpr std::pair<LearningRateSchedule, const char*> kNames[] = {
-      {LearningRateSchedule::kConstant, "constant"}, {LearningRateSchedule::kCosine, "cosine"}};
-};
-
 struct TrainOptions {
   int64_t batch_size = 20;  // the original's per-object experiments
   int64_t steps = 0;        // total optimiser steps; 0 = epochs x steps per epoch

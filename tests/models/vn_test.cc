@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <tuple>
 
 #include "core/geometry.h"
 #include "core/random.h"
+#include "models/bf16_products.h"
 #include "models/occupancy_decoder.h"
 #include "models/vn_encoder.h"
 #include "models/vn_layers.h"
@@ -65,7 +68,7 @@ TEST(VnEncoderTest, GradientsOfEveryTensorMatchFiniteDifferences) {
   std::mt19937 random(2);
   std::normal_distribution<double> normal;
   for (auto& value : params) value += 0.1 * normal(random);  // fc_1 away from its zero start
-  const int64_t count = 10;
+  const int64_t count = 200;  // blocks run in chunks of 96 points: two whole chunks and a part
   std::vector<double> points(3 * count), weights(size_t(layout.config().latent_dim()));
   for (auto& value : points) value = 0.05 * normal(random);
   for (auto& value : weights) value = normal(random);
@@ -139,6 +142,102 @@ TEST(VnEncoderTest, RotatingTheCloudRotatesTheLatent) {
       gap = std::max(gap, double(std::abs(inference[i] - rotated_latent[i])));
     EXPECT_LT(gap, 1e-4 * std::sqrt(norm / double(latent.size())) + 1e-6);
     EXPECT_GT(norm, 1e-6);
+  }
+}
+
+TEST(Bf16ProductTest, MatchesTheProductOfTheRoundedInputsForEveryShapeAndTail) {
+  std::mt19937 random(3);
+  std::normal_distribution<double> normal;
+  // Rows and columns off the tile sizes (32 x 8), an odd inner size, a transposed pack, and +=.
+  for (const auto& [rows, inner, n] : {std::tuple{4, 6, 5}, {45, 37, 19}, {96, 64, 288}}) {
+    for (bool transpose : {false, true}) {
+      const int64_t source_rows = transpose ? inner : rows, source_cols = transpose ? rows : inner;
+      std::vector<float> w(size_t(source_rows * (source_cols + 3))), x(size_t((inner + 2) * n));
+      for (auto& v : w) v = float(normal(random));
+      for (auto& v : x) v = float(normal(random));
+      Bf16PackedMatrix packed;
+      packed.Pack(w.data(), source_rows, source_cols, source_cols + 3, transpose);
+      ASSERT_EQ(packed.rows(), rows);
+      ASSERT_EQ(packed.cols(), inner);
+      std::vector<float> c(size_t((rows + 1) * n), 1.0f);
+      std::vector<uint16_t> scratch;
+      Bf16Product(packed, x.data(), inner + 2, n, c.data(), rows + 1, true, scratch);
+      auto rounded = [](float v) {  // bfloat16 rounding to nearest even, back in double
+        uint32_t bits = 0;
+        std::memcpy(&bits, &v, 4);
+        bits = (bits + 0x7fffu + ((bits >> 16) & 1u)) & 0xffff0000u;
+        float r = 0;
+        std::memcpy(&r, &bits, 4);
+        return double(r);
+      };
+      double worst = 0, largest = 0;
+      for (int64_t j = 0; j < n; ++j)
+        for (int64_t r = 0; r < rows + 1; ++r) {
+          double expected = 1.0;  // the row past the product is left alone
+          if (r < rows)
+            for (int64_t k = 0; k < inner; ++k) {
+              const float wv = transpose ? w[size_t(k * (source_cols + 3) + r)] : w[size_t(r * (source_cols + 3) + k)];
+              expected += rounded(wv) * rounded(x[size_t(j * (inner + 2) + k)]);
+            }
+          worst = std::max(worst, std::abs(double(c[size_t(j * (rows + 1) + r)]) - expected));
+          largest = std::max(largest, std::abs(expected));
+        }
+      EXPECT_LT(worst, 1e-5 * largest) << rows << " x " << inner << " x " << n << " transpose " << transpose;
+    }
+  }
+}
+
+// Through the chunked passes, float products give double's gradients to 1e-4 per tensor (measured
+// here 2026-12-16: at most 1.5e-5). bfloat16 products give the latent to 1e-2 and gradients
+// that point the same way (cosine >= 0.9 per tensor) but are further off the earlier the layer:
+// measured 0.4-31% relative error, cosine 0.95-1.00, the worst in block 0 and conv_pos.
+TEST(VnEncoderTest, FloatAndBf16GradientsAgainstDouble) {
+  VnEncoderConfig config;
+  config.neighbours = 8;
+  config.hidden = 32;
+  config.latent_channels = 16;
+  config.blocks = 3;
+  const VnEncoderLayout layout(config);
+  std::vector<double> params(size_t(layout.parameter_count()));
+  InitializeVnEncoder(layout, 3, params.data());
+  std::mt19937 random(5);
+  std::normal_distribution<double> normal;
+  for (auto& value : params) value += 0.02 * normal(random);
+  const int64_t count = 200;
+  std::vector<double> points(3 * count), weights(size_t(layout.config().latent_dim()));
+  for (auto& value : points) value = 0.05 * normal(random);
+  for (auto& value : weights) value = normal(random);
+  VnEncoderWorkspace<double> exact_ws;
+  std::vector<double> latent(weights.size()), grads(params.size(), 0.0);
+  VnEncodeForward(layout, params.data(), points.data(), count, exact_ws, latent.data());
+  VnEncodeBackward(layout, params.data(), exact_ws, weights.data(), grads.data());
+  auto to_float = [](const std::vector<double>& v) { return std::vector<float>(v.begin(), v.end()); };
+  const std::vector<float> params_f = to_float(params), points_f = to_float(points), weights_f = to_float(weights);
+  // Relative error and cosine of got against exact.
+  auto compare = [](const float* got, const double* exact, int64_t size) {
+    double difference = 0, norm = 0, got_norm = 0, dot = 0;
+    for (int64_t i = 0; i < size; ++i) {
+      difference += std::pow(got[i] - exact[i], 2);
+      norm += exact[i] * exact[i];
+      got_norm += double(got[i]) * got[i];
+      dot += got[i] * exact[i];
+    }
+    return std::pair{std::sqrt(difference / norm), dot / std::sqrt(norm * got_norm)};
+  };
+  for (bool bf16 : {false, true}) {
+    VnEncoderWorkspace<float> ws;
+    ws.bf16_products = bf16;
+    std::vector<float> latent_f(weights.size()), grads_f(params.size(), 0.0f);
+    VnEncodeForward(layout, params_f.data(), points_f.data(), count, ws, latent_f.data());
+    VnEncodeBackward(layout, params_f.data(), ws, weights_f.data(), grads_f.data());
+    EXPECT_LT(compare(latent_f.data(), latent.data(), int64_t(latent.size())).first, bf16 ? 1e-2 : 1e-5);
+    for (const auto& tensor : layout.tensors()) {
+      const auto [error, cosine] = compare(grads_f.data() + tensor.offset, grads.data() + tensor.offset, tensor.size());
+      if (bf16)
+        EXPECT_GT(cosine, 0.9) << tensor.name << " (relative error " << error << ")";
+      else
+        EXPECT_LT(error, 1e-4) << tensor.name;
+    }
   }
 }
 

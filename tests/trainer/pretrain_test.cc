@@ -91,33 +91,43 @@ TEST(PretrainTest, LearnsASpheresOccupancyOnAHeldOutSphere) {
   EXPECT_GT(after.iou, 0.7);
 }
 
+// With either learning-rate schedule (the cosine's rate is a function of the step alone).
 TEST(PretrainTest, ResumedPretrainingEqualsTheUninterruptedRun) {
   const testing::ScratchDir scratch("pretrain_resume");
-  auto make = [] {
-    return Pretrainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1), SphereObject("b", 0.06, 4, 2)},
-                      {SphereObject("c", 0.05, 1, 3)}, TinyOptions(12), 5, 2);
-  };
-  Pretrainer straight = make();
-  straight.Run({});
-  Pretrainer first = make();
-  Pretrainer::Callbacks stop;
-  stop.should_stop = [&] { return first.step() == 5; };
-  EXPECT_FALSE(first.Run(stop));
-  EncoderFile file;
-  file.encoder = TinyEncoder();
-  file.decoder = TinyDecoder();
-  file.state = first.Snapshot();
-  file.stamp = "s";
-  WriteEncoderFile(scratch / "step_5.h5", file);
-  Pretrainer second = make();
-  second.Restore(ReadEncoderFile(scratch / "step_5.h5").state);
-  EXPECT_TRUE(second.Run({}));
-  const PretrainState a = straight.Snapshot(), b = second.Snapshot();
-  EXPECT_EQ(a.params, b.params);
-  EXPECT_EQ(a.first_moment, b.first_moment);
-  EXPECT_EQ(a.second_moment, b.second_moment);
-  ASSERT_EQ(a.history.size(), b.history.size());
-  for (size_t i = 0; i < a.history.size(); ++i) EXPECT_EQ(a.history[i].validation_iou, b.history[i].validation_iou);
+  std::vector<PretrainState> finals;
+  for (LearningRateSchedule schedule : {LearningRateSchedule::kConstant, LearningRateSchedule::kCosine}) {
+    SCOPED_TRACE(EnumName(schedule));
+    auto make = [&] {
+      PretrainOptions options = TinyOptions(12);
+      options.learning_rate_schedule = schedule;
+      return Pretrainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1), SphereObject("b", 0.06, 4, 2)},
+                        {SphereObject("c", 0.05, 1, 3)}, options, 5, 2);
+    };
+    Pretrainer straight = make();
+    straight.Run({});
+    Pretrainer first = make();
+    Pretrainer::Callbacks stop;
+    stop.should_stop = [&] { return first.step() == 5; };
+    EXPECT_FALSE(first.Run(stop));
+    EncoderFile file;
+    file.encoder = TinyEncoder();
+    file.decoder = TinyDecoder();
+    file.state = first.Snapshot();
+    file.stamp = "s";
+    WriteEncoderFile(scratch / "step_5.h5", file);
+    Pretrainer second = make();
+    second.Restore(ReadEncoderFile(scratch / "step_5.h5").state);
+    EXPECT_TRUE(second.Run({}));
+    const PretrainState a = straight.Snapshot(), b = second.Snapshot();
+    EXPECT_EQ(a.params, b.params);
+    EXPECT_EQ(a.first_moment, b.first_moment);
+    EXPECT_EQ(a.second_moment, b.second_moment);
+    ASSERT_EQ(a.history.size(), b.history.size());
+    for (size_t i = 0; i < a.history.size(); ++i) EXPECT_EQ(a.history[i].validation_iou, b.history[i].validation_iou);
+    finals.push_back(a);
+  }
+  // The cosine schedule ends at other weights than the constant rate.
+  EXPECT_NE(finals[0].params, finals[1].params) << "the schedule changed nothing";
 }
 
 // Issue 24, 9: each sample's gradient goes to a fixed slot and the slots are summed in order, so
