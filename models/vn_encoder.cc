@@ -478,8 +478,8 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
     for (int64_t n = first; n < last; ++n)
       for (int64_t j = 0; j < k; ++j)
         d_act_edges.middleCols(3 * ((n - first) * k + j), 3) = ws.d_conv.middleCols(3 * n, 3) / S(k);
-    VnLeakyBackward(feat, dir, dot, norm, conv_slope, d_act_edges, ws.d_p, ws.d_edge_dir);
-    feat_grad.noalias() += ws.d_p * edges.transpose();
+    VnLeakyBackward(feat, dir, dot, norm, conv_slope, d_act_edges, ws.d_edge_feat, ws.d_edge_dir);
+    feat_grad.noalias() += ws.d_edge_feat * edges.transpose();
     dir_grad.noalias() += ws.d_edge_dir * edges.transpose();
   }
 }

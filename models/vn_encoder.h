@@ -91,7 +91,7 @@ struct VnEncoderWorkspace {
   VnMatrix<S> chunk_in, chunk_dir0, chunk_act0, chunk_dot0, chunk_norm0, chunk_hidden, chunk_dir1, chunk_act1,
       chunk_dot1, chunk_norm1;
   VnMatrix<S> d_chunk_out, d_chunk_act1, d_chunk_hidden, d_chunk_dir1, d_chunk_act0, d_chunk_dir0, d_chunk_in;
-  VnMatrix<S> d_top, d_next_top, d_first_input, d_conv, d_p, d_edge_dir;
+  VnMatrix<S> d_top, d_next_top, d_first_input, d_conv, d_edge_feat, d_edge_dir;
 };
 
 // The k nearest neighbours of every point (squared distance, ties by index, itself included).

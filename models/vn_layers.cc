@@ -54,20 +54,11 @@ void VnLeakyBackward(const VnMatrix<S>& p, const VnMatrix<S>& d, const VnMatrix<
   }
 }
 
-template <typename S>
-VnMatrix<S> VnMeanOverPoints(const VnMatrix<S>& x) {
-  const int64_t points = x.cols() / 3;
-  VnMatrix<S> mean = VnMatrix<S>::Zero(x.rows(), 3);
-  for (int64_t n = 0; n < points; ++n) mean += x.middleCols(3 * n, 3);
-  return mean / S(points);
-}
-
 #define NGDF_INSTANTIATE_VN(S)                                                                                        \
   template void VnLeakyForward<S>(const VnMatrix<S>&, const VnMatrix<S>&, S, VnMatrix<S>&, VnMatrix<S>&,              \
                                   VnMatrix<S>&);                                                                      \
   template void VnLeakyBackward<S>(const VnMatrix<S>&, const VnMatrix<S>&, const VnMatrix<S>&, const VnMatrix<S>&, S, \
-                                   const VnMatrix<S>&, VnMatrix<S>&, VnMatrix<S>&);                                   \
-  template VnMatrix<S> VnMeanOverPoints<S>(const VnMatrix<S>&);
+                                   const VnMatrix<S>&, VnMatrix<S>&, VnMatrix<S>&);
 
 NGDF_INSTANTIATE_VN(float)
 NGDF_INSTANTIATE_VN(double)

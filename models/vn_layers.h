@@ -40,8 +40,4 @@ template <typename S>
 void VnLeakyBackward(const VnMatrix<S>& p, const VnMatrix<S>& d, const VnMatrix<S>& dot, const VnMatrix<S>& norm2,
                      S slope, const VnMatrix<S>& dy, VnMatrix<S>& dp, VnMatrix<S>& dd);
 
-// Mean over points: (C x 3N) -> (C x 3).
-template <typename S>
-VnMatrix<S> VnMeanOverPoints(const VnMatrix<S>& x);
-
 }  // namespace ngdf

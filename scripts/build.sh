@@ -8,10 +8,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${1:-$root/build}"
 shift || true
 "$root/scripts/install_deps.sh"
-launcher=""
-if [[ ${NGDF_CCACHE:-1} == 1 ]] && command -v ccache >/dev/null; then
-  launcher="env;CCACHE_BASEDIR=$root;CCACHE_NOHASHDIR=1;ccache"
-fi
+launcher=$("$root/scripts/ccache_launcher.sh" "$root")
 cmake -S "$root" -B "$build_dir" -G Ninja \
   -DCMAKE_BUILD_TYPE="${NGDF_BUILD_TYPE:-Release}" \
   -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" -DCMAKE_C_COMPILER_LAUNCHER="$launcher" "$@"

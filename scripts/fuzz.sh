@@ -27,10 +27,8 @@ configure() {
     DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
   fi
   # Through ccache as scripts/build.sh does (NGDF_CCACHE=0: plain).
-  local launcher=""
-  if [[ ${NGDF_CCACHE:-1} == 1 ]] && command -v ccache >/dev/null; then
-    launcher="env;CCACHE_BASEDIR=$root;CCACHE_NOHASHDIR=1;ccache"
-  fi
+  local launcher
+  launcher=$("$root/scripts/ccache_launcher.sh" "$root")
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang \
     -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DNGDF_BUILD_FUZZERS=ON \
     -DNGDF_BUILD_TESTS=OFF -DNGDF_BUILD_PYTHON=OFF -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" \

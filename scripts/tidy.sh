@@ -33,5 +33,9 @@ if [[ $status -ne 0 ]]; then
   sed 's/\x1b\[[0-9;]*m//g' "$log" | grep -E -A3 'warning:|error:' | head -200
   exit 1
 fi
+if [[ $files -eq 0 ]]; then
+  echo "tidy: the pattern matched no file of $build_dir/compile_commands.json" >&2
+  exit 1
+fi
 [[ ${NGDF_TIDY_CACHE:-} == off ]] || python3 "$root/scripts/tidy_cache.py" passed "$root" "$build_dir" "$sources"
 echo "tidy: $files files checked, no findings"

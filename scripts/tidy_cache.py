@@ -74,7 +74,8 @@ def keys(root, build_dir, regex):
 
 def main():
     what, root, build_dir, regex = sys.argv[1:5]
-    root, build_dir = os.path.realpath(root), os.path.realpath(build_dir)
+    # As compile_commands.json spells them (no symlinks resolved), so the regex matches its paths.
+    root, build_dir = os.path.abspath(root), os.path.abspath(build_dir)
     cache = os.environ.get("NGDF_TIDY_CACHE_DIR") or os.path.expanduser("~/.cache/ngdf-tidy")
     os.makedirs(cache, exist_ok=True)
     pending = []

@@ -35,10 +35,6 @@ std::string TrainOptions::Check() const {
   return problem.str();
 }
 
-double TrainOptions::LearningRateScale(int64_t step, int64_t total_steps) const {
-  return ngdf::LearningRateScale(learning_rate_schedule, step, total_steps);
-}
-
 Trainer::Trainer(const MlpConfig& model, TrainingSet& data, const TrainOptions& options, uint64_t seed, int threads,
                  Communicator* group)
     : model_(model),
@@ -124,7 +120,7 @@ template <typename Fill>
 void Trainer::RunStep(const Fill& fill) {
   const int64_t batch = options_.batch_size;
   const int64_t adam_step = step_ + 1;
-  const double learning_rate_scale = options_.LearningRateScale(step_, total_steps_);
+  const double learning_rate_scale = LearningRateScale(options_.learning_rate_schedule, step_, total_steps_);
   team_.Run([&](int member) {
     const int parts = team_.size();
     const auto [c0, c1] = SplitRows(batch, member, parts, 1);
@@ -164,7 +160,7 @@ void Trainer::MicroBatchStep() {
   const double sum = parallel_->Step(params_.data(), workspace_.input().data(), targets_.data(), grads_.data());
   last_loss_ = sum / static_cast<double>(model_.output_dim * batch);
   const int64_t adam_step = step_ + 1;
-  const double learning_rate_scale = options_.LearningRateScale(step_, total_steps_);
+  const double learning_rate_scale = LearningRateScale(options_.learning_rate_schedule, step_, total_steps_);
   team_.Run([&](int member) {
     const auto [p0, p1] = SplitRows(layout_.parameter_count(), member, team_.size(), kTensorAlignment);
     adam_.Update(params_.data(), grads_.data(), p0, p1, adam_step, learning_rate_scale);

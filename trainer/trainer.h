@@ -49,8 +49,6 @@ struct TrainOptions {
       "the batch; an MPI run needs micro_batches >= its rank count)");
   }
   std::string Check() const;
-  // The factor on learning_rate at 0-based `step` of `total_steps`.
-  double LearningRateScale(int64_t step, int64_t total_steps) const;
 };
 
 struct TrainSummary {

@@ -491,15 +491,17 @@ TEST(TrainerTest, KilledAndResumedTrainingEqualsTheUninterruptedRun) {
 
 TEST(TrainerTest, CosineScheduleAnnealsFromTheRateToZeroAndNamesABadSchedule) {
   TrainOptions options = TinyTraining(100);
-  EXPECT_EQ(options.LearningRateScale(37, 100), 1.0) << "constant is the default";
+  EXPECT_EQ(LearningRateScale(options.learning_rate_schedule, 37, 100), 1.0) << "constant is the default";
   options.learning_rate_schedule = LearningRateSchedule::kCosine;
-  EXPECT_EQ(options.LearningRateScale(0, 100), 1.0);
-  EXPECT_NEAR(options.LearningRateScale(50, 100), 0.5, 1e-15);
-  EXPECT_NEAR(options.LearningRateScale(25, 100), 0.5 * (1 + std::sqrt(0.5)), 1e-15);
-  EXPECT_GT(options.LearningRateScale(99, 100), 0.0);
-  EXPECT_LT(options.LearningRateScale(99, 100), 1e-3);
+  EXPECT_EQ(LearningRateScale(options.learning_rate_schedule, 0, 100), 1.0);
+  EXPECT_NEAR(LearningRateScale(options.learning_rate_schedule, 50, 100), 0.5, 1e-15);
+  EXPECT_NEAR(LearningRateScale(options.learning_rate_schedule, 25, 100), 0.5 * (1 + std::sqrt(0.5)), 1e-15);
+  EXPECT_GT(LearningRateScale(options.learning_rate_schedule, 99, 100), 0.0);
+  EXPECT_LT(LearningRateScale(options.learning_rate_schedule, 99, 100), 1e-3);
   for (int64_t step = 1; step < 100; ++step)
-    EXPECT_LT(options.LearningRateScale(step, 100), options.LearningRateScale(step - 1, 100)) << step;
+    EXPECT_LT(LearningRateScale(options.learning_rate_schedule, step, 100),
+              LearningRateScale(options.learning_rate_schedule, step - 1, 100))
+        << step;
   try {
     ReadOptions(YAML::Load("{learning_rate_schedule: linear}"), "stages.train", PathContext{}, options);
     ADD_FAILURE() << "a linear schedule was accepted";
