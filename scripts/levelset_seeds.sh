@@ -30,8 +30,8 @@ for seed in $seeds; do
   table="$workdir/levelset/table.md"
   cp "$table" "$workdir/levelset/table_seed${seed}.md"
   grep '^| [A-Z]' "$table" | sed "s/^/seed $seed: /"
-  # the success cell (6th field) reads "K/N = x.xxx"
-  read -r k n < <(awk -F'|' '/^\| [A-Z]/ { split($6, s, "[/ ]+"); k += s[2]; n += s[3] } END { print k + 0, n + 0 }' "$table")
+  # the success cell (7th field, after "trained on") reads "K/N = x.xxx"
+  read -r k n < <(awk -F'|' '/^\| [A-Z]/ { split($7, s, "[/ ]+"); k += s[2]; n += s[3] } END { print k + 0, n + 0 }' "$table")
   held=$((held + k)); total=$((total + n))
 done
 awk -v h="$held" -v t="$total" 'BEGIN { printf "all seeds: %d/%d = %.3f\n", h, t, (t ? h / t : 0) }'

@@ -9,8 +9,8 @@ shift || true
 ngdf="${NGDF:-$root/build/apps/ngdf}"  # NGDF=path: another binary (e.g. a copy while rebuilding)
 [[ -x "$ngdf" ]] || "$root/scripts/build.sh" "$root/build"
 {
-  echo "| object | filter | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success | failures: collision / closing / linear / rotational / linear2 |"
-  echo "|---|---|---|---|---|---|---|"
+  echo "| object | filter | trained on | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success | failures: collision / closing / linear / rotational / linear2 |"
+  echo "|---|---|---|---|---|---|---|---|"
 } > "$out.tmp"
 for filter in filter relabel; do
   for kind in bottle bowl mug; do

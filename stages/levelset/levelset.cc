@@ -69,6 +69,7 @@ struct Sample {
 
 struct ObjectData {
   std::string id;
+  bool trained_on = false;  // one of the field's training objects (else an object it never saw)
   ObjectRecord object;
   QueriesRecord queries;
   std::vector<CloudSample> clouds;
@@ -93,6 +94,7 @@ Stats MeanStd(const std::vector<double>& values) {
 ObjectData LoadObject(const StageContext& context, const std::string& id, const GraspFieldInfo& info) {
   ObjectData data;
   data.id = id;
+  data.trained_on = std::find(info.objects.begin(), info.objects.end(), id) != info.objects.end();
   data.object = ReadObjectFile(context.UpstreamItemPath("ingest", id));
   data.queries = ReadQueriesFile(context.UpstreamItemPath("queries", id));
   NGDF_CHECK_INPUT(!data.queries.positives.empty(), id << ": the queries stage has no positives to compare with");
@@ -209,7 +211,7 @@ ObjectResult CollectObject(const std::vector<Sample>& samples, int o, int64_t pl
   return r;
 }
 
-void WriteObjectGroup(H5File& file, const std::string& id, const ObjectResult& r) {
+void WriteObjectGroup(H5File& file, const std::string& id, bool trained_on, const ObjectResult& r) {
   const size_t n = r.predicted.size();
   const std::string group = "objects/" + id + "/";
   file.Write<int64_t>(group + "query_row", r.rows, {n});
@@ -223,10 +225,11 @@ void WriteObjectGroup(H5File& file, const std::string& id, const ObjectResult& r
   file.Write<int8_t>(group + "shake_phase", r.phases, {n});
   file.Write<double>(group + "object_from_wrist_start", r.starts, {n, 4, 4});
   file.Write<double>(group + "object_from_wrist", r.finals, {n, 4, 4});
+  file.SetAttribute("objects/" + id, "trained_on", int64_t{trained_on});
 }
 
 // Appends the object's rows to table.md and table.csv; returns its manifest summary.
-nlohmann::json TableRows(const std::string& id, const ObjectResult& r, std::ostringstream& md,
+nlohmann::json TableRows(const std::string& id, bool trained_on, const ObjectResult& r, std::ostringstream& md,
                          std::ostringstream& csv) {
   const size_t n = r.predicted.size();
   const Stats error = MeanStd(r.errors), start = MeanStd(r.start_predicted), final_distance = MeanStd(r.predicted);
@@ -237,8 +240,8 @@ nlohmann::json TableRows(const std::string& id, const ObjectResult& r, std::ostr
                                                " / " + std::to_string(r.failures[3]) + " / " +
                                                std::to_string(r.failures[4]) + " / " + std::to_string(r.failures[5])
                                          : "";
-  std::snprintf(line, sizeof(line), "| %s | %zu | %.4f -> %.4f | %.4f +- %.4f | %s | %s |\n", id.c_str(), n, start.mean,
-                final_distance.mean, error.mean, error.std,
+  std::snprintf(line, sizeof(line), "| %s | %s | %zu | %.4f -> %.4f | %.4f +- %.4f | %s | %s |\n", id.c_str(),
+                trained_on ? "yes" : "no", n, start.mean, final_distance.mean, error.mean, error.std,
                 r.tested > 0 ? (std::to_string(r.successes) + "/" + std::to_string(r.tested) + " = " +
                                 std::to_string(success).substr(0, 5))
                                    .c_str()
@@ -248,8 +251,9 @@ nlohmann::json TableRows(const std::string& id, const ObjectResult& r, std::ostr
   csv << id << ',' << n << ',' << start.mean << ',' << final_distance.mean << ',' << error.mean << ',' << error.std
       << ',' << success;
   for (int phase = 1; phase <= 5; ++phase) csv << ',' << (r.tested > 0 ? r.failures[phase] : -1);
-  csv << '\n';
-  return {{"train_set_error_mean_m", error.mean},
+  csv << ',' << int(trained_on) << '\n';
+  return {{"trained_on", trained_on},
+          {"train_set_error_mean_m", error.mean},
           {"train_set_error_std_m", error.std},
           {"final_predicted_m", final_distance.mean},
           {"grasp_success", success}};
@@ -260,13 +264,14 @@ nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOpti
                             const std::vector<fs::path>& members, const GraspFieldInfo& info,
                             const std::vector<ObjectData>& objects, const std::vector<Sample>& samples) {
   std::ostringstream md, csv;
-  md << "| object | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success | "
+  md << "| object | trained on | samples | predicted distance (m) | train-set error (m), mean +- std | grasp success | "
         "failures: collision / closing / linear / rotational / linear2 |\n"
-     << "|---|---|---|---|---|---|\n";
+     << "|---|---|---|---|---|---|---|\n";
   csv << "object,samples,start_predicted_m,final_predicted_m,train_set_error_mean_m,train_set_error_std_m,"
-         "grasp_success,collision,closing,linear,rotational,linear2\n";
+         "grasp_success,collision,closing,linear,rotational,linear2,trained_on\n";
   const Eigen::Isometry3d tip_from_wrist = Translation(Eigen::Vector3d(0, 0, -info.tip_offset_m));
   nlohmann::json summary = nlohmann::json::object();
+  int unseen_successes = 0, unseen_tested = 0, unseen_objects = 0;
   CommitFileAtomic(context.stage_dir / "levelset.h5", [&](const fs::path& temporary) {
     H5File file(temporary, H5File::Mode::kCreate);
     file.SetAttribute("", "schema", std::string("ngdf.levelset"));
@@ -284,12 +289,27 @@ nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOpti
     for (size_t o = 0; o < objects.size(); ++o) {
       const ObjectResult result = CollectObject(samples, static_cast<int>(o), options.plotted_paths, tip_from_wrist);
       const std::string& id = objects[o].id;
-      WriteObjectGroup(file, id, result);
-      summary[id] = TableRows(id, result, md, csv);
+      WriteObjectGroup(file, id, objects[o].trained_on, result);
+      summary[id] = TableRows(id, objects[o].trained_on, result, md, csv);
+      if (!objects[o].trained_on && result.tested > 0) {
+        unseen_successes += result.successes;
+        unseen_tested += result.tested;
+        ++unseen_objects;
+      }
       WritePosePathsPng(context.stage_dir / ("paths_" + id + ".png"), id + ": level-set descent paths",
                         objects[o].object.mesh, result.plotted);
     }
   });
+  if (unseen_tested > 0) {
+    // Objects the field never trained on (a category field's held-out shapes), pooled.
+    const double rate = double(unseen_successes) / double(unseen_tested);
+    md << "\nObjects the field never trained on: " << unseen_objects << ", grasp success " << unseen_successes << "/"
+       << unseen_tested << " = " << std::to_string(rate).substr(0, 5) << " (pooled over their descents).\n";
+    summary["unseen_objects"] = {{"objects", unseen_objects},
+                                 {"successes", unseen_successes},
+                                 {"tested", unseen_tested},
+                                 {"grasp_success", rate}};
+  }
   WriteFileAtomic(context.stage_dir / "table.csv", csv.str());
   WriteFileAtomic(context.stage_dir / "table.md", md.str());
   LOG_INFO("levelset (" << options.descent.steps << " Adam steps from held-out queries"

@@ -432,6 +432,50 @@ TEST_F(CliTest, RobustFilterKeepsTheNormalFiltersPositivesWhoseOffsetCopiesHold)
               kept.grasp_index.size());
 }
 
+// A field trained on one object, evaluated on it and on one it never saw (a category field's
+// held-out shape): both get rows, marked by whether training saw them, and the unseen one's
+// success is pooled in the table and the manifest.
+TEST_F(CliTest, LevelSetMarksTheObjectsTheFieldNeverTrainedOn) {
+  std::ofstream(dir_ / "unseen.yaml")
+      << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 2}\n"
+         "stages:\n  ingest: {}\n  render: {clouds_per_object: 3, points: 200}\n  occupancy: {points: 500}\n"
+         "  pretrain: {objects: [Mug_fake0_0.001], hidden: 8, latent_channels: 8, encoder_blocks: 2, neighbours: 8,\n"
+         "             decoder_width: 16, decoder_blocks: 1, points_per_sample: 100, batch_size: 2, steps: 2,\n"
+         "             held_out_fraction: 0}\n"
+         "  embed: {}\n  queries: {count: 2000}\n"
+         "  train: {objects: [Mug_fake0_0.001], frame: cloud, cloud_axes: object, held_out_clouds: 0.34,\n"
+         "          latent: cached, latent_dim: 24, hidden_width: 16, hidden_layers: 2, weight_norm_layers: [1, 2],\n"
+         "          batch_size: 16, steps: 30, learning_rate: 0.003}\n"
+         "  export: {}\n  levelset: {objects: [Mug_fake0_0.001, Mug_fake1_0.001], samples: 3, steps: 100}\n";
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + (dir_ / "unseen.yaml").string(), &log), 0) << log;
+  const fs::path out = dir_ / "work/levelset";
+  const std::vector<std::string> lines = Split(FileBytes(out / "table.csv"), '\n');
+  ASSERT_GE(lines.size(), 3u);
+  ASSERT_EQ(lines[0].substr(lines[0].rfind(',') + 1), "trained_on") << lines[0];
+  std::map<std::string, std::string> trained_on;
+  for (size_t i = 1; i < lines.size(); ++i)
+    if (!lines[i].empty())
+      trained_on[lines[i].substr(0, lines[i].find(','))] = lines[i].substr(lines[i].rfind(',') + 1);
+  EXPECT_EQ(trained_on, (std::map<std::string, std::string>{{"Mug_fake0_0.001", "1"}, {"Mug_fake1_0.001", "0"}}));
+  H5File file(out / "levelset.h5", H5File::Mode::kRead);
+  EXPECT_EQ(file.GetIntAttribute("objects/Mug_fake0_0.001", "trained_on"), 1);
+  EXPECT_EQ(file.GetIntAttribute("objects/Mug_fake1_0.001", "trained_on"), 0);
+  EXPECT_EQ(file.Read<int64_t>("objects/Mug_fake1_0.001/cloud").size(), 3u);
+  const std::string table = FileBytes(out / "table.md");
+  EXPECT_NE(table.find("| Mug_fake1_0.001 | no | 3 |"), std::string::npos) << table;
+  const nlohmann::json unseen =
+      nlohmann::json::parse(FileBytes(out / "manifest.json"))["items"]["levelset"]["summary"]["unseen_objects"];
+  ASSERT_TRUE(unseen.is_object()) << FileBytes(out / "manifest.json");
+  EXPECT_EQ(unseen["objects"], 1);
+  EXPECT_EQ(unseen["tested"], 3);
+  const int successes = unseen["successes"];
+  EXPECT_NEAR(unseen["grasp_success"].get<double>(), successes / 3.0, 1e-12);
+  EXPECT_NE(table.find("Objects the field never trained on: 1, grasp success " + std::to_string(successes) + "/3"),
+            std::string::npos)
+      << table;
+}
+
 TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   std::ofstream(dir_ / "levelset.yaml")
       << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 1}\n"
@@ -460,7 +504,7 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
     EXPECT_EQ(cloud, 2) << "only the held-out cloud";
   for (int8_t phase : file.Read<int8_t>("objects/Mug_fake0_0.001/shake_phase")) EXPECT_GE(phase, 0);
   EXPECT_EQ(FileBytes(out / "paths_Mug_fake0_0.001.png").substr(1, 3), "PNG");
-  EXPECT_NE(FileBytes(out / "table.md").find("| Mug_fake0_0.001 | 6 |"), std::string::npos);
+  EXPECT_NE(FileBytes(out / "table.md").find("| Mug_fake0_0.001 | yes | 6 |"), std::string::npos);
 
   // The stage's count of cloud points inside the open hand and its tip-to-cloud distance, against
   // the same made here in the object frame from the stored final poses: both must read the cloud
@@ -501,7 +545,7 @@ TEST_F(CliTest, LevelSetDescendsTheExportedFieldFromHeldOutQueriesAndClouds) {
   const std::string command = "levelset " + (dir_ / "work/export/ngdf_model.h5").string() + " " + recipe +
                               " --samples 2 --steps 30 --seed 1 --no-physics";
   ASSERT_EQ(Ngdf(command, &log), 0) << log;
-  EXPECT_NE(log.find("| Mug_fake0_0.001 | 2 |"), std::string::npos) << log;
+  EXPECT_NE(log.find("| Mug_fake0_0.001 | yes | 2 |"), std::string::npos) << log;
   EXPECT_NE(log.find("not tested"), std::string::npos) << log;
   const std::string first = FileBytes(out / "levelset.h5");
   ASSERT_EQ(Ngdf(command, &log), 0) << log;
