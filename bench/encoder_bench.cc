@@ -3,7 +3,9 @@
 //   embedding: 100 clouds, goal <= 5 s on 2 threads;
 //   training: forward with caches, the occupancy decoder on 1500 points, BCE and both backward
 //   passes, as one pretraining sample, with float and with bfloat16 encoder products; goal >= 15
-//   clouds/s on 2 threads.
+//   clouds/s on 2 threads;
+//   training the small encoder of recipes/category_base.yaml and pretrain_acronym_small.yaml
+//   (hidden 32, 64 latent 3-vectors, 3 blocks; decoder 128 wide, 3 blocks), float products.
 //   build/bench/encoder_bench [clouds] [training clouds]
 #include <algorithm>
 #include <chrono>
@@ -45,9 +47,9 @@ void Embed(const VnEncoderLayout& layout, const std::vector<float>& params,
 // One pretraining sample per cloud (PretrainSlotGradients' inner loop): encoder forward with
 // caches, occupancy logits of `points` queries, BCE, decoder and encoder backward into one
 // gradient buffer per thread. Reports the encoder's share of the time on one thread.
-void Train(const VnEncoderLayout& layout, const std::vector<float>& params,
-           const std::vector<std::vector<float>>& inputs, int64_t points, bool bf16) {
-  const OccupancyDecoderLayout decoder{OccupancyDecoderConfig{}};
+void Train(const VnEncoderLayout& layout, const OccupancyDecoderConfig& decoder_config, const char* encoder_name,
+           const std::vector<float>& params, const std::vector<std::vector<float>>& inputs, int64_t points, bool bf16) {
+  const OccupancyDecoderLayout decoder{decoder_config};
   std::vector<float> decoder_params(size_t(decoder.parameter_count()));
   InitializeOccupancyDecoder(decoder, 1, decoder_params.data());
   std::vector<int8_t> labels(static_cast<size_t>(points));
@@ -82,9 +84,10 @@ void Train(const VnEncoderLayout& layout, const std::vector<float>& params,
     });
     const double seconds = SecondsSince(start);
     const char* name = bf16 ? "bf16" : "fp32";
-    std::printf("INFO %d threads, encoder products %s: encoder forward + backward %.0f%% of the time\n", threads, name,
-                100.0 * encoder_seconds[0] / seconds);
-    std::printf("RESULT train_%dclouds_t%d_%s_ngdf %.4g clouds/s\n", clouds, threads, name, clouds / seconds);
+    std::printf("INFO %s encoder, %d threads, encoder products %s: encoder forward + backward %.0f%% of the time\n",
+                encoder_name, threads, name, 100.0 * encoder_seconds[0] / seconds);
+    std::printf("RESULT train_%s_%dclouds_t%d_%s_ngdf %.4g clouds/s\n", encoder_name, clouds, threads, name,
+                clouds / seconds);
   }
 }
 }  // namespace
@@ -112,7 +115,21 @@ int main(int argc, char** argv) {
     if (bf16 && !Bf16ProductsAvailable()) {
       std::printf("INFO no AVX512-BF16 on this build or CPU: the bf16 training figure is the scalar fallback\n");
     }
-    Train(layout, params, {inputs.begin(), inputs.begin() + training_clouds}, points, bf16);
+    Train(layout, OccupancyDecoderConfig{}, "ndf", params, {inputs.begin(), inputs.begin() + training_clouds}, points,
+          bf16);
   }
+  VnEncoderConfig small_config;
+  small_config.hidden = 32;
+  small_config.latent_channels = 64;
+  small_config.blocks = 3;
+  OccupancyDecoderConfig small_decoder;
+  small_decoder.latent_channels = small_config.latent_channels;
+  small_decoder.width = 128;
+  small_decoder.blocks = 3;
+  const VnEncoderLayout small{small_config};
+  std::vector<float> small_params(size_t(small.parameter_count()));
+  InitializeVnEncoder(small, 0, small_params.data());
+  const int small_clouds = std::min<int>(int(inputs.size()), 10 * training_clouds);
+  Train(small, small_decoder, "small", small_params, {inputs.begin(), inputs.begin() + small_clouds}, points, false);
   return 0;
 }
