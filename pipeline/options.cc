@@ -58,13 +58,7 @@ void YamlOptionReader::operator()(const char* key, std::string& value, const cha
   ReadScalar(key, value, "a string");
 }
 
-void YamlOptionReader::operator()(const char* key, PathOption& value, const char* doc) {
-  std::string text = value.path;
-  ReadScalar(key, text, "a path");
-  if (text.empty()) {
-    value.path.clear();
-    return;
-  }
+std::string YamlOptionReader::ResolvePath(const char* key, const std::string& text) const {
   fs::path path(text);
   if (path.is_relative()) {
     const std::string full = FullKey(key);
@@ -76,7 +70,24 @@ void YamlOptionReader::operator()(const char* key, PathOption& value, const char
     else
       path = paths_.recipe_dir / path;
   }
-  value.path = path.lexically_normal().string();
+  return path.lexically_normal().string();
+}
+
+void YamlOptionReader::operator()(const char* key, PathOption& value, const char* doc) {
+  std::string text = value.path;
+  ReadScalar(key, text, "a path");
+  value.path = text.empty() ? std::string() : ResolvePath(key, text);
+}
+
+// A list of paths, each resolved as a path option is; a single path stands for a one-element list.
+void YamlOptionReader::operator()(const char* key, std::vector<PathOption>& value, const char* doc) {
+  std::vector<std::string> texts = PathStrings(value);
+  (*this)(key, texts, doc);
+  value.clear();
+  for (const std::string& text : texts) {
+    if (text.empty()) throw InputError("'" + FullKey(key) + "' holds an empty path");
+    value.push_back(PathOption{ResolvePath(key, text)});
+  }
 }
 
 void YamlOptionReader::operator()(const char* key, std::vector<std::string>& value, const char* doc) {

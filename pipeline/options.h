@@ -26,6 +26,12 @@ struct PathOption {
   operator std::filesystem::path() const { return path; }
 };
 
+inline std::vector<std::string> PathStrings(const std::vector<PathOption>& paths) {
+  std::vector<std::string> strings;
+  for (const PathOption& path : paths) strings.push_back(path.path);
+  return strings;
+}
+
 // Where relative paths resolve: the recipe's folder, or the working directory for keys set on
 // the command line with --set.
 struct PathContext {
@@ -49,6 +55,7 @@ class YamlOptionReader {
   void operator()(const char* key, std::string& value, const char* doc);
   void operator()(const char* key, PathOption& value, const char* doc);
   void operator()(const char* key, std::vector<std::string>& value, const char* doc);
+  void operator()(const char* key, std::vector<PathOption>& value, const char* doc);
   void operator()(const char* key, std::vector<double>& value, const char* doc);
   // A mode: one of the enum's names (core/enum_names.h); any other lists the valid ones.
   template <NamedEnum E>
@@ -67,6 +74,8 @@ class YamlOptionReader {
   template <typename T>
   void ReadScalar(const char* key, T& value, const char* type_name);
   std::string FullKey(const char* key) const;
+  // `text` (non-empty) resolved as the option `key` says: see PathContext.
+  std::string ResolvePath(const char* key, const std::string& text) const;
 
   YAML::Node node_;
   std::string section_;
@@ -81,6 +90,11 @@ class JsonOptionWriter {
     json_[key] = value;
   }
   void operator()(const char* key, const PathOption& value, const char* doc) { json_[key] = value.path; }
+  void operator()(const char* key, const std::vector<PathOption>& value, const char* doc) {
+    nlohmann::json paths = nlohmann::json::array();
+    for (const PathOption& path : value) paths.push_back(path.path);
+    json_[key] = paths;
+  }
   template <NamedEnum E>
   void operator()(const char* key, const E& value, const char* doc) {
     json_[key] = EnumName(value);

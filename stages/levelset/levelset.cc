@@ -44,8 +44,8 @@ std::vector<fs::path> EnsemblePaths(const StageContext& context, const LevelSetS
     const std::vector<fs::path> members = ExportedModels(context);
     if (!members.empty()) paths = members;
   }
-  for (const std::string& extra : options.ensemble) {
-    NGDF_CHECK_INPUT(fs::exists(extra), "stages.levelset.ensemble: " << extra << " does not exist");
+  for (const PathOption& extra : options.ensemble) {
+    NGDF_CHECK_INPUT(fs::exists(extra.path), "stages.levelset.ensemble: " << extra.path << " does not exist");
     paths.emplace_back(extra);
   }
   return paths;
@@ -280,7 +280,7 @@ nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOpti
     std::string member_list;
     for (const fs::path& member : members) member_list += member.string() + "\n";
     file.SetAttribute("", "members", member_list);
-    if (!options.ensemble.empty()) file.SetAttribute("", "ensemble", Join(options.ensemble, "\n"));
+    if (!options.ensemble.empty()) file.SetAttribute("", "ensemble", Join(PathStrings(options.ensemble), "\n"));
     file.SetAttribute("", "frame", std::string(EnumName(info.frame)));
     file.SetAttribute("", "steps", options.descent.steps);
     file.SetAttribute("", "clearance_weight", options.descent.clearance_weight);

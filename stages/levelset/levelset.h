@@ -16,11 +16,11 @@
 namespace ngdf {
 
 struct LevelSetStageOptions {
-  PathOption model;                   // "" = export/ngdf_model.h5 of this workdir
-  std::vector<std::string> ensemble;  // further exported fields averaged with the model
-  std::vector<std::string> objects;   // empty = the model's training objects
-  int64_t samples = 50;               // start poses per object (the original: 50)
-  int64_t seed = 0;                   // mixed with the recipe seed
+  PathOption model;                  // "" = export/ngdf_model.h5 of this workdir
+  std::vector<PathOption> ensemble;  // further exported fields averaged with the model
+  std::vector<std::string> objects;  // empty = the model's training objects
+  int64_t samples = 50;              // start poses per object (the original: 50)
+  int64_t seed = 0;                  // mixed with the recipe seed
   LevelSetOptions descent;
   bool physics = true;        // run the shake test on the final poses
   int64_t plotted_paths = 4;  // optimisation paths drawn per object

@@ -540,7 +540,7 @@ nlohmann::json WriteResults(const StageContext& context, const Shared& s, const 
     std::string member_list;
     for (const fs::path& member : members) member_list += member.string() + "\n";
     file.SetAttribute("", "models", member_list);
-    file.SetAttribute("", "oracle_models", Join(s.options.oracle_models, "\n"));
+    file.SetAttribute("", "oracle_models", Join(PathStrings(s.options.oracle_models), "\n"));
     std::vector<std::string> names;
     for (PlanVariant v : s.variants) names.push_back(EnumName(v));
     file.SetAttribute("", "variants", Join(names, ","));
@@ -591,8 +591,8 @@ std::vector<StageItem> PlanStage::ListItems(const StageContext& context) {
     Hasher hasher;
     hasher.Add(item.input_hash).Add(shake);
     for (const fs::path& m : models) hasher.Add(HashFile(m));
-    for (const std::string& m : options_.oracle_models)
-      if (fs::exists(m)) hasher.Add(HashFile(m));
+    for (const PathOption& m : options_.oracle_models)
+      if (fs::exists(m.path)) hasher.Add(HashFile(m));
     item.input_hash = hasher.Digest();
   }
   return items;
@@ -613,7 +613,7 @@ nlohmann::json PlanStage::RunItem(const StageContext& context, const StageItem&)
                           "stages.plan.oracle_models");
     NGDF_CHECK_INPUT(
         s.oracle->info().frame == PoseFrame::kObject || s.oracle->info().cloud_axes == CloudAxes::kObject,
-        "stages.plan.oracle_models: " << options_.oracle_models[0]
+        "stages.plan.oracle_models: " << options_.oracle_models[0].path
                                       << " is not in the object's axes (frame object or cloud_axes object)");
   }
   s.shake = RecipeRelabelOptions(context).shake;

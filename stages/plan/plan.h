@@ -51,10 +51,10 @@ struct EnumTable<TrialOutcome> {
 };
 
 struct PlanStageOptions {
-  PathOption model;                        // "" = this workdir's exported members
-  std::vector<std::string> oracle_models;  // fields in the object's axes, for ngdf_known_axes
-  std::vector<std::string> objects;        // empty = the model's training objects
-  int64_t trials = 30;                     // orientations per object
+  PathOption model;                       // "" = this workdir's exported members
+  std::vector<PathOption> oracle_models;  // fields in the object's axes, for ngdf_known_axes
+  std::vector<std::string> objects;       // empty = the model's training objects
+  int64_t trials = 30;                    // orientations per object
   int64_t seed = 0;
   std::vector<std::string> variants{"ngdf", "o1", "no_adam", "no_initial_ik"};
   std::vector<double> object_position{0.5, 0.0, 0.5};

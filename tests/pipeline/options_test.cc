@@ -20,6 +20,7 @@ struct SampleOptions {
   std::string mode = "fast";
   std::vector<std::string> names{"a"};
   PathOption root;
+  std::vector<PathOption> models;
   template <class V>
   void Visit(V& v) {
     v("count", count, "how many");
@@ -28,6 +29,7 @@ struct SampleOptions {
     v("mode", mode, "mode");
     v("names", names, "names");
     v("root", root, "a folder");
+    v("models", models, "files");
   }
   std::string Check() const { return count < 0 ? "'count' must be >= 0" : ""; }
 };
@@ -56,6 +58,31 @@ TEST(Options, ReadsEveryTypeAndKeepsDefaults) {
   EXPECT_EQ(json["count"], 7);
   EXPECT_EQ(json["mode"], "fast");
   EXPECT_EQ(json["root"], "/data");
+}
+
+// Each path of a list resolves as a single path option does: against the recipe's folder, the
+// base recipe that set it, or the working directory for --set; a bare string is a one-path list.
+TEST(Options, PathListsResolveEachPath) {
+  ScratchDir dir("recipe_path_list");
+  std::filesystem::create_directories(dir / "shared");
+  std::ofstream(dir / "shared" / "base.yaml") << "stages: {s: {models: [a.h5, /abs/b.h5]}}\n";
+  std::ofstream(dir / "r.yaml") << "base: shared/base.yaml\nstages: {t: {models: ../c.h5}}\n";
+  const Recipe recipe = LoadRecipe(dir / "r.yaml");
+  SampleOptions s, t;
+  ReadOptions(recipe.stage_sections.at("s"), "stages.s", recipe.paths, s);
+  ReadOptions(recipe.stage_sections.at("t"), "stages.t", recipe.paths, t);
+  ASSERT_EQ(s.models.size(), 2u);
+  EXPECT_EQ(s.models[0].path, (dir.path() / "shared" / "a.h5").lexically_normal().string());
+  EXPECT_EQ(s.models[1].path, "/abs/b.h5");
+  EXPECT_EQ(PathStrings(t.models), std::vector<std::string>{(dir.path().parent_path() / "c.h5").string()});
+  EXPECT_EQ(OptionsToJson(s)["models"], nlohmann::json::array({s.models[0].path, "/abs/b.h5"}));
+  RecipeOverrides overrides;
+  overrides.set = {"stages.t.models=[d.h5]"};
+  ReadOptions(LoadRecipe(dir / "r.yaml", overrides).stage_sections.at("t"), "stages.t",
+              LoadRecipe(dir / "r.yaml", overrides).paths, t);
+  EXPECT_EQ(PathStrings(t.models),
+            std::vector<std::string>{(std::filesystem::current_path() / "d.h5").lexically_normal().string()});
+  EXPECT_NE(ErrorOf("{models: [a, '']}").find("'stages.sample.models' holds an empty path"), std::string::npos);
 }
 
 TEST(Options, UnknownKeyNamesTheNearestValidKey) {
