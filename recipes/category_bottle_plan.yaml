@@ -1,0 +1,20 @@
+# Table II for the bottle category field on the held-out Table I bottle (Bottle_10d3), a shape its
+# training never saw, after recipes/category_bottle.yaml (whose field, in the object's axes, is the
+# known-axes oracle):
+#   build/apps/ngdf run recipes/category_bottle.yaml && build/apps/ngdf run recipes/category_bottle_plan.yaml
+# The field the planner uses is this recipe's own: category_bottle.yaml's data and encoder, with a
+# network frame the cloud alone fixes, as plan_base.yaml does for one object (z read from the
+# latent by a readout fitted on the training clouds, augmentation 0.7).
+# Results: docs/results.md ("Category fields").
+base: category_bottle.yaml
+name: category_bottle_plan
+workdir: ../work/category_bottle_plan
+stages:
+  train:
+    cloud_axes: latent_fit
+    rotation_augmentation: 0.7
+  plan:
+    objects: [Bottle_10d3d5961e00b2133ff038bc77759685_0.015613054513295678]
+    trials: 30
+    variants: [ngdf, ngdf_known_axes, o1]
+    oracle_models: [../work/category_bottle/export/ngdf_model.h5]
