@@ -91,9 +91,7 @@ class JsonOptionWriter {
   }
   void operator()(const char* key, const PathOption& value, const char* doc) { json_[key] = value.path; }
   void operator()(const char* key, const std::vector<PathOption>& value, const char* doc) {
-    nlohmann::json paths = nlohmann::json::array();
-    for (const PathOption& path : value) paths.push_back(path.path);
-    json_[key] = paths;
+    json_[key] = PathStrings(value);
   }
   template <NamedEnum E>
   void operator()(const char* key, const E& value, const char* doc) {

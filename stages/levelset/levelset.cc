@@ -213,7 +213,7 @@ ObjectResult CollectObject(const std::vector<Sample>& samples, int o, int64_t pl
 
 void WriteObjectGroup(H5File& file, const std::string& id, bool trained_on, const ObjectResult& r) {
   const size_t n = r.predicted.size();
-  const std::string group = "objects/" + id + "/";
+  const std::string object = "objects/" + id, group = object + "/";
   file.Write<int64_t>(group + "query_row", r.rows, {n});
   file.Write<int64_t>(group + "cloud", r.clouds, {n});
   file.Write<double>(group + "start_predicted_m", r.start_predicted, {n});
@@ -225,7 +225,7 @@ void WriteObjectGroup(H5File& file, const std::string& id, bool trained_on, cons
   file.Write<int8_t>(group + "shake_phase", r.phases, {n});
   file.Write<double>(group + "object_from_wrist_start", r.starts, {n, 4, 4});
   file.Write<double>(group + "object_from_wrist", r.finals, {n, 4, 4});
-  file.SetAttribute("objects/" + id, "trained_on", int64_t{trained_on});
+  file.SetAttribute(object, "trained_on", int64_t{trained_on});
 }
 
 // Appends the object's rows to table.md and table.csv; returns its manifest summary.
