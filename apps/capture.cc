@@ -8,10 +8,12 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "core/atomic_file.h"
 #include "core/clouds_file.h"
 #include "core/error.h"
+#include "core/mesh.h"
 #include "core/mesh_io.h"
 #include "core/progress.h"
 #include "perception/capture.h"
@@ -54,12 +56,55 @@ void WriteJson(const fs::path& path, const nlohmann::json& json) {
 
 nlohmann::json Stats(const DistanceStats& d) { return {{"mean_m", d.mean}, {"p95_m", d.p95}, {"max_m", d.max}}; }
 
+nlohmann::json RowMajor(const Eigen::Isometry3d& pose) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) rows.push_back(pose.matrix()(r, c));
+  return rows;
+}
+
+// The trajectory's last waypoint (9 joint values; empty without a plan).
+nlohmann::json FinalWaypoint(const Eigen::MatrixXd& trajectory) {
+  nlohmann::json q = nlohmann::json::array();
+  if (trajectory.rows() > 0)
+    for (Eigen::Index j = 0; j < trajectory.cols(); ++j) q.push_back(trajectory(trajectory.rows() - 1, j));
+  return q;
+}
+
+// The object's pose that `ngdf perceive --reference-mesh` registered (DIR/perceive.json), in the
+// capture's base frame.
+Eigen::Isometry3d RegisteredWorldFromObject(const fs::path& dir, const CloudSample& cloud) {
+  const fs::path path = dir / "perceive.json";
+  NGDF_CHECK_INPUT(fs::exists(path), path.string() << " is missing: run ngdf perceive first");
+  nlohmann::json report;
+  try {
+    std::ifstream(path) >> report;
+  } catch (const std::exception& e) {
+    throw InputError(path.string() + ": not JSON (" + e.what() + ")");
+  }
+  const nlohmann::json* rows = nullptr;
+  if (report.contains("reference") && report["reference"].contains("camera_from_object"))
+    rows = &report["reference"]["camera_from_object"];
+  NGDF_CHECK_INPUT(rows != nullptr && rows->is_array() && rows->size() == 16,
+                   path.string() << ": --registered-pose needs reference.camera_from_object (16 numbers): run "
+                                    "ngdf perceive CAPTURE --out "
+                                 << dir.string() << " --reference-mesh MESH");
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = (*rows)[size_t(i)].get<double>();
+  Eigen::Isometry3d camera_from_object(m);
+  return cloud.world_from_object * camera_from_object;  // a capture's object frame is its camera's
+}
+
 // The reference mesh registered to the kept points: written as DIR/reference.obj (camera frame),
 // the surface's distances to it in `report`.
 void Register(const fs::path& mesh_path, const Perception& p, const fs::path& dir, nlohmann::json& report) {
   const auto clock = Clock::now();
   TriangleMesh truth = LoadMesh(mesh_path).mesh;
   const MeshRegistration r = RegisterMesh(truth, p.segmentation.object, p.segmentation.summary.plane);
+  // The ingest stage's object frame of this mesh: its area-weighted surface centroid, its axes.
+  OrientOutward(truth);
+  const Eigen::Isometry3d camera_from_object =
+      r.camera_from_mesh * Eigen::Translation3d(ComputeProperties(truth).surface_centroid);
   for (Eigen::Index i = 0; i < truth.vertices.rows(); ++i)
     truth.vertices.row(i) = (r.camera_from_mesh * Eigen::Vector3d(truth.vertices.row(i))).transpose();
   CommitFileAtomic(dir / "reference.obj", [&](const fs::path& t) { SaveMeshObj(truth, t); });
@@ -69,6 +114,7 @@ void Register(const fs::path& mesh_path, const Perception& p, const fs::path& di
   report["reference"] = {{"mesh", fs::absolute(mesh_path).string()},
                          {"icp_rms_m", r.rms_m},
                          {"icp_fitness_m2", r.fitness},
+                         {"camera_from_object", RowMajor(camera_from_object)},
                          {"surface_to_reference", Stats(accuracy)},
                          {"reference_to_surface", Stats(completeness)},
                          {"seconds", SecondsSince(clock)}};
@@ -116,9 +162,12 @@ int RunPlanCapture(const CaptureArguments& args) {
   const fs::path check = dir / (reference ? "reference.obj" : "surface.obj");
   const TriangleMesh check_mesh = LoadMesh(check).mesh;
   std::vector<fs::path> models(args.model.begin(), args.model.end());
-  const CapturePlan plan = PlanCapture(options, RelabelOptions{}.shake, models, clouds.samples[0], sdf, check_mesh,
-                                       clouds.object_id, dir / "reach.png");
+  std::optional<Eigen::Isometry3d> registered;
+  if (args.registered_pose) registered = RegisteredWorldFromObject(dir, clouds.samples[0]);
+  const CapturePlan plan = PlanCapture(options, RelabelOptions{}.shake, models, clouds.samples[0], registered, sdf,
+                                       check_mesh, clouds.object_id, dir / "reach.png");
   const nlohmann::json result = {{"model", args.model},
+                                 {"field_axes", args.registered_pose ? "registered" : "cloud"},
                                  {"check_mesh", check.string()},
                                  {"check_mesh_is_proxy", !reference},
                                  {"outcome", EnumName(plan.outcome)},
@@ -128,6 +177,7 @@ int RunPlanCapture(const CaptureArguments& args) {
                                  {"min_clearance_m", plan.min_clearance},
                                  {"collides_with_surface", plan.min_clearance < 0},
                                  {"pushed_m", plan.pushed_m},
+                                 {"final_q", FinalWaypoint(plan.trajectory)},
                                  {"seconds", {{"embed", plan.embed_seconds}, {"plan", plan.plan_seconds}}}};
   WriteJson(dir / "plan.json", result);
   std::cout << clouds.object_id << ": execution " << EnumName(plan.outcome) << " (checked on "

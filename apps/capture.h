@@ -12,6 +12,7 @@ struct CaptureArguments {
   std::string intrinsics;          // --intrinsics CAMERA.json
   std::string out;                 // --out DIR (perceive); --capture DIR (plan)
   std::string reference_mesh;      // --reference-mesh MESH: the object's true mesh, registered by ICP
+  bool registered_pose = false;    // plan --registered-pose: the field's object axes from that registration
   std::vector<std::string> model;  // plan --model FILE (repeatable: an ensemble)
   std::vector<std::string> set;    // KEY=VALUE of the perceive options or stages.plan.KEY=VALUE
 };

@@ -122,6 +122,8 @@ Arguments Parse(int argc, char** argv, int first) {
       args.capture.out = value(i, arg);
     else if (arg == "--reference-mesh")
       args.capture.reference_mesh = value(i, arg);
+    else if (arg == "--registered-pose")
+      args.capture.registered_pose = true;
     else if (arg == "--no-physics")
       args.levelset.emplace_back("false", "physics");
     else if (arg == "--export")
@@ -294,10 +296,12 @@ int CommandPlan(Arguments args) {
   if (args.help || args.positional.size() != 1) {
     std::cout << "usage: ngdf plan RECIPE [--model FILE] [--trials N] [--variants V,V] [--objects A,B] [--seed S]\n"
                  "                 [--workdir D] [--threads N] [--set stages.plan.KEY=V]\n"
-                 "       ngdf plan --capture DIR --model FILE [--set stages.plan.KEY=V]\n"
+                 "       ngdf plan --capture DIR --model FILE [--registered-pose] [--set stages.plan.KEY=V]\n"
                  "  With --capture: one reach-and-grasp for the object ngdf perceive wrote to DIR, checked in\n"
                  "  Bullet on DIR/reference.obj (or the reconstructed DIR/surface.obj, a proxy); writes\n"
                  "  DIR/plan.json and DIR/reach.png; exit 0 when the check succeeds, 3 when it fails.\n"
+                 "  --registered-pose: for a field in the object's axes, the object's pose from the mesh\n"
+                 "  that ngdf perceive --reference-mesh registered to the cloud (DIR/perceive.json).\n"
                  "  Plans Franka Panda reach-and-grasps for the recipe's objects (Table II) with the\n"
                  "  workdir's exported field (or --model), checks each in Bullet and writes\n"
                  "  <workdir>/plan/{table.md,table.csv,timing.md,timing.csv,plan.h5,reach_*.png}.\n"

@@ -651,7 +651,8 @@ nlohmann::json PlanStage::RunItem(const StageContext& context, const StageItem&)
 }
 
 CapturePlan PlanCapture(const PlanStageOptions& options, const ShakeTestOptions& shake,
-                        const std::vector<fs::path>& models, const CloudSample& cloud, const SdfGrid& obstacle,
+                        const std::vector<fs::path>& models, const CloudSample& cloud,
+                        const std::optional<Eigen::Isometry3d>& world_from_object, const SdfGrid& obstacle,
                         const TriangleMesh& check_mesh, const std::string& name, const fs::path& picture) {
   if (const std::string message = options.Check(); !message.empty()) throw InputError(message);
   Shared s(options);
@@ -664,10 +665,21 @@ CapturePlan PlanCapture(const PlanStageOptions& options, const ShakeTestOptions&
   scene.object.mesh = check_mesh;
   scene.sdf = obstacle;
   s.objects.push_back(std::move(scene));
+  const GraspFieldInfo& info = s.field->info();
+  const bool object_axes = info.frame == PoseFrame::kObject || info.cloud_axes == CloudAxes::kObject;
+  NGDF_CHECK_INPUT(!object_axes || world_from_object,
+                   "--model: the field is in the object's axes, which a capture does not give: register the "
+                   "object's mesh (ngdf perceive --reference-mesh) and plan with --registered-pose");
+  NGDF_CHECK_INPUT(object_axes || !world_from_object,
+                   "--registered-pose: the field fixes its frame from the cloud "
+                   "(cloud_axes: "
+                       << EnumName(info.cloud_axes) << "); it takes no object pose");
   Trial trial;
   trial.cloud = cloud;
   const auto clock = Clock::now();
-  trial.field = ViewOf(*s.field, trial.cloud);
+  CloudSample seen = cloud;  // the field's view: the estimated object pose where the field needs one
+  if (world_from_object) seen.world_from_object = *world_from_object;
+  trial.field = ViewOf(*s.field, seen);
   const double embed_seconds = SecondsSince(clock);
   Worker w;
   w.data = std::make_unique<RobotData>(s.robot);

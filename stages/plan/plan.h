@@ -15,10 +15,12 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/clouds_file.h"
 #include "core/enum_names.h"
@@ -145,10 +147,12 @@ struct CapturePlan {
   double pushed_m = 0;       // how far the execution check's approach pushed the object
   Eigen::MatrixXd trajectory;
 };
+// `world_from_object`: the object's pose estimated from the capture (the registered mesh), which a
+// field in the object's axes needs; without it the field must fix its frame from the cloud alone.
 CapturePlan PlanCapture(const PlanStageOptions& options, const ShakeTestOptions& shake,
                         const std::vector<std::filesystem::path>& models, const CloudSample& cloud,
-                        const SdfGrid& obstacle, const TriangleMesh& check_mesh, const std::string& name,
-                        const std::filesystem::path& picture);
+                        const std::optional<Eigen::Isometry3d>& world_from_object, const SdfGrid& obstacle,
+                        const TriangleMesh& check_mesh, const std::string& name, const std::filesystem::path& picture);
 
 std::unique_ptr<Stage> MakePlanStage();
 

@@ -11,6 +11,8 @@
 #include "core/gripper.h"
 #include "core/hdf5_file.h"
 #include "core/latents_file.h"
+#include "core/mesh_io.h"
+#include "core/object_file.h"
 #include "core/point_cloud_io.h"
 #include "core/queries_file.h"
 #include "core/strings.h"
@@ -692,6 +694,82 @@ TEST_F(CliTest, PlanExecutesReachAndGraspsAndReproducesItsTables) {
   // A bad variant names the key and the choices.
   EXPECT_EQ(Ngdf("plan " + recipe + " --variants ngdf,o2", &log), 2) << log;
   EXPECT_NE(log.find("stages.plan.variants: 'o2'"), std::string::npos) << log;
+}
+
+// A capture folder as ngdf perceive --reference-mesh writes it: the mesh (surface and reference),
+// its SDF and a cloud of its vertices, all in a camera frame placed so that the object sits at
+// `base_from_object`, and perceive.json with the registration's camera_from_object.
+void WriteCapture(const fs::path& dir, const TriangleMesh& object_mesh, const Eigen::Isometry3d& base_from_object,
+                  const Eigen::Isometry3d& camera_from_object) {
+  fs::create_directories(dir);
+  TriangleMesh mesh = object_mesh;
+  for (Eigen::Index i = 0; i < mesh.vertices.rows(); ++i)
+    mesh.vertices.row(i) = (camera_from_object * Eigen::Vector3d(mesh.vertices.row(i))).transpose();
+  SaveMeshObj(mesh, dir / "surface.obj");
+  SaveMeshObj(mesh, dir / "reference.obj");
+  WriteSdfFile(dir / "sdf.h5", BuildSdf(mesh));
+  const Eigen::Isometry3d base_from_camera = base_from_object * camera_from_object.inverse();
+  CloudsRecord record;
+  record.object_id = "capture";
+  record.source = "synthetic";
+  record.cameras.emplace_back().world_from_camera = base_from_camera;
+  CloudSample& sample = record.samples.emplace_back();
+  sample.points.resize(1500, 3);
+  for (int p = 0; p < 1500; ++p)
+    sample.points.row(p) =
+        (base_from_camera * Eigen::Vector3d(mesh.vertices.row(p % mesh.vertices.rows()))).cast<float>().transpose();
+  const Eigen::RowVector3f mean = sample.points.colwise().mean();
+  sample.points.rowwise() -= mean;
+  sample.cloud_mean = mean.transpose().cast<double>();
+  sample.camera_index.assign(1500, 0);
+  sample.world_from_object = base_from_camera;  // a capture's object frame is its camera's
+  WriteCloudsFile(dir / "cloud.h5", record);
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) rows.push_back(camera_from_object.matrix()(r, c));
+  std::ofstream(dir / "perceive.json") << nlohmann::json{{"reference", {{"camera_from_object", rows}}}}.dump();
+}
+
+// ngdf plan --capture with a field in the object's axes: the pose comes from the registration
+// (--registered-pose), so the same scene seen from two camera frames gives the same plan.
+TEST_F(CliTest, PlanCaptureTakesTheRegisteredPoseForAnObjectAxesField) {
+  std::ofstream(dir_ / "plan.yaml")
+      << "workdir: work\nthreads: 1\nobjects: {source: procedural, kinds: [mug], count: 1, segments: 32}\n"
+         "stages:\n  ingest: {require_watertight: true}\n  sample_grasps: {candidates: 150}\n"
+         "  relabel: {grasps: sample_grasps}\n  filter: {}\n  queries: {count: 3000, positives: filter}\n"
+         "  train: {frame: object, latent: none, hidden_width: 32, hidden_layers: 2, weight_norm_layers: [1, 2],\n"
+         "          batch_size: 32, steps: 2000, learning_rate: 0.003}\n  export: {}\n";
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + (dir_ / "plan.yaml").string(), &log), 0) << log;
+  const std::string model =
+      " --model " + (dir_ / "work/export/ngdf_model.h5").string() + " --set stages.plan.steps_per_waypoint=20";
+  const TriangleMesh mug = ReadObjectFile(dir_ / "work/ingest/procedural_mug_000.h5").mesh;
+  const Eigen::Isometry3d base_from_object(Eigen::Translation3d(0.5, 0, 0.5));
+  Eigen::Isometry3d turned(Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, 2, 3).normalized()));
+  turned.translation() = Eigen::Vector3d(0.02, -0.01, 0.6);
+  WriteCapture(dir_ / "plain", mug, base_from_object, Eigen::Isometry3d::Identity());
+  WriteCapture(dir_ / "turned", mug, base_from_object, turned);
+  EXPECT_EQ(Ngdf("plan --capture " + (dir_ / "turned").string() + model, &log), 2) << log;
+  EXPECT_NE(log.find("the field is in the object's axes, which a capture does not give"), std::string::npos) << log;
+  std::vector<Eigen::Vector3d> hands;
+  for (const char* name : {"plain", "turned"}) {
+    const int rc = Ngdf("plan --capture " + (dir_ / name).string() + model + " --registered-pose", &log);
+    EXPECT_TRUE(rc == 0 || rc == 3) << log;
+    const nlohmann::json plan = nlohmann::json::parse(FileBytes(dir_ / name / "plan.json"));
+    EXPECT_EQ(plan["field_axes"], "registered");
+    ASSERT_EQ(plan["final_q"].size(), 9u) << plan;
+    Eigen::VectorXd q(9);
+    for (int j = 0; j < 9; ++j) q[j] = plan["final_q"][size_t(j)].get<double>();
+    RobotData data(RobotModel::Panda());
+    ForwardKinematics(RobotModel::Panda(), q, &data);
+    hands.push_back(data.base_from_link[size_t(RobotModel::Panda().Link("panda_hand"))].translation());
+  }
+  // The same object pose in the base frame: the same goal, up to the two SDF grids' sampling.
+  EXPECT_LT((hands[0] - hands[1]).norm(), 0.01) << hands[0].transpose() << " / " << hands[1].transpose();
+  // A registration that perceive did not write is named.
+  std::ofstream(dir_ / "turned/perceive.json") << "{}";
+  EXPECT_EQ(Ngdf("plan --capture " + (dir_ / "turned").string() + model + " --registered-pose", &log), 2) << log;
+  EXPECT_NE(log.find("--registered-pose needs reference.camera_from_object"), std::string::npos) << log;
 }
 
 TEST_F(CliTest, InspectWritesPreviewsAndExportsClouds) {
