@@ -1,8 +1,6 @@
 #include "core/version.h"
 
-#ifndef NGDF_VERSION_STRING
-#define NGDF_VERSION_STRING "unknown"
-#endif
+#include "ngdf_git_version.h"  // generated at build time by cmake/GitVersion.cmake
 
 namespace ngdf {
 const char* VersionString() { return NGDF_VERSION_STRING; }
