@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <iomanip>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -56,8 +57,14 @@ void InspectObject(const fs::path& path, std::ostream& out) {
   out << " in the object frame (origin at the surface centroid):\n";
   PrintMeshProperties(r.properties, out);
   out << "  centroid in the scaled mesh frame " << Vec(r.mesh_from_object.translation()) << " m\n";
-  out << "  bbox in the scaled mesh frame     " << Vec(r.mesh_from_object * r.properties.bbox_min) << " .. "
-      << Vec(r.mesh_from_object * r.properties.bbox_max) << " m\n";
+  TriangleMesh in_mesh_frame = r.mesh;  // the object frame may be turned (stages.ingest.canonical_turn)
+  TransformMesh(in_mesh_frame, r.mesh_from_object);
+  const MeshProperties mesh_frame = ComputeProperties(in_mesh_frame);
+  out << "  bbox in the scaled mesh frame     " << Vec(mesh_frame.bbox_min) << " .. " << Vec(mesh_frame.bbox_max)
+      << " m\n";
+  const Eigen::Matrix3d turn = r.mesh_from_object.linear();
+  if (!turn.isIdentity(1e-12))
+    out << "  object frame turned about z by    " << std::atan2(turn(1, 0), turn(0, 0)) * 180 / M_PI << " deg\n";
   int positives = 0;
   for (int8_t l : r.source_labels) positives += l;
   out << "  grasps       " << r.object_from_grasp.size() << "\n";

@@ -121,7 +121,7 @@ Pipeline::Pipeline(const Recipe& recipe, const StageRegistry& registry) : recipe
     nlohmann::json inputs;
     inputs["stage"] = name;
     inputs["schema_version"] = stage->schema_version();
-    inputs["options"] = stage->ResolvedOptions();
+    inputs["options"] = stage->FingerprintOptions();
     if (!stage->ResolvedObjects().is_null()) inputs["objects"] = stage->ResolvedObjects();
     inputs["seed"] = recipe.seed;
     nlohmann::json upstream = nlohmann::json::object();

@@ -80,6 +80,10 @@ class Stage {
   virtual void Configure(const StageConfig& config) = 0;
   // Every option with defaults filled in (goes into the fingerprint and recipe.resolved.yaml).
   virtual nlohmann::json ResolvedOptions() const = 0;
+  // The options that go into the fingerprint: ResolvedOptions() unless a stage leaves out an option
+  // added after its first release while it has the value that keeps the old behaviour, so that
+  // adding it leaves existing workspaces fresh.
+  virtual nlohmann::json FingerprintOptions() const { return ResolvedOptions(); }
   // The resolved `objects:` section for source stages, null otherwise.
   virtual nlohmann::json ResolvedObjects() const { return nullptr; }
   // Option docs for --help.

@@ -15,6 +15,7 @@
 #include "core/mesh_io.h"
 #include "core/object_file.h"
 #include "core/strings.h"
+#include "perception/surface.h"
 #include "stages/ingest/procedural_shapes.h"
 
 namespace ngdf {
@@ -52,6 +53,50 @@ void IngestStage::Configure(const StageConfig& config) {
 
 nlohmann::json IngestStage::ResolvedObjects() const {
   return OptionsToJson(const_cast<ObjectSourceOptions&>(sources_));
+}
+
+nlohmann::json IngestStage::FingerprintOptions() const {
+  nlohmann::json options = ResolvedOptions();
+  if (options_.canonical_turn == CanonicalTurn::kNone) options.erase("canonical_turn");  // added in 0.1.0, 2026-12-17
+  return options;
+}
+
+namespace {
+
+// The value below which `weight` of the pairs' total weight lies (pairs sorted by value).
+double WeightedMedian(std::vector<std::pair<double, double>> value_weight) {
+  std::sort(value_weight.begin(), value_weight.end());
+  double total = 0;
+  for (const auto& [value, weight] : value_weight) total += weight;
+  double below = 0;
+  for (const auto& [value, weight] : value_weight) {
+    below += weight;
+    if (below >= 0.5 * total) return value;
+  }
+  return value_weight.empty() ? 0.0 : value_weight.back().first;
+}
+
+}  // namespace
+
+double FarthestAlongXTurn(const TriangleMesh& mesh) {
+  // Area-uniform surface samples: a coarse mesh's face centres are not symmetric where its faces
+  // are not.
+  const PointsF points = SampleSurface(mesh, 20000, 1);
+  std::vector<std::pair<double, double>> xs, ys;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    xs.emplace_back(points(i, 0), 1.0);
+    ys.emplace_back(points(i, 1), 1.0);
+  }
+  const Eigen::Vector2d axis(WeightedMedian(std::move(xs)), WeightedMedian(std::move(ys)));
+  double farthest = 0;
+  for (Eigen::Index i = 0; i < points.rows(); ++i)
+    farthest = std::max(farthest, (points.row(i).head<2>().cast<double>().transpose() - axis).norm());
+  Eigen::Vector2d direction = Eigen::Vector2d::Zero();
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector2d d = points.row(i).head<2>().cast<double>().transpose() - axis;
+    if (d.norm() >= 0.9 * farthest && d.norm() > 0) direction += d.normalized();
+  }
+  return direction.norm() > 0 ? std::atan2(direction.y(), direction.x()) : 0.0;
 }
 
 namespace {
@@ -240,6 +285,13 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
     throw InputError(record.source_mesh + ": mesh is " + in_mesh_frame.topology.Describe() +
                      " and stages.ingest.require_watertight is set");
   record.mesh_from_object = Translation(in_mesh_frame.surface_centroid);
+  double turn = 0;
+  if (options_.canonical_turn == CanonicalTurn::kFarthestAlongX) {
+    TriangleMesh centred = mesh;
+    TransformMesh(centred, record.mesh_from_object.inverse());
+    turn = FarthestAlongXTurn(centred);
+    record.mesh_from_object = record.mesh_from_object * Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ());
+  }
   TransformMesh(mesh, record.mesh_from_object.inverse());
   record.mesh = std::move(mesh);
   record.properties = ComputeProperties(record.mesh);
@@ -257,6 +309,7 @@ nlohmann::json IngestStage::RunItem(const StageContext& context, const StageItem
   if (!record.source_labels.empty()) summary["flex_positives"] = positives;
   summary["faces"] = record.mesh.num_faces();
   summary["watertight"] = record.properties.topology.watertight();
+  if (options_.canonical_turn != CanonicalTurn::kNone) summary["turn_deg"] = turn * 180 / M_PI;
   return summary;
 }
 

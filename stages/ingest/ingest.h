@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/mesh.h"
 #include "pipeline/stage.h"
 
 namespace ngdf {
@@ -26,6 +27,23 @@ template <>
 struct EnumTable<MeshId> {
   static constexpr std::pair<MeshId, const char*> kNames[] = {{MeshId::kStem, "stem"}, {MeshId::kFolder, "folder"}};
 };
+
+// How the object frame is turned about the mesh's z axis.
+enum class CanonicalTurn {
+  kNone,            // the mesh's own axes
+  kFarthestAlongX,  // the surface's farthest point from its vertical axis along +x (a mug's handle)
+};
+template <>
+struct EnumTable<CanonicalTurn> {
+  static constexpr std::pair<CanonicalTurn, const char*> kNames[] = {
+      {CanonicalTurn::kNone, "none"}, {CanonicalTurn::kFarthestAlongX, "farthest_along_x"}};
+};
+
+// The turn about z (radians) that puts the farthest part of `mesh` (in its object frame) from its
+// vertical axis on +x. On 20,000 area-uniform surface samples: the axis passes through the
+// medians of their x and y (a handle moves a median less than a mean); the direction is the mean
+// direction of the samples within 10% of the largest distance from it.
+double FarthestAlongXTurn(const TriangleMesh& mesh);
 
 // The recipe's `objects:` section.
 struct ObjectSourceOptions {
@@ -70,6 +88,7 @@ struct IngestOptions {
   double density_kg_m3 = 150.0;       // mass = density x volume when the source gives none (ACRONYM's density)
   double max_object_size_m = 2.0;     // bounding-box diagonal; larger objects are refused (a wrong scale)
   double max_grasp_distance_m = 1.0;  // hand base farther than this from the object's bounding box: refused
+  CanonicalTurn canonical_turn = CanonicalTurn::kNone;  // the object frame's turn about z
 
   template <class V>
   void Visit(V& v) {
@@ -83,6 +102,10 @@ struct IngestOptions {
       "objects, and a wrong scale would make the later stages' grids and tests explode");
     v("max_grasp_distance_m", max_grasp_distance_m,
       "grasps whose hand base lies farther than this (m) outside the object's bounding box are refused");
+    v("canonical_turn", canonical_turn,
+      "the object frame's turn about the mesh's z axis: none keeps the mesh's axes; farthest_along_x turns it so the "
+      "surface's farthest part from its vertical axis lies along +x, one frame for a category whose meshes face "
+      "different ways (a mug's handle)");
   }
   std::string Check() const;
 };
@@ -96,6 +119,7 @@ class IngestStage : public StageWithOptions<IngestOptions> {
 
   void Configure(const StageConfig& config) override;
   nlohmann::json ResolvedObjects() const override;
+  nlohmann::json FingerprintOptions() const override;
   std::vector<StageItem> ListItems(const StageContext& context) override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
 

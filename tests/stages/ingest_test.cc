@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/geometry.h"
@@ -19,6 +21,7 @@ namespace ngdf {
 namespace {
 
 using testing::FakeAcronymObject;
+using testing::FileBytes;
 using testing::ScratchDir;
 using testing::WriteFakeAcronymObject;
 
@@ -164,6 +167,39 @@ TEST_F(IngestTest, BareMeshesTakeScaleIdsAndMasses) {
   EXPECT_NEAR(cup.properties.bbox_max.z() - cup.properties.bbox_min.z(), 0.09, 1e-12);
   const ObjectRecord jar = ReadObjectFile(Output("jar"));
   EXPECT_NEAR(jar.mass_kg, 150.0 * jar.properties.volume, 1e-12);  // not in the mass file
+}
+
+// canonical_turn: farthest_along_x turns a mug that faces another way back so its handle lies
+// along +x; the grasps turn with the mesh, and the default leaves the fingerprint as it was.
+TEST_F(IngestTest, CanonicalTurnPutsTheHandleAlongX) {
+  const TriangleMesh mug = MakeProceduralObject("mug", 3, 48);
+  EXPECT_NEAR(FarthestAlongXTurn(mug), 0.0, 0.03);  // the procedural handle is built on +x
+  const auto root = dir_ / "meshes";
+  std::filesystem::create_directories(root);
+  TriangleMesh turned = mug;
+  TransformMesh(turned, Eigen::Isometry3d(Eigen::AngleAxisd(2.3, Eigen::Vector3d::UnitZ())));
+  EXPECT_NEAR(FarthestAlongXTurn(turned), 2.3, 0.03);
+  SaveMeshObj(turned, root / "mug.obj");
+  ASSERT_TRUE(RunRecipe("{source: meshes, root: meshes}").ok());
+  const ObjectRecord plain = ReadObjectFile(Output("mug"));
+  const std::string fingerprint = nlohmann::json::parse(FileBytes(dir_ / "work/ingest/manifest.json"))["fingerprint"];
+  ASSERT_TRUE(RunRecipe("{source: meshes, root: meshes}", "{canonical_turn: none}").ok());
+  EXPECT_EQ(nlohmann::json::parse(FileBytes(dir_ / "work/ingest/manifest.json"))["fingerprint"], fingerprint);
+  const RunSummary summary = RunRecipe("{source: meshes, root: meshes}", "{canonical_turn: farthest_along_x}");
+  ASSERT_TRUE(summary.ok());
+  EXPECT_EQ(summary.stages[0].items_done, 1);  // another fingerprint: redone
+  const ObjectRecord canonical = ReadObjectFile(Output("mug"));
+  EXPECT_NEAR(FarthestAlongXTurn(canonical.mesh), 0.0, 0.03);
+  const Eigen::Matrix3d turn = canonical.mesh_from_object.linear();
+  EXPECT_NEAR(std::atan2(turn(1, 0), turn(0, 0)), 2.3, 0.03);
+  EXPECT_NEAR((canonical.mesh_from_object.translation() - plain.mesh_from_object.translation()).norm(), 0, 1e-12);
+  EXPECT_NEAR(turn(2, 2), 1.0, 1e-12);
+  // The same mesh, vertex by vertex, in the two object frames.
+  for (Eigen::Index v = 0; v < canonical.mesh.vertices.rows(); ++v)
+    EXPECT_LT((canonical.mesh_from_object * Eigen::Vector3d(canonical.mesh.vertices.row(v)) -
+               plain.mesh_from_object * Eigen::Vector3d(plain.mesh.vertices.row(v)))
+                  .norm(),
+              1e-9);
 }
 
 // Issue 24, 7 and 12: a symlink loop fails its own object, a name that is not UTF-8 is skipped,
