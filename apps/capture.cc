@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include "core/atomic_file.h"
 #include "core/clouds_file.h"
 #include "core/error.h"
+#include "core/geometry.h"
 #include "core/mesh.h"
 #include "core/mesh_io.h"
 #include "core/progress.h"
@@ -56,13 +58,6 @@ void WriteJson(const fs::path& path, const nlohmann::json& json) {
 
 nlohmann::json Stats(const DistanceStats& d) { return {{"mean_m", d.mean}, {"p95_m", d.p95}, {"max_m", d.max}}; }
 
-nlohmann::json RowMajor(const Eigen::Isometry3d& pose) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) rows.push_back(pose.matrix()(r, c));
-  return rows;
-}
-
 // The trajectory's last waypoint (9 joint values; empty without a plan).
 nlohmann::json FinalWaypoint(const Eigen::MatrixXd& trajectory) {
   nlohmann::json q = nlohmann::json::array();
@@ -89,10 +84,8 @@ Eigen::Isometry3d RegisteredWorldFromObject(const fs::path& dir, const CloudSamp
                    path.string() << ": --registered-pose needs reference.camera_from_object (16 numbers): run "
                                     "ngdf perceive CAPTURE --out "
                                  << dir.string() << " --reference-mesh MESH");
-  Eigen::Matrix4d m;
-  for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = (*rows)[size_t(i)].get<double>();
-  Eigen::Isometry3d camera_from_object(m);
-  return cloud.world_from_object * camera_from_object;  // a capture's object frame is its camera's
+  const std::vector<double> sixteen = rows->get<std::vector<double>>();
+  return cloud.world_from_object * IsometryFromRowMajor(sixteen.data());  // a capture's object frame is its camera's
 }
 
 // The reference mesh registered to the kept points: written as DIR/reference.obj (camera frame),
@@ -102,9 +95,10 @@ void Register(const fs::path& mesh_path, const Perception& p, const fs::path& di
   TriangleMesh truth = LoadMesh(mesh_path).mesh;
   const MeshRegistration r = RegisterMesh(truth, p.segmentation.object, p.segmentation.summary.plane);
   // The ingest stage's object frame of this mesh: its area-weighted surface centroid, its axes.
-  OrientOutward(truth);
   const Eigen::Isometry3d camera_from_object =
       r.camera_from_mesh * Eigen::Translation3d(ComputeProperties(truth).surface_centroid);
+  std::array<double, 16> camera_from_object_rows{};
+  IsometryToRowMajor(camera_from_object, camera_from_object_rows.data());
   for (Eigen::Index i = 0; i < truth.vertices.rows(); ++i)
     truth.vertices.row(i) = (r.camera_from_mesh * Eigen::Vector3d(truth.vertices.row(i))).transpose();
   CommitFileAtomic(dir / "reference.obj", [&](const fs::path& t) { SaveMeshObj(truth, t); });
@@ -114,7 +108,7 @@ void Register(const fs::path& mesh_path, const Perception& p, const fs::path& di
   report["reference"] = {{"mesh", fs::absolute(mesh_path).string()},
                          {"icp_rms_m", r.rms_m},
                          {"icp_fitness_m2", r.fitness},
-                         {"camera_from_object", RowMajor(camera_from_object)},
+                         {"camera_from_object", camera_from_object_rows},
                          {"surface_to_reference", Stats(accuracy)},
                          {"reference_to_surface", Stats(completeness)},
                          {"seconds", SecondsSince(clock)}};

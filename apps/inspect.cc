@@ -57,11 +57,11 @@ void InspectObject(const fs::path& path, std::ostream& out) {
   out << " in the object frame (origin at the surface centroid):\n";
   PrintMeshProperties(r.properties, out);
   out << "  centroid in the scaled mesh frame " << Vec(r.mesh_from_object.translation()) << " m\n";
-  TriangleMesh in_mesh_frame = r.mesh;  // the object frame may be turned (stages.ingest.canonical_turn)
-  TransformMesh(in_mesh_frame, r.mesh_from_object);
-  const MeshProperties mesh_frame = ComputeProperties(in_mesh_frame);
-  out << "  bbox in the scaled mesh frame     " << Vec(mesh_frame.bbox_min) << " .. " << Vec(mesh_frame.bbox_max)
-      << " m\n";
+  // The object frame may be turned (stages.ingest.canonical_turn): the box of the vertices moved back.
+  const Vertices in_mesh_frame = (r.mesh.vertices * r.mesh_from_object.linear().transpose()).rowwise() +
+                                 r.mesh_from_object.translation().transpose();
+  out << "  bbox in the scaled mesh frame     " << Vec(in_mesh_frame.colwise().minCoeff().transpose()) << " .. "
+      << Vec(in_mesh_frame.colwise().maxCoeff().transpose()) << " m\n";
   const Eigen::Matrix3d turn = r.mesh_from_object.linear();
   if (!turn.isIdentity(1e-12))
     out << "  object frame turned about z by    " << std::atan2(turn(1, 0), turn(0, 0)) * 180 / M_PI << " deg\n";

@@ -63,17 +63,12 @@ nlohmann::json IngestStage::FingerprintOptions() const {
 
 namespace {
 
-// The value below which `weight` of the pairs' total weight lies (pairs sorted by value).
-double WeightedMedian(std::vector<std::pair<double, double>> value_weight) {
-  std::sort(value_weight.begin(), value_weight.end());
-  double total = 0;
-  for (const auto& [value, weight] : value_weight) total += weight;
-  double below = 0;
-  for (const auto& [value, weight] : value_weight) {
-    below += weight;
-    if (below >= 0.5 * total) return value;
-  }
-  return value_weight.empty() ? 0.0 : value_weight.back().first;
+// The median of `values` (the lower one of an even count).
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const auto middle = values.begin() + (values.size() - 1) / 2;
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
 }
 
 }  // namespace
@@ -82,12 +77,12 @@ double FarthestAlongXTurn(const TriangleMesh& mesh) {
   // Area-uniform surface samples: a coarse mesh's face centres are not symmetric where its faces
   // are not.
   const PointsF points = SampleSurface(mesh, 20000, 1);
-  std::vector<std::pair<double, double>> xs, ys;
+  std::vector<double> xs, ys;
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    xs.emplace_back(points(i, 0), 1.0);
-    ys.emplace_back(points(i, 1), 1.0);
+    xs.push_back(points(i, 0));
+    ys.push_back(points(i, 1));
   }
-  const Eigen::Vector2d axis(WeightedMedian(std::move(xs)), WeightedMedian(std::move(ys)));
+  const Eigen::Vector2d axis(Median(std::move(xs)), Median(std::move(ys)));
   double farthest = 0;
   for (Eigen::Index i = 0; i < points.rows(); ++i)
     farthest = std::max(farthest, (points.row(i).head<2>().cast<double>().transpose() - axis).norm());

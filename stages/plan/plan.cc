@@ -677,9 +677,13 @@ CapturePlan PlanCapture(const PlanStageOptions& options, const ShakeTestOptions&
   Trial trial;
   trial.cloud = cloud;
   const auto clock = Clock::now();
-  CloudSample seen = cloud;  // the field's view: the estimated object pose where the field needs one
-  if (world_from_object) seen.world_from_object = *world_from_object;
-  trial.field = ViewOf(*s.field, seen);
+  if (world_from_object) {  // the field's view: the estimated object pose where the field needs one
+    CloudSample seen = cloud;
+    seen.world_from_object = *world_from_object;
+    trial.field = ViewOf(*s.field, seen);
+  } else {
+    trial.field = ViewOf(*s.field, cloud);
+  }
   const double embed_seconds = SecondsSince(clock);
   Worker w;
   w.data = std::make_unique<RobotData>(s.robot);

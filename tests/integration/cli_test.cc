@@ -2,11 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <fstream>
 #include <map>
 
 #include <nlohmann/json.hpp>
 #include "core/clouds_file.h"
+#include "core/geometry.h"
 #include "core/grasps_file.h"
 #include "core/gripper.h"
 #include "core/hdf5_file.h"
@@ -724,9 +726,8 @@ void WriteCapture(const fs::path& dir, const TriangleMesh& object_mesh, const Ei
   sample.camera_index.assign(1500, 0);
   sample.world_from_object = base_from_camera;  // a capture's object frame is its camera's
   WriteCloudsFile(dir / "cloud.h5", record);
-  nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) rows.push_back(camera_from_object.matrix()(r, c));
+  std::array<double, 16> rows{};
+  IsometryToRowMajor(camera_from_object, rows.data());
   std::ofstream(dir / "perceive.json") << nlohmann::json{{"reference", {{"camera_from_object", rows}}}}.dump();
 }
 
