@@ -3,6 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "core/error.h"
 #include "core/geometry.h"
@@ -119,9 +121,130 @@ Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const Points
   return axes;
 }
 
+namespace {
+
+// Unoriented unit normals by PCA of each point's `k` nearest neighbours (brute force: the
+// encoder's clouds have 1500 points).
+std::vector<Eigen::Vector3d> PointNormals(const std::vector<Eigen::Vector3d>& p, int k) {
+  const size_t n = p.size();
+  std::vector<Eigen::Vector3d> normals(n);
+  std::vector<std::pair<double, size_t>> distance(n);
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = 0; j < n; ++j) distance[j] = {(p[j] - p[i]).squaredNorm(), j};
+    const size_t neighbours = std::min(n, size_t(k) + 1);
+    std::nth_element(distance.begin(), distance.begin() + long(neighbours - 1), distance.end());
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (size_t m = 0; m < neighbours; ++m) mean += p[distance[m].second];
+    mean /= double(neighbours);
+    Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
+    for (size_t m = 0; m < neighbours; ++m) {
+      const Eigen::Vector3d d = p[distance[m].second] - mean;
+      spread += d * d.transpose();
+    }
+    normals[i] = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(spread).eigenvectors().col(0);
+  }
+  return normals;
+}
+
+struct RevolutionLine {
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // the axis' nearest point to the origin
+};
+
+// The line (a, c) minimising sum_i w_i (a . ((p_i - c) x n_i))^2 = (a . u_i - m . n_i)^2 with
+// u_i = p_i x n_i and the moment m = a x c: for fixed a the best m is C^-1 B^T a, and a is the
+// least eigenvector of A - B C^-1 B^T. Cauchy weights of the residuals, refitted 10 times.
+RevolutionLine FitRevolutionLine(const std::vector<Eigen::Vector3d>& p, const std::vector<Eigen::Vector3d>& n) {
+  std::vector<Eigen::Vector3d> u(p.size());
+  for (size_t i = 0; i < p.size(); ++i) u[i] = p[i].cross(n[i]);
+  std::vector<double> weight(p.size(), 1.0), residual(p.size());
+  RevolutionLine line;
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    Eigen::Matrix3d a = Eigen::Matrix3d::Zero(), b = Eigen::Matrix3d::Zero(), c = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < p.size(); ++i) {
+      a += weight[i] * u[i] * u[i].transpose();
+      b += weight[i] * u[i] * n[i].transpose();
+      c += weight[i] * n[i] * n[i].transpose();
+    }
+    c += 1e-9 * (c.trace() + 1e-12) * Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d c_inverse_bt = c.ldlt().solve(b.transpose());
+    const Eigen::Matrix3d reduced = a - b * c_inverse_bt;
+    line.direction = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(reduced).eigenvectors().col(0);
+    moment = c_inverse_bt * line.direction;
+    for (size_t i = 0; i < p.size(); ++i) residual[i] = std::abs(line.direction.dot(u[i]) - moment.dot(n[i]));
+    std::vector<double> sorted = residual;
+    std::nth_element(sorted.begin(), sorted.begin() + long(sorted.size() / 2), sorted.end());
+    const double scale = 1.5 * sorted[sorted.size() / 2] + 1e-6;
+    for (size_t i = 0; i < p.size(); ++i) weight[i] = 1.0 / (1.0 + std::pow(residual[i] / scale, 2));
+  }
+  // The moment's component along a is free (a . m adds nothing when every n is across a).
+  moment -= moment.dot(line.direction) * line.direction;
+  line.point = -line.direction.cross(moment);
+  return line;
+}
+
+double Quantile(std::vector<double> values, double q) {
+  const size_t k = std::min(values.size() - 1, size_t(q * double(values.size())));
+  std::nth_element(values.begin(), values.begin() + long(k), values.end());
+  return values[k];
+}
+
+}  // namespace
+
+Eigen::Matrix3d RevolutionAxes(const PointsF& points) {
+  if (points.rows() < 24) return Eigen::Matrix3d::Identity();
+  std::vector<Eigen::Vector3d> p(size_t(points.rows()));
+  for (size_t i = 0; i < p.size(); ++i) p[i] = points.row(long(i)).transpose().cast<double>();
+  const RevolutionLine line = FitRevolutionLine(p, PointNormals(p, 12));
+  Eigen::Vector3d z = line.direction;
+  std::vector<Eigen::Vector3d> across(p.size());
+  std::vector<double> radius(p.size()), height(p.size());
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Eigen::Vector3d d = p[i] - line.point;
+    height[i] = z.dot(d);
+    across[i] = d - height[i] * z;
+    radius[i] = across[i].norm();
+  }
+  // The open end's extreme is its rim, at full radius; the closed end's extreme is a bottom that
+  // reaches the axis. z points away from the end whose extreme points (the last 5% of the
+  // height) lie nearer the axis on average. A bottom that no camera saw leaves this to chance.
+  const auto [low, high] = std::minmax_element(height.begin(), height.end());
+  const double band = 0.05 * (*high - *low);
+  double low_radius = 0, high_radius = 0;
+  size_t low_count = 0, high_count = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (height[i] <= *low + band) low_radius += radius[i], ++low_count;
+    if (height[i] >= *high - band) high_radius += radius[i], ++high_count;
+  }
+  if (high_radius / double(high_count) < low_radius / double(low_count)) z = -z;
+  // The farthest part from the axis (a handle) fixes the turn about it.
+  const double far = 0.9 * Quantile(radius, 0.98);
+  Eigen::Vector3d toward = Eigen::Vector3d::Zero();
+  size_t far_count = 0;
+  for (size_t i = 0; i < p.size(); ++i)
+    if (radius[i] >= far) toward += across[i] / radius[i], ++far_count;
+  Eigen::Vector3d x = toward / double(std::max<size_t>(far_count, 1));
+  if (x.norm() < 0.5) {  // no one far side: the spread across the axis, signed by its third moment
+    Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
+    for (const Eigen::Vector3d& q : across) spread += q * q.transpose();
+    x = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(spread).eigenvectors().col(2);
+    double skew = 0;
+    for (const Eigen::Vector3d& q : across) skew += std::pow(q.dot(x), 3);
+    if (skew < 0) x = -x;
+  }
+  x = (x - x.dot(z) * z).normalized();
+  Eigen::Matrix3d axes;
+  axes.col(0) = x;
+  axes.col(1) = z.cross(x);
+  axes.col(2) = z;
+  return axes;
+}
+
 Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, CloudAxes cloud_axes, const float* latent,
                                      int64_t latent_dim, const std::vector<double>* axis_readout) {
   if (cloud_axes == CloudAxes::kObject) return cloud.world_from_object.linear().transpose();
+  if (cloud_axes == CloudAxes::kRevolution) return RevolutionAxes(cloud.points).transpose();
   if (AxesFromLatent(cloud_axes)) {
     NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: " << EnumName(cloud_axes) << " needs the cloud's latent");
     NGDF_CHECK_INPUT(cloud_axes == CloudAxes::kLatent || axis_readout != nullptr,

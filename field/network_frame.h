@@ -5,7 +5,8 @@
 // The cloud frame: origin at the mean of the 1500-point cloud; axes those of the world in which
 // the cloud was seen (`world`, the original's planner), the object's (`object`, the original's
 // training frame "pctr"), or read from the cloud's own equivariant latent (`latent`, LatentAxes;
-// `latent_fit`, z from a linear readout fitted to the training clouds, FitAxisReadout).
+// `latent_fit`, z from a linear readout fitted to the training clouds, FitAxisReadout), or
+// fitted to the cloud's geometry as a surface of revolution (`revolution`, RevolutionAxes).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -42,18 +43,25 @@ struct EnumTable<LatentSource> {
 };
 
 // The axes of a cloud's network frame.
-enum class CloudAxes { kWorld, kObject, kLatent, kLatentFit };
+enum class CloudAxes { kWorld, kObject, kLatent, kLatentFit, kRevolution };
 template <>
 struct EnumTable<CloudAxes> {
   static constexpr std::pair<CloudAxes, const char*> kNames[] = {{CloudAxes::kWorld, "world"},
                                                                  {CloudAxes::kObject, "object"},
                                                                  {CloudAxes::kLatent, "latent"},
-                                                                 {CloudAxes::kLatentFit, "latent_fit"}};
+                                                                 {CloudAxes::kLatentFit, "latent_fit"},
+                                                                 {CloudAxes::kRevolution, "revolution"}};
 };
 
 // cloud_axes values whose network frame is read from each cloud's latent: latent and latent_fit.
 inline bool AxesFromLatent(CloudAxes cloud_axes) {
   return cloud_axes == CloudAxes::kLatent || cloud_axes == CloudAxes::kLatentFit;
+}
+// cloud_axes values whose network frame each observed cloud fixes on its own (from its latent or
+// its points): they turn with the cloud, so rotation augmentation cancels, and they are computed
+// once per cloud.
+inline bool AxesFromCloud(CloudAxes cloud_axes) {
+  return AxesFromLatent(cloud_axes) || cloud_axes == CloudAxes::kRevolution;
 }
 
 // The split of one object's rendered clouds: the last `held_out_clouds` fraction never reaches a
@@ -87,6 +95,16 @@ Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, CloudAxes cloud_a
 // With `axis_readout`, z is the readout's combination of the 3-vectors instead (ReadAxis).
 Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points,
                            const std::vector<double>* axis_readout = nullptr);
+
+// cloud_axes: revolution. Axes (columns, in the axes of `points`, which are centred on their
+// mean) fitted to the cloud as a surface of revolution, for open containers such as mugs, cups
+// and bowls. The normal lines of a surface of revolution all meet its axis; the axis is the line
+// that the points' normal lines (12-neighbour PCA normals) meet best, by reweighted least
+// squares on the line-complex residual a . ((p - c) x n) (so a handle counts little). z is that
+// axis, pointing away from the closed end (the points near the axis, a bottom); x points toward
+// the cloud's farthest part from the axis (a handle), else along its spread across z. Rotating
+// the points rotates the axes. Fewer than 24 points give the identity.
+Eigen::Matrix3d RevolutionAxes(const PointsF& points);
 
 // The eigenvalues (descending) of a latent's second moment sum_c z_c z_c^T over its 3-vectors,
 // as fractions of their sum: how many directions the latent spans. (1, 0, 0) is rank one: the

@@ -37,13 +37,16 @@ CloudObservation ObserveCloud(const GraspField& field, const CloudSample* cloud)
                    "cloud_axes: " << EnumName(info.cloud_axes) << " needs a field with an encoder (latent: cached)");
   // Axes read from the latent itself are known only after embedding in world axes.
   const bool latent_axes = AxesFromLatent(info.cloud_axes);
-  if (!latent_axes) seen.network_from_object = NetworkFromObject(*cloud, info.cloud_axes);
+  // The network axes when the latent is not needed for them (fitted once: revolution's fit reads
+  // every point).
+  const Eigen::Matrix3d axes =
+      latent_axes ? Eigen::Matrix3d(Eigen::Matrix3d::Identity()) : NetworkFromCloudAxes(*cloud, info.cloud_axes);
+  if (!latent_axes)
+    seen.network_from_object = info.cloud_axes == CloudAxes::kRevolution ? NetworkFromObject(*cloud, axes)
+                                                                         : NetworkFromObject(*cloud, info.cloud_axes);
   if (info.latent == LatentSource::kCached) {
     // Embed the cloud as a new observation, in the network frame's axes.
-    const Eigen::Matrix3f axes = latent_axes
-                                     ? Eigen::Matrix3f(Eigen::Matrix3f::Identity())
-                                     : Eigen::Matrix3f(NetworkFromCloudAxes(*cloud, info.cloud_axes).cast<float>());
-    const std::vector<float> points = TurnedPoints(*cloud, axes);
+    const std::vector<float> points = TurnedPoints(*cloud, axes.cast<float>());
     seen.latent = field.Embed(points.data(), cloud->points.rows());
     if (latent_axes) {
       const Eigen::Matrix3d turn =

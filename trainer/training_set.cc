@@ -71,9 +71,9 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
       }
     axis_readout_ = FitAxisReadout(latents, object_z, options.latent_dim, options.latent_fit_ridge);
   }
-  if (options.AxesFromLatent()) {
+  if (options.AxesFromCloud()) {
     for (const TrainingObject& object : objects_) {
-      std::vector<Eigen::Matrix3d>& axes = latent_axes_.emplace_back();
+      std::vector<Eigen::Matrix3d>& axes = read_axes_.emplace_back();
       for (size_t c = 0; c < object.clouds.size(); ++c)
         axes.push_back(NetworkFromCloudAxes(object.clouds[c], options.cloud_axes,
                                             object.latents.data() + c * size_t(options.latent_dim), options.latent_dim,
@@ -239,8 +239,8 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
 
 void TrainingSet::EncodeRow(int object, const QueriesRecord& rows, int64_t local, int cloud,
                             const Eigen::Matrix3d& augmentation, float* input, float* target) const {
-  // In axes read from the latent, a rotated scene has rotated axes: the augmentation cancels.
-  const Eigen::Matrix3d rotation = options_.AxesFromLatent() ? Eigen::Matrix3d::Identity() : augmentation;
+  // In axes read from the cloud, a rotated scene has rotated axes: the augmentation cancels.
+  const Eigen::Matrix3d rotation = options_.AxesFromCloud() ? Eigen::Matrix3d::Identity() : augmentation;
   const TrainingObject& item = objects_[static_cast<size_t>(object)];
   const QueriesRecord& q = rows;
   const int64_t row = local;
@@ -248,8 +248,8 @@ void TrainingSet::EncodeRow(int object, const QueriesRecord& rows, int64_t local
   Eigen::Matrix3d latent_rotation = rotation;
   if (options_.frame == PoseFrame::kCloud) {
     const CloudSample& sample = item.clouds[static_cast<size_t>(cloud)];
-    if (options_.AxesFromLatent()) {
-      latent_rotation = latent_axes_[static_cast<size_t>(object)][static_cast<size_t>(cloud)];
+    if (options_.AxesFromCloud()) {
+      latent_rotation = read_axes_[static_cast<size_t>(object)][static_cast<size_t>(cloud)];
       network_from_object = NetworkFromObject(sample, latent_rotation);
     } else {
       network_from_object = NetworkFromObject(sample, options_.cloud_axes);

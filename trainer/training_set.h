@@ -60,8 +60,9 @@ struct SamplerOptions {
     v("max_validation_rows", max_validation_rows, "validation rows used per evaluation (evenly spaced)");
     v("cloud_axes", cloud_axes,
       "axes of the cloud frame: world (as the planner sees a cloud), object (the original's training frame), latent "
-      "(read from the cloud's latent) or latent_fit (z read from the latent by a readout fitted to the training "
-      "clouds' object z)");
+      "(read from the cloud's latent), latent_fit (z read from the latent by a readout fitted to the training "
+      "clouds' object z) or revolution (fitted to the cloud's points as a surface of revolution: z its axis away from "
+      "the closed end, x toward the farthest part, as a mug's handle)");
     v("held_out_clouds", held_out_clouds,
       "fraction of each object's clouds (the last ones) held out of training, for validation and the level-set "
       "evaluation");
@@ -74,6 +75,7 @@ struct SamplerOptions {
   }
   std::string Check() const;
   bool AxesFromLatent() const { return ngdf::AxesFromLatent(cloud_axes); }
+  bool AxesFromCloud() const { return ngdf::AxesFromCloud(cloud_axes); }
   int64_t PoseFeatures() const;
   int64_t InputDim() const;
   CloudSplit split() const { return CloudSplit{held_out_clouds}; }
@@ -149,8 +151,8 @@ class TrainingSet {
   uint64_t seed_;
   std::vector<RowRef> training_;
   std::vector<RowRef> validation_;
-  // cloud_axes: latent: each cloud's network_from_world axes, read once from its latent.
-  std::vector<std::vector<Eigen::Matrix3d>> latent_axes_;
+  // cloud_axes read from the cloud (AxesFromCloud): each cloud's network_from_world axes, read once.
+  std::vector<std::vector<Eigen::Matrix3d>> read_axes_;
   std::vector<double> axis_readout_;
   int64_t permutation_epoch_ = -1;
   std::vector<int64_t> permutation_;

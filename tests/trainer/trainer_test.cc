@@ -4,11 +4,13 @@
 
 #include <thread>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
 #include "core/control_points.h"
 #include "core/error.h"
+#include "core/farthest_point_sampling.h"
 #include "core/geometry.h"
 #include "core/gripper.h"
 #include "core/queries_file.h"
@@ -334,6 +336,96 @@ TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmenta
   options.latent_fit_ridge = 1e-3;
   options.latent = LatentSource::kZero;
   EXPECT_NE(options.Check().find("cloud_axes: latent_fit"), std::string::npos);
+}
+
+// Points on a mug in its own axes (z up, the handle toward +x), centred on their mean: the outer
+// and inner walls, the rim, the outer and inner bottoms and a handle loop, 6,000 drawn by area and
+// farthest-point sampled to 1,500 as the render stage samples; `seen_side` > -1 keeps only the
+// points at x >= seen_side * radius (a partial view).
+PointsF SyntheticMugPoints(Random& random, double seen_side = -2) {
+  std::vector<Eigen::Vector3d> points;
+  const double radius = 0.04, wall = 0.004, height = 0.09;
+  auto keep = [&](const Eigen::Vector3d& p) {
+    if (p.x() >= seen_side * radius) points.push_back(p);
+  };
+  for (int i = 0; i < 6000; ++i) {
+    const double u = random.Uniform(), angle = 2 * M_PI * random.Uniform(), h = height * random.Uniform();
+    const Eigen::Vector2d around(std::cos(angle), std::sin(angle));
+    if (u < 0.40) {
+      keep({radius * around.x(), radius * around.y(), h});
+    } else if (u < 0.72) {
+      keep({(radius - wall) * around.x(), (radius - wall) * around.y(), wall + (height - wall) * h / height});
+    } else if (u < 0.75) {
+      const double r = radius - wall * random.Uniform();
+      keep({r * around.x(), r * around.y(), height});
+    } else if (u < 0.85) {
+      const double r = radius * std::sqrt(random.Uniform());
+      keep({r * around.x(), r * around.y(), 0.0});
+    } else if (u < 0.92) {
+      const double r = (radius - wall) * std::sqrt(random.Uniform());
+      keep({r * around.x(), r * around.y(), wall});
+    } else {  // the handle: a half torus in the xz plane outside the wall
+      const double loop = M_PI * (random.Uniform() - 0.5), tube = 2 * M_PI * random.Uniform();
+      const Eigen::Vector3d centre(radius + 0.018 * std::cos(loop), 0, height / 2 + 0.025 * std::sin(loop));
+      const Eigen::Vector3d out(std::cos(loop), 0, std::sin(loop));
+      keep(centre + 0.006 * (std::cos(tube) * out + std::sin(tube) * Eigen::Vector3d::UnitY()));
+    }
+  }
+  PointsF drawn(long(points.size()), 3);
+  for (size_t i = 0; i < points.size(); ++i) drawn.row(long(i)) = points[i].transpose().cast<float>();
+  const std::vector<int32_t> kept = FarthestPointSample(drawn, 1500);
+  PointsF out(long(kept.size()), 3);
+  for (size_t i = 0; i < kept.size(); ++i) out.row(long(i)) = drawn.row(kept[i]);
+  const Eigen::RowVector3f mean = out.colwise().mean();
+  out.rowwise() -= mean;
+  return out;
+}
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 / M_PI;
+}
+
+TEST(TrainingSetTest, RevolutionAxesFindAMugsAxisAndHandleAndTurnWithTheCloud) {
+  Random random(21);
+  const PointsF mug = SyntheticMugPoints(random);
+  const Eigen::Matrix3d axes = RevolutionAxes(mug);
+  EXPECT_LT((axes.transpose() * axes - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+  EXPECT_NEAR(axes.determinant(), 1.0, 1e-9);
+  EXPECT_LT(AngleDeg(axes.col(2), Eigen::Vector3d::UnitZ()), 1.0);  // the axis, away from the bottom
+  EXPECT_LT(AngleDeg(axes.col(0), Eigen::Vector3d::UnitX()), 3.0);  // toward the handle
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::Matrix3d turn = UniformRotation(random);
+    const PointsF turned = (mug.cast<double>() * turn.transpose()).cast<float>();
+    EXPECT_LT((RevolutionAxes(turned) - turn * axes).norm(), 1e-4) << trial;
+  }
+  // Half the mug seen, the handle side: the walls still fix the axis and the handle the turn.
+  Random half_random(22);
+  const Eigen::Matrix3d half = RevolutionAxes(SyntheticMugPoints(half_random, 0.0));
+  EXPECT_LT(AngleDeg(half.col(2), Eigen::Vector3d::UnitZ()), 5.0);
+  EXPECT_LT(AngleDeg(half.col(0), Eigen::Vector3d::UnitX()), 5.0);
+  EXPECT_TRUE(RevolutionAxes(PointsF::Zero(10, 3)).isIdentity(0.0));
+
+  // Rows in these axes, with or without a latent: an augmentation rotation changes nothing.
+  SamplerOptions options;
+  options.frame = PoseFrame::kCloud;
+  options.cloud_axes = CloudAxes::kRevolution;
+  options.latent = LatentSource::kZero;
+  options.latent_dim = 12;
+  options.rotation_augmentation = 0.7;
+  EXPECT_EQ(options.Check(), "");
+  TrainingObject object = SyntheticObject(40, 6, true);
+  for (auto& cloud : object.clouds)
+    cloud.points = (mug.cast<double>() * cloud.world_from_object.linear().transpose()).cast<float>();
+  TrainingSet data({object}, options, 0);
+  float plain[19], plain_target[6], augmented[19], augmented_target[6];
+  data.Encode(0, 4, 1, Eigen::Matrix3d::Identity(), plain, plain_target);
+  data.Encode(0, 4, 1, AugmentationRotation(random), augmented, augmented_target);
+  for (int k = 0; k < 19; ++k) EXPECT_EQ(plain[k], augmented[k]) << k;
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(plain_target[k], augmented_target[k]) << k;
+  // The network frame is the mug's own, up to the fit: the tip position in it is the object's.
+  const CloudSample& cloud = object.clouds[1];
+  const Eigen::Isometry3d network_from_object = NetworkFromObject(cloud, CloudAxes::kRevolution);
+  EXPECT_LT(AngleDeg(network_from_object.linear().col(2), Eigen::Vector3d::UnitZ()), 1.0);
 }
 
 TEST(TrainingSetTest, HeldOutCloudsNeverReachATrainingRow) {
