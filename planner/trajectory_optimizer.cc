@@ -44,6 +44,8 @@ void TrajectoryOptions::Check() const {
   if (top_k < 1 || !(gradient_clip > 0)) throw InputError("planner: top_k must be >= 1 and gradient_clip positive");
   if (!(limit_padding >= 0) || limit_projection_steps < 0) throw InputError("planner: limit_padding must be >= 0");
   if (fixed_tail < 0 || fixed_tail >= waypoints) throw InputError("planner: fixed_tail must be in [0, waypoints)");
+  if (finger_free_tail < 0 || finger_free_tail > waypoints)
+    throw InputError("planner: finger_free_tail must be in [0, waypoints]");
 }
 
 double Obstacle::Distance(const Eigen::Vector3d& base_point, Eigen::Vector3d* gradient,
@@ -173,7 +175,7 @@ double TrajectoryOptimizer::ObstacleCost(const TrajectoryProblem& problem, const
   std::vector<Term> terms;
   for (int t = 0; t < waypoints; ++t)
     for (size_t s = 0; s < spheres_.size(); ++s) {
-      if (spheres_[s].finger && !options_.include_fingers) continue;
+      if (spheres_[s].finger && (!options_.include_fingers || t >= waypoints - options_.finger_free_tail)) continue;
       const Eigen::Vector3d& x = centers[size_t(t) + 1][s];
       Eigen::Vector3d grad;
       double d = problem.obstacle->Distance(x, &grad, options_.central_differences) - spheres_[s].radius;

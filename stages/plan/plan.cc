@@ -110,6 +110,7 @@ TrajectoryOptions OptimizerOptions(const PlanStageOptions& o, PlanVariant varian
   t.goal_weight = o.goal_weight;
   t.obstacle_min_weight = o.obstacle_weight;
   t.include_fingers = o.finger_collisions;
+  t.finger_free_tail = int(o.finger_free_waypoints);
   if (variant == PlanVariant::kNoAdam || variant == PlanVariant::kO1) t.update = UpdateRule::kPlain;
   if (variant == PlanVariant::kO1) {
     t.fixed_tail = 5;  // the standoffs, held by the goal-set projection
@@ -355,6 +356,8 @@ std::string PlanStageOptions::Check() const {
   if (steps_per_waypoint < 1) return "stages.plan.steps_per_waypoint must be at least 1";
   if (solver_iterations < 0) return "stages.plan.solver_iterations must be >= 0";
   if (standoff_iterations < 1) return "stages.plan.standoff_iterations must be at least 1";
+  if (finger_free_waypoints < 0 || finger_free_waypoints > 30)
+    return "stages.plan.finger_free_waypoints must be in [0, 30] (the trajectory's waypoints)";
   if (!(clearance_weight >= 0) || !(clearance_margin_m >= 0))
     return "stages.plan.clearance_weight and clearance_margin_m must be >= 0";
   if (variants.empty()) return "stages.plan.variants must name at least one planner";

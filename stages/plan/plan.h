@@ -70,6 +70,7 @@ struct PlanStageOptions {
   double ik_standoff_m = 0.28;
   double clearance_weight = 0.0;
   bool finger_collisions = false;
+  int64_t finger_free_waypoints = 0;
   bool standoff_approach = false;
   int64_t standoff_iterations = 100;
   double clearance_margin_m = 0.003;
@@ -105,6 +106,9 @@ struct PlanStageOptions {
     v("standoff_iterations", standoff_iterations, "optimiser steps of the standoff approach");
     v("finger_collisions", finger_collisions,
       "the fingers' spheres count in the obstacle cost (the original: false, consider_finger)");
+    v("finger_free_waypoints", finger_free_waypoints,
+      "with finger_collisions: the fingers of this many last waypoints stay out of the obstacle cost (the final "
+      "approach, where they must reach around the object; 0 = every waypoint counts)");
     v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
     v("solver_iterations", solver_iterations,
       "Bullet solver iterations of the execution check (0 = the relabel stage's shake test's)");
