@@ -46,6 +46,7 @@ void TrajectoryOptions::Check() const {
   if (fixed_tail < 0 || fixed_tail >= waypoints) throw InputError("planner: fixed_tail must be in [0, waypoints)");
   if (finger_free_tail < 0 || finger_free_tail > waypoints)
     throw InputError("planner: finger_free_tail must be in [0, waypoints]");
+  if (!(finger_epsilon >= 0)) throw InputError("planner: finger_epsilon must be >= 0");
 }
 
 double Obstacle::Distance(const Eigen::Vector3d& base_point, Eigen::Vector3d* gradient,
@@ -188,7 +189,9 @@ double TrajectoryOptimizer::ObstacleCost(const TrajectoryProblem& problem, const
         grad *= options_.penalize_inside;
       }
       double derivative;
-      const double c = Potential(d, options_.epsilon, &derivative);
+      const double reach =
+          spheres_[s].finger && options_.finger_epsilon > 0 ? options_.finger_epsilon : options_.epsilon;
+      const double c = Potential(d, reach, &derivative);
       if (c > 0) terms.push_back({c, t, int(s), derivative * grad});
     }
   if (int(terms.size()) > options_.top_k) {

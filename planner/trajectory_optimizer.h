@@ -82,6 +82,7 @@ struct TrajectoryOptions {
   bool central_differences = true;  // OMG's SDF gradient; false: the trilinear gradient
   bool include_fingers = false;     // OMG: consider_finger False
   int finger_free_tail = 0;         // include_fingers: the last waypoints whose fingers still do not count
+  double finger_epsilon = 0;        // include_fingers: the fingers' potential reach, m (0 = epsilon)
   double clearance = 0.01;          // a sphere nearer than this counts as a collision
   double limit_padding = 0.2;       // rad, on every revolute joint
   int limit_projection_steps = 10;

@@ -111,6 +111,7 @@ TrajectoryOptions OptimizerOptions(const PlanStageOptions& o, PlanVariant varian
   t.obstacle_min_weight = o.obstacle_weight;
   t.include_fingers = o.finger_collisions;
   t.finger_free_tail = int(o.finger_free_waypoints);
+  t.finger_epsilon = o.finger_epsilon_m;
   if (variant == PlanVariant::kNoAdam || variant == PlanVariant::kO1) t.update = UpdateRule::kPlain;
   if (variant == PlanVariant::kO1) {
     t.fixed_tail = 5;  // the standoffs, held by the goal-set projection
@@ -358,6 +359,7 @@ std::string PlanStageOptions::Check() const {
   if (standoff_iterations < 1) return "stages.plan.standoff_iterations must be at least 1";
   if (finger_free_waypoints < 0 || finger_free_waypoints > 30)
     return "stages.plan.finger_free_waypoints must be in [0, 30] (the trajectory's waypoints)";
+  if (!(finger_epsilon_m >= 0)) return "stages.plan.finger_epsilon_m must be >= 0";
   if (!(clearance_weight >= 0) || !(clearance_margin_m >= 0))
     return "stages.plan.clearance_weight and clearance_margin_m must be >= 0";
   if (variants.empty()) return "stages.plan.variants must name at least one planner";

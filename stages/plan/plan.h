@@ -71,6 +71,7 @@ struct PlanStageOptions {
   double clearance_weight = 0.0;
   bool finger_collisions = false;
   int64_t finger_free_waypoints = 0;
+  double finger_epsilon_m = 0.0;
   bool standoff_approach = false;
   int64_t standoff_iterations = 100;
   double clearance_margin_m = 0.003;
@@ -109,6 +110,9 @@ struct PlanStageOptions {
     v("finger_free_waypoints", finger_free_waypoints,
       "with finger_collisions: the fingers of this many last waypoints stay out of the obstacle cost (the final "
       "approach, where they must reach around the object; 0 = every waypoint counts)");
+    v("finger_epsilon_m", finger_epsilon_m,
+      "with finger_collisions: the reach of the fingers' obstacle potential (m; 0 = the arm's, OMG's epsilon 0.2), so "
+      "that they keep off the object without holding the hand away from it");
     v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
     v("solver_iterations", solver_iterations,
       "Bullet solver iterations of the execution check (0 = the relabel stage's shake test's)");

@@ -131,7 +131,8 @@ TEST(TrajectoryOptimizer, CostGradientsMatchFiniteDifferences) {
 }
 
 // Fingers in the obstacle cost (the original leaves them out): with finger_free_tail = k the
-// fingers of the last k waypoints still do not count, and the gradient stays the cost's.
+// fingers of the last k waypoints still do not count, a shorter finger_epsilon weighs them less
+// away from the box, and the gradient stays the cost's.
 TEST(TrajectoryOptimizer, FingerFreeTailLeavesTheLastWaypointsFingersOut) {
   Fixture f;
   RobotData data(f.panda);
@@ -139,29 +140,33 @@ TEST(TrajectoryOptimizer, FingerFreeTailLeavesTheLastWaypointsFingersOut) {
   const Eigen::Vector3d finger = data.base_from_link[size_t(f.panda.Link("panda_leftfinger"))].translation();
   f.obstacle.object_from_base = Eigen::Translation3d(-finger);  // the box on the goal's left finger
   const Eigen::MatrixXd xi = Perturbed(InterpolateTrajectory(Q0(), Goal(), 30), 6, 0.02);
-  auto options = [](bool fingers, int tail) {
+  auto options = [](bool fingers, int tail, double finger_epsilon = 0) {
     TrajectoryOptions o;
     o.arc_length = false;  // the plain gradient of the trilinear interpolant: a true gradient
     o.central_differences = false;
     o.top_k = 100000;
     o.include_fingers = fingers;
     o.finger_free_tail = tail;
+    o.finger_epsilon = finger_epsilon;
     return o;
   };
-  auto cost = [&](bool fingers, int tail) {
-    return TrajectoryOptimizer(f.panda, options(fingers, tail)).ObstacleCost(f.problem, xi, nullptr);
+  auto cost = [&](bool fingers, int tail, double finger_epsilon = 0) {
+    return TrajectoryOptimizer(f.panda, options(fingers, tail, finger_epsilon)).ObstacleCost(f.problem, xi, nullptr);
   };
   const double without = cost(false, 0), every = cost(true, 0);
   EXPECT_GT(every, without);
   EXPECT_LT(cost(true, 1), every);  // the last waypoint's fingers touch the box
   EXPECT_GE(cost(true, 1), cost(true, 5));
   EXPECT_DOUBLE_EQ(cost(true, 30), without);
-  TrajectoryOptimizer optimizer(f.panda, options(true, 5));
+  EXPECT_LT(cost(true, 0, 0.02), every);
+  EXPECT_GT(cost(true, 0, 0.02), without);
+  TrajectoryOptimizer optimizer(f.panda, options(true, 5, 0.05));
   Eigen::MatrixXd gradient;
   optimizer.ObstacleCost(f.problem, xi, &gradient);
   ExpectGradient([&](const Eigen::MatrixXd& x) { return optimizer.ObstacleCost(f.problem, x, nullptr); }, xi, gradient,
                  1e-4);
   EXPECT_THROW(options(true, 31).Check(), InputError);
+  EXPECT_THROW(options(true, 0, -0.1).Check(), InputError);
 }
 
 TEST(TrajectoryOptimizer, ArcLengthGradientActsAcrossTheMotion) {
