@@ -5,6 +5,10 @@
 # the closed end; x toward the farthest part, a mug's handle). The frame needs no object pose and
 # turns with the cloud, so the original's rotation augmentation (0.7) cancels. The encoder is the
 # per-object recipe's (6 epochs of pretraining): the frame is not read from the latent.
+# One departure from the original's planner: the fingers count in the obstacle cost (OMG leaves
+# them out), with a short reach (0.05 m instead of 0.2) and not in the last 5 waypoints (the
+# final approach, where they must reach around the object). Without it, 17-19 of 30 mug
+# approaches touched the floating mug with a finger (docs/results.md, Table II).
 # plan_revolution_{bottle,bowl,mug}.yaml add the object and the known-axes oracle.
 base: table1_base.yaml
 stages:
@@ -15,3 +19,6 @@ stages:
   plan:                              # Table II: 30 orientations
     trials: 30
     variants: [ngdf, ngdf_known_axes, o1]
+    finger_collisions: true
+    finger_free_waypoints: 5
+    finger_epsilon_m: 0.05
