@@ -187,6 +187,28 @@ TEST(TrainingSetTest, LatentEigenvalueFractionsCountTheDirectionsALatentSpans) {
   EXPECT_EQ(LatentRank(Eigen::Vector3d::Zero()), 0);
 }
 
+// Sampler options for rows in the cloud frame with the given axes, latent_dim 12, augmentation 0.7.
+SamplerOptions CloudAxesOptions(CloudAxes cloud_axes, LatentSource latent) {
+  SamplerOptions options;
+  options.frame = PoseFrame::kCloud;
+  options.cloud_axes = cloud_axes;
+  options.latent = latent;
+  options.latent_dim = 12;
+  options.rotation_augmentation = 0.7;
+  return options;
+}
+
+// Row 4 of object 0 encoded with cloud `cloud`, plain and under `augmentation`: in axes read from
+// the cloud the two must be the same to the bit. Returns the plain input row (19 values).
+std::vector<float> ExpectAugmentationCancels(const TrainingSet& data, int cloud, const Eigen::Matrix3d& augmentation) {
+  float plain[19], plain_target[6], augmented[19], augmented_target[6];
+  data.Encode(0, 4, cloud, Eigen::Matrix3d::Identity(), plain, plain_target);
+  data.Encode(0, 4, cloud, augmentation, augmented, augmented_target);
+  for (int k = 0; k < 19; ++k) EXPECT_EQ(plain[k], augmented[k]) << k;
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(plain_target[k], augmented_target[k]) << k;
+  return std::vector<float>(plain, plain + 19);
+}
+
 TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
   Random random(12);
   std::vector<float> latent(12);
@@ -212,23 +234,14 @@ TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
   }
   // Rows in these axes: the pose and latent are read in the latent's axes, and an augmentation
   // rotation changes nothing.
-  SamplerOptions options;
-  options.frame = PoseFrame::kCloud;
-  options.cloud_axes = CloudAxes::kLatent;
-  options.latent = LatentSource::kCached;
-  options.latent_dim = 12;
-  options.rotation_augmentation = 0.7;
+  SamplerOptions options = CloudAxesOptions(CloudAxes::kLatent, LatentSource::kCached);
   TrainingObject object = SyntheticObject(40, 6, true);
   for (auto& cloud : object.clouds) {
     cloud.points = points;
     object.latents.insert(object.latents.end(), latent.begin(), latent.end());
   }
   TrainingSet data({object}, options, 0);
-  float plain[19], plain_target[6], augmented[19], augmented_target[6];
-  data.Encode(0, 4, 1, Eigen::Matrix3d::Identity(), plain, plain_target);
-  data.Encode(0, 4, 1, AugmentationRotation(random), augmented, augmented_target);
-  for (int k = 0; k < 19; ++k) EXPECT_EQ(plain[k], augmented[k]) << k;
-  for (int k = 0; k < 6; ++k) EXPECT_EQ(plain_target[k], augmented_target[k]) << k;
+  const std::vector<float> plain = ExpectAugmentationCancels(data, 1, AugmentationRotation(random));
   const CloudSample& cloud = object.clouds[1];
   const Eigen::Isometry3d world_from_tip =
       cloud.world_from_object * object.queries.Pose(4) * Translation(Eigen::Vector3d(0, 0, kTipOffset));
@@ -292,12 +305,7 @@ TEST(TrainingSetTest, FittedAxisReadoutFindsTheObjectAxisOfUnseenClouds) {
 }
 
 TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmentation) {
-  SamplerOptions options;
-  options.frame = PoseFrame::kCloud;
-  options.cloud_axes = CloudAxes::kLatentFit;
-  options.latent = LatentSource::kCached;
-  options.latent_dim = 12;
-  options.rotation_augmentation = 0.7;
+  SamplerOptions options = CloudAxesOptions(CloudAxes::kLatentFit, LatentSource::kCached);
   options.held_out_clouds = 0.34;  // of 3 clouds: the last one is held out
   options.latent_fit_ridge = 1e-9;
   TrainingObject object = SyntheticObject(40, 7, true);
@@ -324,12 +332,8 @@ TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmenta
         object.clouds[size_t(c)], CloudAxes::kLatentFit, object.latents.data() + 12 * c, 12, &data.axis_readout());
     EXPECT_LT((network_from_object.linear().col(2) - Eigen::Vector3d::UnitZ()).norm(), 1e-4) << c;  // the object z
   }
-  float plain[19], plain_target[6], augmented[19], augmented_target[6];
   Random augmentation(9);
-  data.Encode(0, 4, 2, Eigen::Matrix3d::Identity(), plain, plain_target);
-  data.Encode(0, 4, 2, AugmentationRotation(augmentation), augmented, augmented_target);
-  for (int k = 0; k < 19; ++k) EXPECT_EQ(plain[k], augmented[k]) << k;
-  for (int k = 0; k < 6; ++k) EXPECT_EQ(plain_target[k], augmented_target[k]) << k;
+  ExpectAugmentationCancels(data, 2, AugmentationRotation(augmentation));
   EXPECT_THROW(NetworkFromCloudAxes(object.clouds[0], CloudAxes::kLatentFit, object.latents.data(), 12), Error);
   options.latent_fit_ridge = 0;
   EXPECT_NE(options.Check().find("latent_fit_ridge must be > 0"), std::string::npos);
@@ -406,23 +410,14 @@ TEST(TrainingSetTest, RevolutionAxesFindAMugsAxisAndHandleAndTurnWithTheCloud) {
   EXPECT_TRUE(RevolutionAxes(PointsF::Zero(10, 3)).isIdentity(0.0));
 
   // Rows in these axes, with or without a latent: an augmentation rotation changes nothing.
-  SamplerOptions options;
-  options.frame = PoseFrame::kCloud;
-  options.cloud_axes = CloudAxes::kRevolution;
-  options.latent = LatentSource::kZero;
-  options.latent_dim = 12;
-  options.rotation_augmentation = 0.7;
+  SamplerOptions options = CloudAxesOptions(CloudAxes::kRevolution, LatentSource::kZero);
   EXPECT_EQ(options.Check(), "");
   TrainingObject object = SyntheticObject(40, 6, true);
   for (auto& cloud : object.clouds)
     cloud.points = (mug.cast<double>() * cloud.world_from_object.linear().transpose()).cast<float>();
   TrainingSet data({object}, options, 0);
-  float plain[19], plain_target[6], augmented[19], augmented_target[6];
-  data.Encode(0, 4, 1, Eigen::Matrix3d::Identity(), plain, plain_target);
-  data.Encode(0, 4, 1, AugmentationRotation(random), augmented, augmented_target);
-  for (int k = 0; k < 19; ++k) EXPECT_EQ(plain[k], augmented[k]) << k;
-  for (int k = 0; k < 6; ++k) EXPECT_EQ(plain_target[k], augmented_target[k]) << k;
-  // The network frame is the mug's own, up to the fit: the tip position in it is the object's.
+  ExpectAugmentationCancels(data, 1, AugmentationRotation(random));
+  // The network frame is the mug's own, up to the fit.
   const CloudSample& cloud = object.clouds[1];
   const Eigen::Isometry3d network_from_object = NetworkFromObject(cloud, CloudAxes::kRevolution);
   EXPECT_LT(AngleDeg(network_from_object.linear().col(2), Eigen::Vector3d::UnitZ()), 1.0);
