@@ -74,10 +74,12 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
   if (options.AxesFromCloud()) {
     for (const TrainingObject& object : objects_) {
       std::vector<Eigen::Matrix3d>& axes = read_axes_.emplace_back();
-      for (size_t c = 0; c < object.clouds.size(); ++c)
-        axes.push_back(NetworkFromCloudAxes(object.clouds[c], options.cloud_axes,
-                                            object.latents.data() + c * size_t(options.latent_dim), options.latent_dim,
-                                            &axis_readout_));
+      for (size_t c = 0; c < object.clouds.size(); ++c) {
+        // Axes read from the points alone (revolution) need no latent, and a zero latent has none stored.
+        const float* latent = object.latents.empty() ? nullptr : object.latents.data() + c * size_t(options.latent_dim);
+        axes.push_back(
+            NetworkFromCloudAxes(object.clouds[c], options.cloud_axes, latent, options.latent_dim, &axis_readout_));
+      }
     }
   }
   NGDF_CHECK_INPUT(training_rows() > 0, "the training set is empty (no query rows outside the validation split)");
