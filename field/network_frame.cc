@@ -146,6 +146,12 @@ std::vector<Eigen::Vector3d> PointNormals(const std::vector<Eigen::Vector3d>& p,
   return normals;
 }
 
+double Quantile(std::vector<double> values, double q) {
+  const size_t k = std::min(values.size() - 1, size_t(q * double(values.size())));
+  std::nth_element(values.begin(), values.begin() + long(k), values.end());
+  return values[k];
+}
+
 struct RevolutionLine {
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // the axis' nearest point to the origin
@@ -173,21 +179,13 @@ RevolutionLine FitRevolutionLine(const std::vector<Eigen::Vector3d>& p, const st
     line.direction = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(reduced).eigenvectors().col(0);
     moment = c_inverse_bt * line.direction;
     for (size_t i = 0; i < p.size(); ++i) residual[i] = std::abs(line.direction.dot(u[i]) - moment.dot(n[i]));
-    std::vector<double> sorted = residual;
-    std::nth_element(sorted.begin(), sorted.begin() + long(sorted.size() / 2), sorted.end());
-    const double scale = 1.5 * sorted[sorted.size() / 2] + 1e-6;
+    const double scale = 1.5 * Quantile(residual, 0.5) + 1e-6;
     for (size_t i = 0; i < p.size(); ++i) weight[i] = 1.0 / (1.0 + std::pow(residual[i] / scale, 2));
   }
   // The moment's component along a is free (a . m adds nothing when every n is across a).
   moment -= moment.dot(line.direction) * line.direction;
   line.point = -line.direction.cross(moment);
   return line;
-}
-
-double Quantile(std::vector<double> values, double q) {
-  const size_t k = std::min(values.size() - 1, size_t(q * double(values.size())));
-  std::nth_element(values.begin(), values.begin() + long(k), values.end());
-  return values[k];
 }
 
 }  // namespace

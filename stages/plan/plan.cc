@@ -357,8 +357,9 @@ std::string PlanStageOptions::Check() const {
   if (steps_per_waypoint < 1) return "stages.plan.steps_per_waypoint must be at least 1";
   if (solver_iterations < 0) return "stages.plan.solver_iterations must be >= 0";
   if (standoff_iterations < 1) return "stages.plan.standoff_iterations must be at least 1";
-  if (finger_free_waypoints < 0 || finger_free_waypoints > 30)
-    return "stages.plan.finger_free_waypoints must be in [0, 30] (the trajectory's waypoints)";
+  if (finger_free_waypoints < 0 || finger_free_waypoints > TrajectoryOptions().waypoints)
+    return "stages.plan.finger_free_waypoints must be in [0, " + std::to_string(TrajectoryOptions().waypoints) +
+           "] (the trajectory's waypoints)";
   if (!(finger_epsilon_m >= 0)) return "stages.plan.finger_epsilon_m must be >= 0";
   if (!(clearance_weight >= 0) || !(clearance_margin_m >= 0))
     return "stages.plan.clearance_weight and clearance_margin_m must be >= 0";
