@@ -141,6 +141,49 @@ ShakeTester::ShakeTester(const TriangleMesh& mesh, const FrankaHand& hand, const
 ShakeTester::~ShakeTester() = default;
 int64_t ShakeTester::shell_boxes() const { return static_cast<int64_t>(impl_->object.shell.size()); }
 
+namespace {
+
+// The Franka hand's fingers are coupled (one motor drives both, mirrored): a one-row constraint
+// that keeps the two fingers symmetric about the palm, (p0 + p1 - 2 c) . x = 0 with c the palm
+// point between the open fingers and x the palm's closing axis. Without it the two force-limited
+// finger motors leave the finger pair free to slide together along x (a neutral mode), and a
+// weightless object held between them drifts with the pair.
+class FingerCoupling : public btTypedConstraint {
+ public:
+  FingerCoupling(btRigidBody& palm, btRigidBody& finger0, btRigidBody& finger1)
+      : btTypedConstraint(CONTACT_CONSTRAINT_TYPE, finger0, finger1),
+        palm_(palm),
+        middle_in_palm_(palm.getWorldTransform().inverse() *
+                        (0.5 * (finger0.getCenterOfMassPosition() + finger1.getCenterOfMassPosition()))) {}
+  void getInfo1(btConstraintInfo1* info) override {
+    info->m_numConstraintRows = 1;
+    info->nub = 0;
+  }
+  void getInfo2(btConstraintInfo2* info) override {
+    const btTransform& palm = palm_.getWorldTransform();
+    const btVector3 x = palm.getBasis().getColumn(0);
+    const btVector3 middle = palm * middle_in_palm_;
+    const btVector3 sum = m_rbA.getCenterOfMassPosition() + m_rbB.getCenterOfMassPosition();
+    for (int k = 0; k < 3; ++k) {
+      info->m_J1linearAxis[k] = x[k];
+      info->m_J2linearAxis[k] = x[k];
+    }
+    // The palm's own velocity at the middle point (kinematic: Bullet derives it from its motion).
+    const btVector3 palm_velocity =
+        palm_.getLinearVelocity() + palm_.getAngularVelocity().cross(middle - palm_.getCenterOfMassPosition());
+    const btScalar error = (sum - 2 * middle).dot(x);
+    info->m_constraintError[0] = 2 * palm_velocity.dot(x) - info->fps * info->erp * error;
+  }
+  void setParam(int, btScalar, int) override {}
+  btScalar getParam(int, int) const override { return 0; }
+
+ private:
+  btRigidBody& palm_;
+  btVector3 middle_in_palm_;
+};
+
+}  // namespace
+
 // The world is the hand's starting frame; the object is placed at the grasp's inverse.
 struct ShakeTester::Scene {
   const Impl& m;
@@ -158,6 +201,8 @@ struct ShakeTester::Scene {
   std::vector<std::unique_ptr<btDefaultMotionState>> finger_motion;
   std::vector<std::unique_ptr<btRigidBody>> fingers;
   std::vector<std::unique_ptr<btSliderConstraint>> sliders;
+  std::unique_ptr<FingerCoupling> coupling;  // the execution check's, when coupled_fingers
+  btVector3 finger_middle_in_palm{0, 0, 0};  // the open fingers' midpoint in the palm's frame
   Eigen::Isometry3d palm_start = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d hand_from_object_after_close = Eigen::Isometry3d::Identity();
   // The execution check's arm: kinematic spheres, placed in the world (= the first hand frame).
@@ -181,8 +226,11 @@ struct ShakeTester::Scene {
     for (auto& finger : fingers) world.addRigidBody(finger.get());
     for (auto& slider : sliders) world.addConstraint(slider.get(), true);
     palm_start = FromBt(palm_pose);
+    finger_middle_in_palm =
+        palm_pose.inverse() * (0.5 * (fingers[0]->getCenterOfMassPosition() + fingers[1]->getCenterOfMassPosition()));
   }
   ~Scene() {
+    if (coupling) world.removeConstraint(coupling.get());
     for (auto& body : arm) world.removeRigidBody(body.get());
     for (auto& slider : sliders) world.removeConstraint(slider.get());
     for (auto& finger : fingers) world.removeRigidBody(finger.get());
@@ -252,6 +300,14 @@ struct ShakeTester::Scene {
     const btVector3 a = fingers[0]->getCenterOfMassPosition(), b = fingers[1]->getCenterOfMassPosition();
     const btVector3 x = palm->getWorldTransform().getBasis().getColumn(0);
     return double((a - b).dot(x)) - 2 * m.hand.pad_half_extents.x();
+  }
+
+  // How far the fingers' midpoint lies from the palm's centre line along the closing axis.
+  double FingerOffset() const {
+    const btVector3 middle = 0.5 * (fingers[0]->getCenterOfMassPosition() + fingers[1]->getCenterOfMassPosition());
+    const btTransform& palm_pose_now = palm->getWorldTransform();
+    const btVector3 x = palm_pose_now.getBasis().getColumn(0);
+    return double((middle - palm_pose_now * finger_middle_in_palm).dot(x));
   }
 
   Eigen::Isometry3d HandFromObject() const {
@@ -382,6 +438,10 @@ ExecutionResult ShakeTester::Execute(const ExecutionPath& path, const ExecutionO
   Execution run{scene, path, path.object_from_hand[0].inverse()};
   if (options.arm) run.AddArm();
   if (options.solver_iterations > 0) scene.world.getSolverInfo().m_numIterations = options.solver_iterations;
+  if (options.coupled_fingers) {
+    scene.coupling = std::make_unique<FingerCoupling>(*scene.palm, *scene.fingers[0], *scene.fingers[1]);
+    scene.world.addConstraint(scene.coupling.get(), true);
+  }
   // The fingers are held open on the way (a free slider would let them swing as the hand moves).
   for (auto& slider : scene.sliders) {
     slider->setPoweredLinMotor(true);
@@ -405,6 +465,8 @@ ExecutionResult ShakeTester::Execute(const ExecutionPath& path, const ExecutionO
   for (int s = 0; s < options.final_hold_steps; ++s) scene.Step();
   const bool kept = scene.Held(false, held);
   result.opening_m = held.opening_m;
+  result.slip_m = (scene.HandFromObject().translation() - scene.hand_from_object_after_close.translation()).norm();
+  result.finger_offset_m = scene.FingerOffset();
   result.outcome = kept ? ExecutionOutcome::kSuccess : pushed ? ExecutionOutcome::kCollision : ExecutionOutcome::kLift;
   return result;
 }

@@ -120,6 +120,9 @@ struct ExecutionOptions {
   // drift of a 10-iteration solver: in one 10-trial run, 2 grasps that held through the lift
   // slid out while the hand stood still; with 50 none did (docs/results.md, Table II).
   int solver_iterations = 50;
+  // The fingers mirrored about the palm, as the Franka hand's one motor drives them (the shake
+  // test's fingers, and the original's, move independently).
+  bool coupled_fingers = false;
 };
 
 enum class ExecutionOutcome : int8_t {
@@ -140,8 +143,10 @@ struct ExecutionPath {
 
 struct ExecutionResult {
   ExecutionOutcome outcome = ExecutionOutcome::kSuccess;
-  double pushed_m = 0;   // how far the object moved before the fingers closed
-  double opening_m = 0;  // pad distance at the end
+  double pushed_m = 0;         // how far the object moved before the fingers closed
+  double opening_m = 0;        // pad distance at the end
+  double slip_m = 0;           // how far the object moved relative to the hand from closing to the end
+  double finger_offset_m = 0;  // the fingers' midpoint from the palm's centre along the closing axis, at the end
   bool success() const { return outcome == ExecutionOutcome::kSuccess; }
 };
 

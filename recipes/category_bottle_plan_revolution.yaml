@@ -19,3 +19,4 @@ stages:
     finger_collisions: true          # as plan_revolution_base.yaml
     finger_free_waypoints: 5
     finger_epsilon_m: 0.05
+    coupled_fingers: true

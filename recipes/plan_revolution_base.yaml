@@ -9,6 +9,10 @@
 # them out), with a short reach (0.05 m instead of 0.2) and not in the last 5 waypoints (the
 # final approach, where they must reach around the object). Without it, 17-19 of 30 mug
 # approaches touched the floating mug with a finger (docs/results.md, Table II).
+# And one from the original's execution check: the fingers are coupled (mirrored about the
+# palm, as the Franka hand's one motor drives them; the original moves them independently). Two
+# independent force-limited finger motors leave the finger pair free to slide along the closing
+# axis, and a held, weightless object sloshed with it by up to 1.5 cm while the hand stood still.
 # plan_revolution_{bottle,bowl,mug}.yaml add the object and the known-axes oracle.
 base: table1_base.yaml
 stages:
@@ -22,3 +26,4 @@ stages:
     finger_collisions: true
     finger_free_waypoints: 5
     finger_epsilon_m: 0.05
+    coupled_fingers: true

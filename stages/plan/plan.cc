@@ -299,6 +299,7 @@ TrialResult RunTrial(const Shared& s, Worker& w, const Trial& trial, PlanVariant
   ExecutionOptions execution;
   execution.steps_per_waypoint = int(s.options.steps_per_waypoint);
   execution.solver_iterations = int(s.options.solver_iterations);
+  execution.coupled_fingers = s.options.coupled_fingers;
   const ExecutionPath path = PathOf(s, w, trial, result.trajectory);
   const ExecutionResult executed = tester->Execute(path, execution);
   result.pushed_m = executed.pushed_m;
@@ -307,9 +308,9 @@ TrialResult RunTrial(const Shared& s, Worker& w, const Trial& trial, PlanVariant
   result.shake = tester->Test(path.object_from_hand.back()).phase;
   LOG_DEBUG("plan: " << scene.id << " trial " << trial.index << " " << EnumName(variant) << ": "
                      << EnumName(result.outcome) << ", shake test " << ToString(result.shake) << ", pushed "
-                     << executed.pushed_m << " m, opening " << executed.opening_m << " m, clearance "
-                     << result.min_clearance << " m, field " << result.field_distance << " m, " << result.plan_seconds
-                     << " s");
+                     << executed.pushed_m << " m, opening " << executed.opening_m << " m, slip after closing "
+                     << executed.slip_m << " m, clearance " << result.min_clearance << " m, field "
+                     << result.field_distance << " m, " << result.plan_seconds << " s");
   return result;
 }
 

@@ -77,6 +77,7 @@ struct PlanStageOptions {
   double clearance_margin_m = 0.003;
   int64_t steps_per_waypoint = 130;
   int64_t solver_iterations = 50;
+  bool coupled_fingers = false;
   int64_t pictures = 2;  // trials per object drawn, every variant
 
   template <class V>
@@ -116,6 +117,9 @@ struct PlanStageOptions {
     v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
     v("solver_iterations", solver_iterations,
       "Bullet solver iterations of the execution check (0 = the relabel stage's shake test's)");
+    v("coupled_fingers", coupled_fingers,
+      "the execution check's fingers mirrored about the palm, as the Franka hand's one motor drives them (false: "
+      "two independent finger motors, as the shake test's and the original's)");
     v("pictures", pictures, "trials per object drawn in reach_<object>_<trial>_<variant>.png");
   }
   std::string Check() const;
