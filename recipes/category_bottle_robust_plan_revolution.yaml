@@ -18,3 +18,4 @@ stages:
     finger_free_waypoints: 5
     finger_epsilon_m: 0.05
     coupled_fingers: true
+    standoff_approach: true
