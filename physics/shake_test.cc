@@ -143,6 +143,15 @@ int64_t ShakeTester::shell_boxes() const { return static_cast<int64_t>(impl_->ob
 
 namespace {
 
+// How far two fingers' midpoint lies from the palm point `middle_in_palm` along the palm's
+// closing axis x.
+btScalar FingerPairOffset(const btRigidBody& palm, const btRigidBody& a, const btRigidBody& b,
+                          const btVector3& middle_in_palm) {
+  const btTransform& pose = palm.getWorldTransform();
+  const btVector3 middle = 0.5 * (a.getCenterOfMassPosition() + b.getCenterOfMassPosition());
+  return (middle - pose * middle_in_palm).dot(pose.getBasis().getColumn(0));
+}
+
 // The Franka hand's fingers are coupled (one motor drives both, mirrored): a one-row constraint
 // that keeps the two fingers symmetric about the palm, (p0 + p1 - 2 c) . x = 0 with c the palm
 // point between the open fingers and x the palm's closing axis. Without it the two force-limited
@@ -150,11 +159,8 @@ namespace {
 // weightless object held between them drifts with the pair.
 class FingerCoupling : public btTypedConstraint {
  public:
-  FingerCoupling(btRigidBody& palm, btRigidBody& finger0, btRigidBody& finger1)
-      : btTypedConstraint(CONTACT_CONSTRAINT_TYPE, finger0, finger1),
-        palm_(palm),
-        middle_in_palm_(palm.getWorldTransform().inverse() *
-                        (0.5 * (finger0.getCenterOfMassPosition() + finger1.getCenterOfMassPosition()))) {}
+  FingerCoupling(btRigidBody& palm, btRigidBody& finger0, btRigidBody& finger1, const btVector3& middle_in_palm)
+      : btTypedConstraint(CONTACT_CONSTRAINT_TYPE, finger0, finger1), palm_(palm), middle_in_palm_(middle_in_palm) {}
   void getInfo1(btConstraintInfo1* info) override {
     info->m_numConstraintRows = 1;
     info->nub = 0;
@@ -162,16 +168,15 @@ class FingerCoupling : public btTypedConstraint {
   void getInfo2(btConstraintInfo2* info) override {
     const btTransform& palm = palm_.getWorldTransform();
     const btVector3 x = palm.getBasis().getColumn(0);
-    const btVector3 middle = palm * middle_in_palm_;
-    const btVector3 sum = m_rbA.getCenterOfMassPosition() + m_rbB.getCenterOfMassPosition();
     for (int k = 0; k < 3; ++k) {
       info->m_J1linearAxis[k] = x[k];
       info->m_J2linearAxis[k] = x[k];
     }
     // The palm's own velocity at the middle point (kinematic: Bullet derives it from its motion).
     const btVector3 palm_velocity =
-        palm_.getLinearVelocity() + palm_.getAngularVelocity().cross(middle - palm_.getCenterOfMassPosition());
-    const btScalar error = (sum - 2 * middle).dot(x);
+        palm_.getLinearVelocity() +
+        palm_.getAngularVelocity().cross(palm * middle_in_palm_ - palm_.getCenterOfMassPosition());
+    const btScalar error = 2 * FingerPairOffset(palm_, m_rbA, m_rbB, middle_in_palm_);
     info->m_constraintError[0] = 2 * palm_velocity.dot(x) - info->fps * info->erp * error;
   }
   void setParam(int, btScalar, int) override {}
@@ -302,12 +307,10 @@ struct ShakeTester::Scene {
     return double((a - b).dot(x)) - 2 * m.hand.pad_half_extents.x();
   }
 
-  // How far the fingers' midpoint lies from the palm's centre line along the closing axis.
+  // How far the fingers' midpoint lies from where it was between the open fingers, along the
+  // closing axis.
   double FingerOffset() const {
-    const btVector3 middle = 0.5 * (fingers[0]->getCenterOfMassPosition() + fingers[1]->getCenterOfMassPosition());
-    const btTransform& palm_pose_now = palm->getWorldTransform();
-    const btVector3 x = palm_pose_now.getBasis().getColumn(0);
-    return double((middle - palm_pose_now * finger_middle_in_palm).dot(x));
+    return double(FingerPairOffset(*palm, *fingers[0], *fingers[1], finger_middle_in_palm));
   }
 
   Eigen::Isometry3d HandFromObject() const {
@@ -439,7 +442,8 @@ ExecutionResult ShakeTester::Execute(const ExecutionPath& path, const ExecutionO
   if (options.arm) run.AddArm();
   if (options.solver_iterations > 0) scene.world.getSolverInfo().m_numIterations = options.solver_iterations;
   if (options.coupled_fingers) {
-    scene.coupling = std::make_unique<FingerCoupling>(*scene.palm, *scene.fingers[0], *scene.fingers[1]);
+    scene.coupling = std::make_unique<FingerCoupling>(*scene.palm, *scene.fingers[0], *scene.fingers[1],
+                                                      scene.finger_middle_in_palm);
     scene.world.addConstraint(scene.coupling.get(), true);
   }
   // The fingers are held open on the way (a free slider would let them swing as the hand moves).
