@@ -36,6 +36,79 @@ bool IsWorkspace(const fs::path& workdir) {
   return fs::exists(workdir / "recipe.resolved.yaml") || fs::exists(workdir / ".ngdf.lock");
 }
 
+// The items that shard K of N runs. Shards split items by a hash of the id, not by position: an
+// object lands in the same shard in every stage, whatever the other shards have finished, so
+// shard runs may go on at once.
+std::vector<StageItem> ShardItems(const std::vector<StageItem>& all, const RunOptions& options) {
+  std::vector<StageItem> items;
+  for (const StageItem& item : all)
+    if (static_cast<int>(HashBytes(item.id) % static_cast<uint64_t>(options.shards)) == options.shard)
+      items.push_back(item);
+  return items;
+}
+
+// The records a run writes: a shard manifest records only its own items, the main one everything.
+Manifest OwnRecords(const Manifest& merged, const std::vector<StageItem>& items, bool sharded) {
+  Manifest own = merged;
+  if (!sharded) return own;
+  own.items.clear();
+  for (const auto& item : items) {
+    const auto it = merged.items.find(item.id);
+    if (it != merged.items.end()) own.items[item.id] = it->second;
+  }
+  return own;
+}
+
+// One item's run as a manifest record: a failure is recorded with its message, not thrown (one bad
+// object does not stop the others); cancellation is thrown.
+ItemRecord RunOneItem(const std::string& name, Stage& stage, const StageContext& context, const StageItem& item) {
+  const auto item_start = std::chrono::steady_clock::now();
+  ItemRecord record;
+  record.input_hash = item.input_hash;
+  try {
+    record.summary = stage.RunItem(context, item);
+    record.status = ItemStatus::kDone;
+    for (const fs::path& output : stage.ItemOutputs(context, item))
+      if (fs::is_regular_file(output))
+        record.outputs[output.lexically_relative(context.stage_dir).generic_string()] = HashFile(output);
+    FaultPoint("item_done");
+  } catch (const Cancelled&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    record.status = ItemStatus::kFailed;
+    record.error = name + ": " + item.id + ": out of memory (a corrupt input or too large a count?)";
+  } catch (const std::exception& e) {
+    record.status = ItemStatus::kFailed;
+    record.error = e.what();
+  }
+  record.seconds = SecondsSince(item_start);
+  return record;
+}
+
+// Sets the summary's done and failed counts from the manifest's records of `items`.
+void CountItems(const std::vector<StageItem>& items, const Manifest& manifest, StageRunSummary& result) {
+  result.items_done = 0;
+  result.items_failed = 0;
+  for (const auto& item : items) {
+    const auto it = manifest.items.find(item.id);
+    if (it == manifest.items.end()) continue;
+    (it->second.status == ItemStatus::kDone ? result.items_done : result.items_failed) += 1;
+  }
+}
+
+// The main manifest after a run: records of items the stage no longer lists are dropped, and the
+// shard manifests, already folded in, are removed.
+void WriteFinalManifest(const fs::path& manifest_path, const fs::path& stage_dir, const Manifest& own,
+                        const std::vector<StageItem>& items) {
+  Manifest final_manifest = own;
+  final_manifest.items.clear();
+  for (const auto& item : items)
+    if (own.items.count(item.id)) final_manifest.items[item.id] = own.items.at(item.id);
+  WriteManifest(manifest_path, final_manifest);
+  for (const auto& entry : fs::directory_iterator(stage_dir))
+    if (entry.path().filename().string().rfind("manifest.shard-", 0) == 0) fs::remove(entry.path());
+}
+
 std::string FormatSummary(const nlohmann::json& summary) {
   if (!summary.is_object() || summary.empty()) return "";
   std::ostringstream out;
@@ -327,14 +400,7 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
   result.stage = name;
   const std::string fingerprint = fingerprints_.at(name);
   const bool sharded = options.shards > 1;
-
-  std::vector<StageItem> all_items = stage.ListItems(context);
-  std::vector<StageItem> items;
-  // Shards split items by a hash of the id, not by position: an object lands in the same shard in
-  // every stage, whatever the other shards have finished, so shard runs may go on at once.
-  for (const StageItem& item : all_items)
-    if (static_cast<int>(HashBytes(item.id) % static_cast<uint64_t>(options.shards)) == options.shard)
-      items.push_back(item);
+  const std::vector<StageItem> items = ShardItems(stage.ListItems(context), options);
   result.items_total = static_cast<int>(items.size());
 
   Manifest merged = ReadMergedManifest(context.stage_dir, fingerprint);
@@ -353,25 +419,11 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
     if (CheckItem(stage, context, item, merged, options.verify) != ItemCheck::kValid) pending.push_back(item);
   const fs::path manifest_path =
       sharded ? ShardManifestPath(context.stage_dir, options.shard, options.shards) : ManifestPath(context.stage_dir);
-
-  // Shard manifests record only their own items; the main one records everything.
-  Manifest own = merged;
-  if (sharded) {
-    own.items.clear();
-    for (const auto& item : items) {
-      const auto it = merged.items.find(item.id);
-      if (it != merged.items.end()) own.items[item.id] = it->second;
-    }
-  }
+  Manifest own = OwnRecords(merged, items, sharded);
 
   if (pending.empty()) {
     result.skipped_fresh = true;
-    result.items_done = static_cast<int>(items.size());
-    for (const auto& item : items) {
-      if (merged.items.count(item.id) && merged.items.at(item.id).status == ItemStatus::kFailed) {
-        --result.items_done;
-      }
-    }
+    CountItems(items, own, result);
     if (!sharded && !fs::exists(manifest_path) && !items.empty()) {
       fs::create_directories(context.stage_dir);
       WriteManifest(manifest_path, own);
@@ -390,50 +442,41 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
   // A forced run drops the old records before any item runs: if it is killed, the next run
   // finishes the redo instead of trusting the results it was told to redo.
   if (options.force) WriteManifest(manifest_path, own);
+  RunPending(name, stage, context, pending, manifest_path, own, result);
+  // Items that were already done count as done.
+  CountItems(items, own, result);
+  if (!sharded) WriteFinalManifest(manifest_path, context.stage_dir, own, items);
+  result.seconds = SecondsSince(start);
+  LOG_INFO("== " << name << ": " << result.items_done << " done, " << result.items_failed << " failed, "
+                 << result.seconds << " s");
+  return result;
+}
 
+// Runs the pending items (in parallel where the stage allows), writing the manifest after each.
+void Pipeline::RunPending(const std::string& name, Stage& stage, const StageContext& context,
+                          const std::vector<StageItem>& pending, const fs::path& manifest_path, Manifest& own,
+                          StageRunSummary& result) {
   std::mutex manifest_mutex;
   Progress progress(name, static_cast<int64_t>(pending.size()));
-  auto run_item = [&](int64_t index, int worker) {
+  auto run_item = [&](int64_t index, int /*worker*/) {
     const StageItem& item = pending[static_cast<size_t>(index)];
-    const auto item_start = std::chrono::steady_clock::now();
-    ItemRecord record;
-    record.input_hash = item.input_hash;
-    try {
-      record.summary = stage.RunItem(context, item);
-      record.status = ItemStatus::kDone;
-      for (const fs::path& output : stage.ItemOutputs(context, item))
-        if (fs::is_regular_file(output))
-          record.outputs[output.lexically_relative(context.stage_dir).generic_string()] = HashFile(output);
-      FaultPoint("item_done");
-    } catch (const Cancelled&) {
-      throw;
-    } catch (const std::bad_alloc&) {
-      record.status = ItemStatus::kFailed;
-      record.error = name + ": " + item.id + ": out of memory (a corrupt input or too large a count?)";
-    } catch (const std::exception& e) {
-      record.status = ItemStatus::kFailed;
-      record.error = e.what();
-    }
-    record.seconds = SecondsSince(item_start);
+    ItemRecord record = RunOneItem(name, stage, context, item);
     std::lock_guard<std::mutex> lock(manifest_mutex);
     const auto previous = own.items.find(item.id);
     if (previous != own.items.end()) record.attempts = previous->second.attempts + 1;
     own.items[item.id] = record;
     WriteManifest(manifest_path, own);
     if (record.status == ItemStatus::kDone) {
-      ++result.items_done;
       const std::string details = FormatSummary(record.summary);
       LOG_INFO(name << ": " << item.id << " done in " << record.seconds << " s"
                     << (details.empty() ? "" : " (" + details + ")"));
     } else {
-      ++result.items_failed;
       result.failures.emplace_back(item.id, record.error);
       LOG_ERROR(name << ": " << item.id << " failed: " << record.error);
     }
     ++result.items_run;
     progress.Tick();
   };
-
   if (stage.parallel_items()) {
     pool_->ParallelFor(static_cast<int64_t>(pending.size()), run_item, &GlobalCancellation());
   } else {
@@ -443,29 +486,6 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
     }
   }
   progress.Finish();
-  // Items that were already done count as done.
-  result.items_done = 0;
-  result.items_failed = 0;
-  for (const auto& item : items) {
-    const auto it = own.items.find(item.id);
-    if (it == own.items.end()) continue;
-    (it->second.status == ItemStatus::kDone ? result.items_done : result.items_failed) += 1;
-  }
-  if (!sharded) {
-    // Drop records of items the stage no longer lists and fold in any shard manifests.
-    Manifest final_manifest = own;
-    final_manifest.items.clear();
-    for (const auto& item : items)
-      if (own.items.count(item.id)) final_manifest.items[item.id] = own.items.at(item.id);
-    WriteManifest(manifest_path, final_manifest);
-    for (const auto& entry : fs::directory_iterator(context.stage_dir)) {
-      if (entry.path().filename().string().rfind("manifest.shard-", 0) == 0) fs::remove(entry.path());
-    }
-  }
-  result.seconds = SecondsSince(start);
-  LOG_INFO("== " << name << ": " << result.items_done << " done, " << result.items_failed << " failed, "
-                 << result.seconds << " s");
-  return result;
 }
 
 std::vector<StageStatus> Pipeline::Status(bool verify) const {

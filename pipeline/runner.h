@@ -82,6 +82,9 @@ class Pipeline {
   StageContext MakeContext(const std::string& name) const;
   std::vector<std::string> Selected(const RunOptions& options) const;
   StageRunSummary RunStage(const std::string& name, const RunOptions& options);
+  void RunPending(const std::string& name, Stage& stage, const StageContext& context,
+                  const std::vector<StageItem>& pending, const std::filesystem::path& manifest_path, Manifest& own,
+                  StageRunSummary& result);
   // `selected` less the stages a shard run leaves to the merging run (Stage::gathers_objects).
   std::vector<std::string> ShardableOf(const std::vector<std::string>& selected) const;
   RunSummary RunReadOnly(const std::vector<std::string>& selected, const RunOptions& options) const;
