@@ -70,20 +70,15 @@ std::vector<std::string> HeldOutObjects(const std::vector<std::string>& ids, dou
   return held_out;
 }
 
-std::vector<StageItem> PretrainStage::ListItems(const StageContext& context) {
-  return SingleItemOver(context, dependencies(), options_.objects, "stages.pretrain.objects", "encoder");
-}
+namespace {
 
-std::vector<fs::path> PretrainStage::ItemOutputs(const StageContext& context, const StageItem& item) const {
-  return {context.stage_dir / "encoder.h5", context.stage_dir / "log.csv"};
-}
-
-nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageItem& item) {
-  const std::vector<std::string> ids =
-      ObjectsDoneInStages(context, dependencies(), options_.objects, "stages.pretrain.objects");
-  const std::vector<std::string> held_out_ids = HeldOutObjects(ids, options_.training.held_out_fraction, context.seed);
+// Reads the occupancy and clouds of each object in `ids` into `train` or, for those in
+// `held_out_ids`, `held_out`; returns the training objects' ids.
+std::vector<std::string> ReadPretrainObjects(const StageContext& context, const std::vector<std::string>& ids,
+                                             const std::vector<std::string>& held_out_ids,
+                                             std::vector<PretrainObject>& train,
+                                             std::vector<PretrainObject>& held_out) {
   const std::set<std::string> held_out_set(held_out_ids.begin(), held_out_ids.end());
-  std::vector<PretrainObject> train, held_out;
   std::vector<std::string> train_ids;
   for (const auto& id : ids) {
     PretrainObject object;
@@ -97,6 +92,42 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
       train.push_back(std::move(object));
     }
   }
+  return train_ids;
+}
+
+// loss.png from the run's history; `last_iou` and `last_bce` get the last held-out evaluation's
+// (-1 when none ran).
+void PlotPretrainCurves(const fs::path& png, const std::vector<PretrainHistoryRow>& history, double& last_iou,
+                        double& last_bce) {
+  PlotSeries train_bce{"train BCE", {}, {}}, validation_bce{"held-out BCE", {}, {}}, iou{"held-out IoU", {}, {}};
+  for (const auto& row : history) {
+    train_bce.x.push_back(double(row.step)), train_bce.y.push_back(row.train_bce);
+    if (row.validation_iou >= 0) {
+      validation_bce.x.push_back(double(row.step)), validation_bce.y.push_back(row.validation_bce);
+      iou.x.push_back(double(row.step)), iou.y.push_back(row.validation_iou);
+      last_iou = row.validation_iou;
+      last_bce = row.validation_bce;
+    }
+  }
+  WriteLogPlotPng(png, "VN encoder occupancy pretraining", "step", {train_bce, validation_bce, iou});
+}
+
+}  // namespace
+
+std::vector<StageItem> PretrainStage::ListItems(const StageContext& context) {
+  return SingleItemOver(context, dependencies(), options_.objects, "stages.pretrain.objects", "encoder");
+}
+
+std::vector<fs::path> PretrainStage::ItemOutputs(const StageContext& context, const StageItem& item) const {
+  return {context.stage_dir / "encoder.h5", context.stage_dir / "log.csv"};
+}
+
+nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageItem& item) {
+  const std::vector<std::string> ids =
+      ObjectsDoneInStages(context, dependencies(), options_.objects, "stages.pretrain.objects");
+  const std::vector<std::string> held_out_ids = HeldOutObjects(ids, options_.training.held_out_fraction, context.seed);
+  std::vector<PretrainObject> train, held_out;
+  const std::vector<std::string> train_ids = ReadPretrainObjects(context, ids, held_out_ids, train, held_out);
   Pretrainer trainer(options_.Encoder(), options_.Decoder(), std::move(train), std::move(held_out), options_.training,
                      context.seed, context.threads);
   if (World().size() > 1) LOG_INFO("pretrain: data-parallel over " << World().size() << " MPI ranks");
@@ -155,19 +186,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   CommitFileAtomic(context.stage_dir / "encoder.h5",
                    [&](const fs::path& temporary) { WriteEncoderFile(temporary, file); });
   write_log();
-  PlotSeries train_bce{"train BCE", {}, {}}, validation_bce{"held-out BCE", {}, {}}, iou{"held-out IoU", {}, {}};
   double last_iou = -1, last_bce = -1;
-  for (const auto& row : trainer.history()) {
-    train_bce.x.push_back(double(row.step)), train_bce.y.push_back(row.train_bce);
-    if (row.validation_iou >= 0) {
-      validation_bce.x.push_back(double(row.step)), validation_bce.y.push_back(row.validation_bce);
-      iou.x.push_back(double(row.step)), iou.y.push_back(row.validation_iou);
-      last_iou = row.validation_iou;
-      last_bce = row.validation_bce;
-    }
-  }
-  WriteLogPlotPng(context.stage_dir / "loss.png", "VN encoder occupancy pretraining", "step",
-                  {train_bce, validation_bce, iou});
+  PlotPretrainCurves(context.stage_dir / "loss.png", trainer.history(), last_iou, last_bce);
   return {{"train_objects", train_ids.size()}, {"held_out_objects", held_out_ids},
           {"steps", trainer.step()},           {"resumed", resumed},
           {"held_out_iou", last_iou},          {"held_out_bce", last_bce}};

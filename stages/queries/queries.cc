@@ -55,6 +55,50 @@ Eigen::Isometry3d RoundToStored(const Eigen::Isometry3d& pose, float* position, 
                       Eigen::Vector3d(position[0], position[1], position[2]));
 }
 
+// A query near a random positive: its position jittered by near_position_sigma_m per axis, its
+// rotation turned by a normal rotation vector of near_rotation_sigma_rad per axis.
+Eigen::Isometry3d NearQuery(const std::vector<Eigen::Isometry3d>& positives, const QueriesOptions& options,
+                            Random& random) {
+  const Eigen::Isometry3d& positive = positives[size_t(random.UniformInt(positives.size()))];
+  const Eigen::Vector3d jitter(random.Normal(), random.Normal(), random.Normal());
+  const Eigen::Vector3d spin =
+      options.near_rotation_sigma_rad * Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal());
+  const Eigen::Matrix3d turn = spin.norm() > 0 ? Eigen::AngleAxisd(spin.norm(), spin.normalized()).toRotationMatrix()
+                                               : Eigen::Matrix3d::Identity();
+  return MakeIsometry(positive.linear() * turn, positive.translation() + options.near_position_sigma_m * jitter);
+}
+
+// A query uniform over rotations and over the ball of radius_m.
+Eigen::Isometry3d UniformQuery(const QueriesOptions& options, Random& random) {
+  const Eigen::Matrix3d rotation = UniformRotation(random);
+  return MakeIsometry(rotation, UniformInBall(random, options.radius_m));
+}
+
+// Validation rows: an exact share of all rows, chosen by a seeded partial shuffle.
+void MarkValidationRows(double fraction, uint64_t object_seed, QueriesRecord& r) {
+  const int64_t rows = int64_t(r.nearest.size());
+  r.validation.assign(size_t(rows), 0);
+  const int64_t validation = std::llround(fraction * double(rows));
+  std::vector<int64_t> order(static_cast<size_t>(rows));
+  for (int64_t i = 0; i < rows; ++i) order[size_t(i)] = i;
+  Random split(object_seed, 0x53504c4954ull);  // "SPLIT"
+  for (int64_t i = 0; i < validation; ++i) {
+    const int64_t j = i + int64_t(split.UniformInt(uint64_t(rows - i)));
+    std::swap(order[size_t(i)], order[size_t(j)]);
+    r.validation[size_t(order[size_t(i)])] = 1;
+  }
+}
+
+// Histogram of the mean distance over the drawn queries (bins of 2.5 cm; the last counts
+// everything beyond 1 m).
+void FillHistogram(const std::vector<NearestGrasp>& nearest, QueriesRecord& r) {
+  const double width = 0.025;
+  const int bins = 40;
+  for (int b = 0; b <= bins; ++b) r.histogram_edges.push_back(b * width);
+  r.histogram_counts.assign(size_t(bins + 1), 0);
+  for (const NearestGrasp& n : nearest) ++r.histogram_counts[size_t(std::min(bins, int(n.mean() / width)))];
+}
+
 }  // namespace
 
 QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>& labels, const QueriesOptions& options,
@@ -86,20 +130,7 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
   auto draw = [&](int64_t block, int) {
     Random random(object_seed, uint64_t(block));
     for (int64_t i = block * kBlock; i < std::min(queries, (block + 1) * kBlock); ++i) {
-      Eigen::Isometry3d pose;
-      if (i < near) {
-        const Eigen::Isometry3d& positive = r.positives[size_t(random.UniformInt(r.positives.size()))];
-        const Eigen::Vector3d jitter(random.Normal(), random.Normal(), random.Normal());
-        const Eigen::Vector3d spin =
-            options.near_rotation_sigma_rad * Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal());
-        const Eigen::Matrix3d turn = spin.norm() > 0
-                                         ? Eigen::AngleAxisd(spin.norm(), spin.normalized()).toRotationMatrix()
-                                         : Eigen::Matrix3d::Identity();
-        pose = MakeIsometry(positive.linear() * turn, positive.translation() + options.near_position_sigma_m * jitter);
-      } else {
-        const Eigen::Matrix3d rotation = UniformRotation(random);
-        pose = MakeIsometry(rotation, UniformInBall(random, options.radius_m));
-      }
+      const Eigen::Isometry3d pose = i < near ? NearQuery(r.positives, options, random) : UniformQuery(options, random);
       poses[size_t(i)] = RoundToStored(pose, &r.positions[size_t(3 * i)], &r.quaternions[size_t(4 * i)]);
     }
   };
@@ -124,27 +155,8 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
     r.is_positive[size_t(row)] = 1;
   }
 
-  // Validation rows: an exact share, chosen by a seeded partial shuffle.
-  r.validation.assign(size_t(rows), 0);
-  const int64_t validation = std::llround(options.validation_fraction * double(rows));
-  std::vector<int64_t> order(static_cast<size_t>(rows));
-  for (int64_t i = 0; i < rows; ++i) order[size_t(i)] = i;
-  Random split(object_seed, 0x53504c4954ull);  // "SPLIT"
-  for (int64_t i = 0; i < validation; ++i) {
-    const int64_t j = i + int64_t(split.UniformInt(uint64_t(rows - i)));
-    std::swap(order[size_t(i)], order[size_t(j)]);
-    r.validation[size_t(order[size_t(i)])] = 1;
-  }
-
-  // Histogram of the mean distance over the drawn queries.
-  const double width = 0.025;
-  const int bins = 40;
-  for (int b = 0; b <= bins; ++b) r.histogram_edges.push_back(b * width);
-  r.histogram_counts.assign(size_t(bins + 1), 0);  // the last bin counts everything beyond
-  for (int64_t i = 0; i < queries; ++i) {
-    const int bin = std::min(bins, int(nearest[size_t(i)].mean() / width));
-    ++r.histogram_counts[size_t(bin)];
-  }
+  MarkValidationRows(options.validation_fraction, object_seed, r);
+  FillHistogram(nearest, r);
   return r;
 }
 
