@@ -133,15 +133,17 @@ FieldView ViewOf(const GraspField& field, const CloudSample& cloud) {
   return view;
 }
 
-// Runs the variant's optimiser on the problem and fills the result (planning time from `clock`).
-void Optimize(const Shared& s, PlanVariant variant, const TrajectoryProblem& problem, Clock::time_point clock,
-              const CancellationToken* cancel, TrialResult* result) {
+// Runs the variant's optimiser on the problem and fills the result (planning time from `clock`);
+// returns the final trajectory's costs.
+CostBreakdown Optimize(const Shared& s, PlanVariant variant, const TrajectoryProblem& problem, Clock::time_point clock,
+                       const CancellationToken* cancel, TrialResult* result) {
   TrajectoryOptimizer optimizer(s.robot, OptimizerOptions(s.options, variant));
   const TrajectorySummary summary = optimizer.Optimize(problem, cancel);
   if (summary.status == PlanStatus::kCancelled) throw Cancelled();
   result->plan_seconds = SecondsSince(clock);
   result->trajectory = summary.trajectory;
   result->min_clearance = summary.final.min_distance;
+  return summary.final;
 }
 
 // The field's final grasp reached as O1 reaches its goal: IK at the standoffs behind it (seeded
@@ -182,7 +184,26 @@ void ApproachFromStandoffs(const Shared& s, Worker& w, const Obstacle& obstacle,
   result->min_clearance = summary.final.min_distance;
 }
 
-// NGDF and its ablations: the initial IK (unless no_initial_ik), then the field as goal.
+// The turn of restart k's initial IK target (the identity for the first): restart_angle_deg about
+// an axis drawn from the trial's own stream, so a trial's restarts do not depend on the others.
+Eigen::Matrix3d RestartTurn(const Shared& s, const Trial& trial, int k) {
+  if (k == 0) return Eigen::Matrix3d::Identity();
+  const std::string& id = s.objects[size_t(trial.object)].id;
+  Random random(MixSeed(HashBytes(id) ^ 0x7265737461727400ULL, uint64_t(trial.index) * 1024 + uint64_t(k)));
+  Eigen::Vector3d axis(random.Normal(), random.Normal(), random.Normal());
+  axis.normalize();
+  return Eigen::AngleAxisd(s.options.restart_angle_deg * M_PI / 180, axis).toRotationMatrix();
+}
+
+// Whether plan a (with final costs ca) is kept over plan b: free of collisions first, then the
+// lower goal cost.
+bool BetterPlan(const CostBreakdown& ca, const CostBreakdown& cb) {
+  if ((ca.collisions == 0) != (cb.collisions == 0)) return ca.collisions == 0;
+  return ca.goal < cb.goal;
+}
+
+// NGDF and its ablations: the initial IK (unless no_initial_ik), then the field as goal; with
+// restarts, once per turned IK target, keeping the best plan (BetterPlan).
 TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVariant variant, const Obstacle& obstacle,
                           const CancellationToken* cancel) {
   const bool oracle = variant == PlanVariant::kNgdfKnownAxes;
@@ -198,21 +219,34 @@ TrialResult PlanWithField(const Shared& s, Worker& w, const Trial& trial, PlanVa
   problem.hand_link = s.hand;
   problem.goal = &goal;
   problem.obstacle = &obstacle;
-  TrialResult result;
-  result.ik_ok = true;
-  if (variant != PlanVariant::kNoInitialIk) {
-    ForwardKinematics(s.robot, s.start, w.data.get());
-    const Eigen::Isometry3d target =
-        InitialIkTarget(w.data->base_from_link[size_t(s.hand)], trial.cloud.cloud_mean, s.options.ik_standoff_m);
-    IkOptions ik;
-    ik.limit_padding = 0.2;
-    const IkResult solved = SolveIk(s.robot, s.hand, target, s.start, ik, w.data.get());
-    result.ik_ok = solved.success;  // as the original: a failed IK still seeds the plan
-    problem.end = solved.q;
+  ForwardKinematics(s.robot, s.start, w.data.get());
+  const Eigen::Isometry3d base_from_start_hand = w.data->base_from_link[size_t(s.hand)];
+  const int restarts = variant == PlanVariant::kNoInitialIk ? 1 : int(s.options.restarts);
+  TrialResult best;
+  CostBreakdown best_cost;
+  for (int k = 0; k < restarts; ++k) {
+    TrialResult result;
+    result.ik_ok = true;
+    if (variant != PlanVariant::kNoInitialIk) {
+      Eigen::Isometry3d turned = base_from_start_hand;
+      turned.linear() = RestartTurn(s, trial, k) * base_from_start_hand.linear();
+      const Eigen::Isometry3d target = InitialIkTarget(turned, trial.cloud.cloud_mean, s.options.ik_standoff_m);
+      IkOptions ik;
+      ik.limit_padding = 0.2;
+      const IkResult solved = SolveIk(s.robot, s.hand, target, s.start, ik, w.data.get());
+      result.ik_ok = solved.success;  // as the original: a failed IK still seeds the first plan
+      if (!solved.success && k > 0) continue;
+      problem.end = solved.q;
+    }
+    const CostBreakdown cost = Optimize(s, variant, problem, clock, cancel, &result);
+    if (k == 0 || BetterPlan(cost, best_cost)) {
+      best = std::move(result);
+      best_cost = cost;
+    }
   }
-  Optimize(s, variant, problem, clock, cancel, &result);
-  if (s.options.standoff_approach) ApproachFromStandoffs(s, w, obstacle, clock, cancel, &result);
-  return result;
+  best.plan_seconds = SecondsSince(clock);
+  if (s.options.standoff_approach) ApproachFromStandoffs(s, w, obstacle, clock, cancel, &best);
+  return best;
 }
 
 // O1: the goal nearest the start among the known positives' IK solutions, fixed.
@@ -364,6 +398,8 @@ std::string PlanStageOptions::Check() const {
   if (!(finger_epsilon_m >= 0)) return "stages.plan.finger_epsilon_m must be >= 0";
   if (!(clearance_weight >= 0) || !(clearance_margin_m >= 0))
     return "stages.plan.clearance_weight and clearance_margin_m must be >= 0";
+  if (restarts < 1) return "stages.plan.restarts must be at least 1";
+  if (!(restart_angle_deg >= 0 && restart_angle_deg <= 180)) return "stages.plan.restart_angle_deg must be in [0, 180]";
   if (variants.empty()) return "stages.plan.variants must name at least one planner";
   for (const std::string& v : variants)
     if (!FindEnum<PlanVariant>(v))
@@ -553,6 +589,7 @@ nlohmann::json WriteResults(const StageContext& context, const Shared& s, const 
     file.SetAttribute("", "variants", Join(names, ","));
     file.SetAttribute("", "trials", s.options.trials);
     file.SetAttribute("", "iterations", s.options.iterations);
+    file.SetAttribute("", "restarts", s.options.restarts);
     file.SetAttribute("", "outcomes", std::string("0 success, 1 ik, 2 collision, 3 closing, 4 lift"));
     WriteTrials(file, s, results);
   });
@@ -582,6 +619,15 @@ std::unique_ptr<GraspField> LoadFields(const std::vector<fs::path>& paths, const
 }
 
 }  // namespace
+
+nlohmann::json PlanStage::FingerprintOptions() const {
+  nlohmann::json options = ResolvedOptions();
+  if (options_.restarts == 1) {  // added in 0.1.0, 2026-12-24: one plan is the stage as it was
+    options.erase("restarts");
+    options.erase("restart_angle_deg");
+  }
+  return options;
+}
 
 std::vector<StageItem> PlanStage::ListItems(const StageContext& context) {
   const std::vector<fs::path> models = ModelPaths(context, options_);

@@ -78,6 +78,8 @@ struct PlanStageOptions {
   int64_t steps_per_waypoint = 130;
   int64_t solver_iterations = 50;
   bool coupled_fingers = false;
+  int64_t restarts = 1;  // plans per trial for the field planners; the lowest final goal cost is kept
+  double restart_angle_deg = 45.0;
   int64_t pictures = 2;  // trials per object drawn, every variant
 
   template <class V>
@@ -120,6 +122,12 @@ struct PlanStageOptions {
     v("coupled_fingers", coupled_fingers,
       "the execution check's fingers mirrored about the palm, as the Franka hand's one motor drives them (false: "
       "two independent finger motors, as the shake test's and the original's)");
+    v("restarts", restarts,
+      "plans per trial for the field planners (ngdf, ngdf_known_axes, no_adam): the first from the original's "
+      "initial IK target, each other from that target turned by restart_angle_deg about a seeded random axis "
+      "through the cloud mean; the plan kept is the collision-free one whose final grasp has the lowest goal cost "
+      "(the field's distance), before the standoff approach (1 = the original's single plan)");
+    v("restart_angle_deg", restart_angle_deg, "the turn of the initial IK target for restarts after the first (deg)");
     v("pictures", pictures, "trials per object drawn in reach_<object>_<trial>_<variant>.png");
   }
   std::string Check() const;
@@ -138,6 +146,7 @@ class PlanStage : public StageWithOptions<PlanStageOptions> {
     return "reach-and-grasp plans for a Franka Panda with the field as goal, checked in Bullet (Table II)";
   }
   bool parallel_items() const override { return false; }
+  nlohmann::json FingerprintOptions() const override;
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;

@@ -5,6 +5,7 @@
 #include <array>
 #include <fstream>
 #include <map>
+#include <numeric>
 
 #include <nlohmann/json.hpp>
 #include "core/clouds_file.h"
@@ -693,6 +694,22 @@ TEST_F(CliTest, PlanExecutesReachAndGraspsAndReproducesItsTables) {
   EXPECT_EQ(FileBytes(out / "table.md"), table);
   EXPECT_EQ(H5File(out / "plan.h5", H5File::Mode::kRead).Read<double>("objects/procedural_mug_001/ngdf/trajectory"),
             trajectory);
+  // Restarts keep the best of three plans per trial: no final field distance above the single
+  // plan's unless that plan came within the optimiser's collision clearance (0.01 m).
+  const std::string g = "objects/procedural_mug_001/ngdf/";
+  const auto single = file.Read<double>(g + "field_distance_m");
+  const auto single_clearance = file.Read<double>(g + "min_clearance_m");
+  ASSERT_EQ(Ngdf("plan " + recipe + " --set stages.plan.restarts=3", &log), 0) << log;
+  const auto best = H5File(out / "plan.h5", H5File::Mode::kRead).Read<double>(g + "field_distance_m");
+  ASSERT_EQ(best.size(), single.size());
+  for (size_t t = 0; t < best.size(); ++t) {
+    if (single_clearance[t] < 0.01) continue;
+    EXPECT_LE(best[t], single[t] + 1e-12) << "trial " << t;
+  }
+  EXPECT_LT(std::accumulate(best.begin(), best.end(), 0.0), std::accumulate(single.begin(), single.end(), 0.0))
+      << "the turned targets found no better plan";
+  EXPECT_EQ(Ngdf("plan " + recipe + " --set stages.plan.restarts=0", &log), 2) << log;
+  EXPECT_NE(log.find("stages.plan.restarts must be at least 1"), std::string::npos) << log;
   // A bad variant names the key and the choices.
   EXPECT_EQ(Ngdf("plan " + recipe + " --variants ngdf,o2", &log), 2) << log;
   EXPECT_NE(log.find("stages.plan.variants: 'o2'"), std::string::npos) << log;
