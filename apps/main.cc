@@ -67,6 +67,27 @@ struct Arguments {
   bool help = false;
 };
 
+// A flag's integer value, or an error naming the flag.
+int IntValue(const std::string& flag, const std::string& v) {
+  try {
+    return std::stoi(v);
+  } catch (...) {
+    throw InputError(flag + " needs a number, got '" + v + "'");
+  }
+}
+
+// --shard K/N.
+void ParseShard(const std::string& v, RunOptions* run) {
+  const auto parts = Split(v, '/');
+  try {
+    if (parts.size() != 2) throw 0;
+    run->shard = std::stoi(parts[0]);
+    run->shards = std::stoi(parts[1]);
+  } catch (...) {
+    throw InputError("--shard needs K/N, got '" + v + "'");
+  }
+}
+
 Arguments Parse(int argc, char** argv, int first) {
   Arguments args;
   auto value = [&](int& i, const std::string& flag) -> std::string {
@@ -82,12 +103,7 @@ Arguments Parse(int argc, char** argv, int first) {
     else if (arg == "--set")
       args.overrides.set.push_back(value(i, arg));
     else if (arg == "--threads") {
-      const std::string v = value(i, arg);
-      try {
-        args.overrides.threads = std::stoi(v);
-      } catch (...) {
-        throw InputError("--threads needs a number, got '" + v + "'");
-      }
+      args.overrides.threads = IntValue(arg, value(i, arg));
       if (args.overrides.threads < 0) throw InputError("--threads must be >= 0");
     } else if (arg == "--log-level")
       SetLogLevel(ParseLogLevel(value(i, arg)));
@@ -128,24 +144,11 @@ Arguments Parse(int argc, char** argv, int first) {
       args.levelset.emplace_back("false", "physics");
     else if (arg == "--export")
       args.inspect.export_path = value(i, arg);
-    else if (arg == "--sample") {
-      const std::string v = value(i, arg);
-      try {
-        args.inspect.sample = std::stoi(v);
-      } catch (...) {
-        throw InputError("--sample needs a number, got '" + v + "'");
-      }
-    } else if (arg == "--shard") {
-      const std::string v = value(i, arg);
-      const auto parts = Split(v, '/');
-      try {
-        if (parts.size() != 2) throw 0;
-        args.run.shard = std::stoi(parts[0]);
-        args.run.shards = std::stoi(parts[1]);
-      } catch (...) {
-        throw InputError("--shard needs K/N, got '" + v + "'");
-      }
-    } else if (!arg.empty() && arg[0] == '-') {
+    else if (arg == "--sample")
+      args.inspect.sample = IntValue(arg, value(i, arg));
+    else if (arg == "--shard")
+      ParseShard(value(i, arg), &args.run);
+    else if (!arg.empty() && arg[0] == '-') {
       throw InputError("unknown option '" + arg + "'; see ngdf --help");
     } else {
       args.positional.push_back(arg);
