@@ -27,6 +27,8 @@ void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint
   file.WriteString("config/sampler/latent", EnumName(c.sampler.latent));
   file.WriteScalar<int64_t>("config/sampler/latent_dim", c.sampler.latent_dim);
   file.WriteScalar<double>("config/sampler/rotation_augmentation", c.sampler.rotation_augmentation);
+  if (c.sampler.augmentation_axes != AugmentationAxes::kAll)  // added 2026-12-24; absent: all
+    file.WriteString("config/sampler/augmentation_axes", EnumName(c.sampler.augmentation_axes));
   file.WriteString("config/sampler/rotation_encoding", EnumName(c.sampler.rotation_encoding));
   file.WriteScalar<int64_t>("config/sampler/max_validation_rows", c.sampler.max_validation_rows);
   file.WriteString("config/sampler/cloud_axes", EnumName(c.sampler.cloud_axes));
@@ -80,6 +82,8 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
   read_enum("config/sampler/latent", c.sampler.latent);
   c.sampler.latent_dim = file.ReadScalar<int64_t>("config/sampler/latent_dim");
   c.sampler.rotation_augmentation = file.ReadScalar<double>("config/sampler/rotation_augmentation");
+  if (file.Exists("config/sampler/augmentation_axes"))
+    read_enum("config/sampler/augmentation_axes", c.sampler.augmentation_axes);
   read_enum("config/sampler/rotation_encoding", c.sampler.rotation_encoding);
   c.sampler.max_validation_rows = file.ReadScalar<int64_t>("config/sampler/max_validation_rows");
   // Checkpoints older than these keys used world axes and every cloud for training.

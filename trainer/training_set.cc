@@ -45,7 +45,8 @@ std::string SamplerOptions::Check() const {
 int64_t SamplerOptions::PoseFeatures() const { return 3 + EncodingSize(rotation_encoding); }
 int64_t SamplerOptions::InputDim() const { return PoseFeatures() + (latent == LatentSource::kNone ? 0 : latent_dim); }
 
-Eigen::Matrix3d AugmentationRotation(Random& random) {
+Eigen::Matrix3d AugmentationRotation(Random& random, AugmentationAxes axes) {
+  if (axes == AugmentationAxes::kZ) return RotationZ(random.Uniform(-M_PI, M_PI));
   const double a = random.Uniform(-M_PI, M_PI), b = random.Uniform(-M_PI, M_PI), c = random.Uniform(-M_PI, M_PI);
   return RotationX(a) * RotationY(b) * RotationZ(c);
 }
@@ -307,7 +308,7 @@ void TrainingSet::FillTrainingRow(int64_t epoch, int object, const QueriesRecord
                      : static_cast<int>(random.UniformInt(uint64_t(options_.TrainingClouds(int64_t(clouds.size())))));
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   if (options_.rotation_augmentation > 0 && random.Uniform() < options_.rotation_augmentation)
-    rotation = AugmentationRotation(random);
+    rotation = AugmentationRotation(random, options_.augmentation_axes);
   EncodeRow(object, rows, local, cloud, rotation, input, target);
 }
 

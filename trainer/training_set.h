@@ -16,7 +16,9 @@
 // validation rows and the level-set evaluation use them.
 // Augmentation (the original's, training rows only): with probability p, R = Rx(a) Ry(b) Rz(c),
 // a, b, c ~ U(-pi, pi), left-multiplied onto pose, grasp and cloud about the network origin;
-// targets are then recomputed in the rotated frame against the same grasp.
+// targets are then recomputed in the rotated frame against the same grasp. `augmentation_axes: z`
+// draws R = Rz(c) alone: with cloud_axes: object, the field is told the object's axis but not its
+// turn about it (what a cloud of a surface of revolution can tell at best).
 // Every row's random draws are seeded by (seed, epoch, row), so a batch depends only on the
 // step number: resuming needs no generator state.
 #pragma once
@@ -28,17 +30,30 @@
 #include <vector>
 
 #include "core/clouds_file.h"
+#include "core/enum_names.h"
 #include "core/geometry.h"
 #include "core/queries_file.h"
 #include "field/network_frame.h"
 
 namespace ngdf {
 
+// Which rotations the augmentation draws.
+enum class AugmentationAxes {
+  kAll,  // Rx(a) Ry(b) Rz(c), the original's
+  kZ,    // Rz(c): turns about the network frame's z
+};
+template <>
+struct EnumTable<AugmentationAxes> {
+  static constexpr std::pair<AugmentationAxes, const char*> kNames[] = {{AugmentationAxes::kAll, "all"},
+                                                                        {AugmentationAxes::kZ, "z"}};
+};
+
 struct SamplerOptions {
   PoseFrame frame = PoseFrame::kObject;
   LatentSource latent = LatentSource::kNone;
   int64_t latent_dim = 768;
   double rotation_augmentation = 0.0;  // probability per training row (the original: 0.7)
+  AugmentationAxes augmentation_axes = AugmentationAxes::kAll;
   RotationEncoding rotation_encoding = RotationEncoding::kQuaternion;
   int64_t max_validation_rows = 20000;       // validation rows used (evenly spaced over all of them)
   CloudAxes cloud_axes = CloudAxes::kWorld;  // the axes of the cloud frame
@@ -56,6 +71,9 @@ struct SamplerOptions {
     v("latent_dim", latent_dim, "latent size when latent is not none");
     v("rotation_augmentation", rotation_augmentation,
       "probability of the original's random rotation per training row (needs frame: cloud)");
+    v("augmentation_axes", augmentation_axes,
+      "rotations of the augmentation: all (the original's Euler angles about x, y and z) or z (turns about the network "
+      "frame's z alone: with cloud_axes: object, the field knows the object's axis but not its turn about it)");
     v("rotation_encoding", rotation_encoding, "network rotation input: quaternion (w >= 0, the paper's) or two_column");
     v("max_validation_rows", max_validation_rows, "validation rows used per evaluation (evenly spaced)");
     v("cloud_axes", cloud_axes,
@@ -165,7 +183,8 @@ class TrainingSet {
   std::vector<int64_t> validation_local_;          // streamed: validation_[i]'s row in its record
 };
 
-// The original's augmentation rotation (pytransform3d matrix_from_euler_xyz, active form).
-Eigen::Matrix3d AugmentationRotation(Random& random);
+// The original's augmentation rotation (pytransform3d matrix_from_euler_xyz, active form), or a
+// turn about z alone.
+Eigen::Matrix3d AugmentationRotation(Random& random, AugmentationAxes axes = AugmentationAxes::kAll);
 
 }  // namespace ngdf

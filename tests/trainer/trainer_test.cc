@@ -94,6 +94,20 @@ TEST(TrainingSetTest, ObjectFrameRowsAreTheTipPoseAndTheStoredDistances) {
   for (int k = 0; k < 6; ++k) EXPECT_EQ(target[k], q.distances[size_t(18 + k)]);
 }
 
+// augmentation_axes: z turns the frame about its z alone; all draws the three Euler angles.
+TEST(TrainingSetTest, ZAugmentationTurnsAboutTheNetworkZOnly) {
+  Random random(3), same(3);
+  double largest = 0;
+  for (int i = 0; i < 20; ++i) {
+    const Eigen::Matrix3d r = AugmentationRotation(random, AugmentationAxes::kZ);
+    EXPECT_LT((r * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ()).norm(), 1e-12);
+    EXPECT_LT((r.transpose() * r - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+    largest = std::max(largest, Eigen::AngleAxisd(r).angle());
+  }
+  EXPECT_GT(largest, 2.5) << "turns are drawn over the whole circle";
+  EXPECT_GT((AugmentationRotation(same) * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ()).norm(), 1e-3);
+}
+
 TEST(TrainingSetTest, RotatedRowsRecomputeTheMetricInTheRotatedFrame) {
   SamplerOptions options;
   options.frame = PoseFrame::kCloud;
