@@ -242,8 +242,11 @@ void TrainingSet::Encode(int object, int64_t row, int cloud, const Eigen::Matrix
 
 void TrainingSet::EncodeRow(int object, const QueriesRecord& rows, int64_t local, int cloud,
                             const Eigen::Matrix3d& augmentation, float* input, float* target) const {
-  // In axes read from the cloud, a rotated scene has rotated axes: the augmentation cancels.
-  const Eigen::Matrix3d rotation = options_.AxesFromCloud() ? Eigen::Matrix3d::Identity() : augmentation;
+  // In axes read from the cloud, a rotated scene has rotated axes: the augmentation cancels. Turns
+  // about z alone are applied after those axes instead, so the field must read the turn about the
+  // cloud's z from the latent rather than from the frame's x.
+  const bool cancels = options_.AxesFromCloud() && options_.augmentation_axes == AugmentationAxes::kAll;
+  const Eigen::Matrix3d rotation = cancels ? Eigen::Matrix3d::Identity() : augmentation;
   const TrainingObject& item = objects_[static_cast<size_t>(object)];
   const QueriesRecord& q = rows;
   const int64_t row = local;
@@ -252,8 +255,9 @@ void TrainingSet::EncodeRow(int object, const QueriesRecord& rows, int64_t local
   if (options_.frame == PoseFrame::kCloud) {
     const CloudSample& sample = item.clouds[static_cast<size_t>(cloud)];
     if (options_.AxesFromCloud()) {
-      latent_rotation = read_axes_[static_cast<size_t>(object)][static_cast<size_t>(cloud)];
-      network_from_object = NetworkFromObject(sample, latent_rotation);
+      const Eigen::Matrix3d& network_from_world = read_axes_[static_cast<size_t>(object)][static_cast<size_t>(cloud)];
+      network_from_object = NetworkFromObject(sample, network_from_world);
+      latent_rotation = cancels ? network_from_world : Eigen::Matrix3d(rotation * network_from_world);
     } else {
       network_from_object = NetworkFromObject(sample, options_.cloud_axes);
       latent_rotation = rotation * NetworkFromCloudAxes(sample, options_.cloud_axes);

@@ -18,7 +18,9 @@
 // a, b, c ~ U(-pi, pi), left-multiplied onto pose, grasp and cloud about the network origin;
 // targets are then recomputed in the rotated frame against the same grasp. `augmentation_axes: z`
 // draws R = Rz(c) alone: with cloud_axes: object, the field is told the object's axis but not its
-// turn about it (what a cloud of a surface of revolution can tell at best).
+// turn about it (what a cloud of a surface of revolution can tell at best); with axes read from the
+// cloud (which cancel the full augmentation), the turn is applied after them, so the field must
+// read the turn about the cloud's z from the latent.
 // Every row's random draws are seeded by (seed, epoch, row), so a batch depends only on the
 // step number: resuming needs no generator state.
 #pragma once
@@ -73,7 +75,9 @@ struct SamplerOptions {
       "probability of the original's random rotation per training row (needs frame: cloud)");
     v("augmentation_axes", augmentation_axes,
       "rotations of the augmentation: all (the original's Euler angles about x, y and z) or z (turns about the network "
-      "frame's z alone: with cloud_axes: object, the field knows the object's axis but not its turn about it)");
+      "frame's z alone: with cloud_axes: object, the field knows the object's axis but not its turn about it; with axes "
+      "read from the cloud, which cancel the full augmentation, the turn follows them, so the field must read the turn "
+      "from the latent)");
     v("rotation_encoding", rotation_encoding, "network rotation input: quaternion (w >= 0, the paper's) or two_column");
     v("max_validation_rows", max_validation_rows, "validation rows used per evaluation (evenly spaced)");
     v("cloud_axes", cloud_axes,

@@ -263,6 +263,23 @@ TEST(TrainingSetTest, LatentAxesTurnWithTheCloudAndCancelTheAugmentation) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(plain[k], expected[k], 1e-6);
   const Eigen::Vector3d first = axes.transpose() * Eigen::Vector3d(latent[0], latent[1], latent[2]);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(plain[7 + k], first[k], 1e-5);
+  // Turns about z alone do not cancel: they follow the latent's axes, the tip position and the
+  // latent's 3-vectors turned about that frame's z together.
+  options.augmentation_axes = AugmentationAxes::kZ;
+  TrainingSet turned_data({object}, options, 0);
+  const Eigen::Matrix3d turn = RotationZ(0.9);
+  float turned[19], turned_target[6], unturned[19], unturned_target[6];
+  turned_data.Encode(0, 4, 1, turn, turned, turned_target);
+  turned_data.Encode(0, 4, 1, Eigen::Matrix3d::Identity(), unturned, unturned_target);
+  const Eigen::Vector3d tip = turn * expected, turned_first = turn * first;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(unturned[k], plain[k], 1e-6);
+    EXPECT_NEAR(turned[k], tip[k], 1e-6);
+    EXPECT_NEAR(turned[7 + k], turned_first[k], 1e-5);
+  }
+  double changed = 0;
+  for (int k = 0; k < 6; ++k) changed += std::abs(turned_target[k] - unturned_target[k]);
+  EXPECT_GT(changed, 1e-4) << "the control-point metric is not invariant to the turn";
   options.latent = LatentSource::kZero;
   EXPECT_NE(options.Check().find("cloud_axes: latent"), std::string::npos);
 }
