@@ -75,7 +75,8 @@ struct SamplerOptions {
       "probability of the original's random rotation per training row (needs frame: cloud)");
     v("augmentation_axes", augmentation_axes,
       "rotations of the augmentation: all (the original's Euler angles about x, y and z) or z (turns about the network "
-      "frame's z alone: with cloud_axes: object, the field knows the object's axis but not its turn about it; with axes "
+      "frame's z alone: with cloud_axes: object, the field knows the object's axis but not its turn about it; with "
+      "axes "
       "read from the cloud, which cancel the full augmentation, the turn follows them, so the field must read the turn "
       "from the latent)");
     v("rotation_encoding", rotation_encoding, "network rotation input: quaternion (w >= 0, the paper's) or two_column");
