@@ -80,9 +80,9 @@ class Stage {
   virtual void Configure(const StageConfig& config) = 0;
   // Every option with defaults filled in (goes into the fingerprint and recipe.resolved.yaml).
   virtual nlohmann::json ResolvedOptions() const = 0;
-  // The options that go into the fingerprint: ResolvedOptions() unless a stage leaves out an option
-  // added after its first release while it has the value that keeps the old behaviour, so that
-  // adding it leaves existing workspaces fresh.
+  // The options that go into the fingerprint: ResolvedOptions(), less the options added after the
+  // stage's first release while they hold the default that keeps the old behaviour
+  // (StageWithOptions::LateOptions), so that adding them leaves existing workspaces fresh.
   virtual nlohmann::json FingerprintOptions() const { return ResolvedOptions(); }
   // The resolved `objects:` section for source stages, null otherwise.
   virtual nlohmann::json ResolvedObjects() const { return nullptr; }
@@ -119,6 +119,17 @@ class StageWithOptions : public Stage {
     ReadOptions(config.section, "stages." + name(), *config.paths, options_);
   }
   nlohmann::json ResolvedOptions() const override { return OptionsToJson(const_cast<Options&>(options_)); }
+  // ResolvedOptions() less each of LateOptions() that holds its default value.
+  nlohmann::json FingerprintOptions() const override {
+    nlohmann::json options = ResolvedOptions();
+    const std::vector<std::string> late = LateOptions();
+    if (late.empty()) return options;
+    Options defaults;
+    const nlohmann::json fresh = OptionsToJson(defaults);
+    for (const std::string& key : late)
+      if (options.contains(key) && fresh.contains(key) && options[key] == fresh[key]) options.erase(key);
+    return options;
+  }
   std::vector<std::pair<std::string, std::string>> OptionDocs() const override {
     OptionDocCollector docs;
     const_cast<Options&>(options_).Visit(docs);
@@ -127,6 +138,11 @@ class StageWithOptions : public Stage {
   const Options& options() const { return options_; }
 
  protected:
+  // Options added after the stage's first release whose default keeps the behaviour from before
+  // they existed: they stay out of the fingerprint at that default, so existing workspaces stay
+  // fresh.
+  virtual std::vector<std::string> LateOptions() const { return {}; }
+
   Options options_;
 };
 

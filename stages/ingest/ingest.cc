@@ -55,12 +55,6 @@ nlohmann::json IngestStage::ResolvedObjects() const {
   return OptionsToJson(const_cast<ObjectSourceOptions&>(sources_));
 }
 
-nlohmann::json IngestStage::FingerprintOptions() const {
-  nlohmann::json options = ResolvedOptions();
-  if (options_.canonical_turn == CanonicalTurn::kNone) options.erase("canonical_turn");  // added in 0.1.0, 2026-12-17
-  return options;
-}
-
 namespace {
 
 // The median of `values` (the lower one of an even count).

@@ -119,11 +119,13 @@ class IngestStage : public StageWithOptions<IngestOptions> {
 
   void Configure(const StageConfig& config) override;
   nlohmann::json ResolvedObjects() const override;
-  nlohmann::json FingerprintOptions() const override;
   std::vector<StageItem> ListItems(const StageContext& context) override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
 
   const ObjectSourceOptions& sources() const { return sources_; }
+
+ protected:
+  std::vector<std::string> LateOptions() const override { return {"canonical_turn"}; }  // 0.1.0, 2026-12-17
 
  private:
   struct SourceItem {

@@ -620,15 +620,6 @@ std::unique_ptr<GraspField> LoadFields(const std::vector<fs::path>& paths, const
 
 }  // namespace
 
-nlohmann::json PlanStage::FingerprintOptions() const {
-  nlohmann::json options = ResolvedOptions();
-  if (options_.restarts == 1) {  // added in 0.1.0, 2026-12-24: one plan is the stage as it was
-    options.erase("restarts");
-    options.erase("restart_angle_deg");
-  }
-  return options;
-}
-
 std::vector<StageItem> PlanStage::ListItems(const StageContext& context) {
   const std::vector<fs::path> models = ModelPaths(context, options_);
   if (!fs::exists(models[0])) {

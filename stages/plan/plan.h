@@ -146,11 +146,14 @@ class PlanStage : public StageWithOptions<PlanStageOptions> {
     return "reach-and-grasp plans for a Franka Panda with the field as goal, checked in Bullet (Table II)";
   }
   bool parallel_items() const override { return false; }
-  nlohmann::json FingerprintOptions() const override;
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
   std::vector<std::string> OwnedPatterns() const override { return {"reach_*.png", "timing.csv", "timing.md"}; }
+
+ protected:
+  // 0.1.0, 2026-12-24: one plan per trial is the stage as it was.
+  std::vector<std::string> LateOptions() const override { return {"restarts", "restart_angle_deg"}; }
 };
 
 // One reach-and-grasp for a captured cloud (perception/capture.h): `cloud`'s world is the robot's

@@ -128,13 +128,6 @@ int64_t EnsembleMemberIndex(const std::string& item_id) {
   return std::stoll(item_id.substr(7));
 }
 
-nlohmann::json TrainStage::FingerprintOptions() const {
-  nlohmann::json options = ResolvedOptions();
-  if (options_.sampler.augmentation_axes == AugmentationAxes::kAll)
-    options.erase("augmentation_axes");  // added in 0.1.0, 2026-12-24
-  return options;
-}
-
 std::vector<StageItem> TrainStage::ListItems(const StageContext& context) {
   std::vector<StageItem> items =
       SingleItemOver(context, dependencies(), options_.objects, "stages.train.objects", "model");

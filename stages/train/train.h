@@ -63,7 +63,6 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
   int schema_version() const override { return 2; }  // 2: thread-count-independent bytes, files v2
   std::string description() const override { return "train the grasp distance field (resumable)"; }
   bool parallel_items() const override { return false; }
-  nlohmann::json FingerprintOptions() const override;
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
@@ -71,6 +70,9 @@ class TrainStage : public StageWithOptions<TrainStageOptions> {
     return {"*/loss.png", "*/checkpoints/step_*.h5", "*/checkpoints/latest",
             "loss.png",   "checkpoints/step_*.h5",   "checkpoints/latest"};
   }
+
+ protected:
+  std::vector<std::string> LateOptions() const override { return {"augmentation_axes"}; }  // 0.1.0, 2026-12-24
 };
 
 std::unique_ptr<Stage> MakeTrainStage();
