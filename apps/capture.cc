@@ -20,6 +20,7 @@
 #include "core/progress.h"
 #include "perception/capture.h"
 #include "pipeline/options.h"
+#include "pipeline/recipe.h"
 #include "planner/sdf_grid.h"
 #include "stages/perceive/perceive.h"
 #include "stages/plan/plan.h"
@@ -46,7 +47,7 @@ void ReadSetOptions(const std::vector<std::string>& set, const std::string& pref
       NGDF_CHECK_INPUT(key.rfind(prefix, 0) == 0, "--set " << key << ": expected a key " << prefix << "KEY");
       key = key.substr(prefix.size());
     }
-    node[key] = YAML::Load(pair.substr(eq + 1));
+    node[key] = ParseSetValue(pair, pair.substr(eq + 1));
     paths.command_line_keys.insert(section + "." + key);
   }
   ReadOptions(node, section, paths, options);
@@ -141,6 +142,9 @@ int RunPerceive(const CaptureArguments& args) {
   return 0;
 }
 
+// Fewer points fix no frame (the revolution axes need 24) and no surface worth planning on.
+constexpr int64_t kMinPlanCloudPoints = 24;
+
 int RunPlanCapture(const CaptureArguments& args) {
   const fs::path dir = args.out;
   NGDF_CHECK_INPUT(!args.model.empty(), "ngdf plan --capture: --model FILE is required (an exported field)");
@@ -151,6 +155,9 @@ int RunPlanCapture(const CaptureArguments& args) {
   ReadSetOptions(args.set, "stages.plan.", "stages.plan", options);
   const CloudsRecord clouds = ReadCloudsFile(dir / "cloud.h5");
   NGDF_CHECK_INPUT(clouds.samples.size() == 1, (dir / "cloud.h5").string() << ": a capture holds one cloud");
+  NGDF_CHECK_INPUT(clouds.samples[0].points.rows() >= kMinPlanCloudPoints,
+                   (dir / "cloud.h5").string() << ": the capture's cloud has " << clouds.samples[0].points.rows()
+                                               << " points; planning needs at least " << kMinPlanCloudPoints);
   const SdfGrid sdf = ReadSdfFile(dir / "sdf.h5");
   const bool reference = fs::exists(dir / "reference.obj");
   const fs::path check = dir / (reference ? "reference.obj" : "surface.obj");

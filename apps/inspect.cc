@@ -300,6 +300,19 @@ void InspectLatents(const fs::path& path, std::ostream& out) {
   out << "\n";
 }
 
+void InspectPointCloud(const fs::path& path, std::ostream& out) {
+  const LoadedCloud cloud = LoadPointCloud(path);
+  out << path.string() << ": point cloud, " << cloud.points.rows() << " points";
+  if (cloud.non_finite > 0) out << " (" << cloud.non_finite << " not finite, dropped)";
+  out << ", file units\n";
+  if (cloud.points.rows() == 0) return;
+  const Eigen::Vector3d low = cloud.points.colwise().minCoeff().cast<double>().transpose();
+  const Eigen::Vector3d high = cloud.points.colwise().maxCoeff().cast<double>().transpose();
+  const Eigen::Vector3d mean = cloud.points.cast<double>().colwise().mean().transpose();
+  out << "  bounds       " << Vec(low) << " .. " << Vec(high) << "\n";
+  out << "  mean         " << Vec(mean) << "\n";
+}
+
 }  // namespace
 
 void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& options) {
@@ -336,8 +349,15 @@ void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& 
     ListTree(file, "/", out, 0);
     return;
   }
-  // Anything else: try it as a mesh.
-  const MeshLoadResult loaded = LoadMesh(path);
+  if (extension == ".pcd") return InspectPointCloud(path, out);
+  // Anything else: try it as a mesh (a .ply without faces is a point cloud).
+  MeshLoadResult loaded;
+  try {
+    loaded = LoadMesh(path);
+  } catch (const InputError&) {
+    if (extension != ".ply") throw;
+    return InspectPointCloud(path, out);
+  }
   for (const auto& warning : loaded.warnings) out << "  warning: " << warning << "\n";
   out << path.string() << ": mesh, " << loaded.mesh.num_vertices() << " vertices, " << loaded.mesh.num_faces()
       << " faces (" << loaded.merged_vertices << " duplicate vertices merged), file units\n";

@@ -1,5 +1,7 @@
 // The `ngdf` command: one binary, one subcommand per job. Exceptions become exit codes here.
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <map>
@@ -12,6 +14,7 @@
 #include "core/atomic_file.h"
 #include "core/communicator.h"
 #include "core/error.h"
+#include "core/hdf5_file.h"
 #include "core/log.h"
 #include "core/strings.h"
 #include "core/thread_pool.h"
@@ -428,5 +431,12 @@ int main(int argc, char** argv) {
   }
   const int code = RunOnThisRank(argc, argv);
   ngdf::StopWorld();
+  if (ngdf::Hdf5HasUnclosableFiles()) {
+    // HDF5's exit cleanup would crash on the file it could not close (core/hdf5_file.h).
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(nullptr);
+    std::_Exit(code);
+  }
   return code;
 }

@@ -91,7 +91,20 @@ int RemoveStaleTemporaries(const fs::path& directory) {
   return removed;
 }
 
+void CheckNotSpecialFile(const fs::path& path, const std::string& expected) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (ec || !fs::exists(status) || fs::is_regular_file(status)) return;
+  const char* kind = fs::is_directory(status)                                     ? "a folder"
+                     : fs::is_fifo(status)                                        ? "a FIFO"
+                     : fs::is_socket(status)                                      ? "a socket"
+                     : fs::is_block_file(status) || fs::is_character_file(status) ? "a device"
+                                                                                  : "not a regular file";
+  throw InputError(path.string() + ": is " + kind + ", expected " + expected + " (a regular file)");
+}
+
 std::string ReadFileToString(const fs::path& path) {
+  CheckNotSpecialFile(path, "a file to read");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open for reading");
   std::ostringstream contents;

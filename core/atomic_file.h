@@ -30,6 +30,9 @@ bool IsTemporaryName(const std::string& filename, long* writer_pid = nullptr);
 int RemoveStaleTemporaries(const std::filesystem::path& directory);
 
 std::string ReadFileToString(const std::filesystem::path& path);
+// Throws InputError naming `path` when it exists but is not a regular file (a FIFO, a device, a
+// socket or a folder), before anything opens it: opening a FIFO blocks until a writer comes.
+void CheckNotSpecialFile(const std::filesystem::path& path, const std::string& expected);
 
 // Test hook: NGDF_FAULT_KILL_AT="<site>:<n>" makes the process SIGKILL itself the n-th time
 // (1-based) the named site is reached. Sites: "before_rename" (a complete temporary exists,

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace ngdf {
@@ -15,6 +16,7 @@ uint64_t HashBytes(std::string_view bytes, uint64_t seed) {
 }
 
 uint64_t HashFile(const std::filesystem::path& path) {
+  CheckNotSpecialFile(path, "a file to hash");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open for hashing");
   XXH3_state_t* state = XXH3_createState();

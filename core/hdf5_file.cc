@@ -5,9 +5,11 @@
 #include <H5Cpp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <mutex>
 #include <sstream>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace ngdf {
@@ -169,10 +171,17 @@ struct H5File::Impl {
     throw InputError(msg.str());                                              \
   }
 
+namespace {
+std::atomic<bool> g_unclosable_files{false};
+}  // namespace
+
+bool Hdf5HasUnclosableFiles() { return g_unclosable_files; }
+
 H5File::H5File(const fs::path& path, Mode mode) : path_(path), impl_(std::make_unique<Impl>()) {
   NGDF_H5_GUARD;
   H5::Exception::dontPrint();
   if (mode != Mode::kCreate && !fs::exists(path)) throw InputError(path.string() + ": file does not exist");
+  if (mode != Mode::kCreate) CheckNotSpecialFile(path, "an HDF5 file");
   try {
     if (mode == Mode::kCreate) {
       H5::FileCreatPropList fcpl;
@@ -207,6 +216,7 @@ void H5File::Close() {
     // A failed H5Fclose (a full disk) can leave the id half released; H5::H5File's destructor
     // would close it again and crash, so the object is let go instead.
     (void)impl_->file.release();
+    g_unclosable_files = true;
     throw InputError(path_.string() + ": cannot close (" + e.getDetailMsg() + "; is the disk full?)");
   }
 }
@@ -216,6 +226,13 @@ void H5File::Flush() {
   NGDF_H5_TRY
   impl_->file->flush(H5F_SCOPE_GLOBAL);
   NGDF_H5_CATCH("cannot flush")
+}
+
+void H5File::Unlink(const std::string& name) {
+  NGDF_H5_GUARD;
+  if (!Exists(name)) throw InputError(path_.string() + ": '" + name + "' is missing");
+  if (H5Ldelete(impl_->file->getId(), Normalize(name).c_str(), H5P_DEFAULT) < 0)
+    throw InputError(path_.string() + ": cannot remove '" + name + "'");
 }
 
 bool H5File::Exists(const std::string& name) const {
@@ -248,6 +265,18 @@ Shape H5File::DatasetShape(const std::string& name) const {
   NGDF_H5_TRY
   return SpaceShape(impl_->file->openDataSet(Normalize(name)).getSpace());
   NGDF_H5_CATCH("cannot read the shape of '" << name << "'")
+}
+
+Shape H5File::CheckedShape(const std::string& name, size_t rank) const {
+  const Shape shape = DatasetShape(name);
+  if (shape.size() != rank) {
+    std::ostringstream text;
+    text << path_.string() << ": dataset '" << name << "' has shape (";
+    for (size_t i = 0; i < shape.size(); ++i) text << (i ? ", " : "") << shape[i];
+    text << "), expected " << rank << " dimension" << (rank == 1 ? "" : "s");
+    throw InputError(text.str());
+  }
+  return shape;
 }
 
 std::vector<std::string> H5File::List(const std::string& group) const {

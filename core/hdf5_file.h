@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,6 +13,22 @@
 namespace ngdf {
 
 using Shape = std::vector<uint64_t>;
+
+// True once a file could not be closed (a write failed on a full disk): HDF5 keeps its id, and
+// the library's own cleanup at exit (H5close) crashes on it (HDF5 1.10.8). A command that sees
+// this ends by std::_Exit after flushing its output, with every other file already closed.
+bool Hdf5HasUnclosableFiles();
+
+// The product of `factors`, or UINT64_MAX where it would overflow: size arithmetic on shapes and
+// counts read from untrusted files never wraps to a small number.
+inline uint64_t SaturatingProduct(std::initializer_list<uint64_t> factors) {
+  uint64_t product = 1;
+  for (uint64_t f : factors) {
+    if (f != 0 && product > UINT64_MAX / f) return UINT64_MAX;
+    product *= f;
+  }
+  return product;
+}
 
 struct DatasetOptions {
   int gzip_level = 4;       // 0 = no compression
@@ -37,8 +54,13 @@ class H5File {
   void Flush();
 
   bool Exists(const std::string& name) const;  // dataset or group, "a/b/c"
+  // Removes the link `name` (a dataset or group); InputError when it does not exist.
+  void Unlink(const std::string& name);
   bool IsDataset(const std::string& name) const;
   Shape DatasetShape(const std::string& name) const;
+  // The dataset's shape, after checking that it has `rank` dimensions: InputError naming the
+  // file, the dataset, its shape and the rank expected otherwise (a scalar where a list belongs).
+  Shape CheckedShape(const std::string& name, size_t rank) const;
   // Names of the members of a group ("" or "/" = root).
   std::vector<std::string> List(const std::string& group) const;
 

@@ -261,6 +261,7 @@ bool ImportInAChild() {
 
 MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   if (!fs::exists(path)) throw InputError(path.string() + ": mesh file does not exist");
+  CheckNotSpecialFile(path, "a mesh file");
   if (!(scale > 0) || !std::isfinite(scale)) throw InputError(path.string() + ": mesh scale must be a positive number");
   MeshLoadResult result;
   std::string extension = path.extension().string();

@@ -229,7 +229,7 @@ NearestGrasp NearestGraspIndex::Find(const Eigen::Isometry3d& query) const {
 }
 
 void NearestGraspIndex::FindAll(const std::vector<Eigen::Isometry3d>& queries, std::vector<NearestGrasp>& results,
-                                ThreadPool* pool) const {
+                                ThreadPool* pool, const CancellationToken* cancel) const {
   NGDF_CHECK(results.size() == queries.size(), "one result slot per query");
   constexpr int64_t kChunk = 4096;
   const int64_t chunks = (static_cast<int64_t>(queries.size()) + kChunk - 1) / kChunk;
@@ -239,9 +239,12 @@ void NearestGraspIndex::FindAll(const std::vector<Eigen::Isometry3d>& queries, s
     FindBlock(queries.data() + begin, n, results.data() + begin);
   };
   if (pool)
-    pool->ParallelFor(chunks, run);
+    pool->ParallelFor(chunks, run, cancel);
   else
-    for (int64_t c = 0; c < chunks; ++c) run(c, 0);
+    for (int64_t c = 0; c < chunks; ++c) {
+      if (cancel && cancel->IsCancelled()) throw Cancelled();
+      run(c, 0);
+    }
 }
 
 }  // namespace ngdf

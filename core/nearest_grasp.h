@@ -13,6 +13,7 @@
 namespace ngdf {
 
 class ThreadPool;
+class CancellationToken;
 
 struct NearestGrasp {
   int32_t index = -1;          // into the grasps given to the index
@@ -30,8 +31,9 @@ class NearestGraspIndex {
 
   NearestGrasp Find(const Eigen::Isometry3d& query) const;
   // All queries, on the pool when given. results.size() must equal queries.size().
+  // Throws Cancelled, with results partly written, when `cancel` is set part way.
   void FindAll(const std::vector<Eigen::Isometry3d>& queries, std::vector<NearestGrasp>& results,
-               ThreadPool* pool = nullptr) const;
+               ThreadPool* pool = nullptr, const CancellationToken* cancel = nullptr) const;
 
   // How many queries needed the double-precision decision (for tests and benchmarks).
   int64_t exact_rechecks() const { return exact_rechecks_; }

@@ -105,4 +105,9 @@ std::string EscapeBytes(const std::string& text) {
   return out;
 }
 
+bool IsPlainFileName(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos &&
+         name.find('\0') == std::string::npos;
+}
+
 }  // namespace ngdf

@@ -20,4 +20,7 @@ bool IsValidUtf8(const std::string& text);
 // are not valid UTF-8.
 std::string EscapeBytes(const std::string& text);
 
+// True when `name` can be one file name in a folder: not empty, not "." or "..", no '/' or NUL.
+bool IsPlainFileName(const std::string& name);
+
 }  // namespace ngdf

@@ -28,15 +28,30 @@ std::string Holder(int fd) {
 
 }  // namespace
 
+bool IsNgdfLockFile(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return false;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) return false;
+  char buffer[256] = {};
+  const ssize_t n = ::pread(fd, buffer, sizeof(buffer) - 1, 0);
+  ::close(fd);
+  const std::string text = n > 0 ? std::string(buffer, size_t(n)) : std::string();
+  return text.rfind(kWorkspaceLockHeader, 0) == 0 ||
+         (text.rfind("pid ", 0) == 0 && text.find(": ngdf ") != std::string::npos);
+}
+
 WorkspaceLock::WorkspaceLock(const fs::path& workdir, Mode mode, const std::string& command) {
   std::error_code ec;
   fs::create_directories(workdir, ec);
   const fs::path path = workdir / ".ngdf.lock";
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fs::exists(fs::symlink_status(path, ec)) && !fs::is_regular_file(fs::symlink_status(path, ec)))
+    throw InputError(path.string() + ": the workspace lock is not a regular file; remove it");
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd_ < 0) throw InputError(path.string() + ": cannot open the workspace lock: " + std::strerror(errno));
-  const int operation = (mode == Mode::kExclusive ? LOCK_EX : LOCK_SH) | LOCK_NB;
-  if (::flock(fd_, operation) != 0) {
-    const int error = errno;
+  // Shard runs first try to hold it alone: the first of them writes what they share, then lets
+  // the others in (Share). One that finds it held by a shard run waits briefly for that.
+  const auto fail = [&](int error) {
     const std::string holder = Holder(fd_);
     ::close(fd_);
     fd_ = -1;
@@ -44,15 +59,36 @@ WorkspaceLock::WorkspaceLock(const fs::path& workdir, Mode mode, const std::stri
       throw InputError("workspace " + workdir.string() + " is in use by " + holder +
                        "; wait for it to finish (shard runs of one recipe may share a workspace, other runs may not)");
     throw InputError(path.string() + ": cannot lock the workspace: " + std::strerror(error));
+  };
+  const bool alone = ::flock(fd_, LOCK_EX | LOCK_NB) == 0;
+  if (!alone && mode == Mode::kExclusive) fail(errno);
+  if (!alone) {
+    int error = 0;
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      if (::flock(fd_, LOCK_SH | LOCK_NB) == 0) {
+        error = 0;
+        break;
+      }
+      error = errno;
+      if (error != EWOULDBLOCK || Holder(fd_).find("--shard") == std::string::npos) break;
+      ::usleep(50'000);
+    }
+    if (error != 0) fail(error);
   }
+  first_holder_ = alone;
   // Record the holder for whoever is refused next; shared holders append their lines.
   const std::string line = "pid " + std::to_string(::getpid()) + ": " + command + "\n";
-  if (mode == Mode::kExclusive) {
-    if (::ftruncate(fd_, 0) == 0) (void)::pwrite(fd_, line.data(), line.size(), 0);
+  if (alone) {
+    const std::string text = std::string(kWorkspaceLockHeader) + "\n" + line;
+    if (::ftruncate(fd_, 0) == 0) (void)::pwrite(fd_, text.data(), text.size(), 0);
   } else {
     const off_t end = ::lseek(fd_, 0, SEEK_END);
     if (end >= 0) (void)::pwrite(fd_, line.data(), line.size(), end);
   }
+}
+
+void WorkspaceLock::Share() {
+  if (fd_ >= 0 && first_holder_) (void)::flock(fd_, LOCK_SH);
 }
 
 WorkspaceLock::~WorkspaceLock() {

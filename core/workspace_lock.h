@@ -10,6 +10,14 @@
 
 namespace ngdf {
 
+// The first line of every lock file ngdf writes: a folder counts as a workspace by a lock file
+// only when it begins so (or with an older ngdf's "pid N: ngdf ..." holder line), never by a
+// stray file of that name.
+inline constexpr const char* kWorkspaceLockHeader = "ngdf workspace lock";
+
+// True when `path` is a lock file ngdf wrote (its header, or a holder line of an older ngdf).
+bool IsNgdfLockFile(const std::filesystem::path& path);
+
 class WorkspaceLock {
  public:
   enum class Mode { kExclusive, kShared };
@@ -20,8 +28,16 @@ class WorkspaceLock {
   WorkspaceLock(const WorkspaceLock&) = delete;
   WorkspaceLock& operator=(const WorkspaceLock&) = delete;
 
+  // Shared mode: true when this process took the lock while no other process held it (it took
+  // it exclusively first, then shared), so it is the first of the shard runs now in the
+  // workspace and may write what they must agree on.
+  bool first_holder() const { return first_holder_; }
+  // Shared mode, first holder only: lets other shard runs in (converts the lock to shared).
+  void Share();
+
  private:
   int fd_ = -1;
+  bool first_holder_ = false;
 };
 
 }  // namespace ngdf

@@ -110,6 +110,9 @@ ModelInfo ReadInfo(const H5File& file) {
   info.rotation_encoding = ParseEnum<RotationEncoding>(StringAttribute(file, "rotation_encoding"),
                                                        file.path().string() + ": attribute rotation_encoding");
   info.tip_offset_m = file.GetDoubleAttribute("", "tip_offset_m");
+  NGDF_CHECK_INPUT(std::isfinite(info.tip_offset_m) && std::abs(info.tip_offset_m) <= 10,
+                   file.path().string() << ": attribute tip_offset_m is " << info.tip_offset_m
+                                        << ", expected a finite offset within 10 m");
   info.trained_steps = file.GetIntAttribute("", "trained_steps");
   if (file.HasAttribute("", "batch_size")) info.batch_size = file.GetIntAttribute("", "batch_size");
   info.validation_l1 = file.GetDoubleAttribute("", "validation_l1");
@@ -121,7 +124,7 @@ ModelInfo ReadInfo(const H5File& file) {
     for (std::string id; std::getline(objects, id);)
       if (!id.empty()) info.objects.push_back(id);
   }
-  if (file.Exists("training/history/step") && file.DatasetShape("training/history/step")[0] > 0) {
+  if (file.Exists("training/history/step") && file.CheckedShape("training/history/step", 1)[0] > 0) {
     info.history_step = file.Read<int64_t>("training/history/step");
     info.history_train_l1 = file.Read<double>("training/history/train_l1");
     info.history_validation_l1 = file.Read<double>("training/history/validation_l1");

@@ -62,7 +62,7 @@ MlpConfig ReadMlpConfig(const H5File& file, const std::string& group) {
   config.hidden_layers = static_cast<int>(hidden_layers);
   config.output_dim = file.ReadScalar<int64_t>(group + "/output_dim");
   config.weight_norm_layers.clear();
-  if (file.DatasetShape(group + "/weight_norm_layers")[0] > 0)
+  if (file.CheckedShape(group + "/weight_norm_layers", 1)[0] > 0)
     for (int64_t layer : file.Read<int64_t>(group + "/weight_norm_layers"))
       config.weight_norm_layers.push_back(static_cast<int>(layer));
   config.output_activation = ParseEnum<OutputActivation>(file.ReadString(group + "/output_activation"),

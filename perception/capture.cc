@@ -16,6 +16,7 @@
 #include "core/point_cloud_io.h"
 #include "core/progress.h"
 #include "core/random.h"
+#include "core/strings.h"
 
 namespace ngdf {
 namespace {
@@ -130,6 +131,13 @@ std::string PerceiveOptions::Check(const std::string& prefix) const {
   if (std::string m = surface.Check(prefix); !m.empty()) return m;
   if (!base_from_camera.empty() && base_from_camera.size() != 16)
     return prefix + "base_from_camera must be [] or 16 numbers (a row-major 4 x 4)";
+  if (base_from_camera.size() == 16) {
+    Eigen::Matrix4d m;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m(r, c) = base_from_camera[size_t(4 * r + c)];
+    const std::string problem = RigidTransformProblem(m);
+    if (!problem.empty()) return prefix + "base_from_camera must be a rigid transform: " + problem;
+  }
   if (object_position.size() != 3) return prefix + "object_position must be [x, y, z]";
   return "";
 }
@@ -138,6 +146,7 @@ std::string PerceiveOptions::Check(const std::string& prefix) const {
 namespace {
 
 Capture LoadViews(const fs::path& input) {
+  CheckNotSpecialFile(input, "a capture's .json");
   std::ifstream file(input);
   nlohmann::json json;
   try {
@@ -191,6 +200,9 @@ Capture LoadViews(const fs::path& input) {
 std::string CaptureName(const fs::path& input) {
   std::string stem = input.stem().string();
   if (stem.size() > 6 && stem.substr(stem.size() - 6) == "_depth") stem.resize(stem.size() - 6);
+  NGDF_CHECK_INPUT(IsPlainFileName(stem), input.string() << ": the capture's name '" << stem
+                                                         << "' cannot name its output files (empty, '.', '..' or a "
+                                                            "path); rename the file");
   return stem;
 }
 

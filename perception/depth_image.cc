@@ -158,6 +158,7 @@ int64_t CapturedDepth::ValidPixels() const {
 
 CapturedDepth LoadDepthImage(const fs::path& path, double integer_scale) {
   NGDF_CHECK_INPUT(fs::exists(path), path.string() << ": no such depth image");
+  CheckNotSpecialFile(path, "a depth image");
   const std::string extension = path.extension().string();
   CapturedDepth image;
   if (extension == ".npy")

@@ -115,18 +115,26 @@ YAML::Node LoadComposed(const fs::path& file, std::vector<fs::path>& chain, std:
 
 }  // namespace
 
+YAML::Node ParseSetValue(const std::string& assignment, const std::string& text) {
+  std::vector<YAML::Node> documents;
+  try {
+    documents = YAML::LoadAll(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError("--set '" + assignment + "': the value is not valid YAML (" + e.msg + ")");
+  }
+  if (documents.size() > 1)
+    throw InputError("--set '" + assignment + "': the value holds " + std::to_string(documents.size()) +
+                     " YAML documents (a '---' or '...' line); give one value");
+  return documents.empty() ? YAML::Node() : documents[0];
+}
+
 void ApplyOverride(YAML::Node& root, const std::string& assignment, std::string* key_out) {
   const size_t equals = assignment.find('=');
   if (equals == std::string::npos || equals == 0)
     throw InputError("--set '" + assignment + "': expected section.key=value");
   const std::string key = assignment.substr(0, equals);
   const std::string text = assignment.substr(equals + 1);
-  YAML::Node value;
-  try {
-    value = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError("--set '" + assignment + "': the value is not valid YAML (" + e.msg + ")");
-  }
+  const YAML::Node value = ParseSetValue(assignment, text);
   const std::vector<std::string> parts = Split(key, '.');
   // yaml-cpp nodes are handles: walk by reassigning copies to nested children.
   std::vector<YAML::Node> chain{root};

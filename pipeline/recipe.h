@@ -39,6 +39,10 @@ struct RecipeOverrides {
 // (a scalar, a list) replaces the base's. Paths keep resolving relative to the file that wrote them.
 Recipe LoadRecipe(const std::filesystem::path& file, const RecipeOverrides& overrides = {});
 
+// The YAML value of a --set KEY=VALUE (`assignment` names it in errors): InputError when the
+// text is not YAML or holds more than one document. An empty text is a null value.
+YAML::Node ParseSetValue(const std::string& assignment, const std::string& text);
+
 // Applies "a.b.c=value" to a YAML tree (creating maps on the way). Throws InputError on syntax.
 void ApplyOverride(YAML::Node& root, const std::string& assignment, std::string* key_out = nullptr);
 

@@ -32,8 +32,26 @@ bool Writable(const fs::path& folder) {
   return ::access(folder.c_str(), W_OK) == 0 || (errno != EROFS && errno != EACCES && errno != EPERM);
 }
 
+// The first line of every recipe.resolved.yaml ngdf writes begins so.
+constexpr const char* kResolvedRecipeHeader = "# written by ngdf ";
+
+// A folder is a workspace when it holds a resolved recipe or a lock file that ngdf wrote (by
+// their content: a user's file of that name does not make one).
 bool IsWorkspace(const fs::path& workdir) {
-  return fs::exists(workdir / "recipe.resolved.yaml") || fs::exists(workdir / ".ngdf.lock");
+  std::error_code ec;
+  const fs::path resolved = workdir / "recipe.resolved.yaml";
+  if (fs::is_regular_file(resolved, ec) && ReadFileToString(resolved).rfind(kResolvedRecipeHeader, 0) == 0) return true;
+  return IsNgdfLockFile(workdir / ".ngdf.lock");
+}
+
+// The resolved recipe's content less its comment lines (which name the recipe file): what shard
+// runs of one workspace must agree on.
+std::string ResolvedRecipeBody(const std::string& text) {
+  std::string body;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("#", 0) != 0) body += line + "\n";
+  return body;
 }
 
 // The items that shard K of N runs. Shards split items by a hash of the id, not by position: an
@@ -309,6 +327,13 @@ Pipeline::ItemCheck Pipeline::CheckItem(const Stage& stage, const StageContext& 
 }
 
 void Pipeline::WriteResolvedRecipe() const {
+  fs::create_directories(recipe_.workdir);
+  std::string header = kResolvedRecipeHeader + std::string(VersionString()) + " from " + recipe_.file.string() + "\n";
+  for (const auto& base : recipe_.bases) header += "# merged over base recipe " + base.string() + "\n";
+  WriteFileAtomic(recipe_.workdir / "recipe.resolved.yaml", header + ResolvedRecipeText());
+}
+
+std::string Pipeline::ResolvedRecipeText() const {
   nlohmann::json resolved;
   resolved["name"] = recipe_.name;
   resolved["workdir"] = recipe_.workdir.string();
@@ -321,10 +346,7 @@ void Pipeline::WriteResolvedRecipe() const {
   resolved["stages"] = stage_sections;
   YAML::Emitter out;
   EmitYaml(out, resolved);
-  fs::create_directories(recipe_.workdir);
-  std::string header = "# written by ngdf " + std::string(VersionString()) + " from " + recipe_.file.string() + "\n";
-  for (const auto& base : recipe_.bases) header += "# merged over base recipe " + base.string() + "\n";
-  WriteFileAtomic(recipe_.workdir / "recipe.resolved.yaml", header + out.c_str() + "\n");
+  return std::string(out.c_str()) + "\n";
 }
 
 RunSummary Pipeline::Run(const RunOptions& options) {
@@ -337,15 +359,28 @@ RunSummary Pipeline::Run(const RunOptions& options) {
     throw InputError("workdir " + recipe_.workdir.string() +
                      " holds files and is not an ngdf workspace (no recipe.resolved.yaml); give a new or empty folder");
   if (IsWorkspace(recipe_.workdir) && !Writable(recipe_.workdir)) return RunReadOnly(selected, options);
-  const WorkspaceLock lock(
-      recipe_.workdir, sharded ? WorkspaceLock::Mode::kShared : WorkspaceLock::Mode::kExclusive,
-      "ngdf run " + recipe_.file.string() +
-          (sharded ? " --shard " + std::to_string(options.shard) + "/" + std::to_string(options.shards)
-                   : std::string()));
-  // A kill between writing and renaming recipe.resolved.yaml leaves its temporary here.
-  RemoveStaleTemporaries(recipe_.workdir);
+  WorkspaceLock lock(recipe_.workdir, sharded ? WorkspaceLock::Mode::kShared : WorkspaceLock::Mode::kExclusive,
+                     "ngdf run " + recipe_.file.string() +
+                         (sharded ? " --shard " + std::to_string(options.shard) + "/" + std::to_string(options.shards)
+                                  : std::string()));
+  if (sharded && !lock.first_holder()) {
+    // Other shard runs are in the workspace: join them only with the same resolved recipe.
+    const fs::path resolved = recipe_.workdir / "recipe.resolved.yaml";
+    const std::string theirs = fs::exists(resolved) ? ResolvedRecipeBody(ReadFileToString(resolved)) : "";
+    const std::string ours = ResolvedRecipeBody(ResolvedRecipeText());
+    if (theirs != ours)
+      throw InputError("workspace " + recipe_.workdir.string() +
+                       " is in use by shard runs of another resolved recipe (fingerprint " +
+                       HexDigest(HashBytes(theirs)) + ", this run's " + HexDigest(HashBytes(ours)) +
+                       "); shard runs may share a workspace only when their resolved recipes agree: compare " +
+                       resolved.string() + " with this run's options");
+  } else {
+    // A kill between writing and renaming recipe.resolved.yaml leaves its temporary here.
+    RemoveStaleTemporaries(recipe_.workdir);
+    WriteResolvedRecipe();
+  }
+  lock.Share();  // the first shard run lets the others in once the recipe they must agree on is written
   pool_ = std::make_unique<ThreadPool>(recipe_.threads);
-  WriteResolvedRecipe();
   RunSummary summary;
   for (const auto& name : selected) {
     // Every dependency must be fresh, whether it ran just now or earlier.
@@ -400,7 +435,12 @@ StageRunSummary Pipeline::RunStage(const std::string& name, const RunOptions& op
   result.stage = name;
   const std::string fingerprint = fingerprints_.at(name);
   const bool sharded = options.shards > 1;
-  const std::vector<StageItem> items = ShardItems(stage.ListItems(context), options);
+  const std::vector<StageItem> listed = stage.ListItems(context);
+  for (const StageItem& item : listed)
+    NGDF_CHECK_INPUT(IsPlainFileName(item.id), "stage '" << name << "': the item id '" << item.id
+                                                         << "' cannot name a file in " << context.stage_dir.string()
+                                                         << " (empty, '.', '..' or a path); rename its input");
+  const std::vector<StageItem> items = ShardItems(listed, options);
   result.items_total = static_cast<int>(items.size());
 
   Manifest merged = ReadMergedManifest(context.stage_dir, fingerprint);

@@ -74,6 +74,8 @@ class Pipeline {
 
   // Writes <workdir>/recipe.resolved.yaml.
   void WriteResolvedRecipe() const;
+  // The resolved recipe's YAML (every option, defaults filled in), without the header comments.
+  std::string ResolvedRecipeText() const;
 
   // `name` and every stage after it that reads it, directly or through others, in pipeline order.
   std::vector<std::string> Dependents(const std::string& name) const;

@@ -363,10 +363,18 @@ SdfGrid ReadSdfFile(const std::filesystem::path& path) {
   grid.min_corner = Eigen::Vector3d(corner[0], corner[1], corner[2]);
   grid.delta = file.ReadScalar<double>("delta");
   grid.cells = Eigen::Vector3i(cells[0], cells[1], cells[2]);
+  NGDF_CHECK_INPUT(grid.min_corner.allFinite() && std::isfinite(grid.delta) && grid.delta > 0,
+                   path.string() << ": min_corner must be finite and delta finite and > 0");
+  NGDF_CHECK_INPUT(grid.cells.minCoeff() >= 2, path.string() << ": cells must be >= 2 along every axis, got "
+                                                             << cells[0] << " x " << cells[1] << " x " << cells[2]);
+  const uint64_t count = SaturatingProduct({uint64_t(cells[0]), uint64_t(cells[1]), uint64_t(cells[2])});
+  const Shape values_shape = file.DatasetShape("values");
+  uint64_t stored = 1;
+  for (uint64_t d : values_shape) stored = SaturatingProduct({stored, d});
+  NGDF_CHECK_INPUT(count != 0 && stored == count, path.string() << ": values must hold cells x * y * z = " << cells[0]
+                                                                << " x " << cells[1] << " x " << cells[2]
+                                                                << " entries, it holds " << stored);
   grid.values = file.Read<float>("values");
-  NGDF_CHECK_INPUT(grid.delta > 0 && grid.cells.minCoeff() > 0 &&
-                       grid.values.size() == size_t(cells[0]) * size_t(cells[1]) * size_t(cells[2]),
-                   path.string() << ": values must hold cells x * y * z entries and delta must be > 0");
   return grid;
 }
 

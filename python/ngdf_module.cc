@@ -10,12 +10,14 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "core/enum_names.h"
 #include "core/error.h"
+#include "core/geometry.h"
 #include "core/version.h"
 #include "planner/grasp_field.h"
 
@@ -51,6 +53,10 @@ class PyField {
 
   py::array_t<float> Embed(const FloatArray& points) const {
     NGDF_CHECK_INPUT(points.ndim() == 2 && points.shape(1) == 3, "embed: points must be an (N, 3) array");
+    NGDF_CHECK_INPUT(points.shape(0) > 0, "embed: the cloud is empty; give at least one point");
+    for (py::ssize_t i = 0; i < points.size(); ++i)
+      NGDF_CHECK_INPUT(std::isfinite(points.data()[i]),
+                       "embed: point " << i / 3 << " is not finite (NaN or infinite); drop such points first");
     const std::vector<float> latent = field_.Embed(points.data(), points.shape(0));
     py::array_t<float> out(static_cast<py::ssize_t>(latent.size()));
     std::copy(latent.begin(), latent.end(), out.mutable_data());
@@ -77,6 +83,8 @@ class PyField {
       const FloatArray given = latent_object.cast<FloatArray>();
       NGDF_CHECK_INPUT(given.size() == dim, "the latent has " << given.size() << " values, the field takes " << dim);
       std::copy(given.data(), given.data() + dim, latent.begin());
+      for (int64_t i = 0; i < dim; ++i)
+        NGDF_CHECK_INPUT(std::isfinite(latent[size_t(i)]), "the latent's value " << i << " is not finite");
     }
     GraspFieldEvaluator evaluator(field_);
     evaluator.SetLatent(latent.data());
@@ -87,6 +95,8 @@ class PyField {
       Eigen::Matrix4d m;
       for (int r = 0; r < 4; ++r)
         for (int c = 0; c < 4; ++c) m(r, c) = p[16 * i + 4 * r + c];
+      const std::string problem = RigidTransformProblem(m);
+      NGDF_CHECK_INPUT(problem.empty(), "pose " << i << " is not a rigid transform: " << problem);
       Eigen::Isometry3d wrist(m);
       Eigen::Matrix<double, 6, 1> g;
       distances.mutable_data()[i] = evaluator.MeanDistanceWithWristGradient(wrist, gradients ? &g : nullptr);

@@ -20,8 +20,8 @@ ngdf_add_test(stages_test
   SOURCES stages/checkpoint_folder_test.cc stages/ingest_test.cc stages/procedural_shapes_test.cc stages/render_test.cc stages/queries_test.cc stages/relabel_test.cc stages/filter_test.cc
   DEPS ngdf_test_util ngdf_stages LABELS unit)
 ngdf_add_test(integration_test
-  SOURCES integration/cli_test.cc
-  DEPS ngdf_test_util ngdf_planner ngdf_trainer ngdf_core LABELS integration)
+  SOURCES integration/cli_test.cc integration/hostile_input_test.cc
+  DEPS ngdf_test_util ngdf_planner ngdf_trainer ngdf_perception ngdf_core LABELS integration)
 add_dependencies(integration_test ngdf)
 ngdf_add_test(stage_harness_test
   SOURCES integration/stage_harness_test.cc

@@ -102,7 +102,7 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
   c.second_moment = ReadTensors(file, "optimizer/exp_avg_sq", layout.tensors());
   c.pending_loss_sum = file.ReadScalar<double>("optimizer/pending_loss_sum");
   c.pending_loss_count = file.ReadScalar<int64_t>("optimizer/pending_loss_count");
-  if (file.DatasetShape("history/step")[0] > 0) {
+  if (file.CheckedShape("history/step", 1)[0] > 0) {
     const auto steps = file.Read<int64_t>("history/step");
     const auto epochs = file.Read<double>("history/epoch");
     const auto train = file.Read<double>("history/train_loss");

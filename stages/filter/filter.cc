@@ -74,20 +74,24 @@ Eigen::Isometry3d OffsetGrasp(const Eigen::Isometry3d& object_from_grasp, const 
 
 std::vector<int32_t> CountOffsetsHeld(const TriangleMesh& mesh, const std::vector<Eigen::Isometry3d>& object_from_grasp,
                                       const std::vector<int32_t>& grasp_index, const FilterOptions& options,
-                                      const ShakeTestOptions& shake, uint64_t seed, ThreadPool& pool) {
+                                      const ShakeTestOptions& shake, uint64_t seed, ThreadPool& pool,
+                                      const CancellationToken* cancel) {
   NGDF_CHECK(object_from_grasp.size() == grasp_index.size(), "one grasp index per grasp");
   const int64_t grasps = static_cast<int64_t>(object_from_grasp.size());
   const int trials = options.robust_offsets;
   std::vector<uint8_t> held(size_t(grasps * trials), 0);
   std::vector<std::unique_ptr<ShakeTester>> testers(static_cast<size_t>(pool.size()));
-  pool.ParallelFor(grasps * trials, [&](int64_t index, int worker) {
-    auto& tester = testers[size_t(worker)];
-    if (!tester) tester = std::make_unique<ShakeTester>(mesh, DefaultFrankaHand(), shake);
-    const int64_t g = index / trials;
-    const Eigen::Isometry3d moved =
-        OffsetGrasp(object_from_grasp[size_t(g)], options, seed, grasp_index[size_t(g)], int(index % trials));
-    held[size_t(index)] = tester->Test(moved).success() ? 1 : 0;
-  });
+  pool.ParallelFor(
+      grasps * trials,
+      [&](int64_t index, int worker) {
+        auto& tester = testers[size_t(worker)];
+        if (!tester) tester = std::make_unique<ShakeTester>(mesh, DefaultFrankaHand(), shake);
+        const int64_t g = index / trials;
+        const Eigen::Isometry3d moved =
+            OffsetGrasp(object_from_grasp[size_t(g)], options, seed, grasp_index[size_t(g)], int(index % trials));
+        held[size_t(index)] = tester->Test(moved).success() ? 1 : 0;
+      },
+      cancel);
   std::vector<int32_t> counts(size_t(grasps), 0);
   for (int64_t i = 0; i < grasps * trials; ++i) counts[size_t(i / trials)] += held[size_t(i)];
   return counts;
@@ -97,9 +101,9 @@ namespace {
 
 // Drops the grasps of `record` of which fewer than robust_min_held of the offset copies pass.
 void KeepRobustGrasps(const ObjectRecord& object, const FilterOptions& options, const ShakeTestOptions& shake,
-                      uint64_t seed, ThreadPool& pool, ValidGraspsRecord& record) {
+                      uint64_t seed, ThreadPool& pool, const CancellationToken* cancel, ValidGraspsRecord& record) {
   const std::vector<int32_t> counts =
-      CountOffsetsHeld(object.mesh, record.object_from_grasp, record.grasp_index, options, shake, seed, pool);
+      CountOffsetsHeld(object.mesh, record.object_from_grasp, record.grasp_index, options, shake, seed, pool, cancel);
   const int needed = static_cast<int>(std::ceil(options.robust_min_held * options.robust_offsets - 1e-9));
   ValidGraspsRecord kept;
   kept.object_id = record.object_id;
@@ -164,7 +168,8 @@ nlohmann::json FilterStage::RunItem(const StageContext& context, const StageItem
     record.cosine.push_back(check.cosine);
   }
   if (options_.robust_offsets > 0)
-    KeepRobustGrasps(object, options_, RecipeRelabelOptions(context).shake, context.seed, *context.pool, record);
+    KeepRobustGrasps(object, options_, RecipeRelabelOptions(context).shake, context.seed, *context.pool, context.cancel,
+                     record);
   CommitFileAtomic(context.ItemPath(item.id),
                    [&](const std::filesystem::path& temporary) { WriteValidGraspsFile(temporary, record); });
   return {{"bullet_positives", record.positives},

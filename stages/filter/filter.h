@@ -63,10 +63,12 @@ ContactCheck CheckContacts(const MeshQueries& mesh, const Eigen::Isometry3d& obj
 // (seed, grasp_index, trial), so the kept set does not depend on threads or order.
 Eigen::Isometry3d OffsetGrasp(const Eigen::Isometry3d& object_from_grasp, const FilterOptions& options, uint64_t seed,
                               int64_t grasp_index, int trial);
-// For each grasp, how many of its robust_offsets offset copies pass the shake test.
+// For each grasp, how many of its robust_offsets offset copies pass the shake test. Throws
+// Cancelled when `cancel` is set part way.
 std::vector<int32_t> CountOffsetsHeld(const TriangleMesh& mesh, const std::vector<Eigen::Isometry3d>& object_from_grasp,
                                       const std::vector<int32_t>& grasp_index, const FilterOptions& options,
-                                      const ShakeTestOptions& shake, uint64_t seed, ThreadPool& pool);
+                                      const ShakeTestOptions& shake, uint64_t seed, ThreadPool& pool,
+                                      const CancellationToken* cancel = nullptr);
 
 class FilterStage : public StageWithOptions<FilterOptions> {
  public:

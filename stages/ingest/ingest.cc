@@ -193,6 +193,16 @@ std::vector<IngestStage::SourceItem> IngestStage::ListSourceItems() const {
 std::vector<StageItem> IngestStage::ListItems(const StageContext& context) {
   std::vector<StageItem> items;
   listed_.clear();
+  if (sources_.source != ObjectSource::kProcedural && !sources_.root.path.empty()) {
+    // A workdir inside objects.root would list the stages' own outputs as objects on a rerun.
+    std::error_code ec;
+    const fs::path root = fs::weakly_canonical(fs::path(sources_.root.path), ec);
+    const fs::path workdir = fs::weakly_canonical(context.workdir, ec);
+    const fs::path relative = workdir.lexically_relative(root);
+    if (!root.empty() && !relative.empty() && *relative.begin() != "..")
+      throw InputError("workdir " + context.workdir.string() + " lies inside objects.root " + sources_.root.path +
+                       "; put the workspace outside the input folder (ingest would read its own outputs)");
+  }
   if (!sources_.mass_file.empty()) {
     masses_ = nlohmann::json::parse(ReadFileToString(sources_.mass_file.path), nullptr, false);
     if (masses_.is_discarded()) throw InputError(sources_.mass_file.path + ": not valid JSON");
@@ -203,8 +213,11 @@ std::vector<StageItem> IngestStage::ListItems(const StageContext& context) {
     hasher.Add(source.id);
     // A path that cannot be resolved (a symlink loop) hashes as such; its RunItem names the problem.
     std::error_code unresolvable;
-    const bool readable = !source.path.empty() && fs::exists(source.path, unresolvable);
+    const bool exists = !source.path.empty() && fs::exists(source.path, unresolvable);
+    // A FIFO or device is never opened here (open() would wait for a writer); RunItem refuses it.
+    const bool readable = exists && fs::is_regular_file(source.path, unresolvable);
     if (readable) hasher.Add(HashFile(source.path));
+    if (exists && !readable) hasher.Add("not a regular file");
     if (unresolvable) hasher.Add("unresolvable: " + unresolvable.message());
     if (sources_.source == ObjectSource::kAcronym && readable) {
       // The mesh a grasp file names is an input too. An unreadable file is reported by RunItem.

@@ -372,6 +372,7 @@ void DrawTrials(const StageContext& context, Shared& s) {
   const uint64_t seed = MixSeed(context.seed, 0x706c616e00000000ULL + uint64_t(s.options.seed));
   for (size_t o = 0; o < s.objects.size(); ++o)
     for (int t = 0; t < int(s.options.trials); ++t) {
+      if (context.cancel && context.cancel->IsCancelled()) throw Cancelled();
       Trial trial;
       trial.object = int(o);
       trial.index = t;
@@ -383,7 +384,8 @@ void DrawTrials(const StageContext& context, Shared& s) {
 }  // namespace
 
 std::string PlanStageOptions::Check() const {
-  if (trials < 1) return "stages.plan.trials must be at least 1";
+  if (trials < 1 || trials > kMaxPlanTrials)
+    return "stages.plan.trials must be in [1, " + std::to_string(kMaxPlanTrials) + "], got " + std::to_string(trials);
   if (object_position.size() != 3) return "stages.plan.object_position must have 3 values";
   if (start.size() != 9) return "stages.plan.start must have 9 values (7 arm joints, 2 fingers)";
   if (iterations < 1) return "stages.plan.iterations must be at least 1";

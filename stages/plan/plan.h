@@ -52,11 +52,15 @@ struct EnumTable<TrialOutcome> {
                                                                     {TrialOutcome::kLift, "lift"}};
 };
 
+// Each trial holds a rendered cloud and its plans in memory (about 0.1 MB): a million trials of
+// one object are about 100 GB, more than a workstation holds.
+inline constexpr int64_t kMaxPlanTrials = 100'000;
+
 struct PlanStageOptions {
   PathOption model;                       // "" = this workdir's exported members
   std::vector<PathOption> oracle_models;  // fields in the object's axes, for ngdf_known_axes
   std::vector<std::string> objects;       // empty = the model's training objects
-  int64_t trials = 30;                    // orientations per object
+  int64_t trials = 30;                    // orientations per object (at most kMaxPlanTrials)
   int64_t seed = 0;
   std::vector<std::string> variants{"ngdf", "o1", "no_adam", "no_initial_ik"};
   std::vector<double> object_position{0.5, 0.0, 0.5};

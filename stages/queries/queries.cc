@@ -102,7 +102,7 @@ void FillHistogram(const std::vector<NearestGrasp>& nearest, QueriesRecord& r) {
 }  // namespace
 
 QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>& labels, const QueriesOptions& options,
-                          uint64_t seed, ThreadPool* pool) {
+                          uint64_t seed, ThreadPool* pool, const CancellationToken* cancel) {
   QueriesRecord r;
   r.object_id = object.object_id;
   r.symmetric = options.symmetric;
@@ -135,13 +135,13 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
     }
   };
   if (pool)
-    pool->ParallelFor(blocks, draw);
+    pool->ParallelFor(blocks, draw, cancel);
   else
     for (int64_t b = 0; b < blocks; ++b) draw(b, 0);
 
   const NearestGraspIndex index(r.positives, options.symmetric);
   std::vector<NearestGrasp> nearest(static_cast<size_t>(queries));
-  index.FindAll(poses, nearest, pool);
+  index.FindAll(poses, nearest, pool, cancel);
   for (int64_t i = 0; i < queries; ++i) {
     const NearestGrasp& n = nearest[size_t(i)];
     r.nearest[size_t(i)] = n.index;
@@ -174,7 +174,8 @@ nlohmann::json QueriesStage::RunItem(const StageContext& context, const StageIte
         labels[size_t(g)] = 1;
     }
   }
-  const QueriesRecord record = MakeQueries(positives_from, labels, options_, context.seed, context.pool);
+  const QueriesRecord record =
+      MakeQueries(positives_from, labels, options_, context.seed, context.pool, context.cancel);
   CommitFileAtomic(context.ItemPath(item.id),
                    [&](const std::filesystem::path& temporary) { WriteQueriesFile(temporary, record); });
   double sum = 0;

@@ -61,7 +61,7 @@ std::vector<Eigen::Isometry3d> SelectPositives(const ObjectRecord& object, const
 
 // Builds the labelled queries of one object (deterministic in seed; any thread count).
 QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>& labels, const QueriesOptions& options,
-                          uint64_t seed, class ThreadPool* pool);
+                          uint64_t seed, class ThreadPool* pool, const CancellationToken* cancel = nullptr);
 
 class QueriesStage : public StageWithOptions<QueriesOptions> {
  public:

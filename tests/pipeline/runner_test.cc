@@ -351,7 +351,8 @@ TEST_F(RunnerTest, ASecondRunOnAWorkspaceInUseIsRefusedNamingTheHolder) {
     }
   }
   {
-    const WorkspaceLock shard(dir_ / "work", WorkspaceLock::Mode::kShared, "ngdf run r.yaml --shard 0/2");
+    WorkspaceLock shard(dir_ / "work", WorkspaceLock::Mode::kShared, "ngdf run r.yaml --shard 0/2");
+    shard.Share();  // the first shard run lets the others in once the resolved recipe is written
     RunOptions other_shard;
     other_shard.shard = 1;
     other_shard.shards = 2;

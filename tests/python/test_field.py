@@ -64,6 +64,30 @@ class FieldTest(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "no such model file"):
             ngdf.Field(os.path.join(self.dir.name, "absent.h5"))
 
+    def test_nan_inf_and_empty_inputs_raise_value_error(self):
+        field = ngdf.Field(self.model)
+        latent = np.zeros(field.info["latent_dim"], np.float32)
+        with self.assertRaisesRegex(ValueError, "the cloud is empty"):
+            field.embed(np.zeros((0, 3), np.float32))
+        cloud = np.zeros((40, 3), np.float32)
+        cloud[7, 1] = np.nan
+        with self.assertRaisesRegex(ValueError, "point 7 is not finite"):
+            field.embed(cloud)
+        cloud[7, 1] = np.inf
+        with self.assertRaisesRegex(ValueError, "point 7 is not finite"):
+            field.embed(cloud)
+        pose = np.tile(np.eye(4), (2, 1, 1))
+        pose[1, 0, 3] = np.nan
+        with self.assertRaisesRegex(ValueError, "pose 1 is not a rigid transform"):
+            field.distances(pose, latent)
+        pose[1, 0, 3] = 0
+        pose[1, :3, :3] *= 1000
+        with self.assertRaisesRegex(ValueError, "pose 1 is not a rigid transform"):
+            field.distances_and_gradients(pose, latent)
+        latent[3] = np.nan
+        with self.assertRaisesRegex(ValueError, "the latent's value 3 is not finite"):
+            field.distances(np.tile(np.eye(4), (1, 1, 1)), latent)
+
 
 if __name__ == "__main__":
     result = unittest.main(exit=False, verbosity=2).result
