@@ -31,6 +31,13 @@ struct CloudSample {
   int attempts = 1;                                      // draws needed to see enough points
   int merged_points = 0;                                 // points of the 4 views before sampling
   PointsF full_cloud;                                    // merged cloud in the world; empty unless kept
+  // Render augmentations for encoder pretraining (identity by default; stored only when set):
+  // the mesh was scaled by diag(object_scale) in its own frame before placement, so the object
+  // the cloud shows is world_from_object * diag(object_scale); the camera rig was turned by
+  // world_from_rig about the object's position (camera c at world_from_rig * cameras[c]).
+  Eigen::Vector3d object_scale = Eigen::Vector3d::Ones();
+  Eigen::Matrix3d world_from_rig = Eigen::Matrix3d::Identity();
+  bool Augmented() const { return object_scale != Eigen::Vector3d::Ones() || !world_from_rig.isIdentity(0); }
 };
 
 struct CloudsRecord {
@@ -43,5 +50,8 @@ struct CloudsRecord {
 
 void WriteCloudsFile(const std::filesystem::path& path, const CloudsRecord& record);
 CloudsRecord ReadCloudsFile(const std::filesystem::path& path);
+// Throws InputError naming `path` when a sample was rendered with a scaled mesh: grasps and
+// query labels are of the unscaled object, so fields must not train or plan on such clouds.
+void CheckUnscaledClouds(const CloudsRecord& record, const std::filesystem::path& path);
 
 }  // namespace ngdf

@@ -1,6 +1,8 @@
 #include "trainer/pretrain.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -9,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "field/network_frame.h"
 #include "trainer/data_parallel.h"
 
 namespace ngdf {
@@ -33,6 +36,10 @@ std::string PretrainOptions::Check() const {
     problem << "validation_clouds must be >= 1";
   else if (checkpoint_every < 1 || log_every < 1 || validate_every < 0)
     problem << "checkpoint_every and log_every must be >= 1";
+  else if (validation_points < 0 || train_iou_objects < 0 || collapse_check_step < 0)
+    problem << "validation_points, train_iou_objects and collapse_check_step must be >= 0";
+  else if (!(collapse_floor >= 0 && collapse_floor < 1))
+    problem << "collapse_floor must be in [0, 1)";
   return problem.str();
 }
 
@@ -231,19 +238,21 @@ void Pretrainer::PrepareEpoch(int64_t epoch) {
   permutation_epoch_ = epoch;
 }
 
-void Pretrainer::NetworkPoints(const PretrainObject& object, const CloudSample& cloud,
-                               const std::vector<int64_t>& indices, ParameterVector<float>& points,
-                               std::vector<int8_t>& labels) {
-  const Eigen::Isometry3d network_from_object = Eigen::Translation3d(-cloud.cloud_mean) * cloud.world_from_object;
+void OccupancyPointsInNetworkFrame(const OccupancyRecord& occupancy, const CloudSample& cloud,
+                                   const std::vector<int64_t>& indices, ParameterVector<float>& points,
+                                   std::vector<int8_t>& labels) {
+  // Scaling the mesh maps its inside onto the scaled inside, so a point's label holds at S p.
+  const Eigen::Affine3d network_from_object =
+      Eigen::Translation3d(-cloud.cloud_mean) * cloud.world_from_object * Eigen::Scaling(cloud.object_scale);
   points.resize(3 * indices.size());
   labels.resize(indices.size());
   for (size_t i = 0; i < indices.size(); ++i) {
     const size_t r = size_t(indices[i]);
     const Eigen::Vector3d p =
-        network_from_object * Eigen::Vector3d(object.occupancy.points[3 * r], object.occupancy.points[3 * r + 1],
-                                              object.occupancy.points[3 * r + 2]);
+        network_from_object *
+        Eigen::Vector3d(occupancy.points[3 * r], occupancy.points[3 * r + 1], occupancy.points[3 * r + 2]);
     for (int k = 0; k < 3; ++k) points[3 * i + size_t(k)] = float(p[k]);
-    labels[i] = object.occupancy.inside[r];
+    labels[i] = occupancy.inside[r];
   }
 }
 
@@ -265,7 +274,8 @@ double Pretrainer::Step() {
       clouds[size_t(b)] = &object.clouds[size_t(sample.cloud)];
       Random random(MixSeed(seed_ ^ (uint64_t(epoch) << 32), uint64_t(sample.object) << 20 ^ uint64_t(sample.cloud)));
       for (auto& index : indices) index = int64_t(random.UniformInt(uint64_t(object.occupancy.count())));
-      NetworkPoints(object, *clouds[size_t(b)], indices, points[size_t(b)], labels[size_t(b)]);
+      OccupancyPointsInNetworkFrame(object.occupancy, *clouds[size_t(b)], indices, points[size_t(b)],
+                                    labels[size_t(b)]);
     }
   });
   const auto view = [&](int64_t b) {
@@ -396,48 +406,108 @@ void ServePretrainJob(Communicator& comm, int64_t header_words) {
 }
 
 OccupancyScore Pretrainer::Validate() {
-  OccupancyScore score;
   std::vector<std::pair<int, int>> work;
   for (size_t o = 0; o < held_out_.size(); ++o)
     for (int64_t c = 0; c < std::min<int64_t>(options_.validation_clouds, int64_t(held_out_[o].clouds.size())); ++c)
       work.emplace_back(int(o), int(c));
-  if (work.empty()) return OccupancyScore{-1, -1, 0};
+  return Evaluate(held_out_, work);
+}
+
+OccupancyScore Pretrainer::ValidateTraining() {
+  std::vector<std::pair<int, int>> work;
+  const int64_t n = std::min<int64_t>(options_.train_iou_objects, int64_t(train_.size()));
+  for (int64_t i = 0; i < n; ++i) work.emplace_back(int(i * int64_t(train_.size()) / n), 0);
+  return Evaluate(train_, work);
+}
+
+namespace {
+
+// Logit thresholds of the best-threshold IoU: -8, -7.75, ..., 8.
+constexpr int kThresholds = 65;
+double Threshold(int t) { return -8.0 + 0.25 * t; }
+
+}  // namespace
+
+OccupancyScore Pretrainer::Evaluate(const std::vector<PretrainObject>& objects,
+                                    const std::vector<std::pair<int, int>>& work) {
+  OccupancyScore score;
+  if (work.empty()) return OccupancyScore{-1, -1, 0, -1, -1, -1, -1, -1, 0};
   std::vector<double> bce(work.size());
-  std::vector<int64_t> intersection(work.size()), union_count(work.size()), counts(work.size());
+  std::vector<int64_t> counts(work.size());
+  // Per cloud and threshold t: predicted inside (logit > t) and inside, predicted inside, inside.
+  std::vector<std::array<int64_t, kThresholds>> both(work.size()), predicted(work.size());
+  std::vector<int64_t> inside(work.size());
+  std::vector<Eigen::Vector3d> fractions(work.size());
+  std::vector<double> up(work.size());
   team_.Run([&](int member) {
     ParameterVector<float> points;
     std::vector<float> logits, latent(size_t(encoder_.config().latent_dim()));
     std::vector<int8_t> labels;
     for (size_t w = size_t(member); w < work.size(); w += size_t(team_.size())) {
-      const PretrainObject& object = held_out_[size_t(work[w].first)];
+      const PretrainObject& object = objects[size_t(work[w].first)];
       const CloudSample& cloud = object.clouds[size_t(work[w].second)];
-      std::vector<int64_t> indices(static_cast<size_t>(object.occupancy.count()));
+      const int64_t count = options_.validation_points > 0
+                                ? std::min<int64_t>(options_.validation_points, object.occupancy.count())
+                                : object.occupancy.count();
+      std::vector<int64_t> indices(static_cast<size_t>(count));
       std::iota(indices.begin(), indices.end(), int64_t{0});
-      NetworkPoints(object, cloud, indices, points, labels);
+      OccupancyPointsInNetworkFrame(object.occupancy, cloud, indices, points, labels);
       VnEncodeInference(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),
                         encoder_ws_[size_t(member)], latent.data());
       logits.resize(indices.size());
       OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(),
                        int64_t(indices.size()), decoder_ws_[size_t(member)], logits.data());
       bce[w] = BinaryCrossEntropyWithLogits<float>(logits.data(), labels.data(), int64_t(indices.size()), nullptr);
+      both[w].fill(0);
+      predicted[w].fill(0);
       for (size_t i = 0; i < indices.size(); ++i) {
-        const bool predicted = logits[i] > 0, actual = labels[i] != 0;
-        intersection[w] += predicted && actual;
-        union_count[w] += predicted || actual;
+        const bool actual = labels[i] != 0;
+        inside[w] += actual;
+        // Thresholds t with logit > Threshold(t): t < (logit + 8) / 0.25.
+        const int above = std::clamp(int(std::ceil((double(logits[i]) + 8.0) / 0.25)), 0, kThresholds);
+        for (int t = 0; t < above; ++t) {
+          ++predicted[w][size_t(t)];
+          both[w][size_t(t)] += actual;
+        }
       }
       counts[w] = int64_t(indices.size());
+      fractions[w] = LatentEigenvalueFractions(latent.data(), int64_t(latent.size()));
+      Eigen::Matrix3d second_moment = Eigen::Matrix3d::Zero();
+      for (size_t c = 0; 3 * c + 2 < latent.size(); ++c) {
+        const Eigen::Vector3d z(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
+        second_moment += z * z.transpose();
+      }
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(second_moment);
+      up[w] = std::abs(solver.eigenvectors().col(2).z());  // eigenvalues ascend: col 2 is the principal
     }
   });
-  int64_t total_intersection = 0, total_union = 0;
+  std::array<int64_t, kThresholds> total_both{}, total_predicted{};
+  int64_t total_inside = 0;
   double weighted_bce = 0;
   for (size_t w = 0; w < work.size(); ++w) {
-    total_intersection += intersection[w];
-    total_union += union_count[w];
+    for (int t = 0; t < kThresholds; ++t) {
+      total_both[size_t(t)] += both[w][size_t(t)];
+      total_predicted[size_t(t)] += predicted[w][size_t(t)];
+    }
+    total_inside += inside[w];
     weighted_bce += bce[w] * double(counts[w]);
     score.points += counts[w];
+    score.second_fraction += fractions[w][1] / double(work.size());
+    score.rank2_fraction += (fractions[w][1] >= 0.01 ? 1.0 : 0.0) / double(work.size());
+    score.up_cos += up[w] / double(work.size());
   }
+  score.clouds = int64_t(work.size());
   score.bce = weighted_bce / double(score.points);
-  score.iou = total_union > 0 ? double(total_intersection) / double(total_union) : 0;
+  auto iou_at = [&](int t) {
+    const int64_t u = total_predicted[size_t(t)] + total_inside - total_both[size_t(t)];
+    return u > 0 ? double(total_both[size_t(t)]) / double(u) : 0.0;
+  };
+  score.iou = iou_at(32);  // Threshold(32) == 0
+  for (int t = 0; t < kThresholds; ++t)
+    if (iou_at(t) > score.best_iou) {
+      score.best_iou = iou_at(t);
+      score.best_threshold = Threshold(t);
+    }
   return score;
 }
 
@@ -464,6 +534,15 @@ bool Pretrainer::Run(const Callbacks& callbacks) {
         const OccupancyScore score = Validate();
         row.validation_bce = score.bce;
         row.validation_iou = score.iou;
+        if (score.clouds > 0) {
+          row.validation_iou_best = score.best_iou;
+          row.best_threshold = score.best_threshold;
+          row.latent_second_fraction = score.second_fraction;
+          row.latent_rank2_fraction = score.rank2_fraction;
+          row.latent_up_cos = score.up_cos;
+        }
+        const OccupancyScore training = ValidateTraining();
+        if (training.clouds > 0) row.train_iou = training.iou;
       }
       history_.push_back(row);
       pending_loss_sum_ = 0;
@@ -473,6 +552,16 @@ bool Pretrainer::Run(const Callbacks& callbacks) {
       interval_samples = 0;
     }
     if ((step_ % options_.checkpoint_every == 0 || last) && callbacks.checkpoint) callbacks.checkpoint(Snapshot());
+    const PretrainHistoryRow* evaluated = history_.empty() ? nullptr : &history_.back();
+    if (validate && evaluated && evaluated->step == step_ && options_.collapse_check_step > 0 &&
+        step_ >= options_.collapse_check_step && evaluated->latent_second_fraction >= 0 &&
+        evaluated->latent_second_fraction < options_.collapse_floor)
+      throw InputError("pretraining: the encoder's latent collapsed: at step " + std::to_string(step_) +
+                       " the held-out clouds' mean second eigenvalue fraction of sum z z^T is " +
+                       std::to_string(evaluated->latent_second_fraction) + ", below stages.pretrain.collapse_floor " +
+                       std::to_string(options_.collapse_floor) +
+                       " (the latent names one direction only; docs/stages.md, pretrain, lists the causes: a "
+                       "world-fixed visibility cue, too high a learning rate). The last checkpoint is kept.");
   }
   return true;
 }

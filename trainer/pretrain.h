@@ -55,6 +55,10 @@ struct PretrainOptions {
   int64_t log_every = 10;
   int64_t validate_every = 0;  // 0 = once per epoch and at the end
   EncoderProducts encoder_products = EncoderProducts::kFloat32;
+  int64_t validation_points = 0;       // labelled points per evaluated cloud; 0 = all of the object's
+  int64_t train_iou_objects = 8;       // training objects whose first cloud gives the training IoU
+  int64_t collapse_check_step = 2000;  // from this step on, an evaluation whose latent collapsed stops the run
+  double collapse_floor = 0.01;        // collapsed: the mean second eigenvalue fraction below this
 
   template <class V>
   void Visit(V& v) {
@@ -73,6 +77,14 @@ struct PretrainOptions {
     v("validate_every", validate_every, "steps between validation passes; 0 = once per epoch");
     v("encoder_products", encoder_products,
       "the encoder's training products: float32, or bfloat16 (faster; gradients up to 31% off, docs/results.md)");
+    v("validation_points", validation_points,
+      "labelled points per evaluated cloud (the first ones of the object's occupancy file); 0 = all");
+    v("train_iou_objects", train_iou_objects,
+      "training objects (spread evenly over them) whose first cloud gives the training-object IoU; 0 = none");
+    v("collapse_check_step", collapse_check_step,
+      "from this step on, an evaluation whose held-out latents' mean second eigenvalue fraction is below "
+      "collapse_floor stops the run with an error; 0 = never");
+    v("collapse_floor", collapse_floor, "the second eigenvalue fraction below which the latent counts as collapsed");
   }
   std::string Check() const;
 };
@@ -83,6 +95,17 @@ struct PretrainHistoryRow {
   double train_bce = -1;
   double validation_bce = -1;
   double validation_iou = -1;
+  // The encoder's health at an evaluation (-1 where not measured): the held-out IoU at the best
+  // logit threshold and that threshold, the training objects' IoU at logit 0, and of the
+  // held-out clouds' latents the mean second eigenvalue fraction of sum z z^T, the fraction of
+  // clouds of rank >= 2 (second fraction >= 0.01) and the mean |cos| between the principal
+  // direction and world z (0.5 for directions at random).
+  double validation_iou_best = -1;
+  double best_threshold = -1;
+  double train_iou = -1;
+  double latent_second_fraction = -1;
+  double latent_rank2_fraction = -1;
+  double latent_up_cos = -1;
 };
 
 struct PretrainState {
@@ -95,9 +118,21 @@ struct PretrainState {
 
 struct OccupancyScore {
   double bce = 0;
-  double iou = 0;  // |predicted inside & inside| / |predicted inside | inside|, pooled
+  double iou = 0;  // |predicted inside & inside| / |predicted inside | inside|, pooled, at logit 0
   int64_t points = 0;
+  double best_iou = 0;         // the pooled IoU at the best threshold of the logit
+  double best_threshold = 0;   // that logit threshold (on a grid of 0.25 in [-8, 8])
+  double second_fraction = 0;  // the latents' mean second eigenvalue fraction
+  double rank2_fraction = 0;   // fraction of the clouds of rank >= 2
+  double up_cos = 0;           // mean |cos| of the principal direction with world z
+  int64_t clouds = 0;
 };
+
+// The object's labelled points of `indices` in the cloud's network frame: the object frame's
+// points scaled by the sample's object_scale, placed by world_from_object, less the cloud mean.
+void OccupancyPointsInNetworkFrame(const OccupancyRecord& occupancy, const CloudSample& cloud,
+                                   const std::vector<int64_t>& indices, ParameterVector<float>& points,
+                                   std::vector<int8_t>& labels);
 
 // One sample of a batch as the networks see it: a cloud (network frame) and labelled points.
 struct PretrainSampleView {
@@ -146,8 +181,10 @@ class Pretrainer {
   };
   // Returns true when all steps are done.
   bool Run(const Callbacks& callbacks);
-  // Occupancy of the held-out objects' clouds (all their labelled points).
+  // Occupancy of the held-out objects' clouds (validation_clouds each, validation_points each).
   OccupancyScore Validate();
+  // The same over the first cloud of train_iou_objects training objects (-1 IoU when none).
+  OccupancyScore ValidateTraining();
 
  private:
   struct Sample {
@@ -157,9 +194,8 @@ class Pretrainer {
   // Rank 0's part of a step over several ranks: the samples sent, own slots, the chain sum.
   double GroupStep(const std::function<PretrainSampleView(int64_t)>& sample);
   void PrepareEpoch(int64_t epoch);
-  // Fills the object's occupancy points of `indices` in the cloud's network frame.
-  static void NetworkPoints(const PretrainObject& object, const CloudSample& cloud, const std::vector<int64_t>& indices,
-                            ParameterVector<float>& points, std::vector<int8_t>& labels);
+  // Occupancy and latent health over (object, cloud) pairs of `objects`.
+  OccupancyScore Evaluate(const std::vector<PretrainObject>& objects, const std::vector<std::pair<int, int>>& work);
 
   VnEncoderLayout encoder_;
   OccupancyDecoderLayout decoder_;

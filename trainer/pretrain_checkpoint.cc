@@ -23,6 +23,18 @@ std::vector<std::string> SplitLines(const std::string& text) {
   return lines;
 }
 
+// The health columns of the history (PretrainHistoryRow), by dataset name.
+const std::vector<std::pair<const char*, double PretrainHistoryRow::*>>& HealthColumns() {
+  static const std::vector<std::pair<const char*, double PretrainHistoryRow::*>> columns = {
+      {"validation_iou_best", &PretrainHistoryRow::validation_iou_best},
+      {"best_threshold", &PretrainHistoryRow::best_threshold},
+      {"train_iou", &PretrainHistoryRow::train_iou},
+      {"latent_second_fraction", &PretrainHistoryRow::latent_second_fraction},
+      {"latent_rank2_fraction", &PretrainHistoryRow::latent_rank2_fraction},
+      {"latent_up_cos", &PretrainHistoryRow::latent_up_cos}};
+  return columns;
+}
+
 }  // namespace
 
 void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& e) {
@@ -64,6 +76,11 @@ void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& e) {
   file.Write<double>("history/train_bce", train, {n}, UncompressedDataset());
   file.Write<double>("history/validation_bce", validation, {n}, UncompressedDataset());
   file.Write<double>("history/validation_iou", iou, {n}, UncompressedDataset());
+  for (const auto& [name, member] : HealthColumns()) {
+    std::vector<double> column;
+    for (const auto& row : e.state.history) column.push_back(row.*member);
+    file.Write<double>("history/" + std::string(name), column, {n}, UncompressedDataset());
+  }
 }
 
 EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimizer) {
@@ -108,7 +125,7 @@ EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimiz
     e.state.pending_loss_sum = file.ReadScalar<double>("optimizer/pending_loss_sum");
     e.state.pending_loss_count = file.ReadScalar<int64_t>("optimizer/pending_loss_count");
   }
-  if (file.DatasetShape("history/step")[0] > 0) {
+  if (file.CheckedShape("history/step", 1)[0] > 0) {
     const auto steps = file.Read<int64_t>("history/step");
     const auto epochs = file.Read<double>("history/epoch");
     const auto train = file.Read<double>("history/train_bce");
@@ -116,6 +133,14 @@ EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimiz
     const auto iou = file.Read<double>("history/validation_iou");
     for (size_t i = 0; i < steps.size(); ++i)
       e.state.history.push_back(PretrainHistoryRow{steps[i], epochs[i], train[i], validation[i], iou[i]});
+    for (const auto& [name, member] : HealthColumns()) {  // absent in files of before 0.2.0: -1
+      const std::string dataset = "history/" + std::string(name);
+      if (!file.Exists(dataset)) continue;
+      const auto column = file.Read<double>(dataset);
+      NGDF_CHECK_INPUT(column.size() == steps.size(), path.string() << ": " << dataset << " has " << column.size()
+                                                                    << " rows, history/step " << steps.size());
+      for (size_t i = 0; i < steps.size(); ++i) e.state.history[i].*member = column[i];
+    }
   }
   return e;
 }

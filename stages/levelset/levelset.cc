@@ -104,7 +104,9 @@ ObjectData LoadObject(const StageContext& context, const std::string& id, const 
   NGDF_CHECK_INPUT(fs::exists(clouds_path), "the model works in the cloud frame, but "
                                                 << clouds_path.string() << " (the render stage's clouds of " << id
                                                 << ") is missing");
-  data.clouds = ReadCloudsFile(clouds_path).samples;
+  CloudsRecord rendered = ReadCloudsFile(clouds_path);
+  CheckUnscaledClouds(rendered, clouds_path);
+  data.clouds = std::move(rendered.samples);
   const int64_t clouds = static_cast<int64_t>(data.clouds.size());
   data.first_held_out = CloudSplit{info.held_out_clouds}.FirstEvaluationCloud(clouds);
   if (data.first_held_out == 0)

@@ -15,25 +15,34 @@
 namespace ngdf {
 
 struct OccupancyOptions {
-  int64_t points = 10000;  // labelled points per object
-  double padding = 0.1;    // bounding box growth, as a fraction of its size, on each side
+  int64_t points = 10000;            // labelled points per object
+  double padding = 0.1;              // bounding box growth, as a fraction of its size, on each side
+  std::string sampling = "uniform";  // uniform | jittered_grid
 
   template <class V>
   void Visit(V& v) {
-    v("points", points, "labelled points per object");
+    v("points", points, "labelled points per object (jittered_grid: rounded up to a cube, r^3)");
     v("padding", padding, "grow the bounding box by this fraction of its size on every side");
+    v("sampling", sampling,
+      "uniform: independent uniform points in the box; jittered_grid: NDF's, one point per cell of an r^3 grid "
+      "over the box (r = ceil(cbrt(points))), placed uniformly within its cell (half-voxel jitter), stored in a "
+      "seeded random order so that any prefix is spread over the box");
   }
   std::string Check() const;
 };
+
+// The grid resolution r of `sampling: jittered_grid`: the least r with r^3 >= points.
+int64_t JitteredGridResolution(int64_t points);
 
 // Generalised winding number of `point` with respect to the mesh: ~1 inside, ~0 outside.
 double WindingNumber(const TriangleMesh& mesh, const Eigen::Vector3d& point);
 
 OccupancyRecord MakeOccupancy(const std::string& object_id, const TriangleMesh& mesh, const OccupancyOptions& options,
-                              uint64_t seed, class ThreadPool* pool);
+                              uint64_t seed, class ThreadPool* pool, const CancellationToken* cancel = nullptr);
 
 class OccupancyStage : public StageWithOptions<OccupancyOptions> {
  public:
+  std::vector<std::string> LateOptions() const override { return {"sampling"}; }  // 0.2.0
   std::string name() const override { return "occupancy"; }
   std::vector<std::string> dependencies() const override { return {"ingest"}; }
   int schema_version() const override { return 1; }

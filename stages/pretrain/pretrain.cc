@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -22,13 +24,41 @@ namespace {
 
 namespace fs = std::filesystem;
 
+constexpr const char* kLogHeader =
+    "step,epoch,train_bce,validation_bce,validation_iou,validation_iou_best,best_threshold,train_iou,"
+    "latent_second_fraction,latent_rank2_fraction,latent_up_cos\n";
+
 std::string CsvLine(const PretrainHistoryRow& row) {
   std::ostringstream line;
-  line << row.step << ',' << row.epoch << ',' << row.train_bce << ',';
-  if (row.validation_bce >= 0) line << row.validation_bce;
-  line << ',';
-  if (row.validation_iou >= 0) line << row.validation_iou;
+  line << row.step << ',' << row.epoch << ',' << row.train_bce;
+  // -1 marks a column not measured; best_threshold is measured with validation_iou_best.
+  const std::pair<double, bool> columns[] = {{row.validation_bce, row.validation_bce >= 0},
+                                             {row.validation_iou, row.validation_iou >= 0},
+                                             {row.validation_iou_best, row.validation_iou_best >= 0},
+                                             {row.best_threshold, row.validation_iou_best >= 0},
+                                             {row.train_iou, row.train_iou >= 0},
+                                             {row.latent_second_fraction, row.latent_second_fraction >= 0},
+                                             {row.latent_rank2_fraction, row.latent_rank2_fraction >= 0},
+                                             {row.latent_up_cos, row.latent_up_cos >= 0}};
+  for (const auto& [value, measured] : columns) {
+    line << ',';
+    if (measured) line << value;
+  }
   return line.str();
+}
+
+// The evaluation part of a log line: empty for a row without one.
+std::string HealthText(const PretrainHistoryRow& row) {
+  if (row.validation_iou < 0) return "";
+  std::ostringstream text;
+  text << std::setprecision(3) << " | held-out IoU " << row.validation_iou;
+  if (row.validation_iou_best >= 0)
+    text << " (best " << row.validation_iou_best << " at logit " << row.best_threshold << ")";
+  if (row.train_iou >= 0) text << ", training IoU " << row.train_iou;
+  if (row.latent_second_fraction >= 0)
+    text << ", latent: second fraction " << row.latent_second_fraction << ", rank>=2 " << row.latent_rank2_fraction
+         << ", |cos(z)| " << row.latent_up_cos;
+  return text.str();
 }
 
 }  // namespace
@@ -66,6 +96,16 @@ std::vector<std::string> HeldOutObjects(const std::vector<std::string>& ids, dou
   const size_t count = std::clamp<size_t>(size_t(std::llround(fraction * double(ids.size()))), 1, ids.size() - 1);
   std::vector<std::string> held_out;
   for (size_t i = 0; i < count; ++i) held_out.push_back(ranked[i].second);
+  std::sort(held_out.begin(), held_out.end());
+  return held_out;
+}
+
+std::vector<std::string> HeldOutObjectsByCategory(const std::vector<std::string>& ids, double fraction, uint64_t seed) {
+  std::map<std::string, std::vector<std::string>> categories;
+  for (const auto& id : ids) categories[id.substr(0, id.find('_'))].push_back(id);
+  std::vector<std::string> held_out;
+  for (const auto& [category, members] : categories)
+    for (auto& id : HeldOutObjects(members, fraction, seed)) held_out.push_back(std::move(id));
   std::sort(held_out.begin(), held_out.end());
   return held_out;
 }
@@ -125,7 +165,9 @@ std::vector<fs::path> PretrainStage::ItemOutputs(const StageContext& context, co
 nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageItem& item) {
   const std::vector<std::string> ids =
       ObjectsDoneInStages(context, dependencies(), options_.objects, "stages.pretrain.objects");
-  const std::vector<std::string> held_out_ids = HeldOutObjects(ids, options_.training.held_out_fraction, context.seed);
+  const std::vector<std::string> held_out_ids =
+      options_.held_out_by_category ? HeldOutObjectsByCategory(ids, options_.training.held_out_fraction, context.seed)
+                                    : HeldOutObjects(ids, options_.training.held_out_fraction, context.seed);
   std::vector<PretrainObject> train, held_out;
   const std::vector<std::string> train_ids = ReadPretrainObjects(context, ids, held_out_ids, train, held_out);
   Pretrainer trainer(options_.Encoder(), options_.Decoder(), std::move(train), std::move(held_out), options_.training,
@@ -160,7 +202,7 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
                         << held_out_ids.size() << " held out, " << trainer.total_steps() << " steps of "
                         << options_.training.batch_size);
   auto write_log = [&] {
-    std::string csv = "step,epoch,train_bce,validation_bce,validation_iou\n";
+    std::string csv = kLogHeader;
     for (const auto& line : log) csv += line + "\n";
     WriteFileAtomic(context.stage_dir / "log.csv", csv);
   };
@@ -168,9 +210,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   callbacks.log = [&](const PretrainHistoryRow& row, double samples_per_second) {
     log.push_back(CsvLine(row));
     LOG_INFO("pretrain: step " << row.step << "/" << trainer.total_steps() << " train BCE " << row.train_bce
-                               << (row.validation_iou >= 0 ? " held-out IoU " + std::to_string(row.validation_iou)
-                                                           : std::string())
-                               << " (" << std::llround(samples_per_second * 10) / 10.0 << " clouds/s)");
+                               << HealthText(row) << " (" << std::llround(samples_per_second * 10) / 10.0
+                               << " clouds/s)");
   };
   callbacks.checkpoint = [&](const PretrainState& state) {
     file.state = state;
@@ -188,9 +229,20 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   write_log();
   double last_iou = -1, last_bce = -1;
   PlotPretrainCurves(context.stage_dir / "loss.png", trainer.history(), last_iou, last_bce);
-  return {{"train_objects", train_ids.size()}, {"held_out_objects", held_out_ids},
-          {"steps", trainer.step()},           {"resumed", resumed},
-          {"held_out_iou", last_iou},          {"held_out_bce", last_bce}};
+  nlohmann::json summary = {{"train_objects", train_ids.size()}, {"held_out_objects", held_out_ids},
+                            {"steps", trainer.step()},           {"resumed", resumed},
+                            {"held_out_iou", last_iou},          {"held_out_bce", last_bce}};
+  for (auto it = trainer.history().rbegin(); it != trainer.history().rend(); ++it) {
+    if (it->validation_iou_best < 0) continue;
+    summary["held_out_iou_best"] = it->validation_iou_best;
+    summary["best_threshold"] = it->best_threshold;
+    summary["train_iou"] = it->train_iou;
+    summary["latent_second_fraction"] = it->latent_second_fraction;
+    summary["latent_rank2_fraction"] = it->latent_rank2_fraction;
+    summary["latent_up_cos"] = it->latent_up_cos;
+    break;
+  }
+  return summary;
 }
 
 std::unique_ptr<Stage> MakePretrainStage() { return std::make_unique<PretrainStage>(); }

@@ -22,6 +22,7 @@ struct PretrainStageOptions {
   int64_t latent_channels = 256;
   int64_t encoder_blocks = 5;
   double conv_pos_slope = 0.0;
+  bool held_out_by_category = false;
   int64_t decoder_width = 256;
   int64_t decoder_blocks = 5;
   PretrainOptions training;
@@ -33,7 +34,10 @@ struct PretrainStageOptions {
     v("hidden", hidden, "encoder hidden channels (NDF: 128)");
     v("latent_channels", latent_channels, "latent 3-vectors (NDF: 256, a 768-d latent)");
     v("encoder_blocks", encoder_blocks, "VN-ResNet blocks of the encoder (NDF: 5)");
-    v("conv_pos_slope", conv_pos_slope, "leaky slope of the encoder's first layer");
+    v("conv_pos_slope", conv_pos_slope, "leaky slope of the encoder's first layer (NDF: 0.2)");
+    v("held_out_by_category", held_out_by_category,
+      "hold out held_out_fraction of each category (the id up to its first '_') rather than of all objects, so "
+      "every category has held-out objects");
     v("decoder_width", decoder_width, "occupancy decoder width (NDF: 256)");
     v("decoder_blocks", decoder_blocks, "occupancy decoder ResNet blocks (NDF: 5)");
     training.Visit(v);
@@ -57,6 +61,10 @@ class PretrainStage : public StageWithOptions<PretrainStageOptions> {
   std::vector<std::string> OwnedPatterns() const override {
     return {"loss.png", "checkpoints/step_*.h5", "checkpoints/latest"};
   }
+  // 0.2.0: the split by category and the encoder's health measures.
+  std::vector<std::string> LateOptions() const override {
+    return {"held_out_by_category", "validation_points", "train_iou_objects", "collapse_check_step", "collapse_floor"};
+  }
 };
 
 std::unique_ptr<Stage> MakePretrainStage();
@@ -64,5 +72,7 @@ std::unique_ptr<Stage> MakePretrainStage();
 // The held-out objects: the `fraction` (at least one when fraction > 0 and there are two or
 // more objects) with the smallest hash of (seed, id); the split does not depend on the order.
 std::vector<std::string> HeldOutObjects(const std::vector<std::string>& ids, double fraction, uint64_t seed);
+// The same rule applied within each category (the id up to its first '_'); sorted.
+std::vector<std::string> HeldOutObjectsByCategory(const std::vector<std::string>& ids, double fraction, uint64_t seed);
 
 }  // namespace ngdf

@@ -39,6 +39,11 @@ std::string RenderOptions::Check() const {
   if (depth_noise_m < 0 || flying_pixel_m < 0) return "'depth_noise_m' and 'flying_pixel_m' must be >= 0";
   if (dropout < 0 || dropout >= 1) return "'dropout' must be in [0, 1)";
   if (max_attempts < 1) return "'max_attempts' must be >= 1";
+  if (camera_rig != "fixed" && camera_rig != "uniform")
+    return "'camera_rig' must be fixed or uniform, got '" + camera_rig + "'";
+  if (object_scale_range.size() != 2 || !(object_scale_range[0] > 0) ||
+      !(object_scale_range[1] >= object_scale_range[0]) || !(object_scale_range[1] <= 100))
+    return "'object_scale_range' must be [lo, hi] with 0 < lo <= hi <= 100";
   return "";
 }
 
@@ -60,6 +65,21 @@ std::vector<CameraModel> RenderOptions::Cameras() const {
     cameras.push_back(cam);
   }
   return cameras;
+}
+
+VisibilityCue MeasureVisibilityCue(const CloudsRecord& record) {
+  VisibilityCue cue;
+  if (record.samples.empty()) return cue;
+  for (const auto& sample : record.samples) {
+    // The object's origin is its surface centroid (ingest), so the offset of the cloud's mean
+    // from it is what the views' visibility adds.
+    const double up = (sample.cloud_mean - sample.world_from_object.translation()).z();
+    cue.mean_up_m += up;
+    cue.fraction_up += up > 0 ? 1.0 : 0.0;
+  }
+  cue.mean_up_m /= double(record.samples.size());
+  cue.fraction_up /= double(record.samples.size());
+  return cue;
 }
 
 uint64_t SampleSeed(uint64_t recipe_seed, const std::string& object_id, int sample) {
@@ -84,12 +104,32 @@ CloudSample RenderCloudSample(const ObjectRecord& object, const RenderOptions& o
     const Eigen::Matrix3d rotation = options.random_rotation ? UniformRotation(random) : Eigen::Matrix3d::Identity();
     CloudSample sample;
     sample.world_from_object = MakeIsometry(rotation, position);
-    std::vector<DepthImage> views = RenderViews(object.mesh, sample.world_from_object, cameras);
+    // The augmentations draw from a stream of their own, so renders without them keep their bytes.
+    Random augmentation(sample_seed, 0x61756700ULL + static_cast<uint64_t>(attempt));
+    for (int a = 0; a < 3; ++a)
+      sample.object_scale[a] = options.object_scale_range[0] == options.object_scale_range[1]
+                                   ? options.object_scale_range[0]
+                                   : augmentation.Uniform(options.object_scale_range[0], options.object_scale_range[1]);
+    if (options.camera_rig == "uniform") sample.world_from_rig = UniformRotation(augmentation);
+    // Turning the rig by R about the object is rendering the object turned by R^T before the
+    // fixed rig and turning what it sees by R.
+    const Eigen::Isometry3d rig = MakeIsometry(sample.world_from_rig, position - sample.world_from_rig * position);
+    TriangleMesh mesh = object.mesh;
+    if (sample.object_scale != Eigen::Vector3d::Ones())
+      for (int64_t v = 0; v < mesh.vertices.rows(); ++v)
+        mesh.vertices.row(v) = mesh.vertices.row(v).cwiseProduct(sample.object_scale.transpose());
+    std::vector<DepthImage> views = RenderViews(mesh, rig.inverse() * sample.world_from_object, cameras);
     std::vector<PointsF> clouds;
     int64_t total = 0;
     for (auto& view : views) {
       ApplySensorEffects(view, options.Effects(), random);
       clouds.push_back(BackProject(view, cameras[clouds.size()]));
+      if (!sample.world_from_rig.isIdentity(0)) {
+        const Eigen::Matrix3f turn = sample.world_from_rig.cast<float>();
+        const Eigen::RowVector3f shift = (position - sample.world_from_rig * position).cast<float>().transpose();
+        PointsF turned = (clouds.back() * turn.transpose()).rowwise() + shift;
+        clouds.back() = std::move(turned);
+      }
       total += clouds.back().rows();
     }
     best_count = std::max(best_count, int(total));
@@ -146,9 +186,13 @@ nlohmann::json RenderStage::RunItem(const StageContext& context, const StageItem
     redraws += s.attempts - 1;
     merged += s.merged_points;
   }
-  return {{"clouds", record.samples.size()},
-          {"redraws", redraws},
-          {"mean_merged_points", std::lround(merged / double(record.samples.size()))}};
+  nlohmann::json summary = {{"clouds", record.samples.size()},
+                            {"redraws", redraws},
+                            {"mean_merged_points", std::lround(merged / double(record.samples.size()))}};
+  const VisibilityCue cue = MeasureVisibilityCue(record);
+  summary["cue_mean_offset_up_mm"] = std::round(cue.mean_up_m * 1e4) / 10;
+  summary["cue_fraction_up"] = std::round(cue.fraction_up * 1e3) / 1e3;
+  return summary;
 }
 
 std::unique_ptr<Stage> MakeRenderStage() { return std::make_unique<RenderStage>(); }

@@ -29,6 +29,8 @@ struct RenderOptions {
   double flying_pixel_m = 0.0;
   int max_attempts = 20;  // redraws of a sample with too few points
   bool keep_full_cloud = false;
+  std::string camera_rig = "fixed";                  // fixed | uniform (the rig turned at random per sample)
+  std::vector<double> object_scale_range{1.0, 1.0};  // per-axis mesh scale factors [lo, hi]
 
   template <class V>
   void Visit(V& v) {
@@ -52,6 +54,13 @@ struct RenderOptions {
     v("flying_pixel_m", flying_pixel_m, "drop pixels at depth jumps larger than this (m); 0 = off");
     v("max_attempts", max_attempts, "draws of a sample before the object fails");
     v("keep_full_cloud", keep_full_cloud, "also store each merged cloud before sampling");
+    v("camera_rig", camera_rig,
+      "fixed: the cameras where the options put them; uniform: the whole rig turned by a uniformly random "
+      "rotation about the object per sample, so views come from every side (below too) and no world direction "
+      "marks the unseen side");
+    v("object_scale_range", object_scale_range,
+      "[lo, hi]: each sample scales the mesh along its own x, y, z by factors drawn uniformly from [lo, hi] "
+      "(NDF's anisotropic scale augmentation; for encoder pretraining only: fields refuse scaled clouds)");
   }
   std::string Check() const;
   std::vector<CameraModel> Cameras() const;  // before placement: intrinsics and world_from_camera
@@ -69,8 +78,19 @@ std::vector<DepthImage> RenderViews(const TriangleMesh& object_mesh, const Eigen
 
 uint64_t SampleSeed(uint64_t recipe_seed, const std::string& object_id, int sample);
 
+// The visibility cue of a set of renders: how far, along world +z, a cloud's mean sits from the
+// object's surface centroid (mean over the samples), and on what fraction of them it is above.
+// Cameras that look down put it above on most clouds (encoder-notes: 6.3 mm, 94%); a
+// world-fixed cue like that is one a rotation-equivariant latent collapses onto.
+struct VisibilityCue {
+  double mean_up_m = 0;
+  double fraction_up = 0;
+};
+VisibilityCue MeasureVisibilityCue(const CloudsRecord& record);
+
 class RenderStage : public StageWithOptions<RenderOptions> {
  public:
+  std::vector<std::string> LateOptions() const override { return {"camera_rig", "object_scale_range"}; }  // 0.2.0
   std::string name() const override { return "render"; }
   std::vector<std::string> dependencies() const override { return {"ingest"}; }
   int schema_version() const override { return 1; }

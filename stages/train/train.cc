@@ -48,7 +48,8 @@ void WriteLossPlot(const fs::path& path, const std::vector<HistoryRow>& history)
 }  // namespace
 
 std::string TrainStageOptions::Check() const {
-  if (hidden_width < 1) return "hidden_width must be >= 1, got " + std::to_string(hidden_width);
+  if (hidden_width < 1 || hidden_width > 65536)
+    return "hidden_width must be in 1..65536, got " + std::to_string(hidden_width);
   if (hidden_layers < 0 || hidden_layers > 64)
     return "hidden_layers must be in 0..64, got " + std::to_string(hidden_layers);
   for (double layer : weight_norm_layers)
@@ -59,6 +60,8 @@ std::string TrainStageOptions::Check() const {
   if (ensemble < 1 || ensemble > 64) return "ensemble must be in 1..64, got " + std::to_string(ensemble);
   std::string problem = sampler.Check();
   if (!problem.empty()) return problem;
+  // The model must fit in memory with Adam's two moments and a gradient per thread.
+  if (const std::string model = Model().Check(); !model.empty()) return model;
   return training.Check();
 }
 
@@ -108,8 +111,12 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
     } else {
       object.queries = ReadQueriesFile(queries);
     }
-    if (sampler.frame == PoseFrame::kCloud)
-      object.clouds = ReadCloudsFile(context.UpstreamItemPath("render", id)).samples;
+    if (sampler.frame == PoseFrame::kCloud) {
+      const fs::path clouds_path = context.UpstreamItemPath("render", id);
+      CloudsRecord clouds = ReadCloudsFile(clouds_path);
+      CheckUnscaledClouds(clouds, clouds_path);
+      object.clouds = std::move(clouds.samples);
+    }
     if (sampler.latent == LatentSource::kCached) {
       LatentsRecord latents = ReadLatentsFile(context.UpstreamItemPath("embed", id));
       NGDF_CHECK_INPUT(latents.latent_dim == sampler.latent_dim,

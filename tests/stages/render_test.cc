@@ -180,6 +180,90 @@ TEST(Render, SensorEffectsDropAndPerturbPoints) {
   EXPECT_GT(off, 500);
 }
 
+TEST(Render, TurnedRigAndScaledMeshPointsLieOnTheScaledSurfaceFacingTheTurnedCameras) {
+  RenderOptions options;
+  options.camera_rig = "uniform";
+  options.object_scale_range = {0.7, 1.4};
+  ASSERT_EQ(options.Check(), "");
+  const auto cameras = options.Cameras();
+  const ObjectRecord box = MakeObject(testing::BoxMesh(0.1), "box");
+  for (int s = 0; s < 2; ++s) {
+    const CloudSample sample = RenderCloudSample(box, options, cameras, SampleSeed(0, "box", s));
+    ASSERT_TRUE(sample.Augmented());
+    EXPECT_GE(sample.object_scale.minCoeff(), 0.7);
+    EXPECT_LE(sample.object_scale.maxCoeff(), 1.4);
+    EXPECT_GT((sample.object_scale - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff(), 1e-3);
+    EXPECT_NEAR(sample.world_from_rig.determinant(), 1.0, 1e-12);
+    // The object the cloud shows is the mesh scaled in its own frame; the cameras that saw it are
+    // the options' turned by the rig about the object.
+    ObjectRecord scaled = box;
+    for (int64_t v = 0; v < scaled.mesh.vertices.rows(); ++v)
+      scaled.mesh.vertices.row(v) = scaled.mesh.vertices.row(v).cwiseProduct(sample.object_scale.transpose());
+    const Eigen::Vector3d position = sample.world_from_object.translation();
+    const Eigen::Isometry3d rig = MakeIsometry(sample.world_from_rig, position - sample.world_from_rig * position);
+    std::vector<CameraModel> turned = cameras;
+    for (auto& camera : turned) camera.world_from_camera = rig * camera.world_from_camera;
+    ExpectPointsOnVisibleSurface(scaled, sample, turned);
+  }
+  // The fixed rig and unit scale draw nothing extra: the same sample as without the options.
+  RenderOptions plain;
+  const CloudSample a = RenderCloudSample(box, plain, plain.Cameras(), 9);
+  plain.object_scale_range = {1.0, 1.0};
+  plain.camera_rig = "fixed";
+  const CloudSample b = RenderCloudSample(box, plain, plain.Cameras(), 9);
+  EXPECT_FALSE(b.Augmented());
+  EXPECT_EQ(a.points, b.points);
+  options.object_scale_range = {1.2, 1.1};
+  EXPECT_NE(options.Check().find("object_scale_range"), std::string::npos);
+  options.object_scale_range = {1.0, 1.0};
+  options.camera_rig = "random";
+  EXPECT_NE(options.Check().find("camera_rig"), std::string::npos);
+}
+
+TEST(Render, TheTurnedRigRemovesTheWorldFixedVisibilityCue) {
+  // A sphere seen from above: the cloud's mean lies above its centre on every cloud. With the rig
+  // turned at random, on about half of them.
+  const ObjectRecord sphere = MakeObject(testing::SphereMesh(0.05), "sphere");
+  CloudsRecord fixed, turned;
+  RenderOptions options;
+  options.points = 300;
+  for (int s = 0; s < 40; ++s) fixed.samples.push_back(RenderCloudSample(sphere, options, options.Cameras(), s));
+  options.camera_rig = "uniform";
+  for (int s = 0; s < 40; ++s) turned.samples.push_back(RenderCloudSample(sphere, options, options.Cameras(), s));
+  const VisibilityCue before = MeasureVisibilityCue(fixed), after = MeasureVisibilityCue(turned);
+  EXPECT_EQ(before.fraction_up, 1.0);
+  EXPECT_GT(before.mean_up_m, 0.005);
+  EXPECT_GT(after.fraction_up, 0.25);
+  EXPECT_LT(after.fraction_up, 0.75);
+  EXPECT_LT(std::abs(after.mean_up_m), 0.5 * before.mean_up_m);
+}
+
+TEST(Render, CloudsFileKeepsTheAugmentationsAndFieldsRefuseScaledClouds) {
+  ScratchDir dir("render_augmented_file");
+  CloudsRecord record;
+  record.object_id = "box";
+  record.cameras = RenderOptions().Cameras();
+  RenderOptions options;
+  options.camera_rig = "uniform";
+  options.object_scale_range = {0.8, 1.25};
+  const ObjectRecord box = MakeObject(testing::BoxMesh(0.1), "box");
+  record.samples.push_back(RenderCloudSample(box, options, record.cameras, 3));
+  WriteCloudsFile(dir / "c.h5", record);
+  const CloudsRecord back = ReadCloudsFile(dir / "c.h5");
+  ASSERT_EQ(back.samples.size(), 1u);
+  EXPECT_EQ(back.samples[0].object_scale, record.samples[0].object_scale);
+  EXPECT_EQ(back.samples[0].world_from_rig, record.samples[0].world_from_rig);
+  try {
+    CheckUnscaledClouds(back, dir / "c.h5");
+    FAIL() << "a scaled cloud was accepted for a field";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("c.h5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("object_scale_range"), std::string::npos) << e.what();
+  }
+  record.samples[0].object_scale = Eigen::Vector3d::Ones();
+  EXPECT_NO_THROW(CheckUnscaledClouds(record, dir / "c.h5"));
+}
+
 TEST(Render, StageIsDeterministicAcrossThreadCounts) {
   SetLogLevel(LogLevel::kError);
   ScratchDir dir("render_stage");

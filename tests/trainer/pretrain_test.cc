@@ -5,6 +5,7 @@
 #include <cmath>
 #include <thread>
 
+#include "core/error.h"
 #include "core/geometry.h"
 #include "core/random.h"
 #include "stages/occupancy/occupancy.h"
@@ -158,6 +159,146 @@ TEST(PretrainTest, HeldOutSplitIsStableAndNeverEmptiesTheTrainingSet) {
   EXPECT_EQ(HeldOutObjects(reversed, 0.1, 0), held_out);
   EXPECT_EQ(HeldOutObjects({"a", "b"}, 0.9, 0).size(), 1u);
   EXPECT_TRUE(HeldOutObjects({"a"}, 0.5, 0).empty());
+}
+
+TEST(PretrainTest, HeldOutByCategoryHoldsOutObjectsOfEveryCategory) {
+  std::vector<std::string> ids;
+  for (const char* category : {"Bottle", "Bowl", "Mug"})
+    for (int i = 0; i < 7; ++i) ids.push_back(std::string(category) + "_" + std::to_string(i) + "_1.0");
+  const auto held_out = HeldOutObjectsByCategory(ids, 0.15, 0);
+  ASSERT_EQ(held_out.size(), 3u);  // round(0.15 x 7) = 1 per category
+  EXPECT_EQ(held_out[0].rfind("Bottle_", 0), 0u);
+  EXPECT_EQ(held_out[1].rfind("Bowl_", 0), 0u);
+  EXPECT_EQ(held_out[2].rfind("Mug_", 0), 0u);
+  std::vector<std::string> reversed(ids.rbegin(), ids.rend());
+  EXPECT_EQ(HeldOutObjectsByCategory(reversed, 0.15, 0), held_out);
+}
+
+TEST(OccupancyTest, JitteredGridPutsOnePointInEveryCell) {
+  const TriangleMesh sphere = testing::SphereMesh(0.05, 16, 32);
+  OccupancyOptions options;
+  options.points = 1000;
+  options.sampling = "jittered_grid";
+  ASSERT_EQ(options.Check(), "");
+  EXPECT_EQ(JitteredGridResolution(1000), 10);
+  EXPECT_EQ(JitteredGridResolution(1001), 11);
+  const OccupancyRecord record = MakeOccupancy("sphere", sphere, options, 1, nullptr);
+  ASSERT_EQ(record.count(), 1000);
+  // The padded box is [-0.06, 0.06]^3 (padding 0.1 of 0.1 on each side): cells of 0.012.
+  std::vector<int> per_cell(1000, 0);
+  for (int64_t i = 0; i < record.count(); ++i) {
+    int cell = 0;
+    for (int k = 2; k >= 0; --k) {
+      const int c = int(std::floor((double(record.points[size_t(3 * i + k)]) + 0.06) / 0.012));
+      ASSERT_GE(c, 0);
+      ASSERT_LT(c, 10);
+      cell = cell * 10 + c;
+    }
+    ++per_cell[size_t(cell)];
+    const Eigen::Vector3d p(record.points[size_t(3 * i)], record.points[size_t(3 * i + 1)],
+                            record.points[size_t(3 * i + 2)]);
+    EXPECT_EQ(record.inside[size_t(i)] != 0, WindingNumber(sphere, p) >= 0.5);
+  }
+  EXPECT_EQ(*std::min_element(per_cell.begin(), per_cell.end()), 1);
+  EXPECT_EQ(*std::max_element(per_cell.begin(), per_cell.end()), 1);
+  // The stored order is shuffled: the first 100 points are spread over the box, not one corner.
+  double mean_x = 0;
+  for (int i = 0; i < 100; ++i) mean_x += record.points[size_t(3 * i)] / 100.0;
+  EXPECT_LT(std::abs(mean_x), 0.015);
+  options.sampling = "grid";
+  EXPECT_NE(options.Check().find("sampling"), std::string::npos);
+}
+
+TEST(PretrainTest, OccupancyPointsFollowTheScaledMesh) {
+  // A point inside the unit-scale sphere lies at S p in the scaled object the cloud shows.
+  OccupancyRecord occupancy;
+  occupancy.points = {0.03f, 0.0f, 0.0f, 0.0f, 0.045f, 0.0f};
+  occupancy.inside = {1, 0};
+  occupancy.winding_number = {1, 0};
+  CloudSample cloud;
+  const Eigen::Matrix3d rotation = Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  cloud.world_from_object = MakeIsometry(rotation, Eigen::Vector3d(0.5, 0, 0.5));
+  cloud.cloud_mean = Eigen::Vector3d(0.51, 0.01, 0.52);
+  cloud.object_scale = Eigen::Vector3d(2.0, 0.5, 1.0);
+  ParameterVector<float> points;
+  std::vector<int8_t> labels;
+  OccupancyPointsInNetworkFrame(occupancy, cloud, {0, 1}, points, labels);
+  const Eigen::Vector3d expected0 =
+      rotation * Eigen::Vector3d(0.06, 0, 0) + Eigen::Vector3d(0.5, 0, 0.5) - cloud.cloud_mean;
+  const Eigen::Vector3d expected1 =
+      rotation * Eigen::Vector3d(0, 0.0225, 0) + Eigen::Vector3d(0.5, 0, 0.5) - cloud.cloud_mean;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(points[size_t(k)], expected0[k], 1e-7);
+    EXPECT_NEAR(points[size_t(3 + k)], expected1[k], 1e-7);
+  }
+  EXPECT_EQ(labels, (std::vector<int8_t>{1, 0}));
+}
+
+TEST(PretrainTest, EvaluationsReportTheEncodersHealthAndKeepItInTheCheckpoint) {
+  const testing::ScratchDir scratch("pretrain_health");
+  PretrainOptions options = TinyOptions(100);
+  options.train_iou_objects = 2;
+  Pretrainer trainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 6, 1), SphereObject("b", 0.06, 6, 2)},
+                     {SphereObject("c", 0.05, 2, 3)}, options, 0, 2);
+  ASSERT_TRUE(trainer.Run({}));
+  int evaluations = 0;
+  for (const auto& row : trainer.history()) {
+    if (row.validation_iou < 0) {
+      EXPECT_EQ(row.validation_iou_best, -1);
+      continue;
+    }
+    ++evaluations;
+    EXPECT_GE(row.validation_iou_best, row.validation_iou);  // logit 0 is one of the thresholds
+    EXPECT_GE(row.best_threshold, -8);
+    EXPECT_LE(row.best_threshold, 8);
+    EXPECT_GE(row.train_iou, 0);
+    EXPECT_LE(row.train_iou, 1);
+    EXPECT_GE(row.latent_second_fraction, 0);
+    EXPECT_LE(row.latent_second_fraction, 0.5);  // descending fractions: the second is at most half
+    EXPECT_GE(row.latent_rank2_fraction, 0);
+    EXPECT_LE(row.latent_rank2_fraction, 1);
+    EXPECT_GE(row.latent_up_cos, 0);
+    EXPECT_LE(row.latent_up_cos, 1 + 1e-12);
+  }
+  EXPECT_EQ(evaluations, 2);  // steps 50 and 100
+  // Spheres are learnt: the training objects' IoU is high too.
+  EXPECT_GT(trainer.history().back().train_iou, 0.6);
+  EncoderFile file;
+  file.encoder = TinyEncoder();
+  file.decoder = TinyDecoder();
+  file.state = trainer.Snapshot();
+  file.stamp = "s";
+  WriteEncoderFile(scratch / "e.h5", file);
+  const auto back = ReadEncoderFile(scratch / "e.h5").state.history;
+  ASSERT_EQ(back.size(), trainer.history().size());
+  for (size_t i = 0; i < back.size(); ++i) {
+    EXPECT_EQ(back[i].validation_iou_best, trainer.history()[i].validation_iou_best);
+    EXPECT_EQ(back[i].best_threshold, trainer.history()[i].best_threshold);
+    EXPECT_EQ(back[i].train_iou, trainer.history()[i].train_iou);
+    EXPECT_EQ(back[i].latent_second_fraction, trainer.history()[i].latent_second_fraction);
+    EXPECT_EQ(back[i].latent_rank2_fraction, trainer.history()[i].latent_rank2_fraction);
+    EXPECT_EQ(back[i].latent_up_cos, trainer.history()[i].latent_up_cos);
+  }
+}
+
+TEST(PretrainTest, ACollapsedLatentStopsTheRunWithAClearMessage) {
+  PretrainOptions options = TinyOptions(100);
+  // The second of three descending fractions is at most 0.5 (and 0.5 only for an exactly rank-2
+  // latent), so a floor of 0.49 stops the run at the first evaluation it checks.
+  options.collapse_check_step = 50;
+  options.collapse_floor = 0.49;
+  Pretrainer trainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1), SphereObject("b", 0.06, 4, 2)},
+                     {SphereObject("c", 0.05, 1, 3)}, options, 0, 1);
+  try {
+    trainer.Run({});
+    FAIL() << "the run did not stop";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("collapsed: at step 50"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("stages.pretrain.collapse_floor"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(trainer.step(), 50);
+  options.collapse_floor = 1.0;
+  EXPECT_NE(options.Check().find("collapse_floor"), std::string::npos);
 }
 
 TEST(CachedLatentTest, AugmentationRotatesEveryLatentVector) {
