@@ -320,6 +320,7 @@ void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& 
   const std::string extension = path.extension().string();
   if (extension == ".json") return InspectManifest(path, out);
   if (extension == ".h5" || extension == ".hdf5") {
+    ProbeUntrustedHdf5(path);  // any file a user names: a crash inside libhdf5 becomes an error
     H5File file(path, H5File::Mode::kRead);
     const std::string schema = file.HasAttribute("", "schema") ? file.GetStringAttribute("", "schema") : "";
     if (schema == kObjectSchema) {

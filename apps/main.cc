@@ -169,7 +169,13 @@ StageRegistry& Registry() {
   return registry;
 }
 
-void OnSignal(int) {
+// The signal that asked for the cancellation (SIGINT when none did): a cancelled command exits
+// with 128 + its number, as a shell reports a process ended by it (130 for Ctrl-C, 143 for
+// SIGTERM, which Slurm and timeout send).
+volatile std::sig_atomic_t g_cancel_signal = SIGINT;
+
+void OnSignal(int signal) {
+  g_cancel_signal = signal;
   GlobalCancellation().RequestCancel();
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
 }
@@ -407,7 +413,7 @@ int RunOnThisRank(int argc, char** argv) {
     code = ngdf::Main(argc, argv);
   } catch (const ngdf::Cancelled&) {
     ngdf::LogMessage(ngdf::LogLevel::kError, "interrupted; finished items are kept, run again to resume");
-    code = 130;
+    code = 128 + int(ngdf::g_cancel_signal);
   } catch (const ngdf::InputError& e) {
     ngdf::LogMessage(ngdf::LogLevel::kError, e.what());
     code = 2;

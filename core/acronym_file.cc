@@ -12,6 +12,7 @@ namespace fs = std::filesystem;
 
 AcronymGrasps ReadAcronymGrasps(const fs::path& path, int64_t max_grasps, double rigid_tolerance) {
   const std::string file = path.string();
+  ProbeUntrustedHdf5(path);  // a file from outside the workspace: libhdf5's own bugs contained
   const H5File grasps(path, H5File::Mode::kRead);
   AcronymGrasps out;
   Shape shape;
@@ -53,6 +54,7 @@ AcronymGrasps ReadAcronymGrasps(const fs::path& path, int64_t max_grasps, double
 }
 
 std::string ReadAcronymMeshFile(const fs::path& path) {
+  ProbeUntrustedHdf5(path);
   return H5File(path, H5File::Mode::kRead).ReadString("object/file");
 }
 

@@ -4,13 +4,21 @@
 
 #include <H5Cpp.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
 #include <mutex>
 #include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/thread_pool.h"
 
 namespace ngdf {
 namespace fs = std::filesystem;
@@ -174,6 +182,101 @@ struct H5File::Impl {
 namespace {
 std::atomic<bool> g_unclosable_files{false};
 }  // namespace
+
+namespace {
+
+// The child's walk: every dataset read whole (up to a bound) in its native type, every
+// attribute read; variable-length data reclaimed. Exit status 0 when all of it reads.
+herr_t ReadAttribute(hid_t object, const char* name, const H5A_info_t*, void*) {
+  const hid_t attribute = H5Aopen(object, name, H5P_DEFAULT);
+  if (attribute < 0) return 0;
+  const hid_t type = H5Aget_type(attribute), space = H5Aget_space(attribute);
+  const hid_t native = H5Tget_native_type(type, H5T_DIR_DEFAULT);
+  const hssize_t points = H5Sget_simple_extent_npoints(space);
+  const size_t size = native >= 0 ? H5Tget_size(native) : 0;
+  if (native >= 0 && points >= 0 && size > 0 && double(points) * double(size) < 1e8) {
+    std::vector<char> buffer(size_t(points) * size + 16);
+    if (H5Aread(attribute, native, buffer.data()) >= 0 &&
+        (H5Tdetect_class(native, H5T_VLEN) > 0 || H5Tis_variable_str(native) > 0))
+      H5Dvlen_reclaim(native, space, H5P_DEFAULT, buffer.data());
+  }
+  if (native >= 0) H5Tclose(native);
+  H5Sclose(space);
+  H5Tclose(type);
+  H5Aclose(attribute);
+  return 0;
+}
+
+herr_t ReadObject(hid_t root, const char* name, const H5L_info_t* info, void*) {
+  if (info->type != H5L_TYPE_HARD) return 0;
+  const hid_t object = H5Oopen(root, name, H5P_DEFAULT);
+  if (object < 0) return 0;
+  hsize_t index = 0;
+  H5Aiterate2(object, H5_INDEX_NAME, H5_ITER_NATIVE, &index, ReadAttribute, nullptr);
+  if (H5Iget_type(object) == H5I_DATASET) {
+    const hid_t type = H5Dget_type(object), space = H5Dget_space(object);
+    const hid_t native = H5Tget_native_type(type, H5T_DIR_DEFAULT);
+    const hssize_t points = H5Sget_simple_extent_npoints(space);
+    const size_t size = native >= 0 ? H5Tget_size(native) : 0;
+    if (native >= 0 && points > 0 && size > 0 && double(points) * double(size) < 1e9) {
+      std::vector<char> buffer(size_t(points) * size);
+      if (H5Dread(object, native, H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()) >= 0 &&
+          (H5Tdetect_class(native, H5T_VLEN) > 0 || H5Tis_variable_str(native) > 0))
+        H5Dvlen_reclaim(native, space, H5P_DEFAULT, buffer.data());
+    }
+    if (native >= 0) H5Tclose(native);
+    H5Sclose(space);
+    H5Tclose(type);
+  }
+  H5Oclose(object);
+  return 0;
+}
+
+[[noreturn]] void ProbeInChild(const fs::path& path) {
+  FaultPoint("hdf5_probe");  // NGDF_FAULT_KILL_AT=hdf5_probe:1: the child dies as on a libhdf5 crash
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) ::_exit(3);
+  hsize_t index = 0;
+  H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_NATIVE, &index, ReadAttribute, nullptr);
+  H5Lvisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, ReadObject, nullptr);
+  H5Fclose(file);
+  ::_exit(0);
+}
+
+}  // namespace
+
+void ProbeUntrustedHdf5(const fs::path& path, int timeout_seconds) {
+  if (!ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")) return;
+  CheckNotSpecialFile(path, "an HDF5 file");
+  pid_t pid = -1;
+  {
+    NGDF_H5_GUARD;  // no thread of this process is inside libhdf5 while it forks
+    pid = ::fork();
+  }
+  if (pid < 0) throw Error(path.string() + ": cannot fork to read the file apart: " + std::strerror(errno));
+  if (pid == 0) ProbeInChild(path);
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_seconds);
+  for (;;) {
+    const pid_t done = ::waitpid(pid, &status, WNOHANG);
+    if (done == pid) break;
+    if (done < 0 && errno != EINTR) throw Error(path.string() + ": lost the child reading the file");
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
+      throw InputError(path.string() + ": libhdf5 did not finish reading this file in " +
+                       std::to_string(timeout_seconds) + " s (killed); it is corrupt or crafted");
+    }
+    ::usleep(2000);
+  }
+  if (WIFSIGNALED(status))
+    throw InputError(path.string() + ": libhdf5 crashed reading this file (" + strsignal(WTERMSIG(status)) +
+                     "); it is corrupt or crafted");
+  if (WIFEXITED(status) && WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 3)
+    throw InputError(path.string() + ": libhdf5 failed reading this file (exit " + std::to_string(WEXITSTATUS(status)) +
+                     " of the reading process); it is corrupt or crafted");
+}
 
 bool Hdf5HasUnclosableFiles() { return g_unclosable_files; }
 

@@ -19,6 +19,14 @@ using Shape = std::vector<uint64_t>;
 // this ends by std::_Exit after flushing its output, with every other file already closed.
 bool Hdf5HasUnclosableFiles();
 
+// Reads every dataset and attribute of `path` in a forked child process, so that a crash or
+// hang inside libhdf5 on a corrupt or crafted file (Debian 12's 1.10.8 has such bugs: an
+// out-of-bounds read in H5HG_read, found by the hdf5_raw fuzz target) becomes an InputError
+// naming the file instead of ending the command. For files from outside the workspace (ACRONYM
+// grasp files, `ngdf inspect`); ngdf's own files are trusted. A no-op where forked children are
+// not safe (ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")).
+void ProbeUntrustedHdf5(const std::filesystem::path& path, int timeout_seconds = 120);
+
 // The product of `factors`, or UINT64_MAX where it would overflow: size arithmetic on shapes and
 // counts read from untrusted files never wraps to a small number.
 inline uint64_t SaturatingProduct(std::initializer_list<uint64_t> factors) {

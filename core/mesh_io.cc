@@ -22,6 +22,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/thread_pool.h"
 
 // Debian 12's assimp 5.2.5 is built with ASSIMP_BUILD_DEBUG: a malformed file can trip one of its
 // internal asserts, whose handler calls abort() and so would end the whole run, not just fail
@@ -226,36 +227,9 @@ ImportedGeometry ImportIsolated(const fs::path& path, int timeout_seconds) {
 
 constexpr int kMeshImportTimeoutSeconds = 600;
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
-
-int ThreadsOfThisProcess() {
-  std::error_code error;
-  int threads = 0;
-  for (fs::directory_iterator it("/proc/self/task", error), end; !error && it != end; it.increment(error)) ++threads;
-  return threads;
-}
-
-// glibc's malloc stays usable in the child of a multithreaded fork, but the sanitizers'
-// allocators in GCC 12 do not (a child deadlocked under ASan in the ingest tests). So sanitizer
-// builds import in this process while other threads run. NGDF_MESH_IMPORT_FORK=1 always forks
-// (the fuzz runs: their only other thread is libFuzzer's memory monitor), =0 never does (to
-// debug assimp in place).
-bool ImportInAChild() {
-  const char* choice = std::getenv("NGDF_MESH_IMPORT_FORK");
-  if (choice != nullptr && (std::string(choice) == "0" || std::string(choice) == "1"))
-    return std::string(choice) == "1";
-  return !kSanitized || ThreadsOfThisProcess() <= 1;
-}
+// NGDF_MESH_IMPORT_FORK=1 always forks (the fuzz runs: their only other thread is libFuzzer's
+// memory monitor), =0 never does (to debug assimp in place); otherwise as ForkedChildrenAreSafe.
+bool ImportInAChild() { return ForkedChildrenAreSafe("NGDF_MESH_IMPORT_FORK"); }
 
 }  // namespace
 

@@ -1,5 +1,7 @@
 #include "core/thread_pool.h"
 
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <system_error>
 
@@ -105,6 +107,37 @@ void ThreadPool::ParallelFor(int64_t count, const std::function<void(int64_t, in
   }
   if (error) std::rethrow_exception(error);
   if (cancel && cancel->IsCancelled()) throw Cancelled();
+}
+
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
+int ThreadsOfThisProcess() {
+  std::error_code error;
+  int threads = 0;
+  for (std::filesystem::directory_iterator it("/proc/self/task", error), end; !error && it != end; it.increment(error))
+    ++threads;
+  return threads;
+}
+
+}  // namespace
+
+bool ForkedChildrenAreSafe(const char* override_variable) {
+  const char* choice = std::getenv(override_variable);
+  if (choice != nullptr && (std::string(choice) == "0" || std::string(choice) == "1"))
+    return std::string(choice) == "1";
+  return !kSanitized || ThreadsOfThisProcess() <= 1;
 }
 
 }  // namespace ngdf

@@ -35,6 +35,12 @@ inline constexpr int kMaxThreads = 1024;
 // 0 means all hardware threads.
 int ResolveThreadCount(int requested);
 
+// Whether a fork(2)ed child may allocate and run library code: glibc's malloc stays usable in
+// the child of a multithreaded parent, but the sanitizers' allocators in GCC 12 do not (a child
+// deadlocked under ASan), so sanitizer builds say no while other threads run. The environment
+// variable `override_variable` set to 1 or 0 decides instead (fuzz runs, debugging in place).
+bool ForkedChildrenAreSafe(const char* override_variable);
+
 class ThreadPool {
  public:
   // Throws Error naming the count when the system cannot start that many threads (after

@@ -2,14 +2,16 @@
 # libFuzzer runs of the fuzz targets under tests/fuzz (clang, ASan + UBSan, coverage-guided).
 # Usage: scripts/fuzz.sh TARGET[,TARGET...]|all SECONDS [JOBS]   fuzz each for SECONDS (JOBS processes each)
 #        scripts/fuzz.sh seeds                       rewrite tests/fuzz/corpus/hdf5_raw/ from tests/fuzz/seeds.yaml
-# Targets: recipe hdf5 hdf5_raw mesh cloud (hdf5_raw reaches libhdf5's own bugs: see hdf5_fuzz.cc). Each run reads the seeds in tests/fuzz/corpus/TARGET/ and keeps
+# Targets: recipe hdf5 hdf5_raw mesh cloud depth (hdf5 covers every schema reader, the model and SDF
+# readers included; depth the .npy/.png depth images and camera files; hdf5_raw reaches libhdf5's own
+# bugs: see hdf5_fuzz.cc). The scheduled run, outside CI: scripts/fuzz.sh all 600 (10 minutes each). Each run reads the seeds in tests/fuzz/corpus/TARGET/ and keeps
 # what it finds in build-fuzz/corpus/TARGET/ (outside the tree); a crash is saved as
 # build-fuzz/artifacts/TARGET/crash-* and ends the run with a non-zero exit. Rerun one with
 # build-fuzz/tests/fuzz/TARGET_fuzz FILE, or with the ordinary build's TARGET_replay FILE.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="$root/build-fuzz"
-targets=(recipe hdf5 hdf5_raw mesh cloud)
+targets=(recipe hdf5 hdf5_raw mesh cloud depth)
 what="${1:?usage: scripts/fuzz.sh TARGET|all SECONDS [JOBS] | seeds}"
 
 configure() {

@@ -1,5 +1,5 @@
-// Fuzz targets for every HDF5 schema reader ngdf has (the ten ngdf.* schemas and the ACRONYM
-// grasp file); byte 0 of the input chooses the reader. Two targets are built from this file:
+// Fuzz targets for every HDF5 schema reader ngdf has (the ngdf.* schemas, the planner's SDF
+// grid and the ACRONYM grasp file); byte 0 of the input chooses the reader. Two targets are built from this file:
 //   hdf5:     the rest of the input is a program of datasets and attributes (names from the
 //             schemas, any shape, type and value, NaN and infinity included, shapes declared far
 //             larger than what is stored) that libhdf5 writes into a well-formed file: this
@@ -23,6 +23,7 @@
 #include "core/occupancy_file.h"
 #include "core/queries_file.h"
 #include "field/model_file.h"
+#include "planner/sdf_grid.h"
 #include "tests/fuzz/fuzz_util.h"
 #include "trainer/checkpoint.h"
 #include "trainer/pretrain_checkpoint.h"
@@ -67,12 +68,15 @@ void ReadWith(int reader, const fs::path& path) {
     case 10:
       (void)ngdf::ReadEncoderFile(path);
       break;
-    default:
+    case 11:
       (void)ngdf::ReadAcronymGrasps(path, 0, 1e-4);
+      break;
+    default:
+      (void)ngdf::ReadSdfFile(path);
       break;
   }
 }
-constexpr int kReaders = 12;
+constexpr int kReaders = 13;
 
 const char* const kNames[] = {"grasps/transforms",
                               "grasps/qualities/flex/object_in_gripper",
@@ -158,12 +162,19 @@ const char* const kNames[] = {"grasps/transforms",
                               "split/train_objects",
                               "split/held_out_objects",
                               "training/objects",
-                              "sampler/axis_readout"};
+                              "sampler/axis_readout",
+                              "min_corner",
+                              "delta",
+                              "cells",
+                              "values",
+                              "decoder/config/weight_norm_layers",
+                              "training/history/step"};
 const char* const kAttributes[] = {"schema",     "schema_version", "object_id",   "stamp", "step",      "total_steps",
                                    "batch_size", "seed",           "fingerprint", "count", "latent_dim"};
 const char* const kSchemas[] = {"ngdf.grasps",  "ngdf.valid_grasps", "ngdf.clouds",  "ngdf.occupancy",
                                 "ngdf.latents", "ngdf.labels",       "ngdf.queries", "ngdf.object",
-                                "ngdf.model",   "ngdf.checkpoint",   "ngdf.encoder", ""};
+                                "ngdf.model",   "ngdf.checkpoint",   "ngdf.encoder", "",
+                                "ngdf.sdf"};
 
 std::string PickName(ByteReader& in) {
   const uint8_t b = in.Byte();

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <chrono>
 #include <fstream>
 
 #include "core/clouds_file.h"
@@ -128,8 +129,9 @@ TEST_F(HostileInputTest, CloudsThatAreEmptyOrNotFiniteOrNotRigidAreRefused) {
   EXPECT_NO_THROW(ReadCloudsFile(path));
   record.samples[0].points(4, 1) = std::nanf("");
   WriteCloudsFile(path, record);
-  EXPECT_NE(InputErrorOf([&] { ReadCloudsFile(path); }).find("cloud.h5: clouds/points holds a value that is not finite"),
-            std::string::npos);
+  EXPECT_NE(
+      InputErrorOf([&] { ReadCloudsFile(path); }).find("cloud.h5: clouds/points holds a value that is not finite"),
+      std::string::npos);
   record.samples[0].points(4, 1) = 0;
   record.samples[0].cloud_mean = Eigen::Vector3d(0, std::nan(""), 0);
   WriteCloudsFile(path, record);
@@ -219,7 +221,8 @@ TEST_F(HostileInputTest, ShardRunsJoinAWorkspaceOnlyWithTheSameResolvedRecipe) {
 
 TEST_F(HostileInputTest, AWorkdirInsideTheObjectsRootIsRefused) {
   fs::create_directories(dir_ / "meshes/a");
-  std::ofstream(dir_ / "meshes/a/cube.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  std::ofstream(dir_ / "meshes/a/cube.obj")
+      << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
   std::ofstream(dir_ / "m.yaml") << "workdir: meshes/work\nthreads: 1\nobjects: {source: meshes, root: meshes, "
                                     "pattern: \"*\"}\nstages:\n  ingest: {}\n";
   std::string log;
@@ -234,11 +237,52 @@ TEST_F(HostileInputTest, OutOfBoundsCountsAndSecondYamlDocumentsNameTheKey) {
   EXPECT_NE(log.find("hidden_width must be in 1..65536"), std::string::npos) << log;
   EXPECT_EQ(Ngdf("run " + recipe.string() + " --set 'stages.ingest.max_grasps=3\n---\n4'", &log), 2) << log;
   EXPECT_NE(log.find("holds 2 YAML documents"), std::string::npos) << log;
+  // A trial count no machine holds is refused before anything is drawn.
+  const fs::path plain = WriteRecipe("p.yaml", "work", "  ingest: {}\n");
+  EXPECT_EQ(Ngdf("plan " + plain.string() + " --trials 99999999999", &log), 2) << log;
+  EXPECT_NE(log.find("stages.plan.trials must be in [1, 100000], got 99999999999"), std::string::npos) << log;
+}
+
+TEST_F(HostileInputTest, SigtermEndsALongItemWithinSecondsAndUnlocksTheWorkspace) {
+  const fs::path shared = SharedDataDir();
+  if (shared.empty()) GTEST_SKIP() << "shared data not found (set NGDF_SHARED_DATA)";
+  // Three million queries of a real mug take tens of seconds in one item.
+  std::ofstream(dir_ / "q.yaml") << "workdir: work\nthreads: 2\nobjects: {source: acronym, root: "
+                                 << (shared / "acronym").string()
+                                 << ", include: [\"Mug_10f6*\"]}\nstages:\n  ingest: {require_watertight: false}\n"
+                                    "  queries: {count: 3000000, positives: source}\n";
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + (dir_ / "q.yaml").string() + " --only ingest", &log), 0) << log;
+  const auto start = std::chrono::steady_clock::now();
+  const int rc =
+      Ngdf("run " + (dir_ / "q.yaml").string() + " --only queries", &log, "timeout --preserve-status -s TERM 3");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(rc, 143) << log;  // 128 + SIGTERM
+  EXPECT_LT(seconds, 8.0) << log;
+  EXPECT_NE(log.find("interrupted; finished items are kept"), std::string::npos) << log;
+  for (const auto& entry : fs::directory_iterator(dir_ / "work/queries"))
+    EXPECT_NE(entry.path().extension(), ".h5") << entry.path() << " was kept";
+  EXPECT_NO_THROW(WorkspaceLock(dir_ / "work", WorkspaceLock::Mode::kExclusive, "test"));
+}
+
+TEST_F(HostileInputTest, ACrashInsideLibhdf5OnAnOutsideFileBecomesANamedError) {
+  // Outside files (ACRONYM grasp files, inspect) are read once in a child process first; here the
+  // child is killed as a libhdf5 crash would kill it.
+  const fs::path grasps = dir_ / "acronym/grasps/Mug_fake0_0.001.h5";
+  std::string log;
+  ASSERT_EQ(Ngdf("inspect " + grasps.string(), &log), 0) << log;
+  EXPECT_EQ(Ngdf("inspect " + grasps.string(), &log, "NGDF_FAULT_KILL_AT=hdf5_probe:1"), 2) << log;
+  EXPECT_NE(log.find("Mug_fake0_0.001.h5: libhdf5 crashed reading this file"), std::string::npos) << log;
+  const fs::path recipe = WriteRecipe("r.yaml", "work", "  ingest: {}\n");
+  EXPECT_EQ(Ngdf("run " + recipe.string(), &log, "NGDF_FAULT_KILL_AT=hdf5_probe:1"), 1) << log;
+  EXPECT_NE(log.find("libhdf5 crashed reading this file"), std::string::npos) << log;
+  EXPECT_EQ(Ngdf("run " + recipe.string(), &log), 0) << log;  // the same files, read normally
 }
 
 TEST_F(HostileInputTest, InspectReadsAPointCloudAsOne) {
-  std::ofstream(dir_ / "c.pcd") << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
-                                   "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 0\n1 0 0\n0 2 0\n";
+  std::ofstream(dir_ / "c.pcd")
+      << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+         "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n0 0 0\n1 0 0\n0 2 0\n";
   std::string log;
   EXPECT_EQ(Ngdf("inspect " + (dir_ / "c.pcd").string(), &log), 0) << log;
   EXPECT_NE(log.find("c.pcd: point cloud, 3 points"), std::string::npos) << log;
