@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "apps/capture.h"
+#include "apps/eval_encoder.h"
 #include "apps/inspect.h"
 #include "core/allocator.h"
 #include "core/atomic_file.h"
@@ -42,6 +43,8 @@ commands:
                     (the paper's Table II); see ngdf plan --help
   perceive CAPTURE  segment a captured depth image or cloud, sample it, reconstruct its surface and SDF
                     (--out DIR); then ngdf plan --capture DIR --model FILE plans a grasp for it
+  eval-encoder ENCODER  judge a pretrained shape encoder on an ACRONYM-layout folder (--objects-root DIR):
+                    occupancy IoU, latent rank, equivariance per category; see ngdf eval-encoder --help
   stages            the stages this build knows and their options
   --version         print the version
 
@@ -67,6 +70,7 @@ struct Arguments {
   std::vector<std::pair<std::string, std::string>> levelset;  // value, stages.levelset key
   std::vector<std::pair<std::string, std::string>> plan;      // value, stages.plan key
   CaptureArguments capture;                                   // perceive, plan --capture
+  EncoderEvalArguments encoder_eval;                          // eval-encoder
   bool help = false;
 };
 
@@ -126,8 +130,19 @@ Arguments Parse(int argc, char** argv, int first) {
       args.levelset.emplace_back(value(i, arg), "samples");
     else if (arg == "--steps")
       args.levelset.emplace_back(value(i, arg), "steps");
-    else if (arg == "--seed")
+    else if (arg == "--seed") {
       args.levelset.emplace_back(value(i, arg), "seed");
+      args.encoder_eval.seed = IntValue(arg, args.levelset.back().first);
+    } else if (arg == "--objects-root")
+      args.encoder_eval.objects_root = value(i, arg);
+    else if (arg == "--categories")
+      args.encoder_eval.categories = Split(value(i, arg), ',');
+    else if (arg == "--clouds")
+      args.encoder_eval.clouds = IntValue(arg, value(i, arg));
+    else if (arg == "--points")
+      args.encoder_eval.points = IntValue(arg, value(i, arg));
+    else if (arg == "--camera-rig")
+      args.encoder_eval.camera_rig = value(i, arg);
     else if (arg == "--trials")
       args.plan.emplace_back(value(i, arg), "trials");
     else if (arg == "--variants")
@@ -137,9 +152,10 @@ Arguments Parse(int argc, char** argv, int first) {
       args.capture.model.push_back(args.plan.back().first);
     } else if (arg == "--intrinsics")
       args.capture.intrinsics = value(i, arg);
-    else if (arg == "--out" || arg == "--capture")
+    else if (arg == "--out" || arg == "--capture") {
       args.capture.out = value(i, arg);
-    else if (arg == "--reference-mesh")
+      args.encoder_eval.out = args.capture.out;
+    } else if (arg == "--reference-mesh")
       args.capture.reference_mesh = value(i, arg);
     else if (arg == "--registered-pose")
       args.capture.registered_pose = true;
@@ -283,6 +299,26 @@ int CommandLevelSet(Arguments args) {
   return 0;
 }
 
+int CommandEvalEncoder(Arguments args) {
+  if (args.help || args.positional.size() != 1) {
+    std::cout << "usage: ngdf eval-encoder ENCODER --objects-root DIR [--categories A,B] [--clouds N] [--points N]\n"
+                 "                         [--camera-rig uniform|fixed] [--workdir D] [--out CSV] [--seed S]\n"
+                 "                         [--threads N]\n"
+                 "  ENCODER  a pretrained encoder (pretrain/encoder.h5, or one of its checkpoints)\n"
+                 "  Renders --clouds clouds (default 8) of every object of DIR (the ACRONYM layout: grasps/ and\n"
+                 "  meshes/), labels --points occupancy points each (default 20000), in a resumable workspace\n"
+                 "  (--workdir, default eval_encoder/; its recipe is written beside it), and prints per category\n"
+                 "  the decoder's occupancy IoU at logit 0 and at the best threshold, the latent's eigenvalue\n"
+                 "  fractions and lean toward world z, and the equivariance error. --out writes a row per object,\n"
+                 "  with the encoder's split (train, held_out, unseen).\n";
+    return args.help ? 0 : 2;
+  }
+  args.encoder_eval.encoder = args.positional[0];
+  if (!args.overrides.workdir.empty()) args.encoder_eval.workdir = args.overrides.workdir;
+  if (args.overrides.threads >= 0) args.encoder_eval.threads = args.overrides.threads;
+  return RunEvalEncoder(args.encoder_eval);
+}
+
 int CommandPerceive(Arguments args) {
   if (args.help || args.positional.size() != 1) {
     std::cout << "usage: ngdf perceive DEPTH_OR_CLOUD [--intrinsics CAMERA.json] --out DIR [--reference-mesh MESH]\n"
@@ -381,6 +417,7 @@ int Main(int argc, char** argv) {
       {"plan", [](const Arguments& a) { return CommandPlan(a); }},
       {"perceive", [](const Arguments& a) { return CommandPerceive(a); }},
       {"stages", [](const Arguments&) { return CommandStages(); }},
+      {"eval-encoder", [](const Arguments& a) { return CommandEvalEncoder(a); }},
   };
   std::vector<std::string> names;
   for (const Command& entry : kCommands) {

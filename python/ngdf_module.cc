@@ -1,5 +1,6 @@
 // The ngdf Python module (pybind11): an exported grasp distance field (or an ensemble of them),
-// its encoder, and distances with their pose gradients for batches of poses.
+// its encoder, and distances with their pose gradients for batches of poses; a pretrained shape
+// encoder with its occupancy decoder.
 //
 //   import ngdf, numpy as np
 //   field = ngdf.Field("work/demo/export/ngdf_model.h5")      # or ngdf.Field([a, b, c])
@@ -20,6 +21,7 @@
 #include "core/geometry.h"
 #include "core/version.h"
 #include "planner/grasp_field.h"
+#include "trainer/pretrain_checkpoint.h"
 
 namespace py = pybind11;
 
@@ -109,6 +111,63 @@ class PyField {
   GraspField field_;
 };
 
+// A pretrained shape encoder (pretrain/encoder.h5): latents of clouds and the occupancy its
+// decoder predicts at points, both in the cloud's network frame (centred on the cloud's mean).
+class PyEncoder {
+ public:
+  explicit PyEncoder(const std::string& path)
+      : file_(ReadEncoderFile(path, false)), encoder_(file_.encoder), decoder_(file_.decoder) {}
+
+  py::dict Info() const {
+    py::dict out;
+    out["latent_dim"] = encoder_.config().latent_dim();
+    out["hidden"] = file_.encoder.hidden;
+    out["blocks"] = file_.encoder.blocks;
+    out["step"] = file_.state.step;
+    out["total_steps"] = file_.total_steps;
+    out["train_objects"] = file_.train_objects;
+    out["held_out_objects"] = file_.held_out_objects;
+    return out;
+  }
+
+  py::array_t<float> Embed(const FloatArray& points) {
+    CheckCloud(points, "embed");
+    std::vector<float> latent(size_t(encoder_.config().latent_dim()));
+    VnEncodeInference(encoder_, file_.state.params.data(), points.data(), points.shape(0), encoder_ws_, latent.data());
+    py::array_t<float> out(static_cast<py::ssize_t>(latent.size()));
+    std::copy(latent.begin(), latent.end(), out.mutable_data());
+    return out;
+  }
+
+  // Occupancy logits (> 0: inside) of (M, 3) points for a latent.
+  py::array_t<float> Occupancy(const FloatArray& latent, const FloatArray& points) {
+    NGDF_CHECK_INPUT(latent.size() == encoder_.config().latent_dim(),
+                     "occupancy: the latent has " << latent.size() << " values, the encoder's have "
+                                                  << encoder_.config().latent_dim());
+    for (py::ssize_t i = 0; i < latent.size(); ++i)
+      NGDF_CHECK_INPUT(std::isfinite(latent.data()[i]), "occupancy: the latent's value " << i << " is not finite");
+    CheckCloud(points, "occupancy");
+    py::array_t<float> logits(points.shape(0));
+    OccupancyForward(decoder_, file_.state.params.data() + encoder_.parameter_count(), latent.data(), points.data(),
+                     points.shape(0), decoder_ws_, logits.mutable_data());
+    return logits;
+  }
+
+ private:
+  static void CheckCloud(const FloatArray& points, const char* what) {
+    NGDF_CHECK_INPUT(points.ndim() == 2 && points.shape(1) == 3, what << ": points must be an (N, 3) array");
+    NGDF_CHECK_INPUT(points.shape(0) > 0, what << ": no points; give at least one");
+    for (py::ssize_t i = 0; i < points.size(); ++i)
+      NGDF_CHECK_INPUT(std::isfinite(points.data()[i]), what << ": point " << i / 3 << " is not finite");
+  }
+
+  EncoderFile file_;
+  VnEncoderLayout encoder_;
+  OccupancyDecoderLayout decoder_;
+  VnEncoderWorkspace<float> encoder_ws_;
+  OccupancyDecoderWorkspace<float> decoder_ws_;
+};
+
 }  // namespace
 }  // namespace ngdf
 
@@ -131,4 +190,11 @@ PYBIND11_MODULE(ngdf, m) {
       .def("distances_and_gradients", &PyField::DistancesAndGradients, py::arg("poses"), py::arg("latent") = py::none(),
            "distances (n,) and their gradients (n, 6) with respect to a left perturbation exp([v; w]) of each "
            "wrist pose: [d/dv, d/dw]");
+  py::class_<ngdf::PyEncoder>(m, "Encoder")
+      .def(py::init<const std::string&>(), py::arg("path"), "load a pretrained shape encoder (pretrain/encoder.h5)")
+      .def_property_readonly("info", &ngdf::PyEncoder::Info, "its size, training step and object split")
+      .def("embed", &ngdf::PyEncoder::Embed, py::arg("points"),
+           "the latent (3C,) of an (N, 3) cloud in its network frame (centred on its mean)")
+      .def("occupancy", &ngdf::PyEncoder::Occupancy, py::arg("latent"), py::arg("points"),
+           "occupancy logits (M,) of (M, 3) points in the same frame (> 0: inside)");
 }

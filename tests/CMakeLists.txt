@@ -20,7 +20,7 @@ ngdf_add_test(stages_test
   SOURCES stages/checkpoint_folder_test.cc stages/ingest_test.cc stages/procedural_shapes_test.cc stages/render_test.cc stages/queries_test.cc stages/relabel_test.cc stages/filter_test.cc
   DEPS ngdf_test_util ngdf_stages LABELS unit)
 ngdf_add_test(integration_test
-  SOURCES integration/cli_test.cc integration/hostile_input_test.cc
+  SOURCES integration/cli_test.cc integration/hostile_input_test.cc integration/eval_encoder_test.cc
   DEPS ngdf_test_util ngdf_planner ngdf_trainer ngdf_perception ngdf_core LABELS integration)
 add_dependencies(integration_test ngdf)
 ngdf_add_test(stage_harness_test
@@ -39,7 +39,7 @@ ngdf_add_test(planner_test
 
 # The exported-field probe, the installed-package consumer test and the Python module's test.
 add_executable(field_probe tools/field_probe.cc)
-target_link_libraries(field_probe PRIVATE ngdf_planner ngdf_field)
+target_link_libraries(field_probe PRIVATE ngdf_planner ngdf_trainer ngdf_field)
 # How well a workdir's latents fix each object axis (latent_fit readouts; docs/results.md).
 add_executable(frame_probe tools/frame_probe.cc)
 target_link_libraries(frame_probe PRIVATE ngdf_field)

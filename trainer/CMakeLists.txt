@@ -7,4 +7,5 @@ ngdf_add_library(ngdf_trainer
     data_parallel.cc
     pretrain.cc
     pretrain_checkpoint.cc
+    encoder_eval.cc
   PUBLIC_DEPS ngdf_field ngdf_models ngdf_core)

@@ -428,8 +428,11 @@ double Threshold(int t) { return -8.0 + 0.25 * t; }
 
 }  // namespace
 
-OccupancyScore Pretrainer::Evaluate(const std::vector<PretrainObject>& objects,
-                                    const std::vector<std::pair<int, int>>& work) {
+OccupancyScore EvaluateOccupancy(const VnEncoderLayout& encoder, const OccupancyDecoderLayout& decoder,
+                                 const float* params, const std::vector<PretrainObject>& objects,
+                                 const std::vector<std::pair<int, int>>& work, int64_t max_points, ThreadTeam& team,
+                                 std::vector<VnEncoderWorkspace<float>>& encoder_ws,
+                                 std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws) {
   OccupancyScore score;
   if (work.empty()) return OccupancyScore{-1, -1, 0, -1, -1, -1, -1, -1, 0};
   std::vector<double> bce(work.size());
@@ -439,24 +442,23 @@ OccupancyScore Pretrainer::Evaluate(const std::vector<PretrainObject>& objects,
   std::vector<int64_t> inside(work.size());
   std::vector<Eigen::Vector3d> fractions(work.size());
   std::vector<double> up(work.size());
-  team_.Run([&](int member) {
+  team.Run([&](int member) {
     ParameterVector<float> points;
-    std::vector<float> logits, latent(size_t(encoder_.config().latent_dim()));
+    std::vector<float> logits, latent(size_t(encoder.config().latent_dim()));
     std::vector<int8_t> labels;
-    for (size_t w = size_t(member); w < work.size(); w += size_t(team_.size())) {
+    for (size_t w = size_t(member); w < work.size(); w += size_t(team.size())) {
       const PretrainObject& object = objects[size_t(work[w].first)];
       const CloudSample& cloud = object.clouds[size_t(work[w].second)];
-      const int64_t count = options_.validation_points > 0
-                                ? std::min<int64_t>(options_.validation_points, object.occupancy.count())
-                                : object.occupancy.count();
+      const int64_t count =
+          max_points > 0 ? std::min<int64_t>(max_points, object.occupancy.count()) : object.occupancy.count();
       std::vector<int64_t> indices(static_cast<size_t>(count));
       std::iota(indices.begin(), indices.end(), int64_t{0});
       OccupancyPointsInNetworkFrame(object.occupancy, cloud, indices, points, labels);
-      VnEncodeInference(encoder_, params_.data(), cloud.points.data(), int64_t(cloud.points.size() / 3),
-                        encoder_ws_[size_t(member)], latent.data());
+      VnEncodeInference(encoder, params, cloud.points.data(), int64_t(cloud.points.size() / 3),
+                        encoder_ws[size_t(member)], latent.data());
       logits.resize(indices.size());
-      OccupancyForward(decoder_, params_.data() + decoder_offset_, latent.data(), points.data(),
-                       int64_t(indices.size()), decoder_ws_[size_t(member)], logits.data());
+      OccupancyForward(decoder, params + encoder.parameter_count(), latent.data(), points.data(),
+                       int64_t(indices.size()), decoder_ws[size_t(member)], logits.data());
       bce[w] = BinaryCrossEntropyWithLogits<float>(logits.data(), labels.data(), int64_t(indices.size()), nullptr);
       both[w].fill(0);
       predicted[w].fill(0);
@@ -509,6 +511,12 @@ OccupancyScore Pretrainer::Evaluate(const std::vector<PretrainObject>& objects,
       score.best_threshold = Threshold(t);
     }
   return score;
+}
+
+OccupancyScore Pretrainer::Evaluate(const std::vector<PretrainObject>& objects,
+                                    const std::vector<std::pair<int, int>>& work) {
+  return EvaluateOccupancy(encoder_, decoder_, params_.data(), objects, work, options_.validation_points, team_,
+                           encoder_ws_, decoder_ws_);
 }
 
 bool Pretrainer::Run(const Callbacks& callbacks) {

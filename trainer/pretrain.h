@@ -151,6 +151,16 @@ void PretrainSlotGradients(const VnEncoderLayout& encoder, const OccupancyDecode
                            std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws, const std::vector<float*>& grads,
                            double* slot_loss);
 
+// Occupancy (pooled IoU at logit 0 and at the best threshold, BCE) and latent health of the
+// (object, cloud) pairs `work` of `objects` under the encoder and decoder whose parameters are
+// `params` (encoder then decoder), with at most `max_points` labelled points a cloud (0 = all);
+// the team splits the clouds, one workspace per member.
+OccupancyScore EvaluateOccupancy(const VnEncoderLayout& encoder, const OccupancyDecoderLayout& decoder,
+                                 const float* params, const std::vector<PretrainObject>& objects,
+                                 const std::vector<std::pair<int, int>>& work, int64_t max_points, ThreadTeam& team,
+                                 std::vector<VnEncoderWorkspace<float>>& encoder_ws,
+                                 std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws);
+
 // A rank above 0 serves one pretraining job (trainer/data_parallel.h).
 void ServePretrainJob(Communicator& comm, int64_t header_words);
 

@@ -279,6 +279,26 @@ TEST_F(HostileInputTest, ACrashInsideLibhdf5OnAnOutsideFileBecomesANamedError) {
   EXPECT_EQ(Ngdf("run " + recipe.string(), &log), 0) << log;  // the same files, read normally
 }
 
+TEST_F(HostileInputTest, ACameraPoseThatIsNotRigidIsRefusedNamingTheKey) {
+  const fs::path shared = SharedDataDir();
+  if (shared.empty()) GTEST_SKIP() << "shared data not found (set NGDF_SHARED_DATA)";
+  const std::string capture = (shared / "real-captures/mustard_depth.npy").string();
+  std::string log;
+  EXPECT_EQ(Ngdf("perceive " + capture + " --out " + (dir_ / "o").string() +
+                     " --set 'base_from_camera=[0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0]'",
+                 &log),
+            2)
+      << log;
+  EXPECT_NE(log.find("base_from_camera must be a rigid transform: last row is (0 0 0 0)"), std::string::npos) << log;
+  EXPECT_EQ(Ngdf("perceive " + capture + " --out " + (dir_ / "o").string() +
+                     " --set 'base_from_camera=[1000,0,0,0,0,1000,0,0,0,0,1000,0,0,0,0,1]'",
+                 &log),
+            2)
+      << log;
+  EXPECT_NE(log.find("rotation is not orthonormal"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(dir_ / "o/cloud.h5"));
+}
+
 TEST_F(HostileInputTest, InspectReadsAPointCloudAsOne) {
   std::ofstream(dir_ / "c.pcd")
       << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"

@@ -89,6 +89,44 @@ class FieldTest(unittest.TestCase):
             field.distances(np.tile(np.eye(4), (1, 1, 1)), latent)
 
 
+class EncoderTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory()
+        cls.path = os.path.join(cls.dir.name, "encoder.h5")
+        probe = os.path.join(BUILD, "tests", "field_probe")
+        subprocess.run([probe, "write-encoder", cls.path], check=True)
+        cls.reference = json.loads(subprocess.run([probe, "eval-encoder", cls.path], check=True, capture_output=True,
+                                                  text=True).stdout)
+
+    def test_embed_and_occupancy_match_the_cpp_encoder(self):
+        encoder = ngdf.Encoder(self.path)
+        self.assertEqual(encoder.info["latent_dim"], 12)
+        cloud = probe_cloud()
+        latent = encoder.embed(cloud)
+        np.testing.assert_allclose(latent, self.reference["latent"], rtol=1e-5, atol=1e-6)
+        logits = encoder.occupancy(latent, cloud[:16])
+        np.testing.assert_allclose(logits, self.reference["logits"], rtol=1e-5, atol=1e-6)
+
+    def test_the_latent_of_a_turned_cloud_is_the_turned_latent(self):
+        encoder = ngdf.Encoder(self.path)
+        c, s = np.cos(0.7), np.sin(0.7)
+        turn = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], np.float32)
+        cloud = probe_cloud()
+        latent = encoder.embed(cloud).reshape(-1, 3)
+        turned = encoder.embed(cloud @ turn.T).reshape(-1, 3)
+        np.testing.assert_allclose(turned, latent @ turn.T, atol=1e-5)
+
+    def test_bad_input_raises_value_error(self):
+        encoder = ngdf.Encoder(self.path)
+        with self.assertRaisesRegex(ValueError, "no points"):
+            encoder.embed(np.zeros((0, 3), np.float32))
+        with self.assertRaisesRegex(ValueError, "the latent has 2 values"):
+            encoder.occupancy(np.zeros(2, np.float32), probe_cloud())
+        with self.assertRaisesRegex(ValueError, "no such encoder file"):
+            ngdf.Encoder(os.path.join(self.dir.name, "absent.h5"))
+
+
 if __name__ == "__main__":
     result = unittest.main(exit=False, verbosity=2).result
     failed = len(result.failures) + len(result.errors)

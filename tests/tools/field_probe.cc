@@ -2,6 +2,8 @@
 // installed package (tests/consumer) and of the Python module (tests/python):
 //   field_probe write MODEL.h5   writes a cloud-frame field (latent: cached, a 2-block VN encoder)
 //   field_probe eval MODEL.h5    prints the probe cloud's latent and the values of ProbePoses
+//   field_probe write-encoder E.h5 / eval-encoder E.h5: a shape encoder at its initialisation, and
+//                                the probe cloud's latent and the logits of its first 16 points
 // as one JSON object: {"latent": [...], "poses": [[16 row-major]...], "distances": [...],
 // "gradients": [[6]...]}. The probe cloud and poses are the formulas below, which
 // tests/consumer/consumer.cc repeats.
@@ -14,6 +16,7 @@
 #include "core/gripper.h"
 #include "field/model_file.h"
 #include "planner/grasp_field.h"
+#include "trainer/pretrain_checkpoint.h"
 
 namespace {
 
@@ -100,8 +103,54 @@ int Eval(const std::string& path) {
 
 }  // namespace
 
+// A shape encoder file at its initialisation, and its latent and occupancy logits of the probe.
+int WriteEncoder(const std::string& path) {
+  EncoderFile file;
+  file.encoder.neighbours = 8;
+  file.encoder.hidden = 8;
+  file.encoder.latent_channels = 4;
+  file.encoder.blocks = 2;
+  file.decoder.latent_channels = 4;
+  file.decoder.width = 16;
+  file.decoder.blocks = 1;
+  const VnEncoderLayout encoder(file.encoder);
+  const OccupancyDecoderLayout decoder(file.decoder);
+  file.state.params.assign(size_t(encoder.parameter_count() + decoder.parameter_count()), 0.0f);
+  InitializeVnEncoder(encoder, 13, file.state.params.data());
+  InitializeOccupancyDecoder(decoder, 13, file.state.params.data() + encoder.parameter_count());
+  file.state.first_moment.assign(file.state.params.size(), 0.0f);
+  file.state.second_moment.assign(file.state.params.size(), 0.0f);
+  file.stamp = "field_probe";
+  file.total_steps = 1;
+  file.train_objects = {"probe"};
+  WriteEncoderFile(path, file);
+  return 0;
+}
+
+int EvalEncoder(const std::string& path) {
+  const EncoderFile file = ReadEncoderFile(path, false);
+  const VnEncoderLayout encoder(file.encoder);
+  const OccupancyDecoderLayout decoder(file.decoder);
+  const std::vector<float> cloud = ProbeCloud();
+  VnEncoderWorkspace<float> encoder_ws;
+  OccupancyDecoderWorkspace<float> decoder_ws;
+  std::vector<float> latent(size_t(encoder.config().latent_dim()));
+  VnEncodeInference(encoder, file.state.params.data(), cloud.data(), int64_t(cloud.size() / 3), encoder_ws,
+                    latent.data());
+  // The first 16 probe points, as occupancy queries.
+  std::vector<float> logits(16);
+  OccupancyForward(decoder, file.state.params.data() + encoder.parameter_count(), latent.data(), cloud.data(), 16,
+                   decoder_ws, logits.data());
+  std::cout << std::setprecision(9) << "{\"latent\": [";
+  for (size_t i = 0; i < latent.size(); ++i) std::cout << (i ? ", " : "") << latent[i];
+  std::cout << "], \"logits\": [";
+  for (size_t i = 0; i < logits.size(); ++i) std::cout << (i ? ", " : "") << logits[i];
+  std::cout << "]}\n";
+  return 0;
+}
+
 int main(int argc, char** argv) {
-  const std::string usage = "usage: field_probe write|eval MODEL.h5\n";
+  const std::string usage = "usage: field_probe write|eval|write-encoder|eval-encoder FILE.h5\n";
   if (argc != 3) {
     std::cerr << usage;
     return 2;
@@ -110,6 +159,8 @@ int main(int argc, char** argv) {
     const std::string command = argv[1];
     if (command == "write") return Write(argv[2]);
     if (command == "eval") return Eval(argv[2]);
+    if (command == "write-encoder") return WriteEncoder(argv[2]);
+    if (command == "eval-encoder") return EvalEncoder(argv[2]);
   } catch (const std::exception& e) {
     std::cerr << "field_probe: " << e.what() << "\n";
     return 1;

@@ -1,0 +1,102 @@
+// `ngdf eval-encoder` on a folder of ACRONYM-layout objects, and the evaluation it prints.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/geometry.h"
+#include "core/random.h"
+#include "core/strings.h"
+#include "tests/test_util.h"
+#include "trainer/encoder_eval.h"
+#include "trainer/pretrain_checkpoint.h"
+
+namespace ngdf::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+// An untrained encoder (its initialisation) with a split that names one of the objects.
+EncoderFile InitialEncoder() {
+  EncoderFile file;
+  file.encoder.neighbours = 8;
+  file.encoder.hidden = 8;
+  file.encoder.latent_channels = 8;
+  file.encoder.blocks = 2;
+  file.decoder.latent_channels = 8;
+  file.decoder.width = 16;
+  file.decoder.blocks = 1;
+  const VnEncoderLayout encoder(file.encoder);
+  const OccupancyDecoderLayout decoder(file.decoder);
+  file.state.params.assign(size_t(encoder.parameter_count() + decoder.parameter_count()), 0.0f);
+  InitializeVnEncoder(encoder, 3, file.state.params.data());
+  InitializeOccupancyDecoder(decoder, 3, file.state.params.data() + encoder.parameter_count());
+  file.state.first_moment.assign(file.state.params.size(), 0.0f);
+  file.state.second_moment.assign(file.state.params.size(), 0.0f);
+  file.stamp = "test";
+  file.total_steps = 1;
+  file.train_objects = {"Mug_fake0_0.001"};
+  file.held_out_objects = {"Bowl_fake1_0.001"};
+  return file;
+}
+
+TEST(EvalEncoderTest, PrintsEveryCategoryAndWritesARowPerObjectWithItsSplit) {
+  const ScratchDir dir("eval_encoder");
+  WriteFakeAcronymObject(dir / "acronym", {"Mug_fake0_0.001", "meshes/Mug/fake0.obj", 0.001, 20});
+  WriteFakeAcronymObject(dir / "acronym", {"Bowl_fake1_0.001", "meshes/Bowl/fake1.obj", 0.001, 20});
+  WriteFakeAcronymObject(dir / "acronym", {"Bowl_fake2_0.001", "meshes/Bowl/fake2.obj", 0.001, 20});
+  WriteEncoderFile(dir / "encoder.h5", InitialEncoder());
+  std::string log;
+  const std::string command = NgdfBinary().string() + " eval-encoder " + (dir / "encoder.h5").string() +
+                              " --objects-root " + (dir / "acronym").string() + " --clouds 2 --points 2000 --workdir " +
+                              (dir / "eval").string() + " --out " + (dir / "rows.csv").string() + " --threads 2";
+  ASSERT_EQ(RunCommand(command, &log), 0) << log;
+  EXPECT_NE(log.find("| Bowl | 2 | 4 | "), std::string::npos) << log;
+  EXPECT_NE(log.find("| Mug | 1 | 2 | "), std::string::npos) << log;
+  EXPECT_NE(log.find("objects by the encoder's split: 1 trained on, 1 held out, 1 never seen"), std::string::npos)
+      << log;
+  EXPECT_TRUE(fs::exists(dir / "eval.yaml"));  // the recipe of the renders, to rerun or inspect
+  const std::vector<std::string> rows = Split(FileBytes(dir / "rows.csv"), '\n');
+  ASSERT_GE(rows.size(), 4u);
+  EXPECT_EQ(rows[0].rfind("object,category,split,clouds,iou,best_iou", 0), 0u);
+  EXPECT_EQ(rows[1].rfind("Bowl_fake1_0.001,Bowl,held_out,2,", 0), 0u) << rows[1];
+  EXPECT_EQ(rows[2].rfind("Bowl_fake2_0.001,Bowl,unseen,2,", 0), 0u) << rows[2];
+  EXPECT_EQ(rows[3].rfind("Mug_fake0_0.001,Mug,train,2,", 0), 0u) << rows[3];
+  // A second run renders nothing again and prints the same table.
+  std::string again;
+  ASSERT_EQ(RunCommand(command, &again), 0) << again;
+  EXPECT_NE(again.find("== render: fresh"), std::string::npos) << again;
+  EXPECT_EQ(log.substr(log.find("| category")), again.substr(again.find("| category")));
+  EXPECT_EQ(RunCommand(NgdfBinary().string() + " eval-encoder " + (dir / "encoder.h5").string(), &log), 2);
+  EXPECT_NE(log.find("--objects-root DIR is required"), std::string::npos) << log;
+}
+
+TEST(EvalEncoderTest, TheLatentOfATurnedCloudIsTheTurnedLatent) {
+  // The VN encoder is SO(3)-equivariant: the error is float rounding, whatever the weights.
+  const EncoderFile file = InitialEncoder();
+  PretrainObject object;
+  object.id = "Mug_sphere_1";
+  object.occupancy.points = {0, 0, 0, 0.2f, 0, 0};
+  object.occupancy.inside = {1, 0};
+  object.occupancy.winding_number = {1, 0};
+  Random random(5);
+  for (int c = 0; c < 3; ++c) {
+    CloudSample cloud;
+    cloud.points.resize(64, 3);
+    for (int i = 0; i < 64; ++i) {
+      const Eigen::Vector3d p = UniformInBall(random, 1.0).normalized().cwiseProduct(Eigen::Vector3d(0.05, 0.03, 0.08));
+      cloud.points.row(i) = p.cast<float>().transpose();
+    }
+    object.clouds.push_back(cloud);
+  }
+  const EncoderEvaluation evaluation = EvaluateEncoder(file, {object}, 0, 7, 2);
+  ASSERT_EQ(evaluation.objects.size(), 1u);
+  ASSERT_EQ(evaluation.categories.size(), 1u);
+  EXPECT_LT(evaluation.objects[0].equivariance_error, 1e-4);
+  EXPECT_EQ(evaluation.objects[0].split, "unseen");
+  EXPECT_EQ(evaluation.categories[0].name, "Mug");
+  EXPECT_EQ(evaluation.categories[0].score.clouds, 3);
+  EXPECT_GE(evaluation.categories[0].score.best_iou, evaluation.categories[0].score.iou);
+}
+
+}  // namespace
+}  // namespace ngdf::testing
