@@ -30,8 +30,8 @@ std::string EvalRecipe(const EncoderEvalArguments& args, const fs::path& workdir
   std::ostringstream recipe;
   recipe << "# written by ngdf eval-encoder for " << fs::absolute(args.encoder).string() << "\n"
          << "name: eval_encoder\nworkdir: " << workdir.string() << "\nseed: " << args.seed
-         << "\nthreads: " << args.threads << "\nobjects:\n  source: acronym\n  root: "
-         << fs::absolute(args.objects_root).string() << "\n";
+         << "\nthreads: " << args.threads
+         << "\nobjects:\n  source: acronym\n  root: " << fs::absolute(args.objects_root).string() << "\n";
   if (!categories.empty()) recipe << "  categories: [" << categories << "]\n";
   recipe << "stages:\n  ingest: {require_watertight: false}\n  render: {clouds_per_object: " << args.clouds
          << ", points: 1500, camera_rig: " << args.camera_rig << "}\n  occupancy: {points: " << args.points
@@ -61,7 +61,8 @@ int RunEvalEncoder(const EncoderEvalArguments& args) {
   const Manifest rendered = ReadManifest(workdir / "render" / "manifest.json");
   for (const auto& [id, record] : ReadManifest(workdir / "occupancy" / "manifest.json").items) {
     const auto render = rendered.items.find(id);
-    if (record.status != ItemStatus::kDone || render == rendered.items.end() || render->second.status != ItemStatus::kDone)
+    if (record.status != ItemStatus::kDone || render == rendered.items.end() ||
+        render->second.status != ItemStatus::kDone)
       continue;
     PretrainObject object;
     object.id = id;
@@ -71,15 +72,15 @@ int RunEvalEncoder(const EncoderEvalArguments& args) {
   }
   const EncoderEvaluation evaluation =
       EvaluateEncoder(encoder, objects, 0, uint64_t(args.seed), ResolveThreadCount(args.threads));
-  std::cout << "encoder " << args.encoder << " (step " << encoder.state.step << " of " << encoder.total_steps
-            << "), " << objects.size() << " objects of " << args.objects_root << ", " << args.clouds
+  std::cout << "encoder " << args.encoder << " (step " << encoder.state.step << " of " << encoder.total_steps << "), "
+            << objects.size() << " objects of " << args.objects_root << ", " << args.clouds
             << " clouds each (camera rig " << args.camera_rig << ")\n\n"
             << evaluation.Table();
   int unseen = 0, held_out = 0, train = 0;
   for (const auto& row : evaluation.objects)
     (row.split == "train" ? train : row.split == "held_out" ? held_out : unseen) += 1;
-  std::cout << "\nobjects by the encoder's split: " << train << " trained on, " << held_out << " held out, "
-            << unseen << " never seen\n";
+  std::cout << "\nobjects by the encoder's split: " << train << " trained on, " << held_out << " held out, " << unseen
+            << " never seen\n";
   if (!args.out.empty()) {
     WriteFileAtomic(args.out, evaluation.ObjectsCsv());
     std::cout << "per-object rows: " << args.out << "\n";

@@ -9,14 +9,14 @@
 namespace ngdf {
 
 struct EncoderEvalArguments {
-  std::string encoder;                  // an encoder file (pretrain/encoder.h5 or a checkpoint)
-  std::string objects_root;             // --objects-root: the ACRONYM-layout folder
-  std::vector<std::string> categories;  // --categories: empty = every category found
-  int64_t clouds = 8;                   // --clouds: rendered clouds per object
-  int64_t points = 20000;               // --points: labelled occupancy points per object
-  std::string camera_rig = "uniform";   // --camera-rig: the views (uniform: from every side)
+  std::string encoder;                   // an encoder file (pretrain/encoder.h5 or a checkpoint)
+  std::string objects_root;              // --objects-root: the ACRONYM-layout folder
+  std::vector<std::string> categories;   // --categories: empty = every category found
+  int64_t clouds = 8;                    // --clouds: rendered clouds per object
+  int64_t points = 20000;                // --points: labelled occupancy points per object
+  std::string camera_rig = "uniform";    // --camera-rig: the views (uniform: from every side)
   std::string workdir = "eval_encoder";  // --workdir: the workspace of the renders and labels
-  std::string out;                      // --out: a CSV of the per-object rows
+  std::string out;                       // --out: a CSV of the per-object rows
   int threads = 0;
   int64_t seed = 0;
 };

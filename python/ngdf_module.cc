@@ -127,6 +127,8 @@ class PyEncoder {
     out["total_steps"] = file_.total_steps;
     out["train_objects"] = file_.train_objects;
     out["held_out_objects"] = file_.held_out_objects;
+    out["frame_head"] = file_.frame_head;
+    out["frame_turn_categories"] = file_.frame_turn_categories;
     return out;
   }
 
@@ -151,6 +153,30 @@ class PyEncoder {
     OccupancyForward(decoder_, file_.state.params.data() + encoder_.parameter_count(), latent.data(), points.data(),
                      points.shape(0), decoder_ws_, logits.mutable_data());
     return logits;
+  }
+
+  // The object's axes the frame head reads from a cloud: a (3, 3) rotation whose columns are x, y
+  // and z in the cloud's frame (z from the head's first direction, x its second made orthogonal).
+  py::array_t<double> Frame(const FloatArray& points) {
+    NGDF_CHECK_INPUT(file_.frame_head, "frame: this encoder was trained without a frame head "
+                                       "(stages.pretrain.frame_loss_weight = 0)");
+    const py::array_t<float> latent = Embed(points);
+    const auto [z, x] = FrameHeadDirections(file_.state.params.data() + encoder_.parameter_count() +
+                                                decoder_.parameter_count(),
+                                            file_.encoder.latent_channels, latent.data());
+    NGDF_CHECK_INPUT(z.norm() > 0, "frame: the frame head reads no direction from this cloud");
+    const Eigen::Vector3d unit_z = z.cast<double>().normalized();
+    Eigen::Vector3d unit_x = x.cast<double>() - x.cast<double>().dot(unit_z) * unit_z;
+    if (!(unit_x.norm() > 1e-9)) unit_x = unit_z.unitOrthogonal();
+    unit_x.normalize();
+    const Eigen::Vector3d unit_y = unit_z.cross(unit_x);
+    py::array_t<double> out(std::vector<py::ssize_t>{3, 3});
+    for (int r = 0; r < 3; ++r) {
+      out.mutable_data()[3 * r + 0] = unit_x[r];
+      out.mutable_data()[3 * r + 1] = unit_y[r];
+      out.mutable_data()[3 * r + 2] = unit_z[r];
+    }
+    return out;
   }
 
  private:
@@ -196,5 +222,8 @@ PYBIND11_MODULE(ngdf, m) {
       .def("embed", &ngdf::PyEncoder::Embed, py::arg("points"),
            "the latent (3C,) of an (N, 3) cloud in its network frame (centred on its mean)")
       .def("occupancy", &ngdf::PyEncoder::Occupancy, py::arg("latent"), py::arg("points"),
-           "occupancy logits (M,) of (M, 3) points in the same frame (> 0: inside)");
+           "occupancy logits (M,) of (M, 3) points in the same frame (> 0: inside)")
+      .def("frame", &ngdf::PyEncoder::Frame, py::arg("points"),
+           "the object's axes read by the frame head: a (3, 3) rotation, columns x, y, z in the cloud's frame; "
+           "ValueError for an encoder trained without one");
 }

@@ -10,6 +10,11 @@
 #     augmentation), the occupancy points with it;
 #   - 100 clouds per object; 103,823 labelled points per object on NDF's jittered grid, 1,500 fresh
 #     ones per cloud and step; NDF's conv_pos slope 0.2.
+#   - a frame head (stages.pretrain.frame_loss_weight) trains beside the occupancy: two equivariant
+#     directions read from the latent, pulled toward the object's z axis (every object) and x axis
+#     (mugs, whose handle the ingest stage's canonical_turn puts on +x), so that the latent must
+#     carry the object's pose, the turn about the axis included. The weight 0.5 was chosen before
+#     any run with it (the BCE starts near 0.35, the frame loss near 1).
 # A long job (hours on 2 cores): it checkpoints every 250 steps and resumes from the newest
 # checkpoint when rerun, so an interrupted run loses at most 250 steps:
 #   build/apps/ngdf run recipes/pretrain_encoder.yaml
@@ -36,6 +41,7 @@ objects:
 stages:
   ingest:
     require_watertight: false
+    canonical_turn: farthest_along_x
   render:
     clouds_per_object: 100
     points: 1500
@@ -65,3 +71,5 @@ stages:
     checkpoint_every: 250
     log_every: 25
     collapse_check_step: 10000
+    frame_loss_weight: 0.5
+    frame_turn_categories: [Mug]

@@ -73,10 +73,12 @@ EncoderEvaluation EvaluateEncoder(const EncoderFile& file, const std::vector<Pre
   NGDF_CHECK_INPUT(!objects.empty(), "eval-encoder: no objects to evaluate");
   const VnEncoderLayout encoder(file.encoder);
   const OccupancyDecoderLayout decoder(file.decoder);
-  NGDF_CHECK_INPUT(int64_t(file.state.params.size()) == encoder.parameter_count() + decoder.parameter_count(),
-                   "eval-encoder: the encoder file holds " << file.state.params.size() << " parameters, its "
-                                                           << "configuration needs "
-                                                           << encoder.parameter_count() + decoder.parameter_count());
+  const int64_t frame_offset = encoder.parameter_count() + decoder.parameter_count();
+  const float* frame_head = file.frame_head ? file.state.params.data() + frame_offset : nullptr;
+  NGDF_CHECK_INPUT(
+      int64_t(file.state.params.size()) == frame_offset + (file.frame_head ? FrameHeadParameterCount(file.encoder) : 0),
+      "eval-encoder: the encoder file holds " << file.state.params.size() << " parameters, its "
+                                              << "configuration needs " << frame_offset);
   ThreadTeam team(threads);
   std::vector<VnEncoderWorkspace<float>> encoder_ws(size_t(team.size()));
   std::vector<OccupancyDecoderWorkspace<float>> decoder_ws(size_t(team.size()));
@@ -91,9 +93,8 @@ EncoderEvaluation EvaluateEncoder(const EncoderFile& file, const std::vector<Pre
     row.category = CategoryOfId(row.name);
     row.split = train.count(row.name) ? "train" : held_out.count(row.name) ? "held_out" : "unseen";
     row.score = EvaluateOccupancy(encoder, decoder, file.state.params.data(), objects, AllClouds(objects, {o}),
-                                  max_points, team, encoder_ws, decoder_ws);
-    row.equivariance_error =
-        EquivarianceError(encoder, file.state.params.data(), objects[o], seed, team, encoder_ws);
+                                  max_points, team, encoder_ws, decoder_ws, frame_head, file.frame_turn_categories);
+    row.equivariance_error = EquivarianceError(encoder, file.state.params.data(), objects[o], seed, team, encoder_ws);
     row.objects = 1;
     by_category[row.category].push_back(o);
     evaluation.objects.push_back(row);
@@ -102,7 +103,7 @@ EncoderEvaluation EvaluateEncoder(const EncoderFile& file, const std::vector<Pre
     EncoderEvaluationRow row;
     row.name = row.category = category;
     row.score = EvaluateOccupancy(encoder, decoder, file.state.params.data(), objects, AllClouds(objects, members),
-                                  max_points, team, encoder_ws, decoder_ws);
+                                  max_points, team, encoder_ws, decoder_ws, frame_head, file.frame_turn_categories);
     for (size_t o : members)
       row.equivariance_error = std::max(row.equivariance_error, evaluation.objects[o].equivariance_error);
     row.objects = int64_t(members.size());
@@ -114,26 +115,28 @@ EncoderEvaluation EvaluateEncoder(const EncoderFile& file, const std::vector<Pre
 std::string EncoderEvaluation::Table() const {
   std::ostringstream out;
   out << "| category | objects | clouds | IoU at logit 0 | best IoU (logit) | BCE | second eigenvalue fraction | "
-         "clouds rank >= 2 | principal direction: mean abs cos with world z | equivariance error (max) |\n"
-         "|---|---|---|---|---|---|---|---|---|---|\n";
+         "clouds rank >= 2 | principal direction: mean abs cos with world z | equivariance error (max) | "
+         "frame head: z error, median (deg) | frame head: x error, median (deg) |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  const auto angle = [](double degrees) { return degrees < 0 ? std::string("-") : Fixed(degrees, 1); };
   for (const auto& row : categories)
     out << "| " << row.name << " | " << row.objects << " | " << row.score.clouds << " | " << Fixed(row.score.iou, 3)
         << " | " << Fixed(row.score.best_iou, 3) << " (" << Fixed(row.score.best_threshold, 2) << ") | "
         << Fixed(row.score.bce, 3) << " | " << Fixed(row.score.second_fraction, 4) << " | "
-        << Fixed(row.score.rank2_fraction, 3) << " | " << Fixed(row.score.up_cos, 3) << " | "
-        << row.equivariance_error << " |\n";
+        << Fixed(row.score.rank2_fraction, 3) << " | " << Fixed(row.score.up_cos, 3) << " | " << row.equivariance_error
+        << " | " << angle(row.score.frame_z_error_deg) << " | " << angle(row.score.frame_x_error_deg) << " |\n";
   return out.str();
 }
 
 std::string EncoderEvaluation::ObjectsCsv() const {
   std::ostringstream out;
   out << "object,category,split,clouds,iou,best_iou,best_threshold,bce,second_fraction,rank2_fraction,up_cos,"
-         "equivariance_error\n";
+         "equivariance_error,frame_z_error_deg,frame_x_error_deg\n";
   for (const auto& row : objects)
-    out << row.name << ',' << row.category << ',' << row.split << ',' << row.score.clouds << ',' << row.score.iou
-        << ',' << row.score.best_iou << ',' << row.score.best_threshold << ',' << row.score.bce << ','
+    out << row.name << ',' << row.category << ',' << row.split << ',' << row.score.clouds << ',' << row.score.iou << ','
+        << row.score.best_iou << ',' << row.score.best_threshold << ',' << row.score.bce << ','
         << row.score.second_fraction << ',' << row.score.rank2_fraction << ',' << row.score.up_cos << ','
-        << row.equivariance_error << '\n';
+        << row.equivariance_error << ',' << row.score.frame_z_error_deg << ',' << row.score.frame_x_error_deg << '\n';
   return out.str();
 }
 

@@ -40,6 +40,8 @@ std::string PretrainOptions::Check() const {
     problem << "validation_points, train_iou_objects and collapse_check_step must be >= 0";
   else if (!(collapse_floor >= 0 && collapse_floor < 1))
     problem << "collapse_floor must be in [0, 1)";
+  else if (!(frame_loss_weight >= 0 && frame_loss_weight <= 1e6))
+    problem << "frame_loss_weight must be in [0, 1e6], got " << frame_loss_weight;
   return problem.str();
 }
 
@@ -108,6 +110,59 @@ void ForEachSlotSample(int64_t batch, int slots, int first, int last, F&& f) {
 
 }  // namespace
 
+double FrameHeadLoss(const float* w, int64_t channels, const float* latent, const FrameHeadTargets& targets,
+                     double scale, float* w_grad, float* latent_grad) {
+  double loss = 0;
+  for (int k = 0; k < 2; ++k) {
+    if (!(k == 0 ? targets.has_z : targets.has_x)) continue;
+    const float* wk = w + k * channels;
+    Eigen::Vector3d v = Eigen::Vector3d::Zero();
+    for (int64_t c = 0; c < channels; ++c)
+      v += double(wk[c]) * Eigen::Vector3d(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
+    const Eigen::Vector3d t = (k == 0 ? targets.z : targets.x).cast<double>();
+    const double norm = v.norm();
+    if (!(norm > 1e-12)) {
+      loss += 1.0;
+      continue;
+    }
+    loss += 1.0 - v.dot(t) / norm;
+    if (!w_grad && !latent_grad) continue;
+    // d(1 - v.t / |v|) / dv = -(t / |v| - (v.t) v / |v|^3)
+    const Eigen::Vector3d g = -scale * (t / norm - v.dot(t) * v / (norm * norm * norm));
+    for (int64_t c = 0; c < channels; ++c) {
+      const Eigen::Vector3d z(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
+      if (w_grad) w_grad[k * channels + c] += float(z.dot(g));
+      if (latent_grad)
+        for (int d = 0; d < 3; ++d) latent_grad[3 * c + d] += float(double(wk[c]) * g[d]);
+    }
+  }
+  return loss;
+}
+
+std::pair<Eigen::Vector3f, Eigen::Vector3f> FrameHeadDirections(const float* w, int64_t channels, const float* latent) {
+  Eigen::Vector3f z = Eigen::Vector3f::Zero(), x = Eigen::Vector3f::Zero();
+  for (int64_t c = 0; c < channels; ++c) {
+    const Eigen::Vector3f v(latent[3 * c], latent[3 * c + 1], latent[3 * c + 2]);
+    z += w[c] * v;
+    x += w[channels + c] * v;
+  }
+  return {z, x};
+}
+
+FrameHeadTargets FrameTargetsOf(const std::string& object_id, const CloudSample& cloud,
+                                const std::vector<std::string>& turn_categories) {
+  // The network frame has the world's axes, so the object's axes are world_from_object's columns
+  // (the scale augmentation scales along them and the turned camera rig leaves them be).
+  FrameHeadTargets targets;
+  const Eigen::Matrix3d rotation = cloud.world_from_object.linear();
+  targets.z = rotation.col(2).cast<float>();
+  targets.has_z = true;
+  const std::string category = object_id.substr(0, object_id.find('_'));
+  targets.has_x = std::find(turn_categories.begin(), turn_categories.end(), category) != turn_categories.end();
+  if (targets.has_x) targets.x = rotation.col(0).cast<float>();
+  return targets;
+}
+
 struct Pretrainer::GroupJob {
   Communicator* comm = nullptr;
   bool mid_step = false;
@@ -123,9 +178,11 @@ void PretrainSlotGradients(const VnEncoderLayout& encoder, const OccupancyDecode
                            const std::function<PretrainSampleView(int64_t)>& sample, ThreadTeam& team,
                            std::vector<VnEncoderWorkspace<float>>& encoder_ws,
                            std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws, const std::vector<float*>& grads,
-                           double* slot_loss) {
+                           double* slot_loss, double frame_weight, double* slot_frame_loss) {
   const int64_t decoder_offset = encoder.parameter_count();
-  const size_t parameters = size_t(encoder.parameter_count() + decoder.parameter_count());
+  const int64_t frame_offset = encoder.parameter_count() + decoder.parameter_count();
+  const int64_t channels = encoder.config().latent_channels;
+  const size_t parameters = size_t(frame_offset + (frame_weight > 0 ? FrameHeadParameterCount(encoder.config()) : 0));
   team.Run([&](int member) {
     std::vector<float> logits(static_cast<size_t>(points_per_sample)), logit_grads(logits.size()),
         latent(size_t(encoder.config().latent_dim())), latent_grad(latent.size());
@@ -143,6 +200,11 @@ void PretrainSlotGradients(const VnEncoderLayout& encoder, const OccupancyDecode
         for (auto& v : logit_grads) v /= float(batch);
         OccupancyBackward(decoder, params + decoder_offset, decoder_ws[size_t(member)], logit_grads.data(),
                           g + decoder_offset, latent_grad.data());
+        if (frame_weight > 0) {
+          const double frame = FrameHeadLoss(params + frame_offset, channels, latent.data(), view.frame,
+                                             frame_weight / double(batch), g + frame_offset, latent_grad.data());
+          if (slot_frame_loss) slot_frame_loss[slot] += frame / double(batch);
+        }
         VnEncodeBackward(encoder, params, encoder_ws[size_t(member)], latent_grad.data(), g);
       }
     }
@@ -160,7 +222,10 @@ Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderCon
       seed_(seed),
       team_(threads),
       decoder_offset_(encoder_.parameter_count()),
-      params_(encoder_.parameter_count() + decoder_.parameter_count(), 0.0f),
+      frame_offset_(options.frame_loss_weight > 0 ? encoder_.parameter_count() + decoder_.parameter_count() : 0),
+      params_(encoder_.parameter_count() + decoder_.parameter_count() +
+                  (options.frame_loss_weight > 0 ? FrameHeadParameterCount(encoder) : 0),
+              0.0f),
       slot_grads_(size_t(std::clamp<int64_t>(options.batch_size, 1, kGradientSlots)),
                   ParameterVector<float>(params_.size(), 0.0f)),
       adam_(static_cast<int64_t>(params_.size()), AdamOptions{options.learning_rate}),
@@ -174,6 +239,13 @@ Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderCon
   for (auto& ws : encoder_ws_) ws.bf16_products = options.encoder_products == EncoderProducts::kBfloat16;
   InitializeVnEncoder(encoder_, seed, params_.data());
   InitializeOccupancyDecoder(decoder_, seed, params_.data() + decoder_offset_);
+  if (frame_offset_ > 0) {
+    // Small random readouts: a zero one has no direction to start from.
+    Random random(MixSeed(seed, 0x6672616d65ULL));
+    const double sigma = 1.0 / std::sqrt(double(encoder.latent_channels));
+    for (int64_t i = 0; i < FrameHeadParameterCount(encoder); ++i)
+      params_[size_t(frame_offset_ + i)] = float(sigma * random.Normal());
+  }
   for (size_t o = 0; o < train_.size(); ++o) {
     NGDF_CHECK_INPUT(!train_[o].clouds.empty(), train_[o].id << " has no rendered clouds to pretrain on");
     const int64_t clouds = options.clouds_per_object > 0
@@ -190,6 +262,8 @@ Pretrainer::Pretrainer(const VnEncoderConfig& encoder, const OccupancyDecoderCon
   Communicator& processes = group ? *group : World();
   NGDF_CHECK(processes.rank() == 0, "the Pretrainer runs on rank 0; rank " << processes.rank() << " serves");
   if (processes.size() == 1) return;
+  NGDF_CHECK_INPUT(frame_offset_ == 0, "stages.pretrain.frame_loss_weight > 0 runs in one process only (got "
+                                           << processes.size() << " MPI ranks)");
   const int slots = int(slot_grads_.size());
   NGDF_CHECK_INPUT(processes.size() <= slots, "pretraining over " << processes.size()
                                                                   << " MPI ranks needs as many gradient slots, one "
@@ -214,6 +288,7 @@ PretrainState Pretrainer::Snapshot() const {
   state.second_moment = adam_.second_moment();
   state.pending_loss_sum = pending_loss_sum_;
   state.pending_loss_count = pending_loss_count_;
+  state.pending_frame_loss_sum = pending_frame_loss_sum_;
   state.history = history_;
   return state;
 }
@@ -228,6 +303,7 @@ void Pretrainer::Restore(const PretrainState& state) {
   adam_.second_moment() = state.second_moment;
   pending_loss_sum_ = state.pending_loss_sum;
   pending_loss_count_ = state.pending_loss_count;
+  pending_frame_loss_sum_ = state.pending_frame_loss_sum;
   history_ = state.history;
 }
 
@@ -266,6 +342,7 @@ double Pretrainer::Step() {
   std::vector<ParameterVector<float>> points(static_cast<size_t>(batch));
   std::vector<std::vector<int8_t>> labels(static_cast<size_t>(batch));
   std::vector<const CloudSample*> clouds(static_cast<size_t>(batch));
+  std::vector<FrameHeadTargets> frames(static_cast<size_t>(batch));
   team_.Run([&](int member) {
     std::vector<int64_t> indices(static_cast<size_t>(options_.points_per_sample));
     for (int64_t b = member; b < batch; b += team_.size()) {
@@ -276,19 +353,24 @@ double Pretrainer::Step() {
       for (auto& index : indices) index = int64_t(random.UniformInt(uint64_t(object.occupancy.count())));
       OccupancyPointsInNetworkFrame(object.occupancy, *clouds[size_t(b)], indices, points[size_t(b)],
                                     labels[size_t(b)]);
+      if (frame_offset_ > 0)
+        frames[size_t(b)] = FrameTargetsOf(object.id, *clouds[size_t(b)], options_.frame_turn_categories);
     }
   });
   const auto view = [&](int64_t b) {
     const CloudSample& cloud = *clouds[size_t(b)];
     return PretrainSampleView{cloud.points.data(), int64_t(cloud.points.size() / 3), points[size_t(b)].data(),
-                              labels[size_t(b)].data()};
+                              labels[size_t(b)].data(), frames[size_t(b)]};
   };
   if (group_) return GroupStep(view);
-  std::vector<double> slot_loss(static_cast<size_t>(slots), 0.0);
+  std::vector<double> slot_loss(static_cast<size_t>(slots), 0.0), slot_frame_loss(static_cast<size_t>(slots), 0.0);
   std::vector<float*> grads;
   for (auto& g : slot_grads_) grads.push_back(g.data());
   PretrainSlotGradients(encoder_, decoder_, params_.data(), batch, slots, 0, slots, options_.points_per_sample, view,
-                        team_, encoder_ws_, decoder_ws_, grads, slot_loss.data());
+                        team_, encoder_ws_, decoder_ws_, grads, slot_loss.data(),
+                        frame_offset_ > 0 ? options_.frame_loss_weight : 0.0, slot_frame_loss.data());
+  last_frame_loss_ = 0;
+  for (double l : slot_frame_loss) last_frame_loss_ += l;
   const int64_t adam_step = step_ + 1;
   const double scale = LearningRateScale(options_.learning_rate_schedule, step_, total_steps_);
   team_.Run([&](int member) {
@@ -432,7 +514,8 @@ OccupancyScore EvaluateOccupancy(const VnEncoderLayout& encoder, const Occupancy
                                  const float* params, const std::vector<PretrainObject>& objects,
                                  const std::vector<std::pair<int, int>>& work, int64_t max_points, ThreadTeam& team,
                                  std::vector<VnEncoderWorkspace<float>>& encoder_ws,
-                                 std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws) {
+                                 std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws, const float* frame_head,
+                                 const std::vector<std::string>& turn_categories) {
   OccupancyScore score;
   if (work.empty()) return OccupancyScore{-1, -1, 0, -1, -1, -1, -1, -1, 0};
   std::vector<double> bce(work.size());
@@ -441,7 +524,11 @@ OccupancyScore EvaluateOccupancy(const VnEncoderLayout& encoder, const Occupancy
   std::vector<std::array<int64_t, kThresholds>> both(work.size()), predicted(work.size());
   std::vector<int64_t> inside(work.size());
   std::vector<Eigen::Vector3d> fractions(work.size());
-  std::vector<double> up(work.size());
+  std::vector<double> up(work.size()), z_error(work.size(), -1), x_error(work.size(), -1);
+  const auto angle_deg = [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+    const double n = double(a.norm()) * double(b.norm());
+    return n > 0 ? std::acos(std::clamp(double(a.dot(b)) / n, -1.0, 1.0)) * 180.0 / M_PI : 180.0;
+  };
   team.Run([&](int member) {
     ParameterVector<float> points;
     std::vector<float> logits, latent(size_t(encoder.config().latent_dim()));
@@ -481,6 +568,16 @@ OccupancyScore EvaluateOccupancy(const VnEncoderLayout& encoder, const Occupancy
       }
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(second_moment);
       up[w] = std::abs(solver.eigenvectors().col(2).z());  // eigenvalues ascend: col 2 is the principal
+      if (frame_head) {
+        const int64_t channels = encoder.config().latent_channels;
+        const auto [z, x] = FrameHeadDirections(frame_head, channels, latent.data());
+        const FrameHeadTargets targets = FrameTargetsOf(object.id, cloud, turn_categories);
+        z_error[w] = angle_deg(z, targets.z);
+        if (targets.has_x && z.norm() > 0) {
+          const Eigen::Vector3f unit_z = z.normalized();
+          x_error[w] = angle_deg(x - x.dot(unit_z) * unit_z, targets.x);
+        }
+      }
     }
   });
   std::array<int64_t, kThresholds> total_both{}, total_predicted{};
@@ -500,6 +597,17 @@ OccupancyScore EvaluateOccupancy(const VnEncoderLayout& encoder, const Occupancy
   }
   score.clouds = int64_t(work.size());
   score.bce = weighted_bce / double(score.points);
+  const auto median = [](std::vector<double> values) {
+    values.erase(std::remove(values.begin(), values.end(), -1.0), values.end());
+    if (values.empty()) return -1.0;
+    std::sort(values.begin(), values.end());
+    return values.size() % 2 ? values[values.size() / 2]
+                             : 0.5 * (values[values.size() / 2 - 1] + values[values.size() / 2]);
+  };
+  if (frame_head) {
+    score.frame_z_error_deg = median(z_error);
+    score.frame_x_error_deg = median(x_error);
+  }
   auto iou_at = [&](int t) {
     const int64_t u = total_predicted[size_t(t)] + total_inside - total_both[size_t(t)];
     return u > 0 ? double(total_both[size_t(t)]) / double(u) : 0.0;
@@ -516,7 +624,7 @@ OccupancyScore EvaluateOccupancy(const VnEncoderLayout& encoder, const Occupancy
 OccupancyScore Pretrainer::Evaluate(const std::vector<PretrainObject>& objects,
                                     const std::vector<std::pair<int, int>>& work) {
   return EvaluateOccupancy(encoder_, decoder_, params_.data(), objects, work, options_.validation_points, team_,
-                           encoder_ws_, decoder_ws_);
+                           encoder_ws_, decoder_ws_, frame_head_params(), options_.frame_turn_categories);
 }
 
 bool Pretrainer::Run(const Callbacks& callbacks) {
@@ -528,6 +636,7 @@ bool Pretrainer::Run(const Callbacks& callbacks) {
     if (callbacks.should_stop && callbacks.should_stop()) return false;
     const auto started = Clock::now();
     pending_loss_sum_ += Step();
+    pending_frame_loss_sum_ += last_frame_loss_;
     ++pending_loss_count_;
     interval_seconds += std::chrono::duration<double>(Clock::now() - started).count();
     interval_samples += options_.batch_size;
@@ -538,6 +647,7 @@ bool Pretrainer::Run(const Callbacks& callbacks) {
       row.step = step_;
       row.epoch = double(step_) / double(steps_per_epoch_);
       row.train_bce = pending_loss_sum_ / double(pending_loss_count_);
+      if (frame_offset_ > 0) row.train_frame_loss = pending_frame_loss_sum_ / double(pending_loss_count_);
       if (validate) {
         const OccupancyScore score = Validate();
         row.validation_bce = score.bce;
@@ -548,6 +658,8 @@ bool Pretrainer::Run(const Callbacks& callbacks) {
           row.latent_second_fraction = score.second_fraction;
           row.latent_rank2_fraction = score.rank2_fraction;
           row.latent_up_cos = score.up_cos;
+          row.frame_z_error_deg = score.frame_z_error_deg;
+          row.frame_x_error_deg = score.frame_x_error_deg;
         }
         const OccupancyScore training = ValidateTraining();
         if (training.clouds > 0) row.train_iou = training.iou;
@@ -555,6 +667,7 @@ bool Pretrainer::Run(const Callbacks& callbacks) {
       history_.push_back(row);
       pending_loss_sum_ = 0;
       pending_loss_count_ = 0;
+      pending_frame_loss_sum_ = 0;
       if (callbacks.log) callbacks.log(row, interval_seconds > 0 ? double(interval_samples) / interval_seconds : 0);
       interval_seconds = 0;
       interval_samples = 0;

@@ -30,6 +30,28 @@ struct PretrainObject {
   std::vector<CloudSample> clouds;
 };
 
+// The frame head: two SO(3)-equivariant directions read linearly from the latent's 3-vectors,
+// v_k = sum_c w_kc z_c (k = 0 names the object's z axis, k = 1 its x axis: a mug's handle side),
+// so that turning the cloud turns them. Trained beside the occupancy with the loss
+// 1 - cos(v_0, z) for every object and 1 - cos(v_1, x) for the categories whose turn about z is
+// fixed (frame_turn_categories: a surface of revolution fixes only its axis). Its parameters
+// (2 x latent_channels) follow the decoder's.
+struct FrameHeadTargets {
+  Eigen::Vector3f z = Eigen::Vector3f::Zero(), x = Eigen::Vector3f::Zero();  // in the network frame
+  bool has_z = false, has_x = false;
+};
+inline int64_t FrameHeadParameterCount(const VnEncoderConfig& encoder) { return 2 * encoder.latent_channels; }
+// The loss of one latent (0 when the targets are empty); accumulates `scale` times its gradients
+// into w_grad (2C) and latent_grad (3C) when they are not null.
+double FrameHeadLoss(const float* w, int64_t channels, const float* latent, const FrameHeadTargets& targets,
+                     double scale, float* w_grad, float* latent_grad);
+// The two directions (unnormalised) of a latent.
+std::pair<Eigen::Vector3f, Eigen::Vector3f> FrameHeadDirections(const float* w, int64_t channels, const float* latent);
+// The object's axes in a cloud's network frame (world axes), the frame head's targets: z always,
+// x for an object whose category (the id up to its first '_') is one of `turn_categories`.
+FrameHeadTargets FrameTargetsOf(const std::string& object_id, const CloudSample& cloud,
+                                const std::vector<std::string>& turn_categories);
+
 // The encoder's matrix products in training: float, or bfloat16 inputs with float sums
 // (models/bf16_products.h). bfloat16 runs the encoder faster but its gradients differ from
 // double's by 0.4-31% per tensor once the weights leave their initialisation (float: 1e-5;
@@ -59,6 +81,8 @@ struct PretrainOptions {
   int64_t train_iou_objects = 8;       // training objects whose first cloud gives the training IoU
   int64_t collapse_check_step = 2000;  // from this step on, an evaluation whose latent collapsed stops the run
   double collapse_floor = 0.01;        // collapsed: the mean second eigenvalue fraction below this
+  double frame_loss_weight = 0;        // the frame head's loss beside the BCE; 0 = no frame head
+  std::vector<std::string> frame_turn_categories{"Mug"};  // categories whose x axis the head learns
 
   template <class V>
   void Visit(V& v) {
@@ -85,6 +109,12 @@ struct PretrainOptions {
       "from this step on, an evaluation whose held-out latents' mean second eigenvalue fraction is below "
       "collapse_floor stops the run with an error; 0 = never");
     v("collapse_floor", collapse_floor, "the second eigenvalue fraction below which the latent counts as collapsed");
+    v("frame_loss_weight", frame_loss_weight,
+      "weight of the frame head's loss (1 - cos of its two equivariant directions against the object's z and x "
+      "axes) beside the occupancy BCE; 0 = no frame head");
+    v("frame_turn_categories", frame_turn_categories,
+      "categories whose turn about z the frame head learns (its x axis; set ingest.canonical_turn so that x "
+      "means the same on every object, e.g. a mug's handle); other objects train the z axis alone");
   }
   std::string Check() const;
 };
@@ -106,6 +136,12 @@ struct PretrainHistoryRow {
   double latent_second_fraction = -1;
   double latent_rank2_fraction = -1;
   double latent_up_cos = -1;
+  // With a frame head: the training frame loss of the row's steps, and on the held-out clouds the
+  // median angle (degrees) of its z direction from the object's z and of its x direction (made
+  // orthogonal to z) from the object's x, the latter over the turn categories' clouds.
+  double train_frame_loss = -1;
+  double frame_z_error_deg = -1;
+  double frame_x_error_deg = -1;
 };
 
 struct PretrainState {
@@ -113,6 +149,7 @@ struct PretrainState {
   ParameterVector<float> params, first_moment, second_moment;  // encoder then decoder
   double pending_loss_sum = 0;
   int64_t pending_loss_count = 0;
+  double pending_frame_loss_sum = 0;
   std::vector<PretrainHistoryRow> history;
 };
 
@@ -126,6 +163,8 @@ struct OccupancyScore {
   double rank2_fraction = 0;   // fraction of the clouds of rank >= 2
   double up_cos = 0;           // mean |cos| of the principal direction with world z
   int64_t clouds = 0;
+  double frame_z_error_deg = -1;  // with a frame head: median angles of its directions (see above)
+  double frame_x_error_deg = -1;
 };
 
 // The object's labelled points of `indices` in the cloud's network frame: the object frame's
@@ -140,26 +179,32 @@ struct PretrainSampleView {
   int64_t cloud_points = 0;
   const float* points = nullptr;  // (points_per_sample, 3)
   const int8_t* labels = nullptr;
+  FrameHeadTargets frame;  // used when the frame head trains
 };
 
 // Slots [first, last) of a batch (sample b in slot b % slots): each slot's gradient (written)
 // and its summed loss, sample by sample in batch order; the team splits the slots.
+// With frame_weight > 0 the frame head (its parameters after the decoder's) trains too, and
+// slot_frame_loss gets each slot's summed frame loss.
 void PretrainSlotGradients(const VnEncoderLayout& encoder, const OccupancyDecoderLayout& decoder, const float* params,
                            int64_t batch, int slots, int first, int last, int64_t points_per_sample,
                            const std::function<PretrainSampleView(int64_t)>& sample, ThreadTeam& team,
                            std::vector<VnEncoderWorkspace<float>>& encoder_ws,
                            std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws, const std::vector<float*>& grads,
-                           double* slot_loss);
+                           double* slot_loss, double frame_weight = 0, double* slot_frame_loss = nullptr);
 
 // Occupancy (pooled IoU at logit 0 and at the best threshold, BCE) and latent health of the
 // (object, cloud) pairs `work` of `objects` under the encoder and decoder whose parameters are
 // `params` (encoder then decoder), with at most `max_points` labelled points a cloud (0 = all);
 // the team splits the clouds, one workspace per member.
+// `frame_head`: its parameters (null: none), scored against the objects' axes.
 OccupancyScore EvaluateOccupancy(const VnEncoderLayout& encoder, const OccupancyDecoderLayout& decoder,
                                  const float* params, const std::vector<PretrainObject>& objects,
                                  const std::vector<std::pair<int, int>>& work, int64_t max_points, ThreadTeam& team,
                                  std::vector<VnEncoderWorkspace<float>>& encoder_ws,
-                                 std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws);
+                                 std::vector<OccupancyDecoderWorkspace<float>>& decoder_ws,
+                                 const float* frame_head = nullptr,
+                                 const std::vector<std::string>& turn_categories = {});
 
 // A rank above 0 serves one pretraining job (trainer/data_parallel.h).
 void ServePretrainJob(Communicator& comm, int64_t header_words);
@@ -176,6 +221,8 @@ class Pretrainer {
   const OccupancyDecoderLayout& decoder_layout() const { return decoder_; }
   const float* encoder_params() const { return params_.data(); }
   const float* decoder_params() const { return params_.data() + decoder_offset_; }
+  // The frame head's parameters (2 x latent_channels), null without one.
+  const float* frame_head_params() const { return frame_offset_ > 0 ? params_.data() + frame_offset_ : nullptr; }
   int64_t step() const { return step_; }
   int64_t total_steps() const { return total_steps_; }
   int64_t training_samples() const { return static_cast<int64_t>(samples_.size()); }
@@ -214,6 +261,7 @@ class Pretrainer {
   uint64_t seed_;
   ThreadTeam team_;
   int64_t decoder_offset_ = 0;
+  int64_t frame_offset_ = 0;  // 0: no frame head
   ParameterVector<float> params_;
   // Gradients of the batch in kGradientSlots fixed slots (sample b in slot b % slots), summed in
   // slot order: the bytes do not depend on the thread count, and more threads than slots idle.
@@ -226,6 +274,8 @@ class Pretrainer {
   int64_t steps_per_epoch_ = 0, total_steps_ = 0, step_ = 0;
   double pending_loss_sum_ = 0;
   int64_t pending_loss_count_ = 0;
+  double pending_frame_loss_sum_ = 0;
+  double last_frame_loss_ = 0;  // the last step's
   std::vector<PretrainHistoryRow> history_;
   std::vector<VnEncoderWorkspace<float>> encoder_ws_;
   std::vector<OccupancyDecoderWorkspace<float>> decoder_ws_;

@@ -31,7 +31,10 @@ const std::vector<std::pair<const char*, double PretrainHistoryRow::*>>& HealthC
       {"train_iou", &PretrainHistoryRow::train_iou},
       {"latent_second_fraction", &PretrainHistoryRow::latent_second_fraction},
       {"latent_rank2_fraction", &PretrainHistoryRow::latent_rank2_fraction},
-      {"latent_up_cos", &PretrainHistoryRow::latent_up_cos}};
+      {"latent_up_cos", &PretrainHistoryRow::latent_up_cos},
+      {"train_frame_loss", &PretrainHistoryRow::train_frame_loss},
+      {"frame_z_error_deg", &PretrainHistoryRow::frame_z_error_deg},
+      {"frame_x_error_deg", &PretrainHistoryRow::frame_x_error_deg}};
   return columns;
 }
 
@@ -59,6 +62,17 @@ void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& e) {
   WriteTensors(file, "optimizer/exp_avg/decoder", decoder.tensors(), e.state.first_moment.data() + offset);
   WriteTensors(file, "optimizer/exp_avg_sq/encoder", encoder.tensors(), e.state.second_moment.data());
   WriteTensors(file, "optimizer/exp_avg_sq/decoder", decoder.tensors(), e.state.second_moment.data() + offset);
+  if (e.frame_head) {
+    const int64_t frame = offset + decoder.parameter_count(), n = FrameHeadParameterCount(e.encoder);
+    NGDF_CHECK(int64_t(e.state.params.size()) == frame + n, "encoder file: the frame head's parameters are missing");
+    file.WriteString("config/frame_head/turn_categories", JoinLines(e.frame_turn_categories));
+    file.Write<float>("frame_head/weights", e.state.params.data() + frame, {2, uint64_t(n / 2)});
+    if (e.state.first_moment.size() == e.state.params.size()) {
+      file.Write<float>("optimizer/exp_avg/frame_head", e.state.first_moment.data() + frame, {2, uint64_t(n / 2)});
+      file.Write<float>("optimizer/exp_avg_sq/frame_head", e.state.second_moment.data() + frame, {2, uint64_t(n / 2)});
+    }
+    file.WriteScalar<double>("optimizer/pending_frame_loss_sum", e.state.pending_frame_loss_sum);
+  }
   file.WriteScalar<double>("optimizer/pending_loss_sum", e.state.pending_loss_sum);
   file.WriteScalar<int64_t>("optimizer/pending_loss_count", e.state.pending_loss_count);
   std::vector<int64_t> steps;
@@ -111,8 +125,19 @@ EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimiz
   e.held_out_objects = SplitLines(file.ReadString("split/held_out_objects"));
   const VnEncoderLayout encoder(e.encoder);
   const OccupancyDecoderLayout decoder(e.decoder);
-  const int64_t offset = encoder.parameter_count(), total = offset + decoder.parameter_count();
+  e.frame_head = file.Exists("frame_head/weights");
+  const int64_t frame_parameters = e.frame_head ? FrameHeadParameterCount(e.encoder) : 0;
+  const int64_t offset = encoder.parameter_count(), frame = offset + decoder.parameter_count(),
+                total = frame + frame_parameters;
   e.state.params.assign(size_t(total), 0.0f);
+  if (e.frame_head) {
+    const Shape shape = file.CheckedShape("frame_head/weights", 2);
+    NGDF_CHECK_INPUT(shape[0] == 2 && int64_t(shape[1]) == e.encoder.latent_channels,
+                     path.string() << ": frame_head/weights must be (2, " << e.encoder.latent_channels << ")");
+    const auto weights = file.Read<float>("frame_head/weights");
+    std::copy(weights.begin(), weights.end(), e.state.params.begin() + frame);
+    e.frame_turn_categories = SplitLines(file.ReadString("config/frame_head/turn_categories"));
+  }
   ReadTensorsInto(file, "encoder", encoder.tensors(), e.state.params.data());
   ReadTensorsInto(file, "decoder", decoder.tensors(), e.state.params.data() + offset);
   if (with_optimizer) {
@@ -124,6 +149,18 @@ EncoderFile ReadEncoderFile(const std::filesystem::path& path, bool with_optimiz
     ReadTensorsInto(file, "optimizer/exp_avg_sq/decoder", decoder.tensors(), e.state.second_moment.data() + offset);
     e.state.pending_loss_sum = file.ReadScalar<double>("optimizer/pending_loss_sum");
     e.state.pending_loss_count = file.ReadScalar<int64_t>("optimizer/pending_loss_count");
+    if (e.frame_head) {
+      for (const char* moment : {"optimizer/exp_avg/frame_head", "optimizer/exp_avg_sq/frame_head"}) {
+        const Shape shape = file.CheckedShape(moment, 2);
+        NGDF_CHECK_INPUT(shape[0] == 2 && int64_t(shape[1]) == e.encoder.latent_channels,
+                         path.string() << ": " << moment << " must be (2, " << e.encoder.latent_channels << ")");
+        const auto values = file.Read<float>(moment);
+        auto& target =
+            std::string(moment).find("_sq") != std::string::npos ? e.state.second_moment : e.state.first_moment;
+        std::copy(values.begin(), values.end(), target.begin() + frame);
+      }
+      e.state.pending_frame_loss_sum = file.ReadScalar<double>("optimizer/pending_frame_loss_sum");
+    }
   }
   if (file.CheckedShape("history/step", 1)[0] > 0) {
     const auto steps = file.Read<int64_t>("history/step");

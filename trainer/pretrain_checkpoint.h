@@ -28,6 +28,10 @@ struct EncoderFile {
   uint64_t seed = 0;
   int64_t total_steps = 0;
   std::vector<std::string> train_objects, held_out_objects;
+  // The frame head (trainer/pretrain.h), when the encoder was trained with one: its parameters
+  // follow the decoder's in state.params (and the moments), datasets frame_head/weights.
+  bool frame_head = false;
+  std::vector<std::string> frame_turn_categories;
 };
 
 void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& file);

@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 
 constexpr const char* kLogHeader =
     "step,epoch,train_bce,validation_bce,validation_iou,validation_iou_best,best_threshold,train_iou,"
-    "latent_second_fraction,latent_rank2_fraction,latent_up_cos\n";
+    "latent_second_fraction,latent_rank2_fraction,latent_up_cos,train_frame_loss,frame_z_error_deg,frame_x_error_deg\n";
 
 std::string CsvLine(const PretrainHistoryRow& row) {
   std::ostringstream line;
@@ -39,7 +39,10 @@ std::string CsvLine(const PretrainHistoryRow& row) {
                                              {row.train_iou, row.train_iou >= 0},
                                              {row.latent_second_fraction, row.latent_second_fraction >= 0},
                                              {row.latent_rank2_fraction, row.latent_rank2_fraction >= 0},
-                                             {row.latent_up_cos, row.latent_up_cos >= 0}};
+                                             {row.latent_up_cos, row.latent_up_cos >= 0},
+                                             {row.train_frame_loss, row.train_frame_loss >= 0},
+                                             {row.frame_z_error_deg, row.frame_z_error_deg >= 0},
+                                             {row.frame_x_error_deg, row.frame_x_error_deg >= 0}};
   for (const auto& [value, measured] : columns) {
     line << ',';
     if (measured) line << value;
@@ -58,6 +61,8 @@ std::string HealthText(const PretrainHistoryRow& row) {
   if (row.latent_second_fraction >= 0)
     text << ", latent: second fraction " << row.latent_second_fraction << ", rank>=2 " << row.latent_rank2_fraction
          << ", |cos(z)| " << row.latent_up_cos;
+  if (row.frame_z_error_deg >= 0) text << ", frame z error " << row.frame_z_error_deg << " deg";
+  if (row.frame_x_error_deg >= 0) text << ", x error " << row.frame_x_error_deg << " deg";
   return text.str();
 }
 
@@ -182,6 +187,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   file.total_steps = trainer.total_steps();
   file.train_objects = train_ids;
   file.held_out_objects = held_out_ids;
+  file.frame_head = options_.training.frame_loss_weight > 0;
+  if (file.frame_head) file.frame_turn_categories = options_.training.frame_turn_categories;
 
   CheckpointFolder checkpoints(context.stage_dir, 2);
   std::vector<std::string> log;
@@ -210,6 +217,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   callbacks.log = [&](const PretrainHistoryRow& row, double samples_per_second) {
     log.push_back(CsvLine(row));
     LOG_INFO("pretrain: step " << row.step << "/" << trainer.total_steps() << " train BCE " << row.train_bce
+                               << (row.train_frame_loss >= 0 ? ", frame loss " + std::to_string(row.train_frame_loss)
+                                                             : std::string())
                                << HealthText(row) << " (" << std::llround(samples_per_second * 10) / 10.0
                                << " clouds/s)");
   };
@@ -240,6 +249,8 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
     summary["latent_second_fraction"] = it->latent_second_fraction;
     summary["latent_rank2_fraction"] = it->latent_rank2_fraction;
     summary["latent_up_cos"] = it->latent_up_cos;
+    if (it->frame_z_error_deg >= 0) summary["frame_z_error_deg"] = it->frame_z_error_deg;
+    if (it->frame_x_error_deg >= 0) summary["frame_x_error_deg"] = it->frame_x_error_deg;
     break;
   }
   return summary;

@@ -63,7 +63,8 @@ class PretrainStage : public StageWithOptions<PretrainStageOptions> {
   }
   // 0.2.0: the split by category and the encoder's health measures.
   std::vector<std::string> LateOptions() const override {
-    return {"held_out_by_category", "validation_points", "train_iou_objects", "collapse_check_step", "collapse_floor"};
+    return {"held_out_by_category", "validation_points", "train_iou_objects",    "collapse_check_step",
+            "collapse_floor",       "frame_loss_weight", "frame_turn_categories"};
   }
 };
 

@@ -117,6 +117,19 @@ class EncoderTest(unittest.TestCase):
         turned = encoder.embed(cloud @ turn.T).reshape(-1, 3)
         np.testing.assert_allclose(turned, latent @ turn.T, atol=1e-5)
 
+    def test_the_frame_head_gives_a_rotation_that_turns_with_the_cloud(self):
+        path = os.path.join(self.dir.name, "encoder_frame.h5")
+        subprocess.run([os.path.join(BUILD, "tests", "field_probe"), "write-encoder-frame", path], check=True)
+        encoder = ngdf.Encoder(path)
+        self.assertTrue(encoder.info["frame_head"])
+        cloud = probe_cloud()
+        frame = encoder.frame(cloud)
+        np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-9)
+        self.assertAlmostEqual(np.linalg.det(frame), 1.0, places=9)
+        c, s = np.cos(1.1), np.sin(1.1)
+        turn = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        np.testing.assert_allclose(encoder.frame((cloud @ turn.T).astype(np.float32)), turn @ frame, atol=1e-4)
+
     def test_bad_input_raises_value_error(self):
         encoder = ngdf.Encoder(self.path)
         with self.assertRaisesRegex(ValueError, "no points"):
@@ -125,6 +138,8 @@ class EncoderTest(unittest.TestCase):
             encoder.occupancy(np.zeros(2, np.float32), probe_cloud())
         with self.assertRaisesRegex(ValueError, "no such encoder file"):
             ngdf.Encoder(os.path.join(self.dir.name, "absent.h5"))
+        with self.assertRaisesRegex(ValueError, "trained without a frame head"):
+            encoder.frame(probe_cloud())
 
 
 if __name__ == "__main__":

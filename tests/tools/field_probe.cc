@@ -2,7 +2,8 @@
 // installed package (tests/consumer) and of the Python module (tests/python):
 //   field_probe write MODEL.h5   writes a cloud-frame field (latent: cached, a 2-block VN encoder)
 //   field_probe eval MODEL.h5    prints the probe cloud's latent and the values of ProbePoses
-//   field_probe write-encoder E.h5 / eval-encoder E.h5: a shape encoder at its initialisation, and
+//   field_probe write-encoder[-frame] E.h5 / eval-encoder E.h5: a shape encoder at its initialisation
+//                                (with a frame head: -frame), and
 //                                the probe cloud's latent and the logits of its first 16 points
 // as one JSON object: {"latent": [...], "poses": [[16 row-major]...], "distances": [...],
 // "gradients": [[6]...]}. The probe cloud and poses are the formulas below, which
@@ -104,7 +105,7 @@ int Eval(const std::string& path) {
 }  // namespace
 
 // A shape encoder file at its initialisation, and its latent and occupancy logits of the probe.
-int WriteEncoder(const std::string& path) {
+int WriteEncoder(const std::string& path, bool frame_head) {
   EncoderFile file;
   file.encoder.neighbours = 8;
   file.encoder.hidden = 8;
@@ -118,6 +119,12 @@ int WriteEncoder(const std::string& path) {
   file.state.params.assign(size_t(encoder.parameter_count() + decoder.parameter_count()), 0.0f);
   InitializeVnEncoder(encoder, 13, file.state.params.data());
   InitializeOccupancyDecoder(decoder, 13, file.state.params.data() + encoder.parameter_count());
+  if (frame_head) {
+    file.frame_head = true;
+    file.frame_turn_categories = {"Mug"};
+    for (int64_t i = 0; i < FrameHeadParameterCount(file.encoder); ++i)
+      file.state.params.push_back(0.3f * std::cos(1.7f * float(i) + 0.4f));
+  }
   file.state.first_moment.assign(file.state.params.size(), 0.0f);
   file.state.second_moment.assign(file.state.params.size(), 0.0f);
   file.stamp = "field_probe";
@@ -159,7 +166,8 @@ int main(int argc, char** argv) {
     const std::string command = argv[1];
     if (command == "write") return Write(argv[2]);
     if (command == "eval") return Eval(argv[2]);
-    if (command == "write-encoder") return WriteEncoder(argv[2]);
+    if (command == "write-encoder") return WriteEncoder(argv[2], false);
+    if (command == "write-encoder-frame") return WriteEncoder(argv[2], true);
     if (command == "eval-encoder") return EvalEncoder(argv[2]);
   } catch (const std::exception& e) {
     std::cerr << "field_probe: " << e.what() << "\n";

@@ -301,6 +301,118 @@ TEST(PretrainTest, ACollapsedLatentStopsTheRunWithAClearMessage) {
   EXPECT_NE(options.Check().find("collapse_floor"), std::string::npos);
 }
 
+// A mug-like shape: an egg (wider below its middle along z, so z has a sign) with a handle of
+// points on +x, seen as clouds at random orientations; the ids name it a Mug.
+PretrainObject HandledObject(const std::string& id, int clouds, uint64_t seed) {
+  PretrainObject object;
+  object.id = id;
+  OccupancyOptions options;
+  options.points = 600;
+  object.occupancy = MakeOccupancy(id, testing::SphereMesh(0.04, 12, 24), options, seed, nullptr);
+  Random random(seed);
+  for (int c = 0; c < clouds; ++c) {
+    CloudSample sample;
+    const Eigen::Matrix3d rotation = UniformRotation(random);
+    sample.world_from_object = MakeIsometry(rotation, Eigen::Vector3d(0, 0, 0.8));
+    sample.cloud_mean = Eigen::Vector3d(0, 0, 0.8);
+    sample.points.resize(64, 3);
+    for (int i = 0; i < 64; ++i) {
+      Eigen::Vector3d p = UniformInBall(random, 1.0).normalized();
+      p = i < 12 ? Eigen::Vector3d(0.05 + 0.005 * p.x(), 0.005 * p.y(), 0.01 * p.z())  // the handle
+                 : Eigen::Vector3d(0.03 * p.x() * (p.z() < 0 ? 1.4 : 1.0), 0.03 * p.y(), 0.05 * p.z());
+      sample.points.row(i) = (rotation * p).cast<float>().transpose();
+    }
+    const Eigen::RowVector3f mean = sample.points.colwise().mean();
+    sample.points.rowwise() -= mean;
+    object.clouds.push_back(sample);
+  }
+  return object;
+}
+
+TEST(FrameHeadTest, LossGradientsMatchFiniteDifferences) {
+  const int64_t channels = 5;
+  Random random(3);
+  std::vector<float> w(2 * channels), latent(3 * channels);
+  for (auto& v : w) v = float(random.Normal());
+  for (auto& v : latent) v = float(random.Normal());
+  FrameHeadTargets targets;
+  targets.z = Eigen::Vector3f(0.3f, -0.4f, 0.866f).normalized();
+  targets.x = Eigen::Vector3f(0.9f, 0.1f, -0.2f).normalized();
+  targets.has_z = targets.has_x = true;
+  std::vector<float> w_grad(w.size(), 0.0f), latent_grad(latent.size(), 0.0f);
+  FrameHeadLoss(w.data(), channels, latent.data(), targets, 1.0, w_grad.data(), latent_grad.data());
+  const double h = 1e-3;
+  for (auto* values : {&w, &latent}) {
+    const auto& grad = values == &w ? w_grad : latent_grad;
+    for (size_t i = 0; i < values->size(); ++i) {
+      const float kept = (*values)[i];
+      (*values)[i] = float(kept + h);
+      const double up = FrameHeadLoss(w.data(), channels, latent.data(), targets, 1.0, nullptr, nullptr);
+      (*values)[i] = float(kept - h);
+      const double down = FrameHeadLoss(w.data(), channels, latent.data(), targets, 1.0, nullptr, nullptr);
+      (*values)[i] = kept;
+      EXPECT_NEAR(grad[i], (up - down) / (2 * h), 2e-3) << (values == &w ? "w " : "latent ") << i;
+    }
+  }
+  // Without an x target the x readout gets no gradient.
+  targets.has_x = false;
+  std::fill(w_grad.begin(), w_grad.end(), 0.0f);
+  FrameHeadLoss(w.data(), channels, latent.data(), targets, 1.0, w_grad.data(), nullptr);
+  for (int64_t c = 0; c < channels; ++c) EXPECT_EQ(w_grad[size_t(channels + c)], 0.0f);
+}
+
+TEST(FrameHeadTest, LearnsTheAxesOfHeldOutTurnedObjectsAndResumesBitExactly) {
+  const testing::ScratchDir scratch("frame_head");
+  PretrainOptions options = TinyOptions(200);
+  options.frame_loss_weight = 1.0;
+  options.validate_every = 200;
+  options.train_iou_objects = 0;
+  auto make = [&](const PretrainOptions& o) {
+    return Pretrainer(TinyEncoder(), TinyDecoder(), {HandledObject("Mug_a_1", 12, 1), HandledObject("Mug_b_1", 12, 2)},
+                      {HandledObject("Mug_c_1", 8, 3)}, o, 0, 2);
+  };
+  Pretrainer trainer = make(options);
+  ASSERT_NE(trainer.frame_head_params(), nullptr);
+  const OccupancyScore before = trainer.Validate();
+  ASSERT_TRUE(trainer.Run({}));
+  const OccupancyScore after = trainer.Validate();
+  // From about 90 degrees (directions at random) to well under half of that in 200 steps.
+  EXPECT_LT(after.frame_z_error_deg, 30.0) << "before " << before.frame_z_error_deg;
+  EXPECT_LT(after.frame_x_error_deg, 30.0) << "before " << before.frame_x_error_deg;
+  EXPECT_LT(after.frame_z_error_deg, 0.5 * before.frame_z_error_deg);
+  EXPECT_LT(after.frame_x_error_deg, 0.5 * before.frame_x_error_deg);
+  EXPECT_GT(trainer.history().back().train_frame_loss, 0.0);
+  EXPECT_EQ(trainer.history().back().frame_z_error_deg, after.frame_z_error_deg);
+  // Stopped at step 7, saved, read back and resumed: the same weights, moments and history.
+  options.steps = 12;
+  Pretrainer straight = make(options);
+  straight.Run({});
+  Pretrainer first = make(options);
+  Pretrainer::Callbacks stop;
+  stop.should_stop = [&] { return first.step() == 7; };
+  EXPECT_FALSE(first.Run(stop));
+  EncoderFile file;
+  file.encoder = TinyEncoder();
+  file.decoder = TinyDecoder();
+  file.state = first.Snapshot();
+  file.stamp = "s";
+  file.frame_head = true;
+  file.frame_turn_categories = {"Mug"};
+  WriteEncoderFile(scratch / "step_7.h5", file);
+  const EncoderFile back = ReadEncoderFile(scratch / "step_7.h5");
+  EXPECT_TRUE(back.frame_head);
+  EXPECT_EQ(back.frame_turn_categories, std::vector<std::string>{"Mug"});
+  Pretrainer second = make(options);
+  second.Restore(back.state);
+  EXPECT_TRUE(second.Run({}));
+  const PretrainState a = straight.Snapshot(), b = second.Snapshot();
+  EXPECT_EQ(a.params, b.params);
+  EXPECT_EQ(a.first_moment, b.first_moment);
+  EXPECT_EQ(a.second_moment, b.second_moment);
+  ASSERT_EQ(a.history.size(), b.history.size());
+  for (size_t i = 0; i < a.history.size(); ++i) EXPECT_EQ(a.history[i].train_frame_loss, b.history[i].train_frame_loss);
+}
+
 TEST(CachedLatentTest, AugmentationRotatesEveryLatentVector) {
   TrainingObject object;
   QueriesRecord& q = object.queries;
