@@ -158,12 +158,13 @@ class PyEncoder {
   // The object's axes the frame head reads from a cloud: a (3, 3) rotation whose columns are x, y
   // and z in the cloud's frame (z from the head's first direction, x its second made orthogonal).
   py::array_t<double> Frame(const FloatArray& points) {
-    NGDF_CHECK_INPUT(file_.frame_head, "frame: this encoder was trained without a frame head "
-                                       "(stages.pretrain.frame_loss_weight = 0)");
+    NGDF_CHECK_INPUT(file_.frame_head,
+                     "frame: this encoder was trained without a frame head "
+                     "(stages.pretrain.frame_loss_weight = 0)");
     const py::array_t<float> latent = Embed(points);
-    const auto [z, x] = FrameHeadDirections(file_.state.params.data() + encoder_.parameter_count() +
-                                                decoder_.parameter_count(),
-                                            file_.encoder.latent_channels, latent.data());
+    const auto [z, x] =
+        FrameHeadDirections(file_.state.params.data() + encoder_.parameter_count() + decoder_.parameter_count(),
+                            file_.encoder.latent_channels, latent.data());
     NGDF_CHECK_INPUT(z.norm() > 0, "frame: the frame head reads no direction from this cloud");
     const Eigen::Vector3d unit_z = z.cast<double>().normalized();
     Eigen::Vector3d unit_x = x.cast<double>() - x.cast<double>().dot(unit_z) * unit_z;
