@@ -64,13 +64,17 @@ WorkspaceLock::WorkspaceLock(const fs::path& workdir, Mode mode, const std::stri
   if (!alone && mode == Mode::kExclusive) fail(errno);
   if (!alone) {
     int error = 0;
-    for (int attempt = 0; attempt < 100; ++attempt) {
+    // Up to 20 s: the first shard run holds it alone only while it writes the resolved recipe,
+    // but a loaded machine may stretch that. (Which process holds it cannot be told reliably
+    // here: the holder writes its line only after taking the lock, so a plain run is waited for
+    // too, and then named.)
+    for (int attempt = 0; attempt < 400; ++attempt) {
       if (::flock(fd_, LOCK_SH | LOCK_NB) == 0) {
         error = 0;
         break;
       }
       error = errno;
-      if (error != EWOULDBLOCK || Holder(fd_).find("--shard") == std::string::npos) break;
+      if (error != EWOULDBLOCK) break;
       ::usleep(50'000);
     }
     if (error != 0) fail(error);

@@ -186,7 +186,7 @@ TEST_F(HostileInputTest, AFullDiskEndsWithExitCodeOneAndKeepsNothingHalfWritten)
 
 TEST_F(HostileInputTest, AStrayLockFileDoesNotMakeAWorkspace) {
   fs::create_directories(dir_ / "mine");
-  std::ofstream(dir_ / "mine/.ngdf.lock");  // empty, not ngdf's
+  std::ofstream(dir_ / "mine/.ngdf.lock") << "";  // empty, not ngdf's
   std::ofstream(dir_ / "mine/notes.txt") << "keep me\n";
   const fs::path recipe = WriteRecipe("r.yaml", "mine", "  ingest: {}\n");
   std::string log;

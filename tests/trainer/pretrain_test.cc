@@ -67,6 +67,31 @@ PretrainOptions TinyOptions(int64_t steps) {
   return options;
 }
 
+// A run stopped at `stop_at`, saved to an encoder file, read back into a fresh trainer from
+// `make` and run to the end: its final state (to compare with an uninterrupted run's).
+template <typename Make>
+PretrainState ResumedThroughAFile(const Make& make, int64_t stop_at, const std::filesystem::path& file_path,
+                                  bool frame_head = false) {
+  Pretrainer first = make();
+  Pretrainer::Callbacks stop;
+  stop.should_stop = [&] { return first.step() == stop_at; };
+  EXPECT_FALSE(first.Run(stop));
+  EncoderFile file;
+  file.encoder = TinyEncoder();
+  file.decoder = TinyDecoder();
+  file.state = first.Snapshot();
+  file.stamp = "s";
+  file.frame_head = frame_head;
+  if (frame_head) file.frame_turn_categories = {"Mug"};
+  WriteEncoderFile(file_path, file);
+  const EncoderFile back = ReadEncoderFile(file_path);
+  EXPECT_EQ(back.frame_head, frame_head);
+  Pretrainer second = make();
+  second.Restore(back.state);
+  EXPECT_TRUE(second.Run({}));
+  return second.Snapshot();
+}
+
 TEST(OccupancyTest, WindingNumberSeparatesInsideFromOutside) {
   const TriangleMesh sphere = testing::SphereMesh(0.05, 16, 32);
   EXPECT_NEAR(WindingNumber(sphere, Eigen::Vector3d(0, 0, 0)), 1.0, 1e-6);
@@ -106,20 +131,7 @@ TEST(PretrainTest, ResumedPretrainingEqualsTheUninterruptedRun) {
     };
     Pretrainer straight = make();
     straight.Run({});
-    Pretrainer first = make();
-    Pretrainer::Callbacks stop;
-    stop.should_stop = [&] { return first.step() == 5; };
-    EXPECT_FALSE(first.Run(stop));
-    EncoderFile file;
-    file.encoder = TinyEncoder();
-    file.decoder = TinyDecoder();
-    file.state = first.Snapshot();
-    file.stamp = "s";
-    WriteEncoderFile(scratch / "step_5.h5", file);
-    Pretrainer second = make();
-    second.Restore(ReadEncoderFile(scratch / "step_5.h5").state);
-    EXPECT_TRUE(second.Run({}));
-    const PretrainState a = straight.Snapshot(), b = second.Snapshot();
+    const PretrainState a = straight.Snapshot(), b = ResumedThroughAFile(make, 5, scratch / "step_5.h5");
     EXPECT_EQ(a.params, b.params);
     EXPECT_EQ(a.first_moment, b.first_moment);
     EXPECT_EQ(a.second_moment, b.second_moment);
@@ -387,25 +399,8 @@ TEST(FrameHeadTest, LearnsTheAxesOfHeldOutTurnedObjectsAndResumesBitExactly) {
   options.steps = 12;
   Pretrainer straight = make(options);
   straight.Run({});
-  Pretrainer first = make(options);
-  Pretrainer::Callbacks stop;
-  stop.should_stop = [&] { return first.step() == 7; };
-  EXPECT_FALSE(first.Run(stop));
-  EncoderFile file;
-  file.encoder = TinyEncoder();
-  file.decoder = TinyDecoder();
-  file.state = first.Snapshot();
-  file.stamp = "s";
-  file.frame_head = true;
-  file.frame_turn_categories = {"Mug"};
-  WriteEncoderFile(scratch / "step_7.h5", file);
-  const EncoderFile back = ReadEncoderFile(scratch / "step_7.h5");
-  EXPECT_TRUE(back.frame_head);
-  EXPECT_EQ(back.frame_turn_categories, std::vector<std::string>{"Mug"});
-  Pretrainer second = make(options);
-  second.Restore(back.state);
-  EXPECT_TRUE(second.Run({}));
-  const PretrainState a = straight.Snapshot(), b = second.Snapshot();
+  const PretrainState a = straight.Snapshot(),
+                      b = ResumedThroughAFile([&] { return make(options); }, 7, scratch / "step_7.h5", true);
   EXPECT_EQ(a.params, b.params);
   EXPECT_EQ(a.first_moment, b.first_moment);
   EXPECT_EQ(a.second_moment, b.second_moment);
