@@ -36,9 +36,9 @@ void CheckRecord(const std::filesystem::path& path, const ModelRecord& r) {
                                  << MlpLayout(r.decoder).parameter_count());
   NGDF_CHECK_INPUT(AllFinite(r.decoder_params), path.string() << ": the decoder has non-finite weights");
   NGDF_CHECK_INPUT(
-      r.info.cloud_axes != CloudAxes::kLatentFit ||
-          static_cast<int64_t>(r.info.axis_readout.size()) * 3 == r.info.latent_dim,
-      path.string() << ": cloud_axes: latent_fit needs an axis_readout dataset of latent_dim / 3 weights, found "
+      static_cast<int64_t>(r.info.axis_readout.size()) == AxisReadoutSize(r.info.cloud_axes, r.info.latent_dim),
+      path.string() << ": cloud_axes: " << EnumName(r.info.cloud_axes) << " needs an axis_readout dataset of "
+                    << AxisReadoutSize(r.info.cloud_axes, r.info.latent_dim) << " weights, found "
                     << r.info.axis_readout.size());
   if (!r.encoder) return;
   NGDF_CHECK_INPUT(r.encoder->latent_dim() == r.info.latent_dim,

@@ -121,6 +121,25 @@ Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const Points
   return axes;
 }
 
+Eigen::Matrix3d FrameHeadAxes(const float* latent, int64_t latent_dim, const std::vector<double>& readout) {
+  const int64_t channels = latent_dim / 3;
+  NGDF_CHECK(int64_t(readout.size()) == 2 * channels, "the frame head's readout needs " << 2 * channels << " weights");
+  Eigen::Vector3d z = Eigen::Vector3d::Zero(), x = Eigen::Vector3d::Zero();
+  for (int64_t c = 0; c < channels; ++c) {
+    z += readout[size_t(c)] * LatentVector(latent, c);
+    x += readout[size_t(channels + c)] * LatentVector(latent, c);
+  }
+  if (!(z.norm() > 0)) return Eigen::Matrix3d::Identity();
+  z.normalize();
+  x -= x.dot(z) * z;
+  x = x.norm() > 1e-9 * (1 + z.norm()) ? x.normalized() : z.unitOrthogonal();
+  Eigen::Matrix3d axes;
+  axes.col(0) = x;
+  axes.col(1) = z.cross(x);
+  axes.col(2) = z;
+  return axes;
+}
+
 namespace {
 
 // Unoriented unit normals by PCA of each point's `k` nearest neighbours (brute force: the
@@ -246,7 +265,8 @@ Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, CloudAxes cloud_a
   if (AxesFromLatent(cloud_axes)) {
     NGDF_CHECK_INPUT(latent != nullptr, "cloud_axes: " << EnumName(cloud_axes) << " needs the cloud's latent");
     NGDF_CHECK_INPUT(cloud_axes == CloudAxes::kLatent || axis_readout != nullptr,
-                     "cloud_axes: latent_fit needs the axis readout fitted by the trainer");
+                     "cloud_axes: " << EnumName(cloud_axes) << " needs its axis readout");
+    if (cloud_axes == CloudAxes::kFrameHead) return FrameHeadAxes(latent, latent_dim, *axis_readout).transpose();
     return LatentAxes(latent, latent_dim, cloud.points, cloud_axes == CloudAxes::kLatent ? nullptr : axis_readout)
         .transpose();
   }

@@ -43,19 +43,26 @@ struct EnumTable<LatentSource> {
 };
 
 // The axes of a cloud's network frame.
-enum class CloudAxes { kWorld, kObject, kLatent, kLatentFit, kRevolution };
+enum class CloudAxes { kWorld, kObject, kLatent, kLatentFit, kRevolution, kFrameHead };
 template <>
 struct EnumTable<CloudAxes> {
-  static constexpr std::pair<CloudAxes, const char*> kNames[] = {{CloudAxes::kWorld, "world"},
-                                                                 {CloudAxes::kObject, "object"},
-                                                                 {CloudAxes::kLatent, "latent"},
-                                                                 {CloudAxes::kLatentFit, "latent_fit"},
-                                                                 {CloudAxes::kRevolution, "revolution"}};
+  static constexpr std::pair<CloudAxes, const char*> kNames[] = {
+      {CloudAxes::kWorld, "world"},           {CloudAxes::kObject, "object"},
+      {CloudAxes::kLatent, "latent"},         {CloudAxes::kLatentFit, "latent_fit"},
+      {CloudAxes::kRevolution, "revolution"}, {CloudAxes::kFrameHead, "frame_head"}};
 };
 
-// cloud_axes values whose network frame is read from each cloud's latent: latent and latent_fit.
+// cloud_axes values whose network frame is read from each cloud's latent: latent, latent_fit and
+// frame_head.
 inline bool AxesFromLatent(CloudAxes cloud_axes) {
-  return cloud_axes == CloudAxes::kLatent || cloud_axes == CloudAxes::kLatentFit;
+  return cloud_axes == CloudAxes::kLatent || cloud_axes == CloudAxes::kLatentFit || cloud_axes == CloudAxes::kFrameHead;
+}
+// The number of readout weights a cloud_axes value keeps beside the model (axis_readout): C for
+// latent_fit (z), 2 C for frame_head (z, then x), none otherwise; C = latent_dim / 3.
+inline int64_t AxisReadoutSize(CloudAxes cloud_axes, int64_t latent_dim) {
+  return cloud_axes == CloudAxes::kLatentFit   ? latent_dim / 3
+         : cloud_axes == CloudAxes::kFrameHead ? 2 * (latent_dim / 3)
+                                               : 0;
 }
 // cloud_axes values whose network frame each observed cloud fixes on its own (from its latent or
 // its points): they turn with the cloud, so rotation augmentation cancels, and they are computed
@@ -95,6 +102,12 @@ Eigen::Matrix3d NetworkFromCloudAxes(const CloudSample& cloud, CloudAxes cloud_a
 // With `axis_readout`, z is the readout's combination of the 3-vectors instead (ReadAxis).
 Eigen::Matrix3d LatentAxes(const float* latent, int64_t latent_dim, const PointsF& points,
                            const std::vector<double>* axis_readout = nullptr);
+
+// cloud_axes: frame_head. The axes (columns, in the latent's axes) that the encoder's frame head
+// (trainer/pretrain.h) reads from a latent: z from the readout's first latent_dim / 3 weights, x
+// from the other half made orthogonal to z (any direction across z where it reads none). Rotating
+// the latent rotates the axes. A latent from which the head reads no z gives the identity.
+Eigen::Matrix3d FrameHeadAxes(const float* latent, int64_t latent_dim, const std::vector<double>& readout);
 
 // cloud_axes: revolution. Axes (columns, in the axes of `points`, which are centred on their
 // mean) fitted to the cloud as a surface of revolution, for open containers such as mugs, cups

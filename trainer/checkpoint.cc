@@ -93,9 +93,10 @@ TrainingCheckpoint ReadCheckpoint(const std::filesystem::path& path) {
   if (file.Exists("config/sampler/latent_fit_ridge"))
     c.sampler.latent_fit_ridge = file.ReadScalar<double>("config/sampler/latent_fit_ridge");
   if (file.Exists("sampler/axis_readout")) c.axis_readout = file.Read<double>("sampler/axis_readout");
-  NGDF_CHECK_INPUT(c.sampler.cloud_axes != CloudAxes::kLatentFit ||
-                       static_cast<int64_t>(c.axis_readout.size()) * 3 == c.sampler.latent_dim,
-                   path.string() << ": cloud_axes: latent_fit needs sampler/axis_readout of latent_dim / 3 weights");
+  NGDF_CHECK_INPUT(
+      static_cast<int64_t>(c.axis_readout.size()) == AxisReadoutSize(c.sampler.cloud_axes, c.sampler.latent_dim),
+      path.string() << ": cloud_axes: " << EnumName(c.sampler.cloud_axes) << " needs sampler/axis_readout of "
+                    << AxisReadoutSize(c.sampler.cloud_axes, c.sampler.latent_dim) << " weights");
   const MlpLayout layout(c.model);
   c.params = ReadTensors(file, "model", layout.tensors());
   c.first_moment = ReadTensors(file, "optimizer/exp_avg", layout.tensors());

@@ -51,7 +51,8 @@ Eigen::Matrix3d AugmentationRotation(Random& random, AugmentationAxes axes) {
   return RotationX(a) * RotationY(b) * RotationZ(c);
 }
 
-TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptions& options, uint64_t seed)
+TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptions& options, uint64_t seed,
+                         std::vector<double> frame_readout)
     : objects_(std::move(objects)), options_(options), encoding_(options.rotation_encoding), seed_(seed) {
   const std::string problem = options.Check();
   NGDF_CHECK_INPUT(problem.empty(), "sampler options: " << problem);
@@ -61,6 +62,13 @@ TrainingSet::TrainingSet(std::vector<TrainingObject> objects, const SamplerOptio
     ListRowsStreamed();
   else
     ListRowsInMemory();
+  if (options.cloud_axes == CloudAxes::kFrameHead) {
+    NGDF_CHECK_INPUT(int64_t(frame_readout.size()) == AxisReadoutSize(options.cloud_axes, options.latent_dim),
+                     "cloud_axes: frame_head needs the encoder's frame head ("
+                         << AxisReadoutSize(options.cloud_axes, options.latent_dim) << " weights), got "
+                         << frame_readout.size() << ": pretrain with stages.pretrain.frame_loss_weight > 0");
+    axis_readout_ = std::move(frame_readout);
+  }
   if (options.cloud_axes == CloudAxes::kLatentFit) {
     // Fitted on the training clouds only: the held-out ones are seen as the planner would.
     std::vector<const float*> latents;

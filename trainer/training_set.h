@@ -84,8 +84,9 @@ struct SamplerOptions {
     v("cloud_axes", cloud_axes,
       "axes of the cloud frame: world (as the planner sees a cloud), object (the original's training frame), latent "
       "(read from the cloud's latent), latent_fit (z read from the latent by a readout fitted to the training "
-      "clouds' object z) or revolution (fitted to the cloud's points as a surface of revolution: z its axis away from "
-      "the closed end, x toward the farthest part, as a mug's handle)");
+      "clouds' object z), revolution (fitted to the cloud's points as a surface of revolution: z its axis away from "
+      "the closed end, x toward the farthest part, as a mug's handle) or frame_head (z and x read from the latent by "
+      "the encoder's frame head, stages.pretrain.frame_loss_weight)");
     v("held_out_clouds", held_out_clouds,
       "fraction of each object's clouds (the last ones) held out of training, for validation and the level-set "
       "evaluation");
@@ -115,10 +116,13 @@ struct TrainingObject {
 
 class TrainingSet {
  public:
-  TrainingSet(std::vector<TrainingObject> objects, const SamplerOptions& options, uint64_t seed);
+  // `frame_readout`: cloud_axes: frame_head: the encoder's frame head (2 x latent_dim / 3 weights).
+  TrainingSet(std::vector<TrainingObject> objects, const SamplerOptions& options, uint64_t seed,
+              std::vector<double> frame_readout = {});
 
   const SamplerOptions& options() const { return options_; }
-  // cloud_axes: latent_fit: the readout fitted to the training clouds (empty otherwise).
+  // cloud_axes: latent_fit: the readout fitted to the training clouds; frame_head: the encoder's
+  // frame head (empty otherwise).
   const std::vector<double>& axis_readout() const { return axis_readout_; }
   int64_t input_dim() const { return options_.InputDim(); }
   int64_t training_rows() const { return streaming_ ? stream_rows_ : static_cast<int64_t>(training_.size()); }

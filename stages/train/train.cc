@@ -18,6 +18,7 @@
 #include "pipeline/manifest.h"
 #include "stages/checkpoint_folder.h"
 #include "trainer/checkpoint.h"
+#include "trainer/pretrain_checkpoint.h"
 #include "viz/plot.h"
 
 namespace ngdf {
@@ -126,7 +127,17 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
     }
     objects.push_back(std::move(object));
   }
-  return TrainingSet(std::move(objects), sampler, seed);
+  std::vector<double> frame_readout;
+  if (sampler.cloud_axes == CloudAxes::kFrameHead) {
+    const fs::path path = context.StageDir("pretrain") / "encoder.h5";
+    const EncoderFile encoder = ReadEncoderFile(path, false);
+    NGDF_CHECK_INPUT(encoder.frame_head, path.string() << " has no frame head, which cloud_axes: frame_head reads: "
+                                                          "pretrain with stages.pretrain.frame_loss_weight > 0");
+    const int64_t start =
+        VnEncoderLayout(encoder.encoder).parameter_count() + OccupancyDecoderLayout(encoder.decoder).parameter_count();
+    frame_readout.assign(encoder.state.params.begin() + start, encoder.state.params.end());
+  }
+  return TrainingSet(std::move(objects), sampler, seed, std::move(frame_readout));
 }
 
 int64_t EnsembleMemberIndex(const std::string& item_id) {

@@ -86,6 +86,27 @@ TEST_F(HostileInputTest, AScalarWhereAListBelongsIsNamedNotIndexed) {
       << message;
 }
 
+TEST_F(HostileInputTest, AFrameHeadFieldKeepsTwoReadoutsAndOneIsRefused) {
+  ModelRecord record = TinyModel();
+  record.info.frame = PoseFrame::kCloud;
+  record.info.cloud_axes = CloudAxes::kFrameHead;
+  record.info.latent = LatentSource::kCached;
+  record.info.latent_dim = 12;
+  record.decoder.input_dim = record.info.input_dim();
+  const MlpLayout layout(record.decoder);
+  record.decoder_params.assign(size_t(layout.parameter_count()), 0.0f);
+  InitializeMlp(layout, 3, record.decoder_params.data());
+  record.info.axis_readout = {1, 0, 0, 0, 0, 1, 0, 0};
+  WriteModelFile(dir_ / "frame.h5", record);
+  EXPECT_EQ(ReadModelInfo(dir_ / "frame.h5").axis_readout, record.info.axis_readout);
+  EXPECT_EQ(ReadModelFile(dir_ / "frame.h5").info.cloud_axes, CloudAxes::kFrameHead);
+  record.info.axis_readout.resize(4);
+  const std::string message = InputErrorOf([&] { WriteModelFile(dir_ / "frame4.h5", record); });
+  EXPECT_NE(message.find("cloud_axes: frame_head needs an axis_readout dataset of 8 weights, found 4"),
+            std::string::npos)
+      << message;
+}
+
 TEST_F(HostileInputTest, ANonFiniteTipOffsetIsRefused) {
   const fs::path path = dir_ / "model.h5";
   WriteModelFile(path, TinyModel());

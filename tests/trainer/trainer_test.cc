@@ -373,6 +373,43 @@ TEST(TrainingSetTest, LatentFitAxesAreFittedOnTrainingCloudsAndCancelTheAugmenta
   EXPECT_NE(options.Check().find("cloud_axes: latent_fit"), std::string::npos);
 }
 
+TEST(TrainingSetTest, FrameHeadAxesAreTheEncodersAndCancelTheAugmentation) {
+  // A readout that names the object's z and x exactly from TurnedChannels' four 3-vectors.
+  const Eigen::Vector3d channels[4] = {{0.3, -0.2, 0.5}, {-0.1, 0.4, 0.2}, {0.6, 0.1, -0.3}, {0.05, 0.2, 0.1}};
+  Eigen::Matrix<double, 3, 4> a;
+  for (int c = 0; c < 4; ++c) a.col(c) = channels[c];
+  const Eigen::CompleteOrthogonalDecomposition<Eigen::Matrix<double, 3, 4>> solve(a);
+  const Eigen::Vector4d wz = solve.solve(Eigen::Vector3d::UnitZ()), wx = solve.solve(Eigen::Vector3d(2, 0, 0.5));
+  std::vector<double> readout(wz.data(), wz.data() + 4);
+  readout.insert(readout.end(), wx.data(), wx.data() + 4);
+  SamplerOptions options = CloudAxesOptions(CloudAxes::kFrameHead, LatentSource::kCached);
+  TrainingObject object = SyntheticObject(40, 7, true);
+  for (auto& cloud : object.clouds) {
+    const std::vector<float> latent = TurnedChannels(cloud.world_from_object.linear(), 1.0);
+    object.latents.insert(object.latents.end(), latent.begin(), latent.end());
+  }
+  EXPECT_THROW(TrainingSet({object}, options, 0), InputError);  // no frame head given
+  const TrainingSet data({object}, options, 0, readout);
+  EXPECT_EQ(data.axis_readout(), readout);
+  for (int c = 0; c < 3; ++c) {
+    // The x read is made orthogonal to z: the object's own axes, so network = object axes.
+    const Eigen::Isometry3d network_from_object = NetworkFromObject(
+        object.clouds[size_t(c)], CloudAxes::kFrameHead, object.latents.data() + 12 * c, 12, &readout);
+    EXPECT_LT((network_from_object.linear() - Eigen::Matrix3d::Identity()).norm(), 1e-5) << c;
+    const Eigen::Matrix3d axes = FrameHeadAxes(object.latents.data() + 12 * c, 12, readout);
+    EXPECT_LT((axes.transpose() * axes - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+    EXPECT_NEAR(axes.determinant(), 1.0, 1e-12);
+  }
+  Random augmentation(9);
+  ExpectAugmentationCancels(data, 2, AugmentationRotation(augmentation));
+  EXPECT_THROW(NetworkFromCloudAxes(object.clouds[0], CloudAxes::kFrameHead, object.latents.data(), 12), Error);
+  const std::vector<float> zero(12, 0.0f);
+  EXPECT_EQ(FrameHeadAxes(zero.data(), 12, readout), Eigen::Matrix3d::Identity());
+  EXPECT_EQ(AxisReadoutSize(CloudAxes::kFrameHead, 12), 8);
+  EXPECT_EQ(AxisReadoutSize(CloudAxes::kLatentFit, 12), 4);
+  EXPECT_EQ(AxisReadoutSize(CloudAxes::kRevolution, 12), 0);
+}
+
 // Points on a mug in its own axes (z up, the handle toward +x), centred on their mean: the outer
 // and inner walls, the rim, the outer and inner bottoms and a handle loop, 6,000 drawn by area and
 // farthest-point sampled to 1,500 as the render stage samples; `seen_side` > -1 keeps only the
