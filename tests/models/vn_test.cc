@@ -8,11 +8,13 @@
 #include <tuple>
 
 #include "core/geometry.h"
+#include "core/hdf5_file.h"
 #include "core/random.h"
 #include "models/bf16_products.h"
 #include "models/occupancy_decoder.h"
 #include "models/vn_encoder.h"
 #include "models/vn_layers.h"
+#include "trainer/pretrain_checkpoint.h"
 
 namespace ngdf {
 namespace {
@@ -319,6 +321,40 @@ TEST(VnEncoderTest, NeighboursIncludeThePointAndBreakTiesByIndex) {
   EXPECT_EQ(neighbours[2], 2);
   EXPECT_EQ(neighbours[9], 3);
   EXPECT_EQ(neighbours[10], 1);
+}
+
+// Golden values from a PyTorch port of NDF's VNN_ResnetPointnet and DecoderInner
+// (scripts/make_vn_fixture.py, tests/data/vn_fixture.h5): the same weights, a 96-point cloud and
+// 40 query points; the port computes in float64, the C++ in float.
+TEST(VnEncoderTest, EncoderAndDecoderMatchAPyTorchPortOfNdfsNetwork) {
+  const std::string path = std::string(NGDF_SOURCE_DIR) + "/tests/data/vn_fixture.h5";
+  const EncoderFile file = ReadEncoderFile(path, false);
+  const H5File golden(path, H5File::Mode::kRead);
+  const std::vector<float> cloud = golden.Read<float>("golden/cloud"), points = golden.Read<float>("golden/points");
+  const std::vector<double> latent = golden.Read<double>("golden/latent"),
+                            logits = golden.Read<double>("golden/logits");
+  const VnEncoderLayout encoder(file.encoder);
+  const OccupancyDecoderLayout decoder(file.decoder);
+  ASSERT_EQ(int64_t(latent.size()), file.encoder.latent_dim());
+  VnEncoderWorkspace<float> ws;
+  std::vector<float> ours(latent.size()), trained(latent.size());
+  VnEncodeInference(encoder, file.state.params.data(), cloud.data(), int64_t(cloud.size() / 3), ws, ours.data());
+  VnEncodeForward(encoder, file.state.params.data(), cloud.data(), int64_t(cloud.size() / 3), ws, trained.data());
+  double largest = 0;
+  for (double v : latent) largest = std::max(largest, std::abs(v));
+  ASSERT_GT(largest, 0.0);
+  for (size_t i = 0; i < latent.size(); ++i) {
+    EXPECT_NEAR(ours[i], latent[i], 1e-4 * largest) << "latent " << i << " (inference path)";
+    EXPECT_NEAR(trained[i], latent[i], 1e-4 * largest) << "latent " << i << " (training path)";
+  }
+  // The decoder from the port's latent, so its error is its own.
+  const std::vector<float> z(latent.begin(), latent.end());
+  OccupancyDecoderWorkspace<float> dws;
+  std::vector<float> out(logits.size());
+  OccupancyForward(decoder, file.state.params.data() + encoder.parameter_count(), z.data(), points.data(),
+                   int64_t(points.size() / 3), dws, out.data());
+  for (size_t i = 0; i < logits.size(); ++i)
+    EXPECT_NEAR(out[i], logits[i], 1e-4 * std::max(1.0, std::abs(logits[i]))) << "logit " << i;
 }
 
 }  // namespace

@@ -111,6 +111,7 @@ int WriteEncoder(const std::string& path, bool frame_head) {
   file.encoder.hidden = 8;
   file.encoder.latent_channels = 4;
   file.encoder.blocks = 2;
+  file.encoder.conv_pos_slope = 0.2;  // NDF's
   file.decoder.latent_channels = 4;
   file.decoder.width = 16;
   file.decoder.blocks = 1;

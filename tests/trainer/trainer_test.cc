@@ -393,8 +393,8 @@ TEST(TrainingSetTest, FrameHeadAxesAreTheEncodersAndCancelTheAugmentation) {
   EXPECT_EQ(data.axis_readout(), readout);
   for (int c = 0; c < 3; ++c) {
     // The x read is made orthogonal to z: the object's own axes, so network = object axes.
-    const Eigen::Isometry3d network_from_object = NetworkFromObject(
-        object.clouds[size_t(c)], CloudAxes::kFrameHead, object.latents.data() + 12 * c, 12, &readout);
+    const Eigen::Isometry3d network_from_object = NetworkFromObject(object.clouds[size_t(c)], CloudAxes::kFrameHead,
+                                                                    object.latents.data() + 12 * c, 12, &readout);
     EXPECT_LT((network_from_object.linear() - Eigen::Matrix3d::Identity()).norm(), 1e-5) << c;
     const Eigen::Matrix3d axes = FrameHeadAxes(object.latents.data() + 12 * c, 12, readout);
     EXPECT_LT((axes.transpose() * axes - Eigen::Matrix3d::Identity()).norm(), 1e-12);
