@@ -1,6 +1,7 @@
 #include "perception/depth_image.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -37,12 +38,17 @@ std::string HeaderValue(const std::string& header, const std::string& key, const
 
 std::vector<int64_t> ParseShape(const std::string& text, const fs::path& path) {
   std::vector<int64_t> shape;
+  NGDF_CHECK_INPUT(!text.empty() && text[0] == '(',
+                   path.string() << ": the .npy header's shape must be a tuple (rows, cols), not " << text);
   for (size_t i = 1; i < text.size();) {
     while (i < text.size() && (text[i] == ' ' || text[i] == ',')) ++i;
     if (i >= text.size() || text[i] == ')') break;
-    size_t used = 0;
-    shape.push_back(std::stoll(text.substr(i), &used));
-    i += used;
+    int64_t value = 0;
+    const auto [next, error] = std::from_chars(text.data() + i, text.data() + text.size(), value);
+    NGDF_CHECK_INPUT(error == std::errc() && shape.size() < 8,
+                     path.string() << ": the .npy header's shape " << text << " is not a tuple of integers");
+    shape.push_back(value);
+    i = size_t(next - text.data());
   }
   NGDF_CHECK_INPUT(shape.size() == 2 && shape[0] > 0 && shape[1] > 0 && shape[0] <= 100000 && shape[1] <= 100000,
                    path.string() << ": a depth image must be a 2-D array (rows, cols), not shape " << text);
