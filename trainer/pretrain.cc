@@ -474,7 +474,7 @@ void ServePretrainJob(Communicator& comm, int64_t header_words) {
       clouds[size_t(index)].assign(data.begin() + offset, data.begin() + offset + 3 * n);
       points[size_t(index)].assign(data.begin() + offset + 3 * n, data.begin() + offset + 3 * n + 3 * pps);
       views[size_t(b)] = PretrainSampleView{clouds[size_t(index)].data(), n, points[size_t(index)].data(),
-                                            labels.data() + index * pps};
+                                            labels.data() + index * pps, FrameHeadTargets{}};
       offset += 3 * n + 3 * pps;
       ++index;
     });

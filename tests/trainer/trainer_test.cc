@@ -378,8 +378,10 @@ TEST(TrainingSetTest, FrameHeadAxesAreTheEncodersAndCancelTheAugmentation) {
   const Eigen::Vector3d channels[4] = {{0.3, -0.2, 0.5}, {-0.1, 0.4, 0.2}, {0.6, 0.1, -0.3}, {0.05, 0.2, 0.1}};
   Eigen::Matrix<double, 3, 4> a;
   for (int c = 0; c < 4; ++c) a.col(c) = channels[c];
-  const Eigen::CompleteOrthogonalDecomposition<Eigen::Matrix<double, 3, 4>> solve(a);
-  const Eigen::Vector4d wz = solve.solve(Eigen::Vector3d::UnitZ()), wx = solve.solve(Eigen::Vector3d(2, 0, 0.5));
+  // The least-norm solutions of a w = t: w = a^T (a a^T)^-1 t.
+  const Eigen::Matrix3d gram_inverse = (a * a.transpose()).inverse();
+  const Eigen::Vector4d wz = a.transpose() * (gram_inverse * Eigen::Vector3d::UnitZ());
+  const Eigen::Vector4d wx = a.transpose() * (gram_inverse * Eigen::Vector3d(2, 0, 0.5));
   std::vector<double> readout(wz.data(), wz.data() + 4);
   readout.insert(readout.end(), wx.data(), wx.data() + 4);
   SamplerOptions options = CloudAxesOptions(CloudAxes::kFrameHead, LatentSource::kCached);
