@@ -21,8 +21,8 @@
 # Its log (pretrain/log.csv) reports at every evaluation the held-out IoU at logit 0 and at the best
 # threshold, the training objects' IoU, and the latent's eigenvalue fractions.
 #
-# collapse_check_step is 10000 rather than the default 2000, set after the first run of this recipe
-# (2026-12-24) was seen: at step 250 the held-out latents were already rank 1 (second fraction
+# collapse_check_step (off by default) is 10000 rather than the 2000 first planned, set after the
+# first run of this recipe (2026-12-24) was seen: at step 250 the held-out latents were already rank 1 (second fraction
 # below 1e-4) but no longer leaning to world z (mean |cos| 0.46-0.57, chance 0.5), so the
 # principal direction follows the object rather than the cameras. For bottles and bowls (surfaces
 # of revolution) an axis is nearly all of the occupancy; whether the mugs' handles bring a second

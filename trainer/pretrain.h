@@ -77,11 +77,13 @@ struct PretrainOptions {
   int64_t log_every = 10;
   int64_t validate_every = 0;  // 0 = once per epoch and at the end
   EncoderProducts encoder_products = EncoderProducts::kFloat32;
-  int64_t validation_points = 0;       // labelled points per evaluated cloud; 0 = all of the object's
-  int64_t train_iou_objects = 8;       // training objects whose first cloud gives the training IoU
-  int64_t collapse_check_step = 2000;  // from this step on, an evaluation whose latent collapsed stops the run
-  double collapse_floor = 0.01;        // collapsed: the mean second eigenvalue fraction below this
-  double frame_loss_weight = 0;        // the frame head's loss beside the BCE; 0 = no frame head
+  int64_t validation_points = 0;  // labelled points per evaluated cloud; 0 = all of the object's
+  int64_t train_iou_objects = 8;  // training objects whose first cloud gives the training IoU
+  // 0 (off) by default: the encoders of the recipes before 0.2.0 are rank 1 by the time they end
+  // (docs/results.md, "Shape encoder"), and their results must stay reproducible.
+  int64_t collapse_check_step = 0;  // from this step on, an evaluation whose latent collapsed stops the run
+  double collapse_floor = 0.01;     // collapsed: the mean second eigenvalue fraction below this
+  double frame_loss_weight = 0;     // the frame head's loss beside the BCE; 0 = no frame head
   std::vector<std::string> frame_turn_categories{"Mug"};  // categories whose x axis the head learns
 
   template <class V>
@@ -107,7 +109,8 @@ struct PretrainOptions {
       "training objects (spread evenly over them) whose first cloud gives the training-object IoU; 0 = none");
     v("collapse_check_step", collapse_check_step,
       "from this step on, an evaluation whose held-out latents' mean second eigenvalue fraction is below "
-      "collapse_floor stops the run with an error; 0 = never");
+      "collapse_floor stops the run with an error; 0 = never (the default: the encoders of earlier recipes end rank "
+      "1)");
     v("collapse_floor", collapse_floor, "the second eigenvalue fraction below which the latent counts as collapsed");
     v("frame_loss_weight", frame_loss_weight,
       "weight of the frame head's loss (1 - cos of its two equivariant directions against the object's z and x "
