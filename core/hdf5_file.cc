@@ -14,7 +14,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
+#include <set>
 #include <sstream>
+#include <tuple>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -249,6 +251,17 @@ herr_t ReadObject(hid_t root, const char* name, const H5L_info_t* info, void*) {
 void ProbeUntrustedHdf5(const fs::path& path, int timeout_seconds) {
   if (!ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")) return;
   CheckNotSpecialFile(path, "an HDF5 file");
+  // Each file once per process while it is unchanged: ingest lists every grasp file (its mesh
+  // name) and then reads it again.
+  static std::mutex probed_mutex;
+  static std::set<std::tuple<std::string, uintmax_t, int64_t>> probed;
+  std::error_code ec;
+  const auto key = std::make_tuple(fs::absolute(path, ec).string(), fs::file_size(path, ec),
+                                   int64_t(fs::last_write_time(path, ec).time_since_epoch().count()));
+  {
+    const std::lock_guard<std::mutex> lock(probed_mutex);
+    if (!ec && probed.count(key)) return;
+  }
   pid_t pid = -1;
   {
     NGDF_H5_GUARD;  // no thread of this process is inside libhdf5 while it forks
@@ -276,6 +289,10 @@ void ProbeUntrustedHdf5(const fs::path& path, int timeout_seconds) {
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 3)
     throw InputError(path.string() + ": libhdf5 failed reading this file (exit " + std::to_string(WEXITSTATUS(status)) +
                      " of the reading process); it is corrupt or crafted");
+  if (!ec) {
+    const std::lock_guard<std::mutex> lock(probed_mutex);
+    probed.insert(key);
+  }
 }
 
 bool Hdf5HasUnclosableFiles() { return g_unclosable_files; }
