@@ -20,6 +20,7 @@
 #include "core/error.h"
 #include "core/geometry.h"
 #include "core/version.h"
+#include "field/network_frame.h"
 #include "planner/grasp_field.h"
 #include "trainer/pretrain_checkpoint.h"
 
@@ -162,21 +163,16 @@ class PyEncoder {
                      "frame: this encoder was trained without a frame head "
                      "(stages.pretrain.frame_loss_weight = 0)");
     const py::array_t<float> latent = Embed(points);
-    const auto [z, x] =
-        FrameHeadDirections(file_.state.params.data() + encoder_.parameter_count() + decoder_.parameter_count(),
-                            file_.encoder.latent_channels, latent.data());
+    const float* head = file_.state.params.data() + encoder_.parameter_count() + decoder_.parameter_count();
+    const auto [z, x] = FrameHeadDirections(head, file_.encoder.latent_channels, latent.data());
     NGDF_CHECK_INPUT(z.norm() > 0, "frame: the frame head reads no direction from this cloud");
-    const Eigen::Vector3d unit_z = z.cast<double>().normalized();
-    Eigen::Vector3d unit_x = x.cast<double>() - x.cast<double>().dot(unit_z) * unit_z;
-    if (!(unit_x.norm() > 1e-9)) unit_x = unit_z.unitOrthogonal();
-    unit_x.normalize();
-    const Eigen::Vector3d unit_y = unit_z.cross(unit_x);
+    // The axes as the fields' network frame takes them (cloud_axes: frame_head).
+    const Eigen::Matrix3d axes =
+        FrameHeadAxes(latent.data(), encoder_.config().latent_dim(),
+                      std::vector<double>(head, head + FrameHeadParameterCount(file_.encoder)));
     py::array_t<double> out(std::vector<py::ssize_t>{3, 3});
-    for (int r = 0; r < 3; ++r) {
-      out.mutable_data()[3 * r + 0] = unit_x[r];
-      out.mutable_data()[3 * r + 1] = unit_y[r];
-      out.mutable_data()[3 * r + 2] = unit_z[r];
-    }
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) out.mutable_data()[3 * r + c] = axes(r, c);
     return out;
   }
 
