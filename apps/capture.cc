@@ -15,16 +15,18 @@
 #include "core/clouds_file.h"
 #include "core/error.h"
 #include "core/geometry.h"
+#include "core/hash.h"
 #include "core/mesh.h"
 #include "core/mesh_io.h"
 #include "core/progress.h"
 #include "perception/capture.h"
+#include "physics/shake_test.h"
 #include "pipeline/options.h"
 #include "pipeline/recipe.h"
+#include "planner/grasp_planner.h"
 #include "planner/sdf_grid.h"
 #include "stages/perceive/perceive.h"
-#include "stages/plan/plan.h"
-#include "stages/relabel/relabel.h"
+#include "viz/reach_picture.h"
 
 namespace ngdf {
 namespace {
@@ -145,48 +147,110 @@ int RunPerceive(const CaptureArguments& args) {
 // Fewer points fix no frame (the revolution axes need 24) and no surface worth planning on.
 constexpr int64_t kMinPlanCloudPoints = 24;
 
+// The keys of `ngdf plan --capture ... --set stages.plan.KEY=VALUE`: the robot's start, the
+// planner's own keys and the execution check's (the plan stage's names).
+struct CapturePlanOptions {
+  std::vector<double> start{0, -1.285, 0, -2.356, 0, 1.571, 0.785, 0.04, 0.04};
+  GraspPlannerOptions planner;
+  ExecutionCheckOptions execution;
+  template <class V>
+  void Visit(V& v) {
+    v("start", start, "the robot's start configuration (7 arm joints, 2 fingers)");
+    planner.Visit(v);
+    execution.Visit(v);
+  }
+  std::string Check() const {
+    if (start.size() != 9) return "stages.plan.start must have 9 values (7 arm joints, 2 fingers)";
+    if (const std::string message = planner.Check("stages.plan."); !message.empty()) return message;
+    return execution.Check("stages.plan.");
+  }
+};
+
 int RunPlanCapture(const CaptureArguments& args) {
   const fs::path dir = args.out;
   NGDF_CHECK_INPUT(!args.model.empty(), "ngdf plan --capture: --model FILE is required (an exported field)");
   for (const char* name : {"cloud.h5", "sdf.h5", "surface.obj"})
     NGDF_CHECK_INPUT(fs::exists(dir / name), (dir / name).string() << " is missing: run ngdf perceive CAPTURE --out "
                                                                    << dir.string() << " first");
-  PlanStageOptions options;
+  CapturePlanOptions options;
   ReadSetOptions(args.set, "stages.plan.", "stages.plan", options);
   const CloudsRecord clouds = ReadCloudsFile(dir / "cloud.h5");
   NGDF_CHECK_INPUT(clouds.samples.size() == 1, (dir / "cloud.h5").string() << ": a capture holds one cloud");
-  NGDF_CHECK_INPUT(clouds.samples[0].points.rows() >= kMinPlanCloudPoints,
-                   (dir / "cloud.h5").string() << ": the capture's cloud has " << clouds.samples[0].points.rows()
+  const CloudSample& cloud = clouds.samples[0];
+  NGDF_CHECK_INPUT(cloud.points.rows() >= kMinPlanCloudPoints,
+                   (dir / "cloud.h5").string() << ": the capture's cloud has " << cloud.points.rows()
                                                << " points; planning needs at least " << kMinPlanCloudPoints);
   const SdfGrid sdf = ReadSdfFile(dir / "sdf.h5");
   const bool reference = fs::exists(dir / "reference.obj");
   const fs::path check = dir / (reference ? "reference.obj" : "surface.obj");
   const TriangleMesh check_mesh = LoadMesh(check).mesh;
-  std::vector<fs::path> models(args.model.begin(), args.model.end());
-  std::optional<Eigen::Isometry3d> registered;
-  if (args.registered_pose) registered = RegisteredWorldFromObject(dir, clouds.samples[0]);
-  const CapturePlan plan = PlanCapture(options, RelabelOptions{}.shake, models, clouds.samples[0], registered, sdf,
-                                       check_mesh, clouds.object_id, dir / "reach.png");
+  const std::unique_ptr<GraspField> field =
+      LoadPlanningField(std::vector<fs::path>(args.model.begin(), args.model.end()), "--model");
+  const bool object_axes = FieldNeedsObjectPose(*field);
+  NGDF_CHECK_INPUT(!object_axes || args.registered_pose,
+                   "--model: the field is in the object's axes, which a capture does not give: register the "
+                   "object's mesh (ngdf perceive --reference-mesh) and plan with --registered-pose");
+  NGDF_CHECK_INPUT(object_axes || !args.registered_pose,
+                   "--registered-pose: the field fixes its frame from the cloud (cloud_axes: "
+                       << EnumName(field->info().cloud_axes) << "); it takes no object pose");
+  // The capture's object frame is the camera's: the surface's SDF and the check mesh live there.
+  const Eigen::Isometry3d camera_from_base = cloud.world_from_object.inverse();
+  Obstacle obstacle;
+  obstacle.sdf = &sdf;
+  obstacle.object_from_base = camera_from_base;
+  GraspPlanningProblem problem;
+  problem.start = Eigen::Map<const Eigen::VectorXd>(options.start.data(), 9);
+  problem.cloud = &cloud;
+  if (args.registered_pose) problem.base_from_object = RegisteredWorldFromObject(dir, cloud);
+  problem.obstacle = &obstacle;
+  problem.seed = HashBytes(clouds.object_id);
+  FieldGraspPlanner planner(*field, options.planner);
+  const PlanSummary plan = planner.Plan(problem, Termination::WithBudget(options.planner.time_budget_s, nullptr));
+  // The execution check and the shake test on the check mesh, whatever the planner's status.
+  std::string outcome = "not planned", shake = "not planned";
+  double pushed_m = 0;
+  if (plan.trajectory.size() > 0) {
+    RobotData data(Panda().model);
+    const SweptRobot swept = SweepMotion(problem.start, plan.trajectory, &data);
+    const ExecutionPath path = ExecutionPathInObject(camera_from_base, swept.base_from_grasp, swept.arm_spheres);
+    ShakeTester tester(check_mesh, DefaultFrankaHand(), ShakeTestOptions{});
+    const ExecutionResult executed = tester.Execute(path, options.execution.Execution());
+    outcome = ToString(executed.outcome);
+    pushed_m = executed.pushed_m;
+    shake = ToString(tester.Test(path.object_from_hand.back()).phase);
+    WriteReachPicturePng(dir / "reach.png",
+                         ReachPictureOf(clouds.object_id.substr(0, 40) + ": " + EnumName(plan.status) + ", " + outcome,
+                                        check_mesh, cloud, RobotSpheresAt(plan.trajectory, {0, 10, 20, 29}, &data),
+                                        plan.ok() && outcome == "success"));
+  }
+  const bool success = plan.ok() && outcome == "success";
   const nlohmann::json result = {{"model", args.model},
                                  {"field_axes", args.registered_pose ? "registered" : "cloud"},
                                  {"check_mesh", check.string()},
                                  {"check_mesh_is_proxy", !reference},
-                                 {"outcome", EnumName(plan.outcome)},
-                                 {"shake_test", plan.shake},
+                                 {"planner_status", EnumName(plan.status)},
+                                 {"planner_message", plan.message},
+                                 {"execution", outcome},
+                                 {"outcome", success     ? "success"
+                                             : plan.ok() ? outcome
+                                                         : EnumName(plan.status)},
+                                 {"shake_test", shake},
                                  {"initial_ik", plan.ik_ok},
                                  {"field_distance_m", plan.field_distance},
                                  {"min_clearance_m", plan.min_clearance},
                                  {"collides_with_surface", plan.min_clearance < 0},
-                                 {"pushed_m", plan.pushed_m},
+                                 {"pushed_m", pushed_m},
                                  {"final_q", FinalWaypoint(plan.trajectory)},
-                                 {"seconds", {{"embed", plan.embed_seconds}, {"plan", plan.plan_seconds}}}};
+                                 {"seconds",
+                                  {{"embed", plan.timings.observe_s},
+                                   {"plan", plan.timings.total_s - plan.timings.observe_s},
+                                   {"total", plan.timings.total_s}}}};
   WriteJson(dir / "plan.json", result);
-  std::cout << clouds.object_id << ": execution " << EnumName(plan.outcome) << " (checked on "
+  std::cout << clouds.object_id << ": " << plan.BriefReport() << "\nexecution " << outcome << " (checked on "
             << (reference ? "the registered reference mesh" : "the reconstructed surface, a proxy") << "), shake test "
-            << plan.shake << ", field distance " << plan.field_distance << " m, clearance to the surface "
-            << plan.min_clearance << " m, embed " << plan.embed_seconds << " s, plan " << plan.plan_seconds
-            << " s\nwrote " << (dir / "plan.json").string() << " and reach.png\n";
-  return plan.outcome == TrialOutcome::kSuccess ? 0 : 3;
+            << shake << ", pushed " << pushed_m << " m\nwrote " << (dir / "plan.json").string()
+            << (plan.trajectory.size() > 0 ? " and reach.png" : "") << "\n";
+  return success ? 0 : 3;
 }
 
 }  // namespace ngdf

@@ -434,6 +434,24 @@ struct ShakeTester::Execution {
   }
 };
 
+ExecutionPath ExecutionPathInObject(const Eigen::Isometry3d& object_from_base,
+                                    const std::vector<Eigen::Isometry3d>& base_from_grasp,
+                                    const std::vector<std::vector<Eigen::Vector4d>>& base_arm_spheres) {
+  ExecutionPath path;
+  path.lift_direction = object_from_base.linear() * Eigen::Vector3d::UnitZ();
+  for (const Eigen::Isometry3d& pose : base_from_grasp) path.object_from_hand.push_back(object_from_base * pose);
+  for (const std::vector<Eigen::Vector4d>& spheres : base_arm_spheres) {
+    std::vector<Eigen::Vector4d> arm;
+    for (const Eigen::Vector4d& sphere : spheres) {
+      Eigen::Vector4d v;
+      v << object_from_base * Eigen::Vector3d(sphere.head<3>()), sphere[3];
+      arm.push_back(v);
+    }
+    path.arm_spheres.push_back(std::move(arm));
+  }
+  return path;
+}
+
 ExecutionResult ShakeTester::Execute(const ExecutionPath& path, const ExecutionOptions& options) {
   if (path.object_from_hand.empty() || path.arm_spheres.size() != path.object_from_hand.size())
     throw InputError("execution check: the path needs one hand pose and one sphere set per waypoint");

@@ -133,6 +133,36 @@ enum class ExecutionOutcome : int8_t {
 };
 const char* ToString(ExecutionOutcome outcome);
 
+// The execution check's keys of the plan stage and of ngdf plan --capture (stages.plan.KEY).
+struct ExecutionCheckOptions {
+  int64_t steps_per_waypoint = 130;
+  int64_t solver_iterations = 50;
+  bool coupled_fingers = false;
+
+  template <class V>
+  void Visit(V& v) {
+    v("steps_per_waypoint", steps_per_waypoint, "simulation steps per waypoint in the execution check");
+    v("solver_iterations", solver_iterations,
+      "Bullet solver iterations of the execution check (0 = the relabel stage's shake test's)");
+    v("coupled_fingers", coupled_fingers,
+      "the execution check's fingers mirrored about the palm, as the Franka hand's one motor drives them (false: "
+      "two independent finger motors, as the shake test's and the original's)");
+  }
+  std::string Check(const std::string& prefix) const {
+    if (steps_per_waypoint < 1 || steps_per_waypoint > 100000)
+      return prefix + "steps_per_waypoint must be in [1, 100000]";
+    if (solver_iterations < 0 || solver_iterations > 100000) return prefix + "solver_iterations must be in [0, 100000]";
+    return "";
+  }
+  ExecutionOptions Execution() const {
+    ExecutionOptions execution;
+    execution.steps_per_waypoint = int(steps_per_waypoint);
+    execution.solver_iterations = int(solver_iterations);
+    execution.coupled_fingers = coupled_fingers;
+    return execution;
+  }
+};
+
 struct ExecutionPath {
   // Per waypoint (the start first): the hand base in the object frame (ACRONYM convention) and
   // the arm's spheres (centre in the object frame, radius) other than the hand's.
@@ -140,6 +170,13 @@ struct ExecutionPath {
   std::vector<std::vector<Eigen::Vector4d>> arm_spheres;
   Eigen::Vector3d lift_direction = Eigen::Vector3d::UnitZ();  // the world's up, in the object frame
 };
+
+// The path in the object frame from the robot's motion in the base frame (the planner's
+// SweepMotion: grasp-convention hand poses and arm spheres, the start first); the lift goes up
+// the base frame's z.
+ExecutionPath ExecutionPathInObject(const Eigen::Isometry3d& object_from_base,
+                                    const std::vector<Eigen::Isometry3d>& base_from_grasp,
+                                    const std::vector<std::vector<Eigen::Vector4d>>& base_arm_spheres);
 
 struct ExecutionResult {
   ExecutionOutcome outcome = ExecutionOutcome::kSuccess;

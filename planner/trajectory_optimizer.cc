@@ -324,7 +324,8 @@ Eigen::MatrixXd TrajectoryOptimizer::Step(const TrajectoryProblem& problem, cons
   return next;
 }
 
-TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem, const CancellationToken* cancel) {
+TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem, const CancellationToken* cancel,
+                                                Clock::time_point deadline) {
   const auto clock = Clock::now();
   const int waypoints = options_.waypoints, dof = model_.dof();
   if (problem.start.size() != dof || problem.end.size() != dof)
@@ -343,6 +344,10 @@ TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem
   for (int step = 0; step < options_.iterations; ++step) {
     if (cancel && cancel->IsCancelled()) {
       summary.status = PlanStatus::kCancelled;
+      break;
+    }
+    if (deadline != Clock::time_point::max() && Clock::now() >= deadline) {
+      summary.status = PlanStatus::kTimeLimit;
       break;
     }
     summary.trajectory = Step(problem, summary.trajectory, step, &summary);

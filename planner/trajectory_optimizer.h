@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <functional>
 #include <string>
 #include <vector>
@@ -96,12 +97,14 @@ enum class PlanStatus {
   kIterationLimit,  // ran every iteration
   kConverged,       // the goal cost fell below goal_tolerance
   kCancelled,
+  kTimeLimit,  // the deadline passed
 };
 template <>
 struct EnumTable<PlanStatus> {
   static constexpr std::pair<PlanStatus, const char*> kNames[] = {{PlanStatus::kIterationLimit, "iteration_limit"},
                                                                   {PlanStatus::kConverged, "converged"},
-                                                                  {PlanStatus::kCancelled, "cancelled"}};
+                                                                  {PlanStatus::kCancelled, "cancelled"},
+                                                                  {PlanStatus::kTimeLimit, "time_limit"}};
 };
 
 struct TrajectoryProblem {
@@ -141,7 +144,10 @@ class TrajectoryOptimizer {
  public:
   TrajectoryOptimizer(const RobotModel& model, const TrajectoryOptions& options);
 
-  TrajectorySummary Optimize(const TrajectoryProblem& problem, const CancellationToken* cancel = nullptr);
+  // Stops early when `cancel` is set or the steady clock passes `deadline`.
+  TrajectorySummary Optimize(
+      const TrajectoryProblem& problem, const CancellationToken* cancel = nullptr,
+      std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
 
   // The terms and their gradients (waypoints x dof), unweighted, for a trajectory; exposed for
   // the gradient checks. The obstacle gradient is the functional one when options.arc_length.

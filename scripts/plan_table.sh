@@ -7,15 +7,22 @@ set -euo pipefail
 for w in "$@"; do
   [[ -f "$w/plan/table.csv" ]] || { echo "$0: $w/plan/table.csv is missing (run the plan recipe first)" >&2; exit 1; }
 done
-echo "| object | planner | execution success | failures: ik / collision / closing / lift | final grasp passes the shake test |"
-echo "|---|---|---|---|---|"
-# columns: object,planner,pose_known,trials,successes,execution_success,ik,collision,closing,lift,shake_test_successes,field_distance_m
-awk -F, 'FNR == 1 { next }
+echo "| object | planner | success | failures: ik / collision / closing / lift / not converged | execution success, every plan executed | final grasp passes the shake test |"
+echo "|---|---|---|---|---|---|"
+# Columns are found by name in each table's header: tables of plan schema 1 (before the planner
+# judged its own plans) have no not_converged or executed_successes column, and show "-" there.
+awk -F, 'FNR == 1 { delete col; for (i = 1; i <= NF; ++i) col[$i] = i; next }
   $1 == "all" { next }
-  { printf "| %s | %s%s | %d/%d = %.3f | %d / %d / %d / %d | %d/%d |\n", substr($1, 1, index($1, "_") + 4), $2,
-           ($3 == 1 ? " (pose known)" : ""), $5, $4, $6, $7, $8, $9, $10, $11, $4
-    n[$2] += $4; k[$2] += $5; ik[$2] += $7; c[$2] += $8; cl[$2] += $9; l[$2] += $10; sh[$2] += $11
-    if (!($2 in seen)) { seen[$2] = 1; order[++m] = $2 } }
+  { nc = ("not_converged" in col) ? $(col["not_converged"]) : "-"
+    ex = ("executed_successes" in col) ? $(col["executed_successes"]) : "-"
+    printf "| %s | %s%s | %d/%d = %.3f | %d / %d / %d / %d / %s | %s/%d | %d/%d |\n", substr($1, 1, index($1, "_") + 4), $2,
+           ($(col["pose_known"]) == 1 ? " (pose known)" : ""), $(col["successes"]), $(col["trials"]),
+           $(col["execution_success"]), $(col["ik"]), $(col["collision"]), $(col["closing"]), $(col["lift"]), nc, ex,
+           $(col["trials"]), $(col["shake_test_successes"]), $(col["trials"])
+    p = $2; n[p] += $(col["trials"]); k[p] += $(col["successes"]); ik[p] += $(col["ik"]); c[p] += $(col["collision"])
+    cl[p] += $(col["closing"]); l[p] += $(col["lift"]); nco[p] += (nc == "-" ? 0 : nc); exs[p] += (ex == "-" ? 0 : ex)
+    sh[p] += $(col["shake_test_successes"])
+    if (!(p in seen)) { seen[p] = 1; order[++m] = p } }
   END { for (i = 1; i <= m; ++i) { p = order[i]
-          printf "| all | %s | %d/%d = %.3f | %d / %d / %d / %d | %d/%d |\n", p, k[p], n[p], k[p] / n[p], ik[p], c[p], cl[p], l[p], sh[p], n[p] } }' \
+          printf "| all | %s | %d/%d = %.3f | %d / %d / %d / %d / %d | %d/%d | %d/%d |\n", p, k[p], n[p], k[p] / n[p], ik[p], c[p], cl[p], l[p], nco[p], exs[p], n[p], sh[p], n[p] } }' \
   $(for w in "$@"; do echo "$w/plan/table.csv"; done)

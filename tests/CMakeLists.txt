@@ -34,7 +34,8 @@ ngdf_add_test(trainer_test
   SOURCES trainer/trainer_test.cc trainer/pretrain_test.cc trainer/data_parallel_test.cc
   DEPS ngdf_test_util ngdf_trainer ngdf_planner ngdf_stages LABELS unit)
 ngdf_add_test(planner_test
-  SOURCES planner/levelset_test.cc planner/sdf_grid_test.cc planner/trajectory_test.cc planner/reach_grasp_test.cc
+  SOURCES planner/grasp_planner_test.cc planner/levelset_test.cc planner/sdf_grid_test.cc planner/trajectory_test.cc
+          planner/reach_grasp_test.cc
   DEPS ngdf_test_util ngdf_planner ngdf_stages LABELS unit)
 
 # The exported-field probe, the installed-package consumer test and the Python module's test.

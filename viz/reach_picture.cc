@@ -11,6 +11,21 @@
 
 namespace ngdf {
 
+ReachPicture ReachPictureOf(const std::string& title, const TriangleMesh& object_mesh, const CloudSample& cloud,
+                            std::vector<std::vector<Eigen::Vector4d>> spheres, bool success) {
+  ReachPicture picture;
+  picture.title = title;
+  picture.mesh = object_mesh;
+  for (int64_t i = 0; i < picture.mesh.num_vertices(); ++i)
+    picture.mesh.vertices.row(i) =
+        (cloud.world_from_object * Eigen::Vector3d(picture.mesh.vertices.row(i))).transpose();
+  for (int64_t i = 0; i < cloud.points.rows(); ++i)
+    picture.cloud.push_back(cloud.cloud_mean + cloud.points.row(i).cast<double>().transpose());
+  picture.spheres = std::move(spheres);
+  picture.success = success;
+  return picture;
+}
+
 void WriteReachPicturePng(const std::filesystem::path& path, const ReachPicture& picture) {
   const int panel = 420, header = 50;
   cv::Mat image(panel + header, 2 * panel, CV_8UC3, cv::Scalar(255, 255, 255));

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/clouds_file.h"
 #include "core/mesh.h"
 
 namespace ngdf {
@@ -19,6 +20,11 @@ struct ReachPicture {
   std::vector<std::vector<Eigen::Vector4d>> spheres;  // per drawn waypoint: centre (base), radius
   bool success = false;
 };
+
+// The picture of a plan for `cloud` (its world the base frame): the object's mesh moved by the
+// cloud's world_from_object, the cloud's points, and the robot's spheres at the drawn waypoints.
+ReachPicture ReachPictureOf(const std::string& title, const TriangleMesh& object_mesh, const CloudSample& cloud,
+                            std::vector<std::vector<Eigen::Vector4d>> spheres, bool success);
 
 void WriteReachPicturePng(const std::filesystem::path& path, const ReachPicture& picture);
 

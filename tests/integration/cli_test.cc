@@ -677,7 +677,17 @@ TEST_F(CliTest, PlanExecutesReachAndGraspsAndReproducesItsTables) {
   for (const std::string variant : {"ngdf", "o1"}) {
     const std::string g = "objects/procedural_mug_001/" + variant + "/";
     EXPECT_EQ(file.DatasetShape(g + "trajectory"), (Shape{2, 30, 9}));
-    for (int8_t outcome : file.Read<int8_t>(g + "outcome")) EXPECT_TRUE(outcome >= 0 && outcome <= 4);
+    const auto outcomes = file.Read<int8_t>(g + "outcome"), executed = file.Read<int8_t>(g + "executed_outcome");
+    const auto statuses = file.Read<int8_t>(g + "planner_status");
+    ASSERT_EQ(outcomes.size(), 2u);
+    ASSERT_EQ(statuses.size(), 2u);
+    for (size_t t = 0; t < outcomes.size(); ++t) {
+      EXPECT_TRUE(outcomes[t] >= 0 && outcomes[t] <= 5);
+      // A plan its planner failed is never counted a success, whatever its execution did; a plan
+      // it passed is counted as executed.
+      if (statuses[t] != 0) EXPECT_NE(outcomes[t], 0) << variant << " trial " << t;
+      if (statuses[t] == 0) EXPECT_EQ(outcomes[t], executed[t]) << variant << " trial " << t;
+    }
   }
   // The field planner ran every trial: its trajectories stay inside the Panda's limits.
   const RobotModel& panda = RobotModel::Panda();
@@ -709,7 +719,7 @@ TEST_F(CliTest, PlanExecutesReachAndGraspsAndReproducesItsTables) {
   EXPECT_LT(std::accumulate(best.begin(), best.end(), 0.0), std::accumulate(single.begin(), single.end(), 0.0))
       << "the turned targets found no better plan";
   EXPECT_EQ(Ngdf("plan " + recipe + " --set stages.plan.restarts=0", &log), 2) << log;
-  EXPECT_NE(log.find("stages.plan.restarts must be at least 1"), std::string::npos) << log;
+  EXPECT_NE(log.find("stages.plan.restarts must be in [1, 1000]"), std::string::npos) << log;
   // A bad variant names the key and the choices.
   EXPECT_EQ(Ngdf("plan " + recipe + " --variants ngdf,o2", &log), 2) << log;
   EXPECT_NE(log.find("stages.plan.variants: 'o2'"), std::string::npos) << log;
