@@ -43,9 +43,9 @@ TrajectoryOptions OptimizerOptions(const GraspPlannerOptions& o, UpdateRule upda
 
 void CheckProblem(const GraspPlanningProblem& problem, const std::string& planner) {
   const int dof = Panda().model.dof();
-  NGDF_CHECK_INPUT(problem.start.size() == dof,
-                   planner << ": the start needs " << dof << " joint values (7 arm joints, 2 fingers), got "
-                           << problem.start.size());
+  NGDF_CHECK_INPUT(problem.start.size() == dof, planner << ": the start needs " << dof
+                                                        << " joint values (7 arm joints, 2 fingers), got "
+                                                        << problem.start.size());
   NGDF_CHECK_INPUT(problem.start.allFinite(), planner << ": the start configuration has a NaN or infinite value");
 }
 
@@ -64,9 +64,10 @@ void Judge(const GraspPlannerOptions& options, bool field_planner, PlanSummary* 
                   -s->min_clearance, options.max_penetration_m);
     s->message = text;
   } else if (field_planner && !(s->field_distance <= options.max_field_distance_m)) {
-    s->status = s->optimizer_stop == PlanStatus::kTimeLimit ? GraspPlanStatus::kTimeLimit
-                                                             : GraspPlanStatus::kNotConverged;
-    std::snprintf(text, sizeof(text), "the final hand pose is %.4f m from a grasp by the field (max_field_distance_m %.4f)",
+    s->status =
+        s->optimizer_stop == PlanStatus::kTimeLimit ? GraspPlanStatus::kTimeLimit : GraspPlanStatus::kNotConverged;
+    std::snprintf(text, sizeof(text),
+                  "the final hand pose is %.4f m from a grasp by the field (max_field_distance_m %.4f)",
                   s->field_distance, options.max_field_distance_m);
     s->message = text;
   } else {
@@ -86,7 +87,8 @@ void Finish(const GraspPlanningProblem& problem, const GraspPlannerOptions& opti
   s->optimizer_stop = last.status;
   ForwardKinematics(robot.model, s->trajectory.bottomRows(1).transpose(), data);
   s->base_from_hand = data->base_from_link[size_t(robot.hand)];
-  if (problem.obstacle) s->min_clearance = MotionClearance(*problem.obstacle, problem.start, s->trajectory, options, data);
+  if (problem.obstacle)
+    s->min_clearance = MotionClearance(*problem.obstacle, problem.start, s->trajectory, options, data);
   s->timings.check_s += SecondsSince(clock);
   Judge(options, field_planner, s);
   s->timings.total_s = SecondsSince(begin);
@@ -171,7 +173,8 @@ std::string GraspPlannerOptions::Check(const std::string& prefix) const {
   if (restarts < 1 || restarts > 1000) return bad("restarts", "must be in [1, 1000]");
   if (!(restart_angle_deg >= 0 && restart_angle_deg <= 180)) return bad("restart_angle_deg", "must be in [0, 180]");
   if (!(max_field_distance_m > 0)) return bad("max_field_distance_m", "must be positive (m)");
-  if (!(max_penetration_m >= 0) || !std::isfinite(max_penetration_m)) return bad("max_penetration_m", "must be >= 0 (m)");
+  if (!(max_penetration_m >= 0) || !std::isfinite(max_penetration_m))
+    return bad("max_penetration_m", "must be >= 0 (m)");
   if (check_substeps < 1 || check_substeps > 100) return bad("check_substeps", "must be in [1, 100]");
   if (!(time_budget_s >= 0) || !std::isfinite(time_budget_s)) return bad("time_budget_s", "must be >= 0 (s; 0 = none)");
   return "";
@@ -250,8 +253,8 @@ SweptRobot SweepMotion(const Eigen::VectorXd& start, const Eigen::MatrixXd& traj
   return swept;
 }
 
-std::vector<std::vector<Eigen::Vector4d>> RobotSpheresAt(const Eigen::MatrixXd& trajectory, const std::vector<int>& rows,
-                                                         RobotData* data) {
+std::vector<std::vector<Eigen::Vector4d>> RobotSpheresAt(const Eigen::MatrixXd& trajectory,
+                                                         const std::vector<int>& rows, RobotData* data) {
   const PlanningRobot& robot = Panda();
   std::vector<std::vector<Eigen::Vector4d>> out;
   for (int k : rows) {
@@ -268,7 +271,8 @@ std::vector<std::vector<Eigen::Vector4d>> RobotSpheresAt(const Eigen::MatrixXd& 
   return out;
 }
 
-std::unique_ptr<GraspField> LoadPlanningField(const std::vector<std::filesystem::path>& paths, const std::string& what) {
+std::unique_ptr<GraspField> LoadPlanningField(const std::vector<std::filesystem::path>& paths,
+                                              const std::string& what) {
   NGDF_CHECK_INPUT(!paths.empty(), what << ": no field given");
   for (const std::filesystem::path& p : paths)
     NGDF_CHECK_INPUT(std::filesystem::exists(p), what << ": " << p.string() << " does not exist");
@@ -285,10 +289,10 @@ bool FieldNeedsObjectPose(const GraspField& field) {
 FieldView ObserveForPlanning(const GraspField& field, const CloudSample& cloud,
                              const std::optional<Eigen::Isometry3d>& base_from_object) {
   const bool object_axes = FieldNeedsObjectPose(field);
-  NGDF_CHECK_INPUT(!object_axes || base_from_object,
-                   "the field is in the object's axes (frame " << EnumName(field.info().frame) << ", cloud_axes "
-                                                               << EnumName(field.info().cloud_axes)
-                                                               << "): the problem needs the object's pose");
+  NGDF_CHECK_INPUT(!object_axes || base_from_object, "the field is in the object's axes (frame "
+                                                         << EnumName(field.info().frame) << ", cloud_axes "
+                                                         << EnumName(field.info().cloud_axes)
+                                                         << "): the problem needs the object's pose");
   CloudSample seen = cloud;
   if (base_from_object) seen.world_from_object = *base_from_object;
   const CloudObservation observed = ObserveCloud(field, field.info().frame == PoseFrame::kCloud ? &seen : nullptr);
@@ -403,10 +407,9 @@ PlanSummary KnownGraspPlanner::Plan(const GraspPlanningProblem& problem, const T
   summary.timings.ik_s = SecondsSince(begin);
   if (candidates.empty()) {
     summary.status = GraspPlanStatus::kNoIk;
-    summary.message = problem.known_grasps.empty()
-                          ? "the problem has no known grasps"
-                          : "none of the " + std::to_string(problem.known_grasps.size()) +
-                                " known grasps has IK at its standoffs clear of the obstacle";
+    summary.message = problem.known_grasps.empty() ? "the problem has no known grasps"
+                                                   : "none of the " + std::to_string(problem.known_grasps.size()) +
+                                                         " known grasps has IK at its standoffs clear of the obstacle";
     summary.timings.total_s = SecondsSince(begin);
     return summary;
   }

@@ -115,9 +115,12 @@ enum class GraspPlanStatus : int8_t {
 template <>
 struct EnumTable<GraspPlanStatus> {
   static constexpr std::pair<GraspPlanStatus, const char*> kNames[] = {
-      {GraspPlanStatus::kSuccess, "success"},         {GraspPlanStatus::kNoIk, "no_ik"},
-      {GraspPlanStatus::kNotConverged, "not_converged"}, {GraspPlanStatus::kInCollision, "in_collision"},
-      {GraspPlanStatus::kJointLimits, "joint_limits"}, {GraspPlanStatus::kTimeLimit, "time_limit"},
+      {GraspPlanStatus::kSuccess, "success"},
+      {GraspPlanStatus::kNoIk, "no_ik"},
+      {GraspPlanStatus::kNotConverged, "not_converged"},
+      {GraspPlanStatus::kInCollision, "in_collision"},
+      {GraspPlanStatus::kJointLimits, "joint_limits"},
+      {GraspPlanStatus::kTimeLimit, "time_limit"},
       {GraspPlanStatus::kCancelled, "cancelled"}};
 };
 
@@ -138,12 +141,12 @@ FieldView ObserveForPlanning(const GraspField& field, const CloudSample& cloud,
                              const std::optional<Eigen::Isometry3d>& base_from_object);
 
 struct GraspPlanningProblem {
-  Eigen::VectorXd start;                          // 9: 7 arm joints, 2 fingers
-  const CloudSample* cloud = nullptr;             // the observation; its world is the robot's base frame
+  Eigen::VectorXd start;                              // 9: 7 arm joints, 2 fingers
+  const CloudSample* cloud = nullptr;                 // the observation; its world is the robot's base frame
   std::optional<Eigen::Isometry3d> base_from_object;  // where the object's pose is known (see FieldView)
-  const FieldView* view = nullptr;                // the field's view when the caller observed it already
-  const Obstacle* obstacle = nullptr;             // the scene's signed distance; null: no obstacle cost or check
-  std::vector<Eigen::Isometry3d> known_grasps;    // base_from_hand (URDF hand), for KnownGraspPlanner
+  const FieldView* view = nullptr;                    // the field's view when the caller observed it already
+  const Obstacle* obstacle = nullptr;                 // the scene's signed distance; null: no obstacle cost or check
+  std::vector<Eigen::Isometry3d> known_grasps;        // base_from_hand (URDF hand), for KnownGraspPlanner
   // The random streams: restart k's turn from MixSeed(seed ^ tag, sequence * 1024 + k), O1's IK
   // seeds from MixSeed(seed, sequence), so one trial's plans never depend on another's.
   uint64_t seed = 0;
@@ -169,17 +172,17 @@ struct PlanTimings {
 struct PlanSummary {
   GraspPlanStatus status = GraspPlanStatus::kNoIk;
   std::string planner;
-  std::string message;         // why the status is not success
-  Eigen::MatrixXd trajectory;  // waypoints x dof; empty when nothing was planned
+  std::string message;                                               // why the status is not success
+  Eigen::MatrixXd trajectory;                                        // waypoints x dof; empty when nothing was planned
   Eigen::Isometry3d base_from_hand = Eigen::Isometry3d::Identity();  // the final grasp (URDF hand)
   bool ik_ok = false;          // the initial IK (field planners) or a goal's IK (O1) solved
   double field_distance = -1;  // the planner's field at the final hand pose (m; -1 for O1)
   double min_clearance = 1;    // the densely checked spheres' nearest signed distance (m; < 0 inside)
   bool within_limits = true;
-  int iterations = 0;          // optimiser steps, every restart and the approach
-  int restarts = 0;            // plans optimised
+  int iterations = 0;                                       // optimiser steps, every restart and the approach
+  int restarts = 0;                                         // plans optimised
   PlanStatus optimizer_stop = PlanStatus::kIterationLimit;  // why the kept plan's optimisation stopped
-  CostBreakdown costs;         // the final trajectory's
+  CostBreakdown costs;                                      // the final trajectory's
   PlanTimings timings;
   bool ok() const { return status == GraspPlanStatus::kSuccess; }
   std::string BriefReport() const;
@@ -216,8 +219,8 @@ struct SweptRobot {
 };
 SweptRobot SweepMotion(const Eigen::VectorXd& start, const Eigen::MatrixXd& trajectory, RobotData* data);
 // Every sphere (arm, hand and fingers) at the given rows of a trajectory, base frame (pictures).
-std::vector<std::vector<Eigen::Vector4d>> RobotSpheresAt(const Eigen::MatrixXd& trajectory, const std::vector<int>& rows,
-                                                         RobotData* data);
+std::vector<std::vector<Eigen::Vector4d>> RobotSpheresAt(const Eigen::MatrixXd& trajectory,
+                                                         const std::vector<int>& rows, RobotData* data);
 
 struct FieldPlannerConfig {
   std::string name = "ngdf";

@@ -14,7 +14,7 @@ ngdf_add_library(ngdf_stages
     train/train.cc
     export/export.cc
     levelset/levelset.cc
-    plan/plan.cc
+    plan/plan.cc plan/plan_results.cc
     perceive/perceive.cc
   PUBLIC_DEPS ngdf_physics ngdf_trainer ngdf_planner ngdf_perception ngdf_pipeline ngdf_core
   PRIVATE_DEPS ngdf_plot)
