@@ -282,6 +282,22 @@ std::unique_ptr<GraspField> LoadPlanningField(const std::vector<std::filesystem:
   return field;
 }
 
+CloudSample ObservedCloud(const std::vector<Eigen::Vector3d>& base_points, const Eigen::Isometry3d& base_from_object) {
+  NGDF_CHECK_INPUT(!base_points.empty(), "the observed cloud has no points");
+  CloudSample cloud;
+  cloud.world_from_object = base_from_object;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < base_points.size(); ++i) {
+    NGDF_CHECK_INPUT(base_points[i].allFinite(), "the observed cloud's point " << i << " is not finite");
+    sum += base_points[i];
+  }
+  cloud.cloud_mean = sum / double(base_points.size());
+  cloud.points.resize(int64_t(base_points.size()), 3);
+  for (size_t i = 0; i < base_points.size(); ++i)
+    cloud.points.row(int64_t(i)) = (base_points[i] - cloud.cloud_mean).cast<float>().transpose();
+  return cloud;
+}
+
 bool FieldNeedsObjectPose(const GraspField& field) {
   return field.info().frame == PoseFrame::kObject || field.info().cloud_axes == CloudAxes::kObject;
 }

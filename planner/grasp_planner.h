@@ -140,6 +140,12 @@ std::unique_ptr<GraspField> LoadPlanningField(const std::vector<std::filesystem:
 FieldView ObserveForPlanning(const GraspField& field, const CloudSample& cloud,
                              const std::optional<Eigen::Isometry3d>& base_from_object);
 
+// An observation from points given in the robot's base frame: their mean, the points about it
+// (float, as rendered clouds store them), and `base_from_object` as the cloud's object pose
+// (where a mesh or SDF of the object lives; the identity when nothing else is known).
+CloudSample ObservedCloud(const std::vector<Eigen::Vector3d>& base_points,
+                          const Eigen::Isometry3d& base_from_object = Eigen::Isometry3d::Identity());
+
 struct GraspPlanningProblem {
   Eigen::VectorXd start;                              // 9: 7 arm joints, 2 fingers
   const CloudSample* cloud = nullptr;                 // the observation; its world is the robot's base frame

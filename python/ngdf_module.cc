@@ -7,21 +7,29 @@
 //   latent = field.embed(cloud - cloud.mean(0))                # (N, 3) in the network frame
 //   d = field.distances(poses, latent)                         # (n, 4, 4) wrist poses -> (n,)
 //   d, g = field.distances_and_gradients(poses, latent)        # g: (n, 6), [d/dv, d/dw]
+//   plan = ngdf.plan(field, cloud_in_base_frame)               # a Franka Panda reach-and-grasp
+//   plan["status"], plan["trajectory"], plan["final_grasp"]    # "success" | ..., (30, 9), (4, 4)
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "core/enum_names.h"
 #include "core/error.h"
 #include "core/geometry.h"
+#include "core/mesh.h"
 #include "core/version.h"
 #include "field/network_frame.h"
 #include "planner/grasp_field.h"
+#include "planner/grasp_planner.h"
+#include "planner/sdf_grid.h"
 #include "trainer/pretrain_checkpoint.h"
 
 namespace py = pybind11;
@@ -109,8 +117,171 @@ class PyField {
     return {distances, twist};
   }
 
+  friend py::dict Plan(const PyField&, const DoubleArray&, const py::object&, const py::object&, const std::string&,
+                       const py::object&, const py::object&, const py::object&, uint64_t);
   GraspField field_;
 };
+
+Eigen::Isometry3d PoseFromArray(const DoubleArray& array, const std::string& what) {
+  NGDF_CHECK_INPUT(array.ndim() == 2 && array.shape(0) == 4 && array.shape(1) == 4, what << " must be a (4, 4) array");
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = array.data()[4 * r + c];
+  const std::string problem = RigidTransformProblem(m);
+  NGDF_CHECK_INPUT(problem.empty(), what << " is not a rigid transform: " << problem);
+  return Eigen::Isometry3d(m);
+}
+
+// The planner's options from a dict with the recipe's key names (stages.plan.KEY); unknown keys
+// and values of the wrong type name the key.
+class DictOptionReader {
+ public:
+  explicit DictOptionReader(const py::dict& dict) : dict_(dict) {}
+  template <class T>
+  void operator()(const char* key, T& value, const char* /*doc*/) {
+    known_.insert(key);
+    if (!dict_.contains(key)) return;
+    const py::handle item = dict_[key];
+    if constexpr (std::is_same_v<T, bool>) {
+      NGDF_CHECK_INPUT(py::isinstance<py::bool_>(item), "options['" << key << "'] must be True or False");
+    } else if constexpr (std::is_integral_v<T>) {
+      NGDF_CHECK_INPUT(py::isinstance<py::int_>(item) && !py::isinstance<py::bool_>(item),
+                       "options['" << key << "'] must be an integer");
+    } else {
+      NGDF_CHECK_INPUT(py::isinstance<py::float_>(item) || py::isinstance<py::int_>(item),
+                       "options['" << key << "'] must be a number");
+    }
+    try {
+      value = item.cast<T>();
+    } catch (const py::cast_error&) {
+      throw InputError(std::string("options['") + key + "'] is out of range");
+    }
+  }
+  void Finish() const {
+    for (const auto& [key, unused] : dict_) {
+      const std::string name = py::str(key);
+      if (known_.count(name)) continue;
+      std::string keys;
+      for (const std::string& k : known_) keys += (keys.empty() ? "" : ", ") + k;
+      throw InputError("options: unknown key '" + name + "'; the planner's keys are " + keys);
+    }
+  }
+
+ private:
+  const py::dict& dict_;
+  std::set<std::string> known_;
+};
+
+py::array_t<double> MatrixToArray(const Eigen::MatrixXd& m) {
+  py::array_t<double> out(std::vector<py::ssize_t>{py::ssize_t(m.rows()), py::ssize_t(m.cols())});
+  for (int64_t r = 0; r < m.rows(); ++r)
+    for (int64_t c = 0; c < m.cols(); ++c) out.mutable_data()[r * m.cols() + c] = m(r, c);
+  return out;
+}
+
+py::dict Plan(const PyField& py_field, const DoubleArray& cloud_array, const py::object& start_object,
+              const py::object& options_object, const std::string& planner_name, const py::object& mesh_object,
+              const py::object& pose_object, const py::object& grasps_object, uint64_t seed) {
+  NGDF_CHECK_INPUT(cloud_array.ndim() == 2 && cloud_array.shape(1) == 3 && cloud_array.shape(0) > 0,
+                   "plan: cloud must be an (N, 3) array of points in the robot's base frame");
+  std::vector<Eigen::Vector3d> points;
+  for (py::ssize_t i = 0; i < cloud_array.shape(0); ++i)
+    points.emplace_back(cloud_array.data()[3 * i], cloud_array.data()[3 * i + 1], cloud_array.data()[3 * i + 2]);
+  GraspPlannerOptions options;
+  if (!options_object.is_none()) {
+    NGDF_CHECK_INPUT(py::isinstance<py::dict>(options_object), "plan: options must be a dict of the planner's keys");
+    const py::dict dict = options_object.cast<py::dict>();
+    DictOptionReader reader(dict);
+    options.Visit(reader);
+    reader.Finish();
+  }
+  if (const std::string message = options.Check("options."); !message.empty()) throw InputError(message);
+  std::optional<Eigen::Isometry3d> base_from_object;
+  if (!pose_object.is_none()) base_from_object = PoseFromArray(pose_object.cast<DoubleArray>(), "base_from_object");
+  const CloudSample cloud = ObservedCloud(points, base_from_object.value_or(Eigen::Isometry3d::Identity()));
+  GraspPlanningProblem problem;
+  problem.start.resize(9);
+  problem.start << 0, -1.285, 0, -2.356, 0, 1.571, 0.785, 0.04, 0.04;
+  if (!start_object.is_none()) {
+    const DoubleArray start = start_object.cast<DoubleArray>();
+    NGDF_CHECK_INPUT(start.ndim() == 1 && start.shape(0) == 9, "plan: start must be 9 joint values (7 arm, 2 fingers)");
+    for (int i = 0; i < 9; ++i) problem.start[i] = start.data()[i];
+  }
+  problem.cloud = &cloud;
+  problem.base_from_object = base_from_object;
+  problem.seed = seed;
+  // The obstacle: the object's mesh (vertices, faces) in its own frame, placed at base_from_object.
+  SdfGrid sdf;
+  Obstacle obstacle;
+  if (!mesh_object.is_none()) {
+    NGDF_CHECK_INPUT(base_from_object, "plan: a mesh needs base_from_object, the pose it sits at");
+    const py::tuple pair = mesh_object.cast<py::tuple>();
+    NGDF_CHECK_INPUT(pair.size() == 2, "plan: mesh must be (vertices (V, 3), faces (F, 3))");
+    const DoubleArray vertices = pair[0].cast<DoubleArray>();
+    const py::array_t<int64_t, py::array::c_style | py::array::forcecast> faces =
+        pair[1].cast<py::array_t<int64_t, py::array::c_style | py::array::forcecast>>();
+    NGDF_CHECK_INPUT(vertices.ndim() == 2 && vertices.shape(1) == 3 && vertices.shape(0) >= 4,
+                     "plan: mesh vertices must be a (V, 3) array, V >= 4");
+    NGDF_CHECK_INPUT(faces.ndim() == 2 && faces.shape(1) == 3 && faces.shape(0) >= 4,
+                     "plan: mesh faces must be an (F, 3) array, F >= 4");
+    TriangleMesh mesh;
+    mesh.vertices.resize(vertices.shape(0), 3);
+    for (py::ssize_t i = 0; i < vertices.size(); ++i) {
+      NGDF_CHECK_INPUT(std::isfinite(vertices.data()[i]), "plan: mesh vertex " << i / 3 << " is not finite");
+      mesh.vertices(i / 3, i % 3) = vertices.data()[i];
+    }
+    mesh.faces.resize(faces.shape(0), 3);
+    for (py::ssize_t i = 0; i < faces.size(); ++i) {
+      const int64_t v = faces.data()[i];
+      NGDF_CHECK_INPUT(v >= 0 && v < vertices.shape(0),
+                       "plan: mesh face " << i / 3 << " names vertex " << v << " of " << vertices.shape(0));
+      mesh.faces(i / 3, i % 3) = int(v);
+    }
+    sdf = BuildSdf(mesh);
+    obstacle.sdf = &sdf;
+    obstacle.object_from_base = base_from_object->inverse();
+    problem.obstacle = &obstacle;
+  }
+  if (!grasps_object.is_none()) {
+    const DoubleArray grasps = grasps_object.cast<DoubleArray>();
+    NGDF_CHECK_INPUT(grasps.ndim() == 3 && grasps.shape(1) == 4 && grasps.shape(2) == 4,
+                     "plan: known_grasps must be an (n, 4, 4) array of hand poses in the base frame");
+    for (py::ssize_t g = 0; g < grasps.shape(0); ++g) {
+      DoubleArray one(std::vector<py::ssize_t>{4, 4});
+      std::copy(grasps.data() + 16 * g, grasps.data() + 16 * (g + 1), one.mutable_data());
+      problem.known_grasps.push_back(PoseFromArray(one, "known_grasps[" + std::to_string(g) + "]"));
+    }
+  }
+  PlanSummary summary;
+  {
+    py::gil_scoped_release release;
+    summary = MakeGraspPlanner(planner_name, &py_field.field_, options)
+                  ->Plan(problem, Termination::WithBudget(options.time_budget_s, nullptr));
+  }
+  py::dict out;
+  out["status"] = EnumName(summary.status);
+  out["ok"] = summary.ok();
+  out["message"] = summary.message;
+  out["planner"] = summary.planner;
+  out["trajectory"] = MatrixToArray(summary.trajectory);
+  out["final_grasp"] = MatrixToArray(summary.base_from_hand.matrix());
+  out["ik_ok"] = summary.ik_ok;
+  out["field_distance"] = summary.field_distance;
+  out["min_clearance"] = summary.min_clearance;
+  out["within_limits"] = summary.within_limits;
+  out["iterations"] = summary.iterations;
+  out["restarts"] = summary.restarts;
+  py::dict timings;
+  timings["observe"] = summary.timings.observe_s;
+  timings["ik"] = summary.timings.ik_s;
+  timings["optimize"] = summary.timings.optimize_s;
+  timings["approach"] = summary.timings.approach_s;
+  timings["check"] = summary.timings.check_s;
+  timings["total"] = summary.timings.total_s;
+  out["seconds"] = timings;
+  out["report"] = summary.BriefReport();
+  return out;
+}
 
 // A pretrained shape encoder (pretrain/encoder.h5): latents of clouds and the occupancy its
 // decoder predicts at points, both in the cloud's network frame (centred on the cloud's mean).
@@ -213,6 +384,15 @@ PYBIND11_MODULE(ngdf, m) {
       .def("distances_and_gradients", &PyField::DistancesAndGradients, py::arg("poses"), py::arg("latent") = py::none(),
            "distances (n,) and their gradients (n, 6) with respect to a left perturbation exp([v; w]) of each "
            "wrist pose: [d/dv, d/dw]");
+  m.def("plan", &ngdf::Plan, py::arg("field"), py::arg("cloud"), py::arg("start") = py::none(),
+        py::arg("options") = py::none(), py::arg("planner") = "ngdf", py::arg("mesh") = py::none(),
+        py::arg("base_from_object") = py::none(), py::arg("known_grasps") = py::none(), py::arg("seed") = 0,
+        "plan a Franka Panda reach-and-grasp (planner/grasp_planner.h) for an (N, 3) cloud in the robot's base "
+        "frame: start (9 joint values; default the recipes' start), options (a dict of the plan stage's planner "
+        "keys), planner (ngdf, ngdf_known_axes, o1, no_adam, no_initial_ik), mesh ((V, 3) vertices, (F, 3) faces in "
+        "the object's frame, the obstacle) at base_from_object (4, 4; also the pose a field in the object's axes "
+        "needs), known_grasps ((n, 4, 4) hand poses, for o1). Returns a dict: status ('success' or why not), ok, "
+        "message, trajectory (30, 9), final_grasp (4, 4), field_distance, min_clearance, seconds, report");
   py::class_<ngdf::PyEncoder>(m, "Encoder")
       .def(py::init<const std::string&>(), py::arg("path"), "load a pretrained shape encoder (pretrain/encoder.h5)")
       .def_property_readonly("info", &ngdf::PyEncoder::Info, "its size, training step and object split")

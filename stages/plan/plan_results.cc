@@ -108,13 +108,12 @@ void WriteTrials(H5File& file, const PlanRun& s, const std::vector<std::vector<T
 // One trial's picture: the arm at four waypoints, the object's mesh and the cloud, in the base frame.
 void DrawTrial(const fs::path& path, const PlanRun& s, RobotData* data, const Trial& trial, const TrialResult& r,
                const std::string& title) {
-  WriteReachPicturePng(path, ReachPictureOf(title, s.objects[size_t(trial.object)].object.mesh, trial.cloud,
-                                            RobotSpheresAt(r.trajectory, {0, 10, 20, 29}, data),
-                                            r.outcome == TrialOutcome::kSuccess));
+  WriteReachPicturePng(
+      path, ReachPictureOf(title, s.objects[size_t(trial.object)].object.mesh, trial.cloud,
+                           RobotSpheresAt(r.trajectory, {0, 10, 20, 29}, data), r.outcome == TrialOutcome::kSuccess));
 }
 
-void DrawPictures(const StageContext& context, const PlanRun& s,
-                  const std::vector<std::vector<TrialResult>>& results) {
+void DrawPictures(const StageContext& context, const PlanRun& s, const std::vector<std::vector<TrialResult>>& results) {
   const size_t per_object = size_t(s.options.trials);
   RobotData data(s.robot.model);
   for (size_t o = 0; o < s.objects.size(); ++o)
@@ -124,8 +123,8 @@ void DrawPictures(const StageContext& context, const PlanRun& s,
         if (r.trajectory.size() == 0) continue;
         const std::string variant = EnumName(s.variants[v]);
         DrawTrial(
-            context.stage_dir / ("reach_" + s.objects[o].id + "_" + std::to_string(t) + "_" + variant + ".png"), s, &data,
-            s.trials[o * per_object + t], r,
+            context.stage_dir / ("reach_" + s.objects[o].id + "_" + std::to_string(t) + "_" + variant + ".png"), s,
+            &data, s.trials[o * per_object + t], r,
             s.objects[o].id.substr(0, 40) + " trial " + std::to_string(t) + " " + variant + ": " + EnumName(r.outcome));
       }
 }
@@ -197,6 +196,5 @@ nlohmann::json WritePlanResults(const StageContext& context, const PlanRun& s, c
                     << md.str() << timing.str());
   return summary;
 }
-
 
 }  // namespace ngdf

@@ -89,6 +89,80 @@ class FieldTest(unittest.TestCase):
             field.distances(np.tile(np.eye(4), (1, 1, 1)), latent)
 
 
+def probe_box():
+    """The obstacle of field_probe plan: a 6 cm box, vertex k at (+-0.03 by bits 0, 1, 2 of k)."""
+    vertices = np.array([[0.03 if k & 1 else -0.03, 0.03 if k & 2 else -0.03, 0.03 if k & 4 else -0.03]
+                         for k in range(8)])
+    faces = np.array([[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7],
+                      [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]])
+    return vertices, faces
+
+
+class PlanTest(unittest.TestCase):
+    """ngdf.plan against the C++ planner (field_probe plan) on the same cloud, box and options."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory()
+        cls.model = os.path.join(cls.dir.name, "model.h5")
+        probe = os.path.join(BUILD, "tests", "field_probe")
+        subprocess.run([probe, "write", cls.model], check=True)
+        cls.reference = json.loads(subprocess.run([probe, "plan", cls.model], check=True, capture_output=True,
+                                                  text=True).stdout)
+        # The probe cloud at (0.5, 0, 0.5) as the C++ side computed it (numpy's float32 cosine may
+        # differ from the C library's in the last bit).
+        cls.cloud = np.array(cls.reference["cloud"]).reshape(-1, 3)
+        np.testing.assert_allclose(cls.cloud, probe_cloud() + np.array([0.5, 0.0, 0.5]), atol=1e-6)
+        cls.box_pose = np.eye(4)
+        cls.box_pose[:3, 3] = [0.5, 0.0, 0.38]
+
+    def test_plan_from_a_numpy_cloud_matches_the_cpp_planner(self):
+        field = ngdf.Field(self.model)
+        plan = ngdf.plan(field, self.cloud, options={"iterations": 40}, mesh=probe_box(),
+                         base_from_object=self.box_pose)
+        self.assertEqual(plan["status"], self.reference["status"])
+        self.assertEqual(plan["trajectory"].shape, (30, 9))
+        np.testing.assert_array_equal(plan["trajectory"].ravel(), np.array(self.reference["trajectory"]))
+        np.testing.assert_array_equal(plan["final_grasp"].ravel(), np.array(self.reference["final_grasp"]))
+        self.assertEqual(plan["field_distance"], self.reference["field_distance"])
+        self.assertEqual(plan["min_clearance"], self.reference["min_clearance"])
+        # A status that is not success says why, and ok agrees with it.
+        self.assertEqual(plan["ok"], plan["status"] == "success")
+        if not plan["ok"]:
+            self.assertTrue(plan["message"])
+        self.assertGreater(plan["seconds"]["total"], 0)
+        # The planner's own threshold decides the status: with it above the plan's distance the
+        # same plan is a success (the box is far from the path of this start).
+        loose = ngdf.plan(field, self.cloud, options={"iterations": 40, "max_field_distance_m": 10.0},
+                          mesh=probe_box(), base_from_object=self.box_pose)
+        np.testing.assert_array_equal(loose["trajectory"], plan["trajectory"])
+        self.assertEqual(loose["status"], "success" if loose["min_clearance"] >= -0.01 else "in_collision")
+
+    def test_bad_plan_input_raises_value_error_naming_it(self):
+        field = ngdf.Field(self.model)
+        with self.assertRaisesRegex(ValueError, "unknown key 'iteration'"):
+            ngdf.plan(field, self.cloud, options={"iteration": 3})
+        with self.assertRaisesRegex(ValueError, r"options\['iterations'\] must be an integer"):
+            ngdf.plan(field, self.cloud, options={"iterations": 2.5})
+        with self.assertRaisesRegex(ValueError, "options.max_field_distance_m must be positive"):
+            ngdf.plan(field, self.cloud, options={"max_field_distance_m": 0.0})
+        with self.assertRaisesRegex(ValueError, r"\(N, 3\)"):
+            ngdf.plan(field, np.zeros((4, 2)))
+        cloud = self.cloud.copy()
+        cloud[5, 2] = np.nan
+        with self.assertRaisesRegex(ValueError, "point 5 is not finite"):
+            ngdf.plan(field, cloud)
+        with self.assertRaisesRegex(ValueError, "start must be 9 joint values"):
+            ngdf.plan(field, self.cloud, start=np.zeros(7))
+        with self.assertRaisesRegex(ValueError, "a mesh needs base_from_object"):
+            ngdf.plan(field, self.cloud, mesh=probe_box())
+        with self.assertRaisesRegex(ValueError, "is not one of"):
+            ngdf.plan(field, self.cloud, planner="o2")
+        plan = ngdf.plan(field, self.cloud, planner="o1", options={"iterations": 5})
+        self.assertEqual(plan["status"], "no_ik")
+        self.assertEqual(plan["message"], "the problem has no known grasps")
+
+
 class EncoderTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):

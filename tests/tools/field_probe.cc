@@ -2,6 +2,12 @@
 // installed package (tests/consumer) and of the Python module (tests/python):
 //   field_probe write MODEL.h5   writes a cloud-frame field (latent: cached, a 2-block VN encoder)
 //   field_probe eval MODEL.h5    prints the probe cloud's latent and the values of ProbePoses
+//   field_probe plan MODEL.h5    plans a reach-and-grasp (planner/grasp_planner.h, ngdf, 40
+//                                iterations) for the probe cloud at (0.5, 0, 0.5) in the robot's
+//                                base frame beside the probe box (ProbeBox), and prints
+//                                {"status", "trajectory" (30 x 9 row-major), "cloud" (the points
+//                                in the base frame, 64 x 3), "field_distance",
+//                                "min_clearance", "final_grasp" (16 row-major)}
 //   field_probe write-encoder[-frame] E.h5 / eval-encoder E.h5: a shape encoder at its initialisation
 //                                (with a frame head: -frame), and
 //                                the probe cloud's latent and the logits of its first 16 points
@@ -11,12 +17,15 @@
 #include <cmath>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/gripper.h"
 #include "field/model_file.h"
 #include "planner/grasp_field.h"
+#include "planner/grasp_planner.h"
+#include "planner/sdf_grid.h"
 #include "trainer/pretrain_checkpoint.h"
 
 namespace {
@@ -42,6 +51,53 @@ std::vector<Eigen::Isometry3d> ProbePoses() {
     poses.push_back(pose);
   }
   return poses;
+}
+
+// The probe's obstacle: a 6 x 6 x 6 cm box whose centre sits at (0.5, 0, 0.38) in the base frame
+// (mesh vertices in its own frame; tests/python repeats it).
+TriangleMesh ProbeBox() {
+  TriangleMesh mesh;
+  mesh.vertices.resize(8, 3);
+  for (int i = 0; i < 8; ++i)
+    mesh.vertices.row(i) << (i & 1 ? 0.03 : -0.03), (i & 2 ? 0.03 : -0.03), (i & 4 ? 0.03 : -0.03);
+  mesh.faces.resize(12, 3);
+  mesh.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7,
+      5;
+  return mesh;
+}
+
+int Plan(const std::string& path) {
+  const std::unique_ptr<GraspField> field = LoadPlanningField({path}, "field_probe plan");
+  const std::vector<float> probe = ProbeCloud();
+  std::vector<Eigen::Vector3d> points;
+  for (size_t i = 0; i + 2 < probe.size(); i += 3)
+    points.push_back(Eigen::Vector3d(probe[i], probe[i + 1], probe[i + 2]) + Eigen::Vector3d(0.5, 0, 0.5));
+  const Eigen::Isometry3d base_from_box(Eigen::Translation3d(0.5, 0, 0.38));
+  const CloudSample cloud = ObservedCloud(points, base_from_box);
+  const SdfGrid sdf = BuildSdf(ProbeBox());
+  Obstacle obstacle;
+  obstacle.sdf = &sdf;
+  obstacle.object_from_base = base_from_box.inverse();
+  GraspPlanningProblem problem;
+  problem.start.resize(9);
+  problem.start << 0, -1.285, 0, -2.356, 0, 1.571, 0.785, 0.04, 0.04;
+  problem.cloud = &cloud;
+  problem.obstacle = &obstacle;
+  GraspPlannerOptions options;
+  options.iterations = 40;
+  const PlanSummary plan = MakeGraspPlanner("ngdf", field.get(), options)->Plan(problem, Termination{});
+  std::cout << std::setprecision(17) << "{\"status\": \"" << EnumName(plan.status) << "\", \"trajectory\": [";
+  for (int t = 0; t < plan.trajectory.rows(); ++t)
+    for (int j = 0; j < plan.trajectory.cols(); ++j) std::cout << (t + j ? ", " : "") << plan.trajectory(t, j);
+  std::cout << "], \"cloud\": [";
+  for (size_t i = 0; i < points.size(); ++i)
+    for (int k = 0; k < 3; ++k) std::cout << (i + size_t(k) ? ", " : "") << points[i][k];
+  std::cout << "], \"field_distance\": " << plan.field_distance << ", \"min_clearance\": " << plan.min_clearance
+            << ", \"final_grasp\": [";
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) std::cout << (r + c ? ", " : "") << plan.base_from_hand.matrix()(r, c);
+  std::cout << "]}\n";
+  return 0;
 }
 
 int Write(const std::string& path) {
@@ -158,7 +214,7 @@ int EvalEncoder(const std::string& path) {
 }
 
 int main(int argc, char** argv) {
-  const std::string usage = "usage: field_probe write|eval|write-encoder|eval-encoder FILE.h5\n";
+  const std::string usage = "usage: field_probe write|eval|plan|write-encoder|eval-encoder FILE.h5\n";
   if (argc != 3) {
     std::cerr << usage;
     return 2;
@@ -167,6 +223,7 @@ int main(int argc, char** argv) {
     const std::string command = argv[1];
     if (command == "write") return Write(argv[2]);
     if (command == "eval") return Eval(argv[2]);
+    if (command == "plan") return Plan(argv[2]);
     if (command == "write-encoder") return WriteEncoder(argv[2], false);
     if (command == "write-encoder-frame") return WriteEncoder(argv[2], true);
     if (command == "eval-encoder") return EvalEncoder(argv[2]);
