@@ -3,15 +3,26 @@
 // ~2,000-triangle mesh at 100 cells. The peer is shared/bench/peers/plan_loop.py (the original's
 // loop on the CPU with the same shapes), run beside it by scripts/bench.sh plan.
 //   build/bench/plan_bench [plans]
-// RESULT lines: plan_500it_t1 <s/plan>, plan_500it_2x_t2 <s wall for two>, sdf_build_100 <s>.
+// Then the recipes' plan through the planner library (planner/grasp_planner.h): the ngdf planner on
+// an ensemble of three full-size members in the cloud's revolution axes, the fingers counted
+// (plan_revolution_base.yaml's keys), the standoff approach, a procedural mug's SDF as the
+// obstacle and its vertices as the cloud: median and 95th percentile over the plans, and where
+// the time goes.
+// RESULT lines: plan_500it_t1 <s/plan>, plan_500it_2x_t2 <s wall for two>, sdf_build_100 <s>,
+// recipe_plan_median_t1 <s>, recipe_plan_p95_t1 <s>, recipe_plan_4_restarts_{sequential,batched}_t1 <s>.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <string>
 #include <thread>
 #include <vector>
 
 #include "bench/bench_util.h"
 #include "core/random.h"
+#include "field/model_file.h"
 #include "planner/grasp_field.h"
+#include "planner/grasp_planner.h"
 #include "planner/reach_grasp.h"
 #include "planner/sdf_grid.h"
 #include "planner/trajectory_optimizer.h"
@@ -20,6 +31,16 @@
 using namespace ngdf;
 
 namespace {
+
+// The full-size decoder's weights (random, timing only).
+ParameterVector<float> FullSizeWeights(const MlpConfig& config, uint64_t seed) {
+  const MlpLayout layout(config);
+  ParameterVector<float> params(layout.parameter_count());
+  InitializeMlp(layout, seed, params.data());
+  Random random(seed + 10);
+  for (int64_t i = 0; i < layout.parameter_count(); ++i) params.data()[i] += float(0.02 * (random.Uniform() - 0.5));
+  return params;
+}
 
 GraspField FullSizeField() {
   MlpConfig config;
@@ -79,6 +100,44 @@ TrajectorySummary Plan(const Scene& scene) {
   return optimizer.Optimize(problem);
 }
 
+// The recipes' plan: three members written to `dir` and loaded as the planner loads an export.
+struct RecipeScene {
+  std::unique_ptr<GraspField> field;
+  SdfGrid sdf;
+  Obstacle obstacle;
+  CloudSample cloud;
+  GraspPlannerOptions options;
+  explicit RecipeScene(const std::filesystem::path& dir) {
+    std::vector<std::filesystem::path> members;
+    for (int m = 0; m < 3; ++m) {
+      ModelRecord record;
+      record.info.frame = PoseFrame::kCloud;
+      record.info.cloud_axes = CloudAxes::kRevolution;
+      record.info.latent = LatentSource::kZero;
+      record.info.latent_dim = 768;
+      record.decoder.input_dim = 7 + 768;
+      record.decoder.weight_norm_layers.clear();
+      record.decoder_params = FullSizeWeights(record.decoder, uint64_t(1 + m));
+      members.push_back(dir / ("member_" + std::to_string(m) + ".h5"));
+      WriteModelFile(members.back(), record);
+    }
+    field = LoadPlanningField(members, "plan_bench");
+    const TriangleMesh mesh = MakeProceduralObject("mug", 0, 48);
+    sdf = BuildSdf(mesh);
+    const Eigen::Isometry3d base_from_object(Eigen::Translation3d(0.5, 0, 0.5));
+    obstacle.sdf = &sdf;
+    obstacle.object_from_base = base_from_object.inverse();
+    std::vector<Eigen::Vector3d> points;
+    for (int64_t v = 0; v < mesh.num_vertices(); ++v)
+      if (mesh.vertices(v, 0) < 0.01) points.push_back(base_from_object * Eigen::Vector3d(mesh.vertices.row(v)));
+    cloud = ObservedCloud(points, base_from_object);
+    options.finger_collisions = true;
+    options.finger_free_waypoints = 5;
+    options.finger_epsilon_m = 0.05;
+    options.standoff_approach = true;
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,5 +176,83 @@ int main(int argc, char** argv) {
   std::printf("RESULT sdf_build_100 %.6g s\n", sdf_seconds);
   std::printf("RESULT plan_500it_t1 %.6g s/plan\n", median);
   std::printf("RESULT plan_500it_2x_t2 %.6g s\n", pair);
+
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "ngdf_plan_bench";
+  std::filesystem::create_directories(dir);
+  const RecipeScene recipe(dir);
+  FieldGraspPlanner planner(*recipe.field, recipe.options);
+  GraspPlanningProblem problem;
+  problem.start = scene.start;
+  problem.cloud = &recipe.cloud;
+  problem.obstacle = &recipe.obstacle;
+  std::vector<double> recipe_times;
+  PlanSummary summary;
+  PlanTimings sum;
+  const int recipe_plans = std::max(plans, 5);
+  for (int p = 0; p < recipe_plans; ++p) {
+    problem.sequence = p;
+    summary = planner.Plan(problem, Termination{});
+    recipe_times.push_back(summary.timings.total_s);
+    sum.observe_s += summary.timings.observe_s;
+    sum.ik_s += summary.timings.ik_s;
+    sum.optimize_s += summary.timings.optimize_s;
+    sum.approach_s += summary.timings.approach_s;
+    sum.check_s += summary.timings.check_s;
+    sum.total_s += summary.timings.total_s;
+  }
+  std::filesystem::remove_all(dir);
+  std::sort(recipe_times.begin(), recipe_times.end());
+  const double recipe_median = recipe_times[recipe_times.size() / 2];
+  const double recipe_p95 = recipe_times[std::min(recipe_times.size() - 1, size_t(0.95 * double(recipe_times.size())))];
+  std::printf("INFO recipe plan (3 members, standoff approach, fingers counted): %s\n", summary.BriefReport().c_str());
+  std::printf("METRIC recipe_share_observe %.3f\n", sum.observe_s / sum.total_s);
+  std::printf("METRIC recipe_share_optimize %.3f\n", sum.optimize_s / sum.total_s);
+  std::printf("METRIC recipe_share_approach %.3f\n", sum.approach_s / sum.total_s);
+  std::printf("METRIC recipe_share_ik_check %.3f\n", (sum.ik_s + sum.check_s) / sum.total_s);
+  std::printf("RESULT recipe_plan_median_t1 %.6g s (%d plans)\n", recipe_median, recipe_plans);
+  std::printf("RESULT recipe_plan_p95_t1 %.6g s\n", recipe_p95);
+
+  // The field's pass for n hand poses: batched (each member's weights read once) against n
+  // one-pose passes, the three members of the recipe's field.
+  {
+    GraspFieldEvaluator evaluator(*recipe.field);
+    const std::vector<float> latent(768, 0.01f);
+    evaluator.SetLatent(latent.data());
+    for (int n : {1, 2, 4, 8}) {
+      std::vector<Eigen::Isometry3d> poses;
+      for (int j = 0; j < n; ++j) poses.emplace_back(Eigen::Translation3d(0.01 * j, 0.02, 0.1));
+      std::vector<double> distances;
+      std::vector<Twist> twists;
+      const int reps = 100;
+      double t = bench::Now();
+      for (int r = 0; r < reps; ++r) evaluator.MeanDistancesWithWristGradients(poses, &distances, &twists);
+      const double batched = (bench::Now() - t) / reps;
+      t = bench::Now();
+      Twist twist;
+      for (int r = 0; r < reps; ++r)
+        for (const Eigen::Isometry3d& pose : poses) evaluator.MeanDistanceWithWristGradient(pose, &twist);
+      const double single = (bench::Now() - t) / reps;
+      std::printf("METRIC field_pass_%d_poses batched %.3f ms, one at a time %.3f ms (%.2fx)\n", n, 1e3 * batched,
+                  1e3 * single, single / batched);
+    }
+  }
+
+  // Four restarts, one after another and optimised together (one batched field pass per iteration).
+  for (const bool batch : {false, true}) {
+    GraspPlannerOptions options = recipe.options;
+    options.restarts = 4;
+    options.batch_restarts = batch;
+    FieldGraspPlanner restarts(*recipe.field, options);
+    std::vector<double> times;
+    for (int p = 0; p < 3; ++p) {
+      problem.sequence = p;
+      summary = restarts.Plan(problem, Termination{});
+      times.push_back(summary.timings.total_s);
+    }
+    std::sort(times.begin(), times.end());
+    std::printf("INFO recipe plan, 4 restarts%s: %s\n", batch ? " batched" : "", summary.BriefReport().c_str());
+    std::printf("RESULT recipe_plan_4_restarts_%s_t1 %.6g s (median of 3)\n", batch ? "batched" : "sequential",
+                times[1]);
+  }
   return 0;
 }

@@ -20,18 +20,6 @@ using VectorMap = Eigen::Map<const Eigen::Matrix<S, Dynamic, 1>>;
 template <typename S>
 using MutableVectorMap = Eigen::Map<Eigen::Matrix<S, Dynamic, 1>>;
 
-// PyTorch's softplus with beta 1 and threshold 20 (linear above it).
-template <typename S>
-S Softplus(S x) {
-  return x > S(20) ? x : std::log1p(std::exp(x));
-}
-template <typename S>
-S SoftplusDerivative(S x) {
-  if (x > S(20)) return S(1);
-  const S z = std::exp(x);
-  return z / (z + S(1));
-}
-
 void Sync(ThreadTeam* team) {
   if (team) team->Sync();
 }

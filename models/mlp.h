@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -32,6 +33,18 @@ struct EnumTable<OutputActivation> {
   static constexpr std::pair<OutputActivation, const char*> kNames[] = {{OutputActivation::kSoftplus, "softplus"},
                                                                         {OutputActivation::kNone, "none"}};
 };
+
+// PyTorch's softplus with beta 1 and threshold 20 (linear above it), and its derivative.
+template <typename S>
+S Softplus(S x) {
+  return x > S(20) ? x : std::log1p(std::exp(x));
+}
+template <typename S>
+S SoftplusDerivative(S x) {
+  if (x > S(20)) return S(1);
+  const S z = std::exp(x);
+  return z / (z + S(1));
+}
 
 struct MlpConfig {
   int64_t input_dim = 775;

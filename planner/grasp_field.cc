@@ -1,5 +1,9 @@
 #include "planner/grasp_field.h"
 
+#ifdef __AVX512F__
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 
 #include "core/error.h"
@@ -65,6 +69,83 @@ void GraspField::EncodeWristPose(const Eigen::Isometry3d& frame_from_wrist, floa
   for (int k = 0; k < EncodingSize(info_.rotation_encoding); ++k) features[3 + k] = static_cast<float>(encoded[k]);
 }
 
+namespace {
+
+// The small-batch products of the planner's batched pass: each weight row is read once for all
+// n <= kMaxPassBatch columns (a one-pose pass is bound by reading the weights; Eigen's GEMM
+// would pack the whole matrix per call). Columns are contiguous: column j of x at x + j * in.
+constexpr int kMaxPassBatch = 8;
+
+// y (out x n) = W (out x in, row-major) x (in x n) + b.
+template <int N>
+void RowsTimesColumns(const float* w, const float* b, int64_t out, int64_t in, const float* x, float* y) {
+  for (int64_t i = 0; i < out; ++i) {
+    const float* row = w + i * in;
+    float sum[N];
+    int64_t k = 0;
+#ifdef __AVX512F__
+    __m512 acc[N];
+    for (int j = 0; j < N; ++j) acc[j] = _mm512_setzero_ps();
+    for (; k + 16 <= in; k += 16) {
+      const __m512 wv = _mm512_loadu_ps(row + k);
+      for (int j = 0; j < N; ++j) acc[j] = _mm512_fmadd_ps(wv, _mm512_loadu_ps(x + j * in + k), acc[j]);
+    }
+    for (int j = 0; j < N; ++j) sum[j] = _mm512_reduce_add_ps(acc[j]);
+#else
+    for (int j = 0; j < N; ++j) sum[j] = 0.0f;
+#endif
+    for (; k < in; ++k)
+      for (int j = 0; j < N; ++j) sum[j] += row[k] * x[j * in + k];
+    for (int j = 0; j < N; ++j) y[j * out + i] = sum[j] + b[i];
+  }
+}
+
+// dx (in x n) = W^T (in x out) dy (out x n); rows whose n coefficients are all zero (a ReLU's
+// closed units) are skipped.
+template <int N>
+void TransposedTimesColumns(const float* w, int64_t out, int64_t in, const float* dy, float* dx) {
+  std::fill_n(dx, N * in, 0.0f);
+  for (int64_t i = 0; i < out; ++i) {
+    float c[N];
+    bool any = false;
+    for (int j = 0; j < N; ++j) {
+      c[j] = dy[j * out + i];
+      any = any || c[j] != 0.0f;
+    }
+    if (!any) continue;
+    const float* row = w + i * in;
+    int64_t k = 0;
+#ifdef __AVX512F__
+    __m512 cv[N];
+    for (int j = 0; j < N; ++j) cv[j] = _mm512_set1_ps(c[j]);
+    for (; k + 16 <= in; k += 16) {
+      const __m512 wv = _mm512_loadu_ps(row + k);
+      for (int j = 0; j < N; ++j)
+        _mm512_storeu_ps(dx + j * in + k, _mm512_fmadd_ps(wv, cv[j], _mm512_loadu_ps(dx + j * in + k)));
+    }
+#endif
+    for (; k < in; ++k)
+      for (int j = 0; j < N; ++j) dx[j * in + k] += row[k] * c[j];
+  }
+}
+
+template <int N>
+void DispatchForward(int n, const float* w, const float* b, int64_t out, int64_t in, const float* x, float* y) {
+  if constexpr (N > 1) {
+    if (n < N) return DispatchForward<N - 1>(n, w, b, out, in, x, y);
+  }
+  RowsTimesColumns<N>(w, b, out, in, x, y);
+}
+template <int N>
+void DispatchBackward(int n, const float* w, int64_t out, int64_t in, const float* dy, float* dx) {
+  if constexpr (N > 1) {
+    if (n < N) return DispatchBackward<N - 1>(n, w, out, in, dy, dx);
+  }
+  TransposedTimesColumns<N>(w, out, in, dy, dx);
+}
+
+}  // namespace
+
 GraspFieldEvaluator::GraspFieldEvaluator(const GraspField& field, int64_t max_batch)
     : field_(field), workspace_(field.layout(), max_batch) {
   const MlpConfig& config = field.layout().config();
@@ -127,11 +208,8 @@ float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float
   return distance * scale;
 }
 
-double GraspFieldEvaluator::MeanDistanceWithWristGradient(const Eigen::Isometry3d& frame_from_wrist,
-                                                          Eigen::Matrix<double, 6, 1>* twist_gradient) {
-  float features[9], feature_gradient[9];
-  field_.EncodeWristPose(frame_from_wrist, features);
-  const double distance = MeanDistanceWithPoseGradient(features, feature_gradient);
+Eigen::Matrix<double, 6, 1> GraspFieldEvaluator::TwistGradient(const float* features,
+                                                               const float* feature_gradient) const {
   const Eigen::Vector3d tip(features[0], features[1], features[2]);
   const Eigen::Vector3d position_gradient(feature_gradient[0], feature_gradient[1], feature_gradient[2]);
   // A left turn w moves the tip by w x tip and turns the rotation: R' = (I + [w]x) R.
@@ -151,11 +229,121 @@ double GraspFieldEvaluator::MeanDistanceWithWristGradient(const Eigen::Isometry3
     const Eigen::Vector3d gv(feature_gradient[4], feature_gradient[5], feature_gradient[6]);
     turn_gradient += 0.5 * (s * gv - gs * v + v.cross(gv));
   }
-  if (twist_gradient) {
-    twist_gradient->head<3>() = position_gradient;
-    twist_gradient->tail<3>() = turn_gradient;
-  }
+  Eigen::Matrix<double, 6, 1> twist;
+  twist.head<3>() = position_gradient;
+  twist.tail<3>() = turn_gradient;
+  return twist;
+}
+
+double GraspFieldEvaluator::MeanDistanceWithWristGradient(const Eigen::Isometry3d& frame_from_wrist,
+                                                          Eigen::Matrix<double, 6, 1>* twist_gradient) {
+  float features[9], feature_gradient[9];
+  field_.EncodeWristPose(frame_from_wrist, features);
+  const double distance = MeanDistanceWithPoseGradient(features, feature_gradient);
+  if (twist_gradient) *twist_gradient = TwistGradient(features, feature_gradient);
   return distance;
+}
+
+void GraspFieldEvaluator::RestPass(const float* rest_params, int n, const float* hidden0, float* distances,
+                                   float* hidden0_grad) {
+  const std::vector<LinearSlot>& layers = rest_->layers();
+  const int last = int(layers.size()) - 1;
+  pass_activations_.resize(layers.size() + 1);
+  pass_activations_[0].assign(hidden0, hidden0 + layers[0].in * n);
+  for (int l = 0; l <= last; ++l) {
+    const LinearSlot& slot = layers[size_t(l)];
+    std::vector<float>& y = pass_activations_[size_t(l + 1)];
+    y.resize(size_t(slot.out * n));
+    DispatchForward<kMaxPassBatch>(n, rest_params + slot.weight, rest_params + slot.bias, slot.out, slot.in,
+                                   pass_activations_[size_t(l)].data(), y.data());
+    if (l < last)
+      for (float& v : y) v = std::max(v, 0.0f);
+  }
+  // The output: softplus (or none) of the last layer, its mean; d mean / d pre-activation.
+  const LinearSlot& out = layers[size_t(last)];
+  const std::vector<float>& o = pass_activations_[size_t(last + 1)];
+  const bool softplus = rest_->config().output_activation == OutputActivation::kSoftplus;
+  pass_grad_.resize(size_t(out.out * n));
+  for (int j = 0; j < n; ++j) {
+    float sum = 0;
+    for (int64_t i = 0; i < out.out; ++i) {
+      const float z = o[size_t(j * out.out + i)];
+      sum += softplus ? Softplus(z) : z;
+      pass_grad_[size_t(j * out.out + i)] = (softplus ? SoftplusDerivative(z) : 1.0f) / float(out.out);
+    }
+    distances[j] = sum / float(out.out);
+  }
+  for (int l = last; l >= 0; --l) {
+    const LinearSlot& slot = layers[size_t(l)];
+    pass_next_grad_.resize(size_t(slot.in * n));
+    DispatchBackward<kMaxPassBatch>(n, rest_params + slot.weight, slot.out, slot.in, pass_grad_.data(),
+                                    pass_next_grad_.data());
+    // Through the ReLU that made this layer's input (l > 0; layer 0's input is hidden0, masked
+    // by the caller).
+    if (l > 0) {
+      const std::vector<float>& h = pass_activations_[size_t(l)];
+      for (size_t i = 0; i < pass_next_grad_.size(); ++i)
+        if (!(h[i] > 0.0f)) pass_next_grad_[i] = 0.0f;
+    }
+    std::swap(pass_grad_, pass_next_grad_);
+  }
+  std::copy(pass_grad_.begin(), pass_grad_.end(), hidden0_grad);
+}
+
+void GraspFieldEvaluator::MeanDistancesWithWristGradients(const std::vector<Eigen::Isometry3d>& frame_from_wrists,
+                                                          std::vector<double>* distances,
+                                                          std::vector<Eigen::Matrix<double, 6, 1>>* twist_gradients) {
+  NGDF_CHECK(have_latent_, "call SetLatent before MeanDistancesWithWristGradients");
+  const int64_t n = int64_t(frame_from_wrists.size());
+  distances->assign(size_t(n), 0.0);
+  twist_gradients->resize(size_t(n));
+  if (n == 0) return;
+  bool folded = true;
+  for (const LinearSlot& slot : rest_->layers()) folded = folded && !slot.weight_norm;
+  const LinearSlot& first = field_.layout().layers()[0];
+  const int64_t features = field_.pose_features();
+  batch_features_.resize(features, n);
+  for (int64_t i = 0; i < n; ++i) field_.EncodeWristPose(frame_from_wrists[size_t(i)], batch_features_.col(i).data());
+  batch_gradient_.setZero(features, n);
+  Eigen::VectorXf sum = Eigen::VectorXf::Zero(n);
+  const int64_t outputs = rest_->config().output_dim;
+  if (!folded && (!batch_workspace_ || batch_workspace_->max_batch() < n))
+    batch_workspace_ = std::make_unique<MlpWorkspace<float>>(*rest_, n);
+  for (int64_t m = 0; m < field_.members(); ++m) {
+    const float* params = field_.member_params(m);
+    const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
+        params + first.weight, first.out, first.in);
+    batch_preactivation_.noalias() = weight.leftCols(features) * batch_features_;
+    batch_preactivation_.colwise() += latent_biases_[size_t(m)];
+    const float* rest_params = params + rest_offset_;
+    Eigen::MatrixXf hidden_grad(first.out, n);
+    if (folded) {
+      // The hand-blocked pass, kMaxPassBatch poses at a time.
+      const Eigen::MatrixXf hidden = batch_preactivation_.cwiseMax(0.0f);
+      std::vector<float> part(kMaxPassBatch);
+      for (int64_t begin = 0; begin < n; begin += kMaxPassBatch) {
+        const int count = int(std::min<int64_t>(kMaxPassBatch, n - begin));
+        RestPass(rest_params, count, hidden.col(begin).data(), part.data(), hidden_grad.col(begin).data());
+        for (int j = 0; j < count; ++j) sum[begin + j] += part[size_t(j)];
+      }
+    } else {
+      MlpWorkspace<float>& ws = *batch_workspace_;
+      ws.input().leftCols(n) = batch_preactivation_.cwiseMax(0.0f);
+      MlpForward(*rest_, rest_params, ws, n);
+      ws.output_grad().leftCols(n).setConstant(1.0f / float(outputs));
+      MlpBackward<float>(*rest_, rest_params, ws, n, nullptr, true);
+      hidden_grad = ws.input_grad().leftCols(n);
+      sum += ws.output().leftCols(n).colwise().mean().transpose();
+    }
+    const Eigen::MatrixXf masked = (batch_preactivation_.array() > 0.0f).select(hidden_grad.array(), 0.0f).matrix();
+    batch_gradient_.noalias() += weight.leftCols(features).transpose() * masked;
+  }
+  const float scale = 1.0f / float(field_.members());
+  batch_gradient_ *= scale;
+  for (int64_t i = 0; i < n; ++i) {
+    (*distances)[size_t(i)] = double(sum[i] * scale);
+    (*twist_gradients)[size_t(i)] = TwistGradient(batch_features_.col(i).data(), batch_gradient_.col(i).data());
+  }
 }
 
 void GraspFieldEvaluator::Evaluate(const float* inputs, int64_t n, float* distances) {

@@ -78,6 +78,12 @@ class GraspFieldEvaluator {
   // exp([v; w]) frame_from_wrist, as [d/dv; d/dw] (what a planner chains through its kinematics).
   double MeanDistanceWithWristGradient(const Eigen::Isometry3d& frame_from_wrist,
                                        Eigen::Matrix<double, 6, 1>* twist_gradient);
+  // Both for n wrist poses in one pass over each member's weights (a one-pose pass is bound by
+  // reading them, so n poses cost little more than one): distances (n) and twist gradients (n).
+  // The values agree with the one-pose calls to float rounding (another summation order).
+  void MeanDistancesWithWristGradients(const std::vector<Eigen::Isometry3d>& frame_from_wrists,
+                                       std::vector<double>* distances,
+                                       std::vector<Eigen::Matrix<double, 6, 1>>* twist_gradients);
 
  private:
   const GraspField& field_;
@@ -85,9 +91,18 @@ class GraspFieldEvaluator {
   // Layers 1..L as a network of their own over the same parameters (the layout repeats).
   std::unique_ptr<MlpLayout> rest_;
   std::unique_ptr<MlpWorkspace<float>> rest_workspace_;
+  std::unique_ptr<MlpWorkspace<float>> batch_workspace_;  // the rest for several poses, grown on demand
   int64_t rest_offset_ = 0;
   std::vector<Eigen::VectorXf> latent_biases_;  // per member
   Eigen::VectorXf first_preactivation_, pose_vector_;
+  Eigen::MatrixXf batch_preactivation_, batch_features_, batch_gradient_;
+  // Layers 1..L for n <= 8 poses (hidden0: the first layer's ReLU output, first.out x n): the mean
+  // distances (n) and d mean / d hidden0 (first.out x n). Weight norm folded only.
+  void RestPass(const float* rest_params, int n, const float* hidden0, float* distances, float* hidden0_grad);
+  std::vector<std::vector<float>> pass_activations_;
+  std::vector<float> pass_grad_, pass_next_grad_;
+  // The twist gradient of a wrist pose from the gradient of its pose features.
+  Eigen::Matrix<double, 6, 1> TwistGradient(const float* features, const float* feature_gradient) const;
   bool have_latent_ = false;
 };
 

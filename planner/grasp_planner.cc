@@ -358,28 +358,10 @@ PlanSummary FieldGraspPlanner::Plan(const GraspPlanningProblem& problem, const T
   ForwardKinematics(robot.model, problem.start, &data_);
   const Eigen::Isometry3d base_from_start_hand = data_.base_from_link[size_t(robot.hand)];
   const int restarts = config_.initial_ik ? int(options_.restarts) : 1;
+  const TrajectoryOptions trajectory_options = OptimizerOptions(options_, config_.update, false);
   TrajectorySummary best;
   bool have_best = false;
-  for (int k = 0; k < restarts; ++k) {
-    if (k > 0 && Expired(termination)) break;
-    bool ik_ok = true;
-    if (config_.initial_ik) {
-      const auto ik_clock = Clock::now();
-      Eigen::Isometry3d turned = base_from_start_hand;
-      turned.linear() = RestartTurn(problem, options_.restart_angle_deg, k) * base_from_start_hand.linear();
-      const Eigen::Isometry3d target = InitialIkTarget(turned, problem.cloud->cloud_mean, options_.ik_standoff_m);
-      IkOptions ik;
-      ik.limit_padding = 0.2;
-      const IkResult solved = SolveIk(robot.model, robot.hand, target, problem.start, ik, &data_);
-      summary.timings.ik_s += SecondsSince(ik_clock);
-      ik_ok = solved.success;  // as the original: a failed IK still seeds the first plan
-      if (!solved.success && k > 0) continue;
-      trajectory.end = solved.q;
-    }
-    const auto optimize_clock = Clock::now();
-    TrajectoryOptimizer optimizer(robot.model, OptimizerOptions(options_, config_.update, false));
-    TrajectorySummary plan = optimizer.Optimize(trajectory, termination.cancel, termination.deadline);
-    summary.timings.optimize_s += SecondsSince(optimize_clock);
+  const auto keep = [&](TrajectorySummary plan, bool ik_ok) {
     summary.iterations += plan.iterations;
     ++summary.restarts;
     if (!have_best || BetterPlan(plan.final, best.final)) {
@@ -387,7 +369,49 @@ PlanSummary FieldGraspPlanner::Plan(const GraspPlanningProblem& problem, const T
       summary.ik_ok = ik_ok;
       have_best = true;
     }
-    if (best.status == PlanStatus::kCancelled) break;
+  };
+  // Restart k's end configuration: the initial IK of the turned target (false: no solution).
+  const auto initial_ik = [&](int k, Eigen::VectorXd* end) {
+    const auto ik_clock = Clock::now();
+    Eigen::Isometry3d turned = base_from_start_hand;
+    turned.linear() = RestartTurn(problem, options_.restart_angle_deg, k) * base_from_start_hand.linear();
+    const Eigen::Isometry3d target = InitialIkTarget(turned, problem.cloud->cloud_mean, options_.ik_standoff_m);
+    IkOptions ik;
+    ik.limit_padding = 0.2;
+    const IkResult solved = SolveIk(robot.model, robot.hand, target, problem.start, ik, &data_);
+    summary.timings.ik_s += SecondsSince(ik_clock);
+    *end = solved.q;
+    return solved.success;
+  };
+  if (options_.batch_restarts && restarts > 1) {
+    std::vector<TrajectoryProblem> batch;
+    std::vector<bool> ik_ok;
+    for (int k = 0; k < restarts; ++k) {
+      const bool solved = initial_ik(k, &trajectory.end);
+      if (!solved && k > 0) continue;  // as below: a failed IK seeds only the first plan
+      batch.push_back(trajectory);
+      ik_ok.push_back(solved);
+    }
+    const auto optimize_clock = Clock::now();
+    std::vector<TrajectorySummary> plans = TrajectoryOptimizer::OptimizeTogether(
+        robot.model, trajectory_options, batch, goal, termination.cancel, termination.deadline);
+    summary.timings.optimize_s += SecondsSince(optimize_clock);
+    for (size_t k = 0; k < plans.size(); ++k) keep(std::move(plans[k]), ik_ok[k]);
+  } else {
+    for (int k = 0; k < restarts; ++k) {
+      if (k > 0 && Expired(termination)) break;
+      bool ik_ok = true;
+      if (config_.initial_ik) {
+        ik_ok = initial_ik(k, &trajectory.end);  // as the original: a failed IK still seeds the first plan
+        if (!ik_ok && k > 0) continue;
+      }
+      const auto optimize_clock = Clock::now();
+      TrajectoryOptimizer optimizer(robot.model, trajectory_options);
+      TrajectorySummary plan = optimizer.Optimize(trajectory, termination.cancel, termination.deadline);
+      summary.timings.optimize_s += SecondsSince(optimize_clock);
+      keep(std::move(plan), ik_ok);
+      if (best.status == PlanStatus::kCancelled) break;
+    }
   }
   if (options_.standoff_approach && best.status != PlanStatus::kCancelled) {
     const auto approach_clock = Clock::now();

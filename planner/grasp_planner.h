@@ -50,6 +50,7 @@ struct GraspPlannerOptions {
   double finger_epsilon_m = 0.0;
   int64_t restarts = 1;
   double restart_angle_deg = 45.0;
+  bool batch_restarts = false;
   // The planner's own acceptance of its result.
   double max_field_distance_m = 0.05;
   double max_penetration_m = 0.01;
@@ -87,6 +88,9 @@ struct GraspPlannerOptions {
       "through the cloud mean; the plan kept is the collision-free one whose final grasp has the lowest goal cost "
       "(the field's distance), before the standoff approach (1 = the original's single plan)");
     v("restart_angle_deg", restart_angle_deg, "the turn of the initial IK target for restarts after the first (deg)");
+    v("batch_restarts", batch_restarts,
+      "the restarts optimised together, their field goals in one batched pass per iteration (each member's weights "
+      "read once for every restart), instead of one after another; the same plans to the field's float rounding");
     v("max_field_distance_m", max_field_distance_m,
       "a field plan whose final hand pose lies farther than this from a grasp by the field's own mean distance is "
       "returned as not_converged, never as a success (m)");

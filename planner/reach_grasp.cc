@@ -8,23 +8,47 @@
 
 namespace ngdf {
 
-double FieldGoal::Evaluate(const Eigen::Isometry3d& base_from_hand, Twist* gradient) {
-  const Eigen::Isometry3d network_from_grasp = network_from_base_ * base_from_hand * HandFromGrasp();
-  Twist network_gradient;
-  double cost = evaluator_.MeanDistanceWithWristGradient(network_from_grasp, &network_gradient);
-  if (points_ && clearance_weight_ > 0) {
-    Twist clearance;
-    cost += ClearanceAtWrist(*points_, DefaultFrankaHand(), clearance_weight_, clearance_margin_m_, network_from_grasp,
-                             &clearance);
-    network_gradient += clearance;
-  }
+double FieldGoal::AddClearance(const Eigen::Isometry3d& network_from_grasp, Twist* network_gradient) const {
+  if (!points_ || clearance_weight_ <= 0) return 0;
+  Twist clearance;
+  const double cost = ClearanceAtWrist(*points_, DefaultFrankaHand(), clearance_weight_, clearance_margin_m_,
+                                       network_from_grasp, &clearance);
+  *network_gradient += clearance;
+  return cost;
+}
+
+Twist FieldGoal::InBaseFrame(const Twist& network_gradient) const {
   // A left twist in the base frame is Ad(network_from_base) of it in the network frame.
   const Eigen::Matrix3d r = network_from_base_.linear();
   const Eigen::Vector3d t = network_from_base_.translation();
   const Eigen::Vector3d gv = network_gradient.head<3>(), gw = network_gradient.tail<3>();
-  gradient->head<3>() = r.transpose() * gv;
-  gradient->tail<3>() = r.transpose() * (gw + gv.cross(t));
+  Twist gradient;
+  gradient.head<3>() = r.transpose() * gv;
+  gradient.tail<3>() = r.transpose() * (gw + gv.cross(t));
+  return gradient;
+}
+
+double FieldGoal::Evaluate(const Eigen::Isometry3d& base_from_hand, Twist* gradient) {
+  const Eigen::Isometry3d network_from_grasp = network_from_base_ * base_from_hand * HandFromGrasp();
+  Twist network_gradient;
+  double cost = evaluator_.MeanDistanceWithWristGradient(network_from_grasp, &network_gradient);
+  cost += AddClearance(network_from_grasp, &network_gradient);
+  *gradient = InBaseFrame(network_gradient);
   return cost;
+}
+
+void FieldGoal::Evaluate(const std::vector<Eigen::Isometry3d>& base_from_hands, std::vector<double>* costs,
+                         std::vector<Twist>* gradients) {
+  std::vector<Eigen::Isometry3d> network_from_grasps;
+  for (const Eigen::Isometry3d& hand : base_from_hands)
+    network_from_grasps.push_back(network_from_base_ * hand * HandFromGrasp());
+  std::vector<Twist> network_gradients;
+  evaluator_.MeanDistancesWithWristGradients(network_from_grasps, costs, &network_gradients);
+  gradients->resize(base_from_hands.size());
+  for (size_t i = 0; i < base_from_hands.size(); ++i) {
+    (*costs)[i] += AddClearance(network_from_grasps[i], &network_gradients[i]);
+    (*gradients)[i] = InBaseFrame(network_gradients[i]);
+  }
 }
 
 double ConfigurationClearance(const RobotModel& model, const std::vector<BodySphere>& spheres, const Obstacle& obstacle,

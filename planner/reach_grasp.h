@@ -16,8 +16,9 @@
 
 namespace ngdf {
 
-// The field's mean distance at the hand's grasp pose in the field's network frame.
-class FieldGoal : public GoalCost {
+// The field's mean distance at the hand's grasp pose in the field's network frame; for several
+// hand poses at once (BatchGoalCost), one batched pass of the field.
+class FieldGoal : public GoalCost, public BatchGoalCost {
  public:
   FieldGoal(GraspFieldEvaluator& evaluator, const Eigen::Isometry3d& network_from_base)
       : evaluator_(evaluator), network_from_base_(network_from_base) {}
@@ -29,8 +30,15 @@ class FieldGoal : public GoalCost {
     clearance_margin_m_ = margin_m;
   }
   double Evaluate(const Eigen::Isometry3d& base_from_hand, Twist* gradient) override;
+  void Evaluate(const std::vector<Eigen::Isometry3d>& base_from_hands, std::vector<double>* costs,
+                std::vector<Twist>* gradients) override;
 
  private:
+  // The clearance term's cost at a grasp pose in the network frame, its twist gradient added to
+  // `network_gradient`; then that gradient as a base-frame left twist.
+  double AddClearance(const Eigen::Isometry3d& network_from_grasp, Twist* network_gradient) const;
+  Twist InBaseFrame(const Twist& network_gradient) const;
+
   GraspFieldEvaluator& evaluator_;
   Eigen::Isometry3d network_from_base_;
   const std::vector<Eigen::Vector3d>* points_ = nullptr;

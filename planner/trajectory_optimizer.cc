@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 #include "core/error.h"
@@ -280,20 +281,31 @@ CostBreakdown TrajectoryOptimizer::Evaluate(const TrajectoryProblem& problem, co
   return b;
 }
 
-Eigen::MatrixXd TrajectoryOptimizer::Step(const TrajectoryProblem& problem, const Eigen::MatrixXd& xi, int step,
-                                          TrajectorySummary* summary) {
-  const int waypoints = options_.waypoints;
+Eigen::MatrixXd TrajectoryOptimizer::PrepareStep(const TrajectoryProblem& problem, const Eigen::MatrixXd& xi, int step,
+                                                 TrajectorySummary* summary) {
   Eigen::MatrixXd smooth, obstacle;
   SmoothnessCost(problem, xi, &smooth);
-  auto clock = Clock::now();
+  const auto clock = Clock::now();
   ObstacleCost(problem, xi, &obstacle);
   summary->obstacle_seconds += SecondsSince(clock);
-  clock = Clock::now();
-  Eigen::VectorXd goal;
-  last_goal_ = GoalCostOf(problem, xi.row(waypoints - 1).transpose(), &goal);
-  summary->goal_seconds += SecondsSince(clock);
   obstacle = (ObstacleWeight(step + 1) * obstacle).cwiseMax(-options_.gradient_clip).cwiseMin(options_.gradient_clip);
-  Eigen::MatrixXd g = options_.smoothness_weight * smooth + obstacle;
+  return options_.smoothness_weight * smooth + obstacle;
+}
+
+Eigen::VectorXd TrajectoryOptimizer::GoalGradientOf(const TrajectoryProblem& problem, const Twist& twist) {
+  Eigen::VectorXd gradient = Eigen::VectorXd::Zero(model_.dof());
+  const Eigen::Isometry3d& base_from_hand = data_.base_from_link[size_t(problem.hand_link)];
+  // A left twist [v; w] moves the hand origin p at v + w x p and turns it at w.
+  const Eigen::Vector3d p = base_from_hand.translation();
+  const Eigen::Vector3d gv = twist.head<3>(), gw = twist.tail<3>();
+  AddPointForce(model_, data_, problem.hand_link, p, gv, gradient);
+  AddLinkTorque(model_, data_, problem.hand_link, gw + gv.cross(p), gradient);
+  return gradient;
+}
+
+Eigen::MatrixXd TrajectoryOptimizer::FinishStep(const TrajectoryProblem& problem, const Eigen::MatrixXd& xi,
+                                                Eigen::MatrixXd g, const Eigen::VectorXd& goal, int step) {
+  const int waypoints = options_.waypoints;
   g.row(waypoints - 1) += options_.goal_weight * goal.transpose();
   const Eigen::MatrixXd preconditioned = ainv_ * g;
   const double rate = options_.step_size * std::pow(options_.step_decay, step);
@@ -324,9 +336,17 @@ Eigen::MatrixXd TrajectoryOptimizer::Step(const TrajectoryProblem& problem, cons
   return next;
 }
 
-TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem, const CancellationToken* cancel,
-                                                Clock::time_point deadline) {
+Eigen::MatrixXd TrajectoryOptimizer::Step(const TrajectoryProblem& problem, const Eigen::MatrixXd& xi, int step,
+                                          TrajectorySummary* summary) {
+  const Eigen::MatrixXd g = PrepareStep(problem, xi, step, summary);
   const auto clock = Clock::now();
+  Eigen::VectorXd goal;
+  last_goal_ = GoalCostOf(problem, xi.row(options_.waypoints - 1).transpose(), &goal);
+  summary->goal_seconds += SecondsSince(clock);
+  return FinishStep(problem, xi, g, goal, step);
+}
+
+TrajectorySummary TrajectoryOptimizer::Begin(const TrajectoryProblem& problem) {
   const int waypoints = options_.waypoints, dof = model_.dof();
   if (problem.start.size() != dof || problem.end.size() != dof)
     throw InputError("planner: start and end need " + std::to_string(dof) + " joint values");
@@ -341,13 +361,36 @@ TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem
   adam_m_.setZero(waypoints, dof);
   adam_v_.setZero(waypoints, dof);
   summary.initial = Evaluate(problem, summary.trajectory);
+  return summary;
+}
+
+void TrajectoryOptimizer::End(const TrajectoryProblem& problem, Clock::time_point clock, TrajectorySummary* summary) {
+  summary->final = Evaluate(problem, summary->trajectory);
+  const Eigen::VectorXd lo = model_.lower_limits().array() - 5e-3, hi = model_.upper_limits().array() + 5e-3;
+  for (int t = 0; t < options_.waypoints; ++t)
+    for (int i = 0; i < model_.dof(); ++i)
+      if (summary->trajectory(t, i) < lo[i] || summary->trajectory(t, i) > hi[i]) summary->within_limits = false;
+  summary->total_seconds = SecondsSince(clock);
+}
+
+namespace {
+
+// Why a run stops before its next step (kIterationLimit: it does not).
+PlanStatus Interrupted(const CancellationToken* cancel, Clock::time_point deadline) {
+  if (cancel && cancel->IsCancelled()) return PlanStatus::kCancelled;
+  if (deadline != Clock::time_point::max() && Clock::now() >= deadline) return PlanStatus::kTimeLimit;
+  return PlanStatus::kIterationLimit;
+}
+
+}  // namespace
+
+TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem, const CancellationToken* cancel,
+                                                Clock::time_point deadline) {
+  const auto clock = Clock::now();
+  TrajectorySummary summary = Begin(problem);
   for (int step = 0; step < options_.iterations; ++step) {
-    if (cancel && cancel->IsCancelled()) {
-      summary.status = PlanStatus::kCancelled;
-      break;
-    }
-    if (deadline != Clock::time_point::max() && Clock::now() >= deadline) {
-      summary.status = PlanStatus::kTimeLimit;
+    if (const PlanStatus stop = Interrupted(cancel, deadline); stop != PlanStatus::kIterationLimit) {
+      summary.status = stop;
       break;
     }
     summary.trajectory = Step(problem, summary.trajectory, step, &summary);
@@ -358,13 +401,62 @@ TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem
       break;
     }
   }
-  summary.final = Evaluate(problem, summary.trajectory);
-  const Eigen::VectorXd lo = model_.lower_limits().array() - 5e-3, hi = model_.upper_limits().array() + 5e-3;
-  for (int t = 0; t < waypoints; ++t)
-    for (int i = 0; i < dof; ++i)
-      if (summary.trajectory(t, i) < lo[i] || summary.trajectory(t, i) > hi[i]) summary.within_limits = false;
-  summary.total_seconds = SecondsSince(clock);
+  End(problem, clock, &summary);
   return summary;
+}
+
+std::vector<TrajectorySummary> TrajectoryOptimizer::OptimizeTogether(
+    const RobotModel& model, const TrajectoryOptions& options, const std::vector<TrajectoryProblem>& problems,
+    BatchGoalCost& goal, const CancellationToken* cancel, Clock::time_point deadline) {
+  const auto clock = Clock::now();
+  const size_t k = problems.size();
+  std::vector<std::unique_ptr<TrajectoryOptimizer>> optimizers;
+  std::vector<TrajectorySummary> summaries;
+  for (size_t i = 0; i < k; ++i) {
+    if (problems[i].goal == nullptr) throw InputError("planner: OptimizeTogether needs each problem's goal");
+    optimizers.push_back(std::make_unique<TrajectoryOptimizer>(model, options));
+    summaries.push_back(optimizers.back()->Begin(problems[i]));
+  }
+  std::vector<size_t> active(k);
+  for (size_t i = 0; i < k; ++i) active[i] = i;
+  std::vector<Eigen::MatrixXd> gradients(k);
+  std::vector<Eigen::Isometry3d> hands;
+  std::vector<double> costs;
+  std::vector<Twist> twists;
+  for (int step = 0; step < options.iterations && !active.empty(); ++step) {
+    if (const PlanStatus stop = Interrupted(cancel, deadline); stop != PlanStatus::kIterationLimit) {
+      for (size_t i : active) summaries[i].status = stop;
+      break;
+    }
+    hands.clear();
+    for (size_t i : active) {
+      TrajectoryOptimizer& o = *optimizers[i];
+      gradients[i] = o.PrepareStep(problems[i], summaries[i].trajectory, step, &summaries[i]);
+      ForwardKinematics(model, summaries[i].trajectory.row(options.waypoints - 1).transpose(), &o.data_);
+      hands.push_back(o.data_.base_from_link[size_t(problems[i].hand_link)]);
+    }
+    const auto goal_clock = Clock::now();
+    goal.Evaluate(hands, &costs, &twists);
+    const double goal_seconds = SecondsSince(goal_clock) / double(active.size());
+    std::vector<size_t> still;
+    for (size_t j = 0; j < active.size(); ++j) {
+      const size_t i = active[j];
+      TrajectoryOptimizer& o = *optimizers[i];
+      summaries[i].goal_seconds += goal_seconds;
+      o.last_goal_ = costs[j];
+      const Eigen::VectorXd joint_goal = o.GoalGradientOf(problems[i], twists[j]);
+      summaries[i].trajectory = o.FinishStep(problems[i], summaries[i].trajectory, gradients[i], joint_goal, step);
+      summaries[i].iterations = step + 1;
+      if (o.last_goal_ < options.goal_tolerance) {
+        summaries[i].status = PlanStatus::kConverged;
+      } else {
+        still.push_back(i);
+      }
+    }
+    active = std::move(still);
+  }
+  for (size_t i = 0; i < k; ++i) optimizers[i]->End(problems[i], clock, &summaries[i]);
+  return summaries;
 }
 
 }  // namespace ngdf

@@ -61,6 +61,15 @@ struct EnumTable<UpdateRule> {
                                                                   {UpdateRule::kPlain, "plain"}};
 };
 
+// A goal for several hand poses at once (the grasp field in one batched pass): costs and left
+// twist gradients, one per pose, as GoalCost gives them.
+class BatchGoalCost {
+ public:
+  virtual ~BatchGoalCost() = default;
+  virtual void Evaluate(const std::vector<Eigen::Isometry3d>& base_from_hands, std::vector<double>* costs,
+                        std::vector<Twist>* gradients) = 0;
+};
+
 struct TrajectoryOptions {
   int waypoints = 30;
   double dt = 0.1;
@@ -148,6 +157,14 @@ class TrajectoryOptimizer {
   TrajectorySummary Optimize(
       const TrajectoryProblem& problem, const CancellationToken* cancel = nullptr,
       std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
+  // Several problems (the restarts of one plan), each with its own optimiser state, stepped
+  // together: every iteration evaluates the goal of each unfinished problem in one call of
+  // `goal`. Each problem's own goal gives its initial and final costs. A problem's result agrees
+  // with Optimize's to the goal's float rounding.
+  static std::vector<TrajectorySummary> OptimizeTogether(
+      const RobotModel& model, const TrajectoryOptions& options, const std::vector<TrajectoryProblem>& problems,
+      BatchGoalCost& goal, const CancellationToken* cancel = nullptr,
+      std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
 
   // The terms and their gradients (waypoints x dof), unweighted, for a trajectory; exposed for
   // the gradient checks. The obstacle gradient is the functional one when options.arc_length.
@@ -168,6 +185,15 @@ class TrajectoryOptimizer {
   CostBreakdown Evaluate(const TrajectoryProblem& problem, const Eigen::MatrixXd& xi);
   Eigen::MatrixXd Step(const TrajectoryProblem& problem, const Eigen::MatrixXd& xi, int step,
                        TrajectorySummary* summary);
+  // A step in parts: the weighted smoothness and obstacle gradient; the goal's joint gradient
+  // from its twist gradient (data_ holding the last waypoint's kinematics); the update.
+  Eigen::MatrixXd PrepareStep(const TrajectoryProblem& problem, const Eigen::MatrixXd& xi, int step,
+                              TrajectorySummary* summary);
+  Eigen::VectorXd GoalGradientOf(const TrajectoryProblem& problem, const Twist& twist);
+  Eigen::MatrixXd FinishStep(const TrajectoryProblem& problem, const Eigen::MatrixXd& xi, Eigen::MatrixXd g,
+                             const Eigen::VectorXd& goal, int step);
+  TrajectorySummary Begin(const TrajectoryProblem& problem);
+  void End(const TrajectoryProblem& problem, std::chrono::steady_clock::time_point clock, TrajectorySummary* summary);
 
   const RobotModel& model_;
   TrajectoryOptions options_;

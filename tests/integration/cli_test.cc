@@ -685,8 +685,11 @@ TEST_F(CliTest, PlanExecutesReachAndGraspsAndReproducesItsTables) {
       EXPECT_TRUE(outcomes[t] >= 0 && outcomes[t] <= 5);
       // A plan its planner failed is never counted a success, whatever its execution did; a plan
       // it passed is counted as executed.
-      if (statuses[t] != 0) EXPECT_NE(outcomes[t], 0) << variant << " trial " << t;
-      if (statuses[t] == 0) EXPECT_EQ(outcomes[t], executed[t]) << variant << " trial " << t;
+      if (statuses[t] != 0) {
+        EXPECT_NE(outcomes[t], 0) << variant << " trial " << t;
+      } else {
+        EXPECT_EQ(outcomes[t], executed[t]) << variant << " trial " << t;
+      }
     }
   }
   // The field planner ran every trial: its trajectories stay inside the Panda's limits.

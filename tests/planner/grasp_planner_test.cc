@@ -246,6 +246,23 @@ TEST_P(GraspPlannerHarness, StopsAtTheTimeBudgetAndReportsItsTimings) {
 INSTANTIATE_TEST_SUITE_P(EveryPlanner, GraspPlannerHarness, ::testing::ValuesIn(GraspPlannerNames()),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
+TEST(GraspPlanner, BatchedRestartsGiveTheSequentialPlansToFloatRounding) {
+  const Eigen::Isometry3d hand = ReachableHand();
+  const Scene scene(BetweenFingers(hand), Eigen::Vector3d(0.01, 0.01, 0.01));
+  const GraspField field = ExactField(scene.obstacle.object_from_base * hand);
+  GraspPlannerOptions options = HarnessOptions();
+  options.restarts = 3;
+  const PlanSummary sequential = MakeGraspPlanner("ngdf", &field, options)->Plan(scene.Problem(hand), Termination{});
+  options.batch_restarts = true;
+  const PlanSummary batched = MakeGraspPlanner("ngdf", &field, options)->Plan(scene.Problem(hand), Termination{});
+  EXPECT_EQ(batched.restarts, sequential.restarts);
+  EXPECT_EQ(batched.iterations, sequential.iterations);
+  EXPECT_EQ(batched.status, sequential.status) << batched.BriefReport() << "\n" << sequential.BriefReport();
+  ASSERT_EQ(batched.trajectory.size(), sequential.trajectory.size());
+  EXPECT_LT((batched.trajectory - sequential.trajectory).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_NEAR(batched.field_distance, sequential.field_distance, 1e-4);
+}
+
 TEST(GraspPlanner, BadOptionsAndProblemsNameWhatIsWrong) {
   GraspPlannerOptions options;
   options.max_field_distance_m = 0;

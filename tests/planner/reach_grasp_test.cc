@@ -65,6 +65,34 @@ TEST(FieldGoal, JointGradientMatchesFiniteDifferences) {
   }
 }
 
+TEST(FieldGoal, ABatchOfPosesGivesTheOnePoseValuesToFloatRounding) {
+  GraspField field = SmallField();
+  GraspFieldEvaluator one(field), batch(field);
+  const std::vector<float> latent(6, 0.1f);
+  one.SetLatent(latent.data());
+  batch.SetLatent(latent.data());
+  const Eigen::Isometry3d network_from_base = MakeIsometry(RotationZ(0.4), Eigen::Vector3d(-0.5, 0.1, -0.4));
+  FieldGoal single(one, network_from_base), many(batch, network_from_base);
+  std::vector<Eigen::Isometry3d> hands;
+  for (int i = 0; i < 5; ++i)
+    hands.push_back(MakeIsometry(RotationY(2.6 + 0.1 * i) * RotationZ(0.3 * i), Eigen::Vector3d(0.4, 0.05 * i, 0.6)));
+  std::vector<double> costs;
+  std::vector<Twist> gradients;
+  many.Evaluate(hands, &costs, &gradients);
+  ASSERT_EQ(costs.size(), hands.size());
+  for (size_t i = 0; i < hands.size(); ++i) {
+    Twist g;
+    const double c = single.Evaluate(hands[i], &g);
+    EXPECT_NEAR(costs[i], c, 1e-5 * (1 + std::abs(c))) << "pose " << i;
+    EXPECT_LT((gradients[i] - g).norm(), 1e-4 * (1 + g.norm())) << "pose " << i;
+  }
+  // Fewer poses after more reuse the grown workspace.
+  hands.resize(2);
+  many.Evaluate(hands, &costs, &gradients);
+  Twist g;
+  EXPECT_NEAR(costs[1], single.Evaluate(hands[1], &g), 1e-5);
+}
+
 TEST(InitialIk, TargetIsBehindTheCloudAlongTheStartApproach) {
   Eigen::Isometry3d start = MakeIsometry(RotationY(2.6), Eigen::Vector3d(0.15, 0, 0.7));
   const Eigen::Vector3d mean(0.5, 0, 0.5);
