@@ -21,7 +21,7 @@
 #include "core/thread_pool.h"
 #include "core/version.h"
 #include "pipeline/runner.h"
-#include "stages/plan/plan.h"
+#include "planner/grasp_planner.h"
 #include "stages/register.h"
 #include "trainer/data_parallel.h"
 
@@ -354,7 +354,7 @@ int CommandPlan(Arguments args) {
                  "  workdir's exported field (or --model), checks each in Bullet and writes\n"
                  "  <workdir>/plan/{table.md,table.csv,timing.md,timing.csv,plan.h5,reach_*.png}.\n"
                  "  Variants: "
-              << EnumChoices<PlanVariant>() << ".\n";
+              << Join(GraspPlannerNames(), ", ") << ".\n";
     return args.help ? 0 : 2;
   }
   for (const auto& [flag, key] : args.plan) args.overrides.set.push_back("stages.plan." + key + "=" + flag);

@@ -20,7 +20,7 @@ std::string SampleGraspsOptions::Check() const {
 }
 
 GraspsRecord SampleAntipodalGrasps(const ObjectRecord& object, const SampleGraspsOptions& options, uint64_t seed,
-                                   SamplingSummary* summary) {
+                                   SamplingSummary* summary, const CancellationToken* cancel) {
   const FrankaHand& hand = DefaultFrankaHand();
   const TriangleMesh& mesh = object.mesh;
   const MeshQueries queries(mesh);
@@ -40,6 +40,7 @@ GraspsRecord SampleAntipodalGrasps(const ObjectRecord& object, const SampleGrasp
   SamplingSummary counts;
   const int64_t budget = int64_t(options.candidates) * options.max_attempts_per_candidate;
   while (int(record.object_from_grasp.size()) < options.candidates && counts.attempts < budget) {
+    if (cancel && counts.attempts % 4096 == 0) cancel->ThrowIfCancelled();
     ++counts.attempts;
     const double pick = random.Uniform() * total;
     const int64_t f = std::min<int64_t>(
@@ -97,7 +98,7 @@ nlohmann::json SampleGraspsStage::RunItem(const StageContext& context, const Sta
     record.source = "ingest";
     record.object_from_grasp = object.object_from_grasp;
   } else {
-    record = SampleAntipodalGrasps(object, options_, context.seed, &counts);
+    record = SampleAntipodalGrasps(object, options_, context.seed, &counts, context.cancel);
   }
   CommitFileAtomic(context.ItemPath(item.id),
                    [&](const std::filesystem::path& temporary) { WriteGraspsFile(temporary, record); });

@@ -9,6 +9,7 @@
 #include "core/grasps_file.h"
 #include "core/labels_file.h"
 #include "core/object_file.h"
+#include "core/thread_pool.h"
 #include "pipeline/stage.h"
 
 namespace ngdf {
@@ -41,9 +42,10 @@ struct SamplingSummary {
   int64_t attempts = 0, no_opposite = 0, too_wide = 0, hand_collides = 0;
 };
 
-// Deterministic in seed. Never returns a candidate whose open hand touches the mesh.
+// Deterministic in seed. Never returns a candidate whose open hand touches the mesh. Throws
+// Cancelled when `cancel` is set (checked every 4096 attempts).
 GraspsRecord SampleAntipodalGrasps(const ObjectRecord& object, const SampleGraspsOptions& options, uint64_t seed,
-                                   SamplingSummary* summary = nullptr);
+                                   SamplingSummary* summary = nullptr, const CancellationToken* cancel = nullptr);
 
 class SampleGraspsStage : public StageWithOptions<SampleGraspsOptions> {
  public:

@@ -286,6 +286,39 @@ TEST_F(HostileInputTest, SigtermEndsALongItemWithinSecondsAndUnlocksTheWorkspace
   EXPECT_NO_THROW(WorkspaceLock(dir_ / "work", WorkspaceLock::Mode::kExclusive, "test"));
 }
 
+// Every long stage of the demo, made long by one option, ends within seconds of SIGTERM with rc
+// 143 and leaves the workspace unlocked (Slurm sends SIGTERM before SIGKILL).
+TEST_F(HostileInputTest, SigtermEndsEveryLongStageWithinSecondsAndUnlocksTheWorkspace) {
+  const std::string demo = std::string(NGDF_SOURCE_DIR) + "/recipes/demo.yaml";
+  const std::string workdir = (dir_ / "demo").string();
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + demo + " --workdir " + workdir +
+                     " --threads 2 --only ingest,sample_grasps,relabel,filter,"
+                     "render,queries,occupancy,pretrain,embed,train,export",
+                 &log),
+            0)
+      << log;
+  const std::vector<std::pair<std::string, std::string>> long_runs = {
+      {"sample_grasps", "stages.sample_grasps.candidates=5000000"},
+      {"render", "stages.render.clouds_per_object=100000"},
+      {"pretrain", "stages.pretrain.epochs=100000"},
+      {"train", "stages.train.epochs=1000000"},
+      {"levelset", "stages.levelset.steps=100000000"},
+      {"plan", "stages.plan.trials=100000"},
+  };
+  for (const auto& [stage, set] : long_runs) {
+    const auto start = std::chrono::steady_clock::now();
+    const int rc = Ngdf("run " + demo + " --workdir " + workdir + " --threads 2 --only " + stage + " --set " + set,
+                        &log, "timeout --preserve-status -s TERM 4");
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_EQ(rc, 143) << stage << ":\n" << log;  // 128 + SIGTERM
+    EXPECT_LT(seconds, 9.0) << stage << ":\n" << log;
+    EXPECT_NO_THROW(WorkspaceLock(dir_ / "demo", WorkspaceLock::Mode::kExclusive, "test")) << stage;
+  }
+  // The interrupted stages resume: the demo's own options finish the run.
+  EXPECT_EQ(Ngdf("run " + demo + " --workdir " + workdir + " --threads 2", &log), 0) << log;
+}
+
 TEST_F(HostileInputTest, ACrashInsideLibhdf5OnAnOutsideFileBecomesANamedError) {
   // Outside files (ACRONYM grasp files, inspect) are read once in a child process first; here the
   // child is killed as a libhdf5 crash would kill it.
