@@ -52,7 +52,7 @@ void CheckProblem(const GraspPlanningProblem& problem, const std::string& planne
 // The kept plan's judgement by the planner's own thresholds (the header's order of statuses).
 void Judge(const GraspPlannerOptions& options, bool field_planner, PlanSummary* s) {
   char text[200];
-  if (s->optimizer_stop == PlanStatus::kCancelled) {
+  if (s->optimizer_stop == SolverStatus::kCancelled) {
     s->status = GraspPlanStatus::kCancelled;
     s->message = "cancelled";
   } else if (!s->within_limits) {
@@ -65,7 +65,7 @@ void Judge(const GraspPlannerOptions& options, bool field_planner, PlanSummary* 
     s->message = text;
   } else if (field_planner && !(s->field_distance <= options.max_field_distance_m)) {
     s->status =
-        s->optimizer_stop == PlanStatus::kTimeLimit ? GraspPlanStatus::kTimeLimit : GraspPlanStatus::kNotConverged;
+        s->optimizer_stop == SolverStatus::kTimeLimit ? GraspPlanStatus::kTimeLimit : GraspPlanStatus::kNotConverged;
     std::snprintf(text, sizeof(text),
                   "the final hand pose is %.4f m from a grasp by the field (max_field_distance_m %.4f)",
                   s->field_distance, options.max_field_distance_m);
@@ -410,10 +410,10 @@ PlanSummary FieldGraspPlanner::Plan(const GraspPlanningProblem& problem, const T
       TrajectorySummary plan = optimizer.Optimize(trajectory, termination.cancel, termination.deadline);
       summary.timings.optimize_s += SecondsSince(optimize_clock);
       keep(std::move(plan), ik_ok);
-      if (best.status == PlanStatus::kCancelled) break;
+      if (best.status == SolverStatus::kCancelled) break;
     }
   }
-  if (options_.standoff_approach && best.status != PlanStatus::kCancelled) {
+  if (options_.standoff_approach && best.status != SolverStatus::kCancelled) {
     const auto approach_clock = Clock::now();
     ApproachFromStandoffs(problem, options_, termination, &data_, &best, &summary.iterations);
     summary.timings.approach_s = SecondsSince(approach_clock);

@@ -189,10 +189,10 @@ struct PlanSummary {
   double field_distance = -1;  // the planner's field at the final hand pose (m; -1 for O1)
   double min_clearance = 1;    // the densely checked spheres' nearest signed distance (m; < 0 inside)
   bool within_limits = true;
-  int iterations = 0;                                       // optimiser steps, every restart and the approach
-  int restarts = 0;                                         // plans optimised
-  PlanStatus optimizer_stop = PlanStatus::kIterationLimit;  // why the kept plan's optimisation stopped
-  CostBreakdown costs;                                      // the final trajectory's
+  int iterations = 0;                                           // optimiser steps, every restart and the approach
+  int restarts = 0;                                             // plans optimised
+  SolverStatus optimizer_stop = SolverStatus::kIterationLimit;  // why the kept plan's optimisation stopped
+  CostBreakdown costs;                                          // the final trajectory's
   PlanTimings timings;
   bool ok() const { return status == GraspPlanStatus::kSuccess; }
   std::string BriefReport() const;

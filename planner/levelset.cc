@@ -230,7 +230,7 @@ LevelSetSummary DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspFie
   const int64_t record_every = std::max<int64_t>(1, options.steps / (options.path_points - 1));
   for (int64_t step = 0; step < options.steps; ++step) {
     if (cancel && cancel->IsCancelled()) {
-      result.status = DescentStatus::kCancelled;
+      result.status = SolverStatus::kCancelled;
       break;
     }
     Clock::time_point phase = Clock::now();
@@ -238,7 +238,7 @@ LevelSetSummary DescendToLevelSet(GraspFieldEvaluator& evaluator, const GraspFie
     result.field_seconds += SecondsSince(phase);
     if (step == 0) result.start_distance = loss;
     if (options.tolerance_m > 0 && loss <= options.tolerance_m) {
-      result.status = DescentStatus::kConverged;
+      result.status = SolverStatus::kConverged;
       break;
     }
     const bool clearance = cloud && (options.clearance_steps == 0 || step >= options.steps - options.clearance_steps);

@@ -19,6 +19,7 @@
 #include "core/gripper.h"
 #include "core/thread_pool.h"
 #include "planner/grasp_field.h"
+#include "planner/solver_status.h"
 
 namespace ngdf {
 
@@ -39,21 +40,9 @@ struct LevelSetOptions {
 };
 
 // Why a descent stopped.
-enum class DescentStatus {
-  kStepLimit,  // ran options.steps steps
-  kConverged,  // the predicted distance reached options.tolerance_m
-  kCancelled,  // the cancellation token was set; the result is the pose reached so far
-};
-template <>
-struct EnumTable<DescentStatus> {
-  static constexpr std::pair<DescentStatus, const char*> kNames[] = {{DescentStatus::kStepLimit, "step_limit"},
-                                                                     {DescentStatus::kConverged, "converged"},
-                                                                     {DescentStatus::kCancelled, "cancelled"}};
-};
-
 // What a descent did (Options in, Summary out).
 struct LevelSetSummary {
-  DescentStatus status = DescentStatus::kStepLimit;
+  SolverStatus status = SolverStatus::kIterationLimit;
   int64_t iterations = 0;                                   // Adam steps taken
   Eigen::Isometry3d start = Eigen::Isometry3d::Identity();  // tip pose in the field's frame
   Eigen::Isometry3d final = Eigen::Isometry3d::Identity();

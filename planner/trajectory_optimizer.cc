@@ -376,10 +376,10 @@ void TrajectoryOptimizer::End(const TrajectoryProblem& problem, Clock::time_poin
 namespace {
 
 // Why a run stops before its next step (kIterationLimit: it does not).
-PlanStatus Interrupted(const CancellationToken* cancel, Clock::time_point deadline) {
-  if (cancel && cancel->IsCancelled()) return PlanStatus::kCancelled;
-  if (deadline != Clock::time_point::max() && Clock::now() >= deadline) return PlanStatus::kTimeLimit;
-  return PlanStatus::kIterationLimit;
+SolverStatus Interrupted(const CancellationToken* cancel, Clock::time_point deadline) {
+  if (cancel && cancel->IsCancelled()) return SolverStatus::kCancelled;
+  if (deadline != Clock::time_point::max() && Clock::now() >= deadline) return SolverStatus::kTimeLimit;
+  return SolverStatus::kIterationLimit;
 }
 
 }  // namespace
@@ -389,7 +389,7 @@ TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem
   const auto clock = Clock::now();
   TrajectorySummary summary = Begin(problem);
   for (int step = 0; step < options_.iterations; ++step) {
-    if (const PlanStatus stop = Interrupted(cancel, deadline); stop != PlanStatus::kIterationLimit) {
+    if (const SolverStatus stop = Interrupted(cancel, deadline); stop != SolverStatus::kIterationLimit) {
       summary.status = stop;
       break;
     }
@@ -397,7 +397,7 @@ TrajectorySummary TrajectoryOptimizer::Optimize(const TrajectoryProblem& problem
     summary.iterations = step + 1;
     // OMG's termination: the goal cost of the trajectory the step started from.
     if (problem.goal && last_goal_ < options_.goal_tolerance) {
-      summary.status = PlanStatus::kConverged;
+      summary.status = SolverStatus::kConverged;
       break;
     }
   }
@@ -424,7 +424,7 @@ std::vector<TrajectorySummary> TrajectoryOptimizer::OptimizeTogether(
   std::vector<double> costs;
   std::vector<Twist> twists;
   for (int step = 0; step < options.iterations && !active.empty(); ++step) {
-    if (const PlanStatus stop = Interrupted(cancel, deadline); stop != PlanStatus::kIterationLimit) {
+    if (const SolverStatus stop = Interrupted(cancel, deadline); stop != SolverStatus::kIterationLimit) {
       for (size_t i : active) summaries[i].status = stop;
       break;
     }
@@ -448,7 +448,7 @@ std::vector<TrajectorySummary> TrajectoryOptimizer::OptimizeTogether(
       summaries[i].trajectory = o.FinishStep(problems[i], summaries[i].trajectory, gradients[i], joint_goal, step);
       summaries[i].iterations = step + 1;
       if (o.last_goal_ < options.goal_tolerance) {
-        summaries[i].status = PlanStatus::kConverged;
+        summaries[i].status = SolverStatus::kConverged;
       } else {
         still.push_back(i);
       }

@@ -18,6 +18,7 @@
 #include "core/enum_names.h"
 #include "core/thread_pool.h"
 #include "planner/sdf_grid.h"
+#include "planner/solver_status.h"
 #include "robot/robot_model.h"
 
 namespace ngdf {
@@ -102,20 +103,6 @@ struct TrajectoryOptions {
   void Check() const;            // throws InputError naming the bad field
 };
 
-enum class PlanStatus {
-  kIterationLimit,  // ran every iteration
-  kConverged,       // the goal cost fell below goal_tolerance
-  kCancelled,
-  kTimeLimit,  // the deadline passed
-};
-template <>
-struct EnumTable<PlanStatus> {
-  static constexpr std::pair<PlanStatus, const char*> kNames[] = {{PlanStatus::kIterationLimit, "iteration_limit"},
-                                                                  {PlanStatus::kConverged, "converged"},
-                                                                  {PlanStatus::kCancelled, "cancelled"},
-                                                                  {PlanStatus::kTimeLimit, "time_limit"}};
-};
-
 struct TrajectoryProblem {
   Eigen::VectorXd start;               // dof, held
   Eigen::VectorXd end;                 // dof: the smoothness term's end (the initial IK, or the fixed goal)
@@ -133,7 +120,7 @@ struct CostBreakdown {
 };
 
 struct TrajectorySummary {
-  PlanStatus status = PlanStatus::kIterationLimit;
+  SolverStatus status = SolverStatus::kIterationLimit;
   int iterations = 0;
   Eigen::MatrixXd trajectory;  // waypoints x dof
   CostBreakdown initial, final;

@@ -154,7 +154,7 @@ void RunSample(Sample& sample, const ObjectData& data, const GraspField& field, 
   const bool cloud_frame = sample.cloud >= 0;
   sample.path =
       DescendToLevelSet(evaluator, field, network_from_tip, descent, cloud_frame ? &seen.points : nullptr, cancel);
-  if (sample.path.status == DescentStatus::kCancelled) throw Cancelled();
+  if (sample.path.status == SolverStatus::kCancelled) throw Cancelled();
   for (const Eigen::Vector3d& point : seen.points) {
     const double d = (point - sample.path.final.translation()).norm();
     if (sample.tip_to_cloud < 0 || d < sample.tip_to_cloud) sample.tip_to_cloud = d;

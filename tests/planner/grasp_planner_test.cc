@@ -229,7 +229,7 @@ TEST_P(GraspPlannerHarness, StopsAtTheTimeBudgetAndReportsItsTimings) {
   const PlanSummary cut = planner->Plan(scene.Problem(hand), Termination::WithBudget(1e-9, nullptr));
   EXPECT_LT(cut.iterations, full.iterations) << cut.BriefReport();
   if (cut.trajectory.size() > 0) {
-    EXPECT_EQ(cut.optimizer_stop, PlanStatus::kTimeLimit) << cut.BriefReport();
+    EXPECT_EQ(cut.optimizer_stop, SolverStatus::kTimeLimit) << cut.BriefReport();
   }
   if (GetParam() != "o1") {
     EXPECT_EQ(cut.status, GraspPlanStatus::kTimeLimit) << cut.BriefReport();

@@ -111,11 +111,11 @@ TEST(LevelSetTest, DescentReachesTheMinimumOfAKnownField) {
   ASSERT_EQ(int64_t(path.path.size()), options.path_points);
   EXPECT_TRUE(path.path.front().isApprox(start, 1e-6));
   EXPECT_TRUE(path.path.back().isApprox(path.final));
-  EXPECT_EQ(path.status, DescentStatus::kStepLimit);
+  EXPECT_EQ(path.status, SolverStatus::kIterationLimit);
   EXPECT_EQ(path.iterations, 3000);
   EXPECT_GE(path.total_seconds, path.field_seconds);
   EXPECT_GT(path.field_seconds, 0.0);
-  EXPECT_NE(path.BriefReport().find("step_limit after 3000 steps"), std::string::npos) << path.BriefReport();
+  EXPECT_NE(path.BriefReport().find("iteration_limit after 3000 steps"), std::string::npos) << path.BriefReport();
 }
 
 TEST(LevelSetTest, DescentStopsAtTheToleranceOrWhenCancelled) {
@@ -128,14 +128,14 @@ TEST(LevelSetTest, DescentStopsAtTheToleranceOrWhenCancelled) {
   options.steps = 3000;
   options.tolerance_m = std::log(2.0) + 0.05;  // 0.05 above the known field's minimum
   const LevelSetSummary converged = DescendToLevelSet(evaluator, field, start, options);
-  EXPECT_EQ(converged.status, DescentStatus::kConverged);
+  EXPECT_EQ(converged.status, SolverStatus::kConverged);
   EXPECT_GT(converged.iterations, 0);
   EXPECT_LT(converged.iterations, 3000);
   EXPECT_LE(converged.final_distance, options.tolerance_m);
   CancellationToken cancel;
   cancel.RequestCancel();
   const LevelSetSummary cancelled = DescendToLevelSet(evaluator, field, start, options, nullptr, &cancel);
-  EXPECT_EQ(cancelled.status, DescentStatus::kCancelled);
+  EXPECT_EQ(cancelled.status, SolverStatus::kCancelled);
   EXPECT_EQ(cancelled.iterations, 0);
   EXPECT_TRUE(cancelled.final.isApprox(start, 1e-9));
   options.tolerance_m = -1;

@@ -244,7 +244,7 @@ TEST(TrajectoryOptimizer, CancellationStopsIt) {
   CancellationToken cancel;
   cancel.RequestCancel();
   const TrajectorySummary summary = optimizer.Optimize(f.problem, &cancel);
-  EXPECT_EQ(summary.status, PlanStatus::kCancelled);
+  EXPECT_EQ(summary.status, SolverStatus::kCancelled);
   EXPECT_EQ(summary.iterations, 0);
 }
 
