@@ -33,9 +33,12 @@ std::string EvalRecipe(const EncoderEvalArguments& args, const fs::path& workdir
          << "\nthreads: " << args.threads
          << "\nobjects:\n  source: acronym\n  root: " << fs::absolute(args.objects_root).string() << "\n";
   if (!categories.empty()) recipe << "  categories: [" << categories << "]\n";
+  // The first `views` of the render stage's four yaws (45, 135, 225, 315 deg).
+  std::string yaws;
+  for (int64_t v = 0; v < args.views; ++v) yaws += (v ? ", " : "") + std::to_string(45 + 90 * v);
   recipe << "stages:\n  ingest: {require_watertight: false}\n  render: {clouds_per_object: " << args.clouds
-         << ", points: 1500, camera_rig: " << args.camera_rig << "}\n  occupancy: {points: " << args.points
-         << ", sampling: jittered_grid}\n";
+         << ", points: 1500, camera_rig: " << args.camera_rig << ", camera_yaws_deg: [" << yaws
+         << "]}\n  occupancy: {points: " << args.points << ", sampling: jittered_grid}\n";
   return recipe.str();
 }
 
@@ -47,6 +50,7 @@ int RunEvalEncoder(const EncoderEvalArguments& args) {
   NGDF_CHECK_INPUT(fs::is_directory(args.objects_root),
                    "--objects-root " << args.objects_root << " is not a folder (expected the ACRONYM layout)");
   NGDF_CHECK_INPUT(args.clouds >= 1 && args.clouds <= 10000, "--clouds must be in [1, 10000], got " << args.clouds);
+  NGDF_CHECK_INPUT(args.views >= 1 && args.views <= 4, "--views must be in [1, 4], got " << args.views);
   NGDF_CHECK_INPUT(args.points >= 1 && args.points <= 10'000'000,
                    "--points must be in [1, 10000000], got " << args.points);
   const EncoderFile encoder = ReadEncoderFile(args.encoder, false);
@@ -74,7 +78,8 @@ int RunEvalEncoder(const EncoderEvalArguments& args) {
       EvaluateEncoder(encoder, objects, 0, uint64_t(args.seed), ResolveThreadCount(args.threads));
   std::cout << "encoder " << args.encoder << " (step " << encoder.state.step << " of " << encoder.total_steps << "), "
             << objects.size() << " objects of " << args.objects_root << ", " << args.clouds
-            << " clouds each (camera rig " << args.camera_rig << ")\n\n"
+            << " clouds each (camera rig " << args.camera_rig << ", " << args.views << " view"
+            << (args.views > 1 ? "s" : "") << ")\n\n"
             << evaluation.Table();
   int unseen = 0, held_out = 0, train = 0;
   for (const auto& row : evaluation.objects)

@@ -68,6 +68,17 @@ TEST(EvalEncoderTest, PrintsEveryCategoryAndWritesARowPerObjectWithItsSplit) {
   EXPECT_EQ(log.substr(log.find("| category")), again.substr(again.find("| category")));
   EXPECT_EQ(RunCommand(NgdfBinary().string() + " eval-encoder " + (dir / "encoder.h5").string(), &log), 2);
   EXPECT_NE(log.find("--objects-root DIR is required"), std::string::npos) << log;
+  // Single-view clouds: one camera in the renders' recipe.
+  const std::string single = NgdfBinary().string() + " eval-encoder " + (dir / "encoder.h5").string() +
+                             " --objects-root " + (dir / "acronym").string() +
+                             " --clouds 2 --points 2000 --views 1 --workdir " + (dir / "eval1").string() +
+                             " --threads 2";
+  ASSERT_EQ(RunCommand(single, &log), 0) << log;
+  EXPECT_NE(log.find("(camera rig uniform, 1 view)"), std::string::npos) << log;
+  EXPECT_NE(FileBytes(dir / "eval1.yaml").find("camera_yaws_deg: [45]"), std::string::npos);
+  EXPECT_NE(FileBytes(dir / "eval.yaml").find("camera_yaws_deg: [45, 135, 225, 315]"), std::string::npos);
+  EXPECT_EQ(RunCommand(single + " --views 5", &log), 2) << log;
+  EXPECT_NE(log.find("--views must be in [1, 4], got 5"), std::string::npos) << log;
 }
 
 TEST(EvalEncoderTest, TheLatentOfATurnedCloudIsTheTurnedLatent) {
