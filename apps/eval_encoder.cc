@@ -36,9 +36,10 @@ std::string EvalRecipe(const EncoderEvalArguments& args, const fs::path& workdir
   // The first `views` of the render stage's four yaws (45, 135, 225, 315 deg).
   std::string yaws;
   for (int64_t v = 0; v < args.views; ++v) yaws += (v ? ", " : "") + std::to_string(45 + 90 * v);
-  recipe << "stages:\n  ingest: {require_watertight: false}\n  render: {clouds_per_object: " << args.clouds
-         << ", points: 1500, camera_rig: " << args.camera_rig << ", camera_yaws_deg: [" << yaws
-         << "]}\n  occupancy: {points: " << args.points << ", sampling: jittered_grid}\n";
+  recipe << "stages:\n  ingest: {require_watertight: false, canonical_turn: " << args.canonical_turn
+         << "}\n  render: {clouds_per_object: " << args.clouds << ", points: 1500, camera_rig: " << args.camera_rig
+         << ", camera_yaws_deg: [" << yaws << "]}\n  occupancy: {points: " << args.points
+         << ", sampling: jittered_grid}\n";
   return recipe.str();
 }
 

@@ -16,6 +16,7 @@ struct EncoderEvalArguments {
   int64_t points = 20000;                // --points: labelled occupancy points per object
   std::string camera_rig = "uniform";    // --camera-rig: the views (uniform: from every side)
   int64_t views = 4;                     // --views: cameras per cloud, the first of the rig's four yaws
+  std::string canonical_turn = "none";   // --canonical-turn: the ingest's turn about z (the frame head's x)
   std::string workdir = "eval_encoder";  // --workdir: the workspace of the renders and labels
   std::string out;                       // --out: a CSV of the per-object rows
   int threads = 0;
