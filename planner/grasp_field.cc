@@ -235,6 +235,27 @@ Eigen::Matrix<double, 6, 1> GraspFieldEvaluator::TwistGradient(const float* feat
   return twist;
 }
 
+std::vector<double> GraspFieldEvaluator::MemberDistances(const Eigen::Isometry3d& frame_from_wrist) {
+  NGDF_CHECK(have_latent_, "call SetLatent before MemberDistances");
+  float features[9];
+  field_.EncodeWristPose(frame_from_wrist, features);
+  const LinearSlot& first = field_.layout().layers()[0];
+  const int64_t count = field_.pose_features();
+  const Eigen::Map<const Eigen::VectorXf> pose(features, count);
+  std::vector<double> out;
+  for (int64_t m = 0; m < field_.members(); ++m) {
+    const float* params = field_.member_params(m);
+    const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> weight(
+        params + first.weight, first.out, first.in);
+    first_preactivation_.noalias() = weight.leftCols(count) * pose;
+    first_preactivation_ += latent_biases_[size_t(m)];
+    rest_workspace_->input().col(0) = first_preactivation_.cwiseMax(0.0f);
+    MlpForward(*rest_, params + rest_offset_, *rest_workspace_, 1);
+    out.push_back(double(rest_workspace_->output().col(0).mean()));
+  }
+  return out;
+}
+
 double GraspFieldEvaluator::MeanDistanceWithWristGradient(const Eigen::Isometry3d& frame_from_wrist,
                                                           Eigen::Matrix<double, 6, 1>* twist_gradient) {
   float features[9], feature_gradient[9];

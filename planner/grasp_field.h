@@ -78,6 +78,8 @@ class GraspFieldEvaluator {
   // exp([v; w]) frame_from_wrist, as [d/dv; d/dw] (what a planner chains through its kinematics).
   double MeanDistanceWithWristGradient(const Eigen::Isometry3d& frame_from_wrist,
                                        Eigen::Matrix<double, 6, 1>* twist_gradient);
+  // Each member's mean distance at a wrist pose (the ensemble's spread: its disagreement).
+  std::vector<double> MemberDistances(const Eigen::Isometry3d& frame_from_wrist);
   // Both for n wrist poses in one pass over each member's weights (a one-pose pass is bound by
   // reading them, so n poses cost little more than one): distances (n) and twist gradients (n).
   // The values agree with the one-pose calls to float rounding (another summation order).

@@ -89,6 +89,7 @@ void Finish(const GraspPlanningProblem& problem, const GraspPlannerOptions& opti
   s->base_from_hand = data->base_from_link[size_t(robot.hand)];
   if (problem.obstacle)
     s->min_clearance = MotionClearance(*problem.obstacle, problem.start, s->trajectory, options, data);
+  if (problem.cloud) s->closing_points = PointsBetweenPads(*problem.cloud, s->base_from_hand);
   s->timings.check_s += SecondsSince(clock);
   Judge(options, field_planner, s);
   s->timings.total_s = SecondsSince(begin);
@@ -232,6 +233,19 @@ double MotionClearance(const Obstacle& obstacle, const Eigen::VectorXd& start, c
     previous = next;
   }
   return clearance;
+}
+
+int64_t PointsBetweenPads(const CloudSample& cloud, const Eigen::Isometry3d& base_from_hand) {
+  const FrankaHand& hand = DefaultFrankaHand();
+  const Eigen::Isometry3d hand_from_base = base_from_hand.inverse();
+  int64_t count = 0;
+  for (int64_t i = 0; i < cloud.points.rows(); ++i) {
+    const Eigen::Vector3d q =
+        hand_from_base * (cloud.cloud_mean + Eigen::Vector3d(cloud.points.row(i).cast<double>().transpose()));
+    count += std::abs(q.x()) < 0.5 * hand.max_opening && std::abs(q.y()) < hand.pad_half_extents.y() &&
+             std::abs(q.z() - hand.pad_box_center_z) < hand.pad_half_extents.z();
+  }
+  return count;
 }
 
 SweptRobot SweepMotion(const Eigen::VectorXd& start, const Eigen::MatrixXd& trajectory, RobotData* data) {
@@ -424,6 +438,12 @@ PlanSummary FieldGraspPlanner::Plan(const GraspPlanningProblem& problem, const T
   Twist unused;
   FieldGoal distance(evaluator_, view->network_from_base);
   summary.field_distance = distance.Evaluate(data_.base_from_link[size_t(robot.hand)], &unused);
+  if (field_.members() > 1) {
+    const std::vector<double> members = evaluator_.MemberDistances(
+        view->network_from_base * data_.base_from_link[size_t(robot.hand)] * HandFromGrasp());
+    summary.member_spread =
+        *std::max_element(members.begin(), members.end()) - *std::min_element(members.begin(), members.end());
+  }
   summary.timings.check_s += SecondsSince(check_clock);
   Finish(problem, options_, best, true, &data_, begin, &summary);
   return summary;

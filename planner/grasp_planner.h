@@ -188,6 +188,9 @@ struct PlanSummary {
   bool ik_ok = false;          // the initial IK (field planners) or a goal's IK (O1) solved
   double field_distance = -1;  // the planner's field at the final hand pose (m; -1 for O1)
   double min_clearance = 1;    // the densely checked spheres' nearest signed distance (m; < 0 inside)
+  // Candidates for telling holds from failures, measured, not yet used by the status:
+  double member_spread = -1;    // field planners with an ensemble: max - min of the members' distances (m)
+  int64_t closing_points = -1;  // observed points between the open pads at the final grasp
   bool within_limits = true;
   int iterations = 0;                                           // optimiser steps, every restart and the approach
   int restarts = 0;                                             // plans optimised
@@ -204,6 +207,10 @@ class GraspPlanner {
   virtual std::string name() const = 0;
   virtual PlanSummary Plan(const GraspPlanningProblem& problem, const Termination& termination) = 0;
 };
+
+// How many of the cloud's points (base frame) lie between the open hand's pads (the region the
+// fingers close over) at hand pose `base_from_hand` (URDF hand).
+int64_t PointsBetweenPads(const CloudSample& cloud, const Eigen::Isometry3d& base_from_hand);
 
 // The robot every planner plans for: the Panda, its hand link and its collision spheres.
 struct PlanningRobot {

@@ -111,6 +111,8 @@ TrialResult RunTrial(const PlanRun& s, Worker& w, const Trial& trial, size_t var
   result.ik_ok = plan.ik_ok;
   result.plan_seconds = plan.timings.total_s;
   result.min_clearance = plan.min_clearance;
+  result.member_spread = plan.member_spread;
+  result.closing_points = plan.closing_points;
   result.trajectory = plan.trajectory;
   if (result.trajectory.size() == 0) return result;
   // The cloud-only field's distance at the final hand pose, for every variant.

@@ -76,7 +76,8 @@ void WriteTrials(H5File& file, const PlanRun& s, const std::vector<std::vector<T
     for (size_t v = 0; v < s.variants.size(); ++v) {
       const std::string g = group + EnumName(s.variants[v]) + "/";
       std::vector<int8_t> outcome, executed, status, ik, shake;
-      std::vector<double> distance, clearance, pushed;
+      std::vector<double> distance, clearance, pushed, spread;
+      std::vector<int64_t> closing;
       std::vector<double> trajectories(per_object * waypoints * size_t(dof), std::nan(""));
       for (size_t t = 0; t < per_object; ++t) {
         const TrialResult& r = results[v][o * per_object + t];
@@ -88,6 +89,8 @@ void WriteTrials(H5File& file, const PlanRun& s, const std::vector<std::vector<T
         distance.push_back(r.field_distance);
         clearance.push_back(r.min_clearance);
         pushed.push_back(r.pushed_m);
+        spread.push_back(r.member_spread);
+        closing.push_back(r.closing_points);
         for (int w = 0; w < r.trajectory.rows(); ++w)
           for (int i = 0; i < dof; ++i)
             trajectories[(t * waypoints + size_t(w)) * size_t(dof) + size_t(i)] = r.trajectory(w, i);
@@ -100,6 +103,8 @@ void WriteTrials(H5File& file, const PlanRun& s, const std::vector<std::vector<T
       file.Write<double>(g + "field_distance_m", distance, {per_object});
       file.Write<double>(g + "min_clearance_m", clearance, {per_object});
       file.Write<double>(g + "pushed_m", pushed, {per_object});
+      file.Write<double>(g + "member_spread_m", spread, {per_object});
+      file.Write<int64_t>(g + "closing_points", closing, {per_object});
       file.Write<double>(g + "trajectory", trajectories, {per_object, size_t(waypoints), size_t(dof)});
     }
   }

@@ -42,6 +42,8 @@ struct TrialResult {
   double plan_seconds = 0;                          // the planner's total
   double min_clearance = 1;                         // of the final motion to the object (SDF, checked densely)
   double pushed_m = 0;
+  double member_spread = -1;    // the planner's ensemble spread at the final pose (-1: none)
+  int64_t closing_points = -1;  // cloud points between the pads at the final grasp
   bool ik_ok = false;
   ShakePhase shake = ShakePhase::kCollision;  // the final grasp's shake test (when planned)
   Eigen::MatrixXd trajectory;                 // waypoints x dof (empty when nothing was planned)

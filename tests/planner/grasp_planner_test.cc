@@ -142,6 +142,8 @@ TEST_P(GraspPlannerHarness, ReachesAReachableGraspWithinLimitsAndClearOfTheScene
   ASSERT_EQ(plan.trajectory.rows(), 30);
   ASSERT_EQ(plan.trajectory.cols(), 9);
   EXPECT_LT((plan.base_from_hand.translation() - hand.translation()).norm(), 0.03) << plan.BriefReport();
+  // The cube's observed points lie between the pads of the final grasp.
+  EXPECT_GT(plan.closing_points, 0) << plan.BriefReport();
   // Every waypoint within the Panda's limits.
   const RobotModel& panda = Panda().model;
   for (int t = 0; t < plan.trajectory.rows(); ++t)
@@ -168,6 +170,9 @@ TEST_P(GraspPlannerHarness, AGraspOutOfReachIsAFailureNeverASuccess) {
   EXPECT_TRUE(plan.status == GraspPlanStatus::kNoIk || plan.status == GraspPlanStatus::kNotConverged)
       << plan.BriefReport();
   EXPECT_FALSE(plan.message.empty());
+  if (plan.trajectory.size() > 0) {
+    EXPECT_EQ(plan.closing_points, 0);  // the hand ends short of the far cube
+  }
 }
 
 TEST_P(GraspPlannerHarness, AGraspInsideAnObstacleIsAFailureNeverASuccess) {

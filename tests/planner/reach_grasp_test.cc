@@ -86,6 +86,11 @@ TEST(FieldGoal, ABatchOfPosesGivesTheOnePoseValuesToFloatRounding) {
     EXPECT_NEAR(costs[i], c, 1e-5 * (1 + std::abs(c))) << "pose " << i;
     EXPECT_LT((gradients[i] - g).norm(), 1e-4 * (1 + g.norm())) << "pose " << i;
   }
+  // One member: its distance is the mean's.
+  const std::vector<double> members = one.MemberDistances(network_from_base * hands[0] * HandFromGrasp());
+  ASSERT_EQ(members.size(), 1u);
+  Twist g0;
+  EXPECT_NEAR(members[0], single.Evaluate(hands[0], &g0), 1e-6);
   // Fewer poses after more reuse the grown workspace.
   hands.resize(2);
   many.Evaluate(hands, &costs, &gradients);
