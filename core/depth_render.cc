@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/error.h"
+
 namespace ngdf {
 
 Eigen::Isometry3d LookAtCamera(const Eigen::Vector3d& target, double distance, double yaw_rad, double pitch_rad) {
@@ -87,7 +89,8 @@ DepthImage RenderDepth(const TriangleMesh& mesh, const CameraModel& cam) {
   return image;
 }
 
-void ApplySensorEffects(DepthImage& image, const SensorEffects& effects, Random& random) {
+void ApplySensorEffects(DepthImage& image, const SensorEffects& effects, Random& random,
+                        const std::vector<float>* incidence) {
   if (effects.flying_pixel_m > 0) {
     const std::vector<float> original = image.depth;
     for (int v = image.v0; v < image.v0 + image.window_h; ++v) {
@@ -108,18 +111,67 @@ void ApplySensorEffects(DepthImage& image, const SensorEffects& effects, Random&
       }
     }
   }
-  if (effects.depth_noise_m <= 0 && effects.dropout <= 0) return;
+  const bool grazing = effects.grazing_dropout > 0;
+  NGDF_CHECK(!grazing || (incidence && incidence->size() == image.depth.size()),
+             "ApplySensorEffects: grazing_dropout needs the pixels' incidence cosines");
+  if (effects.depth_noise_m <= 0 && effects.dropout <= 0 && effects.depth_noise_per_m2 <= 0 && !grazing &&
+      effects.depth_quantization_per_m2 <= 0)
+    return;
+  const double start = effects.grazing_start_deg * M_PI / 180;
   for (size_t i = 0; i < image.depth.size(); ++i) {
     if (image.depth[i] <= 0) continue;
     // Fixed draws per valid pixel, so changing one effect does not reshuffle the other.
     const double noise = random.Normal(), drop = random.Uniform();
-    if (drop < effects.dropout) {
+    const double grazing_draw = grazing ? random.Uniform() : 1.0;
+    double lost = effects.dropout;
+    if (grazing) {
+      const double angle = std::acos(std::clamp(double((*incidence)[i]), 0.0, 1.0));
+      const double rise = start < M_PI / 2 ? std::clamp((angle - start) / (M_PI / 2 - start), 0.0, 1.0) : 0.0;
+      if (grazing_draw < effects.grazing_dropout * rise) lost = 1.0;
+    }
+    if (drop < lost) {
       image.depth[i] = 0;
       image.face[i] = -1;
       continue;
     }
-    image.depth[i] = std::max(0.0f, image.depth[i] + float(effects.depth_noise_m * noise));
+    if (effects.depth_noise_per_m2 <= 0 && effects.depth_quantization_per_m2 <= 0) {
+      // The constant sigma alone, in float as before the depth-dependent terms.
+      image.depth[i] = std::max(0.0f, image.depth[i] + float(effects.depth_noise_m * noise));
+      continue;
+    }
+    const double z = image.depth[i];
+    double noisy = z + (effects.depth_noise_m + effects.depth_noise_per_m2 * z * z) * noise;
+    if (effects.depth_quantization_per_m2 > 0 && noisy > 0) {
+      // Disparity steps: 1/z rounded to multiples of c, so depth levels lie about c z^2 apart.
+      const double c = effects.depth_quantization_per_m2;
+      const double levels = std::round(1.0 / (noisy * c));
+      noisy = levels > 0 ? 1.0 / (levels * c) : 0.0;
+    }
+    image.depth[i] = std::max(0.0f, float(noisy));
   }
+}
+
+bool SensorEffects::any() const {
+  return depth_noise_m > 0 || dropout > 0 || flying_pixel_m > 0 || depth_noise_per_m2 > 0 || grazing_dropout > 0 ||
+         depth_quantization_per_m2 > 0;
+}
+
+std::vector<float> IncidenceCosines(const DepthImage& image, const TriangleMesh& mesh,
+                                    const Eigen::Isometry3d& camera_from_mesh, const CameraModel& camera) {
+  std::vector<float> cosines(image.depth.size(), 0.0f);
+  for (int v = image.v0; v < image.v0 + image.window_h; ++v)
+    for (int u = image.u0; u < image.u0 + image.window_w; ++u) {
+      const size_t index = image.Index(u, v);
+      const int32_t f = image.face[index];
+      if (f < 0 || f >= mesh.num_faces()) continue;
+      const Eigen::Vector3d a = mesh.vertices.row(mesh.faces(f, 0)), b = mesh.vertices.row(mesh.faces(f, 1)),
+                            c = mesh.vertices.row(mesh.faces(f, 2));
+      const Eigen::Vector3d normal = camera_from_mesh.linear() * (b - a).cross(c - a);
+      const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+      const double norms = normal.norm() * ray.norm();
+      if (norms > 0) cosines[index] = float(std::abs(normal.dot(ray)) / norms);
+    }
+  return cosines;
 }
 
 PointsF BackProject(const DepthImage& image, const CameraModel& cam) {

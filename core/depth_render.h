@@ -32,12 +32,28 @@ struct DepthImage {
 // behind the near plane are skipped; depths beyond the far plane are dropped.
 DepthImage RenderDepth(const TriangleMesh& mesh, const CameraModel& camera);
 
+// A depth camera's errors (structured light and time of flight alike, in the simple forms of
+// Nguyen et al. 2012 for the Kinect and of the RealSense depth-quality notes):
 struct SensorEffects {
-  double depth_noise_m = 0.0;   // Gaussian sigma added to depth
-  double dropout = 0.0;         // probability a valid pixel is lost
-  double flying_pixel_m = 0.0;  // drop pixels whose 4-neighbour depth differs by more; 0 = off
+  double depth_noise_m = 0.0;              // Gaussian sigma added to depth, at any depth
+  double dropout = 0.0;                    // probability a valid pixel is lost
+  double flying_pixel_m = 0.0;             // drop pixels whose 4-neighbour depth differs by more; 0 = off
+  double depth_noise_per_m2 = 0.0;         // more sigma growing with depth squared: sigma += this * z^2
+  double grazing_dropout = 0.0;            // loss probability at 90 deg incidence, rising linearly from...
+  double grazing_start_deg = 60.0;         // ...this angle between the view ray and the surface normal
+  double depth_quantization_per_m2 = 0.0;  // 1/z rounded to multiples of this: depth steps of about this * z^2
+                                           // (a disparity's steps: subpixel / (fx * baseline))
+  bool any() const;
 };
-void ApplySensorEffects(DepthImage& image, const SensorEffects& effects, Random& random);
+// `incidence`: per stored pixel, |cos| of the angle between the view ray and the seen face's
+// normal (IncidenceCosines); needed only for grazing_dropout. Each valid pixel draws the same
+// numbers whatever the other effects are (two, and a third with grazing_dropout).
+void ApplySensorEffects(DepthImage& image, const SensorEffects& effects, Random& random,
+                        const std::vector<float>* incidence = nullptr);
+// Per stored pixel of `image` (rendered from `mesh` placed by `camera_from_mesh`), the |cos| of
+// the angle between its view ray and the normal of the face it sees (0 where nothing was hit).
+std::vector<float> IncidenceCosines(const DepthImage& image, const TriangleMesh& mesh,
+                                    const Eigen::Isometry3d& camera_from_mesh, const CameraModel& camera);
 
 // World-frame points of the valid pixels.
 PointsF BackProject(const DepthImage& image, const CameraModel& camera);

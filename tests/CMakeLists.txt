@@ -10,7 +10,7 @@ ngdf_add_test(perception_test
   DEPS ngdf_test_util ngdf_perception ngdf_planner ${OpenCV_LIBS} LABELS unit)
 target_include_directories(perception_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 ngdf_add_test(core_test
-  SOURCES core/geometry_test.cc core/control_points_test.cc core/mesh_test.cc core/hdf5_test.cc
+  SOURCES core/geometry_test.cc core/control_points_test.cc core/depth_render_test.cc core/mesh_test.cc core/hdf5_test.cc
           core/infrastructure_test.cc core/point_cloud_io_test.cc
   DEPS ngdf_test_util ngdf_core LABELS unit)
 ngdf_add_test(pipeline_test

@@ -38,6 +38,11 @@ std::string RenderOptions::Check() const {
   if (!(near_m > 0) || !(far_m > near_m)) return "need 0 < 'near_m' < 'far_m'";
   if (depth_noise_m < 0 || flying_pixel_m < 0) return "'depth_noise_m' and 'flying_pixel_m' must be >= 0";
   if (dropout < 0 || dropout >= 1) return "'dropout' must be in [0, 1)";
+  if (!(depth_noise_per_m2 >= 0) || !(depth_quantization_per_m2 >= 0) || !std::isfinite(depth_noise_per_m2) ||
+      !std::isfinite(depth_quantization_per_m2))
+    return "'depth_noise_per_m2' and 'depth_quantization_per_m2' must be finite and >= 0";
+  if (!(grazing_dropout >= 0 && grazing_dropout <= 1)) return "'grazing_dropout' must be in [0, 1]";
+  if (!(grazing_start_deg >= 0 && grazing_start_deg < 90)) return "'grazing_start_deg' must be in [0, 90)";
   if (max_attempts < 1) return "'max_attempts' must be >= 1";
   if (camera_rig != "fixed" && camera_rig != "uniform")
     return "'camera_rig' must be fixed or uniform, got '" + camera_rig + "'";
@@ -121,8 +126,14 @@ CloudSample RenderCloudSample(const ObjectRecord& object, const RenderOptions& o
     std::vector<DepthImage> views = RenderViews(mesh, rig.inverse() * sample.world_from_object, cameras);
     std::vector<PointsF> clouds;
     int64_t total = 0;
+    const SensorEffects effects = options.Effects();
     for (auto& view : views) {
-      ApplySensorEffects(view, options.Effects(), random);
+      std::vector<float> incidence;
+      if (effects.grazing_dropout > 0)
+        incidence = IncidenceCosines(
+            view, mesh, cameras[clouds.size()].world_from_camera.inverse() * rig.inverse() * sample.world_from_object,
+            cameras[clouds.size()]);
+      ApplySensorEffects(view, effects, random, effects.grazing_dropout > 0 ? &incidence : nullptr);
       clouds.push_back(BackProject(view, cameras[clouds.size()]));
       if (!sample.world_from_rig.isIdentity(0)) {
         const Eigen::Matrix3f turn = sample.world_from_rig.cast<float>();

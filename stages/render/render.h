@@ -27,6 +27,10 @@ struct RenderOptions {
   double depth_noise_m = 0.0;
   double dropout = 0.0;
   double flying_pixel_m = 0.0;
+  double depth_noise_per_m2 = 0.0;
+  double grazing_dropout = 0.0;
+  double grazing_start_deg = 60.0;
+  double depth_quantization_per_m2 = 0.0;
   int max_attempts = 20;  // redraws of a sample with too few points
   bool keep_full_cloud = false;
   std::string camera_rig = "fixed";                  // fixed | uniform (the rig turned at random per sample)
@@ -52,6 +56,16 @@ struct RenderOptions {
     v("depth_noise_m", depth_noise_m, "sigma of Gaussian depth noise (m); 0 = off");
     v("dropout", dropout, "probability that a valid pixel is lost; 0 = off");
     v("flying_pixel_m", flying_pixel_m, "drop pixels at depth jumps larger than this (m); 0 = off");
+    v("depth_noise_per_m2", depth_noise_per_m2,
+      "depth noise growing with the square of the depth: sigma = depth_noise_m + this * z^2 (1/m; a Kinect: about "
+      "0.0019, Nguyen et al. 2012); 0 = off");
+    v("grazing_dropout", grazing_dropout,
+      "probability that a pixel seen at 90 deg incidence is lost, rising linearly from grazing_start_deg (a depth "
+      "camera's loss on steep surfaces); 0 = off");
+    v("grazing_start_deg", grazing_start_deg, "the incidence angle where grazing_dropout starts (deg)");
+    v("depth_quantization_per_m2", depth_quantization_per_m2,
+      "inverse depth rounded to multiples of this, so depth levels lie about this * z^2 apart (1/m; a stereo or "
+      "structured-light camera's disparity steps: subpixel / (fx * baseline), a RealSense D435 about 0.0027); 0 = off");
     v("max_attempts", max_attempts, "draws of a sample before the object fails");
     v("keep_full_cloud", keep_full_cloud, "also store each merged cloud before sampling");
     v("camera_rig", camera_rig,
@@ -64,7 +78,10 @@ struct RenderOptions {
   }
   std::string Check() const;
   std::vector<CameraModel> Cameras() const;  // before placement: intrinsics and world_from_camera
-  SensorEffects Effects() const { return {depth_noise_m, dropout, flying_pixel_m}; }
+  SensorEffects Effects() const {
+    return {depth_noise_m,   dropout,           flying_pixel_m,           depth_noise_per_m2,
+            grazing_dropout, grazing_start_deg, depth_quantization_per_m2};
+  }
 };
 
 // One sample of an object: draws a rotation (attempt by attempt) until the views see enough
@@ -90,7 +107,10 @@ VisibilityCue MeasureVisibilityCue(const CloudsRecord& record);
 
 class RenderStage : public StageWithOptions<RenderOptions> {
  public:
-  std::vector<std::string> LateOptions() const override { return {"camera_rig", "object_scale_range"}; }  // 0.2.0
+  std::vector<std::string> LateOptions() const override {  // 0.2.0
+    return {"camera_rig",      "object_scale_range", "depth_noise_per_m2",
+            "grazing_dropout", "grazing_start_deg",  "depth_quantization_per_m2"};
+  }
   std::string name() const override { return "render"; }
   std::vector<std::string> dependencies() const override { return {"ingest"}; }
   int schema_version() const override { return 1; }
