@@ -32,7 +32,8 @@ using namespace ngdf;
 
 namespace {
 
-// The full-size decoder's weights (random, timing only).
+// The full-size decoder's weights (random, timing only): the initialiser zeroes the last layer (a
+// flat field), so small noise gives the goal a slope.
 ParameterVector<float> FullSizeWeights(const MlpConfig& config, uint64_t seed) {
   const MlpLayout layout(config);
   ParameterVector<float> params(layout.parameter_count());
@@ -48,12 +49,7 @@ GraspField FullSizeField() {
   config.hidden_width = 512;
   config.hidden_layers = 8;
   config.weight_norm_layers.clear();  // an exported field has its weight norm folded into the weights
-  const MlpLayout layout(config);
-  ParameterVector<float> params(layout.parameter_count());
-  InitializeMlp(layout, 1, params.data());
-  // The initialiser zeroes the last layer (a flat field); small noise gives the goal a slope.
-  Random random(11);
-  for (int64_t i = 0; i < layout.parameter_count(); ++i) params.data()[i] += float(0.02 * (random.Uniform() - 0.5));
+  const ParameterVector<float> params = FullSizeWeights(config, 1);
   GraspFieldInfo info;
   info.latent = LatentSource::kZero;
   info.latent_dim = 768;

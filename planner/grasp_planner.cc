@@ -122,23 +122,14 @@ Eigen::Matrix3d RestartTurn(const GraspPlanningProblem& problem, double angle_de
 void ApproachFromStandoffs(const GraspPlanningProblem& problem, const GraspPlannerOptions& options,
                            const Termination& termination, RobotData* data, TrajectorySummary* plan, int* iterations) {
   const PlanningRobot& robot = Panda();
-  const GoalSetOptions standoffs;
+  GoalSetOptions standoffs;
+  standoffs.ik.limit_padding = 0.2;
   const int k = int(standoffs.standoffs.size());
   const Eigen::VectorXd grasp_q = plan->trajectory.bottomRows(1).transpose();
   ForwardKinematics(robot.model, grasp_q, data);
   const Eigen::Isometry3d base_from_hand = data->base_from_link[size_t(robot.hand)];
-  IkOptions ik;
-  ik.limit_padding = 0.2;
   TrajectoryProblem approach;
-  approach.tail.resize(k, robot.model.dof());
-  Eigen::VectorXd seed = grasp_q;
-  for (int i = k - 1; i >= 0; --i) {
-    const Eigen::Isometry3d target = base_from_hand * Eigen::Translation3d(0, 0, -standoffs.standoffs[size_t(i)]);
-    const IkResult solved = SolveIk(robot.model, robot.hand, target, seed, ik, data);
-    if (!solved.success) return;
-    approach.tail.row(i) = solved.q.transpose();
-    seed = solved.q;
-  }
+  if (!SolveStandoffs(robot.model, robot.hand, base_from_hand, grasp_q, standoffs, data, &approach.tail)) return;
   approach.start = problem.start;
   approach.end = grasp_q;
   approach.hand_link = robot.hand;
@@ -216,20 +207,14 @@ double MotionClearance(const Obstacle& obstacle, const Eigen::VectorXd& start, c
   const int waypoints = int(trajectory.rows());
   const int substeps = int(options.check_substeps);
   double clearance = 1.0;
-  Eigen::Vector3d unused;
   Eigen::VectorXd previous = start;
   for (int t = 0; t < waypoints; ++t) {
     const Eigen::VectorXd next = trajectory.row(t).transpose();
     const bool fingers = options.finger_collisions && t < waypoints - int(options.finger_free_waypoints);
-    for (int k = 1; k <= substeps; ++k) {
-      const Eigen::VectorXd q = previous + (next - previous) * (double(k) / substeps);
-      ForwardKinematics(robot.model, q, data);
-      for (const BodySphere& s : robot.spheres) {
-        if (s.finger && !fingers) continue;
-        const Eigen::Vector3d c = data->base_from_link[size_t(s.link)] * s.center;
-        clearance = std::min(clearance, obstacle.Distance(c, &unused, false) - s.radius);
-      }
-    }
+    for (int k = 1; k <= substeps; ++k)
+      clearance = std::min(
+          clearance, ConfigurationClearance(robot.model, robot.spheres, obstacle,
+                                            previous + (next - previous) * (double(k) / substeps), fingers, data));
     previous = next;
   }
   return clearance;

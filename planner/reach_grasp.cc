@@ -82,7 +82,8 @@ Eigen::VectorXd RandomConfiguration(const RobotModel& model, const Eigen::Vector
   return q;
 }
 
-// IK of the grasp pose from the seeds in turn, then the standoffs from the grasp's solution.
+}  // namespace
+
 bool SolveStandoffs(const RobotModel& model, int hand_link, const Eigen::Isometry3d& base_from_hand,
                     const Eigen::VectorXd& grasp_q, const GoalSetOptions& options, RobotData* data,
                     Eigen::MatrixXd* rows) {
@@ -98,8 +99,6 @@ bool SolveStandoffs(const RobotModel& model, int hand_link, const Eigen::Isometr
   }
   return true;
 }
-
-}  // namespace
 
 std::vector<GoalCandidate> KnownGraspGoals(const RobotModel& model, int hand_link,
                                            const std::vector<Eigen::Isometry3d>& base_from_hands,

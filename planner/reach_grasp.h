@@ -71,6 +71,13 @@ struct GoalCandidate {
   double start_distance = 0;   // joint-space distance from the start to the grasp configuration
 };
 
+// IK at every standoff behind a grasp (hand pose in the base frame), the grasp first, each seeded
+// from the one nearer the grasp (the first from `grasp_q`): rows (standoffs x dof, farthest first).
+// False when one has no solution.
+bool SolveStandoffs(const RobotModel& model, int hand_link, const Eigen::Isometry3d& base_from_hand,
+                    const Eigen::VectorXd& grasp_q, const GoalSetOptions& options, RobotData* data,
+                    Eigen::MatrixXd* rows);
+
 // Goals for known grasps (hand poses in the base frame, URDF hand convention), sorted nearest
 // to the start first. `random` draws the IK seeds and the subset kept when over max_goals.
 std::vector<GoalCandidate> KnownGraspGoals(const RobotModel& model, int hand_link,

@@ -238,16 +238,9 @@ double TrajectoryOptimizer::GoalCostOf(const TrajectoryProblem& problem, const E
   if (gradient) gradient->setZero(model_.dof());
   if (problem.goal == nullptr) return 0;
   ForwardKinematics(model_, q, &data_);
-  const Eigen::Isometry3d& base_from_hand = data_.base_from_link[size_t(problem.hand_link)];
   Twist twist;
-  const double cost = problem.goal->Evaluate(base_from_hand, &twist);
-  if (gradient) {
-    // A left twist [v; w] moves the hand origin p at v + w x p and turns it at w.
-    const Eigen::Vector3d p = base_from_hand.translation();
-    const Eigen::Vector3d gv = twist.head<3>(), gw = twist.tail<3>();
-    AddPointForce(model_, data_, problem.hand_link, p, gv, *gradient);
-    AddLinkTorque(model_, data_, problem.hand_link, gw + gv.cross(p), *gradient);
-  }
+  const double cost = problem.goal->Evaluate(data_.base_from_link[size_t(problem.hand_link)], &twist);
+  if (gradient) *gradient = GoalGradientOf(problem, twist);
   return cost;
 }
 

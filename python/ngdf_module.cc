@@ -40,6 +40,16 @@ namespace {
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+// A rigid transform from 16 row-major values; `what` names it in the error.
+Eigen::Isometry3d PoseFromRowMajor(const double* values, const std::string& what) {
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = values[4 * r + c];
+  const std::string problem = RigidTransformProblem(m);
+  NGDF_CHECK_INPUT(problem.empty(), what << " is not a rigid transform: " << problem);
+  return Eigen::Isometry3d(m);
+}
+
 class PyField {
  public:
   explicit PyField(const std::vector<std::string>& paths)
@@ -103,12 +113,7 @@ class PyField {
     py::array_t<double> distances(n), twist(std::vector<py::ssize_t>{n, 6});
     const double* p = poses.data();
     for (py::ssize_t i = 0; i < n; ++i) {
-      Eigen::Matrix4d m;
-      for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) m(r, c) = p[16 * i + 4 * r + c];
-      const std::string problem = RigidTransformProblem(m);
-      NGDF_CHECK_INPUT(problem.empty(), "pose " << i << " is not a rigid transform: " << problem);
-      Eigen::Isometry3d wrist(m);
+      const Eigen::Isometry3d wrist = PoseFromRowMajor(p + 16 * i, "pose " + std::to_string(i));
       Eigen::Matrix<double, 6, 1> g;
       distances.mutable_data()[i] = evaluator.MeanDistanceWithWristGradient(wrist, gradients ? &g : nullptr);
       if (gradients)
@@ -124,12 +129,7 @@ class PyField {
 
 Eigen::Isometry3d PoseFromArray(const DoubleArray& array, const std::string& what) {
   NGDF_CHECK_INPUT(array.ndim() == 2 && array.shape(0) == 4 && array.shape(1) == 4, what << " must be a (4, 4) array");
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) m(r, c) = array.data()[4 * r + c];
-  const std::string problem = RigidTransformProblem(m);
-  NGDF_CHECK_INPUT(problem.empty(), what << " is not a rigid transform: " << problem);
-  return Eigen::Isometry3d(m);
+  return PoseFromRowMajor(array.data(), what);
 }
 
 // The planner's options from a dict with the recipe's key names (stages.plan.KEY); unknown keys
@@ -246,11 +246,9 @@ py::dict Plan(const PyField& py_field, const DoubleArray& cloud_array, const py:
     const DoubleArray grasps = grasps_object.cast<DoubleArray>();
     NGDF_CHECK_INPUT(grasps.ndim() == 3 && grasps.shape(1) == 4 && grasps.shape(2) == 4,
                      "plan: known_grasps must be an (n, 4, 4) array of hand poses in the base frame");
-    for (py::ssize_t g = 0; g < grasps.shape(0); ++g) {
-      DoubleArray one(std::vector<py::ssize_t>{4, 4});
-      std::copy(grasps.data() + 16 * g, grasps.data() + 16 * (g + 1), one.mutable_data());
-      problem.known_grasps.push_back(PoseFromArray(one, "known_grasps[" + std::to_string(g) + "]"));
-    }
+    for (py::ssize_t g = 0; g < grasps.shape(0); ++g)
+      problem.known_grasps.push_back(
+          PoseFromRowMajor(grasps.data() + 16 * g, "known_grasps[" + std::to_string(g) + "]"));
   }
   PlanSummary summary;
   {
