@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cerrno>
 #include <chrono>
@@ -56,6 +57,78 @@ void CheckObjMaterials(const fs::path& path, std::vector<std::string>& warnings)
     name = name.substr(start, end - start + 1);
     if (!fs::exists(path.parent_path() / name))
       warnings.push_back(path.string() + ": material file '" + name + "' not found (ignored)");
+  }
+}
+
+// A mesh header's element counts against the file's size. assimp's OFF and PLY readers reserve
+// and walk every element a header declares, present or not: a 30-byte OFF file declaring 2e9
+// vertices took 18 s and 3 GB in the importer (the mesh fuzz target's timeout). Every element
+// needs at least one byte per value (binary) and more in ASCII, so a count the file cannot hold
+// is refused before the import. Checked by content, as assimp falls back to content signatures.
+void CheckDeclaredCounts(const fs::path& path) {
+  std::error_code error;
+  const auto bytes = fs::file_size(path, error);
+  if (error) return;  // unreadable: assimp's own reader names it
+  const auto file_size = static_cast<double>(bytes);
+  std::ifstream in(path, std::ios::binary);
+  std::string head(1 << 16, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  std::istringstream header(head);
+  std::string first;
+  header >> first;
+  auto refuse = [&](const std::string& what, double count) {
+    std::ostringstream message;
+    message << path.string() << ": the header declares " << std::setprecision(15) << count << ' ' << what
+            << ", more than the file's " << static_cast<uint64_t>(file_size) << " bytes can hold";
+    throw InputError(message.str());
+  };
+  if (first == "ply") {
+    // element NAME COUNT, then its property lines, up to end_header.
+    std::string line, name;
+    double count = 0, needed = 0;
+    int properties = 0;
+    auto close_element = [&] {
+      if (count > 0) needed += count * std::max(properties, 1);
+      if (needed > file_size) refuse("'" + name + "' elements (with the elements before them)", count);
+    };
+    while (std::getline(header, line)) {
+      std::istringstream words(line);
+      std::string keyword;
+      words >> keyword;
+      if (keyword == "element") {
+        close_element();
+        count = 0;
+        properties = 0;
+        words >> name >> count;
+        if (!words || !std::isfinite(count) || count < 0) count = 0;
+      } else if (keyword == "property") {
+        ++properties;
+      } else if (keyword == "end_header") {
+        break;
+      }
+    }
+    close_element();
+  } else if (first.size() >= 3 && first.compare(first.size() - 3, 3, "OFF") == 0) {
+    // [n]OFF, then (comments allowed) [dimension] vertices faces edges.
+    std::vector<double> numbers;
+    const size_t wanted = first.find('n') != std::string::npos ? 3 : 2;
+    std::string word;
+    while (numbers.size() < wanted && header >> word) {
+      if (word[0] == '#') {
+        std::string rest;
+        std::getline(header, rest);
+        continue;
+      }
+      char* end = nullptr;
+      const double value = std::strtod(word.c_str(), &end);
+      if (end == word.c_str() || !std::isfinite(value)) return;  // assimp's own reader names it
+      numbers.push_back(value);
+    }
+    if (numbers.size() < wanted) return;
+    const double vertices = numbers[wanted - 2], faces = numbers[wanted - 1];
+    if (vertices > 0 && vertices * 3 > file_size) refuse("vertices", vertices);
+    if (faces > 0 && vertices * 3 + faces * 2 > file_size) refuse("faces (with the vertices)", faces);
   }
 }
 
@@ -241,6 +314,7 @@ MeshLoadResult LoadMesh(const fs::path& path, double scale) {
   std::string extension = path.extension().string();
   for (auto& ch : extension) ch = static_cast<char>(std::tolower(ch));
   if (extension == ".obj") CheckObjMaterials(path, result.warnings);
+  CheckDeclaredCounts(path);
 
   ImportedGeometry geometry;
   if (ImportInAChild()) {

@@ -258,5 +258,33 @@ TEST(MeshIo, AFileThatCrashesAssimpIsItsOwnError) {
   EXPECT_EQ(LoadMesh(scratch.path() / "good.obj").mesh.num_faces(), 1);
 }
 
+// A header that declares more elements than its file can hold is refused before assimp reserves
+// and walks them (a 30-byte OFF declaring 2e9 vertices took 18 s and 3 GB in the importer). The
+// check goes by content, so a PLY named .stl is checked as a PLY.
+TEST(MeshIo, HeaderCountsTheFileCannotHoldAreRefused) {
+  const testing::ScratchDir scratch("mesh_counts");
+  std::ofstream(scratch.path() / "huge.off") << "OFF\n# a comment\n2000000000 1 0\n0 0 0\n";
+  std::ofstream(scratch.path() / "huge_faces.off") << "OFF 3 900000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  std::ofstream(scratch.path() / "huge.stl") << "ply\nformat ascii 1.0\nelement vertex 900000000\nproperty float x\n"
+                                                "property float y\nproperty float z\nend_header\n0 0 0\n";
+  for (const char* name : {"huge.off", "huge_faces.off", "huge.stl"}) {
+    try {
+      LoadMesh(scratch.path() / name);
+      ADD_FAILURE() << name << " loaded";
+    } catch (const InputError& error) {
+      EXPECT_NE(std::string(error.what()).find(name), std::string::npos) << error.what();
+      EXPECT_NE(std::string(error.what()).find("more than the file's"), std::string::npos) << error.what();
+    }
+  }
+  // Honest counts still load, in both formats.
+  std::ofstream(scratch.path() / "tri.off") << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  std::ofstream(scratch.path() / "tri.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                               "property float y\nproperty float z\nelement face 1\n"
+                                               "property list uchar int vertex_indices\nend_header\n"
+                                               "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_EQ(LoadMesh(scratch.path() / "tri.off").mesh.num_faces(), 1);
+  EXPECT_EQ(LoadMesh(scratch.path() / "tri.ply").mesh.num_faces(), 1);
+}
+
 }  // namespace
 }  // namespace ngdf
