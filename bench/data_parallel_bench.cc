@@ -1,5 +1,5 @@
 // Data-parallel training throughput and the communication of one step, for the scaling model in
-// docs/results.md. Run alone (one process) or under an MPI launcher:
+// docs/experiments/scaling.md. Run alone (one process) or under an MPI launcher:
 //
 //   build/bench/data_parallel_bench [batch] [micro_batches] [threads] [seconds]
 //   mpirun -np 2 build/bench/data_parallel_bench 256 2 1 3

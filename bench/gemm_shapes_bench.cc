@@ -1,6 +1,6 @@
 // float32 GEMM at the decoder's layer shapes, one thread: Eigen (this build's flags) against
 // OpenBLAS's cblas_sgemm when Debian's libopenblas-dev is installed. The numbers behind keeping
-// Eigen's products in models/ (docs/results.md, "Trainer").
+// Eigen's products in models/ (docs/experiments/trainer.md, "Trainer").
 //   build/bench/gemm_shapes_bench
 #include <Eigen/Core>
 #include <chrono>

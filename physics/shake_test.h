@@ -52,10 +52,10 @@ struct ShakeTestOptions {
   // Rolling and spinning friction of the object. Bullet combines them per contact as
   // a.rolling * b.friction + b.rolling * a.friction, so 1.0 gives every contact (pads and palm)
   // rolling and torsional resistance with an effective lever of about 1 m: contacts behave like
-  // sticky patches. Of the settings measured against FleX this discriminated best (docs/results.md).
+  // sticky patches. Of the settings measured against FleX this discriminated best (docs/experiments/data.md).
   double object_rolling_friction = 1.0;
   double object_spinning_friction = 1.0;
-  // Force, finger mass and iterations chosen by measurement against FleX (docs/results.md).
+  // Force, finger mass and iterations chosen by measurement against FleX (docs/experiments/data.md).
   double finger_force_n = 250.0;   // motor force limit per finger (the reference drives every joint with 250)
   double finger_mass_kg = 2.0;     // a heavy finger keeps the slider stiff against a 0.5 kg object
   double closing_speed_mps = 0.5;  // per finger
@@ -118,7 +118,7 @@ struct ExecutionOptions {
   bool arm = true;         // false: the hand alone (no arm spheres)
   // Solver iterations (0: the shake test's). The long static hold after the lift exposes the
   // drift of a 10-iteration solver: in one 10-trial run, 2 grasps that held through the lift
-  // slid out while the hand stood still; with 50 none did (docs/results.md, Table II).
+  // slid out while the hand stood still; with 50 none did (docs/experiments/table2.md).
   int solver_iterations = 50;
   // The fingers mirrored about the palm, as the Franka hand's one motor drives them (the shake
   // test's fingers, and the original's, move independently).

@@ -6,7 +6,7 @@
 #   build/apps/ngdf run recipes/ablation_latent_bottle.yaml
 #   build/apps/ngdf run recipes/ablation_latent_bottle.yaml --workdir work/ablation_latent_bottle_zero \
 #       --set stages.train.latent=zero --set stages.train.cloud_axes=world
-# Compare train/log.csv (validation_l1). Results: docs/results.md ("Shape encoder").
+# Compare train/log.csv (validation_l1). Results: docs/experiments/encoder.md ("Shape encoder").
 name: ablation_latent_bottle
 workdir: ../work/ablation_latent_bottle
 seed: 0

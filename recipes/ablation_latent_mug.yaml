@@ -9,7 +9,7 @@
 #       --set stages.train.latent=zero --set stages.train.cloud_axes=world
 #   build/apps/ngdf run recipes/ablation_latent_mug.yaml --workdir work/ablation_latent_mug_revolution \
 #       --set stages.train.cloud_axes=revolution
-# Compare train/log.csv (validation_l1). Results: docs/results.md ("Shape encoder").
+# Compare train/log.csv (validation_l1). Results: docs/experiments/encoder.md ("Shape encoder").
 base: acronym_perobj_mug.yaml
 name: ablation_latent_mug
 workdir: ../work/ablation_latent_mug

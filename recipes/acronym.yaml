@@ -26,4 +26,4 @@ stages:
     count: 1000000                   # query poses per object, uniform in a 0.5 m ball
     radius_m: 0.5
     symmetric: true                  # a grasp and its half turn about z are one grasp
-    positives: source                # FleX labels; relabel or filter once Bullet agrees with FleX (docs/results.md)
+    positives: source                # FleX labels; relabel or filter once Bullet agrees with FleX (docs/experiments/data.md)

@@ -8,7 +8,7 @@
 #   build/apps/ngdf run recipes/acronym_perobj_bottle.yaml --workdir work/acronym_perobj_bottle_robust --set stages.filter.robust_offsets=8 --set stages.filter.robust_min_held=0.875 --set stages.levelset.clearance_weight=100
 # The headline protocol (robust filter, clearance term, cosine rate, a three-member ensemble) in
 # one command: build/apps/ngdf run recipes/table1_bottle.yaml
-# Results and wall times: docs/results.md ("Level-set evaluation").
+# Results and wall times: docs/experiments/table1.md ("Level-set evaluation").
 base: acronym_perobj_base.yaml
 name: acronym_perobj_bottle
 workdir: ../work/acronym_perobj_bottle

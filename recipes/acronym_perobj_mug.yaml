@@ -1,5 +1,5 @@
 # Table I for one shared ACRONYM mug (Mug_d309d5f8038df4121198791a5b8655c_0.0006966963658794552,
-# a short mug with a handle; picked by recipes/screen_mugs.yaml, see docs/results.md):
+# a short mug with a handle; picked by recipes/screen_mugs.yaml, see docs/experiments/table1.md):
 # The settings are acronym_perobj_base.yaml's (relabel, filter, 100 clouds, 1M queries, a
 # pretrained encoder, the 8 x 512 field in the cloud frame, the level-set evaluation).
 #   build/apps/ngdf run recipes/acronym_perobj_mug.yaml
@@ -9,7 +9,7 @@
 #   build/apps/ngdf run recipes/acronym_perobj_mug.yaml --workdir work/acronym_perobj_mug_robust --set stages.filter.robust_offsets=8 --set stages.filter.robust_min_held=0.875 --set stages.levelset.clearance_weight=100
 # The headline protocol (robust filter, clearance term, cosine rate, a three-member ensemble) in
 # one command: build/apps/ngdf run recipes/table1_mug.yaml
-# Results and wall times: docs/results.md ("Level-set evaluation").
+# Results and wall times: docs/experiments/table1.md ("Level-set evaluation").
 base: acronym_perobj_base.yaml
 name: acronym_perobj_mug
 workdir: ../work/acronym_perobj_mug

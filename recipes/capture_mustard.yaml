@@ -1,4 +1,4 @@
-# A field for the shared mustard capture (docs/results.md, "Captured clouds"): the planner's
+# A field for the shared mustard capture (docs/experiments/captures.md, "Captured clouds"): the planner's
 # protocol (plan_base.yaml: the Table I settings, a 60-epoch encoder, the frame read from the
 # latent, augmentation 0.7) on the YCB mustard bottle's bare mesh, with grasps sampled and
 # shake-tested as recipes/ycb.yaml does, and clouds rendered from one camera, as a capture sees

@@ -1,5 +1,5 @@
 # A field for the shared mustard capture in the object's axes, planned with the object's pose
-# read from the capture by registering the YCB mesh to the segmented cloud (docs/results.md,
+# read from the capture by registering the YCB mesh to the segmented cloud (docs/experiments/captures.md,
 # "Captured clouds"). The Table I protocol (table1_base.yaml: object axes, robust filter,
 # cosine rate, three members) on the YCB mustard bottle's bare mesh, with grasps sampled and
 # shake-tested as recipes/ycb.yaml does, and clouds rendered from one camera, as a capture sees

@@ -6,11 +6,11 @@
 # field in the cloud frame with the object's axes and cached latents, 50 level-set descents with
 # the clearance term and the shake test. Differences from it:
 #   - an encoder pretrained on the training objects' clouds only, small enough to train 12x
-#     faster than NDF's (hidden 32, 64 latent 3-vectors, 3 blocks; docs/results.md "Shape encoder");
+#     faster than NDF's (hidden 32, 64 latent 3-vectors, 3 blocks; docs/experiments/encoder.md "Shape encoder");
 #   - 300,000 queries per object (instead of 1M) and one epoch over all of them, a cosine rate;
 #   - the positives are every grasp that holds in the Bullet shake test (the per-object recipe's
 #     no-filter switch): with the contact filter the bottle field reached 0.68 on the held-out
-#     Table I bottle, without it 0.84 (docs/results.md "Category fields"); the robust filter of
+#     Table I bottle, without it 0.84 (docs/experiments/category.md "Category fields"); the robust filter of
 #     table1_base.yaml would be 8 more shake tests per positive of every training object.
 base: acronym_perobj_base.yaml
 stages:

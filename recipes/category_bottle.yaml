@@ -2,7 +2,7 @@
 # with the Table I protocol on the other 4: the Table I bottle (Bottle_10d3) and the first three
 # ids in sorted order after it. Settings: category_base.yaml.
 #   build/apps/ngdf run recipes/category_bottle.yaml
-# Results and wall times: docs/results.md ("Category fields").
+# Results and wall times: docs/experiments/category.md ("Category fields").
 base: category_base.yaml
 name: category_bottle
 workdir: ../work/category_bottle

@@ -5,7 +5,7 @@
 # The field the planner uses is this recipe's own: category_bottle.yaml's data and encoder, with a
 # network frame the cloud alone fixes, as plan_base.yaml does for one object (z read from the
 # latent by a readout fitted on the training clouds, augmentation 0.7).
-# Results: docs/results.md ("Category fields").
+# Results: docs/experiments/category.md ("Category fields").
 base: category_bottle.yaml
 name: category_bottle_plan
 workdir: ../work/category_bottle_plan

@@ -3,7 +3,7 @@
 # revolution, fitted to the cloud alone) instead of the latent readout, after
 # recipes/category_bottle.yaml (whose field, in the object's axes, is the known-axes oracle):
 #   build/apps/ngdf run recipes/category_bottle.yaml && build/apps/ngdf run recipes/category_bottle_plan_revolution.yaml
-# Results: docs/results.md ("Category fields").
+# Results: docs/experiments/category.md ("Category fields").
 base: category_bottle.yaml
 name: category_bottle_plan_revolution
 workdir: ../work/category_bottle_plan_revolution

@@ -3,7 +3,7 @@
 # ids in sorted order after it. Settings: category_base.yaml, with the pretraining's and the
 # field's step counts held at about the bottle category's (its 13 objects give fewer per epoch).
 #   build/apps/ngdf run recipes/category_bowl.yaml
-# Results and wall times: docs/results.md ("Category fields").
+# Results and wall times: docs/experiments/category.md ("Category fields").
 base: category_base.yaml
 name: category_bowl
 workdir: ../work/category_bowl

@@ -9,7 +9,7 @@
 # Two departures from the original's planner: the fingers count in the obstacle cost (OMG leaves
 # them out), with a short reach (0.05 m instead of 0.2) and not in the last 5 waypoints (the
 # final approach, where they must reach around the object); without it, 17-19 of 30 mug
-# approaches touched the floating mug with a finger (docs/results.md, Table II). And the plan
+# approaches touched the floating mug with a finger (docs/experiments/table2.md). And the plan
 # ends with O1's straight approach (standoff_approach: IK at five standoffs behind the field's
 # final grasp, 100 more steps with them held), which kept more fingers off the mug.
 # One from the original's execution check: the fingers are coupled (mirrored about the

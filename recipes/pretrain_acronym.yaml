@@ -2,7 +2,7 @@
 # IoU), the cached latents of every cloud, and the latent ablation of the train stage on one mug:
 #   build/apps/ngdf run recipes/pretrain_acronym.yaml                       # encoder latents
 #   build/apps/ngdf run recipes/pretrain_acronym.yaml --set stages.train.latent=zero   # zero latent
-# Results and timings: docs/results.md ("Shape encoder").
+# Results and timings: docs/experiments/encoder.md ("Shape encoder").
 name: pretrain_acronym
 workdir: ../work/pretrain_acronym
 seed: 0

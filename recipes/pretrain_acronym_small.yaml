@@ -2,7 +2,7 @@
 # 128 wide, 3 blocks) on 40 clouds per shared ACRONYM object, many more steps than the full-size
 # encoder can afford on 2 cores, with a cosine learning rate:
 #   build/apps/ngdf run recipes/pretrain_acronym_small.yaml --only ingest,render,occupancy,pretrain,embed
-# Per-epoch held-out IoU, speed and latent ranks: docs/results.md ("Shape encoder").
+# Per-epoch held-out IoU, speed and latent ranks: docs/experiments/encoder.md ("Shape encoder").
 base: pretrain_acronym.yaml
 name: pretrain_acronym_small
 workdir: ../work/pretrain_acronym_small

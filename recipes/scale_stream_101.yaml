@@ -1,6 +1,6 @@
 # Out-of-core training on 102 procedural objects (34 mugs, bottles and bowls) with 1M labelled
 # queries each, 4.1 GB of query files: the query rows need about 8 GiB in memory, so at
-# memory_budget_mb 512 the train stage streams them (docs/results.md, "Beyond one machine").
+# memory_budget_mb 512 the train stage streams them (docs/experiments/scaling.md, "Beyond one machine").
 # One object (procedural_bottle_009) has no positive after relabel and fails alone at queries;
 # training runs on the other 101.
 #   build/apps/ngdf run recipes/scale_stream_101.yaml          (about 7 min on 2 cores; 4.1 GB of disk)

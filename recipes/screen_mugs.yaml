@@ -3,7 +3,7 @@
 #   build/apps/ngdf run recipes/screen_mugs.yaml --only ingest,relabel,filter
 #   build/apps/ngdf inspect work/screen_mugs/filter/manifest.json
 # The level-set evaluation's mug (recipes/acronym_perobj_mug.yaml) is the one with the most
-# positives kept by the robustness test; docs/results.md ("Level-set evaluation") has the table.
+# positives kept by the robustness test; docs/experiments/table1.md ("Level-set evaluation") has the table.
 name: screen_mugs
 workdir: ../work/screen_mugs
 seed: 0

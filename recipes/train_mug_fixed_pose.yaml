@@ -3,7 +3,7 @@
 # in its own, fixed pose: no shape latent, the original's decoder (8 x 512, weight norm on layers
 # 1-8, softplus, L1, Adam 1e-4, batch 20), 1M queries labelled against the FleX positives.
 #   build/apps/ngdf run recipes/train_mug_fixed_pose.yaml
-# Results and timings: docs/results.md ("Trainer").
+# Results and timings: docs/experiments/trainer.md ("Trainer").
 name: train_mug_fixed_pose
 workdir: ../work/train_mug_fixed_pose
 seed: 0

@@ -41,7 +41,7 @@ ngdf_add_test(planner_test
 # The exported-field probe, the installed-package consumer test and the Python module's test.
 add_executable(field_probe tools/field_probe.cc)
 target_link_libraries(field_probe PRIVATE ngdf_planner ngdf_trainer ngdf_field)
-# How well a workdir's latents fix each object axis (latent_fit readouts; docs/results.md).
+# How well a workdir's latents fix each object axis (latent_fit readouts; docs/experiments/table2.md).
 add_executable(frame_probe tools/frame_probe.cc)
 target_link_libraries(frame_probe PRIVATE ngdf_field)
 # A sanitizer build's static libraries need the sanitizer runtime in whatever links them (the
@@ -66,6 +66,15 @@ endif()
 add_test(NAME Docs.StagesReferenceMatchesTheBuild
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/stages_doc.sh --check $<TARGET_FILE:ngdf>)
 set_tests_properties(Docs.StagesReferenceMatchesTheBuild PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
+# Every command README.md and docs/results.md print names recipes, scripts, subcommands, flags
+# and --set keys that exist (tests/docs/doc_commands.py).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME Docs.CommandsNameWhatExists
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/doc_commands.py ${PROJECT_SOURCE_DIR}
+                   $<TARGET_FILE:ngdf>)
+  set_tests_properties(Docs.CommandsNameWhatExists PROPERTIES LABELS unit)
+endif()
 ngdf_add_test(robot_test
   SOURCES robot/robot_test.cc
   DEPS ngdf_robot LABELS unit)
@@ -75,9 +84,9 @@ ngdf_add_test(physics_test
 
 # The fuzz targets' seed corpus, replayed through each target (tests/fuzz).
 add_subdirectory(fuzz)
-# Segmentation of captures against their own object clouds (docs/results.md, "Captured clouds").
+# Segmentation of captures against their own object clouds (docs/experiments/captures.md, "Captured clouds").
 add_executable(capture_probe tools/capture_probe.cc)
 target_link_libraries(capture_probe PRIVATE ngdf_perception ngdf_core)
-# A synthetic capture of an ingested object on a table, with its true mesh (docs/results.md).
+# A synthetic capture of an ingested object on a table, with its true mesh (docs/experiments/captures.md).
 add_executable(render_capture tools/render_capture.cc)
 target_link_libraries(render_capture PRIVATE ngdf_test_util ngdf_core)

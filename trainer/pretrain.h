@@ -55,7 +55,7 @@ FrameHeadTargets FrameTargetsOf(const std::string& object_id, const CloudSample&
 // The encoder's matrix products in training: float, or bfloat16 inputs with float sums
 // (models/bf16_products.h). bfloat16 runs the encoder faster but its gradients differ from
 // double's by 0.4-31% per tensor once the weights leave their initialisation (float: 1e-5;
-// docs/results.md, "Shape encoder"), so float stays the default.
+// docs/experiments/encoder.md, "Shape encoder"), so float stays the default.
 enum class EncoderProducts { kFloat32, kBfloat16 };
 template <>
 struct EnumTable<EncoderProducts> {
@@ -80,7 +80,7 @@ struct PretrainOptions {
   int64_t validation_points = 0;  // labelled points per evaluated cloud; 0 = all of the object's
   int64_t train_iou_objects = 8;  // training objects whose first cloud gives the training IoU
   // 0 (off) by default: the encoders of the recipes before 0.2.0 are rank 1 by the time they end
-  // (docs/results.md, "Shape encoder"), and their results must stay reproducible.
+  // (docs/experiments/encoder.md, "Shape encoder"), and their results must stay reproducible.
   int64_t collapse_check_step = 0;  // from this step on, an evaluation whose latent collapsed stops the run
   double collapse_floor = 0.01;     // collapsed: the mean second eigenvalue fraction below this
   double frame_loss_weight = 0;     // the frame head's loss beside the BCE; 0 = no frame head
@@ -102,7 +102,7 @@ struct PretrainOptions {
     v("log_every", log_every, "steps per row of the loss log");
     v("validate_every", validate_every, "steps between validation passes; 0 = once per epoch");
     v("encoder_products", encoder_products,
-      "the encoder's training products: float32, or bfloat16 (faster; gradients up to 31% off, docs/results.md)");
+      "the encoder's training products: float32, or bfloat16 (faster; gradients up to 31% off, docs/experiments/encoder.md)");
     v("validation_points", validation_points,
       "labelled points per evaluated cloud (the first ones of the object's occupancy file); 0 = all");
     v("train_iou_objects", train_iou_objects,

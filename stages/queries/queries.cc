@@ -17,7 +17,7 @@ namespace ngdf {
 
 std::string QueriesOptions::Check() const {
   if (count < 1) return "'count' must be >= 1";
-  // Measured: 1M rows per object make a 42 MB query file (3.1 GB for 73 objects, docs/results.md).
+  // Measured: 1M rows per object make a 42 MB query file (3.1 GB for 73 objects, docs/experiments/data.md).
   constexpr int64_t kMaxCount = 100'000'000;
   if (count > kMaxCount)
     return "'count' must be <= " + std::to_string(kMaxCount) + " per object (got " + std::to_string(count) +
