@@ -102,7 +102,8 @@ struct PretrainOptions {
     v("log_every", log_every, "steps per row of the loss log");
     v("validate_every", validate_every, "steps between validation passes; 0 = once per epoch");
     v("encoder_products", encoder_products,
-      "the encoder's training products: float32, or bfloat16 (faster; gradients up to 31% off, docs/experiments/encoder.md)");
+      "the encoder's training products: float32, or bfloat16 (faster; gradients up to 31% off, "
+      "docs/experiments/encoder.md)");
     v("validation_points", validation_points,
       "labelled points per evaluated cloud (the first ones of the object's occupancy file); 0 = all");
     v("train_iou_objects", train_iou_objects,
