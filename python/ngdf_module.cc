@@ -124,6 +124,7 @@ class PyField {
 
   friend py::dict Plan(const PyField&, const DoubleArray&, const py::object&, const py::object&, const std::string&,
                        const py::object&, const py::object&, const py::object&, uint64_t);
+  friend py::dict FrameOf(const PyField&, const DoubleArray&, const py::object&);
   GraspField field_;
 };
 
@@ -179,14 +180,48 @@ py::array_t<double> MatrixToArray(const Eigen::MatrixXd& m) {
   return out;
 }
 
+// The points of an (N, 3) cloud in the robot's base frame; `what` names the call in messages.
+std::vector<Eigen::Vector3d> BasePoints(const DoubleArray& cloud_array, const std::string& what) {
+  NGDF_CHECK_INPUT(cloud_array.ndim() == 2 && cloud_array.shape(1) == 3 && cloud_array.shape(0) > 0,
+                   what << ": cloud must be an (N, 3) array of points in the robot's base frame");
+  std::vector<Eigen::Vector3d> points;
+  for (py::ssize_t i = 0; i < cloud_array.shape(0); ++i) {
+    points.emplace_back(cloud_array.data()[3 * i], cloud_array.data()[3 * i + 1], cloud_array.data()[3 * i + 2]);
+    NGDF_CHECK_INPUT(points.back().allFinite(), what << ": cloud point " << i << " is not finite");
+  }
+  return points;
+}
+
+// The network frame a field reads from a cloud, as the planner observes it (ObserveForPlanning):
+// network_from_base (4, 4) and the latent. A field in the object's axes needs base_from_object.
+py::dict FrameOf(const PyField& py_field, const DoubleArray& cloud_array, const py::object& pose_object) {
+  std::optional<Eigen::Isometry3d> base_from_object;
+  if (!pose_object.is_none()) base_from_object = PoseFromArray(pose_object.cast<DoubleArray>(), "base_from_object");
+  const CloudSample cloud = ObservedCloud(BasePoints(cloud_array, "frame_of"),
+                                          base_from_object.value_or(Eigen::Isometry3d::Identity()));
+  NGDF_CHECK_INPUT(!FieldNeedsObjectPose(py_field.field_) || base_from_object,
+                   "frame_of: this field is in the object's axes (cloud_axes "
+                       << EnumName(py_field.field_.info().cloud_axes) << "); give base_from_object");
+  const FieldView view = ObserveForPlanning(py_field.field_, cloud, base_from_object);
+  py::dict out;
+  out["network_from_base"] = MatrixToArray(view.network_from_base.matrix());
+  py::array_t<float> latent(static_cast<py::ssize_t>(view.latent.size()));
+  std::copy(view.latent.begin(), view.latent.end(), latent.mutable_data());
+  out["latent"] = latent;
+  return out;
+}
+
+// cloud_axes: revolution (field/network_frame.h) of an (N, 3) cloud, centred on its mean as the
+// planner centres an observed cloud: a (3, 3) rotation, columns x, y, z in the cloud's axes.
+py::array_t<double> RevolutionAxesOf(const DoubleArray& cloud_array) {
+  const CloudSample cloud = ObservedCloud(BasePoints(cloud_array, "revolution_axes"));
+  return MatrixToArray(RevolutionAxes(cloud.points));
+}
+
 py::dict Plan(const PyField& py_field, const DoubleArray& cloud_array, const py::object& start_object,
               const py::object& options_object, const std::string& planner_name, const py::object& mesh_object,
               const py::object& pose_object, const py::object& grasps_object, uint64_t seed) {
-  NGDF_CHECK_INPUT(cloud_array.ndim() == 2 && cloud_array.shape(1) == 3 && cloud_array.shape(0) > 0,
-                   "plan: cloud must be an (N, 3) array of points in the robot's base frame");
-  std::vector<Eigen::Vector3d> points;
-  for (py::ssize_t i = 0; i < cloud_array.shape(0); ++i)
-    points.emplace_back(cloud_array.data()[3 * i], cloud_array.data()[3 * i + 1], cloud_array.data()[3 * i + 2]);
+  const std::vector<Eigen::Vector3d> points = BasePoints(cloud_array, "plan");
   GraspPlannerOptions options;
   if (!options_object.is_none()) {
     NGDF_CHECK_INPUT(py::isinstance<py::dict>(options_object), "plan: options must be a dict of the planner's keys");
@@ -381,7 +416,16 @@ PYBIND11_MODULE(ngdf, m) {
            "mean control-point distances (m) of (n, 4, 4) wrist poses in the field's frame")
       .def("distances_and_gradients", &PyField::DistancesAndGradients, py::arg("poses"), py::arg("latent") = py::none(),
            "distances (n,) and their gradients (n, 6) with respect to a left perturbation exp([v; w]) of each "
-           "wrist pose: [d/dv, d/dw]");
+           "wrist pose: [d/dv, d/dw]")
+      .def("frame_of", &ngdf::FrameOf, py::arg("cloud"), py::arg("base_from_object") = py::none(),
+           "the network frame this field reads from an (N, 3) cloud in the robot's base frame, as the planner "
+           "does (its cloud_axes: world, revolution, latent, latent_fit, frame_head; object needs "
+           "base_from_object): a dict of network_from_base (4, 4) and latent; poses for distances() are "
+           "network_from_base @ base_from_wrist");
+  m.def("revolution_axes", &ngdf::RevolutionAxesOf, py::arg("cloud"),
+        "cloud_axes revolution of an (N, 3) cloud (centred on its mean): a (3, 3) rotation, columns x, y, z, the "
+        "axis the points' normal lines meet best as z (away from a closed end), x toward the farthest part from "
+        "it (a handle)");
   m.def("plan", &ngdf::Plan, py::arg("field"), py::arg("cloud"), py::arg("start") = py::none(),
         py::arg("options") = py::none(), py::arg("planner") = "ngdf", py::arg("mesh") = py::none(),
         py::arg("base_from_object") = py::none(), py::arg("known_grasps") = py::none(), py::arg("seed") = 0,

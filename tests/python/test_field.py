@@ -216,6 +216,57 @@ class EncoderTest(unittest.TestCase):
             encoder.frame(probe_cloud())
 
 
+class FrameTest(unittest.TestCase):
+    """Field.frame_of and ngdf.revolution_axes against the planner's ObserveForPlanning (field_probe frames)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory()
+        probe = os.path.join(BUILD, "tests", "field_probe")
+        cls.models, cls.reference = {}, {}
+        for axes, command in (("world", "write"), ("revolution", "write-revolution")):
+            cls.models[axes] = os.path.join(cls.dir.name, axes + ".h5")
+            subprocess.run([probe, command, cls.models[axes]], check=True)
+            cls.reference[axes] = json.loads(subprocess.run([probe, "frames", cls.models[axes]], check=True,
+                                                            capture_output=True, text=True).stdout)
+
+    def test_frames_match_the_cpp_planner(self):
+        for axes, reference in self.reference.items():
+            cloud = np.array(reference["cloud"]).reshape(-1, 3)
+            field = ngdf.Field(self.models[axes])
+            self.assertEqual(field.info["cloud_axes"], axes)
+            frame = field.frame_of(cloud)
+            np.testing.assert_allclose(frame["network_from_base"].ravel(), reference["network_from_base"], rtol=0,
+                                       atol=1e-9)
+            np.testing.assert_allclose(frame["latent"], reference["latent"], rtol=0, atol=1e-9)
+            rotation = frame["network_from_base"][:3, :3]
+            np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-9)
+            self.assertAlmostEqual(np.linalg.det(rotation), 1.0, places=9)
+            # The frame's origin is the cloud's mean: it maps there to zero.
+            np.testing.assert_allclose(frame["network_from_base"] @ np.append(cloud.mean(0), 1), [0, 0, 0, 1],
+                                       atol=1e-6)
+            axes_now = ngdf.revolution_axes(cloud)
+            np.testing.assert_allclose(axes_now.ravel(), reference["revolution_axes"], rtol=0, atol=1e-9)
+        # The world-axes field only moves the origin; the revolution field turns by the fitted axes.
+        world = ngdf.Field(self.models["world"]).frame_of(np.array(self.reference["world"]["cloud"]).reshape(-1, 3))
+        np.testing.assert_allclose(world["network_from_base"][:3, :3], np.eye(3), atol=1e-12)
+        self.assertFalse(np.allclose(np.array(self.reference["revolution"]["network_from_base"]).reshape(4, 4)[:3, :3],
+                                     np.eye(3), atol=1e-3))
+
+    def test_bad_frame_input_raises_value_error(self):
+        field = ngdf.Field(self.models["revolution"])
+        with self.assertRaisesRegex(ValueError, "frame_of: cloud must be an"):
+            field.frame_of(np.zeros((0, 3)))
+        cloud = np.array(self.reference["revolution"]["cloud"]).reshape(-1, 3)
+        cloud[5, 1] = np.nan
+        with self.assertRaisesRegex(ValueError, "cloud point 5 is not finite"):
+            field.frame_of(cloud)
+        with self.assertRaisesRegex(ValueError, "revolution_axes: cloud point 5 is not finite"):
+            ngdf.revolution_axes(cloud)
+        with self.assertRaisesRegex(ValueError, r"base_from_object must be a \(4, 4\) array"):
+            field.frame_of(np.ones((8, 3)), base_from_object=np.eye(3))
+
+
 if __name__ == "__main__":
     result = unittest.main(exit=False, verbosity=2).result
     failed = len(result.failures) + len(result.errors)

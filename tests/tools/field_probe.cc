@@ -1,6 +1,7 @@
 // A small exported field with an encoder, and the planner's values on it, for the tests of the
 // installed package (tests/consumer) and of the Python module (tests/python):
 //   field_probe write MODEL.h5   writes a cloud-frame field (latent: cached, a 2-block VN encoder)
+//   field_probe write-revolution MODEL.h5   the same field in the cloud's revolution axes
 //   field_probe eval MODEL.h5    prints the probe cloud's latent and the values of ProbePoses
 //   field_probe plan MODEL.h5    plans a reach-and-grasp (planner/grasp_planner.h, ngdf, 40
 //                                iterations) for the probe cloud at (0.5, 0, 0.5) in the robot's
@@ -8,6 +9,10 @@
 //                                {"status", "trajectory" (30 x 9 row-major), "cloud" (the points
 //                                in the base frame, 64 x 3), "field_distance",
 //                                "min_clearance", "final_grasp" (16 row-major)}
+//   field_probe frames MODEL.h5  the network frame the planner reads from the probe cloud at
+//                                (0.5, 0, 0.5) (ObserveForPlanning: {"cloud" (64 x 3),
+//                                "network_from_base" (16 row-major), "latent"}) and its
+//                                "revolution_axes" (9 row-major)
 //   field_probe write-encoder[-frame] E.h5 / eval-encoder E.h5: a shape encoder at its initialisation
 //                                (with a frame head: -frame), and
 //                                the probe cloud's latent and the logits of its first 16 points
@@ -23,6 +28,7 @@
 
 #include "core/gripper.h"
 #include "field/model_file.h"
+#include "field/network_frame.h"
 #include "planner/grasp_field.h"
 #include "planner/grasp_planner.h"
 #include "planner/sdf_grid.h"
@@ -66,12 +72,18 @@ TriangleMesh ProbeBox() {
   return mesh;
 }
 
-int Plan(const std::string& path) {
-  const std::unique_ptr<GraspField> field = LoadPlanningField({path}, "field_probe plan");
+// The probe cloud at (0.5, 0, 0.5) in the robot's base frame, as Plan and Frames observe it.
+std::vector<Eigen::Vector3d> ProbeCloudInBase() {
   const std::vector<float> probe = ProbeCloud();
   std::vector<Eigen::Vector3d> points;
   for (size_t i = 0; i + 2 < probe.size(); i += 3)
     points.push_back(Eigen::Vector3d(probe[i], probe[i + 1], probe[i + 2]) + Eigen::Vector3d(0.5, 0, 0.5));
+  return points;
+}
+
+int Plan(const std::string& path) {
+  const std::unique_ptr<GraspField> field = LoadPlanningField({path}, "field_probe plan");
+  const std::vector<Eigen::Vector3d> points = ProbeCloudInBase();
   const Eigen::Isometry3d base_from_box(Eigen::Translation3d(0.5, 0, 0.38));
   const CloudSample cloud = ObservedCloud(points, base_from_box);
   const SdfGrid sdf = BuildSdf(ProbeBox());
@@ -100,9 +112,31 @@ int Plan(const std::string& path) {
   return 0;
 }
 
-int Write(const std::string& path) {
+int Frames(const std::string& path) {
+  const std::unique_ptr<GraspField> field = LoadPlanningField({path}, "field_probe frames");
+  const std::vector<Eigen::Vector3d> points = ProbeCloudInBase();
+  const CloudSample cloud = ObservedCloud(points);
+  const FieldView view = ObserveForPlanning(*field, cloud, std::nullopt);
+  const Eigen::Matrix3d axes = RevolutionAxes(cloud.points);
+  std::cout << std::setprecision(17) << "{\"cloud\": [";
+  for (size_t i = 0; i < points.size(); ++i)
+    for (int k = 0; k < 3; ++k) std::cout << (i + size_t(k) ? ", " : "") << points[i][k];
+  std::cout << "], \"network_from_base\": [";
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) std::cout << (r + c ? ", " : "") << view.network_from_base.matrix()(r, c);
+  std::cout << "], \"latent\": [";
+  for (size_t i = 0; i < view.latent.size(); ++i) std::cout << (i ? ", " : "") << view.latent[i];
+  std::cout << "], \"revolution_axes\": [";
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) std::cout << (r + c ? ", " : "") << axes(r, c);
+  std::cout << "]}\n";
+  return 0;
+}
+
+int Write(const std::string& path, CloudAxes cloud_axes) {
   ModelRecord record;
   record.info.frame = PoseFrame::kCloud;
+  record.info.cloud_axes = cloud_axes;
   record.info.latent = LatentSource::kCached;
   record.info.rotation_encoding = RotationEncoding::kTwoColumn;
   record.info.tip_offset_m = kTipOffset;
@@ -214,16 +248,18 @@ int EvalEncoder(const std::string& path) {
 }
 
 int main(int argc, char** argv) {
-  const std::string usage = "usage: field_probe write|eval|plan|write-encoder|eval-encoder FILE.h5\n";
+  const std::string usage = "usage: field_probe write|eval|plan|frames|write-encoder|eval-encoder FILE.h5\n";
   if (argc != 3) {
     std::cerr << usage;
     return 2;
   }
   try {
     const std::string command = argv[1];
-    if (command == "write") return Write(argv[2]);
+    if (command == "write") return Write(argv[2], CloudAxes::kWorld);
+    if (command == "write-revolution") return Write(argv[2], CloudAxes::kRevolution);
     if (command == "eval") return Eval(argv[2]);
     if (command == "plan") return Plan(argv[2]);
+    if (command == "frames") return Frames(argv[2]);
     if (command == "write-encoder") return WriteEncoder(argv[2], false);
     if (command == "write-encoder-frame") return WriteEncoder(argv[2], true);
     if (command == "eval-encoder") return EvalEncoder(argv[2]);

@@ -1,0 +1,139 @@
+#!/usr/bin/env bash
+# One command per headline of docs/results.md: runs every recipe and seed the headline needs
+# (each run resumes what is done), then prints the headline's table with the published number,
+# this run's number and the spread to expect between seeds side by side.
+# Usage: scripts/reproduce.sh table1|table2|category|capture|bench [--quick] [--threads N] [--base DIR]
+#   --base DIR   workdirs go to DIR/<recipe name> (default: the recipes' own work/<recipe name>)
+#   --quick      the demo recipe's procedural objects instead of the shared data: minutes, and
+#                only the plumbing is checked (every row printed), not the published numbers
+# Wall time on 2 cores, from the recipes' logged runs (2026-12): table1 about 2.5 h; table2 about
+# 3 h more once table1's fields exist; category about 3 h; capture about 1 h; bench about 10 min.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+ngdf="${NGDF:-$root/build/apps/ngdf}"
+what="${1:?usage: scripts/reproduce.sh table1|table2|category|capture|bench [--quick] [--threads N] [--base DIR]}"
+shift
+quick=0 threads=0 base=""
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --quick) quick=1; shift ;;
+    --threads) threads="${2:?--threads needs a number}"; shift 2 ;;
+    --base) base="${2:?--base needs a folder}"; shift 2 ;;
+    *) echo "reproduce.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+[[ -x "$ngdf" ]] || { echo "reproduce.sh: $ngdf is missing: build first (scripts/build.sh)" >&2; exit 1; }
+
+# The workdir of a recipe: --base DIR/<name>, or the recipe's own (as `ngdf status` resolves it).
+workdir_of() {
+  if [[ -n $base ]]; then echo "$base/$(basename "$1" .yaml)"; return; fi
+  { "$ngdf" status "$1" 2>/dev/null || true; } | awk '$1 == "workdir" { print $2; exit }'
+}
+run() {  # run RECIPE [ngdf run options...]: the recipe into its workdir, quietly
+  local recipe="$1"; shift
+  echo "== ngdf run $recipe $*" >&2
+  "$ngdf" run "$recipe" --workdir "$(workdir_of "$recipe")" --threads "$threads" --log-level warning "$@" >&2
+}
+# "K/N" of the level-set seeds (scripts/levelset_seeds.sh's last line) and the per-seed counts.
+levelset_counts() {  # RECIPE WORKDIR "SEEDS" [levelset options]
+  local out
+  out=$(NGDF="$ngdf" scripts/levelset_seeds.sh "$@")
+  echo "$out" >&2
+  local per_seed; per_seed=$(echo "$out" | awk -F'|' '/^seed/ { split($7, s, "[/ ]+"); k[$1] += s[2] } END { for (x in k) print x, k[x] }' | sort -k2n | awk '{ printf "%s%s", sep, $3; sep = "/" }')
+  echo "$(echo "$out" | tail -n 1 | awk '{ print $3 }') ($per_seed)"
+}
+rate() { awk -v f="$1" 'BEGIN { split(f, s, "/"); printf "%.3f", (s[2] ? s[1] / s[2] : 0) }'; }
+
+table1() {
+  echo "| object | published (seeds 0-4) | this run (seeds 0-4) | expected spread | paper |"
+  echo "|---|---|---|---|---|"
+  local kinds=(bottle bowl mug) published=(0.956 0.944 0.984) paper=(0.88 0.76 0.86) i
+  for i in 0 1 2; do
+    local recipe="recipes/table1_${kinds[$i]}.yaml"
+    run "$recipe"
+    local counts; counts=$(levelset_counts "$recipe" "$(workdir_of "$recipe")" "0 1 2 3 4")
+    echo "| ${kinds[$i]} | ${published[$i]} | $(rate "${counts%% *}") = $counts | +-0.014 (standard error of 250 descents near 0.95; a seed moves 1-2 of 50) | ${paper[$i]} |"
+  done
+}
+
+# Table II: the plan stage of each plan_revolution recipe at orientation seeds 0-3, every
+# seed's plan/table.csv kept as plan/table_seed<S>.csv (a seed already kept is not rerun).
+table2() {
+  local kind seed csvs=()
+  for kind in bottle bowl mug; do
+    run "recipes/table1_$kind.yaml"
+    local recipe="recipes/plan_revolution_$kind.yaml" w; w=$(workdir_of "$recipe")
+    for seed in 0 1 2 3; do
+      if [[ ! -f "$w/plan/table_seed$seed.csv" ]]; then
+        run "$recipe" --set "stages.plan.seed=$seed"
+        cp "$w/plan/table.csv" "$w/plan/table_seed$seed.csv"
+      fi
+      csvs+=("$w/plan/table_seed$seed.csv")
+    done
+  done
+  summarize_plans "${csvs[@]}"
+}
+# One row per planner over the given plan/table.csv files: the planner's success (its own
+# checks and the execution) and the execution-only count the published numbers use.
+summarize_plans() {
+  echo "| planner | published (execution only, 360 trials) | this run: execution only | this run: the planner's checks too | expected spread | paper |"
+  echo "|---|---|---|---|---|---|"
+  awk -F, 'FNR == 1 { delete col; for (i = 1; i <= NF; ++i) col[$i] = i; next }
+    $1 == "all" { next }
+    { p = $2; n[p] += $(col["trials"]); k[p] += $(col["successes"])
+      e[p] += ("executed_successes" in col) ? $(col["executed_successes"]) : $(col["successes"])
+      if (!(p in seen)) { seen[p] = 1; order[++m] = p } }
+    END { pub["ngdf"] = "0.819"; pub["ngdf_known_axes"] = "0.856"; pub["o1"] = "0.950"; pub["no_adam"] = "0.178"
+          pub["no_initial_ik"] = "0.861"; paper["ngdf"] = "0.61"; paper["o1"] = "0.96"
+          for (i = 1; i <= m; ++i) { p = order[i]
+            printf "| %s | %s | %d/%d = %.3f | %d/%d = %.3f | +-0.02 per 90-trial seed | %s |\n", p,
+                   (p in pub) ? pub[p] : "-", e[p], n[p], e[p] / n[p], k[p], n[p], k[p] / n[p], (p in paper) ? paper[p] : "-" } }' "$@"
+}
+
+category() {
+  echo "| category field | held-out object | published (seeds 0-2) | this run (seeds 0-2) | goal |"
+  echo "|---|---|---|---|---|"
+  local recipes=(recipes/category_bottle_ensemble.yaml recipes/category_bowl_ensemble.yaml recipes/category_mug_canonical.yaml)
+  local objects=(Bottle_10d3 Bowl_1be9 Mug_d309) published=(0.907 0.960 0.520) i
+  for i in 0 1 2; do
+    run "${recipes[$i]}"
+    local counts; counts=$(levelset_counts "${recipes[$i]}" "$(workdir_of "${recipes[$i]}")" "0 1 2" --objects "${objects[$i]}")
+    echo "| $(basename "${recipes[$i]}" .yaml) | ${objects[$i]} | ${published[$i]} | $(rate "${counts%% *}") = $counts | 0.85 |"
+  done
+}
+
+capture() {
+  local recipe=recipes/capture_mustard_registered.yaml w; w=$(workdir_of "$recipe")
+  run "$recipe"
+  "$ngdf" perceive ../shared/data/real-captures/mustard_depth.npy --out "$w/capture" \
+    --reference-mesh ../shared/data/ycb/mustard_bottle/textured.obj --log-level warning >&2
+  local models=(--model "$w/export/ngdf_model.h5") m rc=0
+  for m in $(ls "$w"/export/ngdf_model_member_*.h5 2>/dev/null | sort -V); do models+=(--model "$m"); done
+  "$ngdf" plan --capture "$w/capture" --registered-pose "${models[@]}" --log-level warning >&2 || rc=$?
+  echo "| capture | published | this run |"
+  echo "|---|---|---|"
+  echo "| mustard, three members, registered pose | execution check and shake test pass | $([[ $rc -eq 0 ]] && echo pass || echo "fail (exit $rc; $w/capture/plan.json)") |"
+}
+
+# The demo's procedural objects through every stage: the level-set and plan tables in the form
+# of the headlines. Checks that the runs complete and every row prints, not the numbers.
+quick() {
+  local recipe=recipes/demo.yaml w; w=$(workdir_of "$recipe")
+  run "$recipe"
+  case "$what" in
+    table1|category)
+      echo "| object | this run (seeds 0-1) |"
+      echo "|---|---|"
+      local counts; counts=$(levelset_counts "$recipe" "$w" "0 1")
+      echo "| demo objects | $(rate "${counts%% *}") = $counts |" ;;
+    table2) summarize_plans "$w/plan/table.csv" ;;
+    capture|bench) echo "reproduce.sh: --quick covers table1, table2 and category" >&2; exit 2 ;;
+  esac
+}
+
+case "$what" in
+  table1|table2|category|capture) if [[ $quick -eq 1 ]]; then quick; else "$what"; fi ;;
+  bench) scripts/bench.sh all ;;
+  *) echo "reproduce.sh: unknown headline '$what' (table1, table2, category, capture, bench)" >&2; exit 2 ;;
+esac
