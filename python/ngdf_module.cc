@@ -27,6 +27,8 @@
 #include "core/mesh.h"
 #include "core/version.h"
 #include "field/network_frame.h"
+#include "perception/capture.h"
+#include "perception/depth_image.h"
 #include "planner/grasp_field.h"
 #include "planner/grasp_planner.h"
 #include "planner/sdf_grid.h"
@@ -143,7 +145,14 @@ class DictOptionReader {
     known_.insert(key);
     if (!dict_.contains(key)) return;
     const py::handle item = dict_[key];
-    if constexpr (std::is_same_v<T, bool>) {
+    if constexpr (NamedEnum<T>) {
+      NGDF_CHECK_INPUT(py::isinstance<py::str>(item), "options['" << key << "'] must be a string");
+      value = ParseEnum<T>(item.cast<std::string>(), std::string("options['") + key + "']");
+      return;
+    } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+      NGDF_CHECK_INPUT(py::isinstance<py::sequence>(item) && !py::isinstance<py::str>(item),
+                       "options['" << key << "'] must be a list of numbers");
+    } else if constexpr (std::is_same_v<T, bool>) {
       NGDF_CHECK_INPUT(py::isinstance<py::bool_>(item), "options['" << key << "'] must be True or False");
     } else if constexpr (std::is_integral_v<T>) {
       NGDF_CHECK_INPUT(py::isinstance<py::int_>(item) && !py::isinstance<py::bool_>(item),
@@ -197,8 +206,8 @@ std::vector<Eigen::Vector3d> BasePoints(const DoubleArray& cloud_array, const st
 py::dict FrameOf(const PyField& py_field, const DoubleArray& cloud_array, const py::object& pose_object) {
   std::optional<Eigen::Isometry3d> base_from_object;
   if (!pose_object.is_none()) base_from_object = PoseFromArray(pose_object.cast<DoubleArray>(), "base_from_object");
-  const CloudSample cloud = ObservedCloud(BasePoints(cloud_array, "frame_of"),
-                                          base_from_object.value_or(Eigen::Isometry3d::Identity()));
+  const CloudSample cloud =
+      ObservedCloud(BasePoints(cloud_array, "frame_of"), base_from_object.value_or(Eigen::Isometry3d::Identity()));
   NGDF_CHECK_INPUT(!FieldNeedsObjectPose(py_field.field_) || base_from_object,
                    "frame_of: this field is in the object's axes (cloud_axes "
                        << EnumName(py_field.field_.info().cloud_axes) << "); give base_from_object");
@@ -216,6 +225,74 @@ py::dict FrameOf(const PyField& py_field, const DoubleArray& cloud_array, const 
 py::array_t<double> RevolutionAxesOf(const DoubleArray& cloud_array) {
   const CloudSample cloud = ObservedCloud(BasePoints(cloud_array, "revolution_axes"));
   return MatrixToArray(RevolutionAxes(cloud.points));
+}
+
+// A depth image (rows, cols) in metres (0 or not finite: no reading) with its camera's
+// intrinsics through the perception pipeline of `ngdf perceive` (perception/capture.h): the
+// object segmented off the table, farthest-point sampled, its surface reconstructed. Returns a
+// dict: cloud (P, 3, the sampled cloud in the robot's base frame, for plan and frame_of),
+// object_points (the kept points, camera frame), base_from_camera (4, 4), surface_vertices
+// (V, 3, camera frame) and surface_faces (F, 3): mesh=(surface_vertices, surface_faces),
+// base_from_object=base_from_camera places it for plan.
+py::dict PerceiveDepth(const DoubleArray& depth, const DoubleArray& intrinsics, const py::object& pose_object,
+                       const py::object& options_object) {
+  NGDF_CHECK_INPUT(depth.ndim() == 2 && depth.shape(0) > 0 && depth.shape(1) > 0,
+                   "perceive: depth must be a (rows, cols) array of metres");
+  NGDF_CHECK_INPUT(intrinsics.ndim() == 2 && intrinsics.shape(0) == 3 && intrinsics.shape(1) == 3,
+                   "perceive: intrinsics must be the (3, 3) camera matrix [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]");
+  const double* k = intrinsics.data();
+  CameraIntrinsics camera;
+  camera.fx = k[0];
+  camera.cx = k[2];
+  camera.fy = k[4];
+  camera.cy = k[5];
+  camera.rows = int(depth.shape(0));
+  camera.cols = int(depth.shape(1));
+  NGDF_CHECK_INPUT(std::isfinite(camera.fx) && std::isfinite(camera.fy) && camera.fx > 0 && camera.fy > 0 &&
+                       std::isfinite(camera.cx) && std::isfinite(camera.cy),
+                   "perceive: intrinsics need finite, positive focal lengths and a finite principal point");
+  PerceiveOptions options;
+  if (!options_object.is_none()) {
+    NGDF_CHECK_INPUT(py::isinstance<py::dict>(options_object), "perceive: options must be a dict of perceive's keys");
+    const py::dict dict = options_object.cast<py::dict>();
+    DictOptionReader reader(dict);
+    options.Visit(reader);
+    reader.Finish();
+  }
+  if (!pose_object.is_none()) {
+    const Eigen::Isometry3d base_from_camera = PoseFromArray(pose_object.cast<DoubleArray>(), "base_from_camera");
+    options.base_from_camera.clear();
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) options.base_from_camera.push_back(base_from_camera.matrix()(r, c));
+  }
+  if (const std::string message = options.Check("options."); !message.empty()) throw InputError(message);
+  CapturedDepth captured;
+  captured.rows = camera.rows;
+  captured.cols = camera.cols;
+  captured.metres.assign(depth.data(), depth.data() + depth.size());
+  Capture capture;
+  capture.source = "the depth array";
+  capture.has_image = true;
+  capture.camera = camera;
+  capture.camera_points = BackProject(captured, camera, &capture.pixels);
+  Perception perception;
+  {
+    py::gil_scoped_release release;
+    perception = ngdf::Perceive(capture, options);
+  }
+  const CloudSample& sample = perception.sample;
+  Eigen::MatrixXd cloud = sample.points.cast<double>();
+  cloud.rowwise() += sample.cloud_mean.transpose();
+  py::dict out;
+  out["cloud"] = MatrixToArray(cloud);
+  out["object_points"] = MatrixToArray(perception.segmentation.object.cast<double>());
+  out["base_from_camera"] = MatrixToArray(perception.base_from_camera.matrix());
+  out["surface_vertices"] = MatrixToArray(perception.surface.vertices);
+  py::array_t<int64_t> faces(std::vector<py::ssize_t>{py::ssize_t(perception.surface.num_faces()), 3});
+  for (int64_t f = 0; f < perception.surface.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) faces.mutable_data()[3 * f + c] = perception.surface.faces(f, c);
+  out["surface_faces"] = faces;
+  return out;
 }
 
 py::dict Plan(const PyField& py_field, const DoubleArray& cloud_array, const py::object& start_object,
@@ -426,6 +503,13 @@ PYBIND11_MODULE(ngdf, m) {
         "cloud_axes revolution of an (N, 3) cloud (centred on its mean): a (3, 3) rotation, columns x, y, z, the "
         "axis the points' normal lines meet best as z (away from a closed end), x toward the farthest part from "
         "it (a handle)");
+  m.def("perceive", &ngdf::PerceiveDepth, py::arg("depth"), py::arg("intrinsics"),
+        py::arg("base_from_camera") = py::none(), py::arg("options") = py::none(),
+        "ngdf perceive on a (rows, cols) depth image in metres with its (3, 3) camera matrix: the object segmented "
+        "off the table, sampled and its surface reconstructed. base_from_camera (4, 4): the camera in the robot's "
+        "base frame (default: placed from the table plane, as ngdf perceive does); options: perceive's keys "
+        "(ngdf stages, perceive). Returns a dict: cloud (P, 3, base frame), object_points (camera frame), "
+        "base_from_camera, surface_vertices (camera frame), surface_faces");
   m.def("plan", &ngdf::Plan, py::arg("field"), py::arg("cloud"), py::arg("start") = py::none(),
         py::arg("options") = py::none(), py::arg("planner") = "ngdf", py::arg("mesh") = py::none(),
         py::arg("base_from_object") = py::none(), py::arg("known_grasps") = py::none(), py::arg("seed") = 0,

@@ -267,6 +267,74 @@ class FrameTest(unittest.TestCase):
             field.frame_of(np.ones((8, 3)), base_from_object=np.eye(3))
 
 
+def synthetic_capture():
+    """A depth image (480, 640) in metres of a 5 cm ball resting on a table seen at 45 degrees, and its K."""
+    fx, cx, cy = 600.0, 320.0, 240.0
+    v, u = np.mgrid[0:480, 0:640].astype(np.float64)
+    rays = np.stack([(u - cx) / fx, (v - cy) / fx, np.ones_like(u)], -1)  # z = 1
+    normal = np.array([0.0, -np.sqrt(0.5), -np.sqrt(0.5)])                # toward the camera and up
+    on_table = np.array([0.0, 0.0, 0.7])
+    depth = (on_table @ normal) / (rays @ normal)
+    centre, radius = on_table + 0.05 * normal, 0.05
+    b = rays @ centre
+    disc = b ** 2 - (rays ** 2).sum(-1) * (centre @ centre - radius ** 2)
+    hit = disc > 0
+    ball = (b - np.sqrt(np.where(hit, disc, 0))) / (rays ** 2).sum(-1)
+    depth = np.where(hit & (ball < depth), ball, depth).astype(np.float32)
+    return depth, np.array([[fx, 0, cx], [0, fx, cy], [0, 0, 1]])
+
+
+def read_binary_pcd(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    header_end = data.index(b"DATA binary\n") + len(b"DATA binary\n")
+    fields = [line.split()[1:] for line in data[:header_end].decode().splitlines() if line.startswith("FIELDS")][0]
+    return np.frombuffer(data[header_end:], np.float32).reshape(-1, len(fields))[:, :3]
+
+
+class PerceiveTest(unittest.TestCase):
+    """ngdf.perceive against ngdf perceive on the same depth image, then a plan from what it saw."""
+
+    def test_perceive_matches_the_cli_and_plans_from_a_depth_image(self):
+        depth, K = synthetic_capture()
+        seen = ngdf.perceive(depth, K)
+        with tempfile.TemporaryDirectory() as d:
+            np.save(os.path.join(d, "ball_depth.npy"), depth)
+            with open(os.path.join(d, "ball_camera.json"), "w") as f:
+                json.dump({"intrinsics_matrix": K.tolist(), "depth_shape": [480, 640], "depth_units": "metres"}, f)
+            subprocess.run([os.path.join(BUILD, "apps", "ngdf"), "perceive", os.path.join(d, "ball_depth.npy"),
+                            "--out", os.path.join(d, "out"), "--log-level", "warning"], check=True,
+                           capture_output=True)
+            np.testing.assert_array_equal(seen["object_points"].astype(np.float32),
+                                          read_binary_pcd(os.path.join(d, "out", "object.pcd")))
+        self.assertEqual(seen["cloud"].shape, (1500, 3))
+        # The ball's cloud lies on its surface: 5 cm from its centre, in the camera frame.
+        camera_from_base = np.linalg.inv(seen["base_from_camera"])
+        in_camera = seen["cloud"] @ camera_from_base[:3, :3].T + camera_from_base[:3, 3]
+        centre = np.array([0.0, 0.0, 0.7]) + 0.05 * np.array([0.0, -np.sqrt(0.5), -np.sqrt(0.5)])
+        np.testing.assert_allclose(np.linalg.norm(in_camera - centre, axis=1), 0.05, atol=0.002)
+        # From the depth image to a planned grasp, with the reconstructed surface as the obstacle.
+        model = os.path.join(tempfile.mkdtemp(), "model.h5")
+        subprocess.run([os.path.join(BUILD, "tests", "field_probe"), "write-revolution", model], check=True)
+        field = ngdf.Field(model)
+        frame = field.frame_of(seen["cloud"])
+        self.assertEqual(frame["latent"].shape, (12,))
+        plan = ngdf.plan(field, seen["cloud"], options={"iterations": 20},
+                         mesh=(seen["surface_vertices"], seen["surface_faces"]),
+                         base_from_object=seen["base_from_camera"])
+        self.assertEqual(plan["trajectory"].shape, (30, 9))
+        self.assertIn(plan["status"], ("success", "not_converged", "in_collision", "joint_limits", "no_ik"))
+
+    def test_bad_perceive_input_raises_value_error(self):
+        depth, K = synthetic_capture()
+        with self.assertRaisesRegex(ValueError, "intrinsics must be the"):
+            ngdf.perceive(depth, K[:2])
+        with self.assertRaisesRegex(ValueError, "unknown key 'voxel'"):
+            ngdf.perceive(depth, K, options={"voxel": 0.01})
+        with self.assertRaisesRegex(ValueError, "the depth array: no points between"):
+            ngdf.perceive(np.zeros_like(depth), K)
+
+
 if __name__ == "__main__":
     result = unittest.main(exit=False, verbosity=2).result
     failed = len(result.failures) + len(result.errors)
