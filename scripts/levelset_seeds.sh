@@ -29,9 +29,11 @@ for seed in $seeds; do
   "$ngdf" levelset "${models[@]}" "$recipe" --workdir "$workdir" --seed "$seed" "$@" --log-level warning >/dev/null
   table="$workdir/levelset/table.md"
   cp "$table" "$workdir/levelset/table_seed${seed}.md"
-  grep '^| [A-Z]' "$table" | sed "s/^/seed $seed: /"
+  # The object rows: every table row but the header and the separator (object ids of any case).
+  rows='/^\| / && !/^\| object \|/ && !/^\|---/'
+  awk "$rows" "$table" | sed "s/^/seed $seed: /"
   # the success cell (7th field, after "trained on") reads "K/N = x.xxx"
-  read -r k n < <(awk -F'|' '/^\| [A-Z]/ { split($7, s, "[/ ]+"); k += s[2]; n += s[3] } END { print k + 0, n + 0 }' "$table")
+  read -r k n < <(awk -F'|' "$rows"' { split($7, s, "[/ ]+"); k += s[2]; n += s[3] } END { print k + 0, n + 0 }' "$table")
   held=$((held + k)); total=$((total + n))
 done
 awk -v h="$held" -v t="$total" 'BEGIN { printf "all seeds: %d/%d = %.3f\n", h, t, (t ? h / t : 0) }'

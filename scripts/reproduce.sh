@@ -79,13 +79,14 @@ table2() {
 summarize_plans() {
   echo "| planner | published (execution only, 360 trials) | this run: execution only | this run: the planner's checks too | expected spread | paper |"
   echo "|---|---|---|---|---|---|"
-  awk -F, 'FNR == 1 { delete col; for (i = 1; i <= NF; ++i) col[$i] = i; next }
+  awk -F, -v quick="$quick" 'FNR == 1 { delete col; for (i = 1; i <= NF; ++i) col[$i] = i; next }
     $1 == "all" { next }
     { p = $2; n[p] += $(col["trials"]); k[p] += $(col["successes"])
       e[p] += ("executed_successes" in col) ? $(col["executed_successes"]) : $(col["successes"])
       if (!(p in seen)) { seen[p] = 1; order[++m] = p } }
     END { pub["ngdf"] = "0.819"; pub["ngdf_known_axes"] = "0.856"; pub["o1"] = "0.950"; pub["no_adam"] = "0.178"
           pub["no_initial_ik"] = "0.861"; paper["ngdf"] = "0.61"; paper["o1"] = "0.96"
+          if (quick) { delete pub; delete paper }  # the demo objects are not the published ones
           for (i = 1; i <= m; ++i) { p = order[i]
             printf "| %s | %s | %d/%d = %.3f | %d/%d = %.3f | +-0.02 per 90-trial seed | %s |\n", p,
                    (p in pub) ? pub[p] : "-", e[p], n[p], e[p] / n[p], k[p], n[p], k[p] / n[p], (p in paper) ? paper[p] : "-" } }' "$@"
