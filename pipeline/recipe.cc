@@ -1,6 +1,8 @@
 #include "pipeline/recipe.h"
 
 #include <set>
+#include <sstream>
+#include <string>
 
 #include "core/error.h"
 #include "core/strings.h"
@@ -115,17 +117,47 @@ YAML::Node LoadComposed(const fs::path& file, std::vector<fs::path>& chain, std:
 
 }  // namespace
 
+namespace {
+
+// The YAML documents of a --set value, counted by their markers: a '---' line starts one, a '...'
+// line ends one, and content outside an open document starts one. (yaml-cpp 0.7's LoadAll never
+// returns on a value that begins with ',': the recipe fuzz target's timeout.)
+int CountYamlDocuments(const std::string& text) {
+  int documents = 0;
+  bool open = false;
+  std::istringstream lines(text);
+  std::string line;
+  auto marker = [&](const char* m) {
+    return line.compare(0, 3, m) == 0 && (line.size() == 3 || line[3] == ' ' || line[3] == '\t' || line[3] == '\r');
+  };
+  while (std::getline(lines, line)) {
+    if (marker("---")) {
+      ++documents;
+      open = true;
+    } else if (marker("...")) {
+      open = false;
+    } else {
+      const size_t first = line.find_first_not_of(" \t\r");
+      if (first != std::string::npos && line[first] != '#' && !open) {
+        ++documents;
+        open = true;
+      }
+    }
+  }
+  return documents;
+}
+
+}  // namespace
+
 YAML::Node ParseSetValue(const std::string& assignment, const std::string& text) {
-  std::vector<YAML::Node> documents;
+  if (const int documents = CountYamlDocuments(text); documents > 1)
+    throw InputError("--set '" + assignment + "': the value holds " + std::to_string(documents) +
+                     " YAML documents (a '---' or '...' line); give one value");
   try {
-    documents = YAML::LoadAll(text);
+    return YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError("--set '" + assignment + "': the value is not valid YAML (" + e.msg + ")");
   }
-  if (documents.size() > 1)
-    throw InputError("--set '" + assignment + "': the value holds " + std::to_string(documents.size()) +
-                     " YAML documents (a '---' or '...' line); give one value");
-  return documents.empty() ? YAML::Node() : documents[0];
 }
 
 void ApplyOverride(YAML::Node& root, const std::string& assignment, std::string* key_out) {

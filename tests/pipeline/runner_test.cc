@@ -618,5 +618,19 @@ TEST(DeclaredInputsTest, AStageReadsItsDependenciesTransitivelyAndNothingElse) {
   SetLogLevel(LogLevel::kInfo);
 }
 
+// --set values: one YAML document each, counted without yaml-cpp's LoadAll (which never returns
+// on a value that begins with ','; the recipe fuzz target's timeout).
+TEST(SetValues, OneDocumentEachAndNoHangOnAStrayComma) {
+  EXPECT_EQ(ParseSetValue("a=3", "3").as<int>(), 3);
+  EXPECT_EQ(ParseSetValue("a=--- 3", "--- 3").as<int>(), 3);
+  EXPECT_EQ(ParseSetValue("a=3", "3\n...\n").as<int>(), 3);
+  for (const std::string two : {"3\n---\n4", "3\n...\n4", "--- 3\n--- 4"}) {
+    const std::string message = testing::InputErrorOf([&] { ParseSetValue("a=" + two, two); });
+    EXPECT_NE(message.find("holds 2 YAML documents"), std::string::npos) << message;
+  }
+  for (const std::string odd : {",nan", ",", ", 3"})
+    (void)testing::InputErrorOf([&] { ParseSetValue("a=" + odd, odd); });
+}
+
 }  // namespace
 }  // namespace ngdf
