@@ -140,6 +140,95 @@ std::vector<int32_t> AbovePlane(const PointsF& points, const std::vector<int32_t
   return above;
 }
 
+// Plane-band points that lie inside the object's outline as the camera sees it: the object's
+// points projected through the camera centre (x / z, y / z) onto a grid of `cell` at the object's
+// median depth, the grid closed (one cell of dilation, the outside flood-filled from the border,
+// one cell of erosion, so holes such as a bowl's floor seen through its opening are inside), then
+// one more cell of erosion so that the table seen at the object's outline stays out. (Projected
+// onto the plane instead, the outline of a flared bowl's rim took in the table under its
+// overhang: precision fell to 0.65 on synthetic scenes.) Returns the band points inside, in
+// input order.
+std::vector<int32_t> EnclosedBandPoints(const PointsF& points, const std::vector<int32_t>& object,
+                                        const std::vector<PointFate>& fate, double cell_m) {
+  if (object.empty()) return {};
+  std::vector<float> depths;
+  for (const int32_t row : object) depths.push_back(points(row, 2));
+  std::nth_element(depths.begin(), depths.begin() + ptrdiff_t(depths.size() / 2), depths.end());
+  const double median_z = depths[depths.size() / 2];
+  if (!(median_z > 0)) return {};
+  const double cell = cell_m / median_z;  // the grid's cell in x / z and y / z
+  auto project = [&](int32_t row) {
+    const double z = points(row, 2);
+    return z > 0 ? Eigen::Vector2d(points(row, 0) / z, points(row, 1) / z)
+                 : Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  };
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const int32_t row : object) {
+    const Eigen::Vector2d q = project(row);
+    if (!q.allFinite()) continue;
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  if (!lo.allFinite() || !hi.allFinite()) return {};
+  lo.array() -= 3 * cell;
+  hi.array() += 3 * cell;
+  const int w = int(std::ceil((hi.x() - lo.x()) / cell)), h = int(std::ceil((hi.y() - lo.y()) / cell));
+  if (w <= 0 || h <= 0 || int64_t(w) * h > (int64_t(1) << 24)) return {};  // a footprint past 16M cells: skip
+  auto index = [&](const Eigen::Vector2d& q, int& x, int& y) {
+    if (!q.allFinite()) return false;
+    x = int((q.x() - lo.x()) / cell);
+    y = int((q.y() - lo.y()) / cell);
+    return x >= 0 && y >= 0 && x < w && y < h;
+  };
+  std::vector<uint8_t> occupied(size_t(w) * size_t(h), 0);
+  for (const int32_t row : object) {
+    int x = 0, y = 0;
+    if (index(project(row), x, y)) occupied[size_t(y) * size_t(w) + size_t(x)] = 1;
+  }
+  auto erode_or_dilate = [&](const std::vector<uint8_t>& in, bool dilate) {
+    std::vector<uint8_t> out(in.size(), 0);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        bool any = false, all = true;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int u = x + dx, v = y + dy;
+            const bool set = u >= 0 && v >= 0 && u < w && v < h && in[size_t(v) * size_t(w) + size_t(u)];
+            any = any || set;
+            all = all && set;
+          }
+        out[size_t(y) * size_t(w) + size_t(x)] = uint8_t(dilate ? any : all);
+      }
+    return out;
+  };
+  std::vector<uint8_t> inside = erode_or_dilate(occupied, true);
+  // The outside: every free cell the border reaches.
+  std::vector<uint8_t> outside(inside.size(), 0);
+  std::vector<int> stack;
+  for (int x = 0; x < w; ++x) stack.insert(stack.end(), {x, x + (h - 1) * w});
+  for (int y = 0; y < h; ++y) stack.insert(stack.end(), {y * w, y * w + w - 1});
+  while (!stack.empty()) {
+    const int c = stack.back();
+    stack.pop_back();
+    if (inside[size_t(c)] || outside[size_t(c)]) continue;
+    outside[size_t(c)] = 1;
+    const int x = c % w, y = c / w;
+    if (x > 0) stack.push_back(c - 1);
+    if (x + 1 < w) stack.push_back(c + 1);
+    if (y > 0) stack.push_back(c - w);
+    if (y + 1 < h) stack.push_back(c + w);
+  }
+  for (size_t c = 0; c < inside.size(); ++c) inside[c] = uint8_t(!outside[c]);
+  inside = erode_or_dilate(erode_or_dilate(inside, false), false);
+  std::vector<int32_t> enclosed;
+  for (int32_t row = 0; row < int32_t(points.rows()); ++row) {
+    if (fate[size_t(row)] != PointFate::kPlane) continue;
+    int x = 0, y = 0;
+    if (index(project(row), x, y) && inside[size_t(y) * size_t(w) + size_t(x)]) enclosed.push_back(row);
+  }
+  return enclosed;
+}
+
 }  // namespace
 
 std::string SegmentOptions::Check(const std::string& prefix) const {
@@ -159,6 +248,7 @@ std::string SegmentOptions::Check(const std::string& prefix) const {
   if (!(cluster_voxel_m >= 0 && cluster_voxel_m < cluster_tolerance_m))
     return bad("cluster_voxel_m", "must be >= 0 and below cluster_tolerance_m");
   if (min_cluster_points < 1) return bad("min_cluster_points", "must be at least 1");
+  if (!(enclosed_cell_m >= 0 && std::isfinite(enclosed_cell_m))) return bad("enclosed_cell_m", "must be >= 0");
   if (!object_point.empty() && object_point.size() != 3) return bad("object_point", "must be [] or [x, y, z]");
   if (sample_points < 1) return bad("sample_points", "must be at least 1");
   return "";
@@ -169,6 +259,7 @@ std::string SegmentSummary::Report() const {
   out << input_points << " points, " << cropped_points << " in the depth range; plane " << plane.transpose() << " ("
       << plane_inliers << " of " << voxel_points << " voxels), " << above_plane << " above it, " << outliers
       << " outliers; " << cluster_sizes.size() << " clusters, kept " << object_points << " points";
+  if (enclosed_points > 0) out << " (" << enclosed_points << " of them from the plane band, inside its outline)";
   return out.str();
 }
 
@@ -226,6 +317,13 @@ Segmentation SegmentObject(const PointsF& points, const SegmentOptions& o, const
                      " points there; lower min_cluster_points or raise cluster_tolerance_m)");
   summary.kept_cluster = ChooseCluster(points, clusters, o);
   result.object_indices = clusters[size_t(summary.kept_cluster)];
+  if (o.enclosed_cell_m > 0) {
+    const std::vector<int32_t> enclosed =
+        EnclosedBandPoints(points, result.object_indices, result.fate, o.enclosed_cell_m);
+    summary.enclosed_points = int64_t(enclosed.size());
+    result.object_indices.insert(result.object_indices.end(), enclosed.begin(), enclosed.end());
+    std::sort(result.object_indices.begin(), result.object_indices.end());
+  }
   result.object.resize(Eigen::Index(result.object_indices.size()), 3);
   for (size_t i = 0; i < result.object_indices.size(); ++i) {
     result.object.row(Eigen::Index(i)) = points.row(result.object_indices[i]);

@@ -27,6 +27,7 @@ struct SegmentOptions {
   double outlier_stddev = 2.0;           // ... removed beyond the mean plus this many standard deviations
   double cluster_tolerance_m = 0.02;     // EuclideanClusterExtraction: neighbour distance
   double cluster_voxel_m = 0.004;        // clustering runs on voxel centroids of this leaf (0 = points)
+  double enclosed_cell_m = 0.008;        // plane-band points inside the object's outline rejoin it (0 = off)
   int64_t min_cluster_points = 200;      // smaller clusters are dropped
   std::vector<double> object_point;      // [x, y, z] camera frame: keep the cluster nearest it; empty = nearest
                                          // the optical axis (the image centre)
@@ -50,6 +51,10 @@ struct SegmentOptions {
       "clustering runs on the centroids of a voxel grid of this leaf, each point taking its voxel's cluster (m; 0 = "
       "every point)");
     v("min_cluster_points", min_cluster_points, "Euclidean clustering: smallest cluster kept");
+    v("enclosed_cell_m", enclosed_cell_m,
+      "points within plane_distance_m of the plane that lie inside the kept object's outline as the camera sees it "
+      "(on a grid of this cell at the object's depth, holes filled, one cell in from the outline) rejoin the "
+      "object: a bowl's or a mug's floor, seen through its opening (m; 0 = off)");
     v("object_point", object_point,
       "keep the cluster nearest this camera-frame point [x, y, z]; [] = the cluster nearest the optical axis");
     v("sample_points", sample_points, "points the encoder samples; the object cluster needs at least this many");
@@ -72,6 +77,7 @@ enum class PointFate : int8_t {
 struct SegmentSummary {
   int64_t input_points = 0, cropped_points = 0, voxel_points = 0, plane_inliers = 0, above_plane = 0, outliers = 0,
           object_points = 0;
+  int64_t enclosed_points = 0;                      // of object_points: plane-band points inside the object's outline
   Eigen::Vector4d plane = Eigen::Vector4d::Zero();  // n.x n.y n.z d (n . p + d = 0), n toward the camera
   std::vector<int64_t> cluster_sizes;               // largest first
   int kept_cluster = -1;                            // index into cluster_sizes

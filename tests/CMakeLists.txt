@@ -88,5 +88,9 @@ add_subdirectory(fuzz)
 add_executable(capture_probe tools/capture_probe.cc)
 target_link_libraries(capture_probe PRIVATE ngdf_perception ngdf_core)
 # A synthetic capture of an ingested object on a table, with its true mesh (docs/experiments/captures.md).
+# Segmentation with the default options on synthetic tabletop scenes with a depth camera's errors
+# (docs/experiments/captures.md).
+add_executable(segment_scenes tools/segment_scenes.cc)
+target_link_libraries(segment_scenes PRIVATE ngdf_test_util ngdf_perception ngdf_core)
 add_executable(render_capture tools/render_capture.cc)
 target_link_libraries(render_capture PRIVATE ngdf_test_util ngdf_core)

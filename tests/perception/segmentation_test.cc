@@ -124,6 +124,45 @@ TEST(SegmentationTest, BadCapturesGiveOneClearErrorEach) {
 // Done-when 1 of the perception issue: from the depth image alone with default options, the kept
 // object agrees with each capture's own object cloud within 5 mm (2026-12-16: precision 1.000 on
 // all three; recall blue_mug 0.992, green_bowl 0.991, mustard 0.995).
+// A tray on the table (10 x 10 cm, 3 cm walls, its floor 3 mm up: inside the plane band) seen from
+// above: its floor, visible through the opening, rejoins the object through enclosed_cell_m;
+// without it the floor is taken for table. The table around the tray stays out either way.
+TEST(SegmentationTest, AFloorSeenThroughTheOpeningRejoinsTheObject) {
+  TriangleMesh mesh;
+  std::vector<int64_t> part_end;
+  testing::AppendMesh(mesh, testing::BoxMesh(Eigen::Vector3d(0.4, 0.4, 0.01)), {0, 0, -0.01});
+  part_end.push_back(mesh.faces.rows());
+  testing::AppendMesh(mesh, testing::BoxMesh(Eigen::Vector3d(0.05, 0.05, 0.0015)), {0, 0, 0.0015});
+  for (int side = 0; side < 4; ++side) {
+    const double sign = side % 2 ? 1 : -1;
+    const Eigen::Vector3d half = side < 2 ? Eigen::Vector3d(0.002, 0.05, 0.015) : Eigen::Vector3d(0.05, 0.002, 0.015);
+    const Eigen::Vector3d at =
+        side < 2 ? Eigen::Vector3d(sign * 0.048, 0, 0.015) : Eigen::Vector3d(0, sign * 0.048, 0.015);
+    testing::AppendMesh(mesh, testing::BoxMesh(half), at);
+  }
+  part_end.push_back(mesh.faces.rows());
+  const Scene scene = testing::RenderCapture(
+      mesh, LookAtCamera(Eigen::Vector3d(0, 0, 0.015), 0.5, 20 * M_PI / 180, -70 * M_PI / 180), part_end);
+  const PointsF points = ToPoints(scene.camera_points);
+  int64_t tray_points = 0;
+  for (const int part : scene.part) tray_points += part == 1;
+  auto agreement = [&](double cell) {
+    SegmentOptions options;
+    options.enclosed_cell_m = cell;
+    options.sample_points = 500;
+    const Segmentation s = SegmentObject(points, options, "tray");
+    int64_t right = 0;
+    for (const int32_t i : s.object_indices) right += scene.part[size_t(i)] == 1;
+    return std::make_pair(double(right) / double(s.object_indices.size()), double(right) / double(tray_points));
+  };
+  const auto [precision_on, recall_on] = agreement(SegmentOptions{}.enclosed_cell_m);
+  const auto [precision_off, recall_off] = agreement(0.0);
+  EXPECT_GE(precision_on, 0.98);
+  EXPECT_GE(recall_on, 0.95);
+  EXPECT_GE(precision_off, 0.98);
+  EXPECT_LT(recall_off, 0.8) << "the floor should be in the plane band here, or the test shows nothing";
+}
+
 TEST(SegmentationTest, TheSharedCapturesObjectsAgreeWithTheirOwnSegmentation) {
   const fs::path root = testing::SharedDataDir() / "real-captures";
   if (!fs::exists(root)) GTEST_SKIP() << root << " is not here";
