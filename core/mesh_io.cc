@@ -88,6 +88,7 @@ void CheckDeclaredCounts(const fs::path& path) {
     std::string line, name;
     double count = 0, needed = 0;
     int properties = 0;
+    bool ended = false;
     auto close_element = [&] {
       if (count > 0) needed += count * std::max(properties, 1);
       if (needed > file_size) refuse("'" + name + "' elements (with the elements before them)", count);
@@ -105,9 +106,13 @@ void CheckDeclaredCounts(const fs::path& path) {
       } else if (keyword == "property") {
         ++properties;
       } else if (keyword == "end_header") {
+        ended = true;
         break;
       }
     }
+    // assimp's PLY reader never returns on a header without end_header (found by the mesh fuzz
+    // target's 10-minute run): refused here, within the first 64 KiB as every real header is.
+    if (!ended) throw InputError(path.string() + ": the PLY header has no end_header line in its first 64 KiB");
     close_element();
   } else if (first.size() >= 3 && first.compare(first.size() - 3, 3, "OFF") == 0) {
     // [n]OFF, then (comments allowed) [dimension] vertices faces edges.

@@ -260,13 +260,18 @@ TEST(MeshIo, AFileThatCrashesAssimpIsItsOwnError) {
 
 // A header that declares more elements than its file can hold is refused before assimp reserves
 // and walks them (a 30-byte OFF declaring 2e9 vertices took 18 s and 3 GB in the importer). The
-// check goes by content, so a PLY named .stl is checked as a PLY.
+// check goes by content, so a PLY named .stl is checked as a PLY. A PLY header without
+// end_header, on which assimp never returns, is refused too.
 TEST(MeshIo, HeaderCountsTheFileCannotHoldAreRefused) {
   const testing::ScratchDir scratch("mesh_counts");
   std::ofstream(scratch.path() / "huge.off") << "OFF\n# a comment\n2000000000 1 0\n0 0 0\n";
   std::ofstream(scratch.path() / "huge_faces.off") << "OFF 3 900000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
   std::ofstream(scratch.path() / "huge.stl") << "ply\nformat ascii 1.0\nelement vertex 900000000\nproperty float x\n"
                                                 "property float y\nproperty float z\nend_header\n0 0 0\n";
+  std::ofstream(scratch.path() / "no_end.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                                  "property float y\nproperty float z\n0 0 0\n1 0 0\n0 1 0\n";
+  const std::string no_end = testing::InputErrorOf([&] { LoadMesh(scratch.path() / "no_end.ply"); });
+  EXPECT_NE(no_end.find("no end_header line"), std::string::npos) << no_end;
   for (const char* name : {"huge.off", "huge_faces.off", "huge.stl"}) {
     try {
       LoadMesh(scratch.path() / name);

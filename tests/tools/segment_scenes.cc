@@ -8,9 +8,9 @@
 // plus 0.0019 z^2 Gaussian noise (a Kinect's, Nguyen et al. 2012), 1% dropout, loss rising to 50%
 // from 60 deg incidence to grazing, inverse depth quantised at 0.0027 / m (a RealSense D435).
 // Prints one CSV row per scene (kind, object, points, object points, kept, precision, recall, the
-// object's points lost per step of the segmentation, the error if it failed) and then the mean, the minimum and the count of scenes with
-// both at least 0.95, per kind and over all.
-// Usage: segment_scenes SEED OBJECT.h5|MESH.obj ...   (meshes other than ngdf.object files in metres)
+// object's points lost per step of the segmentation, the error if it failed) and then the mean, the minimum and the
+// count of scenes with both at least 0.95, per kind and over all. Usage: segment_scenes SEED OBJECT.h5|MESH.obj ...
+// (meshes other than ngdf.object files in metres)
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
@@ -81,8 +81,8 @@ SceneResult RunScene(const std::string& kind, const std::string& name, const Tri
   camera.cx = 320;
   camera.cy = 240;
   camera.near_m = 0.1;
-  camera.world_from_camera = LookAtCamera(Eigen::Vector3d(0, 0, height / 2), distance, random.Uniform(0, 2 * M_PI),
-                                          pitch_deg * M_PI / 180);
+  camera.world_from_camera =
+      LookAtCamera(Eigen::Vector3d(0, 0, height / 2), distance, random.Uniform(0, 2 * M_PI), pitch_deg * M_PI / 180);
   DepthImage image = RenderDepth(scene, camera);
   SensorEffects effects;
   effects.depth_noise_m = 0.001;
@@ -91,8 +91,7 @@ SceneResult RunScene(const std::string& kind, const std::string& name, const Tri
   effects.grazing_dropout = 0.5;
   effects.grazing_start_deg = 60;
   effects.depth_quantization_per_m2 = 0.0027;
-  const std::vector<float> incidence =
-      IncidenceCosines(image, scene, camera.world_from_camera.inverse(), camera);
+  const std::vector<float> incidence = IncidenceCosines(image, scene, camera.world_from_camera.inverse(), camera);
   ApplySensorEffects(image, effects, random, &incidence);
   std::vector<Eigen::Vector3f> points;
   std::vector<bool> on_object;
@@ -138,7 +137,8 @@ int main(int argc, char** argv) {
     for (int a = 2; a < argc; ++a) {
       const std::filesystem::path path = argv[a];
       const TriangleMesh mesh = path.extension() == ".h5" ? ReadObjectFile(path).mesh : LoadMesh(path).mesh;
-      const std::string name = path.extension() == ".h5" ? path.stem().string() : path.parent_path().filename().string();
+      const std::string name =
+          path.extension() == ".h5" ? path.stem().string() : path.parent_path().filename().string();
       for (const char* kind : {"near", "far", "clutter"}) {
         results.push_back(RunScene(kind, name.substr(0, 40), mesh, random));
         const SceneResult& r = results.back();
@@ -155,7 +155,8 @@ int main(int argc, char** argv) {
       by_kind[r.kind].push_back(&r);
       by_kind["all"].push_back(&r);
     }
-    std::cout << "\n| scenes | count | precision mean / min | recall mean / min | both >= 0.95 | failed |\n|---|---|---|---|---|---|\n";
+    std::cout << "\n| scenes | count | precision mean / min | recall mean / min | both >= 0.95 | failed "
+                 "|\n|---|---|---|---|---|---|\n";
     for (const auto& [kind, list] : by_kind) {
       double p = 0, r = 0, p_min = 1, r_min = 1;
       int good = 0, failed = 0;
