@@ -22,6 +22,15 @@ foreach(target recipe hdf5 hdf5_raw mesh cloud depth)
     target_link_libraries(${target}_replay PRIVATE ${${target}_deps})
     add_test(NAME FuzzSeeds.${target} COMMAND ${target}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
     set_tests_properties(FuzzSeeds.${target} PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "replayed [1-9][0-9]* inputs")
+    # As scripts/fuzz.sh runs them: a huge malloc returns NULL (libhdf5 asks for sizes it read
+    # from a corrupt header and handles the NULL) instead of the sanitizer stopping the replay.
+    if(NGDF_SANITIZE STREQUAL "address")
+      set_tests_properties(FuzzSeeds.${target} PROPERTIES ENVIRONMENT
+        "ASAN_OPTIONS=allocator_may_return_null=1;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp")
+    elseif(NGDF_SANITIZE STREQUAL "thread")
+      set_tests_properties(FuzzSeeds.${target} PROPERTIES ENVIRONMENT
+        "TSAN_OPTIONS=allocator_may_return_null=1 suppressions=${PROJECT_SOURCE_DIR}/tests/tsan.supp")
+    endif()
   endif()
   if(target STREQUAL "hdf5_raw")
     foreach(binary ${target}_fuzz ${target}_replay)

@@ -7,8 +7,10 @@
 //   hdf5_raw: the rest of the input is the file's bytes (seeds: one real file per schema), so
 //             mutations are bit flips inside real files and reach libhdf5's parser first. Debian
 //             12's libhdf5 1.10.8 has memory-safety bugs on crafted files (found here: an
-//             out-of-bounds memcpy in H5HG_read); ngdf cannot fix those, so this target reports
-//             them rather than gating CI, and ngdf's files should come from trusted sources.
+//             out-of-bounds memcpy in H5HG_read, a use-after-free in a memcpy); ngdf cannot fix
+//             those, so each input is first read apart by ProbeUntrustedHdf5 (a child process),
+//             as files from outside the workspace are: a crash there is the file's InputError,
+//             and what this target looks for is a crash of the reader after the probe passed.
 #include <hdf5.h>
 
 #include <string>
@@ -17,6 +19,7 @@
 #include "core/acronym_file.h"
 #include "core/clouds_file.h"
 #include "core/grasps_file.h"
+#include "core/hdf5_file.h"
 #include "core/labels_file.h"
 #include "core/latents_file.h"
 #include "core/object_file.h"
@@ -305,6 +308,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string bytes = in.Rest();
     ngdf::fuzz::WriteScratch("input.h5", reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
   }
-  ngdf::fuzz::ExpectOnlyNgdfErrors("hdf5", [&] { ReadWith(reader, path); });
+  ngdf::fuzz::ExpectOnlyNgdfErrors("hdf5", [&] {
+    // Raw bytes are an untrusted file: read apart first, as `ngdf inspect` and ingest read files
+    // from outside the workspace, so that a crash inside libhdf5 becomes that file's error. A
+    // crash of the reader after the probe passed is a gap in that containment.
+    if (!program) ngdf::ProbeUntrustedHdf5(path);
+    ReadWith(reader, path);
+  });
   return 0;
 }

@@ -279,7 +279,14 @@ TEST_F(HostileInputTest, SigtermEndsALongItemWithinSecondsAndUnlocksTheWorkspace
       Ngdf("run " + (dir_ / "q.yaml").string() + " --only queries", &log, "timeout --preserve-status -s TERM 3");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(rc, 143) << log;  // 128 + SIGTERM
-  EXPECT_LT(seconds, 8.0) << log;
+  // Within 5 s of the signal; sanitizer builds run the labelling 5-15x slower, so 4x the time
+  // there (the thread sanitizer's run on a loaded machine took 10.2 s).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  constexpr double kSlowdown = 4;
+#else
+  constexpr double kSlowdown = 1;
+#endif
+  EXPECT_LT(seconds, 3.0 + 5.0 * kSlowdown) << log;
   EXPECT_NE(log.find("interrupted; finished items are kept"), std::string::npos) << log;
   for (const auto& entry : fs::directory_iterator(dir_ / "work/queries"))
     EXPECT_NE(entry.path().extension(), ".h5") << entry.path() << " was kept";

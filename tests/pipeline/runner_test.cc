@@ -368,7 +368,7 @@ TEST_F(RunnerTest, ASecondRunOnAWorkspaceInUseIsRefusedNamingTheHolder) {
 TEST_F(RunnerTest, ConcurrentShardRunsOfThePipelineDoEveryItemOnce) {
   const Recipe recipe = MakeRecipe(all_);
   std::vector<std::thread> shards;
-  std::vector<bool> ok(2, false);
+  std::vector<int> ok(2, 0);  // not vector<bool>: its elements share bytes, and each thread writes one
   for (int shard = 0; shard < 2; ++shard)
     shards.emplace_back([&, shard] {
       RunOptions options;
