@@ -83,7 +83,10 @@ void CheckDeclaredCounts(const fs::path& path) {
             << ", more than the file's " << static_cast<uint64_t>(file_size) << " bytes can hold";
     throw InputError(message.str());
   };
-  if (first == "ply") {
+  std::string extension = path.extension().string();
+  for (auto& ch : extension) ch = static_cast<char>(std::tolower(ch));
+  // assimp picks its reader by the extension first, then by content.
+  if (first.compare(0, 3, "ply") == 0 || extension == ".ply") {
     // element NAME COUNT, then its property lines, up to end_header.
     std::string line, name;
     double count = 0, needed = 0;
