@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -204,6 +205,9 @@ bool WriteAll(int fd, const void* data, size_t size) {
   // The parent's handlers (Ctrl-C cancellation, a sanitizer's or fuzzer's crash reports) are not
   // the child's: a crash or an interrupt ends the child, and the parent reports it.
   for (int signal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGINT, SIGTERM}) std::signal(signal, SIG_DFL);
+  // A child whose parent is gone (killed, or a fuzzer stopped on this input's timeout) ends too,
+  // rather than spinning on in a hung import (found: such children ran on for an hour).
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
   uint8_t ok = 0;
   std::string message;
   ImportedGeometry geometry;
