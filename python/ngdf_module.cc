@@ -182,6 +182,17 @@ class DictOptionReader {
   std::set<std::string> known_;
 };
 
+// Options (any struct with a Visit list) set from a dict of its keys; None leaves the defaults.
+template <class Options>
+void ReadOptionsDict(const py::object& options_object, const char* not_a_dict, Options& options) {
+  if (options_object.is_none()) return;
+  NGDF_CHECK_INPUT(py::isinstance<py::dict>(options_object), not_a_dict);
+  const py::dict dict = options_object.cast<py::dict>();
+  DictOptionReader reader(dict);
+  options.Visit(reader);
+  reader.Finish();
+}
+
 py::array_t<double> MatrixToArray(const Eigen::MatrixXd& m) {
   py::array_t<double> out(std::vector<py::ssize_t>{py::ssize_t(m.rows()), py::ssize_t(m.cols())});
   for (int64_t r = 0; r < m.rows(); ++r)
@@ -252,13 +263,7 @@ py::dict PerceiveDepth(const DoubleArray& depth, const DoubleArray& intrinsics, 
                        std::isfinite(camera.cx) && std::isfinite(camera.cy),
                    "perceive: intrinsics need finite, positive focal lengths and a finite principal point");
   PerceiveOptions options;
-  if (!options_object.is_none()) {
-    NGDF_CHECK_INPUT(py::isinstance<py::dict>(options_object), "perceive: options must be a dict of perceive's keys");
-    const py::dict dict = options_object.cast<py::dict>();
-    DictOptionReader reader(dict);
-    options.Visit(reader);
-    reader.Finish();
-  }
+  ReadOptionsDict(options_object, "perceive: options must be a dict of perceive's keys", options);
   if (!pose_object.is_none()) {
     const Eigen::Isometry3d base_from_camera = PoseFromArray(pose_object.cast<DoubleArray>(), "base_from_camera");
     options.base_from_camera.clear();
@@ -300,13 +305,7 @@ py::dict Plan(const PyField& py_field, const DoubleArray& cloud_array, const py:
               const py::object& pose_object, const py::object& grasps_object, uint64_t seed) {
   const std::vector<Eigen::Vector3d> points = BasePoints(cloud_array, "plan");
   GraspPlannerOptions options;
-  if (!options_object.is_none()) {
-    NGDF_CHECK_INPUT(py::isinstance<py::dict>(options_object), "plan: options must be a dict of the planner's keys");
-    const py::dict dict = options_object.cast<py::dict>();
-    DictOptionReader reader(dict);
-    options.Visit(reader);
-    reader.Finish();
-  }
+  ReadOptionsDict(options_object, "plan: options must be a dict of the planner's keys", options);
   if (const std::string message = options.Check("options."); !message.empty()) throw InputError(message);
   std::optional<Eigen::Isometry3d> base_from_object;
   if (!pose_object.is_none()) base_from_object = PoseFromArray(pose_object.cast<DoubleArray>(), "base_from_object");
