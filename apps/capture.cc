@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/geometry.h"
 #include "core/hash.h"
+#include "core/hdf5_file.h"
 #include "core/mesh.h"
 #include "core/mesh_io.h"
 #include "core/progress.h"
@@ -180,7 +181,7 @@ int RunPlanCapture(const CaptureArguments& args) {
   NGDF_CHECK_INPUT(cloud.points.rows() >= kMinPlanCloudPoints,
                    (dir / "cloud.h5").string() << ": the capture's cloud has " << cloud.points.rows()
                                                << " points; planning needs at least " << kMinPlanCloudPoints);
-  const SdfGrid sdf = ReadSdfFile(dir / "sdf.h5");
+  const SdfGrid sdf = ReadUntrustedHdf5(dir / "sdf.h5", [&] { return ReadSdfFile(dir / "sdf.h5"); });
   const bool reference = fs::exists(dir / "reference.obj");
   const fs::path check = dir / (reference ? "reference.obj" : "surface.obj");
   const TriangleMesh check_mesh = LoadMesh(check).mesh;

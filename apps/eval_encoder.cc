@@ -8,6 +8,7 @@
 #include "core/atomic_file.h"
 #include "core/clouds_file.h"
 #include "core/error.h"
+#include "core/hdf5_file.h"
 #include "core/occupancy_file.h"
 #include "core/strings.h"
 #include "core/thread_pool.h"
@@ -54,7 +55,7 @@ int RunEvalEncoder(const EncoderEvalArguments& args) {
   NGDF_CHECK_INPUT(args.views >= 1 && args.views <= 4, "--views must be in [1, 4], got " << args.views);
   NGDF_CHECK_INPUT(args.points >= 1 && args.points <= 10'000'000,
                    "--points must be in [1, 10000000], got " << args.points);
-  const EncoderFile encoder = ReadEncoderFile(args.encoder, false);
+  const EncoderFile encoder = ReadUntrustedHdf5(args.encoder, [&] { return ReadEncoderFile(args.encoder, false); });
   const fs::path workdir = fs::absolute(args.workdir).lexically_normal();
   const fs::path recipe_path = workdir.string() + ".yaml";
   WriteFileAtomic(recipe_path, EvalRecipe(args, workdir));

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/clouds_file.h"
@@ -313,6 +314,36 @@ void InspectPointCloud(const fs::path& path, std::ostream& out) {
   out << "  mean         " << Vec(mean) << "\n";
 }
 
+void InspectHdf5(const fs::path& path, std::ostream& out, const InspectOptions& options) {
+  H5File file(path, H5File::Mode::kRead);
+  const std::string schema = file.HasAttribute("", "schema") ? file.GetStringAttribute("", "schema") : "";
+  if (schema == kObjectSchema) {
+    file.Close();
+    return InspectObject(path, out);
+  }
+  if (schema == kLabelsSchema) {
+    file.Close();
+    return InspectLabels(path, out, options);
+  }
+  if (schema == kQueriesSchema) {
+    file.Close();
+    return InspectQueries(path, out);
+  }
+  if (schema == kCloudsSchema) {
+    file.Close();
+    return InspectClouds(path, out, options);
+  }
+  if (schema == kLatentsSchema) {
+    file.Close();
+    return InspectLatents(path, out);
+  }
+  if (file.Exists("grasps/transforms") && file.Exists("object/file")) return InspectAcronym(file, out);
+  out << path.string() << ": HDF5 file";
+  if (file.HasAttribute("", "schema")) out << " (" << file.GetStringAttribute("", "schema") << ")";
+  out << "\n";
+  ListTree(file, "/", out, 0);
+}
+
 }  // namespace
 
 void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& options) {
@@ -320,35 +351,13 @@ void InspectFile(const fs::path& path, std::ostream& out, const InspectOptions& 
   const std::string extension = path.extension().string();
   if (extension == ".json") return InspectManifest(path, out);
   if (extension == ".h5" || extension == ".hdf5") {
-    ProbeUntrustedHdf5(path);  // any file a user names: a crash inside libhdf5 becomes an error
-    H5File file(path, H5File::Mode::kRead);
-    const std::string schema = file.HasAttribute("", "schema") ? file.GetStringAttribute("", "schema") : "";
-    if (schema == kObjectSchema) {
-      file.Close();
-      return InspectObject(path, out);
-    }
-    if (schema == kLabelsSchema) {
-      file.Close();
-      return InspectLabels(path, out, options);
-    }
-    if (schema == kQueriesSchema) {
-      file.Close();
-      return InspectQueries(path, out);
-    }
-    if (schema == kCloudsSchema) {
-      file.Close();
-      return InspectClouds(path, out, options);
-    }
-    if (schema == kLatentsSchema) {
-      file.Close();
-      return InspectLatents(path, out);
-    }
-    if (file.Exists("grasps/transforms") && file.Exists("object/file")) return InspectAcronym(file, out);
-    out << path.string() << ": HDF5 file";
-    if (file.HasAttribute("", "schema")) out << " (" << file.GetStringAttribute("", "schema") << ")";
-    out << "\n";
-    ListTree(file, "/", out, 0);
-    return;
+    // Any file a user names: the whole inspection runs first in a child with its output
+    // discarded, so a crash inside libhdf5 becomes this file's error (ReadUntrustedHdf5).
+    ProbeUntrustedHdf5(path, [&] {
+      std::ostringstream discarded;
+      InspectHdf5(path, discarded, options);
+    });
+    return InspectHdf5(path, out, options);
   }
   if (extension == ".pcd") return InspectPointCloud(path, out);
   // Anything else: try it as a mesh (a .ply without faces is a point cloud).

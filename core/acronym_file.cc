@@ -10,9 +10,10 @@ namespace ngdf {
 
 namespace fs = std::filesystem;
 
-AcronymGrasps ReadAcronymGrasps(const fs::path& path, int64_t max_grasps, double rigid_tolerance) {
+namespace {
+
+AcronymGrasps ReadAcronymGraspsHere(const fs::path& path, int64_t max_grasps, double rigid_tolerance) {
   const std::string file = path.string();
-  ProbeUntrustedHdf5(path);  // a file from outside the workspace: libhdf5's own bugs contained
   const H5File grasps(path, H5File::Mode::kRead);
   AcronymGrasps out;
   Shape shape;
@@ -53,9 +54,15 @@ AcronymGrasps ReadAcronymGrasps(const fs::path& path, int64_t max_grasps, double
   return out;
 }
 
+}  // namespace
+
+// Files from outside the workspace: libhdf5's own bugs contained (ReadUntrustedHdf5).
+AcronymGrasps ReadAcronymGrasps(const fs::path& path, int64_t max_grasps, double rigid_tolerance) {
+  return ReadUntrustedHdf5(path, [&] { return ReadAcronymGraspsHere(path, max_grasps, rigid_tolerance); });
+}
+
 std::string ReadAcronymMeshFile(const fs::path& path) {
-  ProbeUntrustedHdf5(path);
-  return H5File(path, H5File::Mode::kRead).ReadString("object/file");
+  return ReadUntrustedHdf5(path, [&] { return H5File(path, H5File::Mode::kRead).ReadString("object/file"); });
 }
 
 fs::path AcronymMeshPath(const fs::path& grasp_file, const fs::path& root, const std::string& mesh_file) {

@@ -138,12 +138,14 @@ void FaultPoint(const char* site) {
   const int at = std::atoi(wanted.c_str() + colon + 1);
   std::lock_guard<std::mutex> lock(g_fault_mutex);
   if (!scope.empty() && scope != g_fault_scope) return;
-  // NGDF_FAULT_SIGNAL=INT sends SIGINT (a Ctrl-C: the run cancels and exits 130) instead.
-  static const bool interrupt = [] {
-    const char* signal = std::getenv("NGDF_FAULT_SIGNAL");
-    return signal != nullptr && std::string(signal) == "INT";
+  // NGDF_FAULT_SIGNAL=INT sends SIGINT (a Ctrl-C: the run cancels and exits 130) instead;
+  // =STOP stops the process there (a hang: a child process that never answers).
+  static const int signal = [] {
+    const char* name = std::getenv("NGDF_FAULT_SIGNAL");
+    const std::string chosen = name != nullptr ? name : "";
+    return chosen == "INT" ? SIGINT : chosen == "STOP" ? SIGSTOP : SIGKILL;
   }();
-  if (++hits[site] == at) ::kill(::getpid(), interrupt ? SIGINT : SIGKILL);
+  if (++hits[site] == at) ::kill(::getpid(), signal);
 }
 
 }  // namespace ngdf

@@ -36,8 +36,10 @@ void CheckNotSpecialFile(const std::filesystem::path& path, const std::string& e
 
 // Test hook: NGDF_FAULT_KILL_AT="<site>:<n>" makes the process SIGKILL itself the n-th time
 // (1-based) the named site is reached. Sites: "before_rename" (a complete temporary exists,
-// not yet renamed), "item_done" (an item was committed, before the manifest records it).
-// NGDF_FAULT_SIGNAL=INT makes it SIGINT instead (the run cancels as on Ctrl-C).
+// not yet renamed), "item_done" (an item was committed, before the manifest records it),
+// "hdf5_probe" and "mesh_import" (inside the child that reads an outside HDF5 file or imports
+// a mesh). NGDF_FAULT_SIGNAL=INT makes it SIGINT instead (the run cancels as on Ctrl-C), =STOP
+// SIGSTOP (the process hangs there).
 void FaultPoint(const char* site);
 // The stage now running, for a spec "SITE:N@STAGE" that counts only that stage's hits.
 void SetFaultScope(const std::string& stage);

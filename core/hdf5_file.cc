@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
+#include <new>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -185,7 +186,15 @@ namespace {
 std::atomic<bool> g_unclosable_files{false};
 }  // namespace
 
+// Declared by the sanitizer runtimes when one is linked (weak: null otherwise).
+extern "C" void __sanitizer_set_death_callback(void (*callback)()) __attribute__((weak));
+
 namespace {
+
+// Exit statuses of the probing child besides 0: the reader threw an ngdf error (reported by the
+// caller's own read), or a sanitizer caught a memory error.
+constexpr int kProbeReaderError = 3;
+constexpr int kProbeCrashed = 86;
 
 // The child's walk: every dataset read whole (up to a bound) in its native type, every
 // attribute read; variable-length data reclaimed. Exit status 0 when all of it reads.
@@ -234,31 +243,53 @@ herr_t ReadObject(hid_t root, const char* name, const H5L_info_t* info, void*) {
   return 0;
 }
 
-[[noreturn]] void ProbeInChild(const fs::path& path) {
+// True in the probing child: a reader that probes its own file (ReadAcronymGrasps) does not
+// fork again from inside the probe.
+bool g_in_probe_child = false;
+
+void ChildDies() { ::_exit(kProbeCrashed); }
+
+[[noreturn]] void ProbeInChild(const fs::path& path, const std::function<void()>& read_in_child) {
+  g_in_probe_child = true;
+  // The parent forked holding the HDF5 lock, which records the owner's kernel thread id; this
+  // child's only thread has another id and cannot unlock it, so the lock is made anew (the
+  // pthread_atfork child-handler pattern: one thread, no waiter).
+  new (&HdfMutex()) std::recursive_mutex();
+  // A crash here ends this child only: the host's crash handlers (a fuzzer's, Python's
+  // faulthandler, a sanitizer's death callback that reports and saves the input) do not run.
+  for (const int signal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::signal(signal, SIG_DFL);
+  if (&__sanitizer_set_death_callback != nullptr) __sanitizer_set_death_callback(ChildDies);
   FaultPoint("hdf5_probe");  // NGDF_FAULT_KILL_AT=hdf5_probe:1: the child dies as on a libhdf5 crash
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file < 0) ::_exit(3);
+  if (file < 0) ::_exit(kProbeReaderError);
   hsize_t index = 0;
   H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_NATIVE, &index, ReadAttribute, nullptr);
   H5Lvisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, ReadObject, nullptr);
   H5Fclose(file);
+  if (read_in_child) {
+    try {
+      read_in_child();
+    } catch (...) {
+      ::_exit(kProbeReaderError);  // the caller's own read reports it
+    }
+  }
   ::_exit(0);
 }
 
 }  // namespace
 
-void ProbeUntrustedHdf5(const fs::path& path, int timeout_seconds) {
-  if (!ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")) return;
+void ProbeUntrustedHdf5(const fs::path& path, const std::function<void()>& read_in_child, int timeout_seconds) {
+  if (g_in_probe_child || !ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")) return;
   CheckNotSpecialFile(path, "an HDF5 file");
-  // Each file once per process while it is unchanged: ingest lists every grasp file (its mesh
-  // name) and then reads it again.
+  // The generic walk once per process while the file is unchanged (ingest lists every grasp
+  // file's mesh name and then reads it again); a reader's run is never skipped.
   static std::mutex probed_mutex;
   static std::set<std::tuple<std::string, uintmax_t, int64_t>> probed;
   std::error_code ec;
   const auto key = std::make_tuple(fs::absolute(path, ec).string(), fs::file_size(path, ec),
                                    int64_t(fs::last_write_time(path, ec).time_since_epoch().count()));
-  {
+  if (!read_in_child) {
     const std::lock_guard<std::mutex> lock(probed_mutex);
     if (!ec && probed.count(key)) return;
   }
@@ -268,13 +299,18 @@ void ProbeUntrustedHdf5(const fs::path& path, int timeout_seconds) {
     pid = ::fork();
   }
   if (pid < 0) throw Error(path.string() + ": cannot fork to read the file apart: " + std::strerror(errno));
-  if (pid == 0) ProbeInChild(path);
+  if (pid == 0) ProbeInChild(path, read_in_child);
   int status = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_seconds);
   for (;;) {
     const pid_t done = ::waitpid(pid, &status, WNOHANG);
     if (done == pid) break;
     if (done < 0 && errno != EINTR) throw Error(path.string() + ": lost the child reading the file");
+    if (GlobalCancellation().IsCancelled()) {  // SIGTERM/SIGINT: the child goes, the run stops
+      ::kill(pid, SIGKILL);
+      while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
+      GlobalCancellation().ThrowIfCancelled();
+    }
     if (std::chrono::steady_clock::now() > deadline) {
       ::kill(pid, SIGKILL);
       while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
@@ -286,7 +322,11 @@ void ProbeUntrustedHdf5(const fs::path& path, int timeout_seconds) {
   if (WIFSIGNALED(status))
     throw InputError(path.string() + ": libhdf5 crashed reading this file (" + strsignal(WTERMSIG(status)) +
                      "); it is corrupt or crafted");
-  if (WIFEXITED(status) && WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 3)
+  if (WIFEXITED(status) && WEXITSTATUS(status) == kProbeCrashed)
+    throw InputError(path.string() +
+                     ": libhdf5 crashed reading this file (a memory error caught in the reading "
+                     "process); it is corrupt or crafted");
+  if (WIFEXITED(status) && WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != kProbeReaderError)
     throw InputError(path.string() + ": libhdf5 failed reading this file (exit " + std::to_string(WEXITSTATUS(status)) +
                      " of the reading process); it is corrupt or crafted");
   if (!ec) {

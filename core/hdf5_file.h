@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <initializer_list>
 #include <memory>
 #include <string>
@@ -19,13 +20,27 @@ using Shape = std::vector<uint64_t>;
 // this ends by std::_Exit after flushing its output, with every other file already closed.
 bool Hdf5HasUnclosableFiles();
 
-// Reads every dataset and attribute of `path` in a forked child process, so that a crash or
-// hang inside libhdf5 on a corrupt or crafted file (Debian 12's 1.10.8 has such bugs: an
-// out-of-bounds read in H5HG_read, found by the hdf5_raw fuzz target) becomes an InputError
-// naming the file instead of ending the command. For files from outside the workspace (ACRONYM
-// grasp files, `ngdf inspect`); ngdf's own files are trusted. A no-op where forked children are
-// not safe (ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")).
-void ProbeUntrustedHdf5(const std::filesystem::path& path, int timeout_seconds = 120);
+// Reads every dataset and attribute of `path` in a forked child process, and then runs
+// `read_in_child` there too (the reader the caller will run next), so that a crash or hang
+// inside libhdf5 on a corrupt or crafted file (Debian 12's 1.10.8 has such bugs: out-of-bounds
+// and overlapping memcpy in H5HG_read, a use-after-free, found by the hdf5_raw fuzz target)
+// becomes an InputError naming the file instead of ending the command. An ngdf error thrown by
+// `read_in_child` is not reported here: the caller's own read throws it again, with its message.
+// For files from outside the workspace (ACRONYM grasp files, model and encoder files a user
+// names, `ngdf inspect`); a workspace's own files are trusted. A no-op where forked children are
+// not safe (ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")) and inside the probing child itself.
+void ProbeUntrustedHdf5(const std::filesystem::path& path, const std::function<void()>& read_in_child = {},
+                        int timeout_seconds = 120);
+
+// `read()` for a file from outside the workspace: run first in a child (ProbeUntrustedHdf5),
+// then here. The child is a fork of this process, so the second run meets the same library
+// state and the same bytes; a crash the child met becomes an InputError before it is run here.
+template <typename Read>
+auto ReadUntrustedHdf5(const std::filesystem::path& path, Read&& read, int timeout_seconds = 120) -> decltype(read()) {
+  ProbeUntrustedHdf5(
+      path, [&read] { (void)read(); }, timeout_seconds);
+  return read();
+}
 
 // The product of `factors`, or UINT64_MAX where it would overflow: size arithmetic on shapes and
 // counts read from untrusted files never wraps to a small number.

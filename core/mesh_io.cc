@@ -208,6 +208,7 @@ bool WriteAll(int fd, const void* data, size_t size) {
   // A child whose parent is gone (killed, or a fuzzer stopped on this input's timeout) ends too,
   // rather than spinning on in a hung import (found: such children ran on for an hour).
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  FaultPoint("mesh_import");  // NGDF_FAULT_KILL_AT=mesh_import:1 (NGDF_FAULT_SIGNAL=STOP: assimp hangs)
   uint8_t ok = 0;
   std::string message;
   ImportedGeometry geometry;
@@ -229,22 +230,27 @@ bool WriteAll(int fd, const void* data, size_t size) {
   ::_exit(sent ? 0 : 1);
 }
 
-// Reads the child's answer until it closes the pipe; false when the deadline passes first.
-bool ReadUntilClosed(int fd, std::string& bytes, int timeout_seconds) {
+// Reads the child's answer until it closes the pipe. kTimedOut when the deadline passes first,
+// kCancelled when SIGTERM/SIGINT asks the process to stop (checked every 100 ms, so a run stops
+// within seconds even while assimp hangs on one file).
+enum class ChildAnswer { kClosed, kTimedOut, kCancelled };
+
+ChildAnswer ReadUntilClosed(int fd, std::string& bytes, int timeout_seconds) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_seconds);
   char buffer[1 << 16];
   for (;;) {
+    if (GlobalCancellation().IsCancelled()) return ChildAnswer::kCancelled;
     const auto left =
         std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0) return false;
+    if (left.count() <= 0) return ChildAnswer::kTimedOut;
     pollfd poll_fd{fd, POLLIN, 0};
-    const int ready = ::poll(&poll_fd, 1, static_cast<int>(std::min<int64_t>(left.count(), 1 << 30)));
+    const int ready = ::poll(&poll_fd, 1, static_cast<int>(std::min<int64_t>(left.count(), 100)));
     if (ready < 0 && errno == EINTR) continue;
-    if (ready == 0) return false;  // the deadline passed
-    if (ready < 0) return true;    // poll failed: what came so far is parsed (and found short)
+    if (ready == 0) continue;                    // the next slice (the deadline is checked above)
+    if (ready < 0) return ChildAnswer::kClosed;  // poll failed: what came so far is parsed (and found short)
     const ssize_t n = ::read(fd, buffer, sizeof(buffer));
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return true;
+    if (n <= 0) return ChildAnswer::kClosed;
     bytes.append(buffer, static_cast<size_t>(n));
   }
 }
@@ -296,12 +302,13 @@ ImportedGeometry ImportIsolated(const fs::path& path, int timeout_seconds) {
   }
   ::close(fds[1]);
   std::string bytes;
-  const bool finished = ReadUntilClosed(fds[0], bytes, timeout_seconds);
+  const ChildAnswer answer = ReadUntilClosed(fds[0], bytes, timeout_seconds);
   ::close(fds[0]);
-  if (!finished) ::kill(pid, SIGKILL);
+  if (answer != ChildAnswer::kClosed) ::kill(pid, SIGKILL);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
-  if (!finished)
+  if (answer == ChildAnswer::kCancelled) GlobalCancellation().ThrowIfCancelled();
+  if (answer == ChildAnswer::kTimedOut)
     throw InputError(path.string() + ": assimp did not finish reading this mesh in " + std::to_string(timeout_seconds) +
                      " s (killed)");
   if (WIFSIGNALED(status))

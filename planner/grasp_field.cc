@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "core/error.h"
+#include "core/hdf5_file.h"
 
 namespace ngdf {
 
@@ -23,7 +24,10 @@ GraspField::GraspField(ModelRecord record)
   encoder_params_ = std::move(record.encoder_params);
 }
 
-GraspField GraspField::Load(const std::filesystem::path& path) { return GraspField(ReadModelFile(path)); }
+// A model file is one a user names: libhdf5's own bugs contained (ReadUntrustedHdf5).
+GraspField GraspField::Load(const std::filesystem::path& path) {
+  return GraspField(ReadUntrustedHdf5(path, [&] { return ReadModelFile(path); }));
+}
 
 GraspField GraspField::LoadEnsemble(const std::vector<std::filesystem::path>& paths) {
   NGDF_CHECK_INPUT(!paths.empty(), "an ensemble needs at least one model file");

@@ -24,6 +24,7 @@
 #include "core/enum_names.h"
 #include "core/error.h"
 #include "core/geometry.h"
+#include "core/hdf5_file.h"
 #include "core/mesh.h"
 #include "core/version.h"
 #include "field/network_frame.h"
@@ -397,7 +398,9 @@ py::dict Plan(const PyField& py_field, const DoubleArray& cloud_array, const py:
 class PyEncoder {
  public:
   explicit PyEncoder(const std::string& path)
-      : file_(ReadEncoderFile(path, false)), encoder_(file_.encoder), decoder_(file_.decoder) {}
+      : file_(ReadUntrustedHdf5(path, [&] { return ReadEncoderFile(path, false); })),
+        encoder_(file_.encoder),
+        decoder_(file_.decoder) {}
 
   py::dict Info() const {
     py::dict out;

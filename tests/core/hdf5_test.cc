@@ -12,6 +12,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/object_file.h"
+#include "core/thread_pool.h"
 #include "tests/test_util.h"
 
 namespace ngdf {
@@ -229,4 +230,47 @@ TEST(H5File, ElementCountsSaturateInsteadOfWrapping) {
 }
 
 }  // namespace
+TEST(H5File, AnUntrustedReadRunsFirstInAChildWhoseCrashIsTheFilesError) {
+  if (!ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")) GTEST_SKIP() << "forked children are off in this build";
+  ScratchDir dir("h5_untrusted");
+  const auto path = dir / "outside.h5";
+  {
+    H5File file(path, H5File::Mode::kCreate);
+    file.Write("values", std::vector<double>{1, 2, 3}, {3});
+  }
+  // A reader that crashes in the child (as libhdf5 does on some crafted files): the crash is an
+  // InputError naming the file, and this process never runs the reader.
+  int runs_here = 0;
+  const pid_t parent = ::getpid();
+  try {
+    ReadUntrustedHdf5(path, [&] {
+      if (::getpid() != parent) std::raise(SIGSEGV);
+      ++runs_here;
+    });
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("outside.h5: libhdf5 crashed reading this file"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(runs_here, 0);
+  // A reader that hangs in the child is killed at the bound.
+  EXPECT_THROW(ReadUntrustedHdf5(
+                   path,
+                   [&] {
+                     if (::getpid() != parent) std::this_thread::sleep_for(std::chrono::seconds(30));
+                   },
+                   1),
+               InputError);
+  // A reader's own error is reported by the run here, with its own message.
+  try {
+    ReadUntrustedHdf5(path, [&] { return H5File(path, H5File::Mode::kRead).Read<double>("missing"); });
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
+  }
+  // A good file reads, once in the child and once here.
+  const auto values = ReadUntrustedHdf5(path, [&] { return H5File(path, H5File::Mode::kRead).Read<double>("values"); });
+  EXPECT_EQ(values, (std::vector<double>{1, 2, 3}));
+}
+
 }  // namespace ngdf

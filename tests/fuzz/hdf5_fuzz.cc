@@ -7,10 +7,13 @@
 //   hdf5_raw: the rest of the input is the file's bytes (seeds: one real file per schema), so
 //             mutations are bit flips inside real files and reach libhdf5's parser first. Debian
 //             12's libhdf5 1.10.8 has memory-safety bugs on crafted files (found here: an
-//             out-of-bounds memcpy in H5HG_read, a use-after-free in a memcpy); ngdf cannot fix
-//             those, so each input is first read apart by ProbeUntrustedHdf5 (a child process),
-//             as files from outside the workspace are: a crash there is the file's InputError,
-//             and what this target looks for is a crash of the reader after the probe passed.
+//             out-of-bounds and an overlapping memcpy in H5HG_read, a use-after-free in a
+//             memcpy, reads that never end); ngdf cannot fix those, so each input is read as a
+//             file from outside the workspace is (ReadUntrustedHdf5): the same reader first in
+//             a forked child, whose crash or hang is the file's InputError. What this target
+//             looks for is a crash here after the child's read passed: a gap in that containment.
+//             (A bug of ngdf's own reader would also be contained here; the hdf5 target, which
+//             never forks, is the one that finds those.)
 #include <hdf5.h>
 
 #include <string>
@@ -309,11 +312,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     ngdf::fuzz::WriteScratch("input.h5", reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
   }
   ngdf::fuzz::ExpectOnlyNgdfErrors("hdf5", [&] {
-    // Raw bytes are an untrusted file: read apart first, as `ngdf inspect` and ingest read files
-    // from outside the workspace, so that a crash inside libhdf5 becomes that file's error. A
-    // crash of the reader after the probe passed is a gap in that containment.
-    if (!program) ngdf::ProbeUntrustedHdf5(path);
-    ReadWith(reader, path);
+    // Raw bytes are an untrusted file: read in a child first, as ingest, `ngdf inspect` and the
+    // model loader read files from outside the workspace. The child's bound (10 s) is below
+    // libFuzzer's timeout, so a read that never ends is the file's error too.
+    if (program) {
+      ReadWith(reader, path);
+    } else {
+      ngdf::ReadUntrustedHdf5(
+          path, [&] { ReadWith(reader, path); }, 10);
+    }
   });
   return 0;
 }

@@ -22,6 +22,14 @@
 namespace ngdf::testing {
 namespace {
 
+// Bounds on time after a signal: sanitizer builds run the labelling 5-15x slower, so 4x the
+// time there (the thread sanitizer's run on a loaded machine took 10.2 s after SIGTERM).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr double kSanitizerSlowdown = 4;
+#else
+constexpr double kSanitizerSlowdown = 1;
+#endif
+
 namespace fs = std::filesystem;
 
 // The message of the InputError `f` throws ("" when it throws none).
@@ -278,15 +286,8 @@ TEST_F(HostileInputTest, SigtermEndsALongItemWithinSecondsAndUnlocksTheWorkspace
   const int rc =
       Ngdf("run " + (dir_ / "q.yaml").string() + " --only queries", &log, "timeout --preserve-status -s TERM 3");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_EQ(rc, 143) << log;  // 128 + SIGTERM
-  // Within 5 s of the signal; sanitizer builds run the labelling 5-15x slower, so 4x the time
-  // there (the thread sanitizer's run on a loaded machine took 10.2 s).
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  constexpr double kSlowdown = 4;
-#else
-  constexpr double kSlowdown = 1;
-#endif
-  EXPECT_LT(seconds, 3.0 + 5.0 * kSlowdown) << log;
+  EXPECT_EQ(rc, 143) << log;                                  // 128 + SIGTERM
+  EXPECT_LT(seconds, 3.0 + 5.0 * kSanitizerSlowdown) << log;  // within 5 s of the signal
   EXPECT_NE(log.find("interrupted; finished items are kept"), std::string::npos) << log;
   for (const auto& entry : fs::directory_iterator(dir_ / "work/queries"))
     EXPECT_NE(entry.path().extension(), ".h5") << entry.path() << " was kept";
@@ -338,6 +339,32 @@ TEST_F(HostileInputTest, ACrashInsideLibhdf5OnAnOutsideFileBecomesANamedError) {
   EXPECT_EQ(Ngdf("run " + recipe.string(), &log, "NGDF_FAULT_KILL_AT=hdf5_probe:1"), 1) << log;
   EXPECT_NE(log.find("libhdf5 crashed reading this file"), std::string::npos) << log;
   EXPECT_EQ(Ngdf("run " + recipe.string(), &log), 0) << log;  // the same files, read normally
+}
+
+// A child that never answers (assimp or libhdf5 hung on one file, made here by the child
+// stopping itself) does not keep SIGTERM from ending the run: the parent polls for it while it
+// waits, kills the child and exits 143 with the workspace unlocked.
+TEST_F(HostileInputTest, SigtermEndsARunWhoseImportChildHangs) {
+  const fs::path recipe = WriteRecipe("r.yaml", "work", "  ingest: {}\n");
+  const fs::path grasps = dir_ / "acronym/grasps/Mug_fake0_0.001.h5";
+  for (const std::string& site : {"mesh_import", "hdf5_probe"}) {
+    std::string log;
+    const std::string hang =
+        "NGDF_MESH_IMPORT_FORK=1 NGDF_HDF5_PROBE_FORK=1 NGDF_FAULT_SIGNAL=STOP NGDF_FAULT_KILL_AT=" + site +
+        ":1 timeout --preserve-status -s TERM 3";
+    for (const std::string& command : {"run " + recipe.string(), "inspect " + grasps.string()}) {
+      if (site == "mesh_import" && command.rfind("inspect", 0) == 0)
+        continue;  // inspect of a grasp file imports no mesh
+      const auto start = std::chrono::steady_clock::now();
+      const int rc = Ngdf(command, &log, hang);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      EXPECT_EQ(rc, 143) << site << " " << command << ":\n" << log;
+      EXPECT_LT(seconds, 3.0 + 5.0 * kSanitizerSlowdown) << site << " " << command << ":\n" << log;
+    }
+    EXPECT_NO_THROW(WorkspaceLock(dir_ / "work", WorkspaceLock::Mode::kExclusive, "test")) << site;
+  }
+  std::string log;
+  EXPECT_EQ(Ngdf("run " + recipe.string(), &log), 0) << log;  // and the run resumes
 }
 
 TEST_F(HostileInputTest, ACameraPoseThatIsNotRigidIsRefusedNamingTheKey) {
