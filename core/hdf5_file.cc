@@ -427,6 +427,62 @@ Shape H5File::DatasetShape(const std::string& name) const {
   NGDF_H5_CATCH("cannot read the shape of '" << name << "'")
 }
 
+namespace {
+
+ElementType TypeOf(const H5::DataType& type) {
+  ElementType out;
+  out.bytes = type.getSize();
+  switch (type.getClass()) {
+    case H5T_FLOAT:
+      out.type_class = ElementType::Class::kFloat;
+      break;
+    case H5T_INTEGER:
+      out.type_class = H5Tget_sign(type.getId()) == H5T_SGN_NONE ? ElementType::Class::kUnsignedInteger
+                                                                 : ElementType::Class::kSignedInteger;
+      break;
+    case H5T_STRING:
+      out.type_class = ElementType::Class::kString;
+      if (H5Tis_variable_str(type.getId()) > 0) out.bytes = 0;
+      break;
+    default:
+      out.type_class = ElementType::Class::kOther;
+  }
+  return out;
+}
+
+}  // namespace
+
+namespace {
+
+// An attribute read into one value must hold one: reading an array attribute into a scalar
+// would write past it (a crafted file's "tip_offset_m" of ten doubles).
+void CheckOneValue(const H5::Attribute& attribute, const fs::path& path, const std::string& key) {
+  const hssize_t points = attribute.getSpace().getSimpleExtentNpoints();
+  if (points != 1)
+    throw InputError(path.string() + ": attribute '" + key + "' holds " + std::to_string(points) +
+                     " values, expected one");
+}
+
+}  // namespace
+
+ElementType H5File::DatasetType(const std::string& name) const {
+  NGDF_H5_GUARD;
+  if (!IsDataset(name)) throw InputError(path_.string() + ": dataset '" + name + "' is missing");
+  NGDF_H5_TRY
+  return TypeOf(impl_->file->openDataSet(Normalize(name)).getDataType());
+  NGDF_H5_CATCH("cannot read the type of '" << name << "'")
+}
+
+ElementType H5File::AttributeType(const std::string& object, const std::string& key) const {
+  NGDF_H5_GUARD;
+  if (!HasAttribute(object, key))
+    throw InputError(path_.string() + ": attribute '" + key + "' on '" + Normalize(object) + "' is missing");
+  NGDF_H5_TRY
+  ObjectHolder holder;
+  return TypeOf(impl_->OpenObject(object, holder)->openAttribute(key).getDataType());
+  NGDF_H5_CATCH("cannot read the type of attribute '" << key << "'")
+}
+
 Shape H5File::CheckedShape(const std::string& name, size_t rank) const {
   const Shape shape = DatasetShape(name);
   if (shape.size() != rank) {
@@ -682,6 +738,7 @@ std::string H5File::GetStringAttribute(const std::string& object, const std::str
   ObjectHolder holder;
   H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
   if (attr.getTypeClass() != H5T_STRING) throw InputError(path_.string() + ": attribute '" + key + "' is not a string");
+  CheckOneValue(attr, path_, key);
   std::string value;
   attr.read(attr.getStrType(), value);
   return value;
@@ -695,6 +752,7 @@ int64_t H5File::GetIntAttribute(const std::string& object, const std::string& ke
   NGDF_H5_TRY
   ObjectHolder holder;
   H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
+  CheckOneValue(attr, path_, key);
   int64_t value = 0;
   attr.read(H5::PredType::NATIVE_INT64, &value);
   return value;
@@ -708,6 +766,7 @@ double H5File::GetDoubleAttribute(const std::string& object, const std::string& 
   NGDF_H5_TRY
   ObjectHolder holder;
   H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
+  CheckOneValue(attr, path_, key);
   double value = 0;
   attr.read(H5::PredType::NATIVE_DOUBLE, &value);
   return value;

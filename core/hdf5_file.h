@@ -62,6 +62,13 @@ inline DatasetOptions UncompressedDataset() { return DatasetOptions{0, 0}; }
 
 // Element types the wrapper reads and writes (explicitly instantiated in the .cc).
 // double, float, int8_t, uint8_t, int32_t, int64_t.
+// What a dataset or attribute stores, for readers that take any file (Python's ngdf.read).
+struct ElementType {
+  enum class Class { kFloat, kSignedInteger, kUnsignedInteger, kString, kOther };
+  Class type_class = Class::kOther;
+  size_t bytes = 0;  // of one element (0 for variable-length strings)
+};
+
 class H5File {
  public:
   enum class Mode { kRead, kReadWrite, kCreate };
@@ -84,6 +91,8 @@ class H5File {
   // The dataset's shape, after checking that it has `rank` dimensions: InputError naming the
   // file, the dataset, its shape and the rank expected otherwise (a scalar where a list belongs).
   Shape CheckedShape(const std::string& name, size_t rank) const;
+  ElementType DatasetType(const std::string& name) const;
+  ElementType AttributeType(const std::string& object, const std::string& key) const;
   // Names of the members of a group ("" or "/" = root).
   std::vector<std::string> List(const std::string& group) const;
 

@@ -1,6 +1,6 @@
 // The ngdf Python module (pybind11): an exported grasp distance field (or an ensemble of them),
 // its encoder, and distances with their pose gradients for batches of poses; a pretrained shape
-// encoder with its occupancy decoder.
+// encoder with its occupancy decoder; frames, perception, planning and reading any ngdf file.
 //
 //   import ngdf, numpy as np
 //   field = ngdf.Field("work/demo/export/ngdf_model.h5")      # or ngdf.Field([a, b, c])
@@ -234,6 +234,92 @@ py::dict FrameOf(const PyField& py_field, const DoubleArray& cloud_array, const 
 
 // cloud_axes: revolution (field/network_frame.h) of an (N, 3) cloud, centred on its mean as the
 // planner centres an observed cloud: a (3, 3) rotation, columns x, y, z in the cloud's axes.
+// ngdf.read: every dataset of an HDF5 file as a numpy array in its stored type (integers and
+// floats; scalar strings as str), every attribute as a Python value, keyed by their paths.
+template <typename T>
+py::array DatasetArray(const H5File& file, const std::string& name) {
+  Shape shape;
+  const std::vector<T> values = file.Read<T>(name, &shape);
+  py::array_t<T> out(std::vector<py::ssize_t>(shape.begin(), shape.end()));
+  std::copy(values.begin(), values.end(), out.mutable_data());
+  return std::move(out);
+}
+
+py::object DatasetValue(const H5File& file, const std::string& name) {
+  using Class = ElementType::Class;
+  const ElementType type = file.DatasetType(name);
+  if (type.type_class == Class::kString)
+    return file.DatasetShape(name).empty() ? py::object(py::str(file.ReadString(name))) : py::object(py::none());
+  if (type.type_class == Class::kFloat)
+    return type.bytes <= 4 ? DatasetArray<float>(file, name) : DatasetArray<double>(file, name);
+  if (type.type_class == Class::kUnsignedInteger && type.bytes == 1) return DatasetArray<uint8_t>(file, name);
+  if (type.type_class == Class::kSignedInteger && type.bytes == 1) return DatasetArray<int8_t>(file, name);
+  if (type.type_class == Class::kSignedInteger && type.bytes <= 4) return DatasetArray<int32_t>(file, name);
+  if (type.type_class == Class::kSignedInteger || type.type_class == Class::kUnsignedInteger)
+    return DatasetArray<int64_t>(file, name);
+  return py::none();  // compound, enum, opaque, ...: named in "skipped"
+}
+
+py::object AttributeValue(const H5File& file, const std::string& object, const std::string& key) {
+  using Class = ElementType::Class;
+  const ElementType type = file.AttributeType(object, key);
+  if (type.type_class == Class::kString) return py::str(file.GetStringAttribute(object, key));
+  if (type.type_class == Class::kFloat) return py::float_(file.GetDoubleAttribute(object, key));
+  if (type.type_class == Class::kSignedInteger || type.type_class == Class::kUnsignedInteger)
+    return py::int_(file.GetIntAttribute(object, key));
+  return py::none();
+}
+
+void ReadGroup(const H5File& file, const std::string& group, py::dict& datasets, py::dict& attributes,
+               py::list& skipped) {
+  auto read_attributes = [&](const std::string& object) {
+    py::dict values;
+    for (const std::string& key : file.AttributeNames(object)) {
+      try {
+        py::object value = AttributeValue(file, object, key);
+        if (value.is_none()) throw InputError("");
+        values[py::str(key)] = value;
+      } catch (const InputError&) {
+        skipped.append(object + "@" + key);  // an array attribute or a type ngdf does not write
+      }
+    }
+    if (!values.empty()) attributes[py::str(object)] = values;
+  };
+  if (group == "/") read_attributes("/");
+  for (const std::string& name : file.List(group)) {
+    const std::string child = group == "/" ? name : group + "/" + name;
+    read_attributes(child);
+    if (!file.IsDataset(child)) {
+      ReadGroup(file, child, datasets, attributes, skipped);
+      continue;
+    }
+    py::object value = DatasetValue(file, child);
+    if (value.is_none())
+      skipped.append(child);
+    else
+      datasets[py::str(child)] = value;
+  }
+}
+
+py::dict ReadHdf5(const std::string& path_text) {
+  const std::filesystem::path path(path_text);
+  NGDF_CHECK_INPUT(std::filesystem::is_regular_file(path), path_text << ": no such file");
+  // A file the user names: read first in a child, so a crash inside libhdf5 is a ValueError.
+  return ReadUntrustedHdf5(path, [&] {
+    const H5File file(path, H5File::Mode::kRead);
+    py::dict datasets, attributes;
+    py::list skipped;
+    ReadGroup(file, "/", datasets, attributes, skipped);
+    py::dict out;
+    py::dict root = attributes.contains("/") ? py::dict(attributes["/"]) : py::dict();
+    out["schema"] = root.contains("schema") ? root["schema"] : py::str("");
+    out["datasets"] = datasets;
+    out["attributes"] = attributes;
+    out["skipped"] = skipped;
+    return out;
+  });
+}
+
 py::array_t<double> RevolutionAxesOf(const DoubleArray& cloud_array) {
   const CloudSample cloud = ObservedCloud(BasePoints(cloud_array, "revolution_axes"));
   return MatrixToArray(RevolutionAxes(cloud.points));
@@ -521,6 +607,10 @@ PYBIND11_MODULE(ngdf, m) {
         "the object's frame, the obstacle) at base_from_object (4, 4; also the pose a field in the object's axes "
         "needs), known_grasps ((n, 4, 4) hand poses, for o1). Returns a dict: status ('success' or why not), ok, "
         "message, trajectory (30, 9), final_grasp (4, 4), field_distance, min_clearance, seconds, report");
+  m.def("read", &ngdf::ReadHdf5, py::arg("path"),
+        "read an HDF5 file (a workspace file of any ngdf.* schema: docs/formats.md; an ACRONYM grasp file; a model) "
+        "as numpy: a dict of schema (str), datasets ({path: array in its stored type, or str}), attributes "
+        "({object path: {key: value}}) and skipped (what has a type ngdf does not read)");
   py::class_<ngdf::PyEncoder>(m, "Encoder")
       .def(py::init<const std::string&>(), py::arg("path"), "load a pretrained shape encoder (pretrain/encoder.h5)")
       .def_property_readonly("info", &ngdf::PyEncoder::Info, "its size, training step and object split")

@@ -12,7 +12,7 @@ target_include_directories(perception_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS}
 ngdf_add_test(core_test
   SOURCES core/geometry_test.cc core/control_points_test.cc core/depth_render_test.cc core/mesh_test.cc core/hdf5_test.cc
           core/infrastructure_test.cc core/point_cloud_io_test.cc
-  DEPS ngdf_test_util ngdf_core LABELS unit)
+  DEPS ngdf_test_util ngdf_core ngdf_hdf5 LABELS unit)
 ngdf_add_test(pipeline_test
   SOURCES pipeline/options_test.cc pipeline/runner_test.cc
   DEPS ngdf_test_util ngdf_pipeline LABELS unit)

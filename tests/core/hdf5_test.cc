@@ -1,11 +1,13 @@
 #include "core/hdf5_file.h"
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
+#include <functional>
 #include <limits>
 #include <thread>
 
@@ -230,6 +232,44 @@ TEST(H5File, ElementCountsSaturateInsteadOfWrapping) {
 }
 
 }  // namespace
+TEST(H5File, AnArrayAttributeReadAsOneValueIsRefused) {
+  ScratchDir dir("h5_array_attribute");
+  const auto path = dir / "a.h5";
+  {  // a crafted file: "tip_offset_m" holds ten doubles, "schema" two strings
+    const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    const hsize_t ten = 10, two = 2;
+    const hid_t space = H5Screate_simple(1, &ten, nullptr), space2 = H5Screate_simple(1, &two, nullptr);
+    const std::vector<double> values(10, 0.1);
+    const hid_t attribute = H5Acreate2(file, "tip_offset_m", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(attribute, H5T_NATIVE_DOUBLE, values.data());
+    H5Aclose(attribute);
+    const hid_t text = H5Tcopy(H5T_C_S1);
+    H5Tset_size(text, H5T_VARIABLE);
+    const char* strings[2] = {"ngdf.model", "ngdf.model"};
+    const hid_t schema = H5Acreate2(file, "schema", text, space2, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(schema, text, strings);
+    H5Aclose(schema);
+    H5Tclose(text);
+    H5Sclose(space);
+    H5Sclose(space2);
+    H5Fclose(file);
+  }
+  const H5File file(path, H5File::Mode::kRead);
+  for (const auto& [key, read] : std::vector<std::pair<std::string, std::function<void()>>>{
+           {"tip_offset_m", [&] { (void)file.GetDoubleAttribute("", "tip_offset_m"); }},
+           {"tip_offset_m", [&] { (void)file.GetIntAttribute("", "tip_offset_m"); }},
+           {"schema", [&] { (void)file.GetStringAttribute("", "schema"); }}}) {
+    try {
+      read();
+      ADD_FAILURE() << key << ": no error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("attribute '" + key + "' holds"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(file.AttributeType("", "tip_offset_m").type_class, ElementType::Class::kFloat);
+  EXPECT_EQ(file.AttributeType("", "schema").type_class, ElementType::Class::kString);
+}
+
 TEST(H5File, AnUntrustedReadRunsFirstInAChildWhoseCrashIsTheFilesError) {
   if (!ForkedChildrenAreSafe("NGDF_HDF5_PROBE_FORK")) GTEST_SKIP() << "forked children are off in this build";
   ScratchDir dir("h5_untrusted");

@@ -16,6 +16,7 @@
 //             never forks, is the one that finds those.)
 #include <hdf5.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -175,8 +176,10 @@ const char* const kNames[] = {"grasps/transforms",
                               "values",
                               "decoder/config/weight_norm_layers",
                               "training/history/step"};
-const char* const kAttributes[] = {"schema",     "schema_version", "object_id",   "stamp", "step",      "total_steps",
-                                   "batch_size", "seed",           "fingerprint", "count", "latent_dim"};
+const char* const kAttributes[] = {"schema",        "schema_version", "object_id", "stamp",         "step",
+                                   "total_steps",   "batch_size",     "seed",      "fingerprint",   "count",
+                                   "latent_dim",    "tip_offset_m",   "radius_m",  "trained_steps", "symmetric",
+                                   "encoder_stamp", "category",       "near_rows", "positives",     "source"};
 const char* const kSchemas[] = {"ngdf.grasps",  "ngdf.valid_grasps", "ngdf.clouds",  "ngdf.occupancy",
                                 "ngdf.latents", "ngdf.labels",       "ngdf.queries", "ngdf.object",
                                 "ngdf.model",   "ngdf.checkpoint",   "ngdf.encoder", "",
@@ -248,23 +251,28 @@ void AddString(hid_t file, ByteReader& in) {
 void AddAttribute(hid_t file, ByteReader& in, int reader) {
   const uint8_t which = in.Byte();
   const std::string key = kAttributes[which % (sizeof(kAttributes) / sizeof(kAttributes[0]))];
-  const hid_t space = H5Screate(H5S_SCALAR);
+  // Mostly a scalar; with bit 6 of `which` an array of 0-3 values where readers take one.
+  const hsize_t count = which & 0x40 ? hsize_t(in.Byte() % 4) : 1;
+  const hid_t space = which & 0x40 ? H5Screate_simple(1, &count, nullptr) : H5Screate(H5S_SCALAR);
   const uint8_t kind = in.Byte() % 4;
   if (kind == 0 || kind == 3) {  // a string: the schema name (kind 3) or fuzz bytes
     std::string value = kind == 3 ? kSchemas[reader] : "";
     for (int n = kind == 3 ? 0 : in.Byte() % 16; n > 0; --n) value += char(in.Byte());
     const hid_t type = StringType();
     const hid_t attribute = H5Acreate2(file, key.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
-    const char* text = value.c_str();
-    if (attribute >= 0) H5Awrite(attribute, type, &text), H5Aclose(attribute);
+    const std::vector<const char*> text(std::max<hsize_t>(count, 1), value.c_str());
+    if (attribute >= 0) H5Awrite(attribute, type, text.data()), H5Aclose(attribute);
     H5Tclose(type);
   } else {
     const hid_t type = kind == 1 ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE;
     const int64_t integer = which & 0x80 ? in.Raw<int64_t>() : int64_t(in.Byte() % 4);
     const double real = in.Raw<double>();
+    const std::vector<int64_t> integers(std::max<hsize_t>(count, 1), integer);
+    const std::vector<double> reals(std::max<hsize_t>(count, 1), real);
     const hid_t attribute = H5Acreate2(file, key.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
     if (attribute >= 0)
-      H5Awrite(attribute, type, kind == 1 ? static_cast<const void*>(&integer) : &real), H5Aclose(attribute);
+      H5Awrite(attribute, type, kind == 1 ? static_cast<const void*>(integers.data()) : reals.data()),
+          H5Aclose(attribute);
   }
   H5Sclose(space);
 }

@@ -292,6 +292,56 @@ def read_binary_pcd(path):
     return np.frombuffer(data[header_end:], np.float32).reshape(-1, len(fields))[:, :3]
 
 
+class ReadTest(unittest.TestCase):
+    """ngdf.read: a file of any schema as numpy, in its stored types."""
+
+    def test_read_gives_every_dataset_and_attribute_in_its_stored_type(self):
+        d = tempfile.TemporaryDirectory()
+        self.addCleanup(d.cleanup)
+        model = os.path.join(d.name, "model.h5")
+        subprocess.run([os.path.join(BUILD, "tests", "field_probe"), "write", model], check=True)
+        read = ngdf.read(model)
+        field = ngdf.Field(model)
+        self.assertEqual(read["schema"], "ngdf.model")
+        self.assertEqual(read["skipped"], [])
+        datasets, root = read["datasets"], read["attributes"]["/"]
+        self.assertEqual(datasets["control_points"].dtype, np.float64)
+        self.assertEqual(datasets["control_points"].shape, (6, 3))
+        self.assertEqual(datasets["decoder/lin0.weight"].dtype, np.float32)
+        self.assertEqual(datasets["decoder/lin0.weight"].shape, (32, 21))
+        self.assertEqual(datasets["decoder/config/hidden_width"].shape, ())
+        self.assertEqual(int(datasets["decoder/config/hidden_width"]), 32)
+        self.assertEqual(datasets["decoder/config/weight_norm_layers"].shape, (0,))
+        self.assertIsInstance(datasets["decoder/config/output_activation"], str)
+        self.assertEqual(root["tip_offset_m"], field.info["tip_offset_m"])
+        self.assertEqual(root["latent_dim"], 12)
+        self.assertEqual(root["cloud_axes"], "world")
+        try:
+            import h5py  # not a dependency: where it is installed, every value is compared with it
+        except ImportError:
+            return
+        with h5py.File(model) as f:
+            names = []
+            f.visititems(lambda name, o: names.append(name) if isinstance(o, h5py.Dataset) else None)
+            self.assertEqual(sorted(names), sorted(datasets))
+            for name in names:
+                if f[name].dtype.kind == "O":
+                    self.assertEqual(f[name][()].decode(), datasets[name])
+                else:
+                    self.assertEqual(f[name].dtype, datasets[name].dtype, name)
+                    np.testing.assert_array_equal(f[name][()], datasets[name], name)
+
+    def test_bad_read_input_raises_value_error_naming_the_file(self):
+        with tempfile.TemporaryDirectory() as d:
+            with self.assertRaisesRegex(ValueError, "missing.h5: no such file"):
+                ngdf.read(os.path.join(d, "missing.h5"))
+            text = os.path.join(d, "text.h5")
+            with open(text, "w") as f:
+                f.write("not hdf5")
+            with self.assertRaisesRegex(ValueError, "text.h5"):
+                ngdf.read(text)
+
+
 class PerceiveTest(unittest.TestCase):
     """ngdf.perceive against ngdf perceive on the same depth image, then a plan from what it saw."""
 
