@@ -21,7 +21,7 @@
 #include "core/mesh_io.h"
 #include "core/progress.h"
 #include "perception/capture.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "pipeline/options.h"
 #include "pipeline/recipe.h"
 #include "planner/grasp_planner.h"

@@ -14,7 +14,7 @@
 #include "core/queries_file.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 
 using namespace ngdf;
 

@@ -12,7 +12,7 @@
 
 #include "bench/bench_util.h"
 #include "core/thread_pool.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "stages/filter/filter.h"
 
 using namespace ngdf;

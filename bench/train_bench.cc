@@ -15,10 +15,10 @@
 #include "bench/trainer_fixtures.h"
 #include "core/allocator.h"
 #include "core/random.h"
+#include "models/adam.h"
 #include "models/mlp.h"
 #include "models/thread_team.h"
 #include "planner/grasp_field.h"
-#include "trainer/adam.h"
 #include "trainer/trainer.h"
 
 namespace ngdf {

@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "core/gripper.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "robot/robot_model.h"
 
 namespace ngdf {

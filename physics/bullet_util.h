@@ -9,7 +9,7 @@
 #include <memory>
 #include <vector>
 
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "physics/voxel_shell.h"
 
 namespace ngdf {

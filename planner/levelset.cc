@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/geometry.h"
 #include "core/progress.h"
+#include "models/adam.h"
 
 namespace ngdf {
 
@@ -195,14 +196,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 // One Adam step on the 7 parameters, then the quaternion back onto the unit sphere.
 void AdamStep(const LevelSetOptions& options, int64_t step, const double* g, double* m, double* v, double* p) {
-  const double t = double(step + 1);
-  const double correction1 = 1 - std::pow(options.beta1, t), correction2 = 1 - std::pow(options.beta2, t);
-  for (int k = 0; k < 7; ++k) {
-    m[k] = options.beta1 * m[k] + (1 - options.beta1) * g[k];
-    v[k] = options.beta2 * v[k] + (1 - options.beta2) * g[k] * g[k];
-    const double denominator = std::sqrt(v[k]) / std::sqrt(correction2) + options.epsilon;
-    p[k] -= options.learning_rate / correction1 * m[k] / denominator;
-  }
+  const AdamOptions adam{options.learning_rate, options.beta1, options.beta2, options.epsilon};
+  AdamUpdate(adam, step + 1, 1.0, g, m, v, p, 7);
   const double norm = std::sqrt(p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6]);
   for (int k = 3; k < 7; ++k) p[k] /= norm;
 }

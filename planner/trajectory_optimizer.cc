@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "models/adam.h"
 
 namespace ngdf {
 
@@ -304,12 +305,11 @@ Eigen::MatrixXd TrajectoryOptimizer::FinishStep(const TrajectoryProblem& problem
   const double rate = options_.step_size * std::pow(options_.step_decay, step);
   Eigen::MatrixXd update;
   if (options_.update == UpdateRule::kAdam) {
-    const double t = step + 1;
-    adam_m_ = options_.beta1 * adam_m_ + (1 - options_.beta1) * preconditioned;
-    adam_v_ = options_.beta2 * adam_v_ + (1 - options_.beta2) * preconditioned.cwiseAbs2();
-    const Eigen::MatrixXd m_hat = adam_m_ / (1 - std::pow(options_.beta1, t));
-    const Eigen::MatrixXd v_hat = adam_v_ / (1 - std::pow(options_.beta2, t));
-    update = -rate * m_hat.cwiseQuotient((v_hat.cwiseSqrt().array() + options_.adam_epsilon).matrix());
+    // The step from zero: Adam's move, before the chain mask and the tail projection below.
+    update = Eigen::MatrixXd::Zero(preconditioned.rows(), preconditioned.cols());
+    const AdamOptions adam{rate, options_.beta1, options_.beta2, options_.adam_epsilon};
+    AdamUpdate(adam, step + 1, 1.0, preconditioned.data(), adam_m_.data(), adam_v_.data(), update.data(),
+               update.size());
   } else {
     update = -rate * preconditioned;
   }

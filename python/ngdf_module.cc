@@ -242,7 +242,7 @@ py::array DatasetArray(const H5File& file, const std::string& name) {
   const std::vector<T> values = file.Read<T>(name, &shape);
   py::array_t<T> out(std::vector<py::ssize_t>(shape.begin(), shape.end()));
   std::copy(values.begin(), values.end(), out.mutable_data());
-  return std::move(out);
+  return out;
 }
 
 py::object DatasetValue(const H5File& file, const std::string& name) {

@@ -16,11 +16,11 @@
 #include "core/communicator.h"
 #include "core/enum_names.h"
 #include "core/occupancy_file.h"
+#include "models/adam.h"
 #include "models/mlp.h"
 #include "models/occupancy_decoder.h"
 #include "models/thread_team.h"
 #include "models/vn_encoder.h"
-#include "trainer/adam.h"
 
 namespace ngdf {
 

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "models/adam.h"
 #include "models/mlp.h"
 #include "models/thread_team.h"
-#include "trainer/adam.h"
 #include "trainer/checkpoint.h"
 #include "trainer/data_parallel.h"
 #include "trainer/training_set.h"

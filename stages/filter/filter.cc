@@ -13,7 +13,7 @@
 #include "core/random.h"
 #include "core/thread_pool.h"
 #include "physics/mesh_queries.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "pipeline/options.h"
 #include "stages/relabel/relabel.h"
 #include "stages/sample_grasps/sample_grasps.h"

@@ -19,7 +19,7 @@
 #include "core/strings.h"
 #include "core/thread_pool.h"
 #include "field/network_frame.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "pipeline/recipe.h"
 #include "planner/observation.h"
 #include "stages/checkpoint_folder.h"

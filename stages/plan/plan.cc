@@ -14,7 +14,7 @@
 #include "core/random.h"
 #include "core/thread_pool.h"
 #include "field/model_file.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "planner/reach_grasp.h"
 #include "planner/sdf_grid.h"
 #include "stages/checkpoint_folder.h"

@@ -26,7 +26,7 @@
 
 #include "core/clouds_file.h"
 #include "core/enum_names.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "pipeline/stage.h"
 #include "planner/grasp_planner.h"
 

@@ -11,7 +11,7 @@
 
 #include "core/clouds_file.h"
 #include "core/object_file.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "pipeline/stage.h"
 #include "planner/grasp_planner.h"
 #include "planner/sdf_grid.h"

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/labels_file.h"
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "pipeline/stage.h"
 #include "stages/sample_grasps/sample_grasps.h"
 

@@ -6,8 +6,8 @@
 #include <random>
 
 #include "core/hdf5_file.h"
+#include "models/adam.h"
 #include "models/mlp.h"
-#include "trainer/adam.h"
 
 namespace ngdf {
 namespace {

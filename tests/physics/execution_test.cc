@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 #include "tests/test_util.h"
 
 namespace ngdf {

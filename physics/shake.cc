@@ -1,4 +1,4 @@
-#include "physics/shake_test.h"
+#include "physics/shake.h"
 
 #include <cmath>
 #include <vector>
