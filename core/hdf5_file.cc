@@ -21,6 +21,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/forked_child.h"
 #include "core/thread_pool.h"
 
 namespace ngdf {
@@ -186,9 +187,6 @@ namespace {
 std::atomic<bool> g_unclosable_files{false};
 }  // namespace
 
-// Declared by the sanitizer runtimes when one is linked (weak: null otherwise).
-extern "C" void __sanitizer_set_death_callback(void (*callback)()) __attribute__((weak));
-
 namespace {
 
 // Exit statuses of the probing child besides 0: the reader threw an ngdf error (reported by the
@@ -255,25 +253,25 @@ void ChildDies() { ::_exit(kProbeCrashed); }
   // child's only thread has another id and cannot unlock it, so the lock is made anew (the
   // pthread_atfork child-handler pattern: one thread, no waiter).
   new (&HdfMutex()) std::recursive_mutex();
-  // A crash here ends this child only: the host's crash handlers (a fuzzer's, Python's
-  // faulthandler, a sanitizer's death callback that reports and saves the input) do not run.
-  for (const int signal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::signal(signal, SIG_DFL);
-  if (&__sanitizer_set_death_callback != nullptr) __sanitizer_set_death_callback(ChildDies);
+  IsolateForkedChild(ChildDies);
   FaultPoint("hdf5_probe");  // NGDF_FAULT_KILL_AT=hdf5_probe:1: the child dies as on a libhdf5 crash
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (read_in_child) {
+    // The caller's reader is what the caller runs next; the parts of the file it does not read
+    // cannot crash the caller, so no generic walk is needed.
+    try {
+      read_in_child();
+    } catch (...) {
+      ::_exit(kProbeReaderError);  // the caller's own read reports it
+    }
+    ::_exit(0);
+  }
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file < 0) ::_exit(kProbeReaderError);
   hsize_t index = 0;
   H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_NATIVE, &index, ReadAttribute, nullptr);
   H5Lvisit(file, H5_INDEX_NAME, H5_ITER_NATIVE, ReadObject, nullptr);
   H5Fclose(file);
-  if (read_in_child) {
-    try {
-      read_in_child();
-    } catch (...) {
-      ::_exit(kProbeReaderError);  // the caller's own read reports it
-    }
-  }
   ::_exit(0);
 }
 
@@ -449,10 +447,6 @@ ElementType TypeOf(const H5::DataType& type) {
   }
   return out;
 }
-
-}  // namespace
-
-namespace {
 
 // An attribute read into one value must hold one: reading an array attribute into a scalar
 // would write past it (a crafted file's "tip_offset_m" of ten doubles).

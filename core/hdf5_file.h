@@ -20,11 +20,11 @@ using Shape = std::vector<uint64_t>;
 // this ends by std::_Exit after flushing its output, with every other file already closed.
 bool Hdf5HasUnclosableFiles();
 
-// Reads every dataset and attribute of `path` in a forked child process, and then runs
-// `read_in_child` there too (the reader the caller will run next), so that a crash or hang
-// inside libhdf5 on a corrupt or crafted file (Debian 12's 1.10.8 has such bugs: out-of-bounds
-// and overlapping memcpy in H5HG_read, a use-after-free, found by the hdf5_raw fuzz target)
-// becomes an InputError naming the file instead of ending the command. An ngdf error thrown by
+// Runs `read_in_child` (the reader the caller will run next) in a forked child process, or
+// without one reads every dataset and attribute there, so that a crash or hang inside libhdf5
+// on a corrupt or crafted file (Debian 12's 1.10.8 has such bugs: out-of-bounds and overlapping
+// memcpy in H5HG_read, a use-after-free, found by the hdf5_raw fuzz target) becomes an
+// InputError naming the file instead of ending the command. An ngdf error thrown by
 // `read_in_child` is not reported here: the caller's own read throws it again, with its message.
 // For files from outside the workspace (ACRONYM grasp files, model and encoder files a user
 // names, `ngdf inspect`); a workspace's own files are trusted. A no-op where forked children are
@@ -60,9 +60,9 @@ struct DatasetOptions {
 // Uncompressed and contiguous: network tensors and short logs.
 inline DatasetOptions UncompressedDataset() { return DatasetOptions{0, 0}; }
 
-// Element types the wrapper reads and writes (explicitly instantiated in the .cc).
-// double, float, int8_t, uint8_t, int32_t, int64_t.
 // What a dataset or attribute stores, for readers that take any file (Python's ngdf.read).
+// H5File below reads and writes double, float, int8_t, uint8_t, int32_t and int64_t
+// (explicitly instantiated in the .cc).
 struct ElementType {
   enum class Class { kFloat, kSignedInteger, kUnsignedInteger, kString, kOther };
   Class type_class = Class::kOther;

@@ -5,7 +5,6 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,6 +23,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/forked_child.h"
 #include "core/thread_pool.h"
 
 // Debian 12's assimp 5.2.5 is built with ASSIMP_BUILD_DEBUG: a malformed file can trip one of its
@@ -204,10 +204,8 @@ bool WriteAll(int fd, const void* data, size_t size) {
 [[noreturn]] void ImportInChild(const fs::path& path, int fd) {
   // The parent's handlers (Ctrl-C cancellation, a sanitizer's or fuzzer's crash reports) are not
   // the child's: a crash or an interrupt ends the child, and the parent reports it.
-  for (int signal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGINT, SIGTERM}) std::signal(signal, SIG_DFL);
-  // A child whose parent is gone (killed, or a fuzzer stopped on this input's timeout) ends too,
-  // rather than spinning on in a hung import (found: such children ran on for an hour).
-  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  IsolateForkedChild([] { ::_exit(1); });  // a sanitizer's report: exit 1, as its default
+  for (int signal : {SIGINT, SIGTERM}) std::signal(signal, SIG_DFL);
   FaultPoint("mesh_import");  // NGDF_FAULT_KILL_AT=mesh_import:1 (NGDF_FAULT_SIGNAL=STOP: assimp hangs)
   uint8_t ok = 0;
   std::string message;

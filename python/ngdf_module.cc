@@ -275,13 +275,15 @@ void ReadGroup(const H5File& file, const std::string& group, py::dict& datasets,
   auto read_attributes = [&](const std::string& object) {
     py::dict values;
     for (const std::string& key : file.AttributeNames(object)) {
+      py::object value = py::none();
       try {
-        py::object value = AttributeValue(file, object, key);
-        if (value.is_none()) throw InputError("");
-        values[py::str(key)] = value;
-      } catch (const InputError&) {
-        skipped.append(object + "@" + key);  // an array attribute or a type ngdf does not write
+        value = AttributeValue(file, object, key);
+      } catch (const InputError&) {  // an array attribute
       }
+      if (value.is_none())
+        skipped.append(object + "@" + key);  // or a type ngdf does not write
+      else
+        values[py::str(key)] = value;
     }
     if (!values.empty()) attributes[py::str(object)] = values;
   };

@@ -347,7 +347,7 @@ TEST_F(HostileInputTest, ACrashInsideLibhdf5OnAnOutsideFileBecomesANamedError) {
 TEST_F(HostileInputTest, SigtermEndsARunWhoseImportChildHangs) {
   const fs::path recipe = WriteRecipe("r.yaml", "work", "  ingest: {}\n");
   const fs::path grasps = dir_ / "acronym/grasps/Mug_fake0_0.001.h5";
-  for (const std::string& site : {"mesh_import", "hdf5_probe"}) {
+  for (const std::string& site : std::vector<std::string>{"mesh_import", "hdf5_probe"}) {
     std::string log;
     const std::string hang =
         "NGDF_MESH_IMPORT_FORK=1 NGDF_HDF5_PROBE_FORK=1 NGDF_FAULT_SIGNAL=STOP NGDF_FAULT_KILL_AT=" + site +
