@@ -7,9 +7,9 @@
 // an ensemble of three full-size members in the cloud's revolution axes, the fingers counted
 // (plan_revolution_base.yaml's keys), the standoff approach, a procedural mug's SDF as the
 // obstacle and its vertices as the cloud: median and 95th percentile over the plans, and where
-// the time goes.
+// the time goes, in each field_arithmetic (dense, sparse, sparse_bf16).
 // RESULT lines: plan_500it_t1 <s/plan>, plan_500it_2x_t2 <s wall for two>, sdf_build_100 <s>,
-// recipe_plan_median_t1 <s>, recipe_plan_p95_t1 <s>, recipe_plan_4_restarts_{sequential,batched}_t1 <s>.
+// recipe_plan_{median,p95}_t1[_sparse|_sparse_bf16] <s>, recipe_plan_4_restarts_{sequential,batched}_t1 <s>.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -176,43 +176,63 @@ int main(int argc, char** argv) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "ngdf_plan_bench";
   std::filesystem::create_directories(dir);
   const RecipeScene recipe(dir);
-  FieldGraspPlanner planner(*recipe.field, recipe.options);
+  std::filesystem::remove_all(dir);  // the members are loaded
   GraspPlanningProblem problem;
   problem.start = scene.start;
   problem.cloud = &recipe.cloud;
   problem.obstacle = &recipe.obstacle;
-  std::vector<double> recipe_times;
   PlanSummary summary;
-  PlanTimings sum;
   const int recipe_plans = std::max(plans, 5);
-  for (int p = 0; p < recipe_plans; ++p) {
-    problem.sequence = p;
-    summary = planner.Plan(problem, Termination{});
-    recipe_times.push_back(summary.timings.total_s);
-    sum.observe_s += summary.timings.observe_s;
-    sum.ik_s += summary.timings.ik_s;
-    sum.optimize_s += summary.timings.optimize_s;
-    sum.approach_s += summary.timings.approach_s;
-    sum.check_s += summary.timings.check_s;
-    sum.total_s += summary.timings.total_s;
+  for (const FieldArithmetic arithmetic :
+       {FieldArithmetic::kDense, FieldArithmetic::kSparse, FieldArithmetic::kSparseBf16}) {
+    GraspPlannerOptions options = recipe.options;
+    options.field_arithmetic = arithmetic;
+    FieldGraspPlanner planner(*recipe.field, options);
+    std::vector<double> recipe_times;
+    PlanTimings sum;
+    for (int p = 0; p < recipe_plans; ++p) {
+      problem.sequence = p;
+      summary = planner.Plan(problem, Termination{});
+      recipe_times.push_back(summary.timings.total_s);
+      sum.observe_s += summary.timings.observe_s;
+      sum.ik_s += summary.timings.ik_s;
+      sum.optimize_s += summary.timings.optimize_s;
+      sum.approach_s += summary.timings.approach_s;
+      sum.check_s += summary.timings.check_s;
+      sum.total_s += summary.timings.total_s;
+    }
+    std::sort(recipe_times.begin(), recipe_times.end());
+    const double recipe_median = recipe_times[recipe_times.size() / 2];
+    const double recipe_p95 =
+        recipe_times[std::min(recipe_times.size() - 1, size_t(0.95 * double(recipe_times.size())))];
+    const std::string name = EnumName(arithmetic);
+    const std::string suffix = arithmetic == FieldArithmetic::kDense ? "" : "_" + name;
+    std::printf("INFO recipe plan (3 members, standoff approach, fingers counted, field_arithmetic %s): %s\n",
+                name.c_str(), summary.BriefReport().c_str());
+    std::printf("METRIC recipe%s_share_observe %.3f\n", suffix.c_str(), sum.observe_s / sum.total_s);
+    std::printf("METRIC recipe%s_share_optimize %.3f\n", suffix.c_str(), sum.optimize_s / sum.total_s);
+    std::printf("METRIC recipe%s_share_approach %.3f\n", suffix.c_str(), sum.approach_s / sum.total_s);
+    std::printf("METRIC recipe%s_share_ik_check %.3f\n", suffix.c_str(), (sum.ik_s + sum.check_s) / sum.total_s);
+    std::printf("RESULT recipe_plan_median_t1%s %.6g s (%d plans)\n", suffix.c_str(), recipe_median, recipe_plans);
+    std::printf("RESULT recipe_plan_p95_t1%s %.6g s\n", suffix.c_str(), recipe_p95);
   }
-  std::filesystem::remove_all(dir);
-  std::sort(recipe_times.begin(), recipe_times.end());
-  const double recipe_median = recipe_times[recipe_times.size() / 2];
-  const double recipe_p95 = recipe_times[std::min(recipe_times.size() - 1, size_t(0.95 * double(recipe_times.size())))];
-  std::printf("INFO recipe plan (3 members, standoff approach, fingers counted): %s\n", summary.BriefReport().c_str());
-  std::printf("METRIC recipe_share_observe %.3f\n", sum.observe_s / sum.total_s);
-  std::printf("METRIC recipe_share_optimize %.3f\n", sum.optimize_s / sum.total_s);
-  std::printf("METRIC recipe_share_approach %.3f\n", sum.approach_s / sum.total_s);
-  std::printf("METRIC recipe_share_ik_check %.3f\n", (sum.ik_s + sum.check_s) / sum.total_s);
-  std::printf("RESULT recipe_plan_median_t1 %.6g s (%d plans)\n", recipe_median, recipe_plans);
-  std::printf("RESULT recipe_plan_p95_t1 %.6g s\n", recipe_p95);
 
   // The field's pass for n hand poses: batched (each member's weights read once) against n
   // one-pose passes, the three members of the recipe's field.
   {
-    GraspFieldEvaluator evaluator(*recipe.field);
     const std::vector<float> latent(768, 0.01f);
+    for (const FieldArithmetic arithmetic : {FieldArithmetic::kSparse, FieldArithmetic::kSparseBf16}) {
+      GraspFieldEvaluator evaluator(*recipe.field);
+      evaluator.SetLatent(latent.data());
+      evaluator.SetArithmetic(arithmetic);
+      const Eigen::Isometry3d pose(Eigen::Translation3d(0.0, 0.02, 0.1));
+      Twist twist;
+      const int reps = 200;
+      const double t = bench::Now();
+      for (int r = 0; r < reps; ++r) evaluator.MeanDistanceWithWristGradient(pose, &twist);
+      std::printf("METRIC field_pass_1_pose_%s %.3f ms\n", EnumName(arithmetic), 1e3 * (bench::Now() - t) / reps);
+    }
+    GraspFieldEvaluator evaluator(*recipe.field);
     evaluator.SetLatent(latent.data());
     for (int n : {1, 2, 4, 8}) {
       std::vector<Eigen::Isometry3d> poses;

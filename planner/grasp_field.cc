@@ -5,6 +5,8 @@
 #endif
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 
 #include "core/error.h"
 #include "core/hdf5_file.h"
@@ -148,7 +150,109 @@ void DispatchBackward(int n, const float* w, int64_t out, int64_t in, const floa
   TransposedTimesColumns<N>(w, out, in, dy, dx);
 }
 
+// acc[c, end) += sum over r < count of coef[r] * m[rows[r] * width + c, end) (m row-major, float
+// or bfloat16), each column summed in the order of `rows` with one fused multiply-add per term, so
+// the vector and scalar paths, and any split of the columns, give the same numbers. (Splitting the
+// columns between the two cores, one fork-join per layer, was measured 2026-12-25: 1.14x for
+// float32 weights and slower for bfloat16 ones, so the passes run on the caller's thread.)
+inline float Bf16ToFloat(uint16_t v) {
+  const uint32_t bits = uint32_t(v) << 16;
+  float f;
+  std::memcpy(&f, &bits, sizeof f);
+  return f;
+}
+inline float ToFloat(float v) { return v; }
+inline float ToFloat(uint16_t v) { return Bf16ToFloat(v); }
+#ifdef __AVX512F__
+inline __m512 Load16(const float* p) { return _mm512_loadu_ps(p); }
+inline __m512 Load16(const uint16_t* p) {
+  const __m256i half = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+  return _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_cvtepu16_epi32(half), 16));
+}
+#endif
+
+template <typename T>
+void AccumulateRows(const T* m, int64_t width, int64_t c, int64_t end, const int32_t* rows, const float* coef,
+                    int64_t count, float* acc) {
+#ifdef __AVX512F__
+  constexpr int kTile = 16;      // 16 accumulators of 16 floats: 256 columns per sweep over the rows
+  constexpr int64_t kAhead = 8;  // rows (measured 2026-12-25: 4-8 ahead 15-20% faster than none)
+  for (; c + 16 * kTile <= end; c += 16 * kTile) {
+    __m512 a[kTile];
+    for (int t = 0; t < kTile; ++t) a[t] = _mm512_loadu_ps(acc + c + 16 * t);
+    for (int64_t r = 0; r < count; ++r) {
+      const T* row = m + int64_t(rows[r]) * width + c;
+      if (r + kAhead < count) {  // the open rows are irregular: fetch the one kAhead on ahead
+        const char* next = reinterpret_cast<const char*>(m + int64_t(rows[r + kAhead]) * width + c);
+        for (size_t b = 0; b < 16 * kTile * sizeof(T); b += 64) _mm_prefetch(next + b, _MM_HINT_T0);
+      }
+      const __m512 s = _mm512_set1_ps(coef[r]);
+      for (int t = 0; t < kTile; ++t) a[t] = _mm512_fmadd_ps(Load16(row + 16 * t), s, a[t]);
+    }
+    for (int t = 0; t < kTile; ++t) _mm512_storeu_ps(acc + c + 16 * t, a[t]);
+  }
+  for (; c + 16 <= end; c += 16) {
+    __m512 a = _mm512_loadu_ps(acc + c);
+    for (int64_t r = 0; r < count; ++r)
+      a = _mm512_fmadd_ps(Load16(m + int64_t(rows[r]) * width + c), _mm512_set1_ps(coef[r]), a);
+    _mm512_storeu_ps(acc + c, a);
+  }
+#endif
+  for (; c < end; ++c) {
+    float sum = acc[c];
+    for (int64_t r = 0; r < count; ++r) sum = std::fma(ToFloat(m[int64_t(rows[r]) * width + c]), coef[r], sum);
+    acc[c] = sum;
+  }
+}
+
+// Round to the nearest bfloat16, ties to even.
+uint16_t FloatToBf16(float f) {
+  uint32_t bits;
+  std::memcpy(&bits, &f, sizeof bits);
+  bits += 0x7FFFu + ((bits >> 16) & 1u);
+  return uint16_t(bits >> 16);
+}
+
 }  // namespace
+
+const std::vector<SparseLayers>& GraspField::Sparse(FieldArithmetic arithmetic) const {
+  NGDF_CHECK(arithmetic != FieldArithmetic::kDense, "the dense arithmetic has no sparse layers");
+  const int which = arithmetic == FieldArithmetic::kSparse ? 0 : 1;
+  std::call_once(sparse_->once[which], [&] {
+    const std::vector<LinearSlot>& slots = layout_.layers();
+    for (const ParameterVector<float>& params : members_) {
+      SparseLayers member;
+      for (size_t l = 1; l < slots.size(); ++l) {
+        const LinearSlot& slot = slots[l];
+        NGDF_CHECK_INPUT(!slot.weight_norm, "the field arithmetic " << EnumName(arithmetic)
+                                                                    << " needs folded weights (an exported field)");
+        SparseLayers::Layer layer;
+        layer.in = slot.in;
+        layer.out = slot.out;
+        layer.bias = params.data() + slot.bias;
+        const float* w = params.data() + slot.weight;  // out x in, row-major
+        if (which == 0) {
+          layer.backward = w;
+          layer.forward.resize(size_t(slot.in * slot.out));
+          for (int64_t i = 0; i < slot.out; ++i)
+            for (int64_t k = 0; k < slot.in; ++k) layer.forward[size_t(k * slot.out + i)] = w[i * slot.in + k];
+        } else {
+          layer.forward_bf16.resize(size_t(slot.in * slot.out));
+          layer.backward_bf16.resize(size_t(slot.in * slot.out));
+          for (int64_t i = 0; i < slot.out; ++i)
+            for (int64_t k = 0; k < slot.in; ++k) {
+              const uint16_t v = FloatToBf16(w[i * slot.in + k]);
+              layer.forward_bf16[size_t(k * slot.out + i)] = v;
+              layer.backward_bf16[size_t(i * slot.in + k)] = v;
+            }
+        }
+        member.layers.push_back(std::move(layer));
+      }
+      sparse_->members[which].push_back(std::move(member));
+    }
+  });
+  return sparse_->members[which];
+}
 
 GraspFieldEvaluator::GraspFieldEvaluator(const GraspField& field, int64_t max_batch)
     : field_(field), workspace_(field.layout(), max_batch) {
@@ -182,6 +286,75 @@ void GraspFieldEvaluator::SetLatent(const float* latent) {
   have_latent_ = true;
 }
 
+void GraspFieldEvaluator::SetArithmetic(FieldArithmetic arithmetic) {
+  if (arithmetic != FieldArithmetic::kDense) (void)field_.Sparse(arithmetic);  // made now, and checked
+  arithmetic_ = arithmetic;
+}
+
+float GraspFieldEvaluator::SparsePass(const SparseLayers& member, const float* first_preactivation,
+                                      float* hidden0_grad) {
+  const std::vector<SparseLayers::Layer>& layers = member.layers;
+  const bool bf16 = arithmetic_ == FieldArithmetic::kSparseBf16;
+  const size_t count = layers.size();
+  open_.resize(count);
+  open_values_.resize(count);
+  auto gather_open = [&](const float* values, int64_t n, size_t l) {
+    open_[l].clear();
+    open_values_[l].clear();
+    for (int64_t i = 0; i < n; ++i)
+      if (values[i] > 0.0f) {
+        open_[l].push_back(int32_t(i));
+        open_values_[l].push_back(values[i]);
+      }
+  };
+  gather_open(first_preactivation, layers[0].in, 0);
+  for (size_t l = 0; l < count; ++l) {
+    const SparseLayers::Layer& layer = layers[l];
+    sparse_y_.assign(layer.bias, layer.bias + layer.out);
+    const int64_t n = int64_t(open_[l].size());
+    if (bf16)
+      AccumulateRows(layer.forward_bf16.data(), layer.out, 0, layer.out, open_[l].data(), open_values_[l].data(), n,
+                     sparse_y_.data());
+    else
+      AccumulateRows(layer.forward.data(), layer.out, 0, layer.out, open_[l].data(), open_values_[l].data(), n,
+                     sparse_y_.data());
+    if (l + 1 < count) gather_open(sparse_y_.data(), layer.out, l + 1);
+  }
+  // The output: softplus (or none) of the last layer, its mean; d mean / d pre-activation.
+  const SparseLayers::Layer& last = layers.back();
+  const bool softplus = rest_->config().output_activation == OutputActivation::kSoftplus;
+  std::vector<int32_t>& rows = output_rows_;  // every output has a gradient
+  rows.resize(size_t(last.out));
+  sparse_coef_.resize(size_t(last.out));
+  float sum = 0;
+  for (int64_t i = 0; i < last.out; ++i) {
+    const float z = sparse_y_[size_t(i)];
+    sum += softplus ? Softplus(z) : z;
+    rows[size_t(i)] = int32_t(i);
+    sparse_coef_[size_t(i)] = (softplus ? SoftplusDerivative(z) : 1.0f) / float(last.out);
+  }
+  for (size_t l = count; l-- > 0;) {
+    const SparseLayers::Layer& layer = layers[l];
+    // Rows: the layer's outputs with a gradient (every output of the last layer; the open units of
+    // a hidden one, whose gradient is the next layer's input gradient at them).
+    const std::vector<int32_t>& out_rows = l + 1 == count ? rows : open_[l + 1];
+    if (l + 1 < count) {
+      sparse_coef_.resize(out_rows.size());
+      for (size_t r = 0; r < out_rows.size(); ++r) sparse_coef_[r] = sparse_dx_[size_t(out_rows[r])];
+    }
+    sparse_dx_next_.assign(size_t(layer.in), 0.0f);
+    float* dx = sparse_dx_next_.data();
+    const int64_t n = int64_t(out_rows.size());
+    if (bf16)
+      AccumulateRows(layer.backward_bf16.data(), layer.in, 0, layer.in, out_rows.data(), sparse_coef_.data(), n, dx);
+    else
+      AccumulateRows(layer.backward, layer.in, 0, layer.in, out_rows.data(), sparse_coef_.data(), n, dx);
+    sparse_dx_.swap(sparse_dx_next_);
+  }
+  std::copy(sparse_dx_.begin(), sparse_dx_.end(), hidden0_grad);
+  return sum / float(last.out);
+}
+
 float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float* pose_gradient) {
   NGDF_CHECK(have_latent_, "call SetLatent before MeanDistanceWithPoseGradient");
   const LinearSlot& first = field_.layout().layers()[0];
@@ -197,15 +370,25 @@ float GraspFieldEvaluator::MeanDistanceWithPoseGradient(const float* pose, float
         params + first.weight, first.out, first.in);
     first_preactivation_.noalias() = weight.leftCols(features) * pose_vector;
     first_preactivation_ += latent_biases_[size_t(m)];
-    rest_workspace_->input().col(0) = first_preactivation_.cwiseMax(0.0f);
-    const float* rest_params = params + rest_offset_;
-    MlpForward(*rest_, rest_params, *rest_workspace_, 1);
-    rest_workspace_->output_grad().col(0).setConstant(1.0f / float(rest_->config().output_dim));
-    MlpBackward<float>(*rest_, rest_params, *rest_workspace_, 1, nullptr, true);
-    const Eigen::VectorXf masked =
-        (first_preactivation_.array() > 0.0f).select(rest_workspace_->input_grad().col(0).array(), 0.0f).matrix();
+    const float* hidden_grad = nullptr;
+    if (arithmetic_ == FieldArithmetic::kDense) {
+      rest_workspace_->input().col(0) = first_preactivation_.cwiseMax(0.0f);
+      const float* rest_params = params + rest_offset_;
+      MlpForward(*rest_, rest_params, *rest_workspace_, 1);
+      rest_workspace_->output_grad().col(0).setConstant(1.0f / float(rest_->config().output_dim));
+      MlpBackward<float>(*rest_, rest_params, *rest_workspace_, 1, nullptr, true);
+      hidden_grad = rest_workspace_->input_grad().col(0).data();
+      distance += rest_workspace_->output().col(0).mean();
+    } else {
+      sparse_hidden_grad_.resize(first.out);
+      distance +=
+          SparsePass(field_.Sparse(arithmetic_)[size_t(m)], first_preactivation_.data(), sparse_hidden_grad_.data());
+      hidden_grad = sparse_hidden_grad_.data();
+    }
+    const Eigen::VectorXf masked = (first_preactivation_.array() > 0.0f)
+                                       .select(Eigen::Map<const Eigen::VectorXf>(hidden_grad, first.out).array(), 0.0f)
+                                       .matrix();
     gradient.noalias() += weight.leftCols(features).transpose() * masked;
-    distance += rest_workspace_->output().col(0).mean();
   }
   const float scale = 1.0f / float(field_.members());
   gradient *= scale;
@@ -323,6 +506,13 @@ void GraspFieldEvaluator::MeanDistancesWithWristGradients(const std::vector<Eige
   distances->assign(size_t(n), 0.0);
   twist_gradients->resize(size_t(n));
   if (n == 0) return;
+  if (arithmetic_ != FieldArithmetic::kDense) {
+    // The sparse pass's open units differ from pose to pose: one pass each.
+    for (int64_t i = 0; i < n; ++i)
+      (*distances)[size_t(i)] =
+          MeanDistanceWithWristGradient(frame_from_wrists[size_t(i)], &(*twist_gradients)[size_t(i)]);
+    return;
+  }
   bool folded = true;
   for (const LinearSlot& slot : rest_->layers()) folded = folded && !slot.weight_norm;
   const LinearSlot& first = field_.layout().layers()[0];

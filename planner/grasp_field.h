@@ -9,9 +9,11 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/geometry.h"
 #include "field/model_file.h"
 #include "models/mlp.h"
@@ -21,6 +23,36 @@ namespace ngdf {
 
 // The exported file's root attributes (field/model_file.h owns the schema).
 using GraspFieldInfo = ModelInfo;
+
+// How the evaluator's one-pose pass (the planner's and the level set's call) multiplies by the
+// hidden layers. The pass reads every weight of the network twice (forward and backward), so it is
+// bound by reading them; the sparse passes read only the rows of units a ReLU left open (about half
+// of them): the forward pass from a transposed copy of each layer's weights, the backward pass
+// from the weights themselves, both as sums of rows over the open units in index order.
+enum class FieldArithmetic : int8_t {
+  kDense,       // Eigen's products over every unit (the results published before 2026-12-25)
+  kSparse,      // float32 weights, closed units skipped: the same sums in another order
+  kSparseBf16,  // weights rounded to bfloat16 (8 significant bits), sums in float32: half the bytes again
+};
+template <>
+struct EnumTable<FieldArithmetic> {
+  static constexpr std::pair<FieldArithmetic, const char*> kNames[] = {{FieldArithmetic::kDense, "dense"},
+                                                                       {FieldArithmetic::kSparse, "sparse"},
+                                                                       {FieldArithmetic::kSparseBf16, "sparse_bf16"}};
+};
+
+// One member's hidden and output layers (layers 1..L) laid out for the sparse passes.
+struct SparseLayers {
+  struct Layer {
+    int64_t in = 0, out = 0;
+    const float* bias = nullptr;
+    std::vector<float> forward;           // kSparse: W^T (in x out, row-major)
+    const float* backward = nullptr;      // kSparse: W (out x in, row-major), the member's own
+    std::vector<uint16_t> forward_bf16;   // kSparseBf16: W^T rounded
+    std::vector<uint16_t> backward_bf16;  // kSparseBf16: W rounded
+  };
+  std::vector<Layer> layers;
+};
 
 class GraspField {
  public:
@@ -49,12 +81,21 @@ class GraspField {
   bool has_encoder() const { return encoder_ != nullptr; }
   std::vector<float> Embed(const float* points, int64_t count) const;
 
+  // The members' layers for a sparse arithmetic, made on first use (thread-safe; the field
+  // stays constant to its users). Needs folded weights (an exported field).
+  const std::vector<SparseLayers>& Sparse(FieldArithmetic arithmetic) const;
+
  private:
   MlpLayout layout_;
   std::vector<ParameterVector<float>> members_;
   GraspFieldInfo info_;
   std::shared_ptr<const VnEncoderLayout> encoder_;
   std::vector<float> encoder_params_;
+  struct SparseCache {
+    std::once_flag once[2];
+    std::vector<SparseLayers> members[2];
+  };
+  std::shared_ptr<SparseCache> sparse_ = std::make_shared<SparseCache>();
 };
 
 class GraspFieldEvaluator {
@@ -70,6 +111,9 @@ class GraspFieldEvaluator {
   // The planner's call: the latent stays fixed while the pose moves, so its share of the first
   // layer (W0[:, pose:] latent + b0) is computed once here...
   void SetLatent(const float* latent);
+  // The one-pose pass's arithmetic (default kDense); the sparse ones need folded weights.
+  void SetArithmetic(FieldArithmetic arithmetic);
+  FieldArithmetic arithmetic() const { return arithmetic_; }
   // ...and each pose then costs the pose columns of the first layer plus the rest of the network.
   // Returns the mean distance; writes d mean / d pose features (pose_features() values).
   float MeanDistanceWithPoseGradient(const float* pose, float* pose_gradient);
@@ -106,6 +150,15 @@ class GraspFieldEvaluator {
   // The twist gradient of a wrist pose from the gradient of its pose features.
   Eigen::Matrix<double, 6, 1> TwistGradient(const float* features, const float* feature_gradient) const;
   bool have_latent_ = false;
+  FieldArithmetic arithmetic_ = FieldArithmetic::kDense;
+  // The sparse pass of one member from the first layer's pre-activation: the mean distance, and
+  // d mean / d hidden0 (unmasked by the first ReLU, as RestPass).
+  float SparsePass(const SparseLayers& member, const float* first_preactivation, float* hidden0_grad);
+  std::vector<std::vector<int32_t>> open_;  // per layer input: the open units, in order
+  std::vector<std::vector<float>> open_values_;
+  std::vector<int32_t> output_rows_;
+  std::vector<float> sparse_y_, sparse_dx_, sparse_dx_next_, sparse_coef_;
+  Eigen::VectorXf sparse_hidden_grad_;
 };
 
 }  // namespace ngdf

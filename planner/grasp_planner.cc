@@ -324,6 +324,7 @@ FieldGraspPlanner::FieldGraspPlanner(const GraspField& field, const GraspPlanner
                                      FieldPlannerConfig config)
     : field_(field), options_(options), config_(std::move(config)), evaluator_(field), data_(Panda().model) {
   if (const std::string message = options_.Check(""); !message.empty()) throw InputError(config_.name + ": " + message);
+  evaluator_.SetArithmetic(options_.field_arithmetic);
 }
 
 PlanSummary FieldGraspPlanner::Plan(const GraspPlanningProblem& problem, const Termination& termination) {

@@ -56,6 +56,7 @@ struct GraspPlannerOptions {
   double max_penetration_m = 0.01;
   int64_t check_substeps = 4;
   double time_budget_s = 0.0;
+  FieldArithmetic field_arithmetic = FieldArithmetic::kDense;
 
   template <class V>
   void Visit(V& v) {
@@ -102,6 +103,11 @@ struct GraspPlannerOptions {
     v("time_budget_s", time_budget_s,
       "wall-clock budget of one plan, restarts and standoff approach included (s; 0 = none); a plan cut short "
       "that fails the checks is returned as time_limit");
+    v("field_arithmetic", field_arithmetic,
+      "the field's products in the plan: dense (every unit, the results published before 2026-12-25), sparse (only "
+      "the units a ReLU left open, float32: the same sums in another order, about half the weights read) or "
+      "sparse_bf16 (the same with the weights rounded to bfloat16: half the bytes again, distances to about 1e-3 of "
+      "their size)");
   }
   // "" when valid, else a message naming `prefix` + the bad key.
   std::string Check(const std::string& prefix) const;

@@ -110,7 +110,9 @@ class PlanStage : public StageWithOptions<PlanStageOptions> {
 
  protected:
   // 0.1.0, 2026-12-24: one plan per trial is the stage as it was.
-  std::vector<std::string> LateOptions() const override { return {"restarts", "restart_angle_deg"}; }
+  std::vector<std::string> LateOptions() const override {
+    return {"restarts", "restart_angle_deg", "field_arithmetic"};
+  }
 };
 
 std::unique_ptr<Stage> MakePlanStage();

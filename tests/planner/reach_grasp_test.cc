@@ -6,8 +6,10 @@
 #include <cmath>
 
 #include "core/geometry.h"
+#include "field/model_file.h"
 #include "planner/levelset.h"
 #include "planner/reach_grasp.h"
+#include "tests/test_util.h"
 
 namespace ngdf {
 namespace {
@@ -96,6 +98,66 @@ TEST(FieldGoal, ABatchOfPosesGivesTheOnePoseValuesToFloatRounding) {
   many.Evaluate(hands, &costs, &gradients);
   Twist g;
   EXPECT_NEAR(costs[1], single.Evaluate(hands[1], &g), 1e-5);
+}
+
+// Two members of 272-wide hidden layers, loaded as an ensemble: the sparse passes' 256-column
+// sweeps, their 16-column rest and the 6 outputs' scalar columns all run.
+TEST(FieldArithmetic, TheSparsePassesGiveTheDensePassToTheirRounding) {
+  testing::ScratchDir dir("sparse_field");
+  std::vector<std::filesystem::path> paths;
+  for (uint64_t seed : {4u, 5u}) {
+    ModelRecord record;
+    record.info.latent = LatentSource::kZero;
+    record.info.latent_dim = 6;
+    record.decoder.input_dim = 7 + 6;
+    record.decoder.hidden_width = 272;
+    record.decoder.hidden_layers = 3;
+    record.decoder.weight_norm_layers.clear();
+    const MlpLayout layout(record.decoder);
+    record.decoder_params = ParameterVector<float>(layout.parameter_count());
+    InitializeMlp(layout, seed, record.decoder_params.data());
+    Random random(seed + 2);
+    for (int64_t i = 0; i < layout.parameter_count(); ++i)
+      record.decoder_params.data()[i] += float(0.3 * (random.Uniform() - 0.5));
+    paths.push_back(dir / ("member_" + std::to_string(seed) + ".h5"));
+    WriteModelFile(paths.back(), record);
+  }
+  const GraspField field = GraspField::LoadEnsemble(paths);
+  ASSERT_EQ(field.members(), 2);
+  const std::vector<float> latent{0.1f, -0.2f, 0.05f, 0.3f, -0.1f, 0.2f};
+  GraspFieldEvaluator dense(field), sparse(field), bf16(field);
+  dense.SetLatent(latent.data());
+  sparse.SetLatent(latent.data());
+  bf16.SetLatent(latent.data());
+  sparse.SetArithmetic(FieldArithmetic::kSparse);
+  bf16.SetArithmetic(FieldArithmetic::kSparseBf16);
+  EXPECT_EQ(sparse.arithmetic(), FieldArithmetic::kSparse);
+  std::vector<Eigen::Isometry3d> wrists;
+  for (int i = 0; i < 6; ++i)
+    wrists.push_back(MakeIsometry(RotationY(0.5 * i) * RotationZ(0.3 * i), Eigen::Vector3d(0.02 * i, -0.03, 0.05)));
+  for (const Eigen::Isometry3d& wrist : wrists) {
+    Twist gd, gs, gb;
+    const double d = dense.MeanDistanceWithWristGradient(wrist, &gd);
+    const double s = sparse.MeanDistanceWithWristGradient(wrist, &gs);
+    const double b = bf16.MeanDistanceWithWristGradient(wrist, &gb);
+    ASSERT_GT(gd.norm(), 1e-3);
+    EXPECT_NEAR(s, d, 1e-5 * (1 + std::abs(d)));
+    EXPECT_LT((gs - gd).norm(), 1e-4 * gd.norm());
+    // bfloat16 weights: 8 significant bits each. This random field's slope is a small difference of
+    // large terms (measured: distances within 1.2e-4 of 0.85, slopes within 7% of theirs).
+    EXPECT_NEAR(b, d, 0.01 * std::abs(d));
+    EXPECT_LT((gb - gd).norm(), 0.1 * gd.norm());
+    EXPECT_NE(b, s);
+  }
+  // The batched call in a sparse arithmetic is the one-pose call, pose by pose, exactly.
+  std::vector<double> costs;
+  std::vector<Twist> twists;
+  sparse.MeanDistancesWithWristGradients(wrists, &costs, &twists);
+  for (size_t i = 0; i < wrists.size(); ++i) {
+    Twist g;
+    EXPECT_EQ(costs[i], sparse.MeanDistanceWithWristGradient(wrists[i], &g));
+    EXPECT_EQ(twists[i], g);
+  }
 }
 
 TEST(InitialIk, TargetIsBehindTheCloudAlongTheStartApproach) {
