@@ -12,21 +12,21 @@
 #include <optional>
 
 #include "core/atomic_file.h"
-#include "core/clouds_file.h"
 #include "core/error.h"
-#include "core/geometry.h"
 #include "core/hash.h"
-#include "core/hdf5_file.h"
-#include "core/mesh.h"
-#include "core/mesh_io.h"
 #include "core/progress.h"
+#include "geometry/geometry.h"
+#include "geometry/mesh.h"
+#include "geometry/sdf_grid.h"
+#include "io/clouds_file.h"
+#include "io/hdf5_file.h"
+#include "io/mesh_io.h"
+#include "io/sdf_file.h"
 #include "perception/capture.h"
 #include "physics/shake.h"
 #include "pipeline/options.h"
 #include "pipeline/recipe.h"
 #include "planner/grasp_planner.h"
-#include "planner/sdf_grid.h"
-#include "stages/perceive/perceive.h"
 #include "viz/reach_picture.h"
 
 namespace ngdf {
@@ -132,7 +132,7 @@ int RunPerceive(const CaptureArguments& args) {
   const Capture capture = LoadCapture(args.input, args.intrinsics);
   const double load_seconds = SecondsSince(clock);
   Perception p;
-  nlohmann::json report = PerceiveInto(dir, capture, options, true, &p);
+  nlohmann::json report = PerceiveInto(dir, capture, options, OptionsToJson(options), true, &p);
   report["seconds"]["load"] = load_seconds;
   const nlohmann::json& t = report["seconds"];
   std::cout << capture.source << ": " << p.segmentation.summary.Report() << "\nsurface: " << p.surface_summary.Report()

@@ -6,12 +6,12 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
-#include "core/clouds_file.h"
 #include "core/error.h"
-#include "core/hdf5_file.h"
-#include "core/occupancy_file.h"
 #include "core/strings.h"
 #include "core/thread_pool.h"
+#include "io/clouds_file.h"
+#include "io/hdf5_file.h"
+#include "io/occupancy_file.h"
 #include "pipeline/manifest.h"
 #include "pipeline/runner.h"
 #include "stages/register.h"

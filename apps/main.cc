@@ -13,13 +13,13 @@
 #include "apps/inspect.h"
 #include "core/allocator.h"
 #include "core/atomic_file.h"
-#include "core/communicator.h"
 #include "core/error.h"
-#include "core/hdf5_file.h"
 #include "core/log.h"
 #include "core/strings.h"
 #include "core/thread_pool.h"
 #include "core/version.h"
+#include "distributed/communicator.h"
+#include "io/hdf5_file.h"
 #include "pipeline/runner.h"
 #include "planner/grasp_planner.h"
 #include "stages/register.h"
@@ -482,7 +482,7 @@ int main(int argc, char** argv) {
   const int code = RunOnThisRank(argc, argv);
   ngdf::StopWorld();
   if (ngdf::Hdf5HasUnclosableFiles()) {
-    // HDF5's exit cleanup would crash on the file it could not close (core/hdf5_file.h).
+    // HDF5's exit cleanup would crash on the file it could not close (io/hdf5_file.h).
     std::cout.flush();
     std::cerr.flush();
     std::fflush(nullptr);

@@ -2,14 +2,14 @@
 # scripts/bench.sh runs them beside the Python peers of shared/bench/peers in the same run.
 add_library(ngdf_bench_util STATIC bench_util.cc)
 target_include_directories(ngdf_bench_util PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ngdf_bench_util PUBLIC ngdf_core)
+target_link_libraries(ngdf_bench_util PUBLIC ngdf_rendering ngdf_io ngdf_distributed)
 target_compile_definitions(ngdf_bench_util PRIVATE NGDF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(render_bench render_bench.cc)
 target_link_libraries(render_bench PRIVATE ngdf_bench_util ngdf_stages)
 
 add_executable(nn_label_bench nn_label_bench.cc)
-target_link_libraries(nn_label_bench PRIVATE ngdf_bench_util ngdf_core)
+target_link_libraries(nn_label_bench PRIVATE ngdf_bench_util ngdf_io ngdf_distributed)
 
 add_executable(shake_bench shake_bench.cc)
 target_link_libraries(shake_bench PRIVATE ngdf_bench_util ngdf_physics ngdf_stages)
@@ -30,7 +30,7 @@ if(NGDF_OPENBLAS_LIBRARY AND NGDF_OPENBLAS_INCLUDE)
 endif()
 
 add_executable(encoder_bench encoder_bench.cc)
-target_link_libraries(encoder_bench PRIVATE ngdf_models ngdf_core)
+target_link_libraries(encoder_bench PRIVATE ngdf_models ngdf_io ngdf_distributed)
 
 add_executable(positive_robustness_bench positive_robustness_bench.cc)
 target_link_libraries(positive_robustness_bench PRIVATE ngdf_bench_util ngdf_physics)

@@ -4,9 +4,9 @@
 #include <thread>
 
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/hdf5_file.h"
-#include "core/mesh_io.h"
+#include "geometry/geometry.h"
+#include "io/hdf5_file.h"
+#include "io/mesh_io.h"
 
 namespace ngdf::bench {
 

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <string>
 
-#include "core/object_file.h"
+#include "io/object_file.h"
 
 namespace ngdf::bench {
 

@@ -15,8 +15,8 @@
 
 #include "bench/bench_util.h"
 #include "bench/trainer_fixtures.h"
-#include "core/communicator.h"
 #include "core/random.h"
+#include "distributed/communicator.h"
 #include "trainer/data_parallel.h"
 #include "trainer/trainer.h"
 

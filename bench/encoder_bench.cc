@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "core/allocator.h"
-#include "core/geometry.h"
 #include "core/progress.h"
 #include "core/random.h"
+#include "geometry/geometry.h"
 #include "models/occupancy_decoder.h"
 #include "models/thread_team.h"
 #include "models/vn_encoder.h"

@@ -8,9 +8,9 @@
 #include <cstdlib>
 
 #include "bench/bench_util.h"
-#include "core/geometry.h"
-#include "core/nearest_grasp.h"
 #include "core/thread_pool.h"
+#include "geometry/geometry.h"
+#include "geometry/nearest_grasp.h"
 
 using namespace ngdf;
 

@@ -21,12 +21,12 @@
 #include "bench/bench_util.h"
 #include "core/random.h"
 #include "field/model_file.h"
+#include "geometry/procedural_shapes.h"
+#include "geometry/sdf_grid.h"
 #include "planner/grasp_field.h"
 #include "planner/grasp_planner.h"
 #include "planner/reach_grasp.h"
-#include "planner/sdf_grid.h"
 #include "planner/trajectory_optimizer.h"
-#include "stages/ingest/procedural_shapes.h"
 
 using namespace ngdf;
 

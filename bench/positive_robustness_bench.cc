@@ -7,13 +7,13 @@
 #include <cstdlib>
 
 #include "bench/bench_util.h"
-#include "core/control_points.h"
-#include "core/geometry.h"
-#include "core/gripper.h"
-#include "core/object_file.h"
-#include "core/queries_file.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
+#include "geometry/control_points.h"
+#include "geometry/geometry.h"
+#include "geometry/gripper.h"
+#include "io/object_file.h"
+#include "io/queries_file.h"
 #include "physics/shake.h"
 
 using namespace ngdf;

@@ -6,7 +6,7 @@
 
 #include "bench/bench_util.h"
 #include "core/thread_pool.h"
-#include "stages/render/render.h"
+#include "rendering/cloud_render.h"
 
 using namespace ngdf;
 

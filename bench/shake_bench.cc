@@ -12,8 +12,8 @@
 
 #include "bench/bench_util.h"
 #include "core/thread_pool.h"
+#include "physics/grasp_filter.h"
 #include "physics/shake.h"
-#include "stages/filter/filter.h"
 
 using namespace ngdf;
 

@@ -47,7 +47,7 @@ target_include_directories(ngdf_hdf5 INTERFACE $<BUILD_INTERFACE:${HDF5_INCLUDE_
 target_link_libraries(ngdf_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
 target_compile_definitions(ngdf_hdf5 INTERFACE ${HDF5_DEFINITIONS})
 
-# MPI (optional): data-parallel training (core/communicator.cc, the only file that includes
+# MPI (optional): data-parallel training (distributed/communicator.cc, the only file that includes
 # mpi.h). Without it the build works and an MPI launch of several ranks is refused.
 add_library(ngdf_mpi INTERFACE)
 set(NGDF_HAVE_MPI OFF)

@@ -3,7 +3,7 @@ set(NGDF_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/ngdf)
 set(NGDF_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/ngdf)
 
 # ngdf_add_library(NAME SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
-# One library per module folder; includes are rooted at the repository ("core/mesh.h") in the
+# One library per module folder; includes are rooted at the repository ("geometry/mesh.h") in the
 # build tree and at <prefix>/include/ngdf once installed. ngdf_<module> is also ngdf::<module>,
 # the name find_package(ngdf) gives it; `cmake --install` puts it in the ngdfTargets export.
 function(ngdf_add_library name)

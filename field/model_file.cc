@@ -3,10 +3,10 @@
 #include <cmath>
 #include <sstream>
 
-#include "core/control_points.h"
 #include "core/error.h"
-#include "core/hdf5_file.h"
 #include "field/tensor_io.h"
+#include "geometry/control_points.h"
+#include "io/hdf5_file.h"
 
 namespace ngdf {
 

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "core/geometry.h"
 #include "field/network_frame.h"
+#include "geometry/geometry.h"
 #include "models/mlp.h"
 #include "models/vn_encoder.h"
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/error.h"
-#include "core/geometry.h"
+#include "geometry/geometry.h"
 
 namespace ngdf {
 

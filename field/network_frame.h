@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "core/clouds_file.h"
 #include "core/enum_names.h"
+#include "io/clouds_file.h"
 
 namespace ngdf {
 

@@ -3,7 +3,7 @@
 #include <cstring>
 
 #include "core/error.h"
-#include "core/hdf5_file.h"
+#include "io/hdf5_file.h"
 
 namespace ngdf {
 

@@ -9,7 +9,7 @@
 # test). Fixing it keeps PCL's inline code and the library on one allocator in every build.
 ngdf_add_library(ngdf_perception
   SOURCES depth_image.cc segmentation.cc surface.cc capture.cc pcl_kernels.cc
-  PUBLIC_DEPS ngdf_core
+  PUBLIC_DEPS ngdf_io
   PRIVATE_DEPS ${OpenCV_LIBS} ${PCL_LIBS} ${CHOLMOD_LIBRARY} nlohmann_json::nlohmann_json)
 target_include_directories(ngdf_perception SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR})
 set_source_files_properties(pcl_kernels.cc PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic;-Wno-array-bounds"

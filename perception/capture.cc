@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -11,12 +12,14 @@
 #include <nlohmann/json.hpp>
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/mesh_io.h"
-#include "core/point_cloud_io.h"
 #include "core/progress.h"
 #include "core/random.h"
 #include "core/strings.h"
+#include "geometry/geometry.h"
+#include "geometry/sdf_grid.h"
+#include "io/mesh_io.h"
+#include "io/point_cloud_io.h"
+#include "io/sdf_file.h"
 
 namespace ngdf {
 namespace {
@@ -287,6 +290,57 @@ void WritePerception(const fs::path& dir, const Capture& capture, const Percepti
   CommitFileAtomic(dir / "cloud.h5", [&](const fs::path& t) { WriteCloudsFile(t, record); });
   CommitFileAtomic(dir / "surface.obj", [&](const fs::path& t) { SaveMeshObj(p.surface, t); });
   if (capture.has_image) DrawSteps(dir / "perceive.png", capture, p);
+}
+
+namespace {
+
+nlohmann::json Report(const Capture& capture, const nlohmann::json& options, const Perception& p, const SdfGrid& sdf) {
+  const SegmentSummary& s = p.segmentation.summary;
+  return {{"source", std::filesystem::absolute(capture.source).string()},
+          {"options", options},
+          {"segmentation",
+           {{"input_points", s.input_points},
+            {"cropped_points", s.cropped_points},
+            {"plane_inliers", s.plane_inliers},
+            {"voxel_points", s.voxel_points},
+            {"above_plane", s.above_plane},
+            {"outliers", s.outliers},
+            {"cluster_sizes", s.cluster_sizes},
+            {"kept_cluster", s.kept_cluster},
+            {"object_points", s.object_points},
+            {"plane", {s.plane[0], s.plane[1], s.plane[2], s.plane[3]}}}},
+          {"surface",
+           {{"vertices", p.surface_summary.vertices},
+            {"faces", p.surface_summary.faces},
+            {"unsupported_vertices", p.surface_summary.unsupported_vertices},
+            {"sdf_cells", {sdf.cells.x(), sdf.cells.y(), sdf.cells.z()}},
+            {"sdf_delta_m", sdf.delta}}}};
+}
+
+}  // namespace
+
+nlohmann::json PerceiveInto(const std::filesystem::path& dir, const Capture& capture, const PerceiveOptions& options,
+                            const nlohmann::json& options_json, bool timings_in_file, Perception* out) {
+  Perception local;
+  Perception& p = out ? *out : local;
+  p = Perceive(capture, options);
+  auto clock = Clock::now();
+  const SdfGrid sdf = BuildSdf(p.surface);
+  const double sdf_seconds = SecondsSince(clock);
+  clock = Clock::now();
+  WritePerception(dir, capture, p);
+  CommitFileAtomic(dir / "sdf.h5", [&](const std::filesystem::path& t) { WriteSdfFile(t, sdf); });
+  nlohmann::json report = Report(capture, options_json, p, sdf);
+  const nlohmann::json seconds = {{"segment", p.seconds_segment},
+                                  {"sample", p.seconds_sample},
+                                  {"surface", p.seconds_surface},
+                                  {"sdf", sdf_seconds},
+                                  {"write", SecondsSince(clock)}};
+  if (timings_in_file) report["seconds"] = seconds;
+  CommitFileAtomic(dir / "perceive.json",
+                   [&](const std::filesystem::path& t) { std::ofstream(t) << std::setw(2) << report << "\n"; });
+  report["seconds"] = seconds;
+  return report;
 }
 
 }  // namespace ngdf

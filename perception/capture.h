@@ -6,11 +6,12 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "core/clouds_file.h"
-#include "core/mesh.h"
+#include "geometry/mesh.h"
+#include "io/clouds_file.h"
 #include "perception/depth_image.h"
 #include "perception/segmentation.h"
 #include "perception/surface.h"
@@ -85,5 +86,13 @@ Perception Perceive(const Capture& capture, const PerceiveOptions& options);
 // one sample, the capture as its source), DIR/surface.obj (camera frame) and DIR/perceive.png
 // (for depth images: the depth, each point's fate, the sampled cloud).
 void WritePerception(const std::filesystem::path& dir, const Capture& capture, const Perception& perception);
+
+// Perceives one capture into `dir`: WritePerception's files, DIR/sdf.h5 (the surface's signed
+// distance grid) and DIR/perceive.json (the options as `options_json` records them, the
+// segmentation's and surface's counts), whose content it returns. The file holds the
+// steps' seconds only when `timings_in_file` (the stage keeps its files reproducible to the byte
+// and puts the seconds in its manifest).
+nlohmann::json PerceiveInto(const std::filesystem::path& dir, const Capture& capture, const PerceiveOptions& options,
+                            const nlohmann::json& options_json, bool timings_in_file, Perception* perception = nullptr);
 
 }  // namespace ngdf

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/farthest_point_sampling.h"
+#include "geometry/farthest_point_sampling.h"
 
 namespace ngdf {
 

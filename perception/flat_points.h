@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/farthest_point_sampling.h"
-#include "core/mesh.h"
+#include "geometry/farthest_point_sampling.h"
+#include "geometry/mesh.h"
 
 namespace ngdf {
 

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "core/enum_names.h"
-#include "core/farthest_point_sampling.h"
-#include "core/mesh.h"
+#include "geometry/farthest_point_sampling.h"
+#include "geometry/mesh.h"
 
 namespace ngdf {
 

@@ -23,7 +23,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "core/gripper.h"
+#include "geometry/gripper.h"
 #include "physics/shake.h"
 #include "robot/robot_model.h"
 

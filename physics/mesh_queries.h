@@ -5,8 +5,8 @@
 #include <Eigen/Geometry>
 #include <memory>
 
-#include "core/gripper.h"
-#include "core/mesh.h"
+#include "geometry/gripper.h"
+#include "geometry/mesh.h"
 
 namespace ngdf {
 

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "core/enum_names.h"
-#include "core/gripper.h"
-#include "core/mesh.h"
+#include "geometry/gripper.h"
+#include "geometry/mesh.h"
 
 namespace ngdf {
 

@@ -6,7 +6,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "core/mesh.h"
+#include "geometry/mesh.h"
 
 namespace ngdf {
 

@@ -18,7 +18,7 @@
 #include "core/strings.h"
 #include "core/thread_pool.h"
 #include "core/version.h"
-#include "core/workspace_lock.h"
+#include "pipeline/workspace_lock.h"
 
 namespace ngdf {
 namespace fs = std::filesystem;

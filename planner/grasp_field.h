@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "core/enum_names.h"
-#include "core/geometry.h"
 #include "field/model_file.h"
+#include "geometry/geometry.h"
 #include "models/mlp.h"
 #include "models/vn_encoder.h"
 

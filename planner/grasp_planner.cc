@@ -5,10 +5,10 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/gripper.h"
 #include "core/progress.h"
 #include "core/random.h"
+#include "geometry/geometry.h"
+#include "geometry/gripper.h"
 #include "planner/observation.h"
 #include "planner/reach_grasp.h"
 #include "robot/inverse_kinematics.h"

@@ -22,9 +22,9 @@
 #include <string>
 #include <vector>
 
-#include "core/clouds_file.h"
 #include "core/enum_names.h"
 #include "core/thread_pool.h"
+#include "io/clouds_file.h"
 #include "planner/grasp_field.h"
 #include "planner/trajectory_optimizer.h"
 #include "robot/robot_model.h"

@@ -6,8 +6,8 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "core/geometry.h"
 #include "core/progress.h"
+#include "geometry/geometry.h"
 #include "models/adam.h"
 
 namespace ngdf {

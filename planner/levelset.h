@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "core/enum_names.h"
-#include "core/gripper.h"
 #include "core/thread_pool.h"
+#include "geometry/gripper.h"
 #include "planner/grasp_field.h"
 #include "planner/solver_status.h"
 

@@ -6,7 +6,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "core/clouds_file.h"
+#include "io/clouds_file.h"
 #include "planner/grasp_field.h"
 
 namespace ngdf {

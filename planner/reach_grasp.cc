@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/geometry.h"
+#include "geometry/geometry.h"
 #include "planner/levelset.h"
 
 namespace ngdf {

@@ -8,8 +8,8 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "core/gripper.h"
 #include "core/random.h"
+#include "geometry/gripper.h"
 #include "planner/grasp_field.h"
 #include "planner/trajectory_optimizer.h"
 #include "robot/inverse_kinematics.h"

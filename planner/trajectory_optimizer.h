@@ -17,7 +17,7 @@
 
 #include "core/enum_names.h"
 #include "core/thread_pool.h"
-#include "planner/sdf_grid.h"
+#include "geometry/sdf_grid.h"
 #include "planner/solver_status.h"
 #include "robot/robot_model.h"
 

@@ -23,16 +23,16 @@
 
 #include "core/enum_names.h"
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/hdf5_file.h"
-#include "core/mesh.h"
 #include "core/version.h"
 #include "field/network_frame.h"
+#include "geometry/geometry.h"
+#include "geometry/mesh.h"
+#include "geometry/sdf_grid.h"
+#include "io/hdf5_file.h"
 #include "perception/capture.h"
 #include "perception/depth_image.h"
 #include "planner/grasp_field.h"
 #include "planner/grasp_planner.h"
-#include "planner/sdf_grid.h"
 #include "trainer/pretrain_checkpoint.h"
 
 namespace py = pybind11;

@@ -81,8 +81,8 @@ for target in "${selected[@]}"; do
   set +e
   # allocator_may_return_null: a huge malloc returns NULL as glibc's does (libhdf5 asks for sizes
   # it read from a corrupt header and handles the NULL), instead of ASan stopping the run.
-  # NGDF_MESH_IMPORT_FORK: LoadMesh keeps assimp in a child process here too (see core/mesh_io.cc);
-  # NGDF_HDF5_PROBE_FORK: hdf5_raw's untrusted files are read apart in a child first (core/hdf5_file.h).
+  # NGDF_MESH_IMPORT_FORK: LoadMesh keeps assimp in a child process here too (see io/mesh_io.cc);
+  # NGDF_HDF5_PROBE_FORK: hdf5_raw's untrusted files are read apart in a child first (io/hdf5_file.h).
   (cd "$build" && NGDF_MESH_IMPORT_FORK=1 NGDF_HDF5_PROBE_FORK=1 ASAN_OPTIONS="allocator_may_return_null=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}" LSAN_OPTIONS="suppressions=$root/tests/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}" \
     UBSAN_OPTIONS="print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}" "$build/tests/fuzz/${target}_fuzz" -max_total_time="$seconds" -timeout=25 -rss_limit_mb=4096 -malloc_limit_mb=65536 \
     -print_final_stats=1 -artifact_prefix="$build/artifacts/$target/" "${parallel[@]}" \

@@ -12,7 +12,7 @@ cd "$root"
 # The project's own sources, not the build's generated files.
 log="$build_dir/tidy.log"
 set +e
-sources='^'"$root"'/(apps|core|field|models|perception|physics|pipeline|planner|robot|stages|trainer|viz|tests|bench|python)/'
+sources='^'"$root"'/(apps|core|distributed|field|geometry|io|models|perception|physics|pipeline|planner|rendering|robot|stages|trainer|viz|tests|bench|python)/'
 if [[ ${NGDF_TIDY_CACHE:-} == off ]]; then
   pending="$sources"
 else

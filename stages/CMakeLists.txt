@@ -2,7 +2,7 @@ ngdf_add_library(ngdf_stages
   SOURCES
     register.cc
     checkpoint_folder.cc
-    ingest/ingest.cc ingest/procedural_shapes.cc
+    ingest/ingest.cc
     queries/queries.cc
     relabel/relabel.cc
     sample_grasps/sample_grasps.cc
@@ -16,5 +16,5 @@ ngdf_add_library(ngdf_stages
     levelset/levelset.cc
     plan/plan.cc plan/plan_results.cc
     perceive/perceive.cc
-  PUBLIC_DEPS ngdf_physics ngdf_trainer ngdf_planner ngdf_perception ngdf_pipeline ngdf_core
+  PUBLIC_DEPS ngdf_physics ngdf_trainer ngdf_planner ngdf_perception ngdf_rendering ngdf_pipeline ngdf_io ngdf_distributed
   PRIVATE_DEPS ngdf_plot)

@@ -1,6 +1,6 @@
 add_library(ngdf_test_util STATIC test_util.cc)
 target_include_directories(ngdf_test_util PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ngdf_test_util PUBLIC ngdf_stages ngdf_core)
+target_link_libraries(ngdf_test_util PUBLIC ngdf_stages ngdf_io ngdf_distributed)
 target_compile_definitions(ngdf_test_util PRIVATE
   NGDF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" NGDF_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
@@ -10,22 +10,28 @@ ngdf_add_test(perception_test
   DEPS ngdf_test_util ngdf_perception ngdf_planner ${OpenCV_LIBS} LABELS unit)
 target_include_directories(perception_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 ngdf_add_test(core_test
-  SOURCES core/geometry_test.cc core/control_points_test.cc core/depth_render_test.cc core/mesh_test.cc core/hdf5_test.cc
-          core/infrastructure_test.cc core/point_cloud_io_test.cc
-  DEPS ngdf_test_util ngdf_core ngdf_hdf5 LABELS unit)
+  SOURCES core/infrastructure_test.cc
+  DEPS ngdf_test_util ngdf_core LABELS unit)
+ngdf_add_test(geometry_test
+  SOURCES geometry/geometry_test.cc geometry/control_points_test.cc geometry/depth_render_test.cc geometry/mesh_test.cc
+          geometry/procedural_shapes_test.cc
+  DEPS ngdf_test_util ngdf_geometry LABELS unit)
+ngdf_add_test(io_test
+  SOURCES io/hdf5_test.cc io/point_cloud_io_test.cc
+  DEPS ngdf_test_util ngdf_io ngdf_hdf5 LABELS unit)
 ngdf_add_test(pipeline_test
   SOURCES pipeline/options_test.cc pipeline/runner_test.cc
   DEPS ngdf_test_util ngdf_pipeline LABELS unit)
 ngdf_add_test(stages_test
-  SOURCES stages/checkpoint_folder_test.cc stages/ingest_test.cc stages/procedural_shapes_test.cc stages/render_test.cc stages/queries_test.cc stages/relabel_test.cc stages/filter_test.cc
+  SOURCES stages/checkpoint_folder_test.cc stages/ingest_test.cc stages/render_test.cc stages/queries_test.cc stages/relabel_test.cc stages/filter_test.cc
   DEPS ngdf_test_util ngdf_stages LABELS unit)
 ngdf_add_test(integration_test
   SOURCES integration/cli_test.cc integration/hostile_input_test.cc integration/eval_encoder_test.cc
-  DEPS ngdf_test_util ngdf_planner ngdf_trainer ngdf_perception ngdf_core LABELS integration)
+  DEPS ngdf_test_util ngdf_planner ngdf_trainer ngdf_perception ngdf_io ngdf_distributed LABELS integration)
 add_dependencies(integration_test ngdf)
 ngdf_add_test(stage_harness_test
   SOURCES integration/stage_harness_test.cc
-  DEPS ngdf_test_util ngdf_stages ngdf_pipeline ngdf_core LABELS integration)
+  DEPS ngdf_test_util ngdf_stages ngdf_pipeline ngdf_io ngdf_distributed LABELS integration)
 add_dependencies(stage_harness_test ngdf)
 ngdf_add_test(models_test
   SOURCES models/mlp_test.cc models/vn_test.cc
@@ -74,6 +80,11 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/doc_commands.py ${PROJECT_SOURCE_DIR}
                    $<TARGET_FILE:ngdf>)
   set_tests_properties(Docs.CommandsNameWhatExists PROPERTIES LABELS unit)
+  # Includes point to the folder itself or below it; stage headers stay inside stages/ (and the
+  # command table); files stay under 600 lines but for the listed debts (tests/house/layers.py).
+  add_test(NAME House.IncludesPointDownward
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/house/layers.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(House.IncludesPointDownward PROPERTIES LABELS unit)
 endif()
 ngdf_add_test(robot_test
   SOURCES robot/robot_test.cc
@@ -86,11 +97,11 @@ ngdf_add_test(physics_test
 add_subdirectory(fuzz)
 # Segmentation of captures against their own object clouds (docs/experiments/captures.md, "Captured clouds").
 add_executable(capture_probe tools/capture_probe.cc)
-target_link_libraries(capture_probe PRIVATE ngdf_perception ngdf_core)
+target_link_libraries(capture_probe PRIVATE ngdf_perception ngdf_io ngdf_distributed)
 # A synthetic capture of an ingested object on a table, with its true mesh (docs/experiments/captures.md).
 # Segmentation with the default options on synthetic tabletop scenes with a depth camera's errors
 # (docs/experiments/captures.md).
 add_executable(segment_scenes tools/segment_scenes.cc)
-target_link_libraries(segment_scenes PRIVATE ngdf_test_util ngdf_perception ngdf_core)
+target_link_libraries(segment_scenes PRIVATE ngdf_test_util ngdf_perception ngdf_io ngdf_distributed)
 add_executable(render_capture tools/render_capture.cc)
-target_link_libraries(render_capture PRIVATE ngdf_test_util ngdf_core)
+target_link_libraries(render_capture PRIVATE ngdf_test_util ngdf_io ngdf_distributed)

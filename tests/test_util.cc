@@ -10,12 +10,12 @@
 #include <fstream>
 #include <sstream>
 
-#include "core/depth_render.h"
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/hdf5_file.h"
-#include "core/mesh_io.h"
-#include "stages/ingest/procedural_shapes.h"
+#include "geometry/depth_render.h"
+#include "geometry/geometry.h"
+#include "geometry/procedural_shapes.h"
+#include "io/hdf5_file.h"
+#include "io/mesh_io.h"
 
 namespace ngdf::testing {
 namespace fs = std::filesystem;

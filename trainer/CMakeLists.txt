@@ -8,4 +8,4 @@ ngdf_add_library(ngdf_trainer
     pretrain.cc
     pretrain_checkpoint.cc
     encoder_eval.cc
-  PUBLIC_DEPS ngdf_field ngdf_models ngdf_core)
+  PUBLIC_DEPS ngdf_field ngdf_models ngdf_io ngdf_distributed)

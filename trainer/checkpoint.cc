@@ -5,15 +5,14 @@
 #include <type_traits>
 
 #include "core/error.h"
-#include "core/hdf5_file.h"
 #include "field/tensor_io.h"
+#include "io/hdf5_file.h"
+#include "io/schema.h"
 
 namespace ngdf {
 
 void WriteCheckpoint(const std::filesystem::path& path, const TrainingCheckpoint& c) {
-  H5File file(path, H5File::Mode::kCreate);
-  file.SetAttribute("", "schema", std::string(kCheckpointSchema));
-  file.SetAttribute("", "schema_version", int64_t{kCheckpointSchemaVersion});
+  H5File file = CreateSchemaFile(path, kCheckpointSchema, kCheckpointSchemaVersion);
   file.SetAttribute("", "stamp", c.stamp);
   file.SetAttribute("", "step", c.step);
   file.SetAttribute("", "total_steps", c.total_steps);

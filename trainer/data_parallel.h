@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "core/communicator.h"
+#include "distributed/communicator.h"
 #include "models/mlp.h"
 #include "models/thread_team.h"
 

@@ -7,9 +7,9 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "core/geometry.h"
 #include "core/hash.h"
 #include "core/random.h"
+#include "geometry/geometry.h"
 
 namespace ngdf {
 namespace {

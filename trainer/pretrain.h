@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "core/clouds_file.h"
-#include "core/communicator.h"
 #include "core/enum_names.h"
-#include "core/occupancy_file.h"
+#include "distributed/communicator.h"
+#include "io/clouds_file.h"
+#include "io/occupancy_file.h"
 #include "models/adam.h"
 #include "models/mlp.h"
 #include "models/occupancy_decoder.h"

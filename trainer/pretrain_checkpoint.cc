@@ -5,7 +5,8 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "core/hdf5_file.h"
+#include "io/hdf5_file.h"
+#include "io/schema.h"
 
 namespace ngdf {
 namespace {
@@ -41,9 +42,7 @@ const std::vector<std::pair<const char*, double PretrainHistoryRow::*>>& HealthC
 }  // namespace
 
 void WriteEncoderFile(const std::filesystem::path& path, const EncoderFile& e) {
-  H5File file(path, H5File::Mode::kCreate);
-  file.SetAttribute("", "schema", std::string(kEncoderSchema));
-  file.SetAttribute("", "schema_version", int64_t{kEncoderSchemaVersion});
+  H5File file = CreateSchemaFile(path, kEncoderSchema, kEncoderSchemaVersion);
   file.SetAttribute("", "stamp", e.stamp);
   file.SetAttribute("", "step", e.state.step);
   file.SetAttribute("", "total_steps", e.total_steps);

@@ -6,10 +6,10 @@
 #include <numeric>
 #include <sstream>
 
-#include "core/control_points.h"
 #include "core/error.h"
-#include "core/gripper.h"
 #include "core/random.h"
+#include "geometry/control_points.h"
+#include "geometry/gripper.h"
 
 namespace ngdf {
 

@@ -31,11 +31,11 @@
 #include <string>
 #include <vector>
 
-#include "core/clouds_file.h"
 #include "core/enum_names.h"
-#include "core/geometry.h"
-#include "core/queries_file.h"
 #include "field/network_frame.h"
+#include "geometry/geometry.h"
+#include "io/clouds_file.h"
+#include "io/queries_file.h"
 
 namespace ngdf {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "core/mesh.h"
+#include "geometry/mesh.h"
 
 namespace ngdf {
 

@@ -4,10 +4,10 @@
 #include <filesystem>
 #include <vector>
 
-#include "core/clouds_file.h"
-#include "core/depth_render.h"
-#include "core/gripper.h"
-#include "core/mesh.h"
+#include "geometry/depth_render.h"
+#include "geometry/gripper.h"
+#include "geometry/mesh.h"
+#include "io/clouds_file.h"
 
 namespace ngdf {
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "core/clouds_file.h"
-#include "core/mesh.h"
+#include "geometry/mesh.h"
+#include "io/clouds_file.h"
 
 namespace ngdf {
 

@@ -1,11 +1,11 @@
 #include "stages/embed/embed.h"
 
 #include "core/atomic_file.h"
-#include "core/clouds_file.h"
 #include "core/error.h"
 #include "core/hash.h"
-#include "core/latents_file.h"
 #include "core/thread_pool.h"
+#include "io/clouds_file.h"
+#include "io/latents_file.h"
 #include "models/vn_encoder.h"
 #include "pipeline/manifest.h"
 

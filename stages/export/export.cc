@@ -6,9 +6,9 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/gripper.h"
 #include "core/log.h"
 #include "field/model_file.h"
+#include "geometry/gripper.h"
 #include "pipeline/manifest.h"
 #include "planner/grasp_field.h"
 #include "stages/train/train.h"

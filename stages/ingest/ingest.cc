@@ -5,18 +5,18 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "core/acronym_file.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/geometry.h"
 #include "core/hash.h"
-#include "core/hdf5_file.h"
 #include "core/log.h"
-#include "core/mesh_io.h"
-#include "core/object_file.h"
 #include "core/strings.h"
+#include "geometry/geometry.h"
+#include "geometry/procedural_shapes.h"
+#include "io/acronym_file.h"
+#include "io/hdf5_file.h"
+#include "io/mesh_io.h"
+#include "io/object_file.h"
 #include "perception/surface.h"
-#include "stages/ingest/procedural_shapes.h"
 
 namespace ngdf {
 namespace fs = std::filesystem;

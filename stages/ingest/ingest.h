@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/mesh.h"
+#include "geometry/mesh.h"
 #include "pipeline/stage.h"
 
 namespace ngdf {

@@ -6,19 +6,19 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
-#include "core/clouds_file.h"
 #include "core/error.h"
-#include "core/gripper.h"
 #include "core/hash.h"
-#include "core/hdf5_file.h"
 #include "core/log.h"
-#include "core/nearest_grasp.h"
-#include "core/object_file.h"
-#include "core/queries_file.h"
 #include "core/random.h"
 #include "core/strings.h"
 #include "core/thread_pool.h"
 #include "field/network_frame.h"
+#include "geometry/gripper.h"
+#include "geometry/nearest_grasp.h"
+#include "io/clouds_file.h"
+#include "io/hdf5_file.h"
+#include "io/object_file.h"
+#include "io/queries_file.h"
 #include "physics/shake.h"
 #include "pipeline/recipe.h"
 #include "planner/observation.h"
@@ -275,9 +275,7 @@ nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOpti
   nlohmann::json summary = nlohmann::json::object();
   int unseen_successes = 0, unseen_tested = 0, unseen_objects = 0;
   CommitFileAtomic(context.stage_dir / "levelset.h5", [&](const fs::path& temporary) {
-    H5File file(temporary, H5File::Mode::kCreate);
-    file.SetAttribute("", "schema", std::string("ngdf.levelset"));
-    file.SetAttribute("", "schema_version", int64_t{1});
+    H5File file = CreateSchemaFile(temporary, "ngdf.levelset", 1);
     file.SetAttribute("", "model", members.front().string());
     std::string member_list;
     for (const fs::path& member : members) member_list += member.string() + "\n";

@@ -6,9 +6,9 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hash.h"
-#include "core/object_file.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
+#include "io/object_file.h"
 
 namespace ngdf {
 

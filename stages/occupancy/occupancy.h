@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "core/mesh.h"
-#include "core/occupancy_file.h"
+#include "geometry/mesh.h"
+#include "io/occupancy_file.h"
 #include "pipeline/stage.h"
 
 namespace ngdf {

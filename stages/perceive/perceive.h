@@ -29,12 +29,6 @@ struct PerceiveStageOptions {
   std::string Check() const;
 };
 
-// Perceives one capture into `dir` and returns perceive.json's content. The file holds the
-// steps' seconds only when `timings_in_file` (the stage keeps its files reproducible to the byte
-// and puts the seconds in its manifest).
-nlohmann::json PerceiveInto(const std::filesystem::path& dir, const Capture& capture, const PerceiveOptions& options,
-                            bool timings_in_file, Perception* perception = nullptr);
-
 class PerceiveStage : public StageWithOptions<PerceiveStageOptions> {
  public:
   std::string name() const override { return "perceive"; }

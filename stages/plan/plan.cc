@@ -6,21 +6,21 @@
 #include <memory>
 
 #include "core/error.h"
-#include "core/grasps_file.h"
 #include "core/hash.h"
 #include "core/log.h"
-#include "core/object_file.h"
 #include "core/progress.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
 #include "field/model_file.h"
+#include "geometry/sdf_grid.h"
+#include "io/grasps_file.h"
+#include "io/object_file.h"
 #include "physics/shake.h"
 #include "planner/reach_grasp.h"
-#include "planner/sdf_grid.h"
+#include "rendering/cloud_render.h"
 #include "stages/checkpoint_folder.h"
 #include "stages/export/export.h"
 #include "stages/relabel/relabel.h"
-#include "stages/render/render.h"
 
 namespace ngdf {
 namespace {

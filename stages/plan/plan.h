@@ -24,8 +24,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "core/clouds_file.h"
 #include "core/enum_names.h"
+#include "io/clouds_file.h"
 #include "physics/shake.h"
 #include "pipeline/stage.h"
 #include "planner/grasp_planner.h"

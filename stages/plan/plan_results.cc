@@ -3,10 +3,11 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
-#include "core/geometry.h"
-#include "core/hdf5_file.h"
 #include "core/log.h"
 #include "core/strings.h"
+#include "geometry/geometry.h"
+#include "io/hdf5_file.h"
+#include "io/schema.h"
 #include "stages/plan/plan_trials.h"
 #include "viz/reach_picture.h"
 
@@ -172,9 +173,7 @@ nlohmann::json WritePlanResults(const StageContext& context, const PlanRun& s, c
                                         {"plan_seconds", all.trials ? all.plan_seconds / all.trials : 0}};
   }
   CommitFileAtomic(context.stage_dir / "plan.h5", [&](const fs::path& temporary) {
-    H5File file(temporary, H5File::Mode::kCreate);
-    file.SetAttribute("", "schema", std::string("ngdf.plan"));
-    file.SetAttribute("", "schema_version", int64_t{2});
+    H5File file = CreateSchemaFile(temporary, "ngdf.plan", 2);
     std::string member_list;
     for (const fs::path& member : members) member_list += member.string() + "\n";
     file.SetAttribute("", "models", member_list);

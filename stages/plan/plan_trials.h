@@ -9,12 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "core/clouds_file.h"
-#include "core/object_file.h"
+#include "geometry/sdf_grid.h"
+#include "io/clouds_file.h"
+#include "io/object_file.h"
 #include "physics/shake.h"
 #include "pipeline/stage.h"
 #include "planner/grasp_planner.h"
-#include "planner/sdf_grid.h"
 #include "stages/plan/plan.h"
 
 namespace ngdf {

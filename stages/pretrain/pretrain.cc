@@ -9,11 +9,11 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
-#include "core/communicator.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/log.h"
 #include "core/thread_pool.h"
+#include "distributed/communicator.h"
 #include "pipeline/manifest.h"
 #include "stages/checkpoint_folder.h"
 #include "trainer/pretrain_checkpoint.h"

@@ -5,12 +5,12 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/grasps_file.h"
 #include "core/hash.h"
-#include "core/labels_file.h"
-#include "core/nearest_grasp.h"
 #include "core/thread_pool.h"
+#include "geometry/geometry.h"
+#include "geometry/nearest_grasp.h"
+#include "io/grasps_file.h"
+#include "io/labels_file.h"
 #include "stages/sample_grasps/sample_grasps.h"
 
 namespace ngdf {

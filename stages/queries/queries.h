@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "core/object_file.h"
-#include "core/queries_file.h"
+#include "io/object_file.h"
+#include "io/queries_file.h"
 #include "pipeline/stage.h"
 
 namespace ngdf {

@@ -8,8 +8,8 @@
 #include "core/error.h"
 #include "core/hash.h"
 #include "core/log.h"
-#include "core/object_file.h"
 #include "core/thread_pool.h"
+#include "io/object_file.h"
 #include "pipeline/recipe.h"
 #include "stages/sample_grasps/sample_grasps.h"
 

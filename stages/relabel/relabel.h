@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/labels_file.h"
+#include "io/labels_file.h"
 #include "physics/shake.h"
 #include "pipeline/stage.h"
 #include "stages/sample_grasps/sample_grasps.h"

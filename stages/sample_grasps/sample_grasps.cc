@@ -5,9 +5,9 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/gripper.h"
 #include "core/hash.h"
+#include "geometry/geometry.h"
+#include "geometry/gripper.h"
 #include "physics/mesh_queries.h"
 
 namespace ngdf {

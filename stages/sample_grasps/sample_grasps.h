@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "core/grasps_file.h"
-#include "core/labels_file.h"
-#include "core/object_file.h"
 #include "core/thread_pool.h"
+#include "io/grasps_file.h"
+#include "io/labels_file.h"
+#include "io/object_file.h"
 #include "pipeline/stage.h"
 
 namespace ngdf {

@@ -7,14 +7,14 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
-#include "core/communicator.h"
 #include "core/error.h"
 #include "core/hash.h"
-#include "core/latents_file.h"
 #include "core/log.h"
-#include "core/queries_file.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
+#include "distributed/communicator.h"
+#include "io/latents_file.h"
+#include "io/queries_file.h"
 #include "pipeline/manifest.h"
 #include "stages/checkpoint_folder.h"
 #include "trainer/checkpoint.h"

@@ -2,11 +2,11 @@
 # runs them). With tests on: <name>_replay, the same target with a plain main that runs the seed
 # corpus tests/fuzz/corpus/<name>/ once, as the ctest test FuzzSeeds.<name>.
 set(recipe_deps ngdf_stages ngdf_pipeline)
-set(hdf5_deps ngdf_core ngdf_field ngdf_trainer ngdf_planner ngdf_hdf5)
+set(hdf5_deps ngdf_io ngdf_field ngdf_trainer ngdf_planner ngdf_hdf5)
 set(hdf5_raw_deps ${hdf5_deps})
-set(mesh_deps ngdf_core)
-set(cloud_deps ngdf_core)
-set(depth_deps ngdf_perception ngdf_core)
+set(mesh_deps ngdf_io)
+set(cloud_deps ngdf_io)
+set(depth_deps ngdf_perception ngdf_io)
 foreach(target recipe hdf5 hdf5_raw mesh cloud depth)
   set(${target}_source ${target}_fuzz.cc)
   if(target STREQUAL "hdf5_raw")

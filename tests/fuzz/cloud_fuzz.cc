@@ -1,6 +1,6 @@
-// Fuzz target: the PCD and PLY readers (core/point_cloud_io.h), from bytes in memory. The first
+// Fuzz target: the PCD and PLY readers (io/point_cloud_io.h), from bytes in memory. The first
 // byte chooses the format (even: PCD, odd: PLY); the rest is the file.
-#include "core/point_cloud_io.h"
+#include "io/point_cloud_io.h"
 #include "tests/fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -1,7 +1,7 @@
-// Fuzz target: the mesh loader (core/mesh_io.h: assimp, then ngdf's checks and repairs) on a file
+// Fuzz target: the mesh loader (io/mesh_io.h: assimp, then ngdf's checks and repairs) on a file
 // of any of the formats the ingest stage meets. The first byte chooses the extension; the rest is
 // the file. The loaded mesh must be finite, with in-range triangle indices.
-#include "core/mesh_io.h"
+#include "io/mesh_io.h"
 #include "tests/fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -3,9 +3,9 @@
 
 #include <fstream>
 
-#include "core/geometry.h"
 #include "core/random.h"
 #include "core/strings.h"
+#include "geometry/geometry.h"
 #include "tests/test_util.h"
 #include "trainer/encoder_eval.h"
 #include "trainer/pretrain_checkpoint.h"

@@ -7,16 +7,17 @@
 #include <chrono>
 #include <fstream>
 
-#include "core/clouds_file.h"
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/hdf5_file.h"
 #include "core/strings.h"
-#include "core/workspace_lock.h"
 #include "field/model_file.h"
 #include "field/tensor_io.h"
+#include "geometry/geometry.h"
+#include "geometry/sdf_grid.h"
+#include "io/clouds_file.h"
+#include "io/hdf5_file.h"
+#include "io/sdf_file.h"
 #include "perception/capture.h"
-#include "planner/sdf_grid.h"
+#include "pipeline/workspace_lock.h"
 #include "tests/test_util.h"
 
 namespace ngdf::testing {

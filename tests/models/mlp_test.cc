@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "core/hdf5_file.h"
+#include "io/hdf5_file.h"
 #include "models/adam.h"
 #include "models/mlp.h"
 

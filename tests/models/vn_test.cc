@@ -7,9 +7,9 @@
 #include <random>
 #include <tuple>
 
-#include "core/geometry.h"
-#include "core/hdf5_file.h"
 #include "core/random.h"
+#include "geometry/geometry.h"
+#include "io/hdf5_file.h"
 #include "models/bf16_products.h"
 #include "models/occupancy_decoder.h"
 #include "models/vn_encoder.h"

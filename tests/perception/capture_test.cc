@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "core/geometry.h"
+#include "geometry/geometry.h"
 #include "tests/test_util.h"
 
 namespace ngdf {

@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
-#include "core/point_cloud_io.h"
+#include "io/point_cloud_io.h"
 #include "tests/test_util.h"
 
 namespace ngdf {

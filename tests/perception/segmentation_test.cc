@@ -4,10 +4,10 @@
 
 #include <functional>
 
-#include "core/depth_render.h"
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/point_cloud_io.h"
+#include "geometry/depth_render.h"
+#include "geometry/geometry.h"
+#include "io/point_cloud_io.h"
 #include "perception/depth_image.h"
 #include "tests/test_util.h"
 

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/depth_render.h"
-#include "planner/sdf_grid.h"
+#include "geometry/depth_render.h"
+#include "geometry/sdf_grid.h"
 #include "tests/test_util.h"
 
 namespace ngdf {

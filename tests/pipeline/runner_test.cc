@@ -15,8 +15,8 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
-#include "core/workspace_lock.h"
 #include "pipeline/manifest.h"
+#include "pipeline/workspace_lock.h"
 #include "tests/test_util.h"
 
 namespace ngdf {

@@ -14,10 +14,10 @@
 #include <cstring>
 #include <thread>
 
-#include "core/geometry.h"
-#include "core/gripper.h"
+#include "geometry/geometry.h"
+#include "geometry/gripper.h"
+#include "geometry/sdf_grid.h"
 #include "planner/grasp_planner.h"
-#include "planner/sdf_grid.h"
 #include "tests/test_util.h"
 
 namespace ngdf {

@@ -5,8 +5,8 @@
 
 #include <cmath>
 
-#include "core/geometry.h"
 #include "core/random.h"
+#include "geometry/geometry.h"
 #include "planner/levelset.h"
 
 namespace ngdf {

@@ -5,8 +5,8 @@
 
 #include <cmath>
 
-#include "core/geometry.h"
 #include "field/model_file.h"
+#include "geometry/geometry.h"
 #include "planner/levelset.h"
 #include "planner/reach_grasp.h"
 #include "tests/test_util.h"

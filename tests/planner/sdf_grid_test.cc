@@ -5,8 +5,9 @@
 #include <cmath>
 
 #include "core/random.h"
-#include "planner/sdf_grid.h"
-#include "stages/ingest/procedural_shapes.h"
+#include "geometry/procedural_shapes.h"
+#include "geometry/sdf_grid.h"
+#include "io/sdf_file.h"
 #include "stages/occupancy/occupancy.h"
 #include "tests/test_util.h"
 

@@ -4,13 +4,13 @@
 
 #include "tests/test_util.h"
 
-#include "core/geometry.h"
-#include "core/object_file.h"
 #include "core/random.h"
 #include "core/thread_pool.h"
+#include "geometry/geometry.h"
+#include "geometry/procedural_shapes.h"
+#include "io/object_file.h"
 #include "physics/mesh_queries.h"
 #include "physics/shake.h"
-#include "stages/ingest/procedural_shapes.h"
 #include "stages/sample_grasps/sample_grasps.h"
 
 namespace ngdf {

@@ -7,13 +7,13 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
-#include "core/geometry.h"
-#include "core/hdf5_file.h"
 #include "core/log.h"
-#include "core/mesh_io.h"
-#include "core/object_file.h"
+#include "geometry/geometry.h"
+#include "geometry/procedural_shapes.h"
+#include "io/hdf5_file.h"
+#include "io/mesh_io.h"
+#include "io/object_file.h"
 #include "pipeline/runner.h"
-#include "stages/ingest/procedural_shapes.h"
 #include "stages/register.h"
 #include "tests/test_util.h"
 

@@ -5,13 +5,13 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "core/geometry.h"
 #include "core/log.h"
-#include "core/nearest_grasp.h"
 #include "core/thread_pool.h"
+#include "geometry/geometry.h"
+#include "geometry/nearest_grasp.h"
 #include "pipeline/runner.h"
+#include "rendering/cloud_render.h"
 #include "stages/register.h"
-#include "stages/render/render.h"
 #include "tests/test_util.h"
 
 namespace ngdf {

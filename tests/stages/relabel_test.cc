@@ -6,11 +6,11 @@
 
 #include "tests/test_util.h"
 
-#include "core/geometry.h"
-#include "core/object_file.h"
 #include "core/thread_pool.h"
+#include "geometry/geometry.h"
+#include "geometry/procedural_shapes.h"
+#include "io/object_file.h"
 #include "physics/voxel_shell.h"
-#include "stages/ingest/procedural_shapes.h"
 
 namespace ngdf {
 namespace {

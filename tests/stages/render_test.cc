@@ -5,11 +5,11 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "core/geometry.h"
 #include "core/log.h"
-#include "core/mesh_io.h"
+#include "geometry/geometry.h"
+#include "geometry/procedural_shapes.h"
+#include "io/mesh_io.h"
 #include "pipeline/runner.h"
-#include "stages/ingest/procedural_shapes.h"
 #include "stages/register.h"
 #include "tests/test_util.h"
 

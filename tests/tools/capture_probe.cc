@@ -4,7 +4,7 @@
 #include <chrono>
 #include <iostream>
 
-#include "core/point_cloud_io.h"
+#include "io/point_cloud_io.h"
 #include "perception/depth_image.h"
 #include "perception/segmentation.h"
 

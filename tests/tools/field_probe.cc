@@ -26,12 +26,12 @@
 #include <string>
 #include <vector>
 
-#include "core/gripper.h"
 #include "field/model_file.h"
 #include "field/network_frame.h"
+#include "geometry/gripper.h"
+#include "geometry/sdf_grid.h"
 #include "planner/grasp_field.h"
 #include "planner/grasp_planner.h"
-#include "planner/sdf_grid.h"
 #include "trainer/pretrain_checkpoint.h"
 
 namespace {

@@ -11,9 +11,9 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "core/clouds_file.h"
-#include "core/latents_file.h"
 #include "field/network_frame.h"
+#include "io/clouds_file.h"
+#include "io/latents_file.h"
 
 #include <Eigen/Eigenvalues>
 

@@ -7,9 +7,9 @@
 #include <iostream>
 #include <string>
 
-#include "core/depth_render.h"
-#include "core/mesh_io.h"
-#include "core/object_file.h"
+#include "geometry/depth_render.h"
+#include "io/mesh_io.h"
+#include "io/object_file.h"
 #include "tests/test_util.h"
 
 int main(int argc, char** argv) {

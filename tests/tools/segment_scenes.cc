@@ -19,11 +19,11 @@
 #include <string>
 #include <vector>
 
-#include "core/depth_render.h"
 #include "core/error.h"
-#include "core/mesh_io.h"
-#include "core/object_file.h"
 #include "core/random.h"
+#include "geometry/depth_render.h"
+#include "io/mesh_io.h"
+#include "io/object_file.h"
 #include "perception/segmentation.h"
 #include "tests/test_util.h"
 

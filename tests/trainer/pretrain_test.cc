@@ -6,8 +6,8 @@
 #include <thread>
 
 #include "core/error.h"
-#include "core/geometry.h"
 #include "core/random.h"
+#include "geometry/geometry.h"
 #include "stages/occupancy/occupancy.h"
 #include "stages/pretrain/pretrain.h"
 #include "tests/test_util.h"

@@ -8,13 +8,13 @@
 #include <cmath>
 #include <set>
 
-#include "core/control_points.h"
 #include "core/error.h"
-#include "core/farthest_point_sampling.h"
-#include "core/geometry.h"
-#include "core/gripper.h"
-#include "core/queries_file.h"
 #include "core/random.h"
+#include "geometry/control_points.h"
+#include "geometry/farthest_point_sampling.h"
+#include "geometry/geometry.h"
+#include "geometry/gripper.h"
+#include "io/queries_file.h"
 #include "pipeline/options.h"
 #include "planner/grasp_field.h"
 #include "stages/export/export.h"
