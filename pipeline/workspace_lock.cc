@@ -7,9 +7,22 @@
 #include <cerrno>
 #include <cstring>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace ngdf {
+
+bool Writable(const std::filesystem::path& folder) {
+  return ::access(folder.c_str(), W_OK) == 0 || (errno != EROFS && errno != EACCES && errno != EPERM);
+}
+
+bool IsWorkspace(const std::filesystem::path& workdir) {
+  std::error_code ec;
+  const std::filesystem::path resolved = workdir / "recipe.resolved.yaml";
+  if (std::filesystem::is_regular_file(resolved, ec) && ReadFileToString(resolved).rfind(kResolvedRecipeHeader, 0) == 0)
+    return true;
+  return IsNgdfLockFile(workdir / ".ngdf.lock");
+}
 
 namespace fs = std::filesystem;
 

@@ -18,6 +18,15 @@ inline constexpr const char* kWorkspaceLockHeader = "ngdf workspace lock";
 // True when `path` is a lock file ngdf wrote (its header, or a holder line of an older ngdf).
 bool IsNgdfLockFile(const std::filesystem::path& path);
 
+// The first line of every recipe.resolved.yaml ngdf writes begins so.
+inline constexpr const char* kResolvedRecipeHeader = "# written by ngdf ";
+// A folder is a workspace when it holds a resolved recipe or a lock file that ngdf wrote (by
+// their content: a user's file of that name does not make one); the lock file alone marks one
+// whose first run was refused or killed before writing the recipe.
+bool IsWorkspace(const std::filesystem::path& workdir);
+// False for a folder on a read-only mount or without write permission for this user.
+bool Writable(const std::filesystem::path& folder);
+
 class WorkspaceLock {
  public:
   enum class Mode { kExclusive, kShared };

@@ -3,7 +3,7 @@
      joint origins, axes and limits of (1) (OMG-Planner panda_gripper.urdf, the Panda datasheet),
      finger joints and hand boxes of (2), collision spheres of links 0-7 from NVlabs/storm
      franka_real_robot.yml (MIT), (3). The hand and fingers collide as the boxes of
-     core/gripper.h (FrankaHand) turned into this frame: fingers close along y here, along x in
+     geometry/gripper.h (FrankaHand) turned into this frame: fingers close along y here, along x in
      the ACRONYM grasp frame (grasp = hand * Rz(+90 deg)). Masses, inertias (diagonal, at the link
      origins) and the arm joints' damping 0.5 are those of OMG-Planner's panda_gripper.urdf, which the
      reference's shake test loads into pybullet; the planner reads none of them, the arm shake test

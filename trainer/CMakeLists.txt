@@ -6,6 +6,7 @@ ngdf_add_library(ngdf_trainer
     trainer.cc
     data_parallel.cc
     pretrain.cc
+    pretrain_evaluation.cc
     pretrain_checkpoint.cc
     encoder_eval.cc
   PUBLIC_DEPS ngdf_field ngdf_models ngdf_io ngdf_distributed)

@@ -42,10 +42,10 @@ STAGE_HEADER_USERS = {"apps/main.cc"}
 REGISTRY = "stages/register.h"
 MAX_LINES = 600
 # Longer today (2026-12-25), each to be split: the HDF5 helpers (618 lines; their untrusted-file
-# probe is io/hdf5_probe.cc), the pretraining loop, the runner, the Python module and three test
+# probe is io/hdf5_probe.cc), the Python module and three test
 # files.
 LONG_FILES = {
-    "io/hdf5_file.cc", "trainer/pretrain.cc", "pipeline/runner.cc", "python/ngdf_module.cc",
+    "io/hdf5_file.cc", "python/ngdf_module.cc",
     "tests/trainer/trainer_test.cc", "tests/pipeline/runner_test.cc", "tests/integration/cli_test.cc",
 }
 
