@@ -37,7 +37,7 @@ ngdf_add_test(models_test
   SOURCES models/mlp_test.cc models/vn_test.cc
   DEPS ngdf_test_util ngdf_models ngdf_trainer LABELS unit)
 ngdf_add_test(trainer_test
-  SOURCES trainer/trainer_test.cc trainer/pretrain_test.cc trainer/data_parallel_test.cc
+  SOURCES trainer/trainer_test.cc trainer/training_set_test.cc trainer/pretrain_test.cc trainer/data_parallel_test.cc
   DEPS ngdf_test_util ngdf_trainer ngdf_planner ngdf_stages LABELS unit)
 ngdf_add_test(planner_test
   SOURCES planner/grasp_planner_test.cc planner/levelset_test.cc planner/sdf_grid_test.cc planner/trajectory_test.cc

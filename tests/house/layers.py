@@ -42,12 +42,9 @@ STAGE_HEADER_USERS = {"apps/main.cc"}
 REGISTRY = "stages/register.h"
 MAX_LINES = 600
 # Longer today (2026-12-25), each to be split: the HDF5 helpers (618 lines; their untrusted-file
-# probe is io/hdf5_probe.cc), the Python module and three test
-# files.
-LONG_FILES = {
-    "io/hdf5_file.cc", "python/ngdf_module.cc",
-    "tests/trainer/trainer_test.cc", "tests/pipeline/runner_test.cc", "tests/integration/cli_test.cc",
-}
+# probe is io/hdf5_probe.cc), the runner's tests (636, their fake stages shared by two suites) and
+# the CLI tests (843, whose wording checks are to become checks of files and exit codes).
+LONG_FILES = {"io/hdf5_file.cc", "tests/pipeline/runner_test.cc", "tests/integration/cli_test.cc"}
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/[^"]+"')
 
@@ -65,6 +62,8 @@ def main(root):
                     lines = f.readlines()
                 if len(lines) > MAX_LINES and rel not in LONG_FILES:
                     problems.append(f"{rel}:1: {len(lines)} lines (at most {MAX_LINES})")
+                if len(lines) <= MAX_LINES and rel in LONG_FILES:
+                    problems.append(f"{rel}:1: {len(lines)} lines: no longer a debt, take it off LONG_FILES")
                 for number, line in enumerate(lines, 1):
                     m = INCLUDE.match(line)
                     if not m:
