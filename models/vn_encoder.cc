@@ -417,22 +417,30 @@ void NearestNeighbours(const S* points, int64_t count, int64_t k, int32_t* neigh
   }
 }
 
+namespace {
+
+// The forward pass; `training` keeps what the backward pass needs.
+template <typename S>
+void Encode(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count, bool training,
+            VnEncoderWorkspace<S>& ws, S* latent) {
+  PrepareCloud(layout, points, count, ws);
+  ConvPosForward(layout, params, ws);
+  BlocksForward(layout, params, training, ws);
+  LatentHead(layout, params, ws, latent);
+}
+
+}  // namespace
+
 template <typename S>
 void VnEncodeForward(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
                      VnEncoderWorkspace<S>& ws, S* latent) {
-  PrepareCloud(layout, points, count, ws);
-  ConvPosForward(layout, params, ws);
-  BlocksForward(layout, params, true, ws);
-  LatentHead(layout, params, ws, latent);
+  Encode(layout, params, points, count, true, ws, latent);
 }
 
 template <typename S>
 void VnEncodeInference(const VnEncoderLayout& layout, const S* params, const S* points, int64_t count,
                        VnEncoderWorkspace<S>& ws, S* latent) {
-  PrepareCloud(layout, points, count, ws);
-  ConvPosForward(layout, params, ws);
-  BlocksForward(layout, params, false, ws);
-  LatentHead(layout, params, ws, latent);
+  Encode(layout, params, points, count, false, ws, latent);
 }
 
 template <typename S>

@@ -21,15 +21,20 @@ def probe_cloud():
     return np.stack([0.05 * np.cos(i), 0.05 * np.sin(np.float32(1.3) * i), 0.08 * np.cos(np.float32(0.7) * i)], 1)
 
 
+def written_by_probe(write, evaluate, name):
+    """A temporary folder, the file `field_probe WRITE` makes in it, and `field_probe EVALUATE`'s JSON of it."""
+    folder = tempfile.TemporaryDirectory()
+    path = os.path.join(folder.name, name)
+    probe = os.path.join(BUILD, "tests", "field_probe")
+    subprocess.run([probe, write, path], check=True)
+    reference = json.loads(subprocess.run([probe, evaluate, path], check=True, capture_output=True, text=True).stdout)
+    return folder, path, reference
+
+
 class FieldTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.dir = tempfile.TemporaryDirectory()
-        cls.model = os.path.join(cls.dir.name, "model.h5")
-        probe = os.path.join(BUILD, "tests", "field_probe")
-        subprocess.run([probe, "write", cls.model], check=True)
-        cls.reference = json.loads(subprocess.run([probe, "eval", cls.model], check=True, capture_output=True,
-                                                  text=True).stdout)
+        cls.dir, cls.model, cls.reference = written_by_probe("write", "eval", "model.h5")
 
     def test_info(self):
         field = ngdf.Field(self.model)
@@ -166,12 +171,7 @@ class PlanTest(unittest.TestCase):
 class EncoderTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.dir = tempfile.TemporaryDirectory()
-        cls.path = os.path.join(cls.dir.name, "encoder.h5")
-        probe = os.path.join(BUILD, "tests", "field_probe")
-        subprocess.run([probe, "write-encoder", cls.path], check=True)
-        cls.reference = json.loads(subprocess.run([probe, "eval-encoder", cls.path], check=True, capture_output=True,
-                                                  text=True).stdout)
+        cls.dir, cls.path, cls.reference = written_by_probe("write-encoder", "eval-encoder", "encoder.h5")
 
     def test_embed_and_occupancy_match_the_cpp_encoder(self):
         encoder = ngdf.Encoder(self.path)

@@ -64,6 +64,5 @@ inline TrainingObject SyntheticObject(int rows, uint64_t seed, bool with_cloud) 
   return object;
 }
 
-
 }  // namespace trainer_testing
 }  // namespace ngdf

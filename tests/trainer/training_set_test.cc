@@ -512,6 +512,5 @@ TEST(TrainingSetTest, OptionsNameTheirProblem) {
   EXPECT_THROW(TrainingSet({SyntheticObject(10, 1, false)}, cloud, 0), ngdf::InputError);
 }
 
-
 }  // namespace
 }  // namespace ngdf
