@@ -1,5 +1,6 @@
 // The conformance harness every reach-and-grasp planner (planner/grasp_planner.h) passes, run
-// unchanged over every name MakeGraspPlanner knows: it reaches a reachable grasp with every
+// unchanged over every name MakeGraspPlanner knows (ngdf also with each sparse field arithmetic,
+// stages.plan.field_arithmetic): it reaches a reachable grasp with every
 // waypoint inside the joint limits and the motion clear of the scene's SDF (checked here on a
 // finer grid than the planner's own check); it returns a failure status, never success, for a
 // grasp out of reach and for a grasp inside an obstacle; the same problem gives the same bytes
@@ -125,10 +126,35 @@ GraspPlannerOptions HarnessOptions() {
   return options;
 }
 
-class GraspPlannerHarness : public ::testing::TestWithParam<std::string> {
+// A planner by name, and the field arithmetic it runs with (the field planners also run with
+// each sparse one).
+struct HarnessCase {
+  std::string planner;
+  FieldArithmetic arithmetic = FieldArithmetic::kDense;
+};
+
+std::vector<HarnessCase> HarnessCases() {
+  std::vector<HarnessCase> cases;
+  for (const std::string& name : GraspPlannerNames()) {
+    cases.push_back({name});
+    if (name == "ngdf")
+      for (const FieldArithmetic arithmetic : {FieldArithmetic::kSparse, FieldArithmetic::kSparseBf16})
+        cases.push_back({name, arithmetic});
+  }
+  return cases;
+}
+
+class GraspPlannerHarness : public ::testing::TestWithParam<HarnessCase> {
  protected:
-  std::unique_ptr<GraspPlanner> Make(const GraspField& field, const GraspPlannerOptions& options = HarnessOptions()) {
-    return MakeGraspPlanner(GetParam(), &field, options);
+  const std::string& Name() const { return GetParam().planner; }
+  GraspPlannerOptions Options() const {
+    GraspPlannerOptions options = HarnessOptions();
+    options.field_arithmetic = GetParam().arithmetic;
+    return options;
+  }
+  std::unique_ptr<GraspPlanner> Make(const GraspField& field) const { return Make(field, Options()); }
+  std::unique_ptr<GraspPlanner> Make(const GraspField& field, const GraspPlannerOptions& options) const {
+    return MakeGraspPlanner(Name(), &field, options);
   }
 };
 
@@ -138,7 +164,7 @@ TEST_P(GraspPlannerHarness, ReachesAReachableGraspWithinLimitsAndClearOfTheScene
   const GraspField field = ExactField(scene.obstacle.object_from_base * hand);
   const PlanSummary plan = Make(field)->Plan(scene.Problem(hand), Termination{});
   ASSERT_TRUE(plan.ok()) << plan.BriefReport();
-  EXPECT_EQ(plan.planner, GetParam());
+  EXPECT_EQ(plan.planner, Name());
   ASSERT_EQ(plan.trajectory.rows(), 30);
   ASSERT_EQ(plan.trajectory.cols(), 9);
   EXPECT_LT((plan.base_from_hand.translation() - hand.translation()).norm(), 0.03) << plan.BriefReport();
@@ -152,7 +178,7 @@ TEST_P(GraspPlannerHarness, ReachesAReachableGraspWithinLimitsAndClearOfTheScene
       EXPECT_LE(plan.trajectory(t, i), panda.upper_limits()[i] + 5e-3) << "waypoint " << t << " joint " << i;
     }
   // The motion clear of the scene, checked here on a grid five times finer than the planner's.
-  GraspPlannerOptions fine = HarnessOptions();
+  GraspPlannerOptions fine = Options();
   fine.check_substeps = 20;
   RobotData data(panda);
   const double clearance = MotionClearance(scene.obstacle, Q0(), plan.trajectory, fine, &data);
@@ -191,7 +217,7 @@ TEST_P(GraspPlannerHarness, TheSameProblemGivesTheSameBytesFromFreshPlannersAndT
   const Eigen::Isometry3d hand = ReachableHand();
   const Scene scene(BetweenFingers(hand), Eigen::Vector3d(0.01, 0.01, 0.01));
   const GraspField field = ExactField(scene.obstacle.object_from_base * hand);
-  GraspPlannerOptions options = HarnessOptions();
+  GraspPlannerOptions options = Options();
   options.restarts = 2;
   const GraspPlanningProblem problem = scene.Problem(hand);
   const PlanSummary first = Make(field, options)->Plan(problem, Termination{});
@@ -220,7 +246,7 @@ TEST_P(GraspPlannerHarness, StopsAtTheTimeBudgetAndReportsItsTimings) {
   const Eigen::Isometry3d hand = ReachableHand();
   const Scene scene(BetweenFingers(hand), Eigen::Vector3d(0.01, 0.01, 0.01));
   const GraspField field = ExactField(scene.obstacle.object_from_base * hand);
-  GraspPlannerOptions options = HarnessOptions();
+  GraspPlannerOptions options = Options();
   options.standoff_approach = true;
   const auto planner = Make(field, options);
   const PlanSummary full = planner->Plan(scene.Problem(hand), Termination{});
@@ -236,7 +262,7 @@ TEST_P(GraspPlannerHarness, StopsAtTheTimeBudgetAndReportsItsTimings) {
   if (cut.trajectory.size() > 0) {
     EXPECT_EQ(cut.optimizer_stop, SolverStatus::kTimeLimit) << cut.BriefReport();
   }
-  if (GetParam() != "o1") {
+  if (Name() != "o1") {
     EXPECT_EQ(cut.status, GraspPlanStatus::kTimeLimit) << cut.BriefReport();
   }
   // Cancellation stops it likewise, with its own status.
@@ -248,8 +274,12 @@ TEST_P(GraspPlannerHarness, StopsAtTheTimeBudgetAndReportsItsTimings) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryPlanner, GraspPlannerHarness, ::testing::ValuesIn(GraspPlannerNames()),
-                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(EveryPlanner, GraspPlannerHarness, ::testing::ValuesIn(HarnessCases()),
+                         [](const ::testing::TestParamInfo<HarnessCase>& info) {
+                           const HarnessCase& c = info.param;
+                           return c.arithmetic == FieldArithmetic::kDense ? c.planner
+                                                                          : c.planner + "_" + EnumName(c.arithmetic);
+                         });
 
 TEST(GraspPlanner, BatchedRestartsGiveTheSequentialPlansToFloatRounding) {
   const Eigen::Isometry3d hand = ReachableHand();
