@@ -542,47 +542,45 @@ bool H5File::HasAttribute(const std::string& object, const std::string& key) con
   NGDF_H5_CATCH("cannot read attributes of '" << object << "'")
 }
 
-std::string H5File::GetStringAttribute(const std::string& object, const std::string& key) const {
+template <typename Reader>
+auto H5File::ReadExistingAttribute(const std::string& object, const std::string& key, Reader read) const {
   NGDF_H5_GUARD;
   if (!HasAttribute(object, key))
     throw InputError(path_.string() + ": attribute '" + key + "' on '" + Normalize(object) + "' is missing");
   NGDF_H5_TRY
   ObjectHolder holder;
-  H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
-  if (attr.getTypeClass() != H5T_STRING) throw InputError(path_.string() + ": attribute '" + key + "' is not a string");
-  CheckOneValue(attr, path_, key);
-  std::string value;
-  attr.read(attr.getStrType(), value);
-  return value;
+  H5::Attribute attribute = impl_->OpenObject(object, holder)->openAttribute(key);
+  return read(attribute);
   NGDF_H5_CATCH("cannot read attribute '" << key << "'")
+}
+
+std::string H5File::GetStringAttribute(const std::string& object, const std::string& key) const {
+  return ReadExistingAttribute(object, key, [&](H5::Attribute& attribute) {
+    if (attribute.getTypeClass() != H5T_STRING)
+      throw InputError(path_.string() + ": attribute '" + key + "' is not a string");
+    CheckOneValue(attribute, path_, key);
+    std::string value;
+    attribute.read(attribute.getStrType(), value);
+    return value;
+  });
 }
 
 int64_t H5File::GetIntAttribute(const std::string& object, const std::string& key) const {
-  NGDF_H5_GUARD;
-  if (!HasAttribute(object, key))
-    throw InputError(path_.string() + ": attribute '" + key + "' on '" + Normalize(object) + "' is missing");
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
-  CheckOneValue(attr, path_, key);
-  int64_t value = 0;
-  attr.read(H5::PredType::NATIVE_INT64, &value);
-  return value;
-  NGDF_H5_CATCH("cannot read attribute '" << key << "'")
+  return ReadExistingAttribute(object, key, [&](H5::Attribute& attribute) {
+    CheckOneValue(attribute, path_, key);
+    int64_t value = 0;
+    attribute.read(H5::PredType::NATIVE_INT64, &value);
+    return value;
+  });
 }
 
 double H5File::GetDoubleAttribute(const std::string& object, const std::string& key) const {
-  NGDF_H5_GUARD;
-  if (!HasAttribute(object, key))
-    throw InputError(path_.string() + ": attribute '" + key + "' on '" + Normalize(object) + "' is missing");
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::Attribute attr = impl_->OpenObject(object, holder)->openAttribute(key);
-  CheckOneValue(attr, path_, key);
-  double value = 0;
-  attr.read(H5::PredType::NATIVE_DOUBLE, &value);
-  return value;
-  NGDF_H5_CATCH("cannot read attribute '" << key << "'")
+  return ReadExistingAttribute(object, key, [&](H5::Attribute& attribute) {
+    CheckOneValue(attribute, path_, key);
+    double value = 0;
+    attribute.read(H5::PredType::NATIVE_DOUBLE, &value);
+    return value;
+  });
 }
 
 std::vector<std::string> H5File::AttributeNames(const std::string& object) const {

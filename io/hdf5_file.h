@@ -136,6 +136,10 @@ class H5File {
 
  private:
   struct Impl;
+  // The attribute `key` of `object` (which must exist) handed to read(H5::Attribute&), under the
+  // library lock, libhdf5's errors made this file's InputError (io/hdf5_file.cc).
+  template <typename Reader>
+  auto ReadExistingAttribute(const std::string& object, const std::string& key, Reader read) const;
   std::filesystem::path path_;
   std::unique_ptr<Impl> impl_;
 };
