@@ -12,19 +12,18 @@
 
 namespace ngdf {
 
-bool Writable(const std::filesystem::path& folder) {
+namespace fs = std::filesystem;
+
+bool Writable(const fs::path& folder) {
   return ::access(folder.c_str(), W_OK) == 0 || (errno != EROFS && errno != EACCES && errno != EPERM);
 }
 
-bool IsWorkspace(const std::filesystem::path& workdir) {
+bool IsWorkspace(const fs::path& workdir) {
   std::error_code ec;
-  const std::filesystem::path resolved = workdir / "recipe.resolved.yaml";
-  if (std::filesystem::is_regular_file(resolved, ec) && ReadFileToString(resolved).rfind(kResolvedRecipeHeader, 0) == 0)
-    return true;
+  const fs::path resolved = workdir / "recipe.resolved.yaml";
+  if (fs::is_regular_file(resolved, ec) && ReadFileToString(resolved).rfind(kResolvedRecipeHeader, 0) == 0) return true;
   return IsNgdfLockFile(workdir / ".ngdf.lock");
 }
-
-namespace fs = std::filesystem;
 
 namespace {
 

@@ -150,11 +150,6 @@ void DispatchBackward(int n, const float* w, int64_t out, int64_t in, const floa
   TransposedTimesColumns<N>(w, out, in, dy, dx);
 }
 
-// acc[c, end) += sum over r < count of coef[r] * m[rows[r] * width + c, end) (m row-major, float
-// or bfloat16), each column summed in the order of `rows` with one fused multiply-add per term, so
-// the vector and scalar paths, and any split of the columns, give the same numbers. (Splitting the
-// columns between the two cores, one fork-join per layer, was measured 2026-12-25: 1.14x for
-// float32 weights and slower for bfloat16 ones, so the passes run on the caller's thread.)
 inline float Bf16ToFloat(uint16_t v) {
   const uint32_t bits = uint32_t(v) << 16;
   float f;
@@ -171,13 +166,18 @@ inline __m512 Load16(const uint16_t* p) {
 }
 #endif
 
+// acc (width) += sum over r < count of coef[r] * row rows[r] of m (row-major, float or bfloat16),
+// each column summed in the order of `rows` with one fused multiply-add per term, so the vector
+// and scalar paths give the same numbers. (Splitting the columns between the two cores, one
+// fork-join per layer, was measured 2026-12-25: 1.14x for float32 weights and slower for bfloat16
+// ones, so the passes run on the caller's thread.)
 template <typename T>
-void AccumulateRows(const T* m, int64_t width, int64_t c, int64_t end, const int32_t* rows, const float* coef,
-                    int64_t count, float* acc) {
+void AccumulateRows(const T* m, int64_t width, const int32_t* rows, const float* coef, int64_t count, float* acc) {
+  int64_t c = 0;
 #ifdef __AVX512F__
   constexpr int kTile = 16;      // 16 accumulators of 16 floats: 256 columns per sweep over the rows
   constexpr int64_t kAhead = 8;  // rows (measured 2026-12-25: 4-8 ahead 15-20% faster than none)
-  for (; c + 16 * kTile <= end; c += 16 * kTile) {
+  for (; c + 16 * kTile <= width; c += 16 * kTile) {
     __m512 a[kTile];
     for (int t = 0; t < kTile; ++t) a[t] = _mm512_loadu_ps(acc + c + 16 * t);
     for (int64_t r = 0; r < count; ++r) {
@@ -191,14 +191,14 @@ void AccumulateRows(const T* m, int64_t width, int64_t c, int64_t end, const int
     }
     for (int t = 0; t < kTile; ++t) _mm512_storeu_ps(acc + c + 16 * t, a[t]);
   }
-  for (; c + 16 <= end; c += 16) {
+  for (; c + 16 <= width; c += 16) {
     __m512 a = _mm512_loadu_ps(acc + c);
     for (int64_t r = 0; r < count; ++r)
       a = _mm512_fmadd_ps(Load16(m + int64_t(rows[r]) * width + c), _mm512_set1_ps(coef[r]), a);
     _mm512_storeu_ps(acc + c, a);
   }
 #endif
-  for (; c < end; ++c) {
+  for (; c < width; ++c) {
     float sum = acc[c];
     for (int64_t r = 0; r < count; ++r) sum = std::fma(ToFloat(m[int64_t(rows[r]) * width + c]), coef[r], sum);
     acc[c] = sum;
@@ -313,11 +313,10 @@ float GraspFieldEvaluator::SparsePass(const SparseLayers& member, const float* f
     sparse_y_.assign(layer.bias, layer.bias + layer.out);
     const int64_t n = int64_t(open_[l].size());
     if (bf16)
-      AccumulateRows(layer.forward_bf16.data(), layer.out, 0, layer.out, open_[l].data(), open_values_[l].data(), n,
+      AccumulateRows(layer.forward_bf16.data(), layer.out, open_[l].data(), open_values_[l].data(), n,
                      sparse_y_.data());
     else
-      AccumulateRows(layer.forward.data(), layer.out, 0, layer.out, open_[l].data(), open_values_[l].data(), n,
-                     sparse_y_.data());
+      AccumulateRows(layer.forward.data(), layer.out, open_[l].data(), open_values_[l].data(), n, sparse_y_.data());
     if (l + 1 < count) gather_open(sparse_y_.data(), layer.out, l + 1);
   }
   // The output: softplus (or none) of the last layer, its mean; d mean / d pre-activation.
@@ -346,9 +345,9 @@ float GraspFieldEvaluator::SparsePass(const SparseLayers& member, const float* f
     float* dx = sparse_dx_next_.data();
     const int64_t n = int64_t(out_rows.size());
     if (bf16)
-      AccumulateRows(layer.backward_bf16.data(), layer.in, 0, layer.in, out_rows.data(), sparse_coef_.data(), n, dx);
+      AccumulateRows(layer.backward_bf16.data(), layer.in, out_rows.data(), sparse_coef_.data(), n, dx);
     else
-      AccumulateRows(layer.backward, layer.in, 0, layer.in, out_rows.data(), sparse_coef_.data(), n, dx);
+      AccumulateRows(layer.backward, layer.in, out_rows.data(), sparse_coef_.data(), n, dx);
     sparse_dx_.swap(sparse_dx_next_);
   }
   std::copy(sparse_dx_.begin(), sparse_dx_.end(), hidden0_grad);
