@@ -50,6 +50,7 @@ commands:
 
 common options:
   --workdir DIR     override the recipe's workdir
+  --workdir-root DIR  every workdir, the recipe's and its upstream's, keeps its folder name under DIR
   --set KEY=VALUE   override any recipe key, e.g. --set stages.ingest.max_grasps=100
   --threads N       worker threads (0 = all cores)
   --log-level L     debug, info, warning, error or quiet (default info)
@@ -107,6 +108,8 @@ Arguments Parse(int argc, char** argv, int first) {
       args.help = true;
     else if (arg == "--workdir")
       args.overrides.workdir = value(i, arg);
+    else if (arg == "--workdir-root")
+      args.overrides.workdir_root = value(i, arg);
     else if (arg == "--set")
       args.overrides.set.push_back(value(i, arg));
     else if (arg == "--threads") {
@@ -232,6 +235,9 @@ int CommandStatus(const Arguments& args) {
   const Recipe recipe = LoadRecipe(args.positional[0], args.overrides);
   Pipeline pipeline(recipe, Registry());
   std::cout << "recipe  " << recipe.file.string() << "\nworkdir " << recipe.workdir.string() << "\n";
+  if (!recipe.upstream.empty())
+    std::cout << "upstream " << recipe.upstream.string() << " (workdir " << recipe.paths.upstream_workdir.string()
+              << ")\n";
   bool all_fresh = true;
   for (const auto& status : pipeline.Status(args.run.verify)) {
     char line[256];

@@ -59,6 +59,15 @@ void YamlOptionReader::operator()(const char* key, std::string& value, const cha
 }
 
 std::string YamlOptionReader::ResolvePath(const char* key, const std::string& text) const {
+  const std::string placeholder = kUpstreamPlaceholder;
+  if (text.rfind(placeholder, 0) == 0) {
+    if (paths_.upstream_workdir.empty())
+      throw InputError("'" + FullKey(key) + "' names " + placeholder + " but the recipe has no 'upstream:' recipe");
+    const std::string rest = text.substr(placeholder.size());
+    if (!rest.empty() && rest[0] != '/')
+      throw InputError("'" + FullKey(key) + "': expected " + placeholder + "/PATH, got '" + text + "'");
+    return (paths_.upstream_workdir / fs::path(rest).relative_path()).lexically_normal().string();
+  }
   fs::path path(text);
   if (path.is_relative()) {
     const std::string full = FullKey(key);

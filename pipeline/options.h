@@ -40,7 +40,12 @@ struct PathContext {
   // Full dotted key -> the folder of the recipe file that set it (a key from a `base:` recipe
   // resolves relative to that file); keys absent here resolve relative to recipe_dir.
   std::map<std::string, std::filesystem::path> key_dirs;
+  // The `upstream:` recipe's workdir, which a path written `{upstream}/...` names; empty when
+  // the recipe has no upstream (such a path is then an error naming the key).
+  std::filesystem::path upstream_workdir;
 };
+
+inline constexpr const char* kUpstreamPlaceholder = "{upstream}";
 
 class YamlOptionReader {
  public:

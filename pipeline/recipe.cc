@@ -186,7 +186,47 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment, std::string*
 
 namespace {
 
-Recipe LoadRecipeUnguarded(const fs::path& file, const RecipeOverrides& overrides) {
+Recipe LoadRecipeUnguarded(const fs::path& file, const RecipeOverrides& overrides, std::vector<fs::path>& upstreams);
+
+// `upstream: FILE`: loads that recipe (with this run's --workdir-root), so `{upstream}/...` paths
+// resolve in its workdir, and substitutes its objects section for `objects: upstream`.
+// `upstreams` lists the recipes already loading (one reached again is a cycle).
+void ResolveUpstream(const fs::path& file, YAML::Node& root, const RecipeOverrides& overrides,
+                     std::vector<fs::path>& upstreams, Recipe& recipe) {
+  const YAML::Node node = root["upstream"];
+  if (!node.IsScalar() || node.Scalar().empty())
+    throw InputError(file.string() + ": 'upstream' must be the path of the recipe whose workdir this one reads");
+  const auto origin = recipe.paths.key_dirs.find("upstream");
+  const fs::path dir = origin != recipe.paths.key_dirs.end() ? origin->second : recipe.paths.recipe_dir;
+  const fs::path upstream = fs::absolute(dir / node.Scalar()).lexically_normal();
+  if (!fs::exists(upstream))
+    throw InputError(file.string() + ": upstream recipe " + upstream.string() + " does not exist");
+  upstreams.push_back(recipe.file);
+  for (const auto& open : upstreams)
+    if (fs::equivalent(open, upstream))
+      throw InputError(file.string() + ": upstream recipe " + upstream.string() + " is a cycle");
+  RecipeOverrides upstream_overrides;
+  upstream_overrides.workdir_root = overrides.workdir_root;
+  const Recipe source = LoadRecipeUnguarded(upstream, upstream_overrides, upstreams);
+  upstreams.pop_back();
+  recipe.upstream = source.file;
+  recipe.paths.upstream_workdir = source.workdir;
+  root.remove("upstream");
+  if (!root["objects"] || !root["objects"].IsScalar() || root["objects"].Scalar() != "upstream") return;
+  // The upstream's objects, each key still resolving where the upstream's file put it.
+  root["objects"] = YAML::Clone(source.objects);
+  for (auto it = recipe.paths.key_dirs.begin(); it != recipe.paths.key_dirs.end();)
+    it =
+        it->first == "objects" || it->first.rfind("objects.", 0) == 0 ? recipe.paths.key_dirs.erase(it) : std::next(it);
+  std::map<std::string, fs::path> object_dirs;
+  RecordKeyDirs(source.objects, "objects", source.paths.recipe_dir, object_dirs);
+  for (const auto& [key, key_dir] : object_dirs) {
+    const auto written = source.paths.key_dirs.find(key);
+    recipe.paths.key_dirs[key] = written != source.paths.key_dirs.end() ? written->second : key_dir;
+  }
+}
+
+Recipe LoadRecipeUnguarded(const fs::path& file, const RecipeOverrides& overrides, std::vector<fs::path>& upstreams) {
   if (!fs::exists(file)) throw InputError(file.string() + ": recipe file does not exist");
   Recipe recipe;
   recipe.file = fs::absolute(file).lexically_normal();
@@ -194,13 +234,15 @@ Recipe LoadRecipeUnguarded(const fs::path& file, const RecipeOverrides& override
   std::vector<fs::path> chain;
   YAML::Node root = LoadComposed(recipe.file, chain, recipe.bases, recipe.paths.key_dirs);
   root.remove("base");
+  if (root["upstream"]) ResolveUpstream(file, root, overrides, upstreams, recipe);
   for (const auto& assignment : overrides.set) {
     std::string key;
     ApplyOverride(root, assignment, &key);
     recipe.paths.command_line_keys.insert(key);
   }
 
-  const std::vector<std::string> top_keys{"name", "description", "workdir", "seed", "threads", "objects", "stages"};
+  const std::vector<std::string> top_keys{"name",    "description", "workdir", "seed",
+                                          "threads", "objects",     "stages",  "upstream"};
   for (const auto& entry : root) {
     const std::string key = entry.first.as<std::string>();
     bool known = false;
@@ -224,6 +266,10 @@ Recipe LoadRecipeUnguarded(const fs::path& file, const RecipeOverrides& override
   recipe.workdir = top.workdir.path;
   recipe.seed = top.seed;
   recipe.threads = top.threads;
+  if (!overrides.workdir_root.empty()) {
+    const fs::path own = recipe.workdir.filename().empty() ? recipe.workdir.parent_path() : recipe.workdir;
+    recipe.workdir = (fs::absolute(overrides.workdir_root) / own.filename()).lexically_normal();
+  }
   if (!overrides.workdir.empty()) recipe.workdir = fs::absolute(overrides.workdir).lexically_normal();
   if (overrides.threads > kMaxThreads)
     throw InputError("--threads " + std::to_string(overrides.threads) + ": must be in [0, " +
@@ -247,7 +293,8 @@ Recipe LoadRecipeUnguarded(const fs::path& file, const RecipeOverrides& override
 // Every YAML problem is the file's input error, whatever check it slipped past.
 Recipe LoadRecipe(const fs::path& file, const RecipeOverrides& overrides) {
   try {
-    return LoadRecipeUnguarded(file, overrides);
+    std::vector<fs::path> upstreams;
+    return LoadRecipeUnguarded(file, overrides, upstreams);
   } catch (const YAML::Exception& e) {
     throw InputError(file.string() + ": " + e.what());
   }

@@ -23,12 +23,14 @@ struct Recipe {
   std::vector<std::string> stage_order;              // as written in the file
   std::map<std::string, YAML::Node> stage_sections;  // `stages:` entries
   std::vector<std::filesystem::path> bases;          // `base:` recipes merged under this one, nearest first
+  std::filesystem::path upstream;                    // the `upstream:` recipe (absolute), or empty
   PathContext paths;
 };
 
 struct RecipeOverrides {
   std::vector<std::string> set;  // "section.key=value", value parsed as YAML
   std::string workdir;           // --workdir, relative to the current directory
+  std::string workdir_root;      // --workdir-root: every workdir (the upstream's too) keeps its folder name under it
   int threads = -1;              // --threads; -1 = keep the recipe's
 };
 
@@ -37,6 +39,10 @@ struct RecipeOverrides {
 // Composition: `base: FILE` (relative to the recipe) loads that recipe first (itself possibly
 // with a base), then merges this file's keys over it: maps merge key by key, any other value
 // (a scalar, a list) replaces the base's. Paths keep resolving relative to the file that wrote them.
+// Upstream: `upstream: FILE` names the recipe whose workdir this one reads (loaded with the same
+// --workdir-root); a path option written `{upstream}/export/ngdf_model.h5` resolves inside that
+// workdir, and `objects: upstream` takes the upstream's objects section, so an object id is typed
+// once per experiment and no recipe types a path into another recipe's workdir.
 Recipe LoadRecipe(const std::filesystem::path& file, const RecipeOverrides& overrides = {});
 
 // The YAML value of a --set KEY=VALUE (`assignment` names it in errors): InputError when the

@@ -45,7 +45,7 @@ std::string ErrorOf(const std::string& yaml, const PathContext& paths = {}) {
 }
 
 TEST(Options, ReadsEveryTypeAndKeepsDefaults) {
-  PathContext paths{"/recipes", {}, {}};
+  PathContext paths{"/recipes", {}, {}, {}};
   SampleOptions options;
   ReadOptions(YAML::Load("{count: 7, symmetric: false, names: [x, y], root: ../data}"), "stages.sample", paths,
               options);
@@ -239,6 +239,69 @@ TEST(Recipe, BadBasesNameTheFile) {
   EXPECT_NE(message("missing.yaml").find("nowhere.yaml does not exist"), std::string::npos) << message("missing.yaml");
   EXPECT_NE(message("a.yaml").find("is a cycle"), std::string::npos) << message("a.yaml");
   EXPECT_NE(message("list.yaml").find("'base' must be the path of another recipe file"), std::string::npos);
+}
+
+TEST(Recipe, UpstreamPathsAndObjectsResolveInTheUpstreamRecipe) {
+  namespace fs = std::filesystem;
+  ScratchDir dir("recipe_upstream");
+  fs::create_directories(dir / "table1");
+  fs::create_directories(dir / "table2");
+  std::ofstream(dir / "table1" / "base.yaml") << "objects: {root: ../data}\nstages: {}\n";
+  std::ofstream(dir / "table1" / "mug.yaml")
+      << "base: base.yaml\nworkdir: ../work/table1_mug\nobjects: {include: [Mug_1]}\nstages: {}\n";
+  std::ofstream(dir / "table2" / "mug.yaml")
+      << "upstream: ../table1/mug.yaml\nworkdir: ../work/table2_mug\n"
+         "objects: upstream\nstages: {s: {models: ['{upstream}/export/m.h5']}}\n";
+  const Recipe recipe = LoadRecipe(dir / "table2" / "mug.yaml");
+  EXPECT_EQ(recipe.upstream, (dir.path() / "table1" / "mug.yaml").lexically_normal());
+  EXPECT_EQ(recipe.paths.upstream_workdir, (dir.path() / "work" / "table1_mug").lexically_normal());
+  SampleOptions s;
+  ReadOptions(recipe.stage_sections.at("s"), "stages.s", recipe.paths, s);
+  ASSERT_EQ(s.models.size(), 1u);
+  EXPECT_EQ(s.models[0].path, (dir.path() / "work" / "table1_mug" / "export" / "m.h5").lexically_normal().string());
+  // The upstream's objects, their paths relative to the file that wrote them (table1/base.yaml).
+  ASSERT_TRUE(recipe.objects.IsMap());
+  EXPECT_EQ(recipe.objects["include"][0].as<std::string>(), "Mug_1");
+  SampleOptions objects;
+  objects.names.clear();
+  YAML::Node only_root;
+  only_root["root"] = recipe.objects["root"];
+  ReadOptions(only_root, "objects", recipe.paths, objects);
+  EXPECT_EQ(objects.root.path, (dir.path() / "data").lexically_normal().string());
+  // --workdir-root keeps each workdir's folder name, the upstream's included.
+  RecipeOverrides overrides;
+  overrides.workdir_root = (dir / "elsewhere").string();
+  const Recipe moved = LoadRecipe(dir / "table2" / "mug.yaml", overrides);
+  EXPECT_EQ(moved.workdir, (dir.path() / "elsewhere" / "table2_mug").lexically_normal());
+  EXPECT_EQ(moved.paths.upstream_workdir, (dir.path() / "elsewhere" / "table1_mug").lexically_normal());
+}
+
+TEST(Recipe, BadUpstreamsNameTheFileOrTheKey) {
+  ScratchDir dir("recipe_bad_upstream");
+  std::ofstream(dir / "missing.yaml") << "upstream: nowhere.yaml\nstages: {}\n";
+  std::ofstream(dir / "a.yaml") << "upstream: b.yaml\nstages: {}\n";
+  std::ofstream(dir / "b.yaml") << "upstream: a.yaml\nstages: {}\n";
+  std::ofstream(dir / "list.yaml") << "upstream: [a.yaml]\nstages: {}\n";
+  std::ofstream(dir / "none.yaml") << "stages: {s: {root: '{upstream}/x'}}\n";
+  auto message = [&](const char* name) {
+    try {
+      const Recipe recipe = LoadRecipe(dir / name);
+      SampleOptions s;
+      ReadOptions(recipe.stage_sections.at("s"), "stages.s", recipe.paths, s);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(
+      message("missing.yaml").find("upstream recipe " + (dir.path() / "nowhere.yaml").string() + " does not exist"),
+      std::string::npos)
+      << message("missing.yaml");
+  EXPECT_NE(message("a.yaml").find("is a cycle"), std::string::npos) << message("a.yaml");
+  EXPECT_NE(message("list.yaml").find("'upstream' must be the path of the recipe"), std::string::npos);
+  EXPECT_NE(message("none.yaml").find("'stages.s.root' names {upstream} but the recipe has no 'upstream:'"),
+            std::string::npos)
+      << message("none.yaml");
 }
 
 }  // namespace
