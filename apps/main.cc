@@ -321,7 +321,7 @@ int CommandEvalEncoder(Arguments args) {
                  "  the decoder's occupancy IoU at logit 0 and at the best threshold, the latent's eigenvalue\n"
                  "  fractions and lean toward world z, and the equivariance error. --views 1 renders single-view\n"
                  "  clouds (the first camera of the rig). --canonical-turn: the ingest stage's turn about z that the\n"
-                 "  encoder's recipe used (its frame head's x target; pretrain_encoder.yaml: farthest_along_x).\n"
+                 "  encoder's recipe used (its frame head's x target; pretrain/encoder.yaml: farthest_along_x).\n"
                  "  --out writes a row per object,\n"
                  "  with the encoder's split (train, held_out, unseen).\n";
     return args.help ? 0 : 2;

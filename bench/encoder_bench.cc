@@ -4,7 +4,7 @@
 //   training: forward with caches, the occupancy decoder on 1500 points, BCE and both backward
 //   passes, as one pretraining sample, with float and with bfloat16 encoder products; goal >= 15
 //   clouds/s on 2 threads;
-//   training the small encoder of recipes/category_base.yaml and pretrain_acronym_small.yaml
+//   training the small encoder of recipes/category/base.yaml and pretrain/acronym_small.yaml
 //   (hidden 32, 64 latent 3-vectors, 3 blocks; decoder 128 wide, 3 blocks), float products.
 //   build/bench/encoder_bench [clouds] [training clouds]
 #include <algorithm>

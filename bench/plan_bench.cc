@@ -5,7 +5,7 @@
 //   build/bench/plan_bench [plans]
 // Then the recipes' plan through the planner library (planner/grasp_planner.h): the ngdf planner on
 // an ensemble of three full-size members in the cloud's revolution axes, the fingers counted
-// (plan_revolution_base.yaml's keys), the standoff approach, a procedural mug's SDF as the
+// (table2/base.yaml's keys), the standoff approach, a procedural mug's SDF as the
 // obstacle and its vertices as the cloud: median and 95th percentile over the plans, and where
 // the time goes, in each field_arithmetic (dense, sparse, sparse_bf16).
 // RESULT lines: plan_500it_t1 <s/plan>, plan_500it_2x_t2 <s wall for two>, sdf_build_100 <s>,

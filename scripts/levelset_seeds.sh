@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The level-set evaluation of one trained workdir at several seeds (other start poses and clouds).
 # Usage: scripts/levelset_seeds.sh RECIPE WORKDIR "SEEDS" [--model M.h5 ...] [--set k=v ...]
-#   e.g. scripts/levelset_seeds.sh recipes/acronym_perobj_mug.yaml work/acronym_perobj_mug_robust "0 1 2" \
+#   e.g. scripts/levelset_seeds.sh recipes/perobj/mug.yaml work/acronym_perobj_mug_robust "0 1 2" \
 #          --set stages.filter.robust_offsets=8 --set stages.filter.robust_min_held=0.875 \
 #          --set stages.levelset.clearance_weight=100
 # Pass the same --set keys as the run that made WORKDIR, or the recipe will not match its stages.

@@ -16,7 +16,7 @@ for filter in filter relabel; do
   for kind in bottle bowl mug; do
     workdir="$root/work/acronym_perobj_${kind}"
     [[ "$filter" == relabel ]] && workdir="${workdir}_nofilter"
-    "$ngdf" run "$root/recipes/acronym_perobj_${kind}.yaml" --workdir "$workdir" \
+    "$ngdf" run "$root/recipes/perobj/${kind}.yaml" --workdir "$workdir" \
       --set stages.queries.positives="$filter" "$@"
     label=$([[ "$filter" == filter ]] && echo "with" || echo "without")
     grep '^| [A-Z]' "$workdir/levelset/table.md" | sed "s/^| \([^|]*\) |/| \1 | $label |/" >> "$out.tmp"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Table II over several plan workdirs (one object each, recipes/plan_<kind>.yaml): every row of
+# Table II over several plan workdirs (one object each, recipes/table2/latent_fit_<kind>.yaml): every row of
 # their plan/table.csv, then one overall row per planner (successes and failures summed).
 # Usage: scripts/plan_table.sh WORKDIR [WORKDIR...]   e.g. scripts/plan_table.sh work/plan_{bottle,bowl,mug}
 set -euo pipefail

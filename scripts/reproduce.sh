@@ -3,7 +3,7 @@
 # (each run resumes what is done), then prints the headline's table with the published number,
 # this run's number and the spread to expect between seeds side by side.
 # Usage: scripts/reproduce.sh table1|table2|category|capture|bench [--quick] [--threads N] [--base DIR]
-#   --base DIR   workdirs go to DIR/<recipe name> (default: the recipes' own work/<recipe name>)
+#   --base DIR   workdirs go to DIR/<workdir name> (default: the recipes' own work/<workdir name>)
 #   --quick      the demo recipe's procedural objects instead of the shared data: minutes, and
 #                only the plumbing is checked (every row printed), not the published numbers
 # Wall time on 2 cores, from the recipes' logged runs (2026-12): table1 about 2.5 h; table2 about
@@ -25,15 +25,17 @@ while [[ $# -gt 0 ]]; do
 done
 [[ -x "$ngdf" ]] || { echo "reproduce.sh: $ngdf is missing: build first (scripts/build.sh)" >&2; exit 1; }
 
-# The workdir of a recipe: --base DIR/<name>, or the recipe's own (as `ngdf status` resolves it).
+# The workdir of a recipe, as `ngdf status` resolves it: its own, or under --base DIR with its
+# folder name (--workdir-root, which moves an `upstream:` recipe's workdir the same way).
+root_flag=()
+[[ -n $base ]] && root_flag=(--workdir-root "$base")
 workdir_of() {
-  if [[ -n $base ]]; then echo "$base/$(basename "$1" .yaml)"; return; fi
-  { "$ngdf" status "$1" 2>/dev/null || true; } | awk '$1 == "workdir" { print $2; exit }'
+  { "$ngdf" status "$1" "${root_flag[@]}" 2>/dev/null || true; } | awk '$1 == "workdir" { print $2; exit }'
 }
 run() {  # run RECIPE [ngdf run options...]: the recipe into its workdir, quietly
   local recipe="$1"; shift
-  echo "== ngdf run $recipe $*" >&2
-  "$ngdf" run "$recipe" --workdir "$(workdir_of "$recipe")" --threads "$threads" --log-level warning "$@" >&2
+  echo "== ngdf run $recipe ${root_flag[*]} $*" >&2
+  "$ngdf" run "$recipe" "${root_flag[@]}" --threads "$threads" --log-level warning "$@" >&2
 }
 # "K/N" of the level-set seeds (scripts/levelset_seeds.sh's last line) and the per-seed counts.
 levelset_counts() {  # RECIPE WORKDIR "SEEDS" [levelset options]
@@ -50,7 +52,7 @@ table1() {
   echo "|---|---|---|---|---|"
   local kinds=(bottle bowl mug) published=(0.956 0.944 0.984) paper=(0.88 0.76 0.86) i
   for i in 0 1 2; do
-    local recipe="recipes/table1_${kinds[$i]}.yaml"
+    local recipe="recipes/table1/${kinds[$i]}.yaml"
     run "$recipe"
     local counts; counts=$(levelset_counts "$recipe" "$(workdir_of "$recipe")" "0 1 2 3 4")
     echo "| ${kinds[$i]} | ${published[$i]} | $(rate "${counts%% *}") = $counts | +-0.014 (standard error of 250 descents near 0.95; a seed moves 1-2 of 50) | ${paper[$i]} |"
@@ -62,8 +64,8 @@ table1() {
 table2() {
   local kind seed csvs=()
   for kind in bottle bowl mug; do
-    run "recipes/table1_$kind.yaml"
-    local recipe="recipes/plan_revolution_$kind.yaml" w; w=$(workdir_of "$recipe")
+    run "recipes/table1/$kind.yaml"
+    local recipe="recipes/table2/$kind.yaml" w; w=$(workdir_of "$recipe")
     for seed in 0 1 2 3; do
       if [[ ! -f "$w/plan/table_seed$seed.csv" ]]; then
         run "$recipe" --set "stages.plan.seed=$seed"
@@ -95,17 +97,17 @@ summarize_plans() {
 category() {
   echo "| category field | held-out object | published (seeds 0-2) | this run (seeds 0-2) | goal |"
   echo "|---|---|---|---|---|"
-  local recipes=(recipes/category_bottle_ensemble.yaml recipes/category_bowl_ensemble.yaml recipes/category_mug_canonical.yaml)
+  local recipes=(recipes/category/bottle_ensemble.yaml recipes/category/bowl_ensemble.yaml recipes/category/mug_canonical.yaml)
   local objects=(Bottle_10d3 Bowl_1be9 Mug_d309) published=(0.907 0.960 0.520) i
   for i in 0 1 2; do
     run "${recipes[$i]}"
     local counts; counts=$(levelset_counts "${recipes[$i]}" "$(workdir_of "${recipes[$i]}")" "0 1 2" --objects "${objects[$i]}")
-    echo "| $(basename "${recipes[$i]}" .yaml) | ${objects[$i]} | ${published[$i]} | $(rate "${counts%% *}") = $counts | 0.85 |"
+    echo "| $(r="${recipes[$i]#recipes/}"; echo "${r%.yaml}") | ${objects[$i]} | ${published[$i]} | $(rate "${counts%% *}") = $counts | 0.85 |"
   done
 }
 
 capture() {
-  local recipe=recipes/capture_mustard_registered.yaml w; w=$(workdir_of "$recipe")
+  local recipe=recipes/capture/mustard_registered.yaml w; w=$(workdir_of "$recipe")
   run "$recipe"
   "$ngdf" perceive ../shared/data/real-captures/mustard_depth.npy --out "$w/capture" \
     --reference-mesh ../shared/data/ycb/mustard_bottle/textured.obj --log-level warning >&2

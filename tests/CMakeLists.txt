@@ -80,6 +80,12 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/doc_commands.py ${PROJECT_SOURCE_DIR}
                    $<TARGET_FILE:ngdf>)
   set_tests_properties(Docs.CommandsNameWhatExists PROPERTIES LABELS unit)
+  # Every shipped recipe resolves, names other workdirs only through `upstream:`, and is in
+  # recipes/README.md's table (tests/docs/recipes_check.py).
+  add_test(NAME Docs.RecipesResolveAndAreListed
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/recipes_check.py ${PROJECT_SOURCE_DIR}
+                   $<TARGET_FILE:ngdf>)
+  set_tests_properties(Docs.RecipesResolveAndAreListed PROPERTIES LABELS unit)
   # Includes point to the folder itself or below it; stage headers stay inside stages/ (and the
   # command table); files stay under 600 lines but for the listed debts (tests/house/layers.py).
   add_test(NAME House.IncludesPointDownward

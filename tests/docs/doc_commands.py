@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Every command printed in README.md and docs/results.md names things that exist.
+"""Every command printed in README.md, docs/results.md and recipes/README.md names things that exist.
 
 Usage: doc_commands.py SOURCE_DIR NGDF_BINARY
 
@@ -23,7 +23,7 @@ import subprocess
 import sys
 import tempfile
 
-DOCS = ["README.md", "docs/results.md"]
+DOCS = ["README.md", "docs/results.md", "recipes/README.md"]
 KINDS = ["bottle", "bowl", "mug"]
 
 
