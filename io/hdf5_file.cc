@@ -14,7 +14,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "io/hdf5_lock.h"
+#include "io/hdf5_impl.h"
 
 namespace ngdf {
 
@@ -24,6 +24,8 @@ std::recursive_mutex& Hdf5LibraryMutex() {
 }
 
 namespace fs = std::filesystem;
+using hdf5_detail::Normalize;
+using hdf5_detail::ObjectHolder;
 
 namespace {
 
@@ -53,11 +55,6 @@ const H5::PredType& MemType() {
 template <typename T>
 const H5::PredType& FileType() {
   return Types<T>().second;
-}
-
-std::string Normalize(const std::string& name) {
-  if (name.empty()) return "/";
-  return name[0] == '/' ? name : "/" + name;
 }
 
 std::vector<hsize_t> ToHsize(const Shape& shape) { return std::vector<hsize_t>(shape.begin(), shape.end()); }
@@ -95,57 +92,6 @@ std::string ShapeToString(const Shape& shape) {
   out << ")";
   return out.str();
 }
-
-struct ObjectHolder {
-  std::unique_ptr<H5::Group> group;
-  std::unique_ptr<H5::DataSet> dataset;
-};
-
-struct H5File::Impl {
-  std::unique_ptr<H5::H5File> file;
-  bool open = false;
-
-  // Creates each missing group on the way to `name`'s parent, without timestamps.
-  void EnsureParents(const std::string& name) {
-    std::string path = Normalize(name);
-    size_t pos = 1;
-    while ((pos = path.find('/', pos)) != std::string::npos) {
-      const std::string group = path.substr(0, pos);
-      if (!H5Lexists(file->getId(), group.c_str(), H5P_DEFAULT)) {
-        const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
-        H5Pset_obj_track_times(gcpl, false);
-        const hid_t created = H5Gcreate2(file->getId(), group.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
-        H5Pclose(gcpl);
-        if (created < 0) throw H5::GroupIException("EnsureParents", "cannot create group " + group);
-        H5Gclose(created);
-      }
-      ++pos;
-    }
-  }
-
-  H5::H5Object* OpenObject(const std::string& object, ObjectHolder& holder) {
-    const std::string name = Normalize(object);
-    H5O_info_t info;
-    info.type = H5O_TYPE_GROUP;
-    if (name != "/") H5Oget_info_by_name(file->getId(), name.c_str(), &info, H5P_DEFAULT);
-    if (info.type == H5O_TYPE_DATASET) {
-      holder.dataset = std::make_unique<H5::DataSet>(file->openDataSet(name));
-      return holder.dataset.get();
-    }
-    holder.group = std::make_unique<H5::Group>(file->openGroup(name));
-    return holder.group.get();
-  }
-};
-
-#define NGDF_H5_GUARD std::lock_guard<std::recursive_mutex> h5_lock(Hdf5LibraryMutex())
-#define NGDF_H5_TRY try {
-#define NGDF_H5_CATCH(what)                                                   \
-  }                                                                           \
-  catch (const H5::Exception& e) {                                            \
-    std::ostringstream msg;                                                   \
-    msg << path_.string() << ": " << what << " (" << e.getDetailMsg() << ")"; \
-    throw InputError(msg.str());                                              \
-  }
 
 namespace {
 std::atomic<bool> g_unclosable_files{false};
@@ -264,15 +210,6 @@ ElementType TypeOf(const H5::DataType& type) {
       out.type_class = ElementType::Class::kOther;
   }
   return out;
-}
-
-// An attribute read into one value must hold one: reading an array attribute into a scalar
-// would write past it (a crafted file's "tip_offset_m" of ten doubles).
-void CheckOneValue(const H5::Attribute& attribute, const fs::path& path, const std::string& key) {
-  const hssize_t points = attribute.getSpace().getSimpleExtentNpoints();
-  if (points != 1)
-    throw InputError(path.string() + ": attribute '" + key + "' holds " + std::to_string(points) +
-                     " values, expected one");
 }
 
 }  // namespace
@@ -496,104 +433,6 @@ void H5File::Append(const std::string& name, const T* rows, uint64_t count) {
   H5::DataSpace mem_space(static_cast<int>(extent.size()), extent.data());
   ds.write(rows, MemType<T>(), mem_space, file_space);
   NGDF_H5_CATCH("cannot append to '" << name << "'")
-}
-
-void H5File::SetAttribute(const std::string& object, const std::string& key, const std::string& value) {
-  NGDF_H5_GUARD;
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::H5Object* target = impl_->OpenObject(object, holder);
-  if (target->attrExists(key)) target->removeAttr(key);
-  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
-  type.setCset(H5T_CSET_UTF8);
-  H5::Attribute attr = target->createAttribute(key, type, H5::DataSpace(H5S_SCALAR));
-  attr.write(type, value);
-  NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
-}
-
-void H5File::SetAttribute(const std::string& object, const std::string& key, int64_t value) {
-  NGDF_H5_GUARD;
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::H5Object* target = impl_->OpenObject(object, holder);
-  if (target->attrExists(key)) target->removeAttr(key);
-  H5::Attribute attr = target->createAttribute(key, H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR));
-  attr.write(H5::PredType::NATIVE_INT64, &value);
-  NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
-}
-
-void H5File::SetAttribute(const std::string& object, const std::string& key, double value) {
-  NGDF_H5_GUARD;
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::H5Object* target = impl_->OpenObject(object, holder);
-  if (target->attrExists(key)) target->removeAttr(key);
-  H5::Attribute attr = target->createAttribute(key, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
-  attr.write(H5::PredType::NATIVE_DOUBLE, &value);
-  NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
-}
-
-bool H5File::HasAttribute(const std::string& object, const std::string& key) const {
-  NGDF_H5_GUARD;
-  if (!Exists(object)) return false;
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  return impl_->OpenObject(object, holder)->attrExists(key);
-  NGDF_H5_CATCH("cannot read attributes of '" << object << "'")
-}
-
-template <typename Reader>
-auto H5File::ReadExistingAttribute(const std::string& object, const std::string& key, Reader read) const {
-  NGDF_H5_GUARD;
-  if (!HasAttribute(object, key))
-    throw InputError(path_.string() + ": attribute '" + key + "' on '" + Normalize(object) + "' is missing");
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::Attribute attribute = impl_->OpenObject(object, holder)->openAttribute(key);
-  return read(attribute);
-  NGDF_H5_CATCH("cannot read attribute '" << key << "'")
-}
-
-std::string H5File::GetStringAttribute(const std::string& object, const std::string& key) const {
-  return ReadExistingAttribute(object, key, [&](H5::Attribute& attribute) {
-    if (attribute.getTypeClass() != H5T_STRING)
-      throw InputError(path_.string() + ": attribute '" + key + "' is not a string");
-    CheckOneValue(attribute, path_, key);
-    std::string value;
-    attribute.read(attribute.getStrType(), value);
-    return value;
-  });
-}
-
-int64_t H5File::GetIntAttribute(const std::string& object, const std::string& key) const {
-  return ReadExistingAttribute(object, key, [&](H5::Attribute& attribute) {
-    CheckOneValue(attribute, path_, key);
-    int64_t value = 0;
-    attribute.read(H5::PredType::NATIVE_INT64, &value);
-    return value;
-  });
-}
-
-double H5File::GetDoubleAttribute(const std::string& object, const std::string& key) const {
-  return ReadExistingAttribute(object, key, [&](H5::Attribute& attribute) {
-    CheckOneValue(attribute, path_, key);
-    double value = 0;
-    attribute.read(H5::PredType::NATIVE_DOUBLE, &value);
-    return value;
-  });
-}
-
-std::vector<std::string> H5File::AttributeNames(const std::string& object) const {
-  NGDF_H5_GUARD;
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::H5Object* target = impl_->OpenObject(object, holder);
-  std::vector<std::string> names;
-  const int n = target->getNumAttrs();
-  for (int i = 0; i < n; ++i) names.push_back(target->openAttribute(static_cast<unsigned>(i)).getName());
-  std::sort(names.begin(), names.end());
-  return names;
-  NGDF_H5_CATCH("cannot list attributes of '" << object << "'")
 }
 
 #define NGDF_H5_INSTANTIATE(T)                                                                        \

@@ -20,13 +20,13 @@ ngdf_add_test(io_test
   SOURCES io/hdf5_test.cc io/point_cloud_io_test.cc
   DEPS ngdf_test_util ngdf_io ngdf_hdf5 LABELS unit)
 ngdf_add_test(pipeline_test
-  SOURCES pipeline/options_test.cc pipeline/runner_test.cc
+  SOURCES pipeline/options_test.cc pipeline/runner_test.cc pipeline/runner_workspace_test.cc
   DEPS ngdf_test_util ngdf_pipeline LABELS unit)
 ngdf_add_test(stages_test
   SOURCES stages/checkpoint_folder_test.cc stages/ingest_test.cc stages/render_test.cc stages/queries_test.cc stages/relabel_test.cc stages/filter_test.cc
   DEPS ngdf_test_util ngdf_stages LABELS unit)
 ngdf_add_test(integration_test
-  SOURCES integration/cli_test.cc integration/hostile_input_test.cc integration/eval_encoder_test.cc
+  SOURCES integration/cli_test.cc integration/cli_training_test.cc integration/cli_plan_test.cc integration/hostile_input_test.cc integration/eval_encoder_test.cc
   DEPS ngdf_test_util ngdf_planner ngdf_trainer ngdf_perception ngdf_io ngdf_distributed LABELS integration)
 add_dependencies(integration_test ngdf)
 ngdf_add_test(stage_harness_test

@@ -238,9 +238,14 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
   write_log();
   double last_iou = -1, last_bce = -1;
   PlotPretrainCurves(context.stage_dir / "loss.png", trainer.history(), last_iou, last_bce);
-  nlohmann::json summary = {{"train_objects", train_ids.size()}, {"held_out_objects", held_out_ids},
-                            {"steps", trainer.step()},           {"resumed", resumed},
-                            {"held_out_iou", last_iou},          {"held_out_bce", last_bce}};
+  nlohmann::json summary = {{"train_objects", train_ids.size()},
+                            {"held_out_objects", held_out_ids},
+                            {"steps", trainer.step()},
+                            {"resumed", resumed},
+                            {"resumed_from", resumed_from.filename().string()},
+                            {"ranks", World().size()},
+                            {"held_out_iou", last_iou},
+                            {"held_out_bce", last_bce}};
   for (auto it = trainer.history().rbegin(); it != trainer.history().rend(); ++it) {
     if (it->validation_iou_best < 0) continue;
     summary["held_out_iou_best"] = it->validation_iou_best;

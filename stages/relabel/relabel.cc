@@ -116,6 +116,7 @@ nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageIte
   const fs::path partial_path = context.stage_dir / (item.id + ".partial.h5");
   const std::string stamp = context.fingerprint + "/" + HexDigest(item.input_hash);
   LabelsRecord resumed;
+  int64_t resumed_after = 0;  // grasps a partial file had labelled
   if (fs::exists(partial_path) && !context.force) {
     try {
       std::vector<std::pair<std::string, std::string>> attributes;
@@ -127,6 +128,7 @@ nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageIte
         for (int8_t d : partial.done) done += d;
         LOG_INFO("relabel: " << item.id << ": resuming after " << done << " grasps");
         resumed = std::move(partial);
+        resumed_after = done;
       }
     } catch (const InputError& e) {
       LOG_WARNING("relabel: ignoring unreadable partial file " << partial_path.string() << ": " << e.what());
@@ -144,7 +146,9 @@ nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageIte
   CommitFileAtomic(context.ItemPath(item.id), [&](const fs::path& temporary) { WriteLabelsFile(temporary, labels); });
   std::error_code ignored;
   fs::remove(partial_path, ignored);
-  return SummarizeLabels(labels);
+  nlohmann::json summary = SummarizeLabels(labels);
+  summary["resumed_after_grasps"] = resumed_after;
+  return summary;
 }
 
 std::unique_ptr<Stage> MakeRelabelStage() { return std::make_unique<RelabelStage>(); }

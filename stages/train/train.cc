@@ -236,6 +236,8 @@ nlohmann::json TrainStage::RunItem(const StageContext& context, const StageItem&
           {"member", member},
           {"steps", trainer.step()},
           {"resumed", resumed},
+          {"resumed_from", resumed_from.filename().string()},
+          {"ranks", World().size()},
           {"training_rows", data.training_rows()},
           {"validation_rows", data.validation_rows()},
           {"parameters", trainer.layout().parameter_count()},

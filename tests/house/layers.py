@@ -44,7 +44,7 @@ MAX_LINES = 600
 # Longer today (2026-12-25), each to be split: the HDF5 helpers (618 lines; their untrusted-file
 # probe is io/hdf5_probe.cc), the runner's tests (636, their fake stages shared by two suites) and
 # the CLI tests (843, whose wording checks are to become checks of files and exit codes).
-LONG_FILES = {"io/hdf5_file.cc", "tests/pipeline/runner_test.cc", "tests/integration/cli_test.cc"}
+LONG_FILES = set()
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/[^"]+"')
 
