@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pipeline/manifest.h"
@@ -111,10 +112,25 @@ class Stage {
   virtual bool gathers_objects() const { return false; }
 };
 
+// What names a stage: its name, the stages it reads, its schema version (raised when its files
+// change meaning) and the line `ngdf stages` shows.
+struct StageInfo {
+  std::string name;
+  std::vector<std::string> dependencies;
+  int schema_version = 1;
+  std::string description;
+};
+
 // Shared implementation of option handling for a stage with an Options struct.
 template <typename Options>
 class StageWithOptions : public Stage {
  public:
+  explicit StageWithOptions(StageInfo info) : info_(std::move(info)) {}
+  std::string name() const override { return info_.name; }
+  // A stage whose inputs depend on its options overrides this.
+  std::vector<std::string> dependencies() const override { return info_.dependencies; }
+  int schema_version() const override { return info_.schema_version; }
+  std::string description() const override { return info_.description; }
   void Configure(const StageConfig& config) override {
     ReadOptions(config.section, "stages." + name(), *config.paths, options_);
   }
@@ -144,6 +160,9 @@ class StageWithOptions : public Stage {
   virtual std::vector<std::string> LateOptions() const { return {}; }
 
   Options options_;
+
+ private:
+  StageInfo info_;
 };
 
 using StageFactory = std::unique_ptr<Stage> (*)();

@@ -22,10 +22,8 @@ struct EmbedOptions {
 
 class EmbedStage : public StageWithOptions<EmbedOptions> {
  public:
-  std::string name() const override { return "embed"; }
-  std::vector<std::string> dependencies() const override { return {"render", "pretrain"}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "latents of every cloud from the frozen encoder"; }
+  EmbedStage()
+      : StageWithOptions({"embed", {"render", "pretrain"}, 1, "latents of every cloud from the frozen encoder"}) {}
   bool parallel_items() const override { return false; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;

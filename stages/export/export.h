@@ -30,11 +30,8 @@ std::filesystem::path ExportedModelPath(const std::filesystem::path& export_dir,
 
 class ExportStage : public StageWithOptions<ExportOptions> {
  public:
-  std::string name() const override { return "export"; }
   // The train stage's own dependencies reach embed and pretrain (the encoder, for latent: cached).
-  std::vector<std::string> dependencies() const override { return {"train"}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "planner checkpoint (weights folded, frames, summary)"; }
+  ExportStage() : StageWithOptions({"export", {"train"}, 1, "planner checkpoint (weights folded, frames, summary)"}) {}
   bool parallel_items() const override { return false; }
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override {
     return {ExportedModelPath(context.stage_dir, item.id)};

@@ -13,13 +13,10 @@ namespace ngdf {
 
 class FilterStage : public StageWithOptions<FilterOptions> {
  public:
-  std::string name() const override { return "filter"; }
-  std::vector<std::string> dependencies() const override { return {"relabel"}; }
-  int schema_version() const override { return 1; }
+  FilterStage() : StageWithOptions({"filter", {"relabel"}, 1, "positives with opposing contact normals"}) {}
   // The robustness test shake-tests in parallel inside an object.
   bool parallel_items() const override { return options_.robust_offsets == 0; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
-  std::string description() const override { return "positives with opposing contact normals"; }
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
 };
 

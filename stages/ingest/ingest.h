@@ -112,10 +112,7 @@ struct IngestOptions {
 
 class IngestStage : public StageWithOptions<IngestOptions> {
  public:
-  std::string name() const override { return "ingest"; }
-  std::vector<std::string> dependencies() const override { return {}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "meshes and grasps into object files"; }
+  IngestStage() : StageWithOptions({"ingest", {}, 1, "meshes and grasps into object files"}) {}
 
   void Configure(const StageConfig& config) override;
   nlohmann::json ResolvedObjects() const override;

@@ -53,17 +53,15 @@ struct LevelSetStageOptions {
 
 class LevelSetStage : public StageWithOptions<LevelSetStageOptions> {
  public:
-  std::string name() const override { return "levelset"; }
+  LevelSetStage()
+      : StageWithOptions({"levelset", {}, 1, "level-set descent on the field and shake test of the result (Table I)"}) {
+  }
   // This workdir's export (which reaches train, render and ingest), or a given model: then the
   // queries (and ingest), and the render stage's clouds when the model works in the cloud frame.
   std::vector<std::string> dependencies() const override;
   // Reads a given model's frame, which decides whether the render stage is read.
   void Configure(const StageConfig& config) override;
   bool gathers_objects() const override { return true; }
-  int schema_version() const override { return 1; }
-  std::string description() const override {
-    return "level-set descent on the field and shake test of the result (Table I)";
-  }
   bool parallel_items() const override { return false; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;

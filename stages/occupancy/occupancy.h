@@ -42,11 +42,8 @@ OccupancyRecord MakeOccupancy(const std::string& object_id, const TriangleMesh& 
 
 class OccupancyStage : public StageWithOptions<OccupancyOptions> {
  public:
+  OccupancyStage() : StageWithOptions({"occupancy", {"ingest"}, 1, "inside/outside points for encoder pretraining"}) {}
   std::vector<std::string> LateOptions() const override { return {"sampling"}; }  // 0.2.0
-  std::string name() const override { return "occupancy"; }
-  std::vector<std::string> dependencies() const override { return {"ingest"}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "inside/outside points for encoder pretraining"; }
   bool parallel_items() const override { return false; }
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
 };

@@ -31,12 +31,12 @@ struct PerceiveStageOptions {
 
 class PerceiveStage : public StageWithOptions<PerceiveStageOptions> {
  public:
-  std::string name() const override { return "perceive"; }
-  std::vector<std::string> dependencies() const override { return {}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override {
-    return "captured depth images or clouds: the object segmented (PCL), sampled, placed, its surface and SDF";
-  }
+  PerceiveStage()
+      : StageWithOptions(
+            {"perceive",
+             {},
+             1,
+             "captured depth images or clouds: the object segmented (PCL), sampled, placed, its surface and SDF"}) {}
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;

@@ -93,15 +93,15 @@ struct PlanStageOptions {
 
 class PlanStage : public StageWithOptions<PlanStageOptions> {
  public:
-  std::string name() const override { return "plan"; }
   // The field (this workdir's export, which reaches train, render and ingest) and the filter's
   // positives for o1.
-  std::vector<std::string> dependencies() const override { return {"export", "filter"}; }
+  PlanStage()
+      : StageWithOptions(
+            {"plan",
+             {"export", "filter"},
+             2,
+             "reach-and-grasp plans for a Franka Panda with the field as goal, checked in Bullet (Table II)"}) {}
   bool gathers_objects() const override { return true; }
-  int schema_version() const override { return 2; }
-  std::string description() const override {
-    return "reach-and-grasp plans for a Franka Panda with the field as goal, checked in Bullet (Table II)";
-  }
   bool parallel_items() const override { return false; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;

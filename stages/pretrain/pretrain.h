@@ -49,11 +49,11 @@ struct PretrainStageOptions {
 
 class PretrainStage : public StageWithOptions<PretrainStageOptions> {
  public:
-  std::string name() const override { return "pretrain"; }
-  std::vector<std::string> dependencies() const override { return {"occupancy", "render"}; }
+  // schema 2: thread-count-independent bytes, files v2
+  PretrainStage()
+      : StageWithOptions(
+            {"pretrain", {"occupancy", "render"}, 2, "occupancy pretraining of the VN encoder (resumable)"}) {}
   bool gathers_objects() const override { return true; }
-  int schema_version() const override { return 2; }  // 2: thread-count-independent bytes, files v2
-  std::string description() const override { return "occupancy pretraining of the VN encoder (resumable)"; }
   bool parallel_items() const override { return false; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;

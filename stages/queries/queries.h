@@ -65,14 +65,12 @@ QueriesRecord MakeQueries(const ObjectRecord& object, const std::vector<int8_t>&
 
 class QueriesStage : public StageWithOptions<QueriesOptions> {
  public:
-  std::string name() const override { return "queries"; }
+  QueriesStage() : StageWithOptions({"queries", {}, 1, "query poses with nearest-positive labels"}) {}
   std::vector<std::string> dependencies() const override {
     if (options_.positives == PositivesSource::kRelabel) return {"ingest", "relabel"};
     if (options_.positives == PositivesSource::kFilter) return {"ingest", "filter"};
     return {"ingest"};
   }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "query poses with nearest-positive labels"; }
   bool parallel_items() const override { return false; }
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
 };

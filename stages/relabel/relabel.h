@@ -74,13 +74,11 @@ RelabelOptions RecipeRelabelOptions(const StageContext& context);
 
 class RelabelStage : public StageWithOptions<RelabelOptions> {
  public:
-  std::string name() const override { return "relabel"; }
+  RelabelStage() : StageWithOptions({"relabel", {}, 1, "Bullet shake test of every grasp"}) {}
   std::vector<std::string> dependencies() const override {
     return options_.grasps == GraspSet::kSampleGrasps ? std::vector<std::string>{"sample_grasps", "ingest"}
                                                       : std::vector<std::string>{"ingest"};
   }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "Bullet shake test of every grasp"; }
   bool parallel_items() const override { return false; }
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
   std::vector<std::string> OwnedPatterns() const override { return {"*.partial.h5"}; }

@@ -13,14 +13,11 @@ namespace ngdf {
 
 class RenderStage : public StageWithOptions<RenderOptions> {
  public:
+  RenderStage() : StageWithOptions({"render", {"ingest"}, 1, "4-view partial clouds, farthest point sampled"}) {}
   std::vector<std::string> LateOptions() const override {  // 0.2.0
     return {"camera_rig",      "object_scale_range", "depth_noise_per_m2",
             "grazing_dropout", "grazing_start_deg",  "depth_quantization_per_m2"};
   }
-  std::string name() const override { return "render"; }
-  std::vector<std::string> dependencies() const override { return {"ingest"}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "4-view partial clouds, farthest point sampled"; }
   // Samples of one object run in parallel on the pool; objects one after the other.
   bool parallel_items() const override { return false; }
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;

@@ -49,10 +49,8 @@ GraspsRecord SampleAntipodalGrasps(const ObjectRecord& object, const SampleGrasp
 
 class SampleGraspsStage : public StageWithOptions<SampleGraspsOptions> {
  public:
-  std::string name() const override { return "sample_grasps"; }
-  std::vector<std::string> dependencies() const override { return {"ingest"}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "antipodal grasp candidates for meshes without grasps"; }
+  SampleGraspsStage()
+      : StageWithOptions({"sample_grasps", {"ingest"}, 1, "antipodal grasp candidates for meshes without grasps"}) {}
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
 };
 

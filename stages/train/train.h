@@ -53,15 +53,14 @@ struct TrainStageOptions {
 
 class TrainStage : public StageWithOptions<TrainStageOptions> {
  public:
-  std::string name() const override { return "train"; }
+  // schema 2: thread-count-independent bytes, files v2
+  TrainStage() : StageWithOptions({"train", {}, 2, "train the grasp distance field (resumable)"}) {}
   std::vector<std::string> dependencies() const override {
     if (options_.sampler.latent == LatentSource::kCached) return {"queries", "render", "embed"};
     if (options_.sampler.frame == PoseFrame::kCloud) return {"queries", "render"};
     return {"queries"};
   }
   bool gathers_objects() const override { return true; }
-  int schema_version() const override { return 2; }  // 2: thread-count-independent bytes, files v2
-  std::string description() const override { return "train the grasp distance field (resumable)"; }
   bool parallel_items() const override { return false; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;

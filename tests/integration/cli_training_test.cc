@@ -16,9 +16,9 @@
 #include "io/latents_file.h"
 #include "io/queries_file.h"
 #include "planner/grasp_field.h"
-#include "trainer/training_set.h"
 #include "tests/integration/cli_fixture.h"
 #include "tests/test_util.h"
+#include "trainer/training_set.h"
 
 namespace ngdf::testing {
 namespace {

@@ -52,10 +52,7 @@ struct SourceOptions {
 
 class SourceStage : public StageWithOptions<SourceOptions> {
  public:
-  std::string name() const override { return "source"; }
-  std::vector<std::string> dependencies() const override { return {}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "fake source"; }
+  SourceStage() : StageWithOptions({"source", {}, 1, "fake source"}) {}
   std::vector<StageItem> ListItems(const StageContext&) override {
     std::vector<StageItem> items;
     for (int i = 0; i < options_.count; ++i) items.push_back({"item_" + std::to_string(i), 0});
@@ -84,10 +81,7 @@ struct FactorOptions {
 template <const char* kName, const char* kDependency>
 class ScaleStage : public StageWithOptions<FactorOptions> {
  public:
-  std::string name() const override { return kName; }
-  std::vector<std::string> dependencies() const override { return {kDependency}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "fake scaling"; }
+  ScaleStage() : StageWithOptions({kName, {kDependency}, 1, "fake scaling"}) {}
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override {
     CountRun(std::string(kName) + "/" + item.id);
     const double in = std::stod(ReadFileToString(context.UpstreamItemPath(kDependency, item.id)));
@@ -109,10 +103,7 @@ struct NoOptions {
 // One item over every item of `summed`: the sum of their values.
 class TotalStage : public StageWithOptions<NoOptions> {
  public:
-  std::string name() const override { return "total"; }
-  std::vector<std::string> dependencies() const override { return {"summed"}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "fake gathering"; }
+  TotalStage() : StageWithOptions({"total", {"summed"}, 1, "fake gathering"}) {}
   bool gathers_objects() const override { return true; }
   std::vector<StageItem> ListItems(const StageContext& context) override {
     uint64_t hash = 0;

@@ -242,10 +242,7 @@ struct PeekOptions {
 
 class PeekStage : public StageWithOptions<PeekOptions> {
  public:
-  std::string name() const override { return "peek"; }
-  std::vector<std::string> dependencies() const override { return {"doubled"}; }
-  int schema_version() const override { return 1; }
-  std::string description() const override { return "fake reader"; }
+  PeekStage() : StageWithOptions({"peek", {"doubled"}, 1, "fake reader"}) {}
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override {
     const std::string source = ReadFileToString(context.UpstreamItemPath("source", item.id));
     if (options_.reach_summed) (void)context.StageDir("summed");
