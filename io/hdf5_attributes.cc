@@ -2,6 +2,7 @@
 // and read back only where the attribute holds exactly one value of its kind.
 #include <algorithm>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "io/hdf5_impl.h"
@@ -23,41 +24,50 @@ void CheckOneValue(const H5::Attribute& attribute, const fs::path& path, const s
                      " values, expected one");
 }
 
+// The one value of a numeric attribute, as T.
+template <typename T>
+T ReadOne(H5::Attribute& attribute, const fs::path& path, const std::string& key) {
+  static_assert(std::is_same_v<T, double> || std::is_same_v<T, int64_t>);
+  CheckOneValue(attribute, path, key);
+  T value{};
+  attribute.read(std::is_same_v<T, double> ? H5::PredType::NATIVE_DOUBLE : H5::PredType::NATIVE_INT64, &value);
+  return value;
+}
+
 }  // namespace
 
-void H5File::SetAttribute(const std::string& object, const std::string& key, const std::string& value) {
+// A scalar attribute `key` of `object` written by write(H5::H5Object&) in place of any old one.
+template <typename Writer>
+void H5File::ReplaceAttribute(const std::string& object, const std::string& key, Writer write) {
   NGDF_H5_GUARD;
   NGDF_H5_TRY
   ObjectHolder holder;
   H5::H5Object* target = impl_->OpenObject(object, holder);
   if (target->attrExists(key)) target->removeAttr(key);
-  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
-  type.setCset(H5T_CSET_UTF8);
-  H5::Attribute attr = target->createAttribute(key, type, H5::DataSpace(H5S_SCALAR));
-  attr.write(type, value);
+  write(*target);
   NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
+}
+
+void H5File::SetAttribute(const std::string& object, const std::string& key, const std::string& value) {
+  ReplaceAttribute(object, key, [&](H5::H5Object& target) {
+    H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+    type.setCset(H5T_CSET_UTF8);
+    target.createAttribute(key, type, H5::DataSpace(H5S_SCALAR)).write(type, value);
+  });
 }
 
 void H5File::SetAttribute(const std::string& object, const std::string& key, int64_t value) {
-  NGDF_H5_GUARD;
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::H5Object* target = impl_->OpenObject(object, holder);
-  if (target->attrExists(key)) target->removeAttr(key);
-  H5::Attribute attr = target->createAttribute(key, H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR));
-  attr.write(H5::PredType::NATIVE_INT64, &value);
-  NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
+  ReplaceAttribute(object, key, [&](H5::H5Object& target) {
+    target.createAttribute(key, H5::PredType::STD_I64LE, H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_INT64, &value);
+  });
 }
 
 void H5File::SetAttribute(const std::string& object, const std::string& key, double value) {
-  NGDF_H5_GUARD;
-  NGDF_H5_TRY
-  ObjectHolder holder;
-  H5::H5Object* target = impl_->OpenObject(object, holder);
-  if (target->attrExists(key)) target->removeAttr(key);
-  H5::Attribute attr = target->createAttribute(key, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR));
-  attr.write(H5::PredType::NATIVE_DOUBLE, &value);
-  NGDF_H5_CATCH("cannot write attribute '" << key << "' on '" << object << "'")
+  ReplaceAttribute(object, key, [&](H5::H5Object& target) {
+    target.createAttribute(key, H5::PredType::IEEE_F64LE, H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_DOUBLE, &value);
+  });
 }
 
 bool H5File::HasAttribute(const std::string& object, const std::string& key) const {
@@ -93,21 +103,13 @@ std::string H5File::GetStringAttribute(const std::string& object, const std::str
 }
 
 int64_t H5File::GetIntAttribute(const std::string& object, const std::string& key) const {
-  return ReadExistingAttribute(object, key, [&](H5::Attribute& attribute) {
-    CheckOneValue(attribute, path_, key);
-    int64_t value = 0;
-    attribute.read(H5::PredType::NATIVE_INT64, &value);
-    return value;
-  });
+  return ReadExistingAttribute(
+      object, key, [&](H5::Attribute& attribute) { return ReadOne<int64_t>(attribute, path_, key); });
 }
 
 double H5File::GetDoubleAttribute(const std::string& object, const std::string& key) const {
-  return ReadExistingAttribute(object, key, [&](H5::Attribute& attribute) {
-    CheckOneValue(attribute, path_, key);
-    double value = 0;
-    attribute.read(H5::PredType::NATIVE_DOUBLE, &value);
-    return value;
-  });
+  return ReadExistingAttribute(object, key,
+                               [&](H5::Attribute& attribute) { return ReadOne<double>(attribute, path_, key); });
 }
 
 std::vector<std::string> H5File::AttributeNames(const std::string& object) const {

@@ -140,6 +140,9 @@ class H5File {
   // library lock, libhdf5's errors made this file's InputError (io/hdf5_file.cc).
   template <typename Reader>
   auto ReadExistingAttribute(const std::string& object, const std::string& key, Reader read) const;
+  // A scalar attribute written by write(H5::H5Object&) in place of any old one, under the same lock.
+  template <typename Writer>
+  void ReplaceAttribute(const std::string& object, const std::string& key, Writer write);
   std::filesystem::path path_;
   std::unique_ptr<Impl> impl_;
 };

@@ -15,9 +15,7 @@ void WriteLatentsFile(const std::filesystem::path& path, const LatentsRecord& r)
 
 LatentsRecord ReadLatentsFile(const std::filesystem::path& path) {
   NGDF_CHECK_INPUT(std::filesystem::exists(path), path.string() << ": no such latents file (run the embed stage)");
-  const H5File file(path, H5File::Mode::kRead);
-  NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kLatentsSchema,
-                   path.string() << ": not an ngdf latents file (attribute schema != " << kLatentsSchema << ")");
+  const H5File file = OpenSchemaFile(path, kLatentsSchema, kLatentsSchemaVersion);
   LatentsRecord r;
   r.object_id = file.GetStringAttribute("", "object_id");
   r.encoder_stamp = file.GetStringAttribute("", "encoder_stamp");

@@ -17,9 +17,7 @@ void WriteOccupancyFile(const std::filesystem::path& path, const OccupancyRecord
 
 OccupancyRecord ReadOccupancyFile(const std::filesystem::path& path) {
   NGDF_CHECK_INPUT(std::filesystem::exists(path), path.string() << ": no such occupancy file");
-  const H5File file(path, H5File::Mode::kRead);
-  NGDF_CHECK_INPUT(file.HasAttribute("", "schema") && file.GetStringAttribute("", "schema") == kOccupancySchema,
-                   path.string() << ": not an ngdf occupancy file (attribute schema != " << kOccupancySchema << ")");
+  const H5File file = OpenSchemaFile(path, kOccupancySchema, kOccupancySchemaVersion);
   OccupancyRecord r;
   r.object_id = file.GetStringAttribute("", "object_id");
   Shape shape;
