@@ -183,14 +183,7 @@ Arguments Parse(int argc, char** argv, int first) {
   return args;
 }
 
-StageRegistry& Registry() {
-  static StageRegistry registry = [] {
-    StageRegistry r;
-    RegisterBuiltinStages(r);
-    return r;
-  }();
-  return registry;
-}
+const StageRegistry& Registry() { return BuiltinStages(); }
 
 // The signal that asked for the cancellation (SIGINT when none did): a cancelled command exits
 // with 128 + its number, as a shell reports a process ended by it (130 for Ctrl-C, 143 for

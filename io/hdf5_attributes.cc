@@ -103,8 +103,8 @@ std::string H5File::GetStringAttribute(const std::string& object, const std::str
 }
 
 int64_t H5File::GetIntAttribute(const std::string& object, const std::string& key) const {
-  return ReadExistingAttribute(
-      object, key, [&](H5::Attribute& attribute) { return ReadOne<int64_t>(attribute, path_, key); });
+  return ReadExistingAttribute(object, key,
+                               [&](H5::Attribute& attribute) { return ReadOne<int64_t>(attribute, path_, key); });
 }
 
 double H5File::GetDoubleAttribute(const std::string& object, const std::string& key) const {

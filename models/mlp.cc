@@ -337,4 +337,11 @@ ParameterVector<S> FoldWeightNorm(const MlpLayout& layout, const S* params) {
 NGDF_INSTANTIATE_MLP(float)
 NGDF_INSTANTIATE_MLP(double)
 
+ParameterVector<float> InitialMlpParams(const MlpConfig& config, uint64_t seed) {
+  const MlpLayout layout(config);
+  ParameterVector<float> params(size_t(layout.parameter_count()));
+  InitializeMlp(layout, seed, params.data());
+  return params;
+}
+
 }  // namespace ngdf

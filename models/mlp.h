@@ -106,6 +106,8 @@ class MlpLayout {
 // portable generator; weight_g starts at the row norms of weight_v, so W = v at step 0.
 template <typename Scalar>
 void InitializeMlp(const MlpLayout& layout, uint64_t seed, Scalar* params);
+// The float parameters of `config` at that initialisation.
+ParameterVector<float> InitialMlpParams(const MlpConfig& config, uint64_t seed);
 
 template <typename Scalar>
 class MlpWorkspace {

@@ -177,4 +177,11 @@ double BinaryCrossEntropyWithLogits(const S* logits, const int8_t* labels, int64
 NGDF_INSTANTIATE_OCCUPANCY(float)
 NGDF_INSTANTIATE_OCCUPANCY(double)
 
+ParameterVector<float> InitialOccupancyDecoderParams(const OccupancyDecoderConfig& config, uint64_t seed) {
+  const OccupancyDecoderLayout layout(config);
+  ParameterVector<float> params(size_t(layout.parameter_count()));
+  InitializeOccupancyDecoder(layout, seed, params.data());
+  return params;
+}
+
 }  // namespace ngdf

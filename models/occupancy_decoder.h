@@ -43,6 +43,8 @@ class OccupancyDecoderLayout {
 
 template <typename S>
 void InitializeOccupancyDecoder(const OccupancyDecoderLayout& layout, uint64_t seed, S* params);
+// The float parameters of `config` at that initialisation.
+ParameterVector<float> InitialOccupancyDecoderParams(const OccupancyDecoderConfig& config, uint64_t seed);
 
 template <typename S>
 struct OccupancyDecoderWorkspace {

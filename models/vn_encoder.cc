@@ -503,4 +503,11 @@ void VnEncodeBackward(const VnEncoderLayout& layout, const S* params, VnEncoderW
 NGDF_INSTANTIATE_VN_ENCODER(float)
 NGDF_INSTANTIATE_VN_ENCODER(double)
 
+ParameterVector<float> InitialVnEncoderParams(const VnEncoderConfig& config, uint64_t seed) {
+  const VnEncoderLayout layout(config);
+  ParameterVector<float> params(size_t(layout.parameter_count()));
+  InitializeVnEncoder(layout, seed, params.data());
+  return params;
+}
+
 }  // namespace ngdf

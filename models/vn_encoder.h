@@ -59,6 +59,8 @@ class VnEncoderLayout {
 // zero, as in NDF.
 template <typename S>
 void InitializeVnEncoder(const VnEncoderLayout& layout, uint64_t seed, S* params);
+// The float parameters of `config` at that initialisation.
+ParameterVector<float> InitialVnEncoderParams(const VnEncoderConfig& config, uint64_t seed);
 
 // Forward and backward run each VN-ResNet block over chunks of points that stay in cache. A
 // training forward keeps only the block inputs (fc_pos's output and every block's output with its

@@ -35,4 +35,13 @@ void RegisterBuiltinStages(StageRegistry& registry) {
   registry.Register(&MakePerceiveStage);
 }
 
+const StageRegistry& BuiltinStages() {
+  static const StageRegistry registry = [] {
+    StageRegistry r;
+    RegisterBuiltinStages(r);
+    return r;
+  }();
+  return registry;
+}
+
 }  // namespace ngdf

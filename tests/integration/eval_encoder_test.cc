@@ -25,11 +25,9 @@ EncoderFile InitialEncoder() {
   file.decoder.latent_channels = 8;
   file.decoder.width = 16;
   file.decoder.blocks = 1;
-  const VnEncoderLayout encoder(file.encoder);
-  const OccupancyDecoderLayout decoder(file.decoder);
-  file.state.params.assign(size_t(encoder.parameter_count() + decoder.parameter_count()), 0.0f);
-  InitializeVnEncoder(encoder, 3, file.state.params.data());
-  InitializeOccupancyDecoder(decoder, 3, file.state.params.data() + encoder.parameter_count());
+  file.state.params = InitialVnEncoderParams(file.encoder, 3);
+  const ParameterVector<float> decoder_params = InitialOccupancyDecoderParams(file.decoder, 3);
+  file.state.params.insert(file.state.params.end(), decoder_params.begin(), decoder_params.end());
   file.state.first_moment.assign(file.state.params.size(), 0.0f);
   file.state.second_moment.assign(file.state.params.size(), 0.0f);
   file.stamp = "test";

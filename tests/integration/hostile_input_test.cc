@@ -53,9 +53,7 @@ ModelRecord TinyModel() {
   record.decoder.hidden_width = 8;
   record.decoder.hidden_layers = 1;
   record.decoder.weight_norm_layers.clear();
-  const MlpLayout layout(record.decoder);
-  record.decoder_params.assign(size_t(layout.parameter_count()), 0.0f);
-  InitializeMlp(layout, 3, record.decoder_params.data());
+  record.decoder_params = InitialMlpParams(record.decoder, 3);
   return record;
 }
 
@@ -102,9 +100,7 @@ TEST_F(HostileInputTest, AFrameHeadFieldKeepsTwoReadoutsAndOneIsRefused) {
   record.info.latent = LatentSource::kCached;
   record.info.latent_dim = 12;
   record.decoder.input_dim = record.info.input_dim();
-  const MlpLayout layout(record.decoder);
-  record.decoder_params.assign(size_t(layout.parameter_count()), 0.0f);
-  InitializeMlp(layout, 3, record.decoder_params.data());
+  record.decoder_params = InitialMlpParams(record.decoder, 3);
   record.info.axis_readout = {1, 0, 0, 0, 0, 1, 0, 0};
   WriteModelFile(dir_ / "frame.h5", record);
   EXPECT_EQ(ReadModelInfo(dir_ / "frame.h5").axis_readout, record.info.axis_readout);

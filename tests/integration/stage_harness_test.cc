@@ -61,14 +61,7 @@ const std::map<std::string, std::string> kChangedOption = {
     {"perceive", "stages.perceive.plane_distance_m=0.01"},
 };
 
-const StageRegistry& Registry() {
-  static const StageRegistry registry = [] {
-    StageRegistry r;
-    RegisterBuiltinStages(r);
-    return r;
-  }();
-  return registry;
-}
+const StageRegistry& Registry() { return BuiltinStages(); }
 
 // Every output file of a workdir that a rerun must reproduce byte for byte: the stages' .h5
 // files (checkpoints aside: a resumed run keeps other step files; levelset.h5 and plan.h5 aside:

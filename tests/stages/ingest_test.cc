@@ -25,14 +25,7 @@ using testing::FileBytes;
 using testing::ScratchDir;
 using testing::WriteFakeAcronymObject;
 
-const StageRegistry& Registry() {
-  static const StageRegistry registry = [] {
-    StageRegistry r;
-    RegisterBuiltinStages(r);
-    return r;
-  }();
-  return registry;
-}
+const StageRegistry& Registry() { return BuiltinStages(); }
 
 class IngestTest : public ::testing::Test {
  protected:

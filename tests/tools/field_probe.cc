@@ -146,17 +146,14 @@ int Write(const std::string& path, CloudAxes cloud_axes) {
   encoder.latent_channels = 4;
   encoder.blocks = 2;
   record.encoder = encoder;
-  const VnEncoderLayout encoder_layout(encoder);
-  record.encoder_params.assign(size_t(encoder_layout.parameter_count()), 0.0f);
-  InitializeVnEncoder(encoder_layout, 7, record.encoder_params.data());
+  const ParameterVector<float> encoder_params = InitialVnEncoderParams(encoder, 7);
+  record.encoder_params.assign(encoder_params.begin(), encoder_params.end());
   record.info.latent_dim = encoder.latent_dim();
   record.decoder.input_dim = record.info.input_dim();
   record.decoder.hidden_width = 32;
   record.decoder.hidden_layers = 3;
   record.decoder.weight_norm_layers.clear();
-  const MlpLayout layout(record.decoder);
-  record.decoder_params.assign(size_t(layout.parameter_count()), 0.0f);
-  InitializeMlp(layout, 11, record.decoder_params.data());
+  record.decoder_params = InitialMlpParams(record.decoder, 11);
   WriteModelFile(path, record);
   return 0;
 }
@@ -205,11 +202,9 @@ int WriteEncoder(const std::string& path, bool frame_head) {
   file.decoder.latent_channels = 4;
   file.decoder.width = 16;
   file.decoder.blocks = 1;
-  const VnEncoderLayout encoder(file.encoder);
-  const OccupancyDecoderLayout decoder(file.decoder);
-  file.state.params.assign(size_t(encoder.parameter_count() + decoder.parameter_count()), 0.0f);
-  InitializeVnEncoder(encoder, 13, file.state.params.data());
-  InitializeOccupancyDecoder(decoder, 13, file.state.params.data() + encoder.parameter_count());
+  file.state.params = InitialVnEncoderParams(file.encoder, 13);
+  const ParameterVector<float> decoder_params = InitialOccupancyDecoderParams(file.decoder, 13);
+  file.state.params.insert(file.state.params.end(), decoder_params.begin(), decoder_params.end());
   if (frame_head) {
     file.frame_head = true;
     file.frame_turn_categories = {"Mug"};
