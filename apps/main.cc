@@ -5,6 +5,7 @@
 #include <cstring>
 #include <iostream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -286,11 +287,7 @@ int CommandLevelSet(Arguments args) {
     if (!std::filesystem::exists(model)) throw InputError(model.string() + ": no such model file");
     models.push_back(model.string());
   }
-  args.overrides.set.insert(args.overrides.set.begin(), "stages.levelset.model=" + models[0]);
-  if (models.size() > 1)
-    args.overrides.set.insert(
-        args.overrides.set.begin() + 1,
-        "stages.levelset.ensemble=[" + Join(std::vector<std::string>(models.begin() + 1, models.end()), ",") + "]");
+  args.overrides.set.insert(args.overrides.set.begin(), "stages.levelset.model=" + nlohmann::json(models).dump());
   for (const auto& [flag, key] : args.levelset) args.overrides.set.push_back("stages.levelset." + key + "=" + flag);
   const Recipe recipe = LoadRecipe(args.positional.back(), args.overrides);
   Pipeline pipeline(recipe, Registry());
@@ -363,7 +360,11 @@ int CommandPlan(Arguments args) {
               << Join(GraspPlannerNames(), ", ") << ".\n";
     return args.help ? 0 : 2;
   }
-  for (const auto& [flag, key] : args.plan) args.overrides.set.push_back("stages.plan." + key + "=" + flag);
+  for (const auto& [flag, key] : args.plan)
+    if (key != "model") args.overrides.set.push_back("stages.plan." + key + "=" + flag);
+  // --model repeats: the fields averaged, as the capture form takes them.
+  if (!args.capture.model.empty())
+    args.overrides.set.push_back("stages.plan.model=" + nlohmann::json(args.capture.model).dump());
   for (const auto& [flag, key] : args.levelset)
     if (key == "seed" || key == "objects") args.overrides.set.push_back("stages.plan." + key + "=" + flag);
   const Recipe recipe = LoadRecipe(args.positional.back(), args.overrides);

@@ -68,6 +68,26 @@ std::vector<std::filesystem::path> ExportedModels(const StageContext& context) {
   return paths;
 }
 
+std::vector<std::filesystem::path> FieldPaths(const StageContext& context, const std::vector<PathOption>& model) {
+  std::vector<std::filesystem::path> paths(model.begin(), model.end());
+  if (!paths.empty()) return paths;
+  paths = ExportedModels(context);
+  if (paths.empty()) paths.push_back(context.StageDir("export") / "ngdf_model.h5");
+  return paths;
+}
+
+void FingerprintModelAsOnePath(nlohmann::json& options, bool with_ensemble) {
+  const nlohmann::json list = options.value("model", nlohmann::json::array());
+  if (with_ensemble) {
+    options["model"] = list.empty() ? nlohmann::json("") : list[0];
+    nlohmann::json rest = nlohmann::json::array();
+    for (size_t i = 1; i < list.size(); ++i) rest.push_back(list[i]);
+    options["ensemble"] = rest;
+  } else if (list.size() <= 1) {
+    options["model"] = list.empty() ? nlohmann::json("") : list[0];
+  }
+}
+
 nlohmann::json ExportStage::RunItem(const StageContext& context, const StageItem& item) {
   const std::filesystem::path source = context.UpstreamItemPath("train", item.id);
   const TrainingCheckpoint checkpoint = ReadCheckpoint(source);

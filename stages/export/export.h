@@ -45,6 +45,16 @@ std::unique_ptr<Stage> MakeExportStage();
 // export stage's manifest; empty when there is none.
 std::vector<std::filesystem::path> ExportedModels(const StageContext& context);
 
+// The fields a stage descends or plans with, whose distances it averages: the recipe's `model`
+// list when it names any, else this workdir's exported members (export/ngdf_model.h5 when the
+// export stage has done none). The first gives the frame and the encoder.
+std::vector<std::filesystem::path> FieldPaths(const StageContext& context, const std::vector<PathOption>& model);
+
+// `model` as fingerprinted before it became a list (0.3.0: one path, "" for this workdir's
+// export; the level set's further fields under `ensemble`), so that a workspace made then stays
+// fresh: `options` is a stage's fingerprint options, rewritten in place.
+void FingerprintModelAsOnePath(nlohmann::json& options, bool with_ensemble);
+
 // The planner file's content for a training checkpoint (field/model_file.h writes it): the
 // decoder's weight normalisation folded; with an encoder (latent: cached) its weights and sizes
 // too, so the planner can embed a new cloud.

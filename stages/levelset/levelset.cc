@@ -32,25 +32,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path ModelPath(const StageContext& context, const LevelSetStageOptions& options) {
-  return options.model.empty() ? context.StageDir("export") / "ngdf_model.h5" : fs::path(options.model.path);
-}
-
-// The given model, or this workdir's exported members (an ensemble when the train stage made
-// several), then the further fields of stages.levelset.ensemble.
-std::vector<fs::path> EnsemblePaths(const StageContext& context, const LevelSetStageOptions& options) {
-  std::vector<fs::path> paths{ModelPath(context, options)};
-  if (options.model.empty()) {
-    const std::vector<fs::path> members = ExportedModels(context);
-    if (!members.empty()) paths = members;
-  }
-  for (const PathOption& extra : options.ensemble) {
-    NGDF_CHECK_INPUT(fs::exists(extra.path), "stages.levelset.ensemble: " << extra.path << " does not exist");
-    paths.emplace_back(extra);
-  }
-  return paths;
-}
-
 // One start of one object, and what became of it.
 struct Sample {
   int object = 0;
@@ -280,7 +261,10 @@ nlohmann::json WriteResults(const StageContext& context, const LevelSetStageOpti
     std::string member_list;
     for (const fs::path& member : members) member_list += member.string() + "\n";
     file.SetAttribute("", "members", member_list);
-    if (!options.ensemble.empty()) file.SetAttribute("", "ensemble", Join(PathStrings(options.ensemble), "\n"));
+    if (options.model.size() > 1)
+      file.SetAttribute(
+          "", "ensemble",
+          Join(PathStrings(std::vector<PathOption>(options.model.begin() + 1, options.model.end())), "\n"));
     file.SetAttribute("", "frame", std::string(EnumName(info.frame)));
     file.SetAttribute("", "steps", options.descent.steps);
     file.SetAttribute("", "clearance_weight", options.descent.clearance_weight);
@@ -327,11 +311,11 @@ std::string LevelSetStageOptions::Check() const {
 }
 
 std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
-  const fs::path model = ModelPath(context, options_);
-  if (!fs::exists(model)) {
-    NGDF_CHECK_INPUT(options_.model.empty(), "stages.levelset.model: " << model.string() << " does not exist");
-    return {};
-  }
+  for (const PathOption& given : options_.model)
+    NGDF_CHECK_INPUT(fs::exists(given.path), "stages.levelset.model: " << given.path << " does not exist");
+  const std::vector<fs::path> members = FieldPaths(context, options_.model);
+  const fs::path& model = members.front();
+  if (!fs::exists(model)) return {};
   const std::vector<std::string> requested = options_.objects.empty() ? ReadModelInfo(model).objects : options_.objects;
   const std::string option =
       options_.objects.empty()
@@ -343,7 +327,7 @@ std::vector<StageItem> LevelSetStage::ListItems(const StageContext& context) {
   RelabelOptions relabel = RecipeRelabelOptions(context);
   const std::string shake = OptionsToJson(relabel).dump();
   std::vector<uint64_t> member_hashes;  // the model's first, then the ensemble's
-  for (const fs::path& member : EnsemblePaths(context, options_)) member_hashes.push_back(HashFile(member));
+  for (const fs::path& member : members) member_hashes.push_back(HashFile(member));
   for (auto& item : items) {
     Hasher hasher;
     hasher.Add(item.input_hash).Add(member_hashes[0]).Add(shake);
@@ -360,8 +344,14 @@ std::vector<fs::path> LevelSetStage::ItemOutputs(const StageContext& context, co
 void LevelSetStage::Configure(const StageConfig& config) {
   StageWithOptions::Configure(config);
   given_model_in_cloud_frame_ = false;
-  if (!options_.model.empty() && fs::exists(options_.model.path))
-    given_model_in_cloud_frame_ = ReadModelInfo(options_.model.path).frame == PoseFrame::kCloud;
+  if (!options_.model.empty() && fs::exists(options_.model.front().path))
+    given_model_in_cloud_frame_ = ReadModelInfo(options_.model.front().path).frame == PoseFrame::kCloud;
+}
+
+nlohmann::json LevelSetStage::FingerprintOptions() const {
+  nlohmann::json options = StageWithOptions::FingerprintOptions();
+  FingerprintModelAsOnePath(options, /*with_ensemble=*/true);
+  return options;
 }
 
 std::vector<std::string> LevelSetStage::dependencies() const {
@@ -371,8 +361,8 @@ std::vector<std::string> LevelSetStage::dependencies() const {
 }
 
 nlohmann::json LevelSetStage::RunItem(const StageContext& context, const StageItem&) {
-  const fs::path model_path = ModelPath(context, options_);
-  const std::vector<fs::path> members = EnsemblePaths(context, options_);
+  const std::vector<fs::path> members = FieldPaths(context, options_.model);
+  const fs::path& model_path = members.front();
   const GraspField field = GraspField::LoadEnsemble(members);
   const GraspFieldInfo& info = field.info();
   const bool cloud_frame = info.frame == PoseFrame::kCloud;

@@ -16,8 +16,7 @@
 namespace ngdf {
 
 struct LevelSetStageOptions {
-  PathOption model;                  // "" = export/ngdf_model.h5 of this workdir
-  std::vector<PathOption> ensemble;  // further exported fields averaged with the model
+  std::vector<PathOption> model;     // empty = this workdir's exported members
   std::vector<std::string> objects;  // empty = the model's training objects
   int64_t samples = 50;              // start poses per object (the original: 50)
   int64_t seed = 0;                  // mixed with the recipe seed
@@ -27,10 +26,9 @@ struct LevelSetStageOptions {
 
   template <class V>
   void Visit(V& v) {
-    v("model", model, "exported field to evaluate; empty = this workdir's export/ngdf_model.h5");
-    v("ensemble", ensemble,
-      "further exported fields (paths from the working directory) whose distances are averaged with the model's; same "
-      "encoder and input encoding");
+    v("model", model,
+      "exported fields to evaluate, their distances averaged (one path, or a list: an ensemble's members, the first "
+      "giving the frame and the encoder); empty = this workdir's export, every member");
     v("objects", objects, "object ids to evaluate; empty = the model's training objects");
     v("samples", samples, "start poses per object (held-out queries, each with a held-out cloud)");
     v("seed", seed, "seed of the start poses and clouds (mixed with the recipe seed)");
@@ -63,6 +61,7 @@ class LevelSetStage : public StageWithOptions<LevelSetStageOptions> {
   void Configure(const StageConfig& config) override;
   bool gathers_objects() const override { return true; }
   bool parallel_items() const override { return false; }
+  nlohmann::json FingerprintOptions() const override;
   std::vector<StageItem> ListItems(const StageContext& context) override;
   std::vector<std::filesystem::path> ItemOutputs(const StageContext& context, const StageItem& item) const override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;

@@ -28,13 +28,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-std::vector<fs::path> ModelPaths(const StageContext& context, const PlanStageOptions& options) {
-  if (!options.model.empty()) return {fs::path(options.model.path)};
-  std::vector<fs::path> members = ExportedModels(context);
-  if (members.empty()) members.push_back(context.StageDir("export") / "ngdf_model.h5");
-  return members;
-}
-
 // Per worker: a planner per variant, the cloud-only field's evaluator, a robot data and a shake
 // tester per object.
 struct Worker {
@@ -197,11 +190,10 @@ std::vector<PlanVariant> PlanStageOptions::Variants() const {
 }
 
 std::vector<StageItem> PlanStage::ListItems(const StageContext& context) {
-  const std::vector<fs::path> models = ModelPaths(context, options_);
-  if (!fs::exists(models[0])) {
-    NGDF_CHECK_INPUT(options_.model.empty(), "stages.plan.model: " << models[0].string() << " does not exist");
-    return {};
-  }
+  const std::vector<fs::path> models = FieldPaths(context, options_.model);
+  for (const PathOption& given : options_.model)
+    NGDF_CHECK_INPUT(fs::exists(given.path), "stages.plan.model: " << given.path << " does not exist");
+  if (!fs::exists(models[0])) return {};
   const std::vector<std::string> requested =
       options_.objects.empty() ? ReadModelInfo(models[0]).objects : options_.objects;
   std::vector<StageItem> items = SingleItemOver(context, {"filter"}, requested, "stages.plan.objects", "plan");
@@ -226,7 +218,7 @@ nlohmann::json PlanStage::RunItem(const StageContext& context, const StageItem&)
   PlanRun s(options_);
   s.variants = options_.Variants();
   s.start = Eigen::Map<const Eigen::VectorXd>(options_.start.data(), 9);
-  const std::vector<fs::path> members = ModelPaths(context, options_);
+  const std::vector<fs::path> members = FieldPaths(context, options_.model);
   s.field = LoadPlanningField(members, "stages.plan.model");
   if (!options_.oracle_models.empty()) {
     s.oracle = LoadPlanningField(std::vector<fs::path>(options_.oracle_models.begin(), options_.oracle_models.end()),

@@ -29,6 +29,7 @@
 #include "physics/shake.h"
 #include "pipeline/stage.h"
 #include "planner/grasp_planner.h"
+#include "stages/export/export.h"
 
 namespace ngdf {
 
@@ -60,7 +61,7 @@ struct EnumTable<TrialOutcome> {
 inline constexpr int64_t kMaxPlanTrials = 100'000;
 
 struct PlanStageOptions {
-  PathOption model;                       // "" = this workdir's exported members
+  std::vector<PathOption> model;          // empty = this workdir's exported members
   std::vector<PathOption> oracle_models;  // fields in the object's axes, for ngdf_known_axes
   std::vector<std::string> objects;       // empty = the model's training objects
   int64_t trials = 30;                    // orientations per object (at most kMaxPlanTrials)
@@ -74,7 +75,9 @@ struct PlanStageOptions {
 
   template <class V>
   void Visit(V& v) {
-    v("model", model, "exported field to plan with; empty = this workdir's export (every member)");
+    v("model", model,
+      "exported fields to plan with, their distances averaged (one path, or a list: an ensemble's members, the "
+      "first giving the frame and the encoder); empty = this workdir's export, every member");
     v("oracle_models", oracle_models,
       "exported fields trained in the object's axes (cloud_axes: object), averaged, for ngdf_known_axes");
     v("objects", objects, "object ids to plan for; empty = the model's training objects");
@@ -110,6 +113,11 @@ class PlanStage : public StageWithOptions<PlanStageOptions> {
 
  protected:
   // 0.1.0, 2026-12-24: one plan per trial is the stage as it was.
+  nlohmann::json FingerprintOptions() const override {
+    nlohmann::json options = StageWithOptions::FingerprintOptions();
+    FingerprintModelAsOnePath(options, /*with_ensemble=*/false);
+    return options;
+  }
   std::vector<std::string> LateOptions() const override {
     return {"restarts", "restart_angle_deg", "field_arithmetic"};
   }
