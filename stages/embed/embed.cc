@@ -8,23 +8,43 @@
 #include "io/latents_file.h"
 #include "models/vn_encoder.h"
 #include "pipeline/manifest.h"
+#include "pipeline/recipe.h"
 
 namespace ngdf {
 
+std::filesystem::path EmbedEncoderPath(const StageContext& context) {
+  EmbedOptions options;
+  const auto section = context.recipe->stage_sections.find("embed");
+  if (section != context.recipe->stage_sections.end())
+    ReadOptions(section->second, "stages.embed", context.recipe->paths, options);
+  return options.encoder.empty() ? context.StageDir("pretrain") / "encoder.h5" : std::filesystem::path(options.encoder);
+}
+
 std::vector<StageItem> EmbedStage::ListItems(const StageContext& context) {
   const Manifest render = context.UpstreamManifest("render");
-  const Manifest pretrain = context.UpstreamManifest("pretrain");
-  const auto encoder = pretrain.items.find("encoder");
-  if (encoder == pretrain.items.end() || encoder->second.status != ItemStatus::kDone) return {};
+  // What the latents depend on besides the cloud: the pretrain stage's encoder item, or the given
+  // encoder file's bytes.
+  std::string pretrain_fingerprint;
+  uint64_t encoder_input = 0;
+  if (options_.encoder.empty()) {
+    const Manifest pretrain = context.UpstreamManifest("pretrain");
+    const auto encoder = pretrain.items.find("encoder");
+    if (encoder == pretrain.items.end() || encoder->second.status != ItemStatus::kDone) return {};
+    pretrain_fingerprint = pretrain.fingerprint;
+    encoder_input = encoder->second.input_hash;
+  } else {
+    NGDF_CHECK_INPUT(std::filesystem::exists(options_.encoder.path),
+                     "stages.embed.encoder: " << options_.encoder.path << " does not exist");
+    encoder_input = HashFile(options_.encoder.path);
+  }
   std::vector<StageItem> items;
   for (const auto& [id, record] : render.items) {
     if (record.status != ItemStatus::kDone) continue;
-    items.push_back(StageItem{id, Hasher()
-                                      .Add(render.fingerprint)
-                                      .Add(record.input_hash)
-                                      .Add(pretrain.fingerprint)
-                                      .Add(encoder->second.input_hash)
-                                      .Digest()});
+    Hasher hasher;
+    hasher.Add(render.fingerprint).Add(record.input_hash);
+    if (options_.encoder.empty()) hasher.Add(pretrain_fingerprint);
+    hasher.Add(encoder_input);
+    items.push_back(StageItem{id, hasher.Digest()});
   }
   return items;
 }
@@ -33,7 +53,7 @@ nlohmann::json EmbedStage::RunItem(const StageContext& context, const StageItem&
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!encoder_)
-      encoder_ = std::make_unique<EncoderFile>(ReadEncoderFile(context.StageDir("pretrain") / "encoder.h5", false));
+      encoder_ = std::make_unique<EncoderFile>(ReadEncoderFile(EmbedEncoderPath(context), false));
   }
   const VnEncoderLayout layout(encoder_->encoder);
   const CloudsRecord clouds = ReadCloudsFile(context.UpstreamItemPath("render", item.id));

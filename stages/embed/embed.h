@@ -4,6 +4,7 @@
 // how the train stage augments without re-encoding.
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -15,15 +16,32 @@
 namespace ngdf {
 
 struct EmbedOptions {
+  PathOption encoder;  // "" = this workdir's pretrain stage
+
   template <class V>
-  void Visit(V& v) {}
+  void Visit(V& v) {
+    v("encoder", encoder,
+      "a pretrained encoder file (ngdf.encoder) to embed with, such as another workdir's pretrain/encoder.h5 named "
+      "through upstream:; empty = this workdir's pretrain stage. The train stage's frame head and the export's "
+      "encoder come from the same file");
+  }
   std::string Check() const { return ""; }
 };
+
+// The encoder file the embed stage uses, and with it the train stage (cloud_axes: frame_head) and
+// the export (latent: cached): the recipe's stages.embed.encoder, else this workdir's
+// pretrain/encoder.h5.
+std::filesystem::path EmbedEncoderPath(const StageContext& context);
 
 class EmbedStage : public StageWithOptions<EmbedOptions> {
  public:
   EmbedStage()
       : StageWithOptions({"embed", {"render", "pretrain"}, 1, "latents of every cloud from the frozen encoder"}) {}
+  // A given encoder stands in for the pretrain stage.
+  std::vector<std::string> dependencies() const override {
+    if (options_.encoder.empty()) return {"render", "pretrain"};
+    return {"render"};
+  }
   bool parallel_items() const override { return false; }
   std::vector<StageItem> ListItems(const StageContext& context) override;
   nlohmann::json RunItem(const StageContext& context, const StageItem& item) override;
@@ -31,6 +49,8 @@ class EmbedStage : public StageWithOptions<EmbedOptions> {
  private:
   std::mutex mutex_;
   std::unique_ptr<EncoderFile> encoder_;
+
+  std::vector<std::string> LateOptions() const override { return {"encoder"}; }  // 0.4.0
 };
 
 std::unique_ptr<Stage> MakeEmbedStage();

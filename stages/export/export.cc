@@ -10,6 +10,7 @@
 #include "field/model_file.h"
 #include "geometry/gripper.h"
 #include "pipeline/manifest.h"
+#include "stages/embed/embed.h"
 #include "planner/grasp_field.h"
 #include "stages/train/train.h"
 #include "trainer/checkpoint.h"
@@ -94,7 +95,7 @@ nlohmann::json ExportStage::RunItem(const StageContext& context, const StageItem
   const std::filesystem::path target = ExportedModelPath(context.stage_dir, item.id);
   std::unique_ptr<EncoderFile> encoder;
   if (checkpoint.sampler.latent == LatentSource::kCached)
-    encoder = std::make_unique<EncoderFile>(ReadEncoderFile(context.StageDir("pretrain") / "encoder.h5", false));
+    encoder = std::make_unique<EncoderFile>(ReadEncoderFile(EmbedEncoderPath(context), false));
   CommitFileAtomic(target, [&](const std::filesystem::path& temporary) {
     WriteModelFile(temporary, ModelFromCheckpoint(checkpoint, encoder.get()));
   });

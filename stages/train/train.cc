@@ -17,6 +17,7 @@
 #include "io/queries_file.h"
 #include "pipeline/manifest.h"
 #include "stages/checkpoint_folder.h"
+#include "stages/embed/embed.h"
 #include "trainer/checkpoint.h"
 #include "trainer/pretrain_checkpoint.h"
 #include "viz/plot.h"
@@ -129,7 +130,7 @@ TrainingSet LoadTrainingSet(const StageContext& context, const std::vector<std::
   }
   std::vector<double> frame_readout;
   if (sampler.cloud_axes == CloudAxes::kFrameHead) {
-    const fs::path path = context.StageDir("pretrain") / "encoder.h5";
+    const fs::path path = EmbedEncoderPath(context);
     const EncoderFile encoder = ReadEncoderFile(path, false);
     NGDF_CHECK_INPUT(encoder.frame_head, path.string() << " has no frame head, which cloud_axes: frame_head reads: "
                                                           "pretrain with stages.pretrain.frame_loss_weight > 0");

@@ -130,6 +130,49 @@ TEST_F(CliTest, PretrainingKilledAfterACheckpointResumesAndEmbedsEveryCloud) {
   for (size_t i = 0; i < latent.size(); ++i) EXPECT_EQ(latent[i], latents.latents[latent.size() + i]) << i;
 }
 
+// An encoder pretrained in one workdir embeds in another recipe that has no pretrain stage
+// (stages.embed.encoder, named through upstream:): the same latents, and the train stage's frame
+// head and the export's encoder read the same file.
+TEST_F(CliTest, AGivenEncoderStandsInForThePretrainStage) {
+  const std::string rest =
+      "  queries: {count: 2000}\n"
+      "  train: {frame: cloud, cloud_axes: frame_head, latent: cached, latent_dim: 24, hidden_width: 16,\n"
+      "          hidden_layers: 2, weight_norm_layers: [1, 2], batch_size: 16, steps: 20}\n"
+      "  export: {}\n";
+  std::ofstream(dir_ / "own.yaml")
+      << "workdir: own\nthreads: 2\nobjects: {source: acronym, root: acronym, limit: 2}\n"
+         "stages:\n  ingest: {}\n  render: {clouds_per_object: 3, points: 200}\n  occupancy: {points: 500}\n"
+         "  pretrain: {hidden: 8, latent_channels: 8, encoder_blocks: 2, neighbours: 8, decoder_width: 16,\n"
+         "             decoder_blocks: 1, points_per_sample: 100, batch_size: 2, steps: 4, frame_loss_weight: 1,\n"
+         "             held_out_fraction: 0}\n"
+         "  embed: {}\n"
+      << rest;
+  std::ofstream(dir_ / "given.yaml")
+      << "workdir: given\nthreads: 2\nupstream: own.yaml\nobjects: upstream\n"
+         "stages:\n  ingest: {}\n  render: {clouds_per_object: 3, points: 200}\n"
+         "  embed: {encoder: '{upstream}/pretrain/encoder.h5'}\n"
+      << rest;
+  std::string log;
+  ASSERT_EQ(Ngdf("run " + (dir_ / "own.yaml").string(), &log), 0) << log;
+  ASSERT_EQ(Ngdf("run " + (dir_ / "given.yaml").string(), &log), 0) << log;
+  EXPECT_FALSE(fs::exists(dir_ / "given" / "pretrain"));
+  for (const char* id : {"Mug_fake0_0.001", "Mug_fake1_0.001"})
+    EXPECT_EQ(FileBytes(dir_ / "given/embed" / (std::string(id) + ".h5")),
+              FileBytes(dir_ / "own/embed" / (std::string(id) + ".h5")))
+        << id;
+  const GraspField own = GraspField::Load(dir_ / "own/export/ngdf_model.h5");
+  const GraspField given = GraspField::Load(dir_ / "given/export/ngdf_model.h5");
+  ASSERT_TRUE(given.has_encoder());
+  const CloudsRecord clouds = ReadCloudsFile(dir_ / "given/render/Mug_fake0_0.001.h5");
+  const auto& points = clouds.samples[0].points;
+  EXPECT_EQ(given.Embed(points.data(), points.rows()), own.Embed(points.data(), points.rows()));
+  EXPECT_EQ(FileBytes(dir_ / "given/train/log.csv"), FileBytes(dir_ / "own/train/log.csv"))
+      << "the same data, frame head and seed train the same field";
+  // A missing encoder names the key.
+  EXPECT_EQ(Ngdf("run " + (dir_ / "given.yaml").string() + " --set stages.embed.encoder=absent.h5", &log), 2) << log;
+  EXPECT_NE(log.find("stages.embed.encoder"), std::string::npos) << log;
+}
+
 TEST_F(CliTest, RobustFilterKeepsTheNormalFiltersPositivesWhoseOffsetCopiesHold) {
   std::ofstream(dir_ / "filter.yaml")
       << "workdir: work\nthreads: 2\nobjects: {source: procedural, kinds: [bottle], count: 1, segments: 24}\n"
