@@ -282,6 +282,8 @@ Recipe LoadRecipeUnguarded(const fs::path& file, const RecipeOverrides& override
     throw InputError(file.string() + ": 'stages' must be a mapping with one section per stage");
   for (const auto& entry : stages) {
     const std::string stage = entry.first.as<std::string>();
+    // `stage: false` leaves a base recipe's stage out.
+    if (entry.second.IsScalar() && entry.second.Scalar() == "false") continue;
     recipe.stage_order.push_back(stage);
     recipe.stage_sections[stage] = entry.second;
   }

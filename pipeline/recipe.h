@@ -39,6 +39,7 @@ struct RecipeOverrides {
 // Composition: `base: FILE` (relative to the recipe) loads that recipe first (itself possibly
 // with a base), then merges this file's keys over it: maps merge key by key, any other value
 // (a scalar, a list) replaces the base's. Paths keep resolving relative to the file that wrote them.
+// A stage written `name: false` is left out (a base's stage this recipe does not run).
 // Upstream: `upstream: FILE` names the recipe whose workdir this one reads (loaded with the same
 // --workdir-root); a path option written `{upstream}/export/ngdf_model.h5` resolves inside that
 // workdir, and `objects: upstream` takes the upstream's objects section, so an object id is typed

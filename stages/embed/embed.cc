@@ -52,8 +52,7 @@ std::vector<StageItem> EmbedStage::ListItems(const StageContext& context) {
 nlohmann::json EmbedStage::RunItem(const StageContext& context, const StageItem& item) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!encoder_)
-      encoder_ = std::make_unique<EncoderFile>(ReadEncoderFile(EmbedEncoderPath(context), false));
+    if (!encoder_) encoder_ = std::make_unique<EncoderFile>(ReadEncoderFile(EmbedEncoderPath(context), false));
   }
   const VnEncoderLayout layout(encoder_->encoder);
   const CloudsRecord clouds = ReadCloudsFile(context.UpstreamItemPath("render", item.id));

@@ -147,11 +147,10 @@ TEST_F(CliTest, AGivenEncoderStandsInForThePretrainStage) {
          "             held_out_fraction: 0}\n"
          "  embed: {}\n"
       << rest;
-  std::ofstream(dir_ / "given.yaml")
-      << "workdir: given\nthreads: 2\nupstream: own.yaml\nobjects: upstream\n"
-         "stages:\n  ingest: {}\n  render: {clouds_per_object: 3, points: 200}\n"
-         "  embed: {encoder: '{upstream}/pretrain/encoder.h5'}\n"
-      << rest;
+  std::ofstream(dir_ / "given.yaml") << "workdir: given\nthreads: 2\nupstream: own.yaml\nobjects: upstream\n"
+                                        "stages:\n  ingest: {}\n  render: {clouds_per_object: 3, points: 200}\n"
+                                        "  embed: {encoder: '{upstream}/pretrain/encoder.h5'}\n"
+                                     << rest;
   std::string log;
   ASSERT_EQ(Ngdf("run " + (dir_ / "own.yaml").string(), &log), 0) << log;
   ASSERT_EQ(Ngdf("run " + (dir_ / "given.yaml").string(), &log), 0) << log;

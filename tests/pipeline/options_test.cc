@@ -216,6 +216,10 @@ TEST(Recipe, BaseRecipesMergeUnderTheFileAndKeepTheirPathsRelativeToThemselves) 
   EXPECT_EQ(s.names, std::vector<std::string>{"z"});  // a list is replaced, not appended
   EXPECT_EQ(s.root.path, (dir.path() / "shared" / "data").lexically_normal().string());  // relative to base.yaml
   EXPECT_EQ(t.count, 9);
+  // `t: false` leaves the base's stage out.
+  std::ofstream(dir / "without.yaml") << "base: shared/base.yaml\nstages: {t: false}\n";
+  EXPECT_EQ(LoadRecipe(dir / "without.yaml").stage_order, std::vector<std::string>{"s"});
+  EXPECT_EQ(LoadRecipe(dir / "without.yaml").stage_sections.count("t"), 0u);
   // The recipe's own path keys resolve against the recipe.
   std::ofstream(dir / "own.yaml") << "base: shared/base.yaml\nstages: {s: {root: mine}}\n";
   ReadOptions(LoadRecipe(dir / "own.yaml").stage_sections.at("s"), "stages.s", LoadRecipe(dir / "own.yaml").paths, s);
