@@ -44,7 +44,8 @@ stages:
   perceive: {root: captures, sample_points: 300, surface_max_points: 2000, surface_poisson_depth: 5}
 )";
 
-// One option per stage whose change must rerun it (embed has none).
+// One option per stage whose change must rerun it (embed's: its own workdir's encoder, given as
+// a file, which stands in for the pretrain stage; {clean} is the clean workdir).
 const std::map<std::string, std::string> kChangedOption = {
     {"ingest", "objects.segments=20"},
     {"sample_grasps", "stages.sample_grasps.candidates=25"},
@@ -54,6 +55,7 @@ const std::map<std::string, std::string> kChangedOption = {
     {"queries", "stages.queries.count=2500"},
     {"occupancy", "stages.occupancy.points=600"},
     {"pretrain", "stages.pretrain.learning_rate=0.002"},
+    {"embed", "stages.embed.encoder={clean}/pretrain/encoder.h5"},
     {"train", "stages.train.learning_rate=0.002"},
     {"export", "stages.export.verify=false"},
     {"levelset", "stages.levelset.steps=40"},
@@ -142,7 +144,10 @@ TEST_P(StageHarness, ChangedOptionRerunsItAndItsDependentsOnly) {
   const std::string stage = GetParam();
   if (!kChangedOption.count(stage)) GTEST_SKIP() << stage << " has no option";
   const auto before = Manifests(dir_ / "clean");
-  ASSERT_EQ(Ngdf("run", "clean", "--set " + kChangedOption.at(stage)), 0) << log_;
+  std::string assignment = kChangedOption.at(stage);
+  if (const size_t at = assignment.find("{clean}"); at != std::string::npos)
+    assignment.replace(at, 7, (dir_ / "clean").string());
+  ASSERT_EQ(Ngdf("run", "clean", "--set " + assignment), 0) << log_;
   const auto after = Manifests(dir_ / "clean");
   Pipeline pipeline(LoadRecipe(dir_ / "r.yaml"), Registry());
   const std::vector<std::string> dependents = pipeline.Dependents(stage);
