@@ -156,8 +156,7 @@ Arguments Parse(int argc, char** argv, int first) {
     else if (arg == "--variants")
       args.plan.emplace_back("[" + value(i, arg) + "]", "variants");
     else if (arg == "--model") {
-      args.plan.emplace_back(std::filesystem::absolute(value(i, arg)).string(), "model");
-      args.capture.model.push_back(args.plan.back().first);
+      args.capture.model.push_back(std::filesystem::absolute(value(i, arg)).string());
     } else if (arg == "--intrinsics")
       args.capture.intrinsics = value(i, arg);
     else if (arg == "--out" || arg == "--capture") {
@@ -360,8 +359,7 @@ int CommandPlan(Arguments args) {
               << Join(GraspPlannerNames(), ", ") << ".\n";
     return args.help ? 0 : 2;
   }
-  for (const auto& [flag, key] : args.plan)
-    if (key != "model") args.overrides.set.push_back("stages.plan." + key + "=" + flag);
+  for (const auto& [flag, key] : args.plan) args.overrides.set.push_back("stages.plan." + key + "=" + flag);
   // --model repeats: the fields averaged, as the capture form takes them.
   if (!args.capture.model.empty())
     args.overrides.set.push_back("stages.plan.model=" + nlohmann::json(args.capture.model).dump());

@@ -34,6 +34,16 @@ struct RecipeOverrides {
   int threads = -1;              // --threads; -1 = keep the recipe's
 };
 
+// Another stage's options as the recipe sets them (its section under `stages:`, defaults where
+// the recipe has none): what a stage reads of a stage that need not be upstream of it.
+template <typename Options>
+Options ReadStageSection(const Recipe& recipe, const std::string& stage) {
+  Options options;
+  const auto section = recipe.stage_sections.find(stage);
+  if (section != recipe.stage_sections.end()) ReadOptions(section->second, "stages." + stage, recipe.paths, options);
+  return options;
+}
+
 // Parses and validates the top level (unknown keys name the nearest valid one). Stage sections
 // are validated later by the stages themselves. Throws InputError.
 // Composition: `base: FILE` (relative to the recipe) loads that recipe first (itself possibly

@@ -13,10 +13,7 @@
 namespace ngdf {
 
 std::filesystem::path EmbedEncoderPath(const StageContext& context) {
-  EmbedOptions options;
-  const auto section = context.recipe->stage_sections.find("embed");
-  if (section != context.recipe->stage_sections.end())
-    ReadOptions(section->second, "stages.embed", context.recipe->paths, options);
+  const EmbedOptions options = ReadStageSection<EmbedOptions>(*context.recipe, "embed");
   return options.encoder.empty() ? context.StageDir("pretrain") / "encoder.h5" : std::filesystem::path(options.encoder);
 }
 

@@ -101,11 +101,7 @@ nlohmann::json SummarizeLabels(const LabelsRecord& labels) {
 }
 
 RelabelOptions RecipeRelabelOptions(const StageContext& context) {
-  RelabelOptions relabel;
-  const auto section = context.recipe->stage_sections.find("relabel");
-  if (section != context.recipe->stage_sections.end())
-    ReadOptions(section->second, "stages.relabel", context.recipe->paths, relabel);
-  return relabel;
+  return ReadStageSection<RelabelOptions>(*context.recipe, "relabel");
 }
 
 nlohmann::json RelabelStage::RunItem(const StageContext& context, const StageItem& item) {

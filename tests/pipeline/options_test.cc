@@ -44,6 +44,16 @@ std::string ErrorOf(const std::string& yaml, const PathContext& paths = {}) {
   return "";
 }
 
+// What loading `file` and reading its stage "s" throws, or "no error".
+std::string RecipeErrorOf(const std::filesystem::path& file) {
+  try {
+    ReadStageSection<SampleOptions>(LoadRecipe(file), "s");
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "no error";
+}
+
 TEST(Options, ReadsEveryTypeAndKeepsDefaults) {
   PathContext paths{"/recipes", {}, {}, {}};
   SampleOptions options;
@@ -232,14 +242,7 @@ TEST(Recipe, BadBasesNameTheFile) {
   std::ofstream(dir / "a.yaml") << "base: b.yaml\nstages: {}\n";
   std::ofstream(dir / "b.yaml") << "base: a.yaml\nstages: {}\n";
   std::ofstream(dir / "list.yaml") << "base: [a.yaml]\nstages: {}\n";
-  auto message = [&](const char* name) {
-    try {
-      LoadRecipe(dir / name);
-    } catch (const InputError& error) {
-      return std::string(error.what());
-    }
-    return std::string("no error");
-  };
+  auto message = [&](const char* name) { return RecipeErrorOf(dir / name); };
   EXPECT_NE(message("missing.yaml").find("nowhere.yaml does not exist"), std::string::npos) << message("missing.yaml");
   EXPECT_NE(message("a.yaml").find("is a cycle"), std::string::npos) << message("a.yaml");
   EXPECT_NE(message("list.yaml").find("'base' must be the path of another recipe file"), std::string::npos);
@@ -287,16 +290,7 @@ TEST(Recipe, BadUpstreamsNameTheFileOrTheKey) {
   std::ofstream(dir / "b.yaml") << "upstream: a.yaml\nstages: {}\n";
   std::ofstream(dir / "list.yaml") << "upstream: [a.yaml]\nstages: {}\n";
   std::ofstream(dir / "none.yaml") << "stages: {s: {root: '{upstream}/x'}}\n";
-  auto message = [&](const char* name) {
-    try {
-      const Recipe recipe = LoadRecipe(dir / name);
-      SampleOptions s;
-      ReadOptions(recipe.stage_sections.at("s"), "stages.s", recipe.paths, s);
-    } catch (const InputError& error) {
-      return std::string(error.what());
-    }
-    return std::string("no error");
-  };
+  auto message = [&](const char* name) { return RecipeErrorOf(dir / name); };
   EXPECT_NE(
       message("missing.yaml").find("upstream recipe " + (dir.path() / "nowhere.yaml").string() + " does not exist"),
       std::string::npos)
