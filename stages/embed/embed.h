@@ -50,7 +50,7 @@ class EmbedStage : public StageWithOptions<EmbedOptions> {
   std::mutex mutex_;
   std::unique_ptr<EncoderFile> encoder_;
 
-  std::vector<std::string> LateOptions() const override { return {"encoder"}; }  // 0.4.0
+  std::vector<std::string> LateOptions() const override { return {"encoder"}; }  // after 0.3.0, 2026-12-25
 };
 
 std::unique_ptr<Stage> MakeEmbedStage();
