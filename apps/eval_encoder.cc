@@ -31,9 +31,14 @@ std::string EvalRecipe(const EncoderEvalArguments& args, const fs::path& workdir
   std::ostringstream recipe;
   recipe << "# written by ngdf eval-encoder for " << fs::absolute(args.encoder).string() << "\n"
          << "name: eval_encoder\nworkdir: " << workdir.string() << "\nseed: " << args.seed
-         << "\nthreads: " << args.threads
-         << "\nobjects:\n  source: acronym\n  root: " << fs::absolute(args.objects_root).string() << "\n";
-  if (!categories.empty()) recipe << "  categories: [" << categories << "]\n";
+         << "\nthreads: " << args.threads << "\nobjects:\n  root: " << fs::absolute(args.objects_root).string() << "\n";
+  if (args.mesh_pattern.empty()) {
+    recipe << "  source: acronym\n";
+    if (!categories.empty()) recipe << "  categories: [" << categories << "]\n";
+  } else {
+    recipe << "  source: meshes\n  pattern: \"" << args.mesh_pattern
+           << "\"\n  id_from: " << (args.mesh_pattern.find('/') == std::string::npos ? "stem" : "folder") << "\n";
+  }
   // The first `views` of the render stage's four yaws (45, 135, 225, 315 deg).
   std::string yaws;
   for (int64_t v = 0; v < args.views; ++v) yaws += (v ? ", " : "") + std::to_string(45 + 90 * v);
@@ -51,6 +56,14 @@ int RunEvalEncoder(const EncoderEvalArguments& args) {
   NGDF_CHECK_INPUT(!args.objects_root.empty(), "ngdf eval-encoder: --objects-root DIR is required");
   NGDF_CHECK_INPUT(fs::is_directory(args.objects_root),
                    "--objects-root " << args.objects_root << " is not a folder (expected the ACRONYM layout)");
+  NGDF_CHECK_INPUT(!args.mesh_pattern.empty() || fs::is_directory(fs::path(args.objects_root) / "grasps"),
+                   "--objects-root " << args.objects_root
+                                     << " has no grasps/ folder (the ACRONYM layout); for a folder of meshes give "
+                                        "--mesh-pattern GLOB, e.g. */textured.obj");
+  NGDF_CHECK_INPUT(args.mesh_pattern.find_first_of("\"\n") == std::string::npos,
+                   "--mesh-pattern must not hold a quote or a line break, got " << args.mesh_pattern);
+  NGDF_CHECK_INPUT(args.mesh_pattern.empty() || args.categories.empty(),
+                   "--categories selects ACRONYM categories; with --mesh-pattern give a narrower glob instead");
   NGDF_CHECK_INPUT(args.clouds >= 1 && args.clouds <= 10000, "--clouds must be in [1, 10000], got " << args.clouds);
   NGDF_CHECK_INPUT(args.views >= 1 && args.views <= 4, "--views must be in [1, 4], got " << args.views);
   NGDF_CHECK_INPUT(args.points >= 1 && args.points <= 10'000'000,

@@ -1,5 +1,6 @@
 // `ngdf eval-encoder ENCODER --objects-root DIR`: a pretrained shape encoder judged on any folder
-// of objects in the ACRONYM layout (grasps/<Cat>_<id>_<scale>.h5 and the meshes they name).
+// of objects in the ACRONYM layout (grasps/<Cat>_<id>_<scale>.h5 and the meshes they name) or of
+// bare meshes (--mesh-pattern, e.g. the YCB layout */textured.obj).
 #pragma once
 
 #include <cstdint>
@@ -17,6 +18,7 @@ struct EncoderEvalArguments {
   std::string camera_rig = "uniform";    // --camera-rig: the views (uniform: from every side)
   int64_t views = 4;                     // --views: cameras per cloud, the first of the rig's four yaws
   std::string canonical_turn = "none";   // --canonical-turn: the ingest's turn about z (the frame head's x)
+  std::string mesh_pattern;              // --mesh-pattern: a folder of meshes (this glob) instead of ACRONYM's
   std::string workdir = "eval_encoder";  // --workdir: the workspace of the renders and labels
   std::string out;                       // --out: a CSV of the per-object rows
   int threads = 0;

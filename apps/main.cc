@@ -151,6 +151,8 @@ Arguments Parse(int argc, char** argv, int first) {
       args.encoder_eval.views = IntValue(arg, value(i, arg));
     else if (arg == "--canonical-turn")
       args.encoder_eval.canonical_turn = value(i, arg);
+    else if (arg == "--mesh-pattern")
+      args.encoder_eval.mesh_pattern = value(i, arg);
     else if (arg == "--trials")
       args.plan.emplace_back(value(i, arg), "trials");
     else if (arg == "--variants")
@@ -302,7 +304,7 @@ int CommandEvalEncoder(Arguments args) {
   if (args.help || args.positional.size() != 1) {
     std::cout << "usage: ngdf eval-encoder ENCODER --objects-root DIR [--categories A,B] [--clouds N] [--points N]\n"
                  "                         [--camera-rig uniform|fixed] [--views N] [--canonical-turn MODE]\n"
-                 "                         [--workdir D] [--out CSV] [--seed S] [--threads N]\n"
+                 "                         [--mesh-pattern GLOB] [--workdir D] [--out CSV] [--seed S] [--threads N]\n"
                  "  ENCODER  a pretrained encoder (pretrain/encoder.h5, or one of its checkpoints)\n"
                  "  Renders --clouds clouds (default 8) of every object of DIR (the ACRONYM layout: grasps/ and\n"
                  "  meshes/), labels --points occupancy points each (default 20000), in a resumable workspace\n"
@@ -311,8 +313,9 @@ int CommandEvalEncoder(Arguments args) {
                  "  fractions and lean toward world z, and the equivariance error. --views 1 renders single-view\n"
                  "  clouds (the first camera of the rig). --canonical-turn: the ingest stage's turn about z that the\n"
                  "  encoder's recipe used (its frame head's x target; pretrain/encoder.yaml: farthest_along_x).\n"
-                 "  --out writes a row per object,\n"
-                 "  with the encoder's split (train, held_out, unseen).\n";
+                 "  --mesh-pattern reads DIR as a folder of meshes instead (the glob below DIR, metres; the id is\n"
+                 "  the parent folder's name when the glob has a '/', e.g. */textured.obj for the YCB layout).\n"
+                 "  --out writes a row per object, with the encoder's split (train, held_out, unseen).\n";
     return args.help ? 0 : 2;
   }
   args.encoder_eval.encoder = args.positional[0];

@@ -28,20 +28,10 @@ stages:
     count: 20000               # 1,000,000 for real datasets
     positives: filter          # label against the filtered Bullet positives
     near_fraction: 0.5         # half the queries near positives: the field's zero level set gets data
-  occupancy:
-    points: 4000                   # inside/outside points per object (generalised winding number)
-  pretrain:                        # occupancy pretraining of a small VN encoder (NDF: hidden 128, 256 channels, 5 blocks)
-    hidden: 16
-    latent_channels: 16
-    encoder_blocks: 2
-    decoder_width: 32
-    decoder_blocks: 1
-    points_per_sample: 400
-    batch_size: 4
-    epochs: 3
-    learning_rate: 0.001
-    held_out_fraction: 0.2         # objects kept aside for the IoU
-  embed: {}                        # latents of every cloud from the frozen encoder
+  occupancy: false                 # the shipped encoder needs no pretraining: no occupancy labels
+  pretrain: false                  # (recipes/pretrain/encoder.yaml trains it: models/pretrained/README.md)
+  embed:                           # latents of every cloud from the shipped, frozen shape encoder
+    encoder: ../models/pretrained/vn_encoder.h5
   train:
     objects: [procedural_mug_001]   # one object in a fixed pose: no shape latent needed
     frame: object

@@ -18,7 +18,8 @@ rm -rf "$scratch" && mkdir -p "$scratch"
 work="$scratch/work" reference="$scratch/reference"
 "$ngdf" run "$recipe" --workdir "$work" >"$scratch/reference.log" 2>&1
 mv "$work" "$reference"
-stages=$(sed -n '/^stages:/,$p' "$recipe" | grep -oE '^  [a-z_]+:' | tr -d ' :')
+# The recipe's stages, without those it switches off (`stage: false`).
+stages=$(sed -n '/^stages:/,$p' "$recipe" | grep -E '^  [a-z_]+:' | grep -vE '^  [a-z_]+: *false' | grep -oE '^  [a-z_]+' | tr -d ' ')
 last=$(echo "$stages" | tail -n 1)
 compared() {
   (cd "$reference" && find . -type f ! -name 'timing.*' ! -name '.ngdf.lock' ! -name 'manifest*.json' |

@@ -1,25 +1,24 @@
-# The mug category field on the shipped shape encoder (recipes/pretrain/encoder.yaml, its
-# upstream): the latents and the network frame come from that encoder (stages.embed.encoder;
-# cloud_axes: frame_head, the encoder's two equivariant directions: z the mug's axis, x toward its
-# handle), so the field needs no hand-made frame. Settings otherwise recipes/category/mug_canonical.yaml's
-# (the handle turned to +x at ingest, clouds from the encoder's camera rig), with no pretraining of
-# its own.
+# The mug category field on the shipped shape encoder (models/pretrained/vn_encoder.h5, made by
+# recipes/pretrain/encoder.yaml; models/pretrained/README.md): the latents and the network frame
+# come from that encoder (stages.embed.encoder; cloud_axes: frame_head, the encoder's two
+# equivariant directions: z the mug's axis, x toward its handle), so the field needs no hand-made
+# frame. Settings otherwise recipes/category/mug_canonical.yaml's (the handle turned to +x at
+# ingest, clouds from the encoder's camera rig), with no pretraining of its own.
 # Split, fixed before the first run: the encoder's own. The field trains on the 26 mugs the
 # encoder trained on and is evaluated on the encoder's 5 held-out mugs; the headline counts the 4
 # of them whose mesh no training object shares (Mug_10f6..._0.000268 is the mesh of the training
 # mug Mug_10f6..._0.000286 at another scale: reported apart).
-#   build/apps/ngdf run recipes/pretrain/encoder.yaml && build/apps/ngdf run recipes/category/mug_frame_head.yaml
+#   build/apps/ngdf run recipes/category/mug_frame_head.yaml
 base: mug_canonical.yaml
 name: category_mug_frame_head
 workdir: ../../work/category_mug_frame_head
-upstream: ../pretrain/encoder.yaml
 stages:
   render:
     camera_rig: uniform              # the encoder's cameras (no scale augmentation: grasps keep their size)
   occupancy: false
   pretrain: false
   embed:
-    encoder: "{upstream}/pretrain/encoder.h5"
+    encoder: ../../models/pretrained/vn_encoder.h5
   train:
     cloud_axes: frame_head
     latent_dim: 384                  # the encoder's 128 latent 3-vectors

@@ -292,9 +292,15 @@ TEST_F(HostileInputTest, SigtermEndsALongItemWithinSecondsAndUnlocksTheWorkspace
 }
 
 // Every long stage of the demo, made long by one option, ends within seconds of SIGTERM with rc
-// 143 and leaves the workspace unlocked (Slurm sends SIGTERM before SIGKILL).
+// 143 and leaves the workspace unlocked (Slurm sends SIGTERM before SIGKILL). The demo embeds with
+// the shipped encoder; here it pretrains a small one of its own, so pretrain is a long stage too.
 TEST_F(HostileInputTest, SigtermEndsEveryLongStageWithinSecondsAndUnlocksTheWorkspace) {
-  const std::string demo = std::string(NGDF_SOURCE_DIR) + "/recipes/demo.yaml";
+  const std::string demo = (dir_ / "demo_pretraining.yaml").string();
+  std::ofstream(demo) << "base: " << NGDF_SOURCE_DIR << "/recipes/demo.yaml\nstages:\n"
+                      << "  occupancy: {points: 4000}\n"
+                      << "  pretrain: {hidden: 16, latent_channels: 16, encoder_blocks: 2, decoder_width: 32, "
+                         "decoder_blocks: 1, points_per_sample: 400, batch_size: 4, epochs: 3}\n"
+                      << "  embed: {encoder: \"\"}\n";
   const std::string workdir = (dir_ / "demo").string();
   std::string log;
   ASSERT_EQ(Ngdf("run " + demo + " --workdir " + workdir +
