@@ -1,6 +1,8 @@
 #include "rendering/cloud_render.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "core/error.h"
 #include "core/hash.h"
@@ -42,6 +44,13 @@ std::string RenderOptions::Check() const {
   if (!(grazing_dropout >= 0 && grazing_dropout <= 1)) return "'grazing_dropout' must be in [0, 1]";
   if (!(grazing_start_deg >= 0 && grazing_start_deg < 90)) return "'grazing_start_deg' must be in [0, 90)";
   if (max_attempts < 1) return "'max_attempts' must be >= 1";
+  if (views_per_cloud.size() != 2 || views_per_cloud[0] != std::floor(views_per_cloud[0]) ||
+      views_per_cloud[1] != std::floor(views_per_cloud[1]))
+    return "'views_per_cloud' must be [lo, hi], two whole numbers";
+  if (!(views_per_cloud[0] == 0 && views_per_cloud[1] == 0) &&
+      !(views_per_cloud[0] >= 1 && views_per_cloud[0] <= views_per_cloud[1] && views_per_cloud[1] <= double(n)))
+    return "'views_per_cloud' must be [0, 0] (every camera) or [lo, hi] with 1 <= lo <= hi <= the cameras (" +
+           std::to_string(n) + ")";
   if (camera_rig != "fixed" && camera_rig != "uniform")
     return "'camera_rig' must be fixed or uniform, got '" + camera_rig + "'";
   if (object_scale_range.size() != 2 || !(object_scale_range[0] > 0) ||
@@ -121,18 +130,31 @@ CloudSample RenderCloudSample(const ObjectRecord& object, const RenderOptions& o
     if (sample.object_scale != Eigen::Vector3d::Ones())
       for (int64_t v = 0; v < mesh.vertices.rows(); ++v)
         mesh.vertices.row(v) = mesh.vertices.row(v).cwiseProduct(sample.object_scale.transpose());
-    std::vector<DepthImage> views = RenderViews(mesh, rig.inverse() * sample.world_from_object, cameras);
+    // The rig's cameras this sample sees through (index into `cameras`): all, or a random subset.
+    std::vector<int> seen(cameras.size());
+    std::iota(seen.begin(), seen.end(), 0);
+    if (options.views_per_cloud[1] > 0) {
+      const int lo = int(options.views_per_cloud[0]), hi = int(options.views_per_cloud[1]);
+      const int count = lo + int(augmentation.UniformInt(uint64_t(hi - lo + 1)));
+      for (size_t i = 0; i + 1 < seen.size(); ++i)  // Fisher-Yates, the first `count` kept
+        std::swap(seen[i], seen[i + augmentation.UniformInt(uint64_t(seen.size() - i))]);
+      seen.resize(size_t(count));
+      std::sort(seen.begin(), seen.end());
+    }
+    std::vector<CameraModel> seen_cameras;
+    for (int c : seen) seen_cameras.push_back(cameras[size_t(c)]);
+    std::vector<DepthImage> views = RenderViews(mesh, rig.inverse() * sample.world_from_object, seen_cameras);
     std::vector<PointsF> clouds;
     int64_t total = 0;
     const SensorEffects effects = options.Effects();
     for (auto& view : views) {
+      const CameraModel& camera = seen_cameras[clouds.size()];
       std::vector<float> incidence;
       if (effects.grazing_dropout > 0)
         incidence = IncidenceCosines(
-            view, mesh, cameras[clouds.size()].world_from_camera.inverse() * rig.inverse() * sample.world_from_object,
-            cameras[clouds.size()]);
+            view, mesh, camera.world_from_camera.inverse() * rig.inverse() * sample.world_from_object, camera);
       ApplySensorEffects(view, effects, random, effects.grazing_dropout > 0 ? &incidence : nullptr);
-      clouds.push_back(BackProject(view, cameras[clouds.size()]));
+      clouds.push_back(BackProject(view, camera));
       if (!sample.world_from_rig.isIdentity(0)) {
         const Eigen::Matrix3f turn = sample.world_from_rig.cast<float>();
         const Eigen::RowVector3f shift = (position - sample.world_from_rig * position).cast<float>().transpose();
@@ -148,7 +170,7 @@ CloudSample RenderCloudSample(const ObjectRecord& object, const RenderOptions& o
     int64_t row = 0;
     for (size_t c = 0; c < clouds.size(); ++c) {
       merged.middleRows(row, clouds[c].rows()) = clouds[c];
-      std::fill(camera_of.begin() + row, camera_of.begin() + row + clouds[c].rows(), int8_t(c));
+      std::fill(camera_of.begin() + row, camera_of.begin() + row + clouds[c].rows(), int8_t(seen[c]));
       row += clouds[c].rows();
     }
     const auto start = static_cast<int32_t>(random.UniformInt(static_cast<uint64_t>(total)));

@@ -37,6 +37,7 @@ struct RenderOptions {
   bool keep_full_cloud = false;
   std::string camera_rig = "fixed";                  // fixed | uniform (the rig turned at random per sample)
   std::vector<double> object_scale_range{1.0, 1.0};  // per-axis mesh scale factors [lo, hi]
+  std::vector<double> views_per_cloud{0, 0};         // [lo, hi] cameras of the rig per sample (whole); [0, 0] = all
 
   template <class V>
   void Visit(V& v) {
@@ -77,6 +78,9 @@ struct RenderOptions {
     v("object_scale_range", object_scale_range,
       "[lo, hi]: each sample scales the mesh along its own x, y, z by factors drawn uniformly from [lo, hi] "
       "(NDF's anisotropic scale augmentation; for encoder pretraining only: fields refuse scaled clouds)");
+    v("views_per_cloud", views_per_cloud,
+      "[lo, hi]: each sample sees the object through n cameras of the rig, n drawn uniformly from [lo, hi] and the "
+      "cameras at random (so an encoder trains on single views beside merged ones); [0, 0] = every camera");
   }
   std::string Check() const;
   std::vector<CameraModel> Cameras() const;  // before placement: intrinsics and world_from_camera

@@ -240,6 +240,17 @@ PretrainState Pretrainer::Snapshot() const {
   return state;
 }
 
+void Pretrainer::StartFrom(const ParameterVector<float>& params) {
+  NGDF_CHECK(step_ == 0, "StartFrom after " << step_ << " steps");
+  const size_t without_head = size_t(encoder_.parameter_count() + decoder_.parameter_count());
+  NGDF_CHECK_INPUT(params.size() == params_.size() || params.size() == without_head,
+                   "the initial encoder has "
+                       << params.size() << " parameters, this configuration " << params_.size()
+                       << (frame_offset_ > 0 ? " (or " + std::to_string(without_head) + " without its frame head)"
+                                             : std::string()));
+  std::copy(params.begin(), params.end(), params_.begin());
+}
+
 void Pretrainer::Restore(const PretrainState& state) {
   NGDF_CHECK_INPUT(state.params.size() == params_.size(), "pretraining checkpoint has "
                                                               << state.params.size()

@@ -234,6 +234,10 @@ class Pretrainer {
 
   PretrainState Snapshot() const;
   void Restore(const PretrainState& state);
+  // Before the first step: the weights of another encoder of the same sizes (the encoder, the
+  // decoder and, when given, the frame head; a missing head keeps its random start). Adam's
+  // moments and the step stay at zero: fine-tuning, not resuming.
+  void StartFrom(const ParameterVector<float>& params);
 
   struct Callbacks {
     std::function<void(const PretrainState&)> checkpoint;

@@ -157,10 +157,43 @@ void PlotPretrainCurves(const fs::path& png, const std::vector<PretrainHistoryRo
   WriteLogPlotPng(png, "VN encoder occupancy pretraining", "step", {train_bce, validation_bce, iou});
 }
 
+// The initial encoder's weights, checked against the stage's sizes.
+ParameterVector<float> InitialEncoderParams(const PretrainStageOptions& options) {
+  const std::string& path = options.initial_encoder.path;
+  const EncoderFile start = ReadEncoderFile(path, false);
+  const VnEncoderConfig encoder = options.Encoder();
+  const OccupancyDecoderConfig decoder = options.Decoder();
+  NGDF_CHECK_INPUT(start.encoder.neighbours == encoder.neighbours && start.encoder.hidden == encoder.hidden &&
+                       start.encoder.latent_channels == encoder.latent_channels &&
+                       start.encoder.blocks == encoder.blocks &&
+                       start.encoder.conv_pos_slope == encoder.conv_pos_slope &&
+                       start.encoder.input_scale == encoder.input_scale && start.encoder.slope == encoder.slope,
+                   "stages.pretrain.initial_encoder "
+                       << path << ": its encoder (k " << start.encoder.neighbours << ", hidden " << start.encoder.hidden
+                       << ", latent_channels " << start.encoder.latent_channels << ", blocks " << start.encoder.blocks
+                       << ", conv_pos_slope " << start.encoder.conv_pos_slope
+                       << ") is not the one the stage's options give");
+  NGDF_CHECK_INPUT(start.decoder.width == decoder.width && start.decoder.blocks == decoder.blocks,
+                   "stages.pretrain.initial_encoder " << path << ": its decoder (width " << start.decoder.width
+                                                      << ", blocks " << start.decoder.blocks
+                                                      << ") is not the one decoder_width and decoder_blocks give");
+  return start.state.params;
+}
+
 }  // namespace
 
 std::vector<StageItem> PretrainStage::ListItems(const StageContext& context) {
-  return SingleItemOver(context, dependencies(), options_.objects, "stages.pretrain.objects", "encoder");
+  std::vector<StageItem> items =
+      SingleItemOver(context, dependencies(), options_.objects, "stages.pretrain.objects", "encoder");
+  if (!options_.initial_encoder.empty()) {
+    NGDF_CHECK_INPUT(fs::exists(options_.initial_encoder.path),
+                     "stages.pretrain.initial_encoder: " << options_.initial_encoder.path << " does not exist");
+    InitialEncoderParams(options_);  // a start of other sizes is the recipe's error, found before any work
+    // The start's bytes are an input: another initial encoder is another run.
+    const uint64_t start = HashFile(options_.initial_encoder.path);
+    for (StageItem& item : items) item.input_hash = Hasher().Add(item.input_hash).Add(start).Digest();
+  }
+  return items;
 }
 
 std::vector<fs::path> PretrainStage::ItemOutputs(const StageContext& context, const StageItem& item) const {
@@ -202,9 +235,14 @@ nlohmann::json PretrainStage::RunItem(const StageContext& context, const StageIt
     return true;
   });
   const bool resumed = !resumed_from.empty();
-  if (!resumed)
+  if (!resumed) {
     PrepareFreshStart(checkpoints, context.force,
                       [&](const fs::path& path) { return ReadEncoderFile(path, false).stamp == stamp; });
+    if (!options_.initial_encoder.empty()) {
+      trainer.StartFrom(InitialEncoderParams(options_));
+      LOG_INFO("pretrain: starting from the weights of " << options_.initial_encoder.path);
+    }
+  }
   LOG_INFO("pretrain: " << train_ids.size() << " training object(s) (" << trainer.training_samples() << " clouds), "
                         << held_out_ids.size() << " held out, " << trainer.total_steps() << " steps of "
                         << options_.training.batch_size);

@@ -25,6 +25,7 @@ struct PretrainStageOptions {
   bool held_out_by_category = false;
   int64_t decoder_width = 256;
   int64_t decoder_blocks = 5;
+  PathOption initial_encoder;  // "" = a random start
   PretrainOptions training;
 
   template <class V>
@@ -40,6 +41,10 @@ struct PretrainStageOptions {
       "every category has held-out objects");
     v("decoder_width", decoder_width, "occupancy decoder width (NDF: 256)");
     v("decoder_blocks", decoder_blocks, "occupancy decoder ResNet blocks (NDF: 5)");
+    v("initial_encoder", initial_encoder,
+      "an encoder file (ngdf.encoder) of these sizes to start from instead of a random start: its weights, with "
+      "Adam's moments and the step at zero (fine-tuning, e.g. models/pretrained/vn_encoder.h5 on other clouds); "
+      "empty = random");
     training.Visit(v);
   }
   std::string Check() const;
@@ -61,10 +66,11 @@ class PretrainStage : public StageWithOptions<PretrainStageOptions> {
   std::vector<std::string> OwnedPatterns() const override {
     return {"loss.png", "checkpoints/step_*.h5", "checkpoints/latest"};
   }
-  // 0.2.0: the split by category and the encoder's health measures.
+  // 0.2.0: the split by category and the encoder's health measures; initial_encoder after 0.3.0,
+  // 2026-12-25.
   std::vector<std::string> LateOptions() const override {
-    return {"held_out_by_category", "validation_points", "train_iou_objects",    "collapse_check_step",
-            "collapse_floor",       "frame_loss_weight", "frame_turn_categories"};
+    return {"held_out_by_category", "validation_points", "train_iou_objects",     "collapse_check_step",
+            "collapse_floor",       "frame_loss_weight", "frame_turn_categories", "initial_encoder"};
   }
 };
 

@@ -14,9 +14,10 @@ namespace ngdf {
 class RenderStage : public StageWithOptions<RenderOptions> {
  public:
   RenderStage() : StageWithOptions({"render", {"ingest"}, 1, "4-view partial clouds, farthest point sampled"}) {}
-  std::vector<std::string> LateOptions() const override {  // 0.2.0
-    return {"camera_rig",      "object_scale_range", "depth_noise_per_m2",
-            "grazing_dropout", "grazing_start_deg",  "depth_quantization_per_m2"};
+  // 0.2.0; views_per_cloud after 0.3.0, 2026-12-25.
+  std::vector<std::string> LateOptions() const override {
+    return {"camera_rig",        "object_scale_range",        "depth_noise_per_m2", "grazing_dropout",
+            "grazing_start_deg", "depth_quantization_per_m2", "views_per_cloud"};
   }
   // Samples of one object run in parallel on the pool; objects one after the other.
   bool parallel_items() const override { return false; }

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <set>
 
 #include <nlohmann/json.hpp>
 #include "core/strings.h"
@@ -170,6 +171,24 @@ TEST_F(CliTest, AGivenEncoderStandsInForThePretrainStage) {
   // A missing encoder names the key.
   EXPECT_EQ(Ngdf("run " + (dir_ / "given.yaml").string() + " --set stages.embed.encoder=absent.h5", &log), 2) << log;
   EXPECT_NE(log.find("stages.embed.encoder"), std::string::npos) << log;
+  // Fine-tuning (stages.pretrain.initial_encoder): the own recipe's pretraining started from its
+  // own encoder, on single views (views_per_cloud), is another run that starts from those weights.
+  const std::string tune = "run " + (dir_ / "own.yaml").string() + " --workdir " + (dir_ / "tuned").string() +
+                           " --only ingest,render,occupancy,pretrain --set stages.render.views_per_cloud=[1,1]" +
+                           " --set stages.pretrain.initial_encoder=" + (dir_ / "own/pretrain/encoder.h5").string();
+  ASSERT_EQ(Ngdf(tune, &log), 0) << log;
+  EXPECT_NE(log.find("pretrain: starting from the weights of"), std::string::npos) << log;
+  const CloudsRecord single = ReadCloudsFile(dir_ / "tuned/render/Mug_fake0_0.001.h5");
+  for (const auto& sample : single.samples)
+    EXPECT_EQ(std::set<int8_t>(sample.camera_index.begin(), sample.camera_index.end()).size(), 1u);
+  EXPECT_NE(FileBytes(dir_ / "tuned/pretrain/encoder.h5"), FileBytes(dir_ / "own/pretrain/encoder.h5"));
+  EXPECT_EQ(Ngdf(tune + " --set stages.pretrain.hidden=16", &log), 2) << log;
+  EXPECT_NE(log.find("stages.pretrain.initial_encoder " + (dir_ / "own/pretrain/encoder.h5").string() +
+                     ": its encoder (k 8, hidden 8"),
+            std::string::npos)
+      << log;
+  EXPECT_EQ(Ngdf(tune + " --set stages.pretrain.initial_encoder=absent.h5", &log), 2) << log;
+  EXPECT_NE(log.find("stages.pretrain.initial_encoder"), std::string::npos) << log;
 }
 
 TEST_F(CliTest, RobustFilterKeepsTheNormalFiltersPositivesWhoseOffsetCopiesHold) {

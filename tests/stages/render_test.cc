@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 
 #include "core/error.h"
 #include "core/log.h"
@@ -218,6 +219,45 @@ TEST(Render, TurnedRigAndScaledMeshPointsLieOnTheScaledSurfaceFacingTheTurnedCam
   options.object_scale_range = {1.0, 1.0};
   options.camera_rig = "random";
   EXPECT_NE(options.Check().find("camera_rig"), std::string::npos);
+}
+
+TEST(Render, ViewsPerCloudSeesThroughARandomSubsetOfTheRig) {
+  RenderOptions options;
+  options.camera_rig = "uniform";
+  options.points = 300;
+  options.views_per_cloud = {1, 2};
+  ASSERT_EQ(options.Check(), "");
+  const auto cameras = options.Cameras();
+  const ObjectRecord box = MakeObject(testing::BoxMesh(0.1), "box");
+  std::set<size_t> counts;
+  std::set<int> seen_any;
+  for (int s = 0; s < 12; ++s) {
+    const CloudSample sample = RenderCloudSample(box, options, cameras, SampleSeed(0, "box", s));
+    const std::set<int> seen(sample.camera_index.begin(), sample.camera_index.end());
+    EXPECT_GE(seen.size(), 1u);
+    EXPECT_LE(seen.size(), 2u);
+    counts.insert(seen.size());
+    seen_any.insert(seen.begin(), seen.end());
+    // The camera indices name the rig's cameras: each point faces the camera it names.
+    const Eigen::Vector3d position = sample.world_from_object.translation();
+    const Eigen::Isometry3d rig = MakeIsometry(sample.world_from_rig, position - sample.world_from_rig * position);
+    std::vector<CameraModel> turned = cameras;
+    for (auto& camera : turned) camera.world_from_camera = rig * camera.world_from_camera;
+    if (s < 3) ExpectPointsOnVisibleSurface(box, sample, turned);
+  }
+  EXPECT_EQ(counts, (std::set<size_t>{1, 2}));  // both counts drawn over 12 samples
+  EXPECT_GE(seen_any.size(), 3u);               // and more than one choice of cameras
+  // [0, 0] (the default) sees through every camera, the samples of before the option.
+  RenderOptions every;
+  every.camera_rig = "uniform";
+  every.points = 300;
+  RenderOptions all = every;
+  all.views_per_cloud = {0, 0};
+  EXPECT_EQ(RenderCloudSample(box, every, cameras, 5).points, RenderCloudSample(box, all, cameras, 5).points);
+  for (const std::vector<double>& bad : std::vector<std::vector<double>>{{2, 1}, {0, 2}, {1, 5}, {1.5, 2}, {1}}) {
+    options.views_per_cloud = bad;
+    EXPECT_NE(options.Check().find("views_per_cloud"), std::string::npos) << bad.size();
+  }
 }
 
 TEST(Render, TheTurnedRigRemovesTheWorldFixedVisibilityCue) {

@@ -117,6 +117,50 @@ TEST(PretrainTest, LearnsASpheresOccupancyOnAHeldOutSphere) {
   EXPECT_GT(after.iou, 0.7);
 }
 
+// Fine-tuning: a trainer started from another's weights holds them (and scores as it does) at
+// step 0 with zero moments, then trains on from there.
+TEST(PretrainTest, StartFromTakesAnotherEncodersWeightsWithFreshMoments) {
+  auto make = [](int64_t steps, double frame_weight) {
+    PretrainOptions options = TinyOptions(steps);
+    options.frame_loss_weight = frame_weight;
+    return Pretrainer(TinyEncoder(), TinyDecoder(), {SphereObject("a", 0.04, 4, 1), SphereObject("b", 0.06, 4, 2)},
+                      {SphereObject("c", 0.05, 2, 3)}, options, 5, 2);
+  };
+  Pretrainer trained = make(60, 0.0);
+  ASSERT_TRUE(trained.Run({}));
+  const PretrainState weights = trained.Snapshot();
+  Pretrainer tuned = make(20, 0.0);
+  const double random_start_bce = tuned.Validate().bce;
+  tuned.StartFrom(weights.params);
+  const PretrainState start = tuned.Snapshot();
+  EXPECT_EQ(start.params, weights.params);
+  EXPECT_EQ(start.step, 0);
+  for (float m : start.first_moment) ASSERT_EQ(m, 0.0f);
+  EXPECT_EQ(tuned.Validate().bce, trained.Validate().bce);
+  EXPECT_LT(tuned.Validate().bce, random_start_bce);
+  ASSERT_TRUE(tuned.Run({}));
+  EXPECT_NE(tuned.Snapshot().params, weights.params);
+  // A start without a frame head into a trainer with one keeps the head's random start; any
+  // other size is refused with both counts.
+  Pretrainer with_head = make(20, 0.5);
+  const PretrainState random_head = with_head.Snapshot();
+  with_head.StartFrom(weights.params);
+  const PretrainState headed = with_head.Snapshot();
+  EXPECT_TRUE(std::equal(weights.params.begin(), weights.params.end(), headed.params.begin()));
+  EXPECT_TRUE(std::equal(headed.params.begin() + long(weights.params.size()), headed.params.end(),
+                         random_head.params.begin() + long(weights.params.size())));
+  ParameterVector<float> short_params(weights.params.begin(), weights.params.end() - 1);
+  Pretrainer other = make(20, 0.0);
+  try {
+    other.StartFrom(short_params);
+    FAIL() << "a start of the wrong size was taken";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the initial encoder has " + std::to_string(short_params.size())),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // With either learning-rate schedule (the cosine's rate is a function of the step alone).
 TEST(PretrainTest, ResumedPretrainingEqualsTheUninterruptedRun) {
   const testing::ScratchDir scratch("pretrain_resume");
