@@ -2,17 +2,18 @@
 # One command per headline of docs/results.md: runs every recipe and seed the headline needs
 # (each run resumes what is done), then prints the headline's table with the published number,
 # this run's number and the spread to expect between seeds side by side.
-# Usage: scripts/reproduce.sh table1|table2|category|capture|bench [--quick] [--threads N] [--base DIR]
+# Usage: scripts/reproduce.sh table1|table2|category|capture|encoder|bench [--quick] [--threads N] [--base DIR]
 #   --base DIR   workdirs go to DIR/<workdir name> (default: the recipes' own work/<workdir name>)
 #   --quick      the demo recipe's procedural objects instead of the shared data: minutes, and
 #                only the plumbing is checked (every row printed), not the published numbers
 # Wall time on 2 cores, from the recipes' logged runs (2026-12): table1 about 2.5 h; table2 about
-# 3 h more once table1's fields exist; category about 3 h; capture about 1 h; bench about 10 min.
+# 3 h more once table1's fields exist; category about 3 h; capture about 1 h; encoder (the shipped
+# encoder judged on fresh renders) about 15 min; bench about 10 min.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 ngdf="${NGDF:-$root/build/apps/ngdf}"
-what="${1:?usage: scripts/reproduce.sh table1|table2|category|capture|bench [--quick] [--threads N] [--base DIR]}"
+what="${1:?usage: scripts/reproduce.sh table1|table2|category|capture|encoder|bench [--quick] [--threads N] [--base DIR]}"
 shift
 quick=0 threads=0 base=""
 while [[ $# -gt 0 ]]; do
@@ -119,6 +120,35 @@ capture() {
   echo "| mustard, three members, registered pose | execution check and shake test pass | $([[ $rc -eq 0 ]] && echo pass || echo "fail (exit $rc; $w/capture/plan.json)") |"
 }
 
+# The shipped encoder on fresh renders of the shared objects (seeded: the same clouds every run):
+# held-out means of the per-object IoU, medians of the per-object frame errors.
+encoder() {
+  local out="${base:-$root/work}" encoder=models/pretrained/vn_encoder.h5
+  mkdir -p "$out"
+  echo "| clouds | published: IoU at logit 0 / best / frame z / handle | this run |"
+  echo "|---|---|---|"
+  local views published=("" "0.216 / 0.364 / 13.2 deg / 23.2 deg" "" "" "0.493 / 0.603 / 1.5 deg / 4.8 deg")
+  for views in 4 1; do
+    echo "== ngdf eval-encoder $encoder --views $views" >&2
+    "$ngdf" eval-encoder "$encoder" --objects-root ../shared/data/acronym --clouds 8 \
+      --canonical-turn farthest_along_x --views "$views" --workdir "$out/eval_encoder_v$views" \
+      --out "$out/eval_encoder_v$views.csv" --threads "$threads" --log-level warning >&2
+    echo "| $views view(s), held out | ${published[$views]} | $(heldout_summary "$out/eval_encoder_v$views.csv") |"
+  done
+  "$ngdf" eval-encoder "$encoder" --objects-root ../shared/data/ycb --mesh-pattern '*/textured.obj' --clouds 8 \
+    --canonical-turn farthest_along_x --workdir "$out/eval_encoder_ycb" --out "$out/eval_encoder_ycb.csv" \
+    --threads "$threads" --log-level warning >&2
+  echo "| 4 views, YCB mustard (never seen) | 0.701 / - / 1.5 deg / - | $(awk -F, '$2 == "mustard" { printf "%.3f / - / %.1f deg / -", $5, $13 }' "$out/eval_encoder_ycb.csv") |"
+}
+# "IoU / best / z / handle" over the held-out rows of an eval-encoder CSV.
+heldout_summary() {
+  local csv="$1"
+  local means; means=$(awk -F, '$3 == "held_out" { n++; iou += $5; best += $6 } END { printf "%.3f / %.3f", iou / n, best / n }' "$csv")
+  local z; z=$(awk -F, '$3 == "held_out" { print $13 }' "$csv" | sort -g | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }')
+  local x; x=$(awk -F, '$3 == "held_out" && $2 == "Mug" && $14 >= 0 { print $14 }' "$csv" | sort -g | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }')
+  echo "$means / $z deg / $x deg"
+}
+
 # The demo's procedural objects through every stage: the level-set and plan tables in the form
 # of the headlines. Checks that the runs complete and every row prints, not the numbers.
 quick() {
@@ -131,12 +161,12 @@ quick() {
       local counts; counts=$(levelset_counts "$recipe" "$w" "0 1")
       echo "| demo objects | $(rate "${counts%% *}") = $counts |" ;;
     table2) summarize_plans "$w/plan/table.csv" ;;
-    capture|bench) echo "reproduce.sh: --quick covers table1, table2 and category" >&2; exit 2 ;;
+    capture|encoder|bench) echo "reproduce.sh: --quick covers table1, table2 and category" >&2; exit 2 ;;
   esac
 }
 
 case "$what" in
-  table1|table2|category|capture) if [[ $quick -eq 1 ]]; then quick; else "$what"; fi ;;
+  table1|table2|category|capture|encoder) if [[ $quick -eq 1 ]]; then quick; else "$what"; fi ;;
   bench) scripts/bench.sh all ;;
-  *) echo "reproduce.sh: unknown headline '$what' (table1, table2, category, capture, bench)" >&2; exit 2 ;;
+  *) echo "reproduce.sh: unknown headline '$what' (table1, table2, category, capture, encoder, bench)" >&2; exit 2 ;;
 esac
