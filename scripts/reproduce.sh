@@ -7,7 +7,7 @@
 #   --quick      the demo recipe's procedural objects instead of the shared data: minutes, and
 #                only the plumbing is checked (every row printed), not the published numbers
 # Wall time on 2 cores, from the recipes' logged runs (2026-12): table1 about 2.5 h; table2 about
-# 3 h more once table1's fields exist; category about 3 h; capture about 1 h; encoder (the shipped
+# 3 h more once table1's fields exist; category about 3.5 h; capture about 1 h; encoder (the shipped
 # encoder judged on fresh renders) about 15 min; bench about 10 min.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -105,6 +105,13 @@ category() {
     local counts; counts=$(levelset_counts "${recipes[$i]}" "$(workdir_of "${recipes[$i]}")" "0 1 2" --objects "${objects[$i]}")
     echo "| $(r="${recipes[$i]#recipes/}"; echo "${r%.yaml}") | ${objects[$i]} | ${published[$i]} | $(rate "${counts%% *}") = $counts | 0.85 |"
   done
+  # The mug field on the shipped encoder's latent and frame (no object axes), on the 4 held-out
+  # mugs whose mesh no training mug shares.
+  local recipe=recipes/category/mug_frame_head.yaml
+  local mugs=Mug_1ea9ea99ac8ed233bf355ac8109b9988_0.00016407252808445613,Mug_b7841572364fd9ce1249ffc39a0c3c0b_0.0003944227048461527,Mug_cf777e14ca2c7a19b4aad3cc5ce7ee8_0.0014629281758254072,Mug_d0a3fdd33c7e1eb040bc4e38b9ba163e_0.000838958303236852
+  run "$recipe"
+  local counts; counts=$(levelset_counts "$recipe" "$(workdir_of "$recipe")" "0 1 2" --objects "$mugs")
+  echo "| category/mug_frame_head (the cloud alone) | 4 held-out mugs | 0.692 | $(rate "${counts%% *}") = $counts | 0.85 |"
 }
 
 capture() {

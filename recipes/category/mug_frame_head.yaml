@@ -22,6 +22,7 @@ stages:
   train:
     cloud_axes: frame_head
     latent_dim: 384                  # the encoder's 128 latent 3-vectors
+    steps: 232000                    # two epochs; chosen after 58,000 (mug.yaml's) gave 0.548 (docs/experiments/category.md)
     objects:
       - Mug_10f6e09036350e92b3f21f1137c3c347_0.00028563716822276134
       - Mug_128ecbc10df5b05d96eaf1340564a4de_0.0013421115752322193
