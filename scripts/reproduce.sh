@@ -137,9 +137,13 @@ encoder() {
   local views published=("" "0.216 / 0.364 / 13.2 deg / 23.2 deg" "" "" "0.493 / 0.603 / 1.5 deg / 4.8 deg")
   for views in 4 1; do
     echo "== ngdf eval-encoder $encoder --views $views" >&2
+    # Exit 1: some objects gave no cloud (one view of a small object sees too few points); the
+    # others are judged. Anything else stops the headline.
+    local rc=0
     "$ngdf" eval-encoder "$encoder" --objects-root ../shared/data/acronym --clouds 8 \
       --canonical-turn farthest_along_x --views "$views" --workdir "$out/eval_encoder_v$views" \
-      --out "$out/eval_encoder_v$views.csv" --threads "$threads" --log-level warning >&2
+      --out "$out/eval_encoder_v$views.csv" --threads "$threads" --log-level warning >&2 || rc=$?
+    [[ $rc -le 1 ]] || exit "$rc"
     echo "| $views view(s), held out | ${published[$views]} | $(heldout_summary "$out/eval_encoder_v$views.csv") |"
   done
   "$ngdf" eval-encoder "$encoder" --objects-root ../shared/data/ycb --mesh-pattern '*/textured.obj' --clouds 8 \
