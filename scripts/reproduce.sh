@@ -151,12 +151,14 @@ encoder() {
     --threads "$threads" --log-level warning >&2
   echo "| 4 views, YCB mustard (never seen) | 0.701 / - / 1.5 deg / - | $(awk -F, '$2 == "mustard" { printf "%.3f / - / %.1f deg / -", $5, $13 }' "$out/eval_encoder_ycb.csv") |"
 }
+# The median of the numbers on standard input, one a line, to one decimal.
+median() { sort -g | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 # "IoU / best / z / handle" over the held-out rows of an eval-encoder CSV.
 heldout_summary() {
   local csv="$1"
   local means; means=$(awk -F, '$3 == "held_out" { n++; iou += $5; best += $6 } END { printf "%.3f / %.3f", iou / n, best / n }' "$csv")
-  local z; z=$(awk -F, '$3 == "held_out" { print $13 }' "$csv" | sort -g | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }')
-  local x; x=$(awk -F, '$3 == "held_out" && $2 == "Mug" && $14 >= 0 { print $14 }' "$csv" | sort -g | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }')
+  local z; z=$(awk -F, '$3 == "held_out" { print $13 }' "$csv" | median)
+  local x; x=$(awk -F, '$3 == "held_out" && $2 == "Mug" && $14 >= 0 { print $14 }' "$csv" | median)
   echo "$means / $z deg / $x deg"
 }
 

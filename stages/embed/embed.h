@@ -23,8 +23,7 @@ struct EmbedOptions {
     v("encoder", encoder,
       "a pretrained encoder file (ngdf.encoder) to embed with, such as the shipped models/pretrained/vn_encoder.h5 "
       "or another workdir's pretrain/encoder.h5 named through upstream:; empty = this workdir's pretrain stage. The "
-      "train stage's frame head and the export's "
-      "encoder come from the same file");
+      "train stage's frame head and the export's encoder come from the same file");
   }
   std::string Check() const { return ""; }
 };
